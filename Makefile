@@ -1,0 +1,40 @@
+# parafoil_sim: every target sets up the virtual environment it needs from nothing.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV ?= .venv
+VENV_ABS := $(abspath $(VENV))
+BIN := $(VENV_ABS)/bin
+STAMP := $(VENV)/.installed
+
+# The ament index of the PyPI ROS 2 wheels lives in the venv prefix; the package installs its
+# own marker there too, so `get_package_share_directory` finds both.
+export AMENT_PREFIX_PATH := $(VENV_ABS)$(if $(AMENT_PREFIX_PATH),:$(AMENT_PREFIX_PATH),)
+export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
+export MPLBACKEND ?= Agg
+export PATH := $(BIN):$(PATH)
+
+.PHONY: demo test lint bench venv clean
+
+venv: $(STAMP)
+
+$(STAMP): requirements.txt setup.py setup.cfg package.xml $(wildcard config/*)
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.txt
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/python -m parafoil_sim.demo
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q test
+
+lint: $(STAMP)
+	$(BIN)/ruff check parafoil_sim test bench
+	$(BIN)/ruff format --check parafoil_sim test bench
+
+bench: $(STAMP)
+	@for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
+
+clean:
+	rm -rf $(VENV) build install log

@@ -1,0 +1,1 @@
+"""parafoil_sim.offline."""
