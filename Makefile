@@ -17,10 +17,20 @@ export PATH := $(BIN):$(PATH)
 
 venv: $(STAMP)
 
-$(STAMP): requirements.txt setup.py setup.cfg package.xml $(wildcard config/*)
+REQS_STAMP := $(VENV)/.requirements
+SOURCES := $(shell find parafoil_sim -name '*.py') $(wildcard config/*) setup.py setup.cfg package.xml
+
+$(REQS_STAMP): requirements.txt
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.txt
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $(REQS_STAMP)
+
+# A regular (wheel) install, as on a ROS 2 install: console scripts in bin/, package.xml,
+# config/ and the ament index marker under share/. Re-run whenever a source file changes.
+$(STAMP): $(REQS_STAMP) $(SOURCES)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps \
+		--no-build-isolation --force-reinstall .
+	rm -rf build *.egg-info
 	touch $(STAMP)
 
 demo: $(STAMP)
