@@ -1,0 +1,58 @@
+"""The 1976 U.S. Standard Atmosphere up to 20 km, and standard gravity.
+
+Works on floats and on numpy arrays alike. Above 20 km the isothermal layer is continued and
+below sea level the troposphere law is continued; the model's inputs keep the deployment
+altitude within [0, 20 000] m.
+"""
+
+import math
+
+import numpy as np
+
+G0_MPS2 = 9.80665
+R_AIR_JPKGK = 287.05287
+T0_K = 288.15
+P0_PA = 101325.0
+LAPSE_KPM = 0.0065
+TROPOPAUSE_M = 11000.0
+T_TROPOPAUSE_K = T0_K - LAPSE_KPM * TROPOPAUSE_M
+_EXPONENT = G0_MPS2 / (R_AIR_JPKGK * LAPSE_KPM)
+P_TROPOPAUSE_PA = P0_PA * (T_TROPOPAUSE_K / T0_K) ** _EXPONENT
+_SCALE_HEIGHT_M = R_AIR_JPKGK * T_TROPOPAUSE_K / G0_MPS2
+
+
+def temperature_k(altitude_m):
+    """Air temperature, K, at geometric altitude ``altitude_m`` (float or array)."""
+    h = np.asarray(altitude_m, dtype=float)
+    return np.where(h < TROPOPAUSE_M, T0_K - LAPSE_KPM * h, T_TROPOPAUSE_K)
+
+
+def pressure_pa(altitude_m):
+    """Static pressure, Pa, at ``altitude_m``."""
+    h = np.asarray(altitude_m, dtype=float)
+    troposphere = P0_PA * (np.maximum(T0_K - LAPSE_KPM * h, 1.0) / T0_K) ** _EXPONENT
+    stratosphere = P_TROPOPAUSE_PA * np.exp(-(h - TROPOPAUSE_M) / _SCALE_HEIGHT_M)
+    return np.where(h < TROPOPAUSE_M, troposphere, stratosphere)
+
+
+RHO0_KGPM3 = P0_PA / (R_AIR_JPKGK * T0_K)
+RHO_TROPOPAUSE_KGPM3 = P_TROPOPAUSE_PA / (R_AIR_JPKGK * T_TROPOPAUSE_K)
+_TROPOSPHERE_TOP_M = T0_K / LAPSE_KPM  # where the troposphere law would reach 0 K
+
+
+def density_kgpm3(altitude_m):
+    """Air density, kg/m^3, at ``altitude_m`` (float in, float out; array in, array out).
+
+    rho = p / (R T), written per layer so that the troposphere costs one power:
+    rho = rho_0 (T / T_0)^(g / (R L) - 1) below 11 km, rho_11 exp(-(h - 11 km) / H) above.
+    """
+    if isinstance(altitude_m, float | int):
+        if altitude_m < TROPOPAUSE_M:
+            return RHO0_KGPM3 * (1.0 - altitude_m / _TROPOSPHERE_TOP_M) ** (_EXPONENT - 1.0)
+        return RHO_TROPOPAUSE_KGPM3 * math.exp(-(altitude_m - TROPOPAUSE_M) / _SCALE_HEIGHT_M)
+    h = np.asarray(altitude_m, dtype=float)
+    troposphere = RHO0_KGPM3 * np.maximum(1.0 - h / _TROPOSPHERE_TOP_M, 0.0) ** (_EXPONENT - 1.0)
+    if h.size and np.max(h) < TROPOPAUSE_M:
+        return troposphere
+    stratosphere = RHO_TROPOPAUSE_KGPM3 * np.exp(-(h - TROPOPAUSE_M) / _SCALE_HEIGHT_M)
+    return np.where(h < TROPOPAUSE_M, troposphere, stratosphere)
