@@ -1,0 +1,118 @@
+"""Test and benchmark publisher: the opening node's topics at a fixed rate, values known.
+
+``python recorder_publisher.py --rate 1000 --count 2000 [--wait-subscribers N]``
+
+Publishes, for i in 0..count-1: velocity = i, trajectory_angle = i / 1000, opening_force =
+2 i, odometry with pose.position.x = i and header.stamp = i ms, and phase = 'p<k>' every 100
+messages (transient local, depth 1), with the node's QoS (reliable, keep last 10). Waits for
+``--wait-subscribers`` subscriptions on every topic first, then prints ``START <ns>``, one line
+``PUBLISHED <topic> <count>`` per topic and ``DONE <ns>`` at the end. With ``--count 0`` it
+publishes until SIGTERM/SIGINT. Only the topics named by ``--topics`` are published.
+"""
+
+import argparse
+import signal
+import sys
+import time
+
+from nav_msgs.msg import Odometry
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from std_msgs.msg import Float64, String
+
+ALL = ['velocity', 'trajectory_angle', 'opening_force', 'odometry', 'phase']
+TYPES = {
+    'velocity': Float64,
+    'trajectory_angle': Float64,
+    'opening_force': Float64,
+    'odometry': Odometry,
+    'phase': String,
+}
+
+
+def values(topic: str, i: int):
+    if topic == 'velocity':
+        return Float64(data=float(i))
+    if topic == 'trajectory_angle':
+        return Float64(data=i / 1000.0)
+    if topic == 'opening_force':
+        return Float64(data=2.0 * i)
+    if topic == 'odometry':
+        msg = Odometry()
+        msg.header.frame_id = 'map'
+        msg.header.stamp.sec = i // 1000
+        msg.header.stamp.nanosec = (i % 1000) * 1_000_000
+        msg.child_frame_id = 'parafoil'
+        msg.pose.pose.position.x = float(i)
+        msg.twist.twist.linear.x = 0.5 * i
+        return msg
+    return String(data=f'p{i // 100}')
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser()
+    parser.add_argument('--rate', type=float, default=1000.0)
+    parser.add_argument('--count', type=int, default=1000)
+    parser.add_argument('--topics', default=','.join(ALL))
+    parser.add_argument('--wait-subscribers', type=int, default=1)
+    parser.add_argument('--wait-timeout', type=float, default=10.0)
+    parser.add_argument('--linger', type=float, default=1.0)
+    args = parser.parse_args()
+    topics = [t for t in args.topics.split(',') if t]
+
+    stop = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.append(True))
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    node = Node('recorder_test_publisher')
+    reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    latched = QoSProfile(
+        depth=1,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
+    pubs = {
+        t: node.create_publisher(TYPES[t], t, latched if t == 'phase' else reliable)
+        for t in topics
+    }
+    deadline = time.monotonic() + args.wait_timeout
+    while any(p.get_subscription_count() < args.wait_subscribers for p in pubs.values()):
+        if time.monotonic() > deadline or stop:
+            print('TIMEOUT waiting for subscribers', flush=True)
+            return 1
+        time.sleep(0.02)
+    time.sleep(0.2)  # let the subscriptions' matching settle on both sides
+
+    counts = dict.fromkeys(topics, 0)
+    period = 1.0 / args.rate
+    print(f'START {time.time_ns()}', flush=True)
+    start = time.monotonic()
+    i = 0
+    while not stop and (args.count == 0 or i < args.count):
+        target = start + i * period
+        delay = target - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+        for topic, pub in pubs.items():
+            if topic == 'phase' and i % 100:
+                continue
+            pub.publish(values(topic, i))
+            counts[topic] += 1
+        i += 1
+        if i % 100 == 0:
+            print(f'SENT {i} {time.time_ns()}', flush=True)
+    for topic, n in counts.items():
+        print(f'PUBLISHED {topic} {n}', flush=True)
+    print(f'DONE {time.time_ns()}', flush=True)
+    end = time.monotonic() + args.linger
+    while time.monotonic() < end and not stop:
+        time.sleep(0.02)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
