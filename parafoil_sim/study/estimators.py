@@ -1,0 +1,297 @@
+"""Sobol indices of a vectorised model, by SALib or by the paper's own estimators.
+
+Both paths take a model in SALib's contract, ``model(X) -> Y`` with ``X`` an ``(N, D)``
+array in the inputs' units and ``Y`` of length N, and a map from the unit hypercube to those
+units, so that the opening model and a test function with known indices (Ishigami) run
+through the very same code.
+
+- ``saltelli``: SALib's Sobol' sampling (scrambled, seeded, N a power of two) and SALib's
+  analysis (Saltelli 2010 / Jansen estimators, bootstrap confidence intervals, second order
+  on request). N (D + 2) evaluations, N (2 D + 2) with second order.
+- ``paper``: the paper's Eqs. 18 to 21 over two Latin hypercube matrices A and B::
+
+      f0   = mean f(A)                           (18)
+      D    = mean f(A)^2 - f0^2                  (19)
+      D_i  = mean f(A) f(B_A^(i)) - f0^2         (20)  B with column i taken from A
+      D_-i = mean f(A) f(A_B^(i)) - f0^2         (21)  A with column i taken from B
+
+  S1_i = D_i / D and ST_i = 1 - D_-i / D (Eqs. 16 and 17). N (2 D + 1) evaluations.
+  Confidence intervals by bootstrap over the N rows, as SALib does.
+"""
+
+from dataclasses import dataclass, field
+import time
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+from SALib.analyze import sobol as salib_analyze
+from SALib.sample import sobol as salib_sample
+from scipy.stats import norm, qmc
+
+Model = Callable[[np.ndarray], np.ndarray]
+UnitMap = Callable[[np.ndarray], np.ndarray]
+METHODS = ('saltelli', 'paper')
+#: Smallest N of the paper's estimator (a bootstrap needs a few rows).
+MIN_PAPER_SAMPLES = 4
+
+
+@dataclass
+class SobolIndices:
+    """First-order and total indices with their confidence half-widths, one per input."""
+
+    method: str
+    names: list
+    S1: np.ndarray
+    S1_conf: np.ndarray
+    ST: np.ndarray
+    ST_conf: np.ndarray
+    samples: int
+    evaluations: int
+    seconds: float
+    seed: int
+    conf_level: float
+    num_resamples: int
+    output_mean: float
+    output_std: float
+    S2: Optional[np.ndarray] = None
+    S2_conf: Optional[np.ndarray] = None
+    timings_s: dict = field(default_factory=dict)
+
+    def as_dict(self) -> dict:
+        """JSON-ready mapping (lists, floats; NaN kept out of second-order blanks)."""
+        out = {
+            'method': self.method,
+            'names': list(self.names),
+            'S1': _floats(self.S1),
+            'S1_conf': _floats(self.S1_conf),
+            'ST': _floats(self.ST),
+            'ST_conf': _floats(self.ST_conf),
+            'samples': int(self.samples),
+            'evaluations': int(self.evaluations),
+            'seconds': float(self.seconds),
+            'seed': int(self.seed),
+            'conf_level': float(self.conf_level),
+            'num_resamples': int(self.num_resamples),
+            'output_mean': float(self.output_mean),
+            'output_std': float(self.output_std),
+            'timings_s': {k: float(v) for k, v in self.timings_s.items()},
+        }
+        if self.S2 is not None:
+            out['S2'] = [[_json_float(v) for v in row] for row in self.S2]
+            out['S2_conf'] = [[_json_float(v) for v in row] for row in self.S2_conf]
+        return out
+
+
+def _floats(values) -> list:
+    return [float(v) for v in np.asarray(values, dtype=float)]
+
+
+def _json_float(value) -> Optional[float]:
+    value = float(value)
+    return value if np.isfinite(value) else None
+
+
+def is_power_of_two(n: int) -> bool:
+    """True for 1, 2, 4, 8, ..."""
+    return n > 0 and (n & (n - 1)) == 0
+
+
+def evaluations_needed(method: str, samples: int, dims: int, second_order: bool = False) -> int:
+    """Number of model evaluations of one study."""
+    if method == 'saltelli':
+        return samples * ((2 * dims + 2) if second_order else (dims + 2))
+    if method == 'paper':
+        return samples * (2 * dims + 1)
+    raise ValueError(f'unknown method {method!r}; known: {", ".join(METHODS)}')
+
+
+def check_samples(method: str, samples: int) -> None:
+    """Raise ``ValueError`` if ``samples`` does not suit ``method``."""
+    if method == 'saltelli' and not is_power_of_two(samples):
+        below = 1 << max(samples.bit_length() - 1, 0)
+        raise ValueError(
+            f"N = {samples} is not a power of two; SALib's Sobol' sequence keeps its balance "
+            f'only at N = 2^k (nearest: {below} or {2 * below})'
+        )
+    if method == 'paper' and samples < MIN_PAPER_SAMPLES:
+        raise ValueError(f'N = {samples} is too small; the paper method needs N >= 4')
+
+
+def sobol_indices(
+    model: Model,
+    names: Sequence[str],
+    to_physical: UnitMap,
+    samples: int,
+    seed: int,
+    method: str = 'saltelli',
+    second_order: bool = False,
+    num_resamples: int = 100,
+    conf_level: float = 0.95,
+) -> SobolIndices:
+    """Estimate Sobol indices of ``model`` over the inputs ``names``.
+
+    Parameters
+    ----------
+    model
+        ``model(X) -> Y``: ``X`` of shape ``(M, D)`` in the inputs' units, ``Y`` of length M.
+    names
+        The D inputs, in column order.
+    to_physical
+        Maps an ``(M, D)`` array of unit-hypercube samples to the inputs' units.
+    samples
+        N, the number of base samples (a power of two for ``saltelli``).
+    seed
+        Seed of the sampling; the bootstrap of the confidence intervals uses ``seed + 1``.
+    method
+        ``saltelli`` (SALib) or ``paper`` (Eqs. 18 to 21 on Latin hypercubes).
+    second_order
+        Also estimate S2 (``saltelli`` only).
+    num_resamples, conf_level
+        Bootstrap resamples and level of the confidence intervals.
+    """
+    if method not in METHODS:
+        raise ValueError(f'unknown method {method!r}; known: {", ".join(METHODS)}')
+    check_samples(method, samples)
+    if second_order and method != 'saltelli':
+        raise ValueError('second-order indices are available with --method saltelli only')
+    dims = len(names)
+    start = time.perf_counter()
+    if method == 'saltelli':
+        problem = {'num_vars': dims, 'names': list(names), 'bounds': [[0.0, 1.0]] * dims}
+        unit = salib_sample.sample(problem, samples, calc_second_order=second_order, seed=seed)
+    else:
+        unit = paper_design(samples, dims, seed)
+    sampled = time.perf_counter()
+    y = np.asarray(model(to_physical(unit)), dtype=float).reshape(-1)
+    if y.shape[0] != unit.shape[0]:
+        raise ValueError(f'model returned {y.shape[0]} values for {unit.shape[0]} samples')
+    if not np.all(np.isfinite(y)):
+        raise ValueError('model returned NaN or infinite values')
+    evaluated = time.perf_counter()
+    if method == 'saltelli':
+        # SALib seeds its bootstrap only for a truthy seed; seed + 1 is never 0.
+        result = salib_analyze.analyze(
+            problem,
+            y,
+            calc_second_order=second_order,
+            num_resamples=num_resamples,
+            conf_level=conf_level,
+            seed=seed + 1,
+        )
+        s1, s1c, st, stc = (np.asarray(result[k]) for k in ('S1', 'S1_conf', 'ST', 'ST_conf'))
+        s2 = np.asarray(result['S2']) if second_order else None
+        s2c = np.asarray(result['S2_conf']) if second_order else None
+        base_y = y.reshape(samples, -1)[:, 0]  # rows of A
+    else:
+        s1, s1c, st, stc = paper_estimates(y, samples, dims, num_resamples, conf_level, seed + 1)
+        s2 = s2c = None
+        base_y = y[:samples]
+    done = time.perf_counter()
+    return SobolIndices(
+        method=method,
+        names=list(names),
+        S1=s1,
+        S1_conf=s1c,
+        ST=st,
+        ST_conf=stc,
+        S2=s2,
+        S2_conf=s2c,
+        samples=samples,
+        evaluations=int(y.shape[0]),
+        seconds=done - start,
+        seed=seed,
+        conf_level=conf_level,
+        num_resamples=num_resamples,
+        output_mean=float(np.mean(base_y)),
+        output_std=float(np.std(base_y, ddof=1)) if samples > 1 else 0.0,
+        timings_s={
+            'sampling': sampled - start,
+            'model': evaluated - sampled,
+            'analysis': done - evaluated,
+        },
+    )
+
+
+def paper_design(samples: int, dims: int, seed: int) -> np.ndarray:
+    """The paper's design in the unit hypercube: ``[A; B_A^(1..D); A_B^(1..D)]``.
+
+    A and B are two independent Latin hypercubes of N rows. ``B_A^(i)`` is B with column i
+    from A, ``A_B^(i)`` is A with column i from B. Shape ``(N (2 D + 1), D)``.
+    """
+    rng = np.random.default_rng(seed)
+    a = qmc.LatinHypercube(d=dims, seed=rng).random(samples)
+    b = qmc.LatinHypercube(d=dims, seed=rng).random(samples)
+    blocks = [a]
+    for i in range(dims):
+        ba = b.copy()
+        ba[:, i] = a[:, i]
+        blocks.append(ba)
+    for i in range(dims):
+        ab = a.copy()
+        ab[:, i] = b[:, i]
+        blocks.append(ab)
+    return np.concatenate(blocks)
+
+
+def paper_indices(f_a: np.ndarray, f_ba: np.ndarray, f_ab: np.ndarray) -> tuple:
+    """S1 and ST of one input by Eqs. 18 to 21; the arrays' last axis runs over the N rows.
+
+    ``f_a``, ``f_ba`` (B with this input's column from A) and ``f_ab`` (A with this input's
+    column from B) share one shape, ``(N,)`` or ``(R, N)`` for R bootstrap resamples.
+    """
+    f0 = np.mean(f_a, axis=-1)
+    variance = np.mean(f_a * f_a, axis=-1) - f0 * f0
+    d_i = np.mean(f_a * f_ba, axis=-1) - f0 * f0
+    d_not_i = np.mean(f_a * f_ab, axis=-1) - f0 * f0
+    return d_i / variance, 1.0 - d_not_i / variance
+
+
+def paper_estimates(
+    y: np.ndarray, samples: int, dims: int, num_resamples: int, conf_level: float, seed: int
+) -> tuple:
+    """S1, S1_conf, ST, ST_conf from the outputs of :func:`paper_design`.
+
+    The bootstrap draws N rows with replacement ``num_resamples`` times (the same rows for
+    every input) and takes the spread of the re-estimated indices, as SALib does.
+    """
+    f_a = y[:samples]
+    f_ba = y[samples : (dims + 1) * samples].reshape(dims, samples)
+    f_ab = y[(dims + 1) * samples :].reshape(dims, samples)
+    rows = np.random.default_rng(seed).integers(samples, size=(num_resamples, samples))
+    f_a_boot = f_a[rows]
+    z = norm.ppf(0.5 + conf_level / 2.0)
+    out = np.empty((4, dims))
+    for i in range(dims):
+        out[0, i], out[2, i] = paper_indices(f_a, f_ba[i], f_ab[i])
+        s1_boot, st_boot = paper_indices(f_a_boot, f_ba[i][rows], f_ab[i][rows])
+        out[1, i] = z * s1_boot.std(ddof=1)
+        out[3, i] = z * st_boot.std(ddof=1)
+    return out[0], out[1], out[2], out[3]
+
+
+def convergence(
+    model: Model,
+    names: Sequence[str],
+    to_physical: UnitMap,
+    sample_sizes: Sequence[int],
+    seed: int,
+    method: str = 'saltelli',
+    num_resamples: int = 100,
+    conf_level: float = 0.95,
+) -> list:
+    """One :func:`sobol_indices` run per sample size (the paper's Fig. 10), same seed each."""
+    for n in sample_sizes:
+        check_samples(method, n)
+    return [
+        sobol_indices(
+            model,
+            names,
+            to_physical,
+            samples=n,
+            seed=seed,
+            method=method,
+            num_resamples=num_resamples,
+            conf_level=conf_level,
+        )
+        for n in sample_sizes
+    ]
