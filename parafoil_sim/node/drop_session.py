@@ -1,0 +1,280 @@
+"""One drop of the real-time node, without ROS: snapshot, clock, stepping and phases.
+
+The node is a thin shell around :class:`DropSession`: at deploy it builds
+:class:`DropSettings` from its parameter values (the snapshot), asks :func:`predict` for the
+deploy reply, and then on every timer tick calls :meth:`DropSession.tick` with the wall clock
+and publishes what comes back. Nothing here imports rclpy, so all of it is tested without a
+ROS graph.
+
+Time
+    The simulated time of a tick is ``(wall time since deploy) * real_time_factor``, from a
+    monotonic clock, so late ticks never accumulate drift; the drop ends at
+    ``t_f2 + glide_duration_s`` or at touchdown, whichever comes first, and the last tick
+    publishes the state at exactly that end. The stamp of a tick is
+    ``epoch + simulated time``, where ``epoch`` is the wall clock (ns since the Unix epoch) at
+    deploy, moved later if needed so that stamps never run backwards from one drop to the next.
+    So the first message of a drop, published at deploy, is the state at t = 0 and carries
+    ``epoch``; every later stamp minus that one is the simulated time of the message.
+
+Phases
+    ``idle`` (node started, or a drop reached the end of its glide), ``initial_inflation``
+    (from deploy), ``filling`` (from t_f1), ``gliding`` (from t_f2), ``landed`` (touchdown) and
+    ``aborted`` (abort service, or a tick that failed). ``idle``, ``landed`` and ``aborted``
+    end a drop; the node then accepts the next deploy. A tick that crosses several phase
+    boundaries at once reports each of them, in order.
+"""
+
+from dataclasses import dataclass, field
+import math
+from typing import Any, Mapping, Optional
+
+from parafoil_sim.model.dynamics import Stage
+from parafoil_sim.model.parameters import InputError, InputSpec, OpeningInputs, SPECS_BY_NAME
+from parafoil_sim.model.solver import simulate_drop
+from parafoil_sim.model.stepper import DropSample, OpeningStepper
+
+IDLE = 'idle'
+INITIAL_INFLATION = 'initial_inflation'
+FILLING = 'filling'
+GLIDING = 'gliding'
+LANDED = 'landed'
+ABORTED = 'aborted'
+PHASES = (IDLE, INITIAL_INFLATION, FILLING, GLIDING, LANDED, ABORTED)
+ACTIVE_PHASES = (INITIAL_INFLATION, FILLING, GLIDING)
+OPENING_PHASES = ACTIVE_PHASES
+FINAL_PHASES = (IDLE, LANDED, ABORTED)
+PHASE_OF_STAGE = {
+    Stage.INITIAL_INFLATION: INITIAL_INFLATION,
+    Stage.FILLING: FILLING,
+    Stage.FULLY_OPEN: GLIDING,
+}
+
+#: Largest internal Runge-Kutta step of the stepper, s. Against solve_ivp on the validation
+#: case the stepper's force and speed agree to 1e-8 relative at 5 ms (1e-9 at 1 ms), at a
+#: fifth of the CPU time.
+MAX_STEP_S = 5e-3
+#: Smallest internal step, s, for very short inflation stages.
+MIN_STEP_S = 1e-4
+#: Internal steps per stage during the opening (short stages get shorter steps).
+STEPS_PER_STAGE = 50
+
+#: Numeric settings of the node, checked like the model inputs.
+SETTING_SPECS: tuple[InputSpec, ...] = (
+    InputSpec('update_rate_hz', 100.0, 1.0, 1000.0, 'Hz', 'publishing rate while a drop runs'),
+    InputSpec(
+        'real_time_factor',
+        1.0,
+        0.0,
+        100.0,
+        '1',
+        'simulated seconds per wall second',
+        lower_open=True,
+    ),
+    InputSpec(
+        'glide_duration_s',
+        10.0,
+        0.0,
+        3600.0,
+        's',
+        'simulated time after full opening (t_f2) before the drop ends',
+    ),
+)
+SETTINGS_BY_NAME: dict[str, InputSpec] = {spec.name: spec for spec in SETTING_SPECS}
+PUBLISH_CLOCK_DEFAULT = False
+FRAME_ID_DEFAULT = 'map'
+CHILD_FRAME_ID = 'parafoil'
+
+
+@dataclass(frozen=True)
+class DropSettings:
+    """The snapshot taken at deploy: model inputs and the node settings of one drop."""
+
+    inputs: OpeningInputs = field(default_factory=OpeningInputs)
+    update_rate_hz: float = SETTINGS_BY_NAME['update_rate_hz'].default
+    real_time_factor: float = SETTINGS_BY_NAME['real_time_factor'].default
+    glide_duration_s: float = SETTINGS_BY_NAME['glide_duration_s'].default
+    publish_clock: bool = PUBLISH_CLOCK_DEFAULT
+    frame_id: str = FRAME_ID_DEFAULT
+
+    def __post_init__(self) -> None:
+        for spec in SETTING_SPECS:
+            object.__setattr__(self, spec.name, spec.check(getattr(self, spec.name)))
+        if not isinstance(self.publish_clock, bool):
+            raise InputError(f'publish_clock = {self.publish_clock!r} is not a bool')
+        if not isinstance(self.frame_id, str) or not self.frame_id.strip():
+            raise InputError(f'frame_id = {self.frame_id!r} must be a non-empty string')
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Any]) -> 'DropSettings':
+        """Build from ``{parameter name: value}``; unknown names are ignored.
+
+        Raises
+        ------
+        InputError
+            Naming the first input or setting that is NaN, infinite or out of its bound.
+        """
+        model = {name: values[name] for name in SPECS_BY_NAME if name in values}
+        own = {
+            name: values[name]
+            for name in (*SETTINGS_BY_NAME, 'publish_clock', 'frame_id')
+            if name in values
+        }
+        return cls(inputs=OpeningInputs.from_mapping(model), **own)
+
+    @property
+    def end_time_s(self) -> float:
+        """Simulated time at which the drop ends unless it lands first, s."""
+        return self.inputs.t_f2_s + self.glide_duration_s
+
+    @property
+    def period_s(self) -> float:
+        """Wall time between two ticks, s."""
+        return 1.0 / self.update_rate_hz
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """The offline model's figures for a drop, quoted in the deploy reply."""
+
+    peak_force_n: float
+    peak_time_s: float
+    t_f1_s: float
+    t_f2_s: float
+    landed: bool
+    final_time_s: float
+
+    def reply(self) -> str:
+        """Return the deploy reply of the contract, e.g. ``deployed: peak opening force ...``."""
+        return (
+            f'deployed: peak opening force {self.peak_force_n:.1f} N at {self.peak_time_s:.3f} s;'
+            f' t_f1 {self.t_f1_s:.3f} s; t_f2 {self.t_f2_s:.3f} s'
+        )
+
+
+def predict(settings: DropSettings) -> Prediction:
+    """Solve the drop offline (``simulate_drop``, some 30 ms) for the deploy reply."""
+    summary = simulate_drop(settings.inputs, glide_duration_s=settings.glide_duration_s).summary
+    return Prediction(
+        peak_force_n=float(summary['peak_force_n']),
+        peak_time_s=float(summary['peak_time_s']),
+        t_f1_s=float(summary['t_f1_s']),
+        t_f2_s=float(summary['t_f2_s']),
+        landed=bool(summary['landed']),
+        final_time_s=float(summary['final_time_s']),
+    )
+
+
+def opening_step_s(inputs: OpeningInputs) -> float:
+    """Internal step during the opening: a fiftieth of the shorter stage, within limits, s."""
+    shortest = min(inputs.t_f1_s, inputs.t_f2_s - inputs.t_f1_s)
+    return min(MAX_STEP_S, max(MIN_STEP_S, shortest / STEPS_PER_STAGE))
+
+
+def orientation_xyzw(path_angle_rad: float) -> tuple[float, float, float, float]:
+    """Quaternion of the ``parafoil`` frame: x along the path, pitched down by the path angle.
+
+    In the odometry frame (x downrange, z up) a positive rotation about y turns x downwards,
+    so a path angle theta below the horizon is a rotation of theta about y.
+    """
+    half = 0.5 * path_angle_rad
+    return (0.0, math.sin(half), 0.0, math.cos(half))
+
+
+@dataclass(frozen=True)
+class Tick:
+    """What one tick publishes: the state, its stamp, new phases, and whether the drop ended."""
+
+    sample: DropSample
+    stamp_ns: int
+    phases: tuple[str, ...]
+    finished: bool
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time of the state, s."""
+        return self.sample.time_s
+
+
+class DropSession:
+    """One running drop: steps the model to wall time times the real-time factor.
+
+    Parameters
+    ----------
+    settings
+        The snapshot taken at deploy.
+    wall_start_s
+        Monotonic wall clock at deploy, s (``time.monotonic()``).
+    epoch_ns
+        Stamp of simulated time zero, ns since the Unix epoch.
+    """
+
+    def __init__(self, settings: DropSettings, wall_start_s: float, epoch_ns: int) -> None:
+        self.settings = settings
+        self.wall_start_s = wall_start_s
+        self.epoch_ns = int(epoch_ns)
+        self._stepper = OpeningStepper(settings.inputs, step_s=opening_step_s(settings.inputs))
+        self._last_time_s: Optional[float] = None
+        self.phase = IDLE
+        self.finished = False
+        self.ticks = 0
+        self.largest_force_n = 0.0
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time of the last tick, s (0 before the first)."""
+        return self._last_time_s or 0.0
+
+    def sim_time_s(self, wall_now_s: float) -> float:
+        """Simulated time that belongs to the wall clock ``wall_now_s``, s, within the drop."""
+        elapsed = max(0.0, wall_now_s - self.wall_start_s)
+        return min(elapsed * self.settings.real_time_factor, self.settings.end_time_s)
+
+    def stamp_ns(self, time_s: float) -> int:
+        """Stamp of the simulated time ``time_s``, ns since the Unix epoch."""
+        return self.epoch_ns + round(time_s * 1e9)
+
+    def tick(self, wall_now_s: float) -> Tick:
+        """Advance to the simulated time of ``wall_now_s`` and return what to publish.
+
+        Raises
+        ------
+        FloatingPointError
+            If the state is not finite; the caller then calls :meth:`abort`, as for anything
+            else the stepper raises.
+        """
+        if self.finished:
+            raise RuntimeError('the drop has ended; start a new session')
+        target = self.sim_time_s(wall_now_s)
+        if self._stepper.time_s >= self.settings.inputs.t_f2_s:
+            self._stepper.step_s = MAX_STEP_S  # constant coefficients after full opening
+        sample = self._stepper.advance_to(target)
+        time_s = float(sample.time_s)
+        state = (sample.velocity_mps, sample.path_angle_rad, sample.altitude_m)
+        if not all(math.isfinite(x) for x in (*state, sample.opening_force_n)):
+            raise FloatingPointError(f'the model state is not finite at t = {time_s:.6f} s')
+        phases = self._new_phases(time_s, sample)
+        self._last_time_s = time_s
+        self.ticks += 1
+        self.largest_force_n = max(self.largest_force_n, sample.opening_force_n)
+        if phases:
+            self.phase = phases[-1]
+        self.finished = self.phase in FINAL_PHASES
+        return Tick(sample, self.stamp_ns(time_s), phases, self.finished)
+
+    def abort(self) -> str:
+        """End the drop; return the phase to publish (``aborted``)."""
+        self.finished = True
+        self.phase = ABORTED
+        return ABORTED
+
+    def _new_phases(self, time_s: float, sample: DropSample) -> tuple[str, ...]:
+        # The stage of the model at this time (t_f1 and t_f2 belong to filling), and every
+        # stage passed since the last tick, in order.
+        reached = OPENING_PHASES.index(PHASE_OF_STAGE[sample.stage])
+        passed = -1 if self._last_time_s is None else OPENING_PHASES.index(self.phase)
+        phases = list(OPENING_PHASES[passed + 1 : reached + 1])
+        if sample.landed:
+            phases.append(LANDED)
+        elif time_s >= self.settings.end_time_s:
+            phases.append(IDLE)
+        return tuple(phases)

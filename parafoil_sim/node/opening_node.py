@@ -1,0 +1,190 @@
+"""``opening_node``: the real-time opening simulator that GNC engineers run beside their stack.
+
+A thin shell: parameters, services and publishers here; the drop itself (snapshot, clock,
+stepping, phases) is :class:`parafoil_sim.node.drop_session.DropSession`, and the physics is
+the model's stepper. Run ``opening_node --ros-args -r __ns:=/parafoil``, then call the
+``deploy`` service (or the ``deploy`` executable). See docs/node.md.
+"""
+
+import time
+from typing import Any, Optional
+
+from builtin_interfaces.msg import Time
+from nav_msgs.msg import Odometry
+import rclpy
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.timer import Timer
+from rosgraph_msgs.msg import Clock as ClockMsg
+from std_msgs.msg import Float64, String
+from std_srvs.srv import Trigger
+
+from parafoil_sim.node.drop_session import (
+    CHILD_FRAME_ID,
+    DropSession,
+    DropSettings,
+    IDLE,
+    orientation_xyzw,
+    predict,
+    Tick,
+)
+from parafoil_sim.node.parameters import declarations
+
+NODE_NAME = 'parafoil_opening'
+DATA_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+PHASE_QOS = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+
+
+def _stamp(stamp_ns: int) -> Time:
+    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+    return Time(sec=sec, nanosec=nanosec)
+
+
+class OpeningNode(Node):
+    """Steps the opening model in real time and publishes its state while a drop runs."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        self._names = []
+        for declaration in declarations():
+            self.declare_parameter(declaration.name, declaration.default, declaration.descriptor)
+            self._names.append(declaration.name)
+        self._velocity_pub = self.create_publisher(Float64, 'velocity', DATA_QOS)
+        self._angle_pub = self.create_publisher(Float64, 'trajectory_angle', DATA_QOS)
+        self._force_pub = self.create_publisher(Float64, 'opening_force', DATA_QOS)
+        self._odometry_pub = self.create_publisher(Odometry, 'odometry', DATA_QOS)
+        self._phase_pub = self.create_publisher(String, 'phase', PHASE_QOS)
+        self._clock_pub = None  # created at the first deploy with publish_clock true
+        self.create_service(Trigger, 'deploy', self._on_deploy)
+        self.create_service(Trigger, 'abort', self._on_abort)
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._session: Optional[DropSession] = None
+        self._timer: Optional[Timer] = None
+        self._last_stamp_ns = 0
+        self._odometry = Odometry()
+        self._publish_phase(IDLE)
+        self.get_logger().info('ready: call deploy to start a drop')
+
+    @property
+    def active(self) -> bool:
+        """True while a drop runs."""
+        return self._session is not None and not self._session.finished
+
+    def _on_deploy(self, request: Trigger.Request, response: Trigger.Response):
+        if self.active:
+            session = self._session
+            response.success = False
+            response.message = (
+                f'refused: a drop is active (phase {session.phase}, t = {session.time_s:.3f} s'
+                f' of {session.settings.end_time_s:.3f} s); call abort first'
+            )
+            return response
+        values = {name: self.get_parameter(name).value for name in self._names}
+        try:
+            settings = DropSettings.from_values(values)
+            prediction = predict(settings)
+        except Exception as error:  # bad inputs (InputError) or a failed prediction
+            response.success = False
+            response.message = f'refused: {error}'
+            self.get_logger().warning(response.message)
+            return response
+        if settings.publish_clock and self._clock_pub is None:
+            self._clock_pub = self.create_publisher(ClockMsg, '/clock', DATA_QOS)
+        epoch_ns = max(time.time_ns(), self._last_stamp_ns + 1)
+        self._session = DropSession(settings, time.monotonic(), epoch_ns)
+        self._restart_timer(settings.period_s)
+        self._run_tick(self._session.wall_start_s)  # the state at t = 0, stamped epoch_ns
+        response.success = True
+        response.message = prediction.reply()
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_abort(self, request: Trigger.Request, response: Trigger.Response):
+        if not self.active:
+            phase = IDLE if self._session is None else self._session.phase
+            response.success = False
+            response.message = f'refused: no drop is active (phase {phase})'
+            return response
+        time_s = self._session.time_s
+        self._end_drop(self._session.abort())
+        response.success = True
+        response.message = f'aborted at t = {time_s:.3f} s'
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_timer(self) -> None:
+        if not self.active:
+            self._timer.cancel()
+            return
+        self._run_tick(time.monotonic())
+
+    def _run_tick(self, wall_now_s: float) -> None:
+        session = self._session
+        try:
+            tick = session.tick(wall_now_s)
+            self._publish_tick(tick, session.settings)
+        except Exception as error:  # a failed tick ends the drop, never the node
+            self.get_logger().error(
+                f'tick failed at t = {session.time_s:.3f} s: {error!r}; drop aborted'
+            )
+            self._end_drop(session.abort())
+            return
+        if tick.finished:
+            self._end_drop(None)
+            self.get_logger().info(
+                f'drop ended ({session.phase}) at t = {tick.time_s:.3f} s; largest opening force'
+                f' {session.largest_force_n:.1f} N'
+            )
+
+    def _restart_timer(self, period_s: float) -> None:
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+        self._timer = self.create_timer(period_s, self._on_timer, clock=self._steady)
+
+    def _end_drop(self, phase: Optional[str]) -> None:
+        if self._timer is not None:
+            self._timer.cancel()
+        if phase is not None:
+            self._publish_phase(phase)
+
+    def _publish_tick(self, tick: Tick, settings: DropSettings) -> None:
+        sample = tick.sample
+        stamp = _stamp(tick.stamp_ns)
+        self._last_stamp_ns = tick.stamp_ns
+        if settings.publish_clock:
+            self._clock_pub.publish(ClockMsg(clock=stamp))
+        odometry = self._odometry
+        odometry.header.stamp = stamp
+        odometry.header.frame_id = settings.frame_id
+        odometry.child_frame_id = CHILD_FRAME_ID
+        position = odometry.pose.pose.position
+        position.x, position.z = sample.downrange_m, sample.altitude_m
+        orientation = odometry.pose.pose.orientation
+        orientation.x, orientation.y, orientation.z, orientation.w = orientation_xyzw(
+            sample.path_angle_rad
+        )
+        odometry.twist.twist.linear.x = sample.velocity_mps  # child frame: x along the path
+        self._odometry_pub.publish(odometry)
+        self._velocity_pub.publish(Float64(data=sample.velocity_mps))
+        self._angle_pub.publish(Float64(data=sample.path_angle_rad))
+        self._force_pub.publish(Float64(data=sample.opening_force_n))
+        for phase in tick.phases:
+            self._publish_phase(phase)
+
+    def _publish_phase(self, phase: str) -> None:
+        self._phase_pub.publish(String(data=phase))
+
+
+def main(args: Optional[list[str]] = None) -> int:
+    """Run the node until SIGINT or SIGTERM; exit status 0."""
+    try:
+        with rclpy.init(args=args):
+            node = OpeningNode()
+            rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    return 0
