@@ -150,8 +150,11 @@ def _chunk_peaks(values: dict, glide_duration_s: float) -> tuple:
         (Stage.INITIAL_INFLATION, np.zeros(n), t_f1, STEPS_INITIAL_INFLATION),
         (Stage.FILLING, t_f1, t_f2 - t_f1, STEPS_FILLING),
     ]
-    best_f = np.full(n, -np.inf)
     best_t = np.zeros(n)
+    # The sample at line stretch always counts, even for a drop deployed on the ground.
+    accel = component_derivatives(Stage.INITIAL_INFLATION, 0.0, y[0], y[1], y[2], c)[3]
+    best_f = force_from_direction_n(accel, np.cos(theta), np.sin(theta), c.load_mass_kg)
+    best_f = np.array(np.broadcast_to(best_f, (n,)), dtype=float)
     landed = (y[2] <= 0.0) & (y[1] > 0.0)
     for stage, t0, duration, steps in stages:
         y, landed = _integrate_stage(stage, t0, duration, steps, y, c, landed, best_f, best_t)
@@ -176,29 +179,60 @@ def _integrate_stage(stage, t0, duration, steps, y, c, landed, best_f, best_t):
     """RK4 over one stage on each drop's own grid; updates the running peak in place."""
     dt = duration / steps
     force = np.empty((steps + 1, y.shape[1]))
-
-    def rhs(t, state):
-        *rates, accel = component_derivatives(stage, t, state[0], state[1], state[2], c)
-        return np.array(rates), accel
-
     for i in range(steps + 1):
         t = t0 + i * dt
-        k1, accel = rhs(t, y)
-        inverse_speed = 1.0 / np.sqrt(y[0] * y[0] + y[1] * y[1])
-        f = force_from_direction_n(
-            accel, y[0] * inverse_speed, y[1] * inverse_speed, c.load_mass_kg
-        )
-        force[i] = np.where(landed, -np.inf, f)
+        k1, accel = _rates(stage, t, y, c)
+        force[i] = np.where(landed, -np.inf, _force(accel, y, c))
         if i == steps:
             break
-        k2 = rhs(t + 0.5 * dt, y + 0.5 * dt * k1)[0]
-        k3 = rhs(t + 0.5 * dt, y + 0.5 * dt * k2)[0]
-        k4 = rhs(t + dt, y + dt * k3)[0]
-        y_next = y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        landed = landed | (y_next[2] <= 0.0)
+        y_next = _rk4_step(stage, t, y, dt, c, k1)
+        touching = ~landed & (y_next[2] <= 0.0)
+        if touching.any():
+            _touchdown_peak(stage, t, dt, y, y_next, touching, c, best_f, best_t)
+        landed = landed | touching
         y = np.where(landed, y, y_next)
     _refine_peak(force, t0, dt, best_f, best_t)
     return y, landed
+
+
+def _rates(stage, t, y, c):
+    *rates, accel = component_derivatives(stage, t, y[0], y[1], y[2], c)
+    return np.array(rates), accel
+
+
+def _force(accel, y, c):
+    inverse_speed = 1.0 / np.sqrt(y[0] * y[0] + y[1] * y[1])
+    return force_from_direction_n(
+        accel, y[0] * inverse_speed, y[1] * inverse_speed, c.load_mass_kg
+    )
+
+
+def _rk4_step(stage, t, y, dt, c, k1):
+    k2 = _rates(stage, t + 0.5 * dt, y + 0.5 * dt * k1, c)[0]
+    k3 = _rates(stage, t + 0.5 * dt, y + 0.5 * dt * k2, c)[0]
+    k4 = _rates(stage, t + dt, y + dt * k3, c)[0]
+    return y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
+def _touchdown_peak(stage, t, dt, y, y_next, touching, c, best_f, best_t) -> None:
+    """Count the force at touchdown (h = 0), which ends the window as in the solver."""
+    idx = np.nonzero(touching)[0]
+    sub = DropConstants(
+        **{
+            name: (np.broadcast_to(value, touching.shape)[idx] if np.ndim(value) else value)
+            for name, value in vars(c).items()
+        }
+    )
+    t_sub = np.broadcast_to(t, touching.shape)[idx]
+    dt_sub = np.broadcast_to(dt, touching.shape)[idx]
+    y_sub = y[:, idx]
+    dt_sub = dt_sub * y_sub[2] / (y_sub[2] - y_next[2, idx])  # linear in h within the step
+    y_land = _rk4_step(stage, t_sub, y_sub, dt_sub, sub, _rates(stage, t_sub, y_sub, sub)[0])
+    y_land[2] = 0.0
+    force = _force(_rates(stage, t_sub + dt_sub, y_land, sub)[1], y_land, sub)
+    better = force > best_f[idx]
+    best_f[idx[better]] = force[better]
+    best_t[idx[better]] = (t_sub + dt_sub)[better]
 
 
 def _refine_peak(force, t0, dt, best_f, best_t) -> None:
@@ -214,8 +248,8 @@ def _refine_peak(force, t0, dt, best_f, best_t) -> None:
     f_max = force[i, cols]
     j = np.clip(i, 1, max(steps - 1, 1))
     fm, f0, fp = (force[np.clip(j + d, 0, steps), cols] for d in (-1, 0, 1))
-    curvature = fm - 2.0 * f0 + fp
     with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
+        curvature = fm - 2.0 * f0 + fp  # NaN where a landed drop left -inf samples
         offset = 0.5 * (fm - fp) / curvature
         vertex = f0 - 0.25 * (fm - fp) * offset
     ok = (steps >= 2) & np.isfinite(vertex) & (curvature < 0.0) & (np.abs(offset) <= 1.0)

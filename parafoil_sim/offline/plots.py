@@ -1,0 +1,116 @@
+"""Figures of drops: one drop (velocity, path angle, force) and a group of drops (Figs. 4-9)."""
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..model.solver import DropResult  # noqa: E402
+
+
+def plot_drop(result: DropResult, path: Path, title: str = '') -> Path:
+    """Write a PNG of velocity, path angle and opening force against time.
+
+    The left column shows the opening (up to 1.5 t_f2), the right column the whole window.
+    t_f1, t_f2 and the peak are marked.
+    """
+    s = result.summary
+    fig, axes = plt.subplots(3, 2, figsize=(12, 8.5), sharex='col')
+    series = (
+        (result.velocity_mps, 'speed along path (m/s)'),
+        (np.degrees(result.path_angle_rad), 'path angle below horizon (deg)'),
+        (result.opening_force_n / 1000.0, 'opening force (kN)'),
+    )
+    opening_end = min(1.5 * s['t_f2_s'], result.time_s[-1])
+    for col, t_max in enumerate((opening_end, result.time_s[-1])):
+        for row, (values, label) in enumerate(series):
+            ax = axes[row, col]
+            ax.plot(result.time_s, values, color='C0', lw=1.5)
+            ax.set_xlim(0.0, t_max)
+            for t_kink, name in ((s['t_f1_s'], 't_f1'), (s['t_f2_s'], 't_f2')):
+                ax.axvline(t_kink, color='0.5', ls='--', lw=0.8)
+                if row == 0:
+                    ax.text(
+                        t_kink,
+                        1.0,
+                        f' {name}',
+                        transform=ax.get_xaxis_transform(),
+                        va='top',
+                        fontsize=8,
+                        color='0.3',
+                    )
+            if col == 0:
+                ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+        peak_kn = s['peak_force_n'] / 1000.0
+        axes[2, col].plot(s['peak_time_s'], peak_kn, 'o', color='C3')
+        axes[2, col].annotate(
+            f'peak {peak_kn:.2f} kN at {s["peak_time_s"]:.3f} s',
+            (s['peak_time_s'], peak_kn),
+            textcoords='offset points',
+            xytext=(8, -12),
+            fontsize=9,
+            color='C3',
+        )
+        axes[2, col].set_xlabel('time since line stretch (s)')
+    axes[0, 0].set_title('opening')
+    axes[0, 1].set_title('whole drop')
+    fig.suptitle(title or _inputs_title(result))
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_group(results: list, varied: str, path: Path, title: str = '') -> Path:
+    """Write a PNG of one group of conditions: speed and force against time, peak trend."""
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
+    t_end = max(1.6 * max(r.summary['t_f2_s'] for r in results), 0.1)
+    values = [r.inputs.as_dict()[varied] for r in results]
+    for result, value in zip(results, values, strict=True):
+        label = f'{varied} = {value:g}'
+        axes[0].plot(result.time_s, result.velocity_mps, label=label)
+        axes[1].plot(result.time_s, result.opening_force_n / 1000.0, label=label)
+        axes[1].plot(
+            result.summary['peak_time_s'], result.summary['peak_force_n'] / 1000.0, 'k.', ms=6
+        )
+    for ax, ylabel in ((axes[0], 'speed along path (m/s)'), (axes[1], 'opening force (kN)')):
+        ax.set_xlim(0.0, t_end)
+        ax.set_xlabel('time since line stretch (s)')
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    peaks = [r.summary['peak_force_n'] / 1000.0 for r in results]
+    axes[2].plot(values, peaks, 'o-', color='C3')
+    axes[2].set_xlabel(varied)
+    axes[2].set_ylabel('maximum opening force (kN)')
+    axes[2].grid(alpha=0.3)
+    fig.suptitle(title or f'varying {varied}')
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _inputs_title(result: DropResult) -> str:
+    i = result.inputs
+    return (
+        f'm_w {i.load_mass_kg:g} kg, A {i.canopy_area_m2:g} m2, v_k {i.deploy_speed_mps:g} m/s, '
+        f'h_k {i.deploy_altitude_m:g} m, theta_k {i.deploy_angle_deg:g} deg, '
+        f'n {i.inflation_exponent:g}'
+    )
+
+
+def _save(fig, path: Path) -> Path:
+    path = Path(path)
+    tmp = path.with_name(path.stem + '.tmp' + path.suffix)
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+    return path
+
+
+def group_plot_path(path: Path, group: str) -> Path:
+    """Path of the figure of ``group`` for a ``--plot`` argument ``path``."""
+    path = Path(path)
+    safe = ''.join(ch if ch.isalnum() or ch in '-_' else '_' for ch in group)
+    return path.with_name(f'{path.stem}_{safe}{path.suffix or ".png"}')

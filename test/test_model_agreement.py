@@ -1,0 +1,84 @@
+"""Solver, stepper and batch compute one function: they agree on the peak."""
+
+import numpy as np
+import pytest
+
+from parafoil_sim.model import OpeningInputs, simulate_drop
+from parafoil_sim.model.batch import PAPER_STUDY_INPUTS, peak_forces
+from parafoil_sim.model.stepper import OpeningStepper
+
+TABLE4_LOW = np.array([1000.0, 100.0, 50.0, 100.0, 30.0])
+TABLE4_HIGH = np.array([4000.0, 400.0, 80.0, 7000.0, 90.0])
+
+
+@pytest.mark.parametrize(
+    'inputs',
+    [
+        OpeningInputs(),
+        OpeningInputs(inflation_exponent=3.0, lambda_initial=2.5),
+        OpeningInputs(
+            load_mass_kg=2500.0,
+            canopy_area_m2=325.0,
+            deploy_speed_mps=65.0,
+            deploy_altitude_m=3550.0,
+            deploy_angle_deg=67.5,
+        ),
+    ],
+    ids=['validation', 'steep-law', 'table3-base'],
+)
+def test_stepper_agrees_with_solver(inputs):
+    result = simulate_drop(inputs, glide_duration_s=2.0)
+    s = result.summary
+    stepper = OpeningStepper(inputs)
+    at_peak = stepper.advance_to(s['peak_time_s'])
+    assert at_peak.opening_force_n == pytest.approx(s['peak_force_n'], rel=1e-3)
+    # the fixed-step trajectory is the model's trajectory at arbitrary times
+    stepper = OpeningStepper(inputs)
+    for t in (0.05, s['t_f1_s'], 0.5 * (s['t_f1_s'] + s['t_f2_s']), s['t_f2_s'] + 1.0):
+        sample = stepper.advance_to(t)
+        assert sample.time_s == t
+        assert sample.velocity_mps == pytest.approx(result.state_at(t)[0], rel=1e-6)
+        assert sample.opening_force_n == pytest.approx(result.force_at(t), rel=1e-5)
+    # sampled on a 1 ms grid, the largest force is the peak to 0.1 %
+    fresh = OpeningStepper(inputs)
+    grid_max = max(fresh.advance_to(k * 1e-3).opening_force_n for k in range(1, 1500))
+    assert grid_max == pytest.approx(s['peak_force_n'], rel=1e-3)
+    assert grid_max <= s['peak_force_n'] * (1 + 1e-9)
+
+
+def test_batch_agrees_with_solver_on_random_table4_inputs():
+    rng = np.random.default_rng(20261214)
+    x = TABLE4_LOW + (TABLE4_HIGH - TABLE4_LOW) * rng.random((40, 5))
+    batch = peak_forces(x)
+    for row, force, time in zip(x, batch.peak_force_n, batch.peak_time_s, strict=True):
+        s = simulate_drop(OpeningInputs(**dict(zip(PAPER_STUDY_INPUTS, row, strict=True)))).summary
+        assert force == pytest.approx(s['peak_force_n'], rel=1e-3)
+        assert time == pytest.approx(s['peak_time_s'], abs=1e-3)
+
+
+def test_batch_other_columns_and_base():
+    """Any subset of inputs may be columns; the rest come from base."""
+    base = OpeningInputs(deploy_altitude_m=2000.0)
+    names = ('inflation_exponent', 'lambda_initial', 'parafoil_mass_kg')
+    x = np.array([[1.0, 5.0, 0.0], [2.0, 3.0, 20.0], [3.0, 2.0, 50.0], [6.0, 8.0, 5.0]])
+    batch = peak_forces(x, names=names, base=base, chunk_size=3)
+    for row, force, time in zip(x, batch.peak_force_n, batch.peak_time_s, strict=True):
+        s = simulate_drop(base.replace(**dict(zip(names, row, strict=True)))).summary
+        assert force == pytest.approx(s['peak_force_n'], rel=1e-3)
+        assert time == pytest.approx(s['peak_time_s'], abs=1e-3)
+
+
+def test_batch_handles_touchdown_like_the_solver():
+    x = np.array([[2500.0, 325.0, 65.0, 10.0, 67.5], [200.0, 60.0, 40.0, 0.0, 30.0]])
+    batch = peak_forces(x)
+    for row, force in zip(x, batch.peak_force_n, strict=True):
+        s = simulate_drop(OpeningInputs(**dict(zip(PAPER_STUDY_INPUTS, row, strict=True)))).summary
+        assert s['landed']
+        assert force == pytest.approx(s['peak_force_n'], rel=2e-3)
+
+
+def test_batch_progress_counts_every_drop():
+    seen = []
+    x = np.tile([200.0, 60.0, 40.0, 530.0, 3.0], (10, 1))
+    peak_forces(x, chunk_size=4, progress=seen.append)
+    assert seen == [4, 4, 2]

@@ -1,0 +1,209 @@
+"""The checks of opening_model.md that any correct implementation passes."""
+
+import math
+
+import numpy as np
+import pytest
+
+from parafoil_sim.model import dynamics, OpeningInputs, simulate_drop
+from parafoil_sim.model.dynamics import glide_path_angle_rad, Stage
+from parafoil_sim.model.stepper import OpeningStepper
+from parafoil_sim.offline.conditions import load_conditions, run_conditions
+
+
+@pytest.mark.parametrize('n', [1.0, 2.0])
+def test_closed_form_without_gravity(monkeypatch, n):
+    """Check 1: g = 0, (CA)_D,1 = 0, theta_k = 0, peak inside initial inflation."""
+    monkeypatch.setattr(dynamics, 'G0_MPS2', 0.0)
+    inputs = OpeningInputs(
+        deploy_angle_deg=0.0,
+        drag_area_initial_ratio=1e-12,  # the bound is > 0; 1e-12 of A is zero to 1e-12
+        lambda_initial=40.0,  # a long initial stage so that the peak lies inside it
+        inflation_exponent=n,
+    )
+    s = simulate_drop(inputs, glide_duration_s=0.0).summary
+    assert s['peak_stage'] == 'initial_inflation'
+    v_k, m_w = inputs.deploy_speed_mps, inputs.load_mass_kg
+    assert s['velocity_at_peak_mps'] == pytest.approx(v_k * (n + 2) / (2 * n + 2), rel=1e-3)
+    expected = m_w * v_k * n * (n + 2) / (4 * (n + 1))
+    assert s['peak_force_n'] * s['peak_time_s'] == pytest.approx(expected, rel=1e-3)
+
+
+def test_closed_form_n1_is_three_eighths():
+    assert 1 * (1 + 2) / (4 * (1 + 1)) == 0.375
+
+
+def _paper_table():
+    conditions = load_conditions('config/paper_conditions.yaml')
+    results = run_conditions(conditions)
+    groups = {}
+    for condition, result in zip(conditions, results, strict=True):
+        groups.setdefault(condition.group, []).append(result.summary)
+    return groups
+
+
+@pytest.fixture(scope='module')
+def table3():
+    return _paper_table()
+
+
+def _increasing(values):
+    return all(b > a for a, b in zip(values[:-1], values[1:], strict=True))
+
+
+def test_table3_force_trends(table3):
+    """Check 2: F_max rises with mass, area, speed and angle, falls with altitude."""
+    for group in ('load_mass', 'canopy_area', 'deploy_speed', 'deploy_angle'):
+        assert _increasing([s['peak_force_n'] for s in table3[group]]), group
+    # Condition 13 (10 m) touches down 0.17 s after line stretch, before any peak: the paper
+    # has no ground. Among the conditions that open in the air the force falls with altitude.
+    low, *aloft = table3['deploy_altitude']
+    assert low['landed'] and low['final_time_s'] < low['t_f1_s']
+    assert _increasing([-s['peak_force_n'] for s in aloft])
+
+
+def test_table3_peak_time_trends(table3):
+    assert _increasing([s['peak_time_s'] for s in table3['load_mass']])
+    assert _increasing([-s['peak_time_s'] for s in table3['canopy_area']])
+    assert _increasing([-s['peak_time_s'] for s in table3['deploy_speed']])
+    assert _increasing([s['peak_time_s'] for s in table3['deploy_altitude'][1:]])
+    angle_times = [s['peak_time_s'] for s in table3['deploy_angle']]
+    assert max(angle_times) - min(angle_times) < 0.05 * np.mean(angle_times)
+
+
+def test_table3_peaks_lie_in_initial_inflation(table3):
+    for group, rows in table3.items():
+        for s in rows:
+            if not s['landed']:
+                assert s['peak_stage'] == 'initial_inflation', group
+                assert s['peak_time_s'] < s['t_f1_s']
+
+
+def test_steady_glide_angle():
+    """Check 3: the path angle tends to atan((CA)_D,s / (CA)_L,s)."""
+    inputs = OpeningInputs(deploy_altitude_m=5000.0)
+    s = simulate_drop(inputs, glide_duration_s=120.0).summary
+    assert not s['landed']
+    assert math.radians(s['final_path_angle_deg']) == pytest.approx(
+        glide_path_angle_rad(inputs), abs=math.radians(0.2)
+    )
+
+
+def _recording(monkeypatch, module, name):
+    """Record (stage, t) of every evaluation of the equations made through ``module``."""
+    calls = []
+    original = getattr(module, name)
+
+    def spy(stage, t, *args):
+        calls.append((stage, np.min(t), np.max(t)))
+        return original(stage, t, *args)
+
+    monkeypatch.setattr(module, name, spy)
+    return calls
+
+
+def _assert_no_crossing(calls, inputs):
+    eps = 1e-12
+    assert {c[0] for c in calls} == set(Stage)
+    for stage, t_min, t_max in calls:
+        if stage == Stage.INITIAL_INFLATION:
+            assert t_max <= inputs.t_f1_s + eps
+        elif stage == Stage.FILLING:
+            assert inputs.t_f1_s - eps <= t_min and t_max <= inputs.t_f2_s + eps
+        else:
+            assert t_min >= inputs.t_f2_s - eps
+
+
+def test_solver_never_steps_across_a_kink(monkeypatch):
+    from parafoil_sim.model import solver
+
+    inputs = OpeningInputs()
+    calls = _recording(monkeypatch, solver, 'derivatives')
+    simulate_drop(inputs, glide_duration_s=2.0)
+    _assert_no_crossing(calls, inputs)
+
+
+def test_stepper_never_steps_across_a_kink(monkeypatch):
+    from parafoil_sim.model import stepper
+
+    inputs = OpeningInputs()
+    calls = _recording(monkeypatch, stepper, 'derivatives')
+    s = OpeningStepper(inputs, step_s=0.0123)  # a step that does not divide t_f1 or t_f2
+    for k in range(1, 40):
+        s.advance_to(0.05 * k)
+    _assert_no_crossing(calls, inputs)
+
+
+def test_batch_never_steps_across_a_kink(monkeypatch):
+    from parafoil_sim.model import batch
+
+    calls = _recording(monkeypatch, batch, 'component_derivatives')
+    x = np.array([[200.0, 60.0, 40.0, 530.0, 3.0]])
+    batch.peak_forces(x, glide_duration_s=1.0)
+    _assert_no_crossing(calls, OpeningInputs())
+
+
+def test_kink_spy_detects_a_crossing(monkeypatch):
+    """The no-crossing check itself fails on an integrator that ignores the kinks."""
+    from parafoil_sim.model import stepper
+
+    inputs = OpeningInputs()
+    calls = _recording(monkeypatch, stepper, 'derivatives')
+    s = OpeningStepper(inputs, step_s=0.0123)
+    monkeypatch.setattr(s, '_kinks', (1e9, 1e9))
+    monkeypatch.setattr(s, 'stage_for_step', lambda t: Stage.INITIAL_INFLATION)
+    s.advance_to(1.2)
+    with pytest.raises(AssertionError):
+        _assert_no_crossing(calls + [(Stage.FILLING, 1.2, 1.2), (Stage.FULLY_OPEN, 2, 2)], inputs)
+
+
+def test_paper_sign_would_loop_over():
+    """The printed sign of the path-angle equation loops the validation trajectory over."""
+    inputs = OpeningInputs()
+    c = dynamics.DropConstants.from_inputs(inputs)
+    y = np.array([inputs.deploy_speed_mps, inputs.deploy_angle_rad, inputs.deploy_altitude_m])
+    t, dt = 0.0, 1e-3
+    while t < 4.0:
+        stage = c.stage_at(t)
+        dv, dtheta, dh, _ = dynamics.derivatives(stage, t, *y, c)
+        # paper: M v dtheta/dt = L - M g cos(theta), i.e. the opposite of ours
+        y = y + dt * np.array([dv, -dtheta, dh])
+        t += dt
+    assert math.degrees(y[1]) < -300.0
+    ours = simulate_drop(inputs, glide_duration_s=4.0 - inputs.t_f2_s).path_angle_rad
+    assert np.all(np.degrees(ours) > 0.0) and np.all(np.degrees(ours) < 90.0)
+
+
+def test_component_form_equals_path_form():
+    rng = np.random.default_rng(3)
+    inputs = OpeningInputs(canopy_area_m2=300.0, load_mass_kg=2500.0)
+    c = dynamics.DropConstants.from_inputs(inputs)
+    v = 10 + 60 * rng.random(50)
+    theta = rng.uniform(-1.2, 1.5, 50)
+    h = rng.uniform(0, 15000, 50)
+    for stage in Stage:
+        t = c.stage_start_s(stage) + 0.3
+        dv, dtheta, dh, dx = dynamics.derivatives(stage, t, v, theta, h, c)
+        du, dw, dh2, dv2 = dynamics.component_derivatives(
+            stage, t, v * np.cos(theta), v * np.sin(theta), h, c
+        )
+        np.testing.assert_allclose(
+            du, dv * np.cos(theta) - v * np.sin(theta) * dtheta, 1e-12, 1e-9
+        )
+        np.testing.assert_allclose(
+            dw, dv * np.sin(theta) + v * np.cos(theta) * dtheta, 1e-12, 1e-9
+        )
+        np.testing.assert_allclose(dh2, dh, 1e-12)
+        np.testing.assert_allclose(dv2, dv, 1e-12, 1e-9)
+
+
+def test_standard_atmosphere_reference_values():
+    from parafoil_sim.model.atmosphere import density_kgpm3
+
+    # U.S. Standard Atmosphere 1976 tables by geopotential altitude, as the spec's formula
+    assert density_kgpm3(0.0) == pytest.approx(1.2250, rel=1e-4)
+    assert density_kgpm3(5000.0) == pytest.approx(0.73612, rel=1e-4)
+    assert density_kgpm3(11000.0) == pytest.approx(0.36392, rel=1e-4)
+    assert density_kgpm3(20000.0) == pytest.approx(0.088035, rel=1e-4)
+    h = np.array([0.0, 5000.0, 11000.0, 20000.0])
+    np.testing.assert_allclose(density_kgpm3(h), [density_kgpm3(float(x)) for x in h], 1e-14)
