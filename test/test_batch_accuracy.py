@@ -1,0 +1,69 @@
+"""The vectorised batch against the accurate single-drop solver on the Table 4 box."""
+
+import numpy as np
+import pytest
+
+from parafoil_sim.model.batch import PAPER_STUDY_INPUTS, peak_forces
+from parafoil_sim.model.parameters import InputError, OpeningInputs
+from parafoil_sim.model.solver import simulate_drop
+
+# The paper's Table 4, in PAPER_STUDY_INPUTS order.
+LOWER = np.array([1000.0, 100.0, 50.0, 100.0, 30.0])
+UPPER = np.array([4000.0, 400.0, 80.0, 7000.0, 90.0])
+
+
+def table4_samples(n, seed):
+    return LOWER + (UPPER - LOWER) * np.random.default_rng(seed).random((n, len(LOWER)))
+
+
+def solver_peaks(samples):
+    force, time = [], []
+    for row in samples:
+        inputs = OpeningInputs(**dict(zip(PAPER_STUDY_INPUTS, map(float, row), strict=True)))
+        summary = simulate_drop(inputs).summary
+        force.append(summary['peak_force_n'])
+        time.append(summary['peak_time_s'])
+    return np.array(force), np.array(time)
+
+
+@pytest.fixture(scope='module')
+def box_samples():
+    x = table4_samples(200, seed=20261214)
+    # The corners of the box too, where the extremes of speed, area and altitude meet.
+    corners = np.array(
+        [[LOWER[j] if (k >> j) & 1 else UPPER[j] for j in range(5)] for k in (0, 31)]
+    )
+    return np.vstack([x, corners])
+
+
+def test_batch_matches_solver_on_table4_box(box_samples):
+    batch = peak_forces(box_samples)
+    force, time = solver_peaks(box_samples)
+    relative = np.abs(batch.peak_force_n / force - 1.0)
+    print(
+        f'max relative force error {relative.max():.2e}, '
+        f'max time error {np.abs(batch.peak_time_s - time).max() * 1e3:.3f} ms'
+    )
+    assert relative.max() < 1e-3
+    assert np.abs(batch.peak_time_s - time).max() < 1e-3
+
+
+def test_chunking_does_not_change_peaks(box_samples):
+    whole = peak_forces(box_samples[:60], chunk_size=4096)
+    pieces = peak_forces(box_samples[:60], chunk_size=7)
+    # Glide step counts are set per chunk, so allow far below the accuracy bound, not bitwise.
+    np.testing.assert_allclose(pieces.peak_force_n, whole.peak_force_n, rtol=1e-6)
+    np.testing.assert_allclose(pieces.peak_time_s, whole.peak_time_s, atol=1e-6)
+
+
+def test_progress_counts_every_drop(box_samples):
+    counts = []
+    peak_forces(box_samples[:50], chunk_size=16, progress=counts.append)
+    assert counts == [16, 16, 16, 2]
+
+
+def test_batch_refuses_values_outside_an_input_range():
+    x = table4_samples(5, seed=1)
+    x[3, 2] = -1.0
+    with pytest.raises(InputError, match='deploy_speed_mps'):
+        peak_forces(x)
