@@ -1,0 +1,195 @@
+"""`make demo`: the validation case offline, then a real drop through ROS 2 into an MCAP file.
+
+1. The paper's validation case with the offline solver, next to the paper's figures, and its
+   plot (``out/validation.png``).
+2. ``opening_node`` and ``recorder`` started as users start them, in the ``/parafoil``
+   namespace with DDS on localhost; the validation case deployed with the ``deploy`` client;
+   the recorder stopped with SIGINT at the end of the drop; the recording read back with the
+   mcap reader and the schemas it embeds; the predicted and recorded peaks, the message counts
+   and the MCAP path printed; the three signals read back plotted (``out/demo_recording.png``).
+"""
+
+import os
+from pathlib import Path
+import random
+import signal
+import subprocess
+import sys
+import time
+
+NAMESPACE = '/parafoil'
+NODE = f'{NAMESPACE}/parafoil_opening'
+SIGNALS = ('velocity', 'trajectory_angle', 'opening_force')
+PAPER_PEAK = (10554.6, 0.76)
+FLIGHT_TEST_PEAK = (11061.26, 0.74)
+
+
+def main() -> int:
+    """Run the demo; returns the exit status."""
+    out = Path('out')
+    out.mkdir(exist_ok=True)
+    offline_validation(out)
+    return ros_drop(out, Path('logs'))
+
+
+def offline_validation(out: Path) -> None:
+    """Print the validation case as this model computes it, and plot it."""
+    from .model import OpeningInputs, simulate_drop
+    from .offline.plots import plot_drop
+
+    result = simulate_drop(OpeningInputs())
+    s = result.summary
+    print('== validation case (paper Tables 1 and 2), offline solver')
+    print(
+        f'   model:       {s["peak_force_n"]:9.1f} N at {s["peak_time_s"]:.3f} s '
+        f'(t_f1 {s["t_f1_s"]:.3f} s, t_f2 {s["t_f2_s"]:.3f} s)'
+    )
+    print(f'   paper:       {PAPER_PEAK[0]:9.1f} N at {PAPER_PEAK[1]:.2f} s')
+    print(f'   flight test: {FLIGHT_TEST_PEAK[0]:9.1f} N at {FLIGHT_TEST_PEAK[1]:.2f} s')
+    print(
+        f'   F_max t_peak = {s["peak_force_n"] * s["peak_time_s"]:.0f} N s (the closed form '
+        f"bounds it near 0.375 m_w v_k = {0.375 * 200 * 40:.0f} N s; the paper's figure "
+        f'needs {PAPER_PEAK[0] * PAPER_PEAK[1]:.0f} N s: see README)'
+    )
+    path = plot_drop(result, out / 'validation.png')
+    print(f'   plot: {path}')
+
+
+def ros_drop(out: Path, logs: Path) -> int:
+    """Start node and recorder, deploy, record, read back; returns the exit status."""
+    env = dict(os.environ)
+    env.setdefault('ROS_DOMAIN_ID', str(random.SystemRandom().randint(1, 100)))
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env.setdefault('AMENT_PREFIX_PATH', sys.prefix)
+    bin_dir = Path(sys.executable).parent
+    ns = ['--ros-args', '-r', f'__ns:={NAMESPACE}']
+    logs.mkdir(exist_ok=True)
+    before = set(logs.glob('*.mcap'))
+    print(f'== real-time drop through ROS 2 (ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}, localhost)')
+    started = time.monotonic()
+    node = subprocess.Popen([str(bin_dir / 'opening_node'), *ns], env=env)
+    recorder = subprocess.Popen(
+        [str(bin_dir / 'recorder'), *ns, '-p', f'output_dir:={logs}'], env=env
+    )
+    try:
+        if not _wait_for_recorder(env, timeout_s=20.0):
+            print('demo: the recorder did not subscribe in time', file=sys.stderr)
+            return 1
+        deploy = subprocess.run(
+            [str(bin_dir / 'deploy'), '--node', NODE, '--wait', '--timeout-s', '30'],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        print('   deploy: ' + deploy.stdout.strip().replace('\n', '\n   deploy: '))
+        if deploy.returncode != 0:
+            print(f'demo: deploy failed: {deploy.stderr.strip()}', file=sys.stderr)
+            return 1
+        time.sleep(0.5)  # the last messages on their way to the recorder
+        recorder.send_signal(signal.SIGINT)
+        recorder.wait(timeout=20)
+    finally:
+        for process in (recorder, node):
+            if process.poll() is None:
+                process.send_signal(signal.SIGINT)
+                try:
+                    process.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    process.kill()
+    new = sorted(set(logs.glob('*.mcap')) - before)
+    if recorder.returncode != 0 or not new:
+        print('demo: the recorder left no finished recording', file=sys.stderr)
+        return 1
+    return _report(new[-1], out, time.monotonic() - started)
+
+
+def _wait_for_recorder(env: dict, timeout_s: float) -> bool:
+    """Wait until every topic of the node has a subscriber (the recorder) matched."""
+    code = (
+        'import sys, time, rclpy\n'
+        'rclpy.init()\n'
+        'n = rclpy.create_node("demo_probe")\n'
+        f'topics = ["{NAMESPACE}/" + t for t in {list(SIGNALS) + ["odometry", "phase"]}]\n'
+        f'end = time.monotonic() + {timeout_s}\n'
+        'while time.monotonic() < end:\n'
+        '    if all(n.count_subscribers(t) >= 1 and n.count_publishers(t) >= 1 '
+        'for t in topics):\n'
+        '        sys.exit(0)\n'
+        '    time.sleep(0.2)\n'
+        'sys.exit(1)\n'
+    )
+    done = subprocess.run([sys.executable, '-c', code], env=env, timeout=timeout_s + 30)
+    return done.returncode == 0
+
+
+def _report(path: Path, out: Path, seconds: float) -> int:
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from .model import OpeningInputs, simulate_drop
+
+    series = {name: ([], []) for name in SIGNALS}
+    counts = {}
+    phases = []
+    with path.open('rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _, channel, message, ros_msg in reader.iter_decoded_messages():
+            topic = channel.topic.rsplit('/', 1)[-1]
+            counts[topic] = counts.get(topic, 0) + 1
+            if topic in series:
+                series[topic][0].append(message.log_time * 1e-9)
+                series[topic][1].append(ros_msg.data)
+            elif topic == 'phase':
+                phases.append(ros_msg.data)
+    predicted = simulate_drop(OpeningInputs()).summary
+    force_t, force = series['opening_force']
+    if not force:
+        print(f'demo: no opening_force messages in {path}', file=sys.stderr)
+        return 1
+    k = max(range(len(force)), key=force.__getitem__)
+    t0 = min(min(ts) for ts, _ in series.values() if ts)
+    print(
+        f'   predicted peak: {predicted["peak_force_n"]:.1f} N at {predicted["peak_time_s"]:.3f} s'
+    )
+    print(
+        f'   recorded peak:  {force[k]:.1f} N at {force_t[k] - t0:.3f} s after the first '
+        'message (receive time; 100 Hz samples)'
+    )
+    print('   messages: ' + ', '.join(f'{t} {n}' for t, n in sorted(counts.items())))
+    print(f'   phases: {" -> ".join(phases)}')
+    print(f'   recording: {path}')
+    plot = _plot(series, t0, out / 'demo_recording.png', path.name)
+    print(f'   plot of the recording: {plot}')
+    print(f'   demo took {seconds:.1f} s')
+    return 0
+
+
+def _plot(series: dict, t0: float, path: Path, title: str) -> Path:
+    import matplotlib
+
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    labels = {
+        'velocity': 'speed along path (m/s)',
+        'trajectory_angle': 'path angle (deg)',
+        'opening_force': 'opening force (kN)',
+    }
+    scale = {'velocity': 1.0, 'trajectory_angle': 57.29577951308232, 'opening_force': 1e-3}
+    fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
+    for ax, name in zip(axes, SIGNALS, strict=True):
+        ts, values = series[name]
+        ax.plot([t - t0 for t in ts], [v * scale[name] for v in values], '.-', ms=2, lw=0.8)
+        ax.set_ylabel(labels[name])
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel('receive time since the first message (s)')
+    fig.suptitle(f'read back from {title}')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+if __name__ == '__main__':
+    sys.exit(main())
