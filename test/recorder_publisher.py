@@ -4,10 +4,12 @@
 
 Publishes, for i in 0..count-1: velocity = i, trajectory_angle = i / 1000, opening_force =
 2 i, odometry with pose.position.x = i and header.stamp = i ms, and phase = 'p<k>' every 100
-messages (transient local, depth 1), with the node's QoS (reliable, keep last 10). Waits for
-``--wait-subscribers`` subscriptions on every topic first, then prints ``START <ns>``, one line
-``PUBLISHED <topic> <count>`` per topic and ``DONE <ns>`` at the end. With ``--count 0`` it
-publishes until SIGTERM/SIGINT. Only the topics named by ``--topics`` are published.
+messages (transient local, depth 1), with the node's QoS (reliable, keep last 10), paced like
+the node (a late tick is not followed by a catch-up burst). Waits for ``--wait-subscribers``
+subscriptions on every topic first, then prints ``START <ns>``, ``SENT <i> <ns>`` every 100
+ticks, one line ``PUBLISHED <topic> <count>`` per topic and ``DONE <ns>`` at the end. With
+``--count 0`` it publishes until SIGTERM/SIGINT. Only the topics named by ``--topics`` are
+published.
 """
 
 import argparse
@@ -20,6 +22,7 @@ import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rclpy.utilities import remove_ros_args
 from std_msgs.msg import Float64, String
 
 ALL = ['velocity', 'trajectory_angle', 'opening_force', 'odometry', 'phase']
@@ -59,13 +62,13 @@ def main() -> int:
     parser.add_argument('--wait-subscribers', type=int, default=1)
     parser.add_argument('--wait-timeout', type=float, default=10.0)
     parser.add_argument('--linger', type=float, default=1.0)
-    args = parser.parse_args()
+    args = parser.parse_args(remove_ros_args(sys.argv)[1:])
     topics = [t for t in args.topics.split(',') if t]
 
     stop = []
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.append(True))
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
     node = Node('recorder_test_publisher')
     reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
     latched = QoSProfile(
@@ -88,10 +91,11 @@ def main() -> int:
     counts = dict.fromkeys(topics, 0)
     period = 1.0 / args.rate
     print(f'START {time.time_ns()}', flush=True)
-    start = time.monotonic()
+    target = time.monotonic()
     i = 0
     while not stop and (args.count == 0 or i < args.count):
-        target = start + i * period
+        # Like the node: a late tick is published late, never as a catch-up burst.
+        target = max(target + period, time.monotonic()) if i else target
         delay = target - time.monotonic()
         if delay > 0:
             time.sleep(delay)
