@@ -132,6 +132,7 @@ def _report(path: Path, out: Path, seconds: float) -> int:
     series = {name: ([], []) for name in SIGNALS}
     counts = {}
     phases = []
+    stamps = []
     with path.open('rb') as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for _, channel, message, ros_msg in reader.iter_decoded_messages():
@@ -142,6 +143,8 @@ def _report(path: Path, out: Path, seconds: float) -> int:
                 series[topic][1].append(ros_msg.data)
             elif topic == 'phase':
                 phases.append(ros_msg.data)
+            elif topic == 'odometry':
+                stamps.append(ros_msg.header.stamp.sec + ros_msg.header.stamp.nanosec * 1e-9)
     predicted = simulate_drop(OpeningInputs()).summary
     force_t, force = series['opening_force']
     if not force:
