@@ -1,0 +1,150 @@
+"""Out of process: the installed opening_node and deploy, the validation drop at 5x real time.
+
+Pairing: every tick publishes odometry, velocity, trajectory_angle and opening_force together,
+so the i-th message of each topic belongs to one tick. The odometry stamp is the deploy epoch
+plus the simulated time, and the first message of a drop is the state at t = 0, so
+``stamp_i - stamp_0`` is the simulated time of message i.
+"""
+
+import re
+import signal
+import statistics
+
+import numpy as np
+import pytest
+from test_node_support import Graph, NodeProcess, stamp_ns, start_deploy
+
+from parafoil_sim.model.parameters import OpeningInputs
+from parafoil_sim.model.solver import simulate_drop
+
+NS = '/live'
+NODE = f'{NS}/parafoil_opening'
+RTF = 5.0
+RATE_HZ = 100.0
+
+
+@pytest.fixture(scope='module')
+def node(venv_bin, tmp_path_factory):
+    process = NodeProcess(venv_bin, tmp_path_factory.mktemp('live'), '-r', f'__ns:={NS}')
+    yield process
+    status = process.stop(signal.SIGINT)
+    assert status == 0, process.output()
+    assert 'Traceback' not in process.stderr()
+
+
+@pytest.fixture(scope='module')
+def graph(node):
+    graph = Graph('live_test')
+    graph.subscribe(NS, clock=True)
+    graph.wait_matched()
+    yield graph
+    graph.close()
+
+
+@pytest.fixture(scope='module')
+def validation_drop(venv_bin, node, graph):
+    """Deploy the validation case with `deploy --wait` while the test records every topic."""
+    rec = graph.recording
+    assert graph.spin_until(lambda: rec.phases == ['idle'], 10.0), rec.phases
+    rec.clear()
+    client = start_deploy(
+        venv_bin, '--node', NODE, '--real-time-factor', str(RTF), '--wait', '--timeout-s', '10'
+    )
+    try:
+        finished = graph.spin_until(lambda: client.poll() is not None, 20.0)
+        out, err = client.communicate(timeout=5.0)
+    finally:
+        client.kill()
+    assert finished, 'deploy --wait did not return'
+    graph.spin_until(lambda: 'idle' in rec.phases, 2.0)
+    graph.spin_for(0.2)
+    return client.returncode, out, err, rec
+
+
+@pytest.fixture(scope='module')
+def reference():
+    return simulate_drop(OpeningInputs())
+
+
+def test_deploy_replies_with_the_prediction_and_follows_the_drop(validation_drop, reference):
+    status, out, err, rec = validation_drop
+    assert status == 0, err
+    lines = out.splitlines()
+    assert lines[0] == (
+        'deployed: peak opening force 8655.0 N at 0.364 s; t_f1 1.093 s; t_f2 1.486 s'
+    )
+    match = re.search(r'drop ended: idle; largest opening force seen ([0-9.]+) N', lines[-1])
+    assert match, out
+    assert float(match.group(1)) == pytest.approx(max(rec.floats['opening_force']), rel=1e-3)
+
+
+def test_phases_arrive_in_order(validation_drop):
+    rec = validation_drop[3]
+    assert rec.phases == ['initial_inflation', 'filling', 'gliding', 'idle']
+
+
+def paired(rec):
+    stamps = np.array([stamp_ns(m.header.stamp) for m in rec.odometry])
+    times = (stamps - stamps[0]) * 1e-9
+    n = len(stamps)
+    assert all(len(values) == n for values in rec.floats.values()), {
+        k: len(v) for k, v in rec.floats.items()
+    }
+    return times, {k: np.array(v) for k, v in rec.floats.items()}
+
+
+def test_published_values_equal_the_offline_trajectory(validation_drop, reference):
+    rec = validation_drop[3]
+    times, floats = paired(rec)
+    odometry_speed = np.array([m.twist.twist.linear.x for m in rec.odometry])
+    np.testing.assert_array_equal(odometry_speed, floats['velocity'])  # the pairing is right
+    altitude = np.array([m.pose.pose.position.z for m in rec.odometry])
+    ref_state = np.array([reference.state_at(t) for t in times])
+    ref_force = np.array([reference.force_at(t) for t in times])
+    np.testing.assert_allclose(floats['velocity'], ref_state[:, 0], rtol=0.005)
+    np.testing.assert_allclose(floats['trajectory_angle'], ref_state[:, 1], rtol=0.005)
+    np.testing.assert_allclose(floats['opening_force'], ref_force, rtol=0.005)
+    np.testing.assert_allclose(altitude, ref_state[:, 2], rtol=0.005)
+    assert rec.odometry[0].header.frame_id == 'map'
+    assert rec.odometry[0].child_frame_id == 'parafoil'
+    assert times[0] == 0.0
+    assert times[-1] == pytest.approx(reference.summary['final_time_s'], abs=1e-6)
+
+
+def test_largest_published_force_is_the_predicted_peak(validation_drop, reference):
+    forces = validation_drop[3].floats['opening_force']
+    assert max(forces) == pytest.approx(reference.summary['peak_force_n'], rel=0.01)
+    assert max(forces) <= reference.summary['peak_force_n'] * (1 + 1e-6)
+
+
+def test_message_count_and_spacing_match_the_rate(validation_drop, reference):
+    times, _ = paired(validation_drop[3])
+    # One message per timer period, plus the state at t = 0 sent with the deploy reply and the
+    # end of the drop. A tick that comes late is not made up for (the next one simply steps
+    # further), so a loaded machine loses a few; it must never send more than the rate.
+    expected = reference.summary['final_time_s'] / RTF * RATE_HZ + 2
+    assert 0.9 * expected <= len(times) <= expected + 1
+    gaps = np.diff(times)
+    assert statistics.median(gaps) == pytest.approx(RTF / RATE_HZ, rel=0.05)
+    assert np.all(gaps > 0.0)
+
+
+def test_publish_clock_stamps_the_same_simulation_clock(node, graph):
+    rec = graph.recording
+    result = graph.set_parameters(
+        NODE, publish_clock=True, glide_duration_s=0.5, real_time_factor=10.0
+    )
+    assert result.result.successful, result.result.reason
+    rec.clear()
+    reply = graph.trigger(f'{NS}/deploy')
+    assert reply.success, reply.message
+    assert graph.spin_until(lambda: rec.phases[-1:] == ['idle'], 10.0), rec.phases
+    graph.spin_for(0.2)
+    odometry_ns = [stamp_ns(m.header.stamp) for m in rec.odometry]
+    assert len(rec.clock_ns) == len(odometry_ns) > 10
+    assert rec.clock_ns == odometry_ns
+    assert odometry_ns == sorted(odometry_ns)
+    restored = graph.set_parameters(
+        NODE, publish_clock=False, glide_duration_s=10.0, real_time_factor=1.0
+    )
+    assert restored.result.successful

@@ -1,0 +1,199 @@
+"""Helpers for the out-of-process tests of opening_node and deploy (no tests in here).
+
+:class:`NodeProcess` starts the installed ``opening_node`` and always stops it;
+:class:`Graph` is the test's own rclpy context and node, with every wait bounded.
+"""
+
+import os
+from pathlib import Path
+import signal
+import subprocess
+import time
+from typing import Any, Callable, Optional
+
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import Parameter, ParameterValue
+from rcl_interfaces.srv import GetParameters, SetParameters, SetParametersAtomically
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter as RclpyParameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64, String
+from std_srvs.srv import Trigger
+
+FLOAT_TOPICS = ('velocity', 'trajectory_angle', 'opening_force')
+PHASE_QOS = QoSProfile(
+    depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+)
+DATA_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class NodeProcess:
+    """The installed ``opening_node`` as a child process, its output in files."""
+
+    def __init__(self, venv_bin: str, log_dir: Path, *ros_args: str) -> None:
+        self.stdout_path = log_dir / 'opening_node.out'
+        self.stderr_path = log_dir / 'opening_node.err'
+        command = [os.path.join(venv_bin, 'opening_node')]
+        if ros_args:
+            command += ['--ros-args', *ros_args]
+        with open(self.stdout_path, 'wb') as out, open(self.stderr_path, 'wb') as err:
+            self.process = subprocess.Popen(command, stdout=out, stderr=err)
+
+    def stderr(self) -> str:
+        return self.stderr_path.read_text(errors='replace')
+
+    def output(self) -> str:
+        return self.stdout_path.read_text(errors='replace') + self.stderr()
+
+    def alive(self) -> bool:
+        return self.process.poll() is None
+
+    def stop(self, sig: int = signal.SIGINT, timeout_s: float = 10.0) -> Optional[int]:
+        """Send ``sig`` and wait; kill if it does not exit. Return the exit status."""
+        if self.process.poll() is None:
+            self.process.send_signal(sig)
+            try:
+                self.process.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait(timeout=5.0)
+                return None
+        return self.process.returncode
+
+
+def run_deploy(venv_bin: str, *args: str, timeout_s: float = 20.0) -> subprocess.CompletedProcess:
+    """Run the installed ``deploy`` executable to completion."""
+    return subprocess.run(
+        [os.path.join(venv_bin, 'deploy'), *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout_s,
+    )
+
+
+def start_deploy(venv_bin: str, *args: str) -> subprocess.Popen:
+    """Start the installed ``deploy`` executable without waiting."""
+    return subprocess.Popen(
+        [os.path.join(venv_bin, 'deploy'), *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+class Recording:
+    """Everything received on the node's topics, in arrival order."""
+
+    def __init__(self) -> None:
+        self.floats: dict[str, list[float]] = {name: [] for name in FLOAT_TOPICS}
+        self.odometry: list[Odometry] = []
+        self.phases: list[str] = []
+        self.clock_ns: list[int] = []
+
+    def clear(self) -> None:
+        """Empty every list in place (the subscriptions hold them)."""
+        for values in (*self.floats.values(), self.odometry, self.phases, self.clock_ns):
+            values.clear()
+
+
+def stamp_ns(stamp: Any) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+class Graph:
+    """The test's own ROS context: one node, one executor, bounded waits."""
+
+    def __init__(self, name: str = 'node_test') -> None:
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node(f'{name}_{os.getpid()}', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.recording = Recording()
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.context)
+
+    def spin_for(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def spin_until(self, done: Callable[[], bool], timeout_s: float) -> bool:
+        end = time.monotonic() + timeout_s
+        while not done():
+            if time.monotonic() > end:
+                return False
+            self.executor.spin_once(timeout_sec=0.01)
+        return True
+
+    def call(self, srv_type, name: str, request=None, timeout_s: float = 10.0):
+        client = self.node.create_client(srv_type, name)
+        try:
+            assert client.wait_for_service(timeout_sec=timeout_s), f'no service {name}'
+            future = client.call_async(srv_type.Request() if request is None else request)
+            self.executor.spin_until_future_complete(future, timeout_sec=timeout_s)
+            assert future.done(), f'{name} did not reply within {timeout_s} s'
+            return future.result()
+        finally:
+            self.node.destroy_client(client)
+
+    def trigger(self, name: str, timeout_s: float = 10.0) -> Trigger.Response:
+        return self.call(Trigger, name, timeout_s=timeout_s)
+
+    def set_parameters(self, node: str, atomically: bool = True, **values: Any):
+        """Set parameters of ``node``; return the result(s) of the service."""
+        parameters = [
+            RclpyParameter(name, value=value).to_parameter_msg() for name, value in values.items()
+        ]
+        if atomically:
+            request = SetParametersAtomically.Request(parameters=parameters)
+            return self.call(SetParametersAtomically, f'{node}/set_parameters_atomically', request)
+        request = SetParameters.Request(parameters=parameters)
+        return self.call(SetParameters, f'{node}/set_parameters', request).results
+
+    def set_raw(self, node: str, name: str, value: ParameterValue):
+        request = SetParametersAtomically.Request(parameters=[Parameter(name=name, value=value)])
+        return self.call(SetParametersAtomically, f'{node}/set_parameters_atomically', request)
+
+    def get_parameters(self, node: str, *names: str) -> dict[str, Any]:
+        request = GetParameters.Request(names=list(names))
+        values = self.call(GetParameters, f'{node}/get_parameters', request).values
+        return {
+            name: RclpyParameter.from_parameter_msg(Parameter(name=name, value=value)).value
+            for name, value in zip(names, values, strict=True)
+        }
+
+    def subscribe(self, namespace: str, clock: bool = False) -> Recording:
+        """Subscribe to the five topics of the node in ``namespace`` (and /clock)."""
+        rec = self.recording
+        for name in FLOAT_TOPICS:
+            self.node.create_subscription(
+                Float64,
+                f'{namespace}/{name}',
+                lambda m, n=name: rec.floats[n].append(m.data),
+                DATA_QOS,
+            )
+        self.node.create_subscription(
+            Odometry, f'{namespace}/odometry', rec.odometry.append, DATA_QOS
+        )
+        self.node.create_subscription(
+            String, f'{namespace}/phase', lambda m: rec.phases.append(m.data), PHASE_QOS
+        )
+        if clock:
+            self.node.create_subscription(
+                Clock, '/clock', lambda m: rec.clock_ns.append(stamp_ns(m.clock)), DATA_QOS
+            )
+        return rec
+
+    def wait_matched(self, timeout_s: float = 10.0) -> None:
+        """Wait until every subscription sees its publisher, then a moment for the other side."""
+        subs = [s for s in self.node.subscriptions if s.topic_name != '/clock']
+        ok = self.spin_until(lambda: all(s.get_publisher_count() > 0 for s in subs), timeout_s)
+        assert ok, "the node's publishers were not discovered"
+        self.spin_for(0.5)
