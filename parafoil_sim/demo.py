@@ -155,10 +155,11 @@ def _report(path: Path, out: Path, seconds: float) -> int:
     print(
         f'   predicted peak: {predicted["peak_force_n"]:.1f} N at {predicted["peak_time_s"]:.3f} s'
     )
-    print(
-        f'   recorded peak:  {force[k]:.1f} N at {force_t[k] - t0:.3f} s after the first '
-        'message (receive time; 100 Hz samples)'
-    )
+    if len(stamps) == len(force):  # one odometry per tick; its stamp - the first = sim time
+        when = f'{stamps[k] - stamps[0]:.3f} s simulated (odometry stamps, 100 Hz ticks)'
+    else:
+        when = f'{force_t[k] - t0:.3f} s after the first message (receive time)'
+    print(f'   recorded peak:  {force[k]:.1f} N at {when}')
     print('   messages: ' + ', '.join(f'{t} {n}' for t, n in sorted(counts.items())))
     print(f'   phases: {" -> ".join(phases)}')
     print(f'   recording: {path}')
