@@ -1,0 +1,190 @@
+"""Refusals of opening_node: bad parameters, deploy during a drop, abort when idle, cycles.
+
+The node keeps running through all of them and the next valid deploy works. A failed tick is
+tested in process (a stepper made to fail), since nothing makes the real one fail on demand.
+"""
+
+import math
+import re
+import signal
+import time
+
+import pytest
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rclpy.parameter import Parameter
+from test_node_support import Graph, NodeProcess
+
+from parafoil_sim.model.parameters import OpeningInputs
+from parafoil_sim.model.solver import simulate_drop
+from parafoil_sim.model.stepper import OpeningStepper
+from parafoil_sim.node.opening_node import OpeningNode
+from parafoil_sim.node.parameters import NUMERIC_SPECS
+
+NS = '/refusals'
+NODE = f'{NS}/parafoil_opening'
+
+
+@pytest.fixture(scope='module')
+def node(venv_bin, tmp_path_factory):
+    process = NodeProcess(venv_bin, tmp_path_factory.mktemp('refusals'), '-r', f'__ns:={NS}')
+    yield process
+    status = process.stop(signal.SIGTERM)
+    assert status == 0, process.output()
+    assert 'Traceback' not in process.stderr()
+
+
+@pytest.fixture(scope='module')
+def graph(node):
+    graph = Graph('refusals_test')
+    graph.subscribe(NS)
+    graph.wait_matched()
+    yield graph
+    graph.close()
+
+
+def double(value: float) -> ParameterValue:
+    return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+
+
+def outside_values(spec):
+    values = [math.nan, math.inf, -math.inf]
+    if spec.lower is not None:
+        values.append(spec.lower - max(1.0, abs(spec.lower)))
+    if spec.upper is not None:
+        values.append(spec.upper + max(1.0, abs(spec.upper)))
+    return values
+
+
+def test_every_out_of_range_or_nan_parameter_is_refused(node, graph):
+    for spec in NUMERIC_SPECS:
+        for value in outside_values(spec):
+            result = graph.set_raw(NODE, spec.name, double(value)).result
+            assert not result.successful, (spec.name, value)
+            assert spec.name in result.reason
+        assert graph.get_parameters(NODE, spec.name)[spec.name] == spec.default
+    assert node.alive()
+
+
+def test_a_wrong_type_is_refused(graph):
+    wrong = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value='heavy')
+    assert not graph.set_raw(NODE, 'load_mass_kg', wrong).result.successful
+
+
+@pytest.mark.parametrize('spec', [s for s in NUMERIC_SPECS if s.lower_open or s.upper_open])
+def test_an_open_bound_endpoint_passes_ros_but_deploy_refuses_it(graph, spec):
+    endpoint = spec.lower if spec.lower_open else spec.upper
+    assert graph.set_raw(NODE, spec.name, double(endpoint)).result.successful
+    try:
+        reply = graph.trigger(f'{NS}/deploy')
+        assert not reply.success
+        assert reply.message.startswith('refused: ') and spec.name in reply.message
+        assert spec.bound_text() in reply.message
+    finally:
+        assert graph.set_raw(NODE, spec.name, double(spec.default)).result.successful
+
+
+def test_deploy_during_a_drop_and_abort_when_idle_are_refused(node, graph):
+    rec = graph.recording
+    reply = graph.trigger(f'{NS}/abort')
+    assert not reply.success and 'no drop is active' in reply.message
+    rec.clear()
+    assert graph.trigger(f'{NS}/deploy').success
+    graph.spin_for(0.2)
+    reply = graph.trigger(f'{NS}/deploy')
+    assert not reply.success and 'a drop is active' in reply.message
+    assert graph.trigger(f'{NS}/abort').success
+    assert graph.spin_until(lambda: rec.phases[-1:] == ['aborted'], 5.0), rec.phases
+    reply = graph.trigger(f'{NS}/abort')
+    assert not reply.success and 'phase aborted' in reply.message
+    count = len(rec.odometry)
+    graph.spin_for(0.3)
+    assert len(rec.odometry) == count, 'an aborted drop kept publishing'
+    assert node.alive()
+
+
+def peak_of(reply) -> float:
+    assert reply.success, reply.message
+    return float(re.match(r'deployed: peak opening force ([0-9.]+) N', reply.message).group(1))
+
+
+def test_parameter_changes_during_a_drop_apply_to_the_next(graph):
+    rec = graph.recording
+    assert graph.set_parameters(NODE, glide_duration_s=0.3, real_time_factor=5.0).result.successful
+    rec.clear()
+    first = peak_of(graph.trigger(f'{NS}/deploy'))
+    assert graph.set_parameters(NODE, load_mass_kg=400.0).result.successful
+    assert graph.spin_until(lambda: rec.phases[-1:] == ['idle'], 10.0), rec.phases
+    first_published = max(rec.floats['opening_force'])
+    rec.clear()
+    second = peak_of(graph.trigger(f'{NS}/deploy'))
+    assert graph.spin_until(lambda: rec.phases[-1:] == ['idle'], 10.0), rec.phases
+    heavy = simulate_drop(OpeningInputs(load_mass_kg=400.0), glide_duration_s=0.3)
+    assert first == pytest.approx(8655.0, abs=0.05)
+    assert second == pytest.approx(heavy.summary['peak_force_n'], abs=0.05)
+    assert first_published == pytest.approx(first, rel=0.01)
+    assert max(rec.floats['opening_force']) == pytest.approx(second, rel=0.01)
+    restored = graph.set_parameters(
+        NODE, load_mass_kg=200.0, glide_duration_s=10.0, real_time_factor=1.0
+    )
+    assert restored.result.successful
+
+
+def test_fifty_deploy_abort_cycles_leave_it_working(node, graph):
+    rec = graph.recording
+    assert graph.set_parameters(
+        NODE, glide_duration_s=10.0, real_time_factor=1.0
+    ).result.successful
+    rec.clear()
+    for cycle in range(50):
+        deployed = graph.trigger(f'{NS}/deploy')
+        assert deployed.success, (cycle, deployed.message)
+        aborted = graph.trigger(f'{NS}/abort')
+        assert aborted.success, (cycle, aborted.message)
+    graph.spin_for(0.3)
+    assert rec.phases[-1] == 'aborted' and 'initial_inflation' in rec.phases
+    assert graph.set_parameters(
+        NODE, glide_duration_s=0.3, real_time_factor=10.0
+    ).result.successful
+    rec.clear()
+    reply = graph.trigger(f'{NS}/deploy')
+    assert reply.success and reply.message.startswith('deployed: peak opening force')
+    assert graph.spin_until(lambda: rec.phases[-1:] == ['idle'], 10.0), rec.phases
+    assert rec.phases[0] == 'initial_inflation' and len(rec.odometry) > 10
+    assert node.alive()
+
+
+def test_a_failed_tick_aborts_the_drop_and_not_the_node(monkeypatch):
+    real = OpeningStepper.advance_to
+
+    def failing(self, t_s):
+        if t_s > 0.2:
+            raise ZeroDivisionError('injected failure')
+        return real(self, t_s)
+
+    monkeypatch.setattr(OpeningStepper, 'advance_to', failing)
+    graph = Graph('failed_tick_test')
+    ns = '/failed_tick'
+    opening = OpeningNode(context=graph.context, namespace=ns)
+    graph.executor.add_node(opening)
+    try:
+        rec = graph.subscribe(ns)
+        graph.wait_matched()
+        opening.set_parameters([Parameter('real_time_factor', value=5.0)])
+        rec.clear()
+        assert graph.trigger(f'{ns}/deploy').success
+        assert graph.spin_until(lambda: rec.phases[-1:] == ['aborted'], 5.0), rec.phases
+        assert not opening.active
+        monkeypatch.setattr(OpeningStepper, 'advance_to', real)
+        rec.clear()
+        opening.set_parameters([Parameter('glide_duration_s', value=0.2)])
+        assert graph.trigger(f'{ns}/deploy').success
+        assert graph.spin_until(lambda: rec.phases[-1:] == ['idle'], 5.0), rec.phases
+    finally:
+        graph.executor.remove_node(opening)
+        opening.destroy_node()
+        graph.close()
+
+
+def test_the_node_survived(node):
+    time.sleep(0.1)
+    assert node.alive()
