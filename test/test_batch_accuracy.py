@@ -67,3 +67,27 @@ def test_batch_refuses_values_outside_an_input_range():
     x[3, 2] = -1.0
     with pytest.raises(InputError, match='deploy_speed_mps'):
         peak_forces(x)
+
+
+def test_fast_troposphere_density_matches_the_atmosphere_module():
+    from parafoil_sim.model.atmosphere import density_kgpm3
+    from parafoil_sim.model.batch import troposphere_density_kgpm3
+
+    h = np.linspace(0.0, 10999.0, 5001)
+    fast = troposphere_density_kgpm3(h, out=np.empty_like(h))
+    np.testing.assert_allclose(fast, density_kgpm3(h), rtol=1e-13, atol=0.0)
+
+
+def test_stratosphere_and_climbing_drops_match_solver():
+    # Above 11 km the batch takes the general atmosphere; a drop deployed upwards climbs.
+    x = np.array(
+        [
+            [1500.0, 150.0, 60.0, 15000.0, 40.0],
+            [2500.0, 300.0, 80.0, 10900.0, -60.0],
+            [1000.0, 100.0, 50.0, 19000.0, 90.0],
+        ]
+    )
+    batch = peak_forces(x)
+    force, time = solver_peaks(x)
+    np.testing.assert_allclose(batch.peak_force_n, force, rtol=1e-3)
+    np.testing.assert_allclose(batch.peak_time_s, time, atol=1e-3)
