@@ -20,6 +20,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 from rclpy.utilities import remove_ros_args
 
@@ -36,6 +37,8 @@ DEFAULT_TYPES = [
     'std_msgs/msg/String',
 ]
 EXIT_BAD_INPUT = 2
+# Messages taken per callback beyond the one the executor delivered.
+DRAIN_LIMIT = 256
 
 
 class RecorderConfigError(ValueError):
@@ -254,18 +257,27 @@ class Recorder(Node):
         )
         topic.channel_id = channel_id
         qos = request_qos(endpoints, self._depth)
-        self.create_subscription(
-            topic.msg_class, topic.name, self._writer_for(channel_id), qos, raw=True
+        subscription: list[Subscription] = []
+        subscription.append(
+            self.create_subscription(
+                topic.msg_class,
+                topic.name,
+                self._writer_for(channel_id, topic.msg_class, subscription),
+                qos,
+                raw=True,
+            )
         )
         self.get_logger().info(
             f'subscribed to {topic.name} ({topic.type_name}, {qos.reliability.short_key}, '
             f'{qos.durability.short_key})'
         )
 
-    def _writer_for(self, channel_id: int) -> Callable[[bytes, Any], None]:
+    def _writer_for(
+        self, channel_id: int, msg_class: Any, subscription: list[Subscription]
+    ) -> Callable[[bytes, Any], None]:
         write = self._recording.write
 
-        def on_message(data: bytes, info: Any) -> None:
+        def record(data: bytes, info: Any) -> None:
             received = info['received_timestamp'] or time.time_ns()
             write(
                 channel_id,
@@ -274,6 +286,20 @@ class Recorder(Node):
                 data,
                 info.get('publication_sequence_number') or 0,
             )
+
+        def on_message(data: bytes, info: Any) -> None:
+            record(data, info)
+            # Take what else is queued right here (as rclpy's wait_for_message does), rather
+            # than one executor round trip per message: the executor's overhead per callback
+            # is most of the cost of a raw subscription. Bounded, so a flooded topic cannot
+            # starve the other topics or the flush timer.
+            handle = subscription[0].handle
+            with handle:
+                for _ in range(DRAIN_LIMIT):
+                    taken = handle.take_message(msg_class, True)
+                    if taken is None:
+                        return
+                    record(*taken)
 
         return on_message
 
