@@ -6,6 +6,8 @@ the model's stepper. Run ``opening_node --ros-args -r __ns:=/parafoil``, then ca
 ``deploy`` service (or the ``deploy`` executable). See docs/node.md.
 """
 
+import signal
+import threading
 import time
 from typing import Any, Optional
 
@@ -13,9 +15,10 @@ from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rclpy.timer import Timer
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64, String
@@ -33,6 +36,8 @@ from parafoil_sim.node.drop_session import (
 from parafoil_sim.node.parameters import declarations
 
 NODE_NAME = 'parafoil_opening'
+#: Longest wait of the spin loop before it checks for SIGINT or SIGTERM, s.
+SPIN_TIMEOUT_S = 0.1
 DATA_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 PHASE_QOS = QoSProfile(
     depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
@@ -128,6 +133,8 @@ class OpeningNode(Node):
             tick = session.tick(wall_now_s)
             self._publish_tick(tick, session.settings)
         except Exception as error:  # a failed tick ends the drop, never the node
+            if not self.context.ok():
+                return  # SIGINT or SIGTERM shut the context down during the tick: exit quietly
             self.get_logger().error(
                 f'tick failed at t = {session.time_s:.3f} s: {error!r}; drop aborted'
             )
@@ -180,11 +187,23 @@ class OpeningNode(Node):
 
 
 def main(args: Optional[list[str]] = None) -> int:
-    """Run the node until SIGINT or SIGTERM; exit status 0."""
-    try:
-        with rclpy.init(args=args):
-            node = OpeningNode()
-            rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+    """Run the node until SIGINT or SIGTERM; exit status 0.
+
+    The signals only set a flag that the spin loop checks (at least every 0.1 s), and the
+    context is shut down after the loop: rclpy's own handlers shut it down at once, which
+    races with a callback or a wait set in progress and can end in an RCLError traceback.
+    """
+    stop = threading.Event()
+    with rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO):
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, lambda *_: stop.set())
+        node = OpeningNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        try:
+            while not stop.is_set():
+                executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+        finally:
+            executor.shutdown()
+            node.destroy_node()
     return 0
