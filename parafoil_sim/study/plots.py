@@ -70,7 +70,10 @@ def convergence_chart(results: Sequence[SobolIndices], path: Path) -> None:
         ax.set_xlabel('base samples N')
         ax.set_title(f'{"first order S1" if key == "S1" else "total ST"} ({results[0].method})')
         ax.grid(alpha=0.3)
-    axes[0].set_ylabel('Sobol index')
+    # The intervals at the smallest N can be wide; keep the indices themselves in view.
+    every = np.array([[getattr(r, key) for r in results] for key in ('S1', 'ST')])
+    axes[0].set_ylim(max(-0.5, float(every.min()) - 0.1), min(1.5, float(every.max()) + 0.1))
+    axes[0].set_ylabel('Sobol index (bands: confidence intervals)')
     axes[1].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path)
