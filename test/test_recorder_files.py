@@ -221,3 +221,52 @@ def test_new_recording_path_does_not_collide(tmp_path):
     open(first, 'w').close()
     second = new_recording_path(str(tmp_path), 'parafoil', now)
     assert second != first and not os.path.exists(second)
+
+
+def test_same_records_as_the_mcap_writer(tmp_path):
+    """The fast message path lays the file out exactly as mcap's own Writer does."""
+    from mcap.records import SummaryOffset
+    from mcap.stream_reader import StreamReader
+    from mcap.writer import Writer
+
+    ours, theirs = tmp_path / 'ours.mcap', tmp_path / 'theirs.mcap'
+    definition = message_definitions.message_definition('nav_msgs/msg/Odometry')
+    rec = McapRecording(str(ours), fsync=False)
+    with open(theirs, 'wb') as stream:
+        writer = Writer(stream)
+        writer.start(mcap_file.PROFILE, mcap_file.LIBRARY)
+        channel = rec.add_channel('/odom', 'nav_msgs/msg/Odometry', definition, [qos_dict()], 'h')
+        schema_id = writer.register_schema('nav_msgs/msg/Odometry', 'ros2msg', definition.encode())
+        their_channel = writer.register_channel(
+            '/odom',
+            'cdr',
+            schema_id,
+            {'offered_qos_profiles': mcap_file.dump_yaml([qos_dict()]), 'topic_type_hash': 'h'},
+        )
+        for i in range(700):
+            odom = Odometry()
+            odom.pose.pose.position.x = float(i)
+            data = serialize_message(odom)
+            rec.write(channel, 10 * i + 7, 10 * i + 3, data, i)
+            writer.add_message(their_channel, 10 * i + 7, data, 10 * i + 3, i)
+            if i % 250 == 249:
+                rec.flush()
+                writer.flush()
+        rec.close()
+        with open(ours, 'rb') as f:
+            metadata = next(make_reader(f).iter_metadata())
+        writer.flush()
+        writer.add_metadata('rosbag2', dict(metadata.metadata))
+        writer.finish()
+
+    def records(path):
+        # mcap's Writer also points at its empty attachment index group; nothing else differs
+        return [
+            r
+            for r in StreamReader(str(path), emit_chunks=True, validate_crcs=True).records
+            if not (isinstance(r, SummaryOffset) and r.group_length == 0)
+        ]
+
+    mine, reference = records(ours), records(theirs)
+    assert len(mine) == len(reference)
+    assert mine[:-1] == reference[:-1]  # the footers differ only in their summary offsets

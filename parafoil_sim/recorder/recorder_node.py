@@ -129,6 +129,7 @@ class Recorder(Node):
         except ValueError as error:
             raise RecorderConfigError(f"parameter 'compression': {error}") from None
         self._topics: dict[str, _Topic] = {}
+        self._take_all: list[Callable[[], None]] = []
         for name, type_name in zip(names, types, strict=True):
             try:
                 resolved = self.resolve_topic_name(name)
@@ -287,20 +288,26 @@ class Recorder(Node):
                 info.get('publication_sequence_number') or 0,
             )
 
+        def take_queued(limit: int | None) -> None:
+            handle = subscription[0].handle
+            with handle:
+                n = 0
+                while limit is None or n < limit:
+                    taken = handle.take_message(msg_class, True)
+                    if taken is None:
+                        return
+                    record(*taken)
+                    n += 1
+
         def on_message(data: bytes, info: Any) -> None:
             record(data, info)
             # Take what else is queued right here (as rclpy's wait_for_message does), rather
             # than one executor round trip per message: the executor's overhead per callback
             # is most of the cost of a raw subscription. Bounded, so a flooded topic cannot
             # starve the other topics or the flush timer.
-            handle = subscription[0].handle
-            with handle:
-                for _ in range(DRAIN_LIMIT):
-                    taken = handle.take_message(msg_class, True)
-                    if taken is None:
-                        return
-                    record(*taken)
+            take_queued(DRAIN_LIMIT)
 
+        self._take_all.append(lambda: take_queued(None))
         return on_message
 
     def close(self) -> None:
@@ -309,6 +316,14 @@ class Recorder(Node):
             return
         self._flush_timer.cancel()
         self._discovery_timer.cancel()
+        for take_all in self._take_all:  # what arrived before the signal is kept
+            try:
+                take_all()
+            except RuntimeError as error:  # InvalidHandle, RCLError: the context is gone
+                self.get_logger().warning(f'could not take the last queued messages: {error}')
+        for topic in self._topics.values():
+            if topic.channel_id is None:
+                self.get_logger().warning(f'no publisher of {topic.name} was seen')
         self._recording.close()
         self.get_logger().info(
             f'wrote {self._recording.message_count} messages to {self._recording.path}'
