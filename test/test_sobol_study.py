@@ -257,6 +257,9 @@ def test_cli_paper_method_and_second_order(tmp_path):
     'argv, message',
     [
         (['--samples', '100'], 'not a power of two'),
+        (['--samples', '0'], 'N = 0 is too small'),
+        (['--samples', '-8'], 'N = -8 is too small'),
+        (['--method', 'paper', '--samples', '3'], 'needs N >= 4'),
         (['--convergence', '16,48'], 'N = 48 is not a power of two'),
         (['--convergence', '16,x'], 'expected integers'),
         (['--method', 'paper', '--second-order'], 'needs --method saltelli'),

@@ -107,6 +107,8 @@ def evaluations_needed(method: str, samples: int, dims: int, second_order: bool 
 
 def check_samples(method: str, samples: int) -> None:
     """Raise ``ValueError`` if ``samples`` does not suit ``method``."""
+    if samples < 2:
+        raise ValueError(f'N = {samples} is too small; a study needs N >= 2 base samples')
     if method == 'saltelli' and not is_power_of_two(samples):
         below = 1 << max(samples.bit_length() - 1, 0)
         raise ValueError(
