@@ -15,7 +15,7 @@ from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -192,13 +192,15 @@ def main(args: Optional[list[str]] = None) -> int:
     The signals only set a flag that the spin loop checks (at least every 0.1 s), and the
     context is shut down after the loop: rclpy's own handlers shut it down at once, which
     races with a callback or a wait set in progress and can end in an RCLError traceback.
+    The executor is rclpy's EventsExecutor (C++): at 1000 Hz it costs about half the CPU per
+    tick of the SingleThreadedExecutor (bench/bench_node.py, docs/node.md).
     """
     stop = threading.Event()
     with rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO):
         for signum in (signal.SIGINT, signal.SIGTERM):
             signal.signal(signum, lambda *_: stop.set())
         node = OpeningNode()
-        executor = SingleThreadedExecutor()
+        executor = EventsExecutor()
         executor.add_node(node)
         try:
             while not stop.is_set():
