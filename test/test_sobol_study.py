@@ -306,6 +306,7 @@ def test_installed_executable_runs_and_refuses_to_overwrite(venv_bin, tmp_path):
     )
     assert done.returncode == 0, done.stderr
     assert 'load_mass_kg' in done.stdout
+    assert '%|' not in done.stderr  # no progress bar when stderr is not a terminal
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     assert set(before) == set(sobol_study.RESULT_FILES)
 
@@ -334,3 +335,37 @@ def test_installed_executable_bad_input_exits_2_and_writes_nothing(venv_bin, tmp
     assert 'N = 1000 is not a power of two' in done.stderr
     assert 'Traceback' not in done.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+def test_progress_bar_goes_to_a_terminal_stderr_only(tmp_path):
+    import fcntl
+    import pty
+    import struct
+    import sys
+    import termios
+
+    code = (
+        'import sys; from parafoil_sim.study import sobol_study as s; '
+        's.PROGRESS_DELAY_S = 0.0; '
+        f'sys.exit(s.main(["--samples", "64", "--out", {str(tmp_path / "t")!r}]))'
+    )
+    leader, follower = pty.openpty()
+    fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack('HHHH', 24, 100, 0, 0))
+    child = subprocess.Popen(
+        [sys.executable, '-c', code], stdout=subprocess.PIPE, stderr=follower, cwd=tmp_path
+    )
+    os.close(follower)
+    terminal = b''
+    while True:
+        try:
+            data = os.read(leader, 4096)
+        except OSError:
+            break
+        if not data:
+            break
+        terminal += data
+    stdout = child.communicate(timeout=120)[0].decode()
+    os.close(leader)
+    assert child.returncode == 0
+    assert b'sobol_study:' in terminal and b'/448' in terminal  # a bar over 64 x 7 drops
+    assert 'sum S1' in stdout and '%|' not in stdout
