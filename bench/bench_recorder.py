@@ -5,9 +5,9 @@ subscriber with the same QoS, executor loop and callback signature that only cou
 publisher process that publishes ``rate x duration`` std_msgs/Float64 messages on one topic at
 that rate (1 ms batches, reliable, synchronous publication so the publisher is not the limit).
 A trial is lossless when the subscriber got every message. For each subscriber the highest
-lossless rate is found by geometric bisection; the two kinds alternate, so both see the same
-machine load, and the whole comparison is repeated. Printed: each repeat's rates and ratio,
-then medians.
+lossless rate is found by geometric bisection; the two searches advance in turns, so both see
+the same machine load, and the whole comparison is repeated. Printed: each repeat's rates and
+ratio, then medians.
 
 ``python bench/bench_recorder.py [--repeats 3] [--iterations 5] [--duration 1.5]``
 """
@@ -18,13 +18,14 @@ from pathlib import Path
 import random
 import signal
 import statistics
+import struct
 import subprocess
 import sys
 import tempfile
 import time
 
 TOPIC = 'bench_velocity'
-LOW, HIGH = 2000.0, 32000.0
+LOW, HIGH = 4000.0, 64000.0
 
 
 def publisher(rate: float, count: int) -> int:
@@ -45,19 +46,28 @@ def publisher(rate: float, count: int) -> int:
             return 1
         time.sleep(0.02)
     time.sleep(0.3)
-    msg = Float64()
+    # Pre-serialised CDR (encapsulation header, then the float64): publishing bytes skips the
+    # Python to C message conversion, so one publisher can outpace the subscribers.
+    header = b'\x00\x01\x00\x00'
+    pack = struct.Struct('<d').pack
     start = time.monotonic()
-    sent = 0
+    sent = retries = 0
     while sent < count:
         due = min(count, int((time.monotonic() - start) * rate) + 1)
         while sent < due:
-            msg.data = float(sent)
-            pub.publish(msg)
+            data = header + pack(float(sent))
+            while True:
+                try:
+                    pub.publish(data)
+                    break
+                except RuntimeError:  # the writer could not take it yet: back off, retry
+                    retries += 1
+                    time.sleep(0.0005)
             sent += 1
         time.sleep(0.001)
     elapsed = time.monotonic() - start
-    print(f'ACHIEVED {sent / elapsed:.0f}', flush=True)
-    time.sleep(0.5)
+    print(f'ACHIEVED {sent / elapsed:.0f} {retries}', flush=True)
+    time.sleep(0.3)
     node.destroy_node()
     rclpy.shutdown()
     return 0
@@ -154,8 +164,8 @@ def trial(
         achieved = next(
             (float(line.split()[1]) for line in pub.stdout.splitlines() if 'ACHIEVED' in line),
             0.0,
-        )
-        time.sleep(1.0)  # let the subscriber drain its queue
+        )  # 0: the publisher did not run to the end
+        time.sleep(0.5)  # let the subscriber drain its queue (at most depth messages)
         sub.send_signal(signal.SIGINT)
         sub.wait(timeout=20)
     finally:
@@ -171,22 +181,34 @@ def trial(
     return got == count, achieved
 
 
-def search(kind: str, args: argparse.Namespace, workdir: Path) -> float:
-    """Highest lossless rate (messages/s) found by geometric bisection in [LOW, HIGH]."""
-    lo, hi = LOW, HIGH
-    for _ in range(args.iterations):
-        rate = (lo * hi) ** 0.5
-        ok, achieved = trial(kind, rate, args.duration, workdir, args.depth)
+class Search:
+    """Geometric bisection for one subscriber kind's highest lossless rate in [LOW, HIGH].
+
+    A lossless trial counts at the rate the publisher achieved; ``limited`` tells whether the
+    publisher fell short of the asked rate there (the subscriber may then be faster).
+    """
+
+    def __init__(self, kind: str) -> None:
+        self.kind, self.lo, self.hi, self.limited = kind, LOW, HIGH, False
+
+    def step(self, args: argparse.Namespace, workdir: Path) -> None:
+        if self.limited:
+            return
+        rate = (self.lo * self.hi) ** 0.5
+        for _ in range(2):  # a trial whose publisher never ran says nothing: run it again
+            ok, achieved = trial(self.kind, rate, args.duration, workdir, args.depth)
+            if achieved > 0:
+                break
         print(
-            f'  {kind:8s} {rate:8.0f} msg/s (publisher achieved {achieved:8.0f}): '
+            f'  {self.kind:8s} {rate:8.0f} msg/s (publisher achieved {achieved:8.0f}): '
             f'{"lossless" if ok else "LOSS"}',
             flush=True,
         )
         if ok:
-            lo = rate
+            self.lo = max(self.lo, min(rate, achieved))
+            self.limited = achieved < 0.97 * rate
         else:
-            hi = rate
-    return lo
+            self.hi = rate
 
 
 def orchestrate(args: argparse.Namespace) -> int:
@@ -206,13 +228,19 @@ def orchestrate(args: argparse.Namespace) -> int:
         for repeat in range(args.repeats):
             order = ['bare', 'recorder'] if repeat % 2 == 0 else ['recorder', 'bare']
             order += ['naive'] if args.naive else []
-            found = {kind: search(kind, args, Path(tmp)) for kind in order}
+            # The searches advance in turns, so that both see the same machine load.
+            searches = [Search(kind) for kind in order]
+            for _ in range(args.iterations):
+                for search in searches:
+                    search.step(args, Path(tmp))
+            found = {s.kind: s.lo for s in searches}
+            limited = [s.kind for s in searches if s.limited]
             rows.append((found['bare'], found['recorder']))
             naive = f', naive subscriber {found["naive"]:.0f} msg/s' if args.naive else ''
             print(
                 f'repeat {repeat + 1}: bare {found["bare"]:.0f} msg/s, recorder '
                 f'{found["recorder"]:.0f} msg/s, ratio {found["recorder"] / found["bare"]:.2f}'
-                f'{naive}',
+                f'{naive}' + (f' (publisher-limited: {", ".join(limited)})' if limited else ''),
                 flush=True,
             )
     bare_median = statistics.median(r[0] for r in rows)
@@ -233,7 +261,7 @@ def main() -> int:
     parser.add_argument('--rate', type=float, default=1000.0, help=argparse.SUPPRESS)
     parser.add_argument('--count', type=int, default=1000, help=argparse.SUPPRESS)
     parser.add_argument('--depth', type=int, default=1000, help='subscription queue depth')
-    parser.add_argument('--repeats', type=int, default=3)
+    parser.add_argument('--repeats', type=int, default=5)
     parser.add_argument('--iterations', type=int, default=5, help='bisection steps per search')
     parser.add_argument('--duration', type=float, default=1.5, help='seconds per trial')
     parser.add_argument(
