@@ -1,0 +1,314 @@
+"""Benchmark of opening_node against a bare rclpy publisher timer (the floor). Not a test.
+
+For each rate (100 Hz and 1000 Hz) and each repeat, three publishers run one after the other in
+the same run, each as its own process:
+
+- ``node``: the installed ``opening_node`` (``-p update_rate_hz:=R``), the validation drop at
+  real time (11.49 s simulated);
+- ``bare``: this file in ``--role bare``: an rclpy node whose timer (steady clock, the same
+  spin loop and the same EventsExecutor as the node) publishes the same four messages per
+  tick with fixed content (odometry and three Float64) for the same wall time, behind the
+  same ``deploy`` Trigger service and latched ``phase`` topic, and nothing else. This is the
+  floor the targets compare against;
+- ``bare_single``: the same bare publisher on rclpy's default SingleThreadedExecutor (what
+  ``rclpy.spin`` uses), for reference.
+
+A separate subscriber process (``--role subscriber``, on the EventsExecutor so that it is not
+the bottleneck at 1000 Hz) subscribes to ``odometry`` only (one
+message per tick), calls ``deploy``, and records the arrival time of every message until
+``phase`` reports the end of the drop. It reports the achieved rate ((n - 1) / (last - first
+arrival)) and the median and 99th percentile of the inter-arrival gaps. The publisher's CPU
+seconds (user + system, from ``/proc/<pid>/stat``) are read by this process from the moment
+the subscriber is ready to call deploy until it has seen the end. Figures are medians over the
+repeats.
+
+Run: ``make bench`` (all bench/bench_*.py) or ``.venv/bin/python bench/bench_node.py
+[--repeats N] [--rates 100,1000] [--json FILE]``.
+"""
+
+import argparse
+import json
+import os
+from pathlib import Path
+import random
+import signal
+import statistics
+import subprocess
+import sys
+import threading
+import time
+
+NS_PREFIX = '/bench'
+CLK_TCK = os.sysconf('SC_CLK_TCK')
+KINDS = ('node', 'bare', 'bare_single')
+TARGET = {'rate_100': 0.99, 'rate_1000': 0.95, 'p99_ratio': 1.5, 'cpu_ratio': 1.5}
+
+
+# ---------------------------------------------------------------------------------- roles
+def run_bare(namespace: str, rate_hz: float, duration_s: float, executor_kind: str) -> int:
+    """The floor: a timer publishing the node's four messages per tick, nothing else."""
+    from nav_msgs.msg import Odometry
+    import rclpy
+    from rclpy.clock import Clock, ClockType
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.experimental import EventsExecutor
+    from rclpy.node import Node
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from rclpy.signals import SignalHandlerOptions
+    from std_msgs.msg import Float64, String
+    from std_srvs.srv import Trigger
+
+    data_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    phase_qos = QoSProfile(
+        depth=1,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
+
+    class BarePublisher(Node):
+        def __init__(self) -> None:
+            super().__init__('bare_publisher', namespace=namespace)
+            self.pubs = [self.create_publisher(Float64, n, data_qos) for n in ('a', 'b', 'c')]
+            self.odometry_pub = self.create_publisher(Odometry, 'odometry', data_qos)
+            self.phase_pub = self.create_publisher(String, 'phase', phase_qos)
+            self.create_service(Trigger, 'deploy', self.on_deploy)
+            self.odometry = Odometry()
+            self.odometry.header.frame_id = 'map'
+            self.timer = None
+            self.end = 0.0
+            self.phase_pub.publish(String(data='idle'))
+
+        def on_deploy(self, request, response):
+            self.end = time.monotonic() + duration_s
+            clock = Clock(clock_type=ClockType.STEADY_TIME)
+            self.timer = self.create_timer(1.0 / rate_hz, self.on_timer, clock=clock)
+            self.phase_pub.publish(String(data='initial_inflation'))
+            self.on_timer()
+            response.success = True
+            return response
+
+        def on_timer(self) -> None:
+            now = time.time_ns()
+            self.odometry.header.stamp.sec, self.odometry.header.stamp.nanosec = divmod(
+                now, 1_000_000_000
+            )
+            self.odometry_pub.publish(self.odometry)
+            for pub in self.pubs:
+                pub.publish(Float64(data=1.0))
+            if time.monotonic() >= self.end:
+                self.timer.cancel()
+                self.phase_pub.publish(String(data='idle'))
+
+    stop = threading.Event()
+    with rclpy.init(signal_handler_options=SignalHandlerOptions.NO):
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, lambda *_: stop.set())
+        node = BarePublisher()
+        executor = EventsExecutor() if executor_kind == 'events' else SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.1)
+        executor.shutdown()
+        node.destroy_node()
+    return 0
+
+
+def run_subscriber(namespace: str, timeout_s: float) -> int:
+    """Wait for the publisher, say ready, on 'go' call deploy; time odometry to the end."""
+    from nav_msgs.msg import Odometry
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+    from std_srvs.srv import Trigger
+
+    arrivals: list[float] = []
+    phases: list[str] = []
+    with rclpy.init():
+        node = rclpy.create_node(f'bench_subscriber_{os.getpid()}')
+        executor = EventsExecutor()
+        executor.add_node(node)
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        odometry = node.create_subscription(
+            Odometry, f'{namespace}/odometry', lambda m: arrivals.append(time.monotonic()), qos
+        )
+        node.create_subscription(
+            String,
+            f'{namespace}/phase',
+            lambda m: phases.append(m.data),
+            QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL),
+        )
+        client = node.create_client(Trigger, f'{namespace}/deploy')
+        deadline = time.monotonic() + timeout_s
+        while not (phases and odometry.get_publisher_count() and client.service_is_ready()):
+            if time.monotonic() > deadline:
+                print(json.dumps({'error': 'publisher not found'}), flush=True)
+                return 1
+            executor.spin_once(timeout_sec=0.05)
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        phases.clear()
+        print('ready', flush=True)
+        sys.stdin.readline()
+        future = client.call_async(Trigger.Request())
+        executor.spin_until_future_complete(future, timeout_sec=timeout_s)
+        deadline = time.monotonic() + timeout_s
+        while 'idle' not in phases and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        node.destroy_node()
+    gaps = [b - a for a, b in zip(arrivals, arrivals[1:], strict=False)]
+    result = {
+        'messages': len(arrivals),
+        'rate_hz': (len(arrivals) - 1) / (arrivals[-1] - arrivals[0]),
+        'gap_median_ms': 1e3 * statistics.median(gaps),
+        'gap_p99_ms': 1e3 * statistics.quantiles(gaps, n=100, method='inclusive')[98],
+        'gap_max_ms': 1e3 * max(gaps),
+        'ended': 'idle' in phases,
+    }
+    print(json.dumps(result), flush=True)
+    return 0
+
+
+# ---------------------------------------------------------------------------- orchestrator
+def cpu_seconds(pid: int) -> float:
+    """User plus system CPU time of a process, s, from /proc/<pid>/stat."""
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / CLK_TCK  # utime, stime (fields 14 and 15)
+
+
+def measure(kind: str, rate_hz: float, duration_s: float, bin_dir: Path) -> dict:
+    """One drop of one publisher, timed by a separate subscriber process."""
+    namespace = f'{NS_PREFIX}_{kind}_{int(rate_hz)}_{os.getpid()}'
+    if kind == 'node':
+        command = [
+            str(bin_dir / 'opening_node'),
+            '--ros-args',
+            '-r',
+            f'__ns:={namespace}',
+            '-p',
+            f'update_rate_hz:={rate_hz}',
+        ]
+    else:
+        executor = 'single' if kind == 'bare_single' else 'events'
+        command = [sys.executable, __file__, '--role', 'bare', '--ns', namespace]
+        command += ['--rate', str(rate_hz), '--duration', str(duration_s)]
+        command += ['--executor', executor]
+    publisher = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    subscriber = subprocess.Popen(
+        [sys.executable, __file__, '--role', 'subscriber', '--ns', namespace],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        line = subscriber.stdout.readline().strip()
+        if line != 'ready':
+            raise RuntimeError(f'{kind} at {rate_hz} Hz: subscriber said {line!r}')
+        cpu_start = cpu_seconds(publisher.pid)
+        subscriber.stdin.write('go\n')
+        subscriber.stdin.flush()
+        result = json.loads(subscriber.stdout.readline())
+        result['cpu_s'] = cpu_seconds(publisher.pid) - cpu_start
+        subscriber.wait(timeout=10.0)
+    finally:
+        for process in (subscriber, publisher):
+            if process.poll() is None:
+                process.send_signal(signal.SIGINT)
+                try:
+                    process.wait(timeout=10.0)
+                except subprocess.TimeoutExpired:
+                    process.kill()
+                    process.wait()
+    result.update(kind=kind, setpoint_hz=rate_hz)
+    return result
+
+
+def median_of(runs: list, key: str) -> float:
+    return statistics.median(run[key] for run in runs)
+
+
+def orchestrate(options: argparse.Namespace) -> int:
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from parafoil_sim.model.parameters import OpeningInputs
+
+    os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
+    os.environ.setdefault('ROS_DOMAIN_ID', str(random.SystemRandom().randint(1, 100)))
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    duration_s = OpeningInputs().t_f2_s + 10.0  # the validation drop at real time
+    bin_dir = Path(sys.executable).parent
+    rates = [float(r) for r in options.rates.split(',')]
+    runs = {(kind, rate): [] for rate in rates for kind in KINDS}
+    for repeat in range(options.repeats):
+        for rate in rates:
+            for kind in KINDS:
+                run = measure(kind, rate, duration_s, bin_dir)
+                runs[kind, rate].append(run)
+                print(
+                    f'  repeat {repeat + 1} {kind:11s} {rate:6.0f} Hz: {run["rate_hz"]:8.2f} Hz,'
+                    f' gaps median {run["gap_median_ms"]:.3f} ms p99 {run["gap_p99_ms"]:.3f} ms,'
+                    f' CPU {run["cpu_s"]:.2f} s',
+                    flush=True,
+                )
+    print(
+        f'\nopening_node vs bare rclpy publisher, {duration_s:.2f} s drop at real time, medians of'
+        f' {options.repeats} repeats ({os.cpu_count()} cores, load {os.getloadavg()[0]:.2f})'
+    )
+    print(
+        '| rate | publisher | achieved Hz | % of setpoint | gap median ms | gap p99 ms'
+        ' | CPU s per drop |'
+    )
+    print('| --- | --- | --- | --- | --- | --- | --- |')
+    summary = {}
+    for rate in rates:
+        for kind in KINDS:
+            r = runs[kind, rate]
+            figures = {k: median_of(r, k) for k in ('rate_hz', 'gap_median_ms', 'gap_p99_ms')}
+            figures['cpu_s'] = median_of(r, 'cpu_s')
+            summary[f'{kind}_{int(rate)}'] = figures
+            print(
+                f'| {rate:.0f} Hz | {kind} | {figures["rate_hz"]:.2f} |'
+                f' {100 * figures["rate_hz"] / rate:.1f} | {figures["gap_median_ms"]:.3f} |'
+                f' {figures["gap_p99_ms"]:.3f} | {figures["cpu_s"]:.2f} |'
+            )
+    print('\nagainst the targets:')
+    for rate in rates:
+        node, bare = summary[f'node_{int(rate)}'], summary[f'bare_{int(rate)}']
+        need = TARGET['rate_100'] if rate <= 100 else TARGET['rate_1000']
+        share = node['rate_hz'] / rate
+        p99 = node['gap_p99_ms'] / bare['gap_p99_ms']
+        cpu = node['cpu_s'] / bare['cpu_s']
+        print(
+            f'  {rate:.0f} Hz, node vs bare: rate {100 * share:.1f} % (need >= {100 * need:.0f} %:'
+            f' {"met" if share >= need else "NOT met"}); p99 gap {p99:.2f} x bare'
+            f' ({"met" if p99 <= TARGET["p99_ratio"] else "NOT met"}); CPU {cpu:.2f} x bare'
+            f' ({"met" if cpu <= TARGET["cpu_ratio"] else "NOT met"})'
+        )
+    if options.json:
+        Path(options.json).write_text(
+            json.dumps({'summary': summary, 'runs': [r for v in runs.values() for r in v]})
+        )
+    return 0
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--role', choices=('orchestrator', 'bare', 'subscriber'))
+    parser.add_argument('--ns', default=NS_PREFIX)
+    parser.add_argument('--rate', type=float, default=100.0)
+    parser.add_argument('--duration', type=float, default=11.49)
+    parser.add_argument('--repeats', type=int, default=3)
+    parser.add_argument('--rates', default='100,1000')
+    parser.add_argument('--executor', choices=('events', 'single'), default='events')
+    parser.add_argument('--json', help='write every run and the summary to this file')
+    options = parser.parse_args()
+    if options.role == 'bare':
+        return run_bare(options.ns, options.rate, options.duration, options.executor)
+    if options.role == 'subscriber':
+        return run_subscriber(options.ns, timeout_s=options.duration + 60.0)
+    return orchestrate(options)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
