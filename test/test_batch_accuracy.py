@@ -91,3 +91,41 @@ def test_stratosphere_and_climbing_drops_match_solver():
     force, time = solver_peaks(x)
     np.testing.assert_allclose(batch.peak_force_n, force, rtol=1e-3)
     np.testing.assert_allclose(batch.peak_time_s, time, atol=1e-3)
+
+
+def test_batch_evaluates_the_inflation_law_only_inside_each_stage(monkeypatch):
+    """Every time at which the batch evaluates the inflation law lies in that law's stage."""
+    from parafoil_sim.model import batch
+    from parafoil_sim.model.dynamics import Stage
+
+    calls = []
+    original = batch.aero_areas_m2
+
+    def spy(stage, t, *args):
+        calls.append((stage, np.min(t), np.max(t)))
+        return original(stage, t, *args)
+
+    monkeypatch.setattr(batch, 'aero_areas_m2', spy)
+    inputs = OpeningInputs()
+    x = np.array([[200.0, 60.0, 40.0, 530.0, 3.0]])
+    batch.peak_forces(x, glide_duration_s=1.0)
+    assert {c[0] for c in calls} == set(Stage)
+    eps = 1e-12
+    for stage, t_min, t_max in calls:
+        if stage == Stage.INITIAL_INFLATION:
+            assert t_min >= 0.0 and t_max <= inputs.t_f1_s + eps
+        elif stage == Stage.FILLING:
+            assert inputs.t_f1_s - eps <= t_min and t_max <= inputs.t_f2_s + eps
+        else:
+            assert t_min >= inputs.t_f2_s - eps
+    # It sees the midpoints too: more calls than grid points.
+    assert len(calls) > 2 * (batch.STEPS_INITIAL_INFLATION + batch.STEPS_FILLING)
+
+
+def test_touchdown_force_counts_like_the_solver():
+    # Table 3's 10 m row lands at 0.167 s, before its inflation peak.
+    x = np.array([[2500.0, 325.0, 65.0, 10.0, 67.5], [200.0, 60.0, 40.0, 0.0, 30.0]])
+    batch = peak_forces(x)
+    force, time = solver_peaks(x)
+    np.testing.assert_allclose(batch.peak_force_n, force, rtol=1e-3)
+    np.testing.assert_allclose(batch.peak_time_s, time, atol=1e-3)

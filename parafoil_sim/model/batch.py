@@ -12,13 +12,14 @@ through its neighbours. Step counts are fixed per stage, not tuned per input: th
 the result against the adaptive single-drop solver to 0.1 %.
 
 For speed (the Sobol study evaluates tens of thousands of drops) the RK4 of a chunk runs in
-preallocated buffers with in-place numpy operations, evaluates the inflation law once per
-stage time in normalised time, and below the tropopause (proved per chunk by an energy bound)
-takes the troposphere density through log1p and exp. The arithmetic is that of
-:func:`component_derivatives`; the results agree with the straightforward version to 1e-15.
+preallocated buffers with in-place numpy operations, evaluates the inflation law
+(:func:`aero_areas_m2`) once per stage time for all drops, and below the tropopause (proved
+per chunk by an energy bound) takes the troposphere density through log1p and exp. The
+arithmetic is that of :func:`component_derivatives`; the peaks agree with a straightforward
+version built on it to about 1e-15.
 """
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 import math
 from typing import Callable, Optional, Sequence
 
@@ -166,8 +167,9 @@ def _chunk_peaks(values: dict, glide_duration_s: float) -> tuple:
     # h_k + v_k^2 / (2 g). Below the tropopause the density is one power of the altitude.
     ceiling_m = float(np.max(altitude + speed * speed / (2.0 * G0_MPS2)))
     kernel = _Kernel(n, c, troposphere=ceiling_m + 1.0 < TROPOPAUSE_M)
-    best_f = np.full(n, -np.inf)
     best_t = np.zeros(n)
+    # The sample at line stretch always counts, even for a drop deployed on the ground.
+    best_f = kernel.force_at(Stage.INITIAL_INFLATION, np.zeros(n), y, out=np.empty(n))
     landed = (y[2] <= 0.0) & (y[1] > 0.0)
     stages = [
         (Stage.INITIAL_INFLATION, np.zeros(n), t_f1, STEPS_INITIAL_INFLATION),
@@ -216,22 +218,18 @@ def _troposphere_density_ratio(altitude_m: np.ndarray, out: np.ndarray) -> np.nd
 
 
 class _Kernel:
-    """Classical RK4 of :func:`component_derivatives` for one chunk, in preallocated buffers.
+    """Classical RK4 of the component equations for one chunk, in preallocated buffers.
 
-    The same equations, evaluated without temporaries: every array operation writes into a
-    buffer of the chunk, the state and the four stage slopes are ``(3, n)`` arrays
-    ``(u, w, h)``, and the aerodynamic areas of each stage time come from
-    :func:`aero_areas_m2` in the stage's normalised time (every drop's grid is the same
-    fraction of its own stage), so they are evaluated once per time and not per drop-state.
+    The equations of :func:`component_derivatives`, evaluated without temporaries: every
+    array operation writes into a buffer of the chunk, and the state and the four stage slopes
+    are ``(3, n)`` arrays ``(u, w, h)``. The inflation law is :func:`aero_areas_m2` of the
+    dynamics module, called once per stage time with every drop's own time.
     """
 
     def __init__(self, n: int, c: DropConstants, troposphere: bool):
         self.n = n
         self.c = c
         self.troposphere = troposphere
-        # Inflation law in normalised time: initial inflation over [0, 1], filling over [0, 1].
-        self.c_initial = replace(c, t_f1_s=1.0, t_f2_s=2.0)
-        self.c_filling = replace(c, t_f1_s=0.0, t_f2_s=1.0)
         # -q / (M v) = -rho v / (2 M) = (rho / rho_0) v * (-rho_0 / (2 M)); the sign saves
         # a negation per slope.
         self.q_coefficient = -0.5 * _RHO0_KGPM3 / np.asarray(c.total_mass_kg, dtype=float)
@@ -241,13 +239,9 @@ class _Kernel:
         self.neg_q_over_mv = np.empty(n)
         self.tmp = np.empty(n)
 
-    def areas(self, stage: Stage, fraction: float) -> tuple:
-        """Drag and lift areas (m^2) at ``fraction`` of the stage."""
-        if stage == Stage.INITIAL_INFLATION:
-            return aero_areas_m2(stage, fraction, self.c_initial)
-        if stage == Stage.FILLING:
-            return aero_areas_m2(stage, fraction, self.c_filling)
-        return aero_areas_m2(stage, fraction, self.c)
+    def areas(self, stage: Stage, t_s) -> tuple:
+        """Drag and lift areas (m^2) at times ``t_s`` (s, one per drop) within ``stage``."""
+        return aero_areas_m2(stage, t_s, self.c)
 
     def slope(self, y: np.ndarray, drag, lift, k: np.ndarray) -> None:
         """``k = (du/dt, dw/dt, dh/dt)`` at ``y``; leaves v and -q / (M v) in buffers."""
@@ -299,55 +293,109 @@ class _Kernel:
         f *= self.c.load_mass_kg
         return f
 
+    def force_at(self, stage: Stage, t_s, y: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """Opening force (N) at times ``t_s`` and states ``y`` within ``stage``, into ``out``."""
+        areas = self.areas(stage, t_s)
+        self.slope(y, *areas, self.k[0])
+        return self.opening_force(y, areas[0], out=out)
+
+    def step(self, stage, t, dt, y, start_areas, out, mid_areas=None, end_areas=None):
+        """One RK4 step of ``dt`` from ``(t, y)`` into ``out``; ``k[0]`` holds the slope at y.
+
+        Areas at ``t``, ``t + dt / 2`` and ``t + dt`` are those given, or evaluated here.
+        """
+        k1, k2, k3, k4 = self.k
+        ys = self.stage_y
+        half_dt = 0.5 * dt
+        if mid_areas is None:
+            mid_areas = self.areas(stage, t + half_dt)
+        if end_areas is None:
+            end_areas = self.areas(stage, t + dt)
+        np.multiply(k1, half_dt, out=ys)
+        ys += y
+        self.slope(ys, *mid_areas, k2)
+        np.multiply(k2, half_dt, out=ys)
+        ys += y
+        self.slope(ys, *mid_areas, k3)
+        np.multiply(k3, dt, out=ys)
+        ys += y
+        self.slope(ys, *end_areas, k4)
+        # y_next = y + dt / 6 (k1 + 2 k2 + 2 k3 + k4), accumulated in k2
+        k2 += k3
+        k2 *= 2.0
+        k2 += k1
+        k2 += k4
+        k2 *= dt / 6.0
+        np.add(y, k2, out=out)
+
     def integrate_stage(self, stage, t0, duration, steps, y, landed, best_f, best_t):
         """RK4 over one stage on each drop's grid, ``y`` in place; updates the running peak.
 
-        Returns the updated ``landed`` mask. A landed drop keeps its last state, and its
-        force counts as -inf from then on.
+        Returns the updated ``landed`` mask. A drop that touches down within a step has the
+        force at touchdown counted (as the solver's window ends there); it keeps its last
+        state and its later samples count as -inf.
         """
         dt = duration / steps
         half_dt = 0.5 * dt
-        sixth_dt = dt / 6.0
-        k1, k2, k3, k4 = self.k
-        ys = self.stage_y
         forces = np.empty((steps + 1, self.n))
+        y_next = np.empty_like(y)
         any_landed = bool(landed.any())
-        start_areas = self.areas(stage, 0.0)
+        t = t0 + 0.0 * dt
+        start_areas = self.areas(stage, t)
         for i in range(steps + 1):
-            self.slope(y, *start_areas, k1)
+            self.slope(y, *start_areas, self.k[0])
             f = self.opening_force(y, start_areas[0], out=forces[i])
             if any_landed:
                 f[landed] = -np.inf
             if i == steps:
                 break
-            mid_areas = self.areas(stage, (i + 0.5) / steps)
-            end_areas = self.areas(stage, (i + 1) / steps)
-            np.multiply(k1, half_dt, out=ys)
-            ys += y
-            self.slope(ys, *mid_areas, k2)
-            np.multiply(k2, half_dt, out=ys)
-            ys += y
-            self.slope(ys, *mid_areas, k3)
-            np.multiply(k3, dt, out=ys)
-            ys += y
-            self.slope(ys, *end_areas, k4)
-            # y_next = y + dt / 6 (k1 + 2 k2 + 2 k3 + k4), accumulated in k2 and then ys
-            k2 += k3
-            k2 *= 2.0
-            k2 += k1
-            k2 += k4
-            k2 *= sixth_dt
-            np.add(y, k2, out=ys)
-            hit = ys[2] <= 0.0
-            if any_landed or hit.any():
-                landed = landed | hit
-                any_landed = True
-                np.copyto(y, ys, where=~landed)  # a landed drop keeps its last state
+            # Each drop's own stage times; the inflation law is evaluated once per time.
+            t_end = t0 + (i + 1) * dt
+            mid_areas = self.areas(stage, t + half_dt)
+            end_areas = self.areas(stage, t_end)
+            self.step(stage, t, dt, y, start_areas, y_next, mid_areas, end_areas)
+            touching = y_next[2] <= 0.0
+            if touching.any():
+                touching &= ~landed
+                if touching.any():
+                    self._touchdown_peak(stage, t, dt, y, y_next, touching, best_f, best_t)
+                    landed = landed | touching
+                    any_landed = True
+            if any_landed:
+                np.copyto(y, y_next, where=~landed)  # a landed drop keeps its last state
             else:
-                y[...] = ys
-            start_areas = end_areas
+                y[...] = y_next
+            t, start_areas = t_end, end_areas
         _refine_peak(forces, t0, dt, best_f, best_t)
         return landed
+
+    def _touchdown_peak(self, stage, t, dt, y, y_next, touching, best_f, best_t) -> None:
+        """Count the force at touchdown (h = 0), which ends the window as in the solver.
+
+        The step to the ground is the fraction of the step that is linear in h, taken again
+        by RK4 from the start of the step for the drops that touch down.
+        """
+        idx = np.nonzero(touching)[0]
+        sub_c = DropConstants(
+            **{
+                name: (np.broadcast_to(value, touching.shape)[idx] if np.ndim(value) else value)
+                for name, value in vars(self.c).items()
+            }
+        )
+        sub = _Kernel(len(idx), sub_c, self.troposphere)
+        t_sub = np.broadcast_to(t, touching.shape)[idx]
+        y_sub = y[:, idx]
+        dt_sub = np.broadcast_to(dt, touching.shape)[idx]
+        dt_sub = dt_sub * y_sub[2] / (y_sub[2] - y_next[2, idx])
+        start_areas = sub.areas(stage, t_sub)
+        sub.slope(y_sub, *start_areas, sub.k[0])
+        y_land = np.empty_like(y_sub)
+        sub.step(stage, t_sub, dt_sub, y_sub, start_areas, y_land)
+        y_land[2] = 0.0
+        force = sub.force_at(stage, t_sub + dt_sub, y_land, out=np.empty(len(idx)))
+        better = force > best_f[idx]
+        best_f[idx[better]] = force[better]
+        best_t[idx[better]] = (t_sub + dt_sub)[better]
 
 
 def _refine_peak(force, t0, dt, best_f, best_t) -> None:
