@@ -1,15 +1,22 @@
 """Recorder throughput without loss, against a bare raw subscriber that writes nothing (the floor).
 
 Each trial starts a subscriber process (the installed ``recorder``, or a bare rclpy raw
-subscriber with the same QoS, executor loop and callback signature that only counts), then a
-publisher process that publishes ``rate x duration`` std_msgs/Float64 messages on one topic at
-that rate (1 ms batches, reliable, synchronous publication so the publisher is not the limit).
-A trial is lossless when the subscriber got every message. For each subscriber the highest
-lossless rate is found by geometric bisection; the two searches advance in turns, so both see
-the same machine load, and the whole comparison is repeated. Printed: each repeat's rates and
-ratio, then medians.
+subscriber with the same QoS, executor loop, callback signature and queue taking, that only
+counts), then a publisher process that sends ``--messages`` std_msgs/Float64 messages on one
+topic as fast as it can (pre-serialised CDR, reliable, synchronous publication). Both queues are
+deeper than the burst, so nothing may be lost, and the trial checks that nothing was: the
+subscriber got every message (the recorder's file holds every message). Measured from the
+publisher's start until the subscriber has drained its queue (its CPU time stops growing):
 
-``python bench/bench_recorder.py [--repeats 3] [--iterations 5] [--duration 1.5]``
+- throughput: messages / wall time, the rate the subscriber sustained with no loss, on this
+  machine as loaded as it is;
+- capacity: messages / subscriber CPU time, the rate one free core sustains (less sensitive to
+  what else runs on the machine).
+
+The two kinds alternate, each in its own process, for ``--repeats`` repeats; printed are each
+repeat's figures and the recorder / floor ratios of the same repeat, then medians.
+
+``python bench/bench_recorder.py [--repeats 5] [--messages 50000]``
 """
 
 import argparse
@@ -25,11 +32,12 @@ import tempfile
 import time
 
 TOPIC = 'bench_velocity'
-LOW, HIGH = 4000.0, 64000.0
+TICKS = os.sysconf('SC_CLK_TCK')
 
 
-def publisher(rate: float, count: int) -> int:
+def publisher(count: int) -> int:
     import rclpy
+    from rclpy.duration import Duration
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Float64
@@ -37,7 +45,7 @@ def publisher(rate: float, count: int) -> int:
     rclpy.init()
     node = Node('bench_publisher')
     pub = node.create_publisher(
-        Float64, TOPIC, QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        Float64, TOPIC, QoSProfile(depth=count, reliability=ReliabilityPolicy.RELIABLE)
     )
     deadline = time.monotonic() + 15
     while pub.get_subscription_count() < 1:
@@ -50,30 +58,27 @@ def publisher(rate: float, count: int) -> int:
     # Python to C message conversion, so one publisher can outpace the subscribers.
     header = b'\x00\x01\x00\x00'
     pack = struct.Struct('<d').pack
+    print('START', flush=True)
     start = time.monotonic()
-    sent = retries = 0
-    while sent < count:
-        due = min(count, int((time.monotonic() - start) * rate) + 1)
-        while sent < due:
-            data = header + pack(float(sent))
-            while True:
-                try:
-                    pub.publish(data)
-                    break
-                except RuntimeError:  # the writer could not take it yet: back off, retry
-                    retries += 1
-                    time.sleep(0.0005)
-            sent += 1
-        time.sleep(0.001)
+    retries = 0
+    for i in range(count):
+        data = header + pack(float(i))
+        while True:
+            try:
+                pub.publish(data)
+                break
+            except RuntimeError:  # the writer could not take it yet: back off, retry
+                retries += 1
+                time.sleep(0.0005)
     elapsed = time.monotonic() - start
-    print(f'ACHIEVED {sent / elapsed:.0f} {retries}', flush=True)
-    time.sleep(0.3)
+    print(f'SENT {count / elapsed:.0f} {retries}', flush=True)
+    pub.wait_for_all_acked(Duration(seconds=20))  # repairs of lost packets, before leaving
     node.destroy_node()
     rclpy.shutdown()
     return 0
 
 
-def bare(depth: int, drain: bool) -> int:
+def bare(depth: int) -> int:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
@@ -87,18 +92,17 @@ def bare(depth: int, drain: bool) -> int:
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = Node('bench_bare_subscriber')
     count = [0]
-
     subscription = []
 
     def on_message(data: bytes, info: dict) -> None:
         count[0] += 1
-        if drain:  # the recorder's receive path: take the queued rest in the callback
-            handle = subscription[0].handle
-            with handle:
-                for _ in range(256):
-                    if handle.take_message(Float64, True) is None:
-                        return
-                    count[0] += 1
+        # the recorder's receive path: take the queued rest in the callback
+        handle = subscription[0].handle
+        with handle:
+            for _ in range(256):
+                if handle.take_message(Float64, True) is None:
+                    return
+                count[0] += 1
 
     qos = QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
@@ -117,6 +121,12 @@ def bare(depth: int, drain: bool) -> int:
     return 0
 
 
+def cpu_seconds(pid: int) -> float:
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / TICKS  # utime + stime
+
+
 def recorded_count(directory: Path) -> int:
     from mcap.reader import make_reader
 
@@ -128,87 +138,66 @@ def recorded_count(directory: Path) -> int:
     return summary.statistics.message_count if summary and summary.statistics else -1
 
 
-def trial(
-    kind: str, rate: float, duration: float, workdir: Path, depth: int
-) -> tuple[bool, float]:
-    count = int(rate * duration)
-    out = workdir / f'{kind}_{rate:.0f}_{time.monotonic_ns()}'
+def trial(kind: str, count: int, workdir: Path) -> dict:
+    out = workdir / f'{kind}_{time.monotonic_ns()}'
     out.mkdir()
+    depth = 2 * count
     if kind == 'recorder':
-        cmd = [
-            os.path.join(os.path.dirname(sys.executable), 'recorder'),
-            '--ros-args',
-            '-p',
+        cmd = [os.path.join(os.path.dirname(sys.executable), 'recorder'), '--ros-args']
+        for param in (
             f'output_dir:={out}',
-            '-p',
             f'topics:=[{TOPIC}]',
-            '-p',
             'types:=[std_msgs/msg/Float64]',
-            '-p',
             f'history_depth:={depth}',
-        ]
+        ):
+            cmd += ['-p', param]
     else:
-        cmd = [sys.executable, __file__, '--role', kind, '--depth', str(depth)]
-    sub_log = open(out / 'subscriber.log', 'w')
-    sub = subprocess.Popen(cmd, stdout=sub_log, stderr=subprocess.STDOUT)
-    try:
-        env = dict(os.environ, RMW_FASTRTPS_PUBLICATION_MODE='SYNCHRONOUS')
-        pub = subprocess.run(
-            [sys.executable, __file__, '--role', 'publisher', '--rate', str(rate)]
-            + ['--count', str(count)],
-            capture_output=True,
+        cmd = [sys.executable, __file__, '--role', 'bare', '--depth', str(depth)]
+    env = dict(os.environ, RMW_FASTRTPS_PUBLICATION_MODE='SYNCHRONOUS')
+    with open(out / 'subscriber.log', 'w') as log:
+        sub = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)
+        pub = subprocess.Popen(
+            [sys.executable, __file__, '--role', 'publisher', '--messages', str(count)],
+            stdout=subprocess.PIPE,
             text=True,
-            timeout=60,
             env=env,
         )
-        achieved = next(
-            (float(line.split()[1]) for line in pub.stdout.splitlines() if 'ACHIEVED' in line),
-            0.0,
-        )  # 0: the publisher did not run to the end
-        time.sleep(0.5)  # let the subscriber drain its queue (at most depth messages)
-        sub.send_signal(signal.SIGINT)
-        sub.wait(timeout=20)
-    finally:
-        if sub.poll() is None:
-            sub.kill()
-            sub.wait(timeout=10)
-        sub_log.close()
+        try:
+            line = pub.stdout.readline()
+            if not line.startswith('START'):
+                raise RuntimeError(f'publisher did not start: {line!r}')
+            t0, cpu0 = time.monotonic(), cpu_seconds(sub.pid)
+            sent_line = pub.stdout.readline()
+            pub.wait(timeout=60)
+            # Drained when the subscriber's CPU time stops growing (it idles between flushes).
+            last, t_end, still = cpu_seconds(sub.pid), time.monotonic(), 0
+            while still < 4:
+                time.sleep(0.05)
+                now = cpu_seconds(sub.pid)
+                if now - last > 0.011:
+                    last, t_end, still = now, time.monotonic(), 0
+                else:
+                    still += 1
+            busy = last - cpu0
+            sub.send_signal(signal.SIGINT)
+            sub.wait(timeout=20)
+        finally:
+            for proc in (sub, pub):
+                if proc.poll() is None:
+                    proc.kill()
+                    proc.wait(timeout=10)
     if kind == 'recorder':
         got = recorded_count(out)
     else:
         text = (out / 'subscriber.log').read_text()
-        got = next((int(line.split()[1]) for line in text.splitlines() if 'RECEIVED' in line), -1)
-    return got == count, achieved
-
-
-class Search:
-    """Geometric bisection for one subscriber kind's highest lossless rate in [LOW, HIGH].
-
-    A lossless trial counts at the rate the publisher achieved; ``limited`` tells whether the
-    publisher fell short of the asked rate there (the subscriber may then be faster).
-    """
-
-    def __init__(self, kind: str) -> None:
-        self.kind, self.lo, self.hi, self.limited = kind, LOW, HIGH, False
-
-    def step(self, args: argparse.Namespace, workdir: Path) -> None:
-        if self.limited:
-            return
-        rate = (self.lo * self.hi) ** 0.5
-        for _ in range(2):  # a trial whose publisher never ran says nothing: run it again
-            ok, achieved = trial(self.kind, rate, args.duration, workdir, args.depth)
-            if achieved > 0:
-                break
-        print(
-            f'  {self.kind:8s} {rate:8.0f} msg/s (publisher achieved {achieved:8.0f}): '
-            f'{"lossless" if ok else "LOSS"}',
-            flush=True,
-        )
-        if ok:
-            self.lo = max(self.lo, min(rate, achieved))
-            self.limited = achieved < 0.97 * rate
-        else:
-            self.hi = rate
+        got = next((int(x.split()[1]) for x in text.splitlines() if 'RECEIVED' in x), -1)
+    return {
+        'lossless': got == count,
+        'received': got,
+        'throughput': count / (t_end - t0),
+        'capacity': count / busy if busy > 0 else float('nan'),
+        'publisher': float(sent_line.split()[1]) if sent_line.startswith('SENT') else 0.0,
+    }
 
 
 def orchestrate(args: argparse.Namespace) -> int:
@@ -218,62 +207,54 @@ def orchestrate(args: argparse.Namespace) -> int:
     )
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     print(
-        f'recorder vs bare raw subscriber: highest lossless rate, one Float64 topic, '
-        f'{args.duration:g} s per trial, queue depth {args.depth}, {args.repeats} repeats, '
-        f'domain {os.environ["ROS_DOMAIN_ID"]}, {os.cpu_count()} CPUs',
+        f'recorder vs bare raw subscriber (the floor): {args.messages} Float64 messages, one '
+        f'topic, as fast as one publisher sends; {args.repeats} repeats; '
+        f'{os.cpu_count()} CPUs, load {os.getloadavg()[0]:.1f}',
         flush=True,
     )
     rows = []
     with tempfile.TemporaryDirectory(prefix='bench_recorder_') as tmp:
         for repeat in range(args.repeats):
             order = ['bare', 'recorder'] if repeat % 2 == 0 else ['recorder', 'bare']
-            order += ['naive'] if args.naive else []
-            # The searches advance in turns, so that both see the same machine load.
-            searches = [Search(kind) for kind in order]
-            for _ in range(args.iterations):
-                for search in searches:
-                    search.step(args, Path(tmp))
-            found = {s.kind: s.lo for s in searches}
-            limited = [s.kind for s in searches if s.limited]
-            rows.append((found['bare'], found['recorder']))
-            naive = f', naive subscriber {found["naive"]:.0f} msg/s' if args.naive else ''
+            result = {kind: trial(kind, args.messages, Path(tmp)) for kind in order}
+            bare, rec = result['bare'], result['recorder']
+            rows.append(result)
+            throughput_ratio = rec['throughput'] / bare['throughput']
             print(
-                f'repeat {repeat + 1}: bare {found["bare"]:.0f} msg/s, recorder '
-                f'{found["recorder"]:.0f} msg/s, ratio {found["recorder"] / found["bare"]:.2f}'
-                f'{naive}' + (f' (publisher-limited: {", ".join(limited)})' if limited else ''),
+                f'repeat {repeat + 1}: throughput bare {bare["throughput"]:7.0f}, recorder '
+                f'{rec["throughput"]:7.0f} msg/s (ratio {throughput_ratio:.2f});'
+                f' capacity bare {bare["capacity"]:7.0f}, recorder {rec["capacity"]:7.0f} '
+                f'msg/CPU-s (ratio {rec["capacity"] / bare["capacity"]:.2f}); publisher '
+                f'{min(bare["publisher"], rec["publisher"]):.0f} msg/s; lossless: '
+                f'bare {bare["lossless"]}, recorder {rec["lossless"]} '
+                f'({rec["received"]}/{args.messages})',
                 flush=True,
             )
-    bare_median = statistics.median(r[0] for r in rows)
-    recorder_median = statistics.median(r[1] for r in rows)
-    ratio_median = statistics.median(r[1] / r[0] for r in rows)
-    print(
-        f'median lossless throughput: bare {bare_median:.0f} msg/s, recorder '
-        f'{recorder_median:.0f} msg/s; median of the per-repeat ratios {ratio_median:.2f} '
-        f'(target >= 0.80)',
-        flush=True,
-    )
-    return 0
+    for key, unit in (('throughput', 'msg/s'), ('capacity', 'msg/CPU-s')):
+        b = statistics.median(r['bare'][key] for r in rows)
+        r_ = statistics.median(r['recorder'][key] for r in rows)
+        ratio = statistics.median(r['recorder'][key] / r['bare'][key] for r in rows)
+        print(
+            f'median {key}: bare {b:.0f} {unit}, recorder {r_:.0f} {unit}; median of the '
+            f'same-repeat ratios {ratio:.2f} (target >= 0.80)',
+            flush=True,
+        )
+    lossless = all(r['bare']['lossless'] and r['recorder']['lossless'] for r in rows)
+    print(f'every trial lossless: {lossless}', flush=True)
+    return 0 if lossless else 1
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--role', choices=['bare', 'naive', 'publisher'], help=argparse.SUPPRESS)
-    parser.add_argument('--rate', type=float, default=1000.0, help=argparse.SUPPRESS)
-    parser.add_argument('--count', type=int, default=1000, help=argparse.SUPPRESS)
-    parser.add_argument('--depth', type=int, default=1000, help='subscription queue depth')
+    parser.add_argument('--role', choices=['bare', 'publisher'], help=argparse.SUPPRESS)
+    parser.add_argument('--depth', type=int, default=1000, help=argparse.SUPPRESS)
+    parser.add_argument('--messages', type=int, default=50000, help='messages per trial')
     parser.add_argument('--repeats', type=int, default=5)
-    parser.add_argument('--iterations', type=int, default=5, help='bisection steps per search')
-    parser.add_argument('--duration', type=float, default=1.5, help='seconds per trial')
-    parser.add_argument(
-        '--naive',
-        action='store_true',
-        help='also measure a bare subscriber with one executor callback per message',
-    )
     args = parser.parse_args()
     if args.role == 'publisher':
-        return publisher(args.rate, args.count)
-    if args.role in ('bare', 'naive'):
-        return bare(args.depth, drain=args.role == 'bare')
+        return publisher(args.messages)
+    if args.role == 'bare':
+        return bare(args.depth)
     return orchestrate(args)
 
 

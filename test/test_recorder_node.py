@@ -374,8 +374,15 @@ def test_latched_phase_is_recorded_when_the_recorder_starts_late(procs, tmp_path
         (['compression:=brotli'], 'brotli'),
         (['output_dir:={blocker}/sub'], '{blocker}/sub'),
         (['topics:=[velocity, odometry]', 'types:=[std_msgs/msg/Float64]'], 'types'),
+        (['flush_period_s:=5.0'], 'flush_period_s'),
     ],
-    ids=['unknown-type', 'unknown-compression', 'unwritable-output-dir', 'types-length'],
+    ids=[
+        'unknown-type',
+        'unknown-compression',
+        'unwritable-output-dir',
+        'types-length',
+        'flush-period-out-of-range',
+    ],
 )
 def test_bad_input_fails_at_start_naming_it(tmp_path, venv_bin, params, named):
     blocker = tmp_path / 'a_file'

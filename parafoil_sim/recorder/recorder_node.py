@@ -16,6 +16,7 @@ from typing import Any, Callable
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -108,7 +109,10 @@ class Recorder(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('recorder', **kwargs)
-        self._declare_parameters()
+        try:
+            self._declare_parameters()
+        except ParameterException as error:  # a value of the wrong type or out of range
+            raise RecorderConfigError(f'bad parameter: {error}') from None
         p = self.get_parameter
         names = list(p('topics').value)
         types = list(p('types').value)
