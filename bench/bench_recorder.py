@@ -3,20 +3,23 @@
 Each trial starts a subscriber process (the installed ``recorder``, or a bare rclpy raw
 subscriber with the same QoS, executor loop, callback signature and queue taking, that only
 counts), then a publisher process that sends ``--messages`` std_msgs/Float64 messages on one
-topic as fast as it can (pre-serialised CDR, reliable, synchronous publication). Both queues are
-deeper than the burst, so nothing may be lost, and the trial checks that nothing was: the
-subscriber got every message (the recorder's file holds every message). Measured from the
-publisher's start until the subscriber has drained its queue (its CPU time stops growing):
+topic at ``--rate`` in bursts of ``--burst`` (pre-serialised CDR, reliable, synchronous
+publication). The queues are deeper than the whole trial, so nothing may be lost, and the trial
+checks that nothing was: the subscriber got every message (the recorder's file holds every
+message). Measured from the publisher's start until the subscriber has drained its queue (its
+CPU time stops growing):
 
-- throughput: messages / wall time, the rate the subscriber sustained with no loss, on this
-  machine as loaded as it is;
-- capacity: messages / subscriber CPU time, the rate one free core sustains (less sensitive to
-  what else runs on the machine).
+- throughput: messages / wall time, the rate sustained with no loss (the asked rate if the
+  subscriber keeps up, less if the publisher or the subscriber falls behind);
+- capacity: messages / subscriber CPU time, the rate at which one free core records without
+  loss. Bursts give both subscribers the same batches (one wake-up, then the burst taken from
+  the queue), so the two capacities differ by the cost of writing, not by how the messages
+  happened to be batched; a flood would batch the slower subscriber more and flatter it.
 
 The two kinds alternate, each in its own process, for ``--repeats`` repeats; printed are each
 repeat's figures and the recorder / floor ratios of the same repeat, then medians.
 
-``python bench/bench_recorder.py [--repeats 5] [--messages 50000]``
+``python bench/bench_recorder.py [--repeats 5] [--messages 30000] [--rate 10000] [--burst 256]``
 """
 
 import argparse
@@ -35,7 +38,7 @@ TOPIC = 'bench_velocity'
 TICKS = os.sysconf('SC_CLK_TCK')
 
 
-def publisher(count: int) -> int:
+def publisher(count: int, rate: float, burst: int) -> int:
     import rclpy
     from rclpy.duration import Duration
     from rclpy.node import Node
@@ -62,6 +65,10 @@ def publisher(count: int) -> int:
     start = time.monotonic()
     retries = 0
     for i in range(count):
+        if i % burst == 0:
+            delay = start + i / rate - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
         data = header + pack(float(i))
         while True:
             try:
@@ -138,7 +145,8 @@ def recorded_count(directory: Path) -> int:
     return summary.statistics.message_count if summary and summary.statistics else -1
 
 
-def trial(kind: str, count: int, workdir: Path) -> dict:
+def trial(kind: str, args: argparse.Namespace, workdir: Path) -> dict:
+    count = args.messages
     out = workdir / f'{kind}_{time.monotonic_ns()}'
     out.mkdir()
     depth = 2 * count
@@ -157,7 +165,8 @@ def trial(kind: str, count: int, workdir: Path) -> dict:
     with open(out / 'subscriber.log', 'w') as log:
         sub = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT)
         pub = subprocess.Popen(
-            [sys.executable, __file__, '--role', 'publisher', '--messages', str(count)],
+            [sys.executable, __file__, '--role', 'publisher', '--messages', str(count)]
+            + ['--rate', str(args.rate), '--burst', str(args.burst)],
             stdout=subprocess.PIPE,
             text=True,
             env=env,
@@ -207,8 +216,8 @@ def orchestrate(args: argparse.Namespace) -> int:
     )
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     print(
-        f'recorder vs bare raw subscriber (the floor): {args.messages} Float64 messages, one '
-        f'topic, as fast as one publisher sends; {args.repeats} repeats; '
+        f'recorder vs bare raw subscriber (the floor): {args.messages} Float64 messages on one '
+        f'topic at {args.rate:.0f} msg/s in bursts of {args.burst}; {args.repeats} repeats; '
         f'{os.cpu_count()} CPUs, load {os.getloadavg()[0]:.1f}',
         flush=True,
     )
@@ -216,7 +225,7 @@ def orchestrate(args: argparse.Namespace) -> int:
     with tempfile.TemporaryDirectory(prefix='bench_recorder_') as tmp:
         for repeat in range(args.repeats):
             order = ['bare', 'recorder'] if repeat % 2 == 0 else ['recorder', 'bare']
-            result = {kind: trial(kind, args.messages, Path(tmp)) for kind in order}
+            result = {kind: trial(kind, args, Path(tmp)) for kind in order}
             bare, rec = result['bare'], result['recorder']
             rows.append(result)
             throughput_ratio = rec['throughput'] / bare['throughput']
@@ -248,11 +257,13 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--role', choices=['bare', 'publisher'], help=argparse.SUPPRESS)
     parser.add_argument('--depth', type=int, default=1000, help=argparse.SUPPRESS)
-    parser.add_argument('--messages', type=int, default=50000, help='messages per trial')
+    parser.add_argument('--messages', type=int, default=30000, help='messages per trial')
+    parser.add_argument('--rate', type=float, default=10000.0, help='publishing rate, msg/s')
+    parser.add_argument('--burst', type=int, default=256, help='messages per burst')
     parser.add_argument('--repeats', type=int, default=5)
     args = parser.parse_args()
     if args.role == 'publisher':
-        return publisher(args.messages)
+        return publisher(args.messages, args.rate, args.burst)
     if args.role == 'bare':
         return bare(args.depth)
     return orchestrate(args)
