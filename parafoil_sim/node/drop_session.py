@@ -53,6 +53,8 @@ PHASE_OF_STAGE = {
 #: case the stepper's force and speed agree to 1e-8 relative at 5 ms (1e-9 at 1 ms), at a
 #: fifth of the CPU time.
 MAX_STEP_S = 5e-3
+#: Internal step after full opening (constant coefficients, time scale of seconds), s.
+GLIDE_STEP_S = 2e-2
 #: Smallest internal step, s, for very short inflation stages.
 MIN_STEP_S = 1e-4
 #: Internal steps per stage during the opening (short stages get shorter steps).
@@ -246,7 +248,7 @@ class DropSession:
             raise RuntimeError('the drop has ended; start a new session')
         target = self.sim_time_s(wall_now_s)
         if self._stepper.time_s >= self.settings.inputs.t_f2_s:
-            self._stepper.step_s = MAX_STEP_S  # constant coefficients after full opening
+            self._stepper.step_s = GLIDE_STEP_S  # constant coefficients after full opening
         sample = self._stepper.advance_to(target)
         time_s = float(sample.time_s)
         state = (sample.velocity_mps, sample.path_angle_rad, sample.altitude_m)
