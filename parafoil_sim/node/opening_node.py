@@ -11,7 +11,6 @@ import threading
 import time
 from typing import Any, Optional
 
-from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 import rclpy
 from rclpy.clock import Clock, ClockType
@@ -44,11 +43,6 @@ PHASE_QOS = QoSProfile(
 )
 
 
-def _stamp(stamp_ns: int) -> Time:
-    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
-    return Time(sec=sec, nanosec=nanosec)
-
-
 class OpeningNode(Node):
     """Steps the opening model in real time and publishes its state while a drop runs."""
 
@@ -70,7 +64,9 @@ class OpeningNode(Node):
         self._session: Optional[DropSession] = None
         self._timer: Optional[Timer] = None
         self._last_stamp_ns = 0
-        self._odometry = Odometry()
+        self._odometry = Odometry(child_frame_id=CHILD_FRAME_ID)
+        self._velocity_msg, self._angle_msg, self._force_msg = Float64(), Float64(), Float64()
+        self._clock_msg = ClockMsg()
         self._publish_phase(IDLE)
         self.get_logger().info('ready: call deploy to start a drop')
 
@@ -159,15 +155,16 @@ class OpeningNode(Node):
             self._publish_phase(phase)
 
     def _publish_tick(self, tick: Tick, settings: DropSettings) -> None:
+        # The messages are built once and refilled: at 1000 Hz construction costs show.
         sample = tick.sample
-        stamp = _stamp(tick.stamp_ns)
         self._last_stamp_ns = tick.stamp_ns
-        if settings.publish_clock:
-            self._clock_pub.publish(ClockMsg(clock=stamp))
         odometry = self._odometry
-        odometry.header.stamp = stamp
+        stamp = odometry.header.stamp
+        stamp.sec, stamp.nanosec = divmod(tick.stamp_ns, 1_000_000_000)
+        if settings.publish_clock:
+            self._clock_msg.clock = stamp
+            self._clock_pub.publish(self._clock_msg)
         odometry.header.frame_id = settings.frame_id
-        odometry.child_frame_id = CHILD_FRAME_ID
         position = odometry.pose.pose.position
         position.x, position.z = sample.downrange_m, sample.altitude_m
         orientation = odometry.pose.pose.orientation
@@ -176,9 +173,13 @@ class OpeningNode(Node):
         )
         odometry.twist.twist.linear.x = sample.velocity_mps  # child frame: x along the path
         self._odometry_pub.publish(odometry)
-        self._velocity_pub.publish(Float64(data=sample.velocity_mps))
-        self._angle_pub.publish(Float64(data=sample.path_angle_rad))
-        self._force_pub.publish(Float64(data=sample.opening_force_n))
+        for publisher, message, value in (
+            (self._velocity_pub, self._velocity_msg, sample.velocity_mps),
+            (self._angle_pub, self._angle_msg, sample.path_angle_rad),
+            (self._force_pub, self._force_msg, sample.opening_force_n),
+        ):
+            message.data = value
+            publisher.publish(message)
         for phase in tick.phases:
             self._publish_phase(phase)
 
