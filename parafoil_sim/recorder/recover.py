@@ -259,7 +259,7 @@ def _copy_all(
     copier = _Copier(writer, report)
     profile = ''
     started = False
-    report.reason = 'end of file'
+    report.reason = f'no data end record; it ends at byte {size}'
     for raw in _records(stream, size):
         report.stopped_at = raw.offset
         if raw.opcode == Opcode.HEADER and raw.complete:
