@@ -114,7 +114,7 @@ def parse_sizes(text: str, method: str) -> list:
     return sizes
 
 
-def check_output_dir(out: Path, convergence_requested: bool) -> None:
+def check_output_dir(out: Path) -> None:
     """Refuse an output path that is a file or a directory that already holds results."""
     if out.exists() and not out.is_dir():
         raise UsageError(f'--out {out} exists and is not a directory')
@@ -242,7 +242,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.second_order and args.method != 'saltelli':
         raise UsageError('--second-order needs --method saltelli (SALib)')
     sizes = parse_sizes(args.convergence, args.method) if args.convergence else []
-    check_output_dir(args.out, bool(sizes))
+    check_output_dir(args.out)
 
     dims = len(config.names)
     total = evaluations_needed(args.method, samples, dims, args.second_order) + sum(
