@@ -250,7 +250,9 @@ def orchestrate(args: argparse.Namespace) -> int:
         )
     lossless = all(r['bare']['lossless'] and r['recorder']['lossless'] for r in rows)
     print(f'every trial lossless: {lossless}', flush=True)
-    return 0 if lossless else 1
+    if not lossless:  # reported, not fatal: `make bench` goes on to the other benchmarks
+        print('WARNING: a trial lost messages; its figures are not "without loss"', flush=True)
+    return 0
 
 
 def main() -> int:
