@@ -137,7 +137,7 @@ def test_stepper_never_steps_across_a_kink(monkeypatch):
 def test_batch_never_steps_across_a_kink(monkeypatch):
     from parafoil_sim.model import batch
 
-    calls = _recording(monkeypatch, batch, 'component_derivatives')
+    calls = _recording(monkeypatch, batch, 'aero_areas_m2')
     x = np.array([[200.0, 60.0, 40.0, 530.0, 3.0]])
     batch.peak_forces(x, glide_duration_s=1.0)
     _assert_no_crossing(calls, OpeningInputs())
