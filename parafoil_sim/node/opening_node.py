@@ -197,9 +197,9 @@ def main(args: Optional[list[str]] = None) -> int:
     tick of the SingleThreadedExecutor (bench/bench_node.py, docs/node.md).
     """
     stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
     with rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO):
-        for signum in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(signum, lambda *_: stop.set())
         node = OpeningNode()
         executor = EventsExecutor()
         executor.add_node(node)
