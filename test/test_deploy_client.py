@@ -127,3 +127,32 @@ def test_wait_ends_non_zero_when_the_drop_is_aborted_and_deploy_refused_meanwhil
         client.kill()
     assert client.returncode == 1, err
     assert out.startswith('deployed: ') and 'drop ended: aborted' in out
+
+
+@pytest.mark.parametrize('altitude', ['20', '0'])
+def test_wait_reports_a_touchdown(venv_bin, graph, altitude):
+    rec = graph.recording
+    rec.clear()
+    result = run_deploy(
+        venv_bin,
+        '--node',
+        NODE,
+        '--deploy-altitude-m',
+        altitude,
+        '--deploy-angle-deg',
+        '80',
+        '--real-time-factor',
+        '5',
+        '--wait',
+    )
+    try:
+        assert result.returncode == 0, result.stderr
+        assert 'drop ended: landed' in result.stdout
+        assert graph.spin_until(lambda: rec.phases[-1:] == ['landed'], 5.0), rec.phases
+        graph.spin_for(0.2)
+        assert rec.odometry[-1].pose.pose.position.z == 0.0
+    finally:
+        restored = graph.set_parameters(
+            NODE, deploy_altitude_m=530.0, deploy_angle_deg=3.0, real_time_factor=1.0
+        )
+        assert restored.result.successful
