@@ -114,3 +114,14 @@ def test_signal_when_idle_exits_cleanly(venv_bin, tmp_path, graph):
     finally:
         status = node.stop(signal.SIGINT)
     assert status == 0 and 'Traceback' not in node.stderr(), node.output()
+
+
+@pytest.mark.parametrize('value', ['250', '-250.0', 'nan'])
+def test_a_bad_start_parameter_exits_2_naming_it(venv_bin, tmp_path, value):
+    node = NodeProcess(venv_bin, tmp_path, '-p', f'load_mass_kg:={value}')
+    try:
+        status = node.process.wait(timeout=20.0)
+    finally:
+        node.stop(signal.SIGKILL)
+    assert status == 2, node.output()
+    assert 'load_mass_kg' in node.stderr() and 'Traceback' not in node.stderr()

@@ -7,6 +7,7 @@ the model's stepper. Run ``opening_node --ros-args -r __ns:=/parafoil``, then ca
 """
 
 import signal
+import sys
 import threading
 import time
 from typing import Any, Optional
@@ -14,6 +15,7 @@ from typing import Any, Optional
 from nav_msgs.msg import Odometry
 import rclpy
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import ParameterException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -188,7 +190,7 @@ class OpeningNode(Node):
 
 
 def main(args: Optional[list[str]] = None) -> int:
-    """Run the node until SIGINT or SIGTERM; exit status 0.
+    """Run the node until SIGINT or SIGTERM; exit status 0 (2 for a bad parameter at start).
 
     The signals only set a flag that the spin loop checks (at least every 0.1 s), and the
     context is shut down after the loop: rclpy's own handlers shut it down at once, which
@@ -200,7 +202,15 @@ def main(args: Optional[list[str]] = None) -> int:
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
     with rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO):
-        node = OpeningNode()
+        try:
+            node = OpeningNode()
+        except ParameterException as error:  # a bad -p or params-file value at start
+            print(
+                f'opening_node: {error}; numeric parameters are doubles within their range'
+                f' (write 250.0, not 250)',
+                file=sys.stderr,
+            )
+            return 2
         executor = EventsExecutor()
         executor.add_node(node)
         try:
