@@ -40,7 +40,9 @@ class OpeningStepper:
     inputs
         The validated model inputs of the drop.
     step_s
-        Largest internal Runge-Kutta step, s.
+        Largest internal Runge-Kutta step, s. A public attribute: it may be changed between
+        calls of :meth:`advance_to` (the node uses a longer step once the canopy is fully
+        open and the coefficients are constant).
     """
 
     def __init__(self, inputs: OpeningInputs, step_s: float = DEFAULT_STEP_S) -> None:
@@ -118,13 +120,25 @@ class OpeningStepper:
         )
 
     def _rk4(self, stage: Stage, t_s: float, y: np.ndarray, dt: float) -> np.ndarray:
+        """One classical Runge-Kutta step.
+
+        On plain floats: for a 4-element state numpy costs more in call overhead than it saves.
+        """
         c = self._c
+        v, theta, h, x = (float(value) for value in y)
 
-        def f(t, s):
-            return np.array(derivatives(stage, t, s[0], s[1], s[2], c))
+        def f(t, v_, theta_, h_):
+            return derivatives(stage, t, v_, theta_, h_, c)
 
-        k1 = f(t_s, y)
-        k2 = f(t_s + 0.5 * dt, y + 0.5 * dt * k1)
-        k3 = f(t_s + 0.5 * dt, y + 0.5 * dt * k2)
-        k4 = f(t_s + dt, y + dt * k3)
-        return y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        half = 0.5 * dt
+        a1 = f(t_s, v, theta, h)
+        a2 = f(t_s + half, v + half * a1[0], theta + half * a1[1], h + half * a1[2])
+        a3 = f(t_s + half, v + half * a2[0], theta + half * a2[1], h + half * a2[2])
+        a4 = f(t_s + dt, v + dt * a3[0], theta + dt * a3[1], h + dt * a3[2])
+        sixth = dt / 6.0
+        return np.array(
+            [
+                base + sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+                for base, k1, k2, k3, k4 in zip((v, theta, h, x), a1, a2, a3, a4, strict=True)
+            ]
+        )
