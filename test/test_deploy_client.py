@@ -4,7 +4,7 @@ import signal
 import time
 
 import pytest
-from test_node_support import Graph, NodeProcess, run_deploy, start_deploy
+from test_node_support import Graph, NodeProcess, run_deploy, stamp_ns, start_deploy
 
 NS = '/client'
 NODE = f'{NS}/parafoil_opening'
@@ -149,8 +149,15 @@ def test_wait_reports_a_touchdown(venv_bin, graph, altitude):
         assert result.returncode == 0, result.stderr
         assert 'drop ended: landed' in result.stdout
         assert graph.spin_until(lambda: rec.phases[-1:] == ['landed'], 5.0), rec.phases
-        graph.spin_for(0.2)
-        assert rec.odometry[-1].pose.pose.position.z == 0.0
+
+        # The last state published is the touchdown. Reliable delivery may repair a lost
+        # sample late (after a heartbeat), so wait for it rather than for a fixed time, and
+        # take the newest stamp, not the last arrival (stamps never go back between drops).
+        def newest():
+            return max(rec.odometry, key=lambda m: stamp_ns(m.header.stamp))
+
+        graph.spin_until(lambda: rec.odometry and newest().pose.pose.position.z == 0.0, 5.0)
+        assert newest().pose.pose.position.z == 0.0
     finally:
         restored = graph.set_parameters(
             NODE, deploy_altitude_m=530.0, deploy_angle_deg=3.0, real_time_factor=1.0
