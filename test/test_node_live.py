@@ -139,6 +139,9 @@ def test_publish_clock_stamps_the_same_simulation_clock(node, graph):
     reply = graph.trigger(f'{NS}/deploy')
     assert reply.success, reply.message
     assert graph.spin_until(lambda: rec.phases[-1:] == ['idle'], 10.0), rec.phases
+    # A sample lost on the way is repaired by reliable delivery, possibly late: wait for the
+    # two topics to hold as many messages, not a fixed time.
+    graph.spin_until(lambda: len(rec.clock_ns) == len(rec.odometry), 5.0)
     graph.spin_for(0.2)
     odometry_ns = [stamp_ns(m.header.stamp) for m in rec.odometry]
     assert len(rec.clock_ns) == len(odometry_ns) > 10
