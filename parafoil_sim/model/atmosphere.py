@@ -22,7 +22,11 @@ _SCALE_HEIGHT_M = R_AIR_JPKGK * T_TROPOPAUSE_K / G0_MPS2
 
 
 def temperature_k(altitude_m):
-    """Air temperature, K, at geometric altitude ``altitude_m`` (float or array)."""
+    """Air temperature, K, at altitude ``altitude_m`` (float or array).
+
+    As in the spec, ``h`` enters the 1976 layer laws directly, so it acts as geopotential
+    altitude.
+    """
     h = np.asarray(altitude_m, dtype=float)
     return np.where(h < TROPOPAUSE_M, T0_K - LAPSE_KPM * h, T_TROPOPAUSE_K)
 
@@ -37,7 +41,9 @@ def pressure_pa(altitude_m):
 
 RHO0_KGPM3 = P0_PA / (R_AIR_JPKGK * T0_K)
 RHO_TROPOPAUSE_KGPM3 = P_TROPOPAUSE_PA / (R_AIR_JPKGK * T_TROPOPAUSE_K)
-_TROPOSPHERE_TOP_M = T0_K / LAPSE_KPM  # where the troposphere law would reach 0 K
+#: The troposphere is rho = RHO0 (1 - h / TROPOSPHERE_TOP_M)^TROPOSPHERE_DENSITY_EXPONENT.
+TROPOSPHERE_TOP_M = T0_K / LAPSE_KPM  # where the troposphere law would reach 0 K
+TROPOSPHERE_DENSITY_EXPONENT = _EXPONENT - 1.0
 
 
 def density_kgpm3(altitude_m):
@@ -48,10 +54,12 @@ def density_kgpm3(altitude_m):
     """
     if isinstance(altitude_m, float | int):
         if altitude_m < TROPOPAUSE_M:
-            return RHO0_KGPM3 * (1.0 - altitude_m / _TROPOSPHERE_TOP_M) ** (_EXPONENT - 1.0)
+            ratio = 1.0 - altitude_m / TROPOSPHERE_TOP_M
+            return RHO0_KGPM3 * ratio**TROPOSPHERE_DENSITY_EXPONENT
         return RHO_TROPOPAUSE_KGPM3 * math.exp(-(altitude_m - TROPOPAUSE_M) / _SCALE_HEIGHT_M)
     h = np.asarray(altitude_m, dtype=float)
-    troposphere = RHO0_KGPM3 * np.maximum(1.0 - h / _TROPOSPHERE_TOP_M, 0.0) ** (_EXPONENT - 1.0)
+    ratio = np.maximum(1.0 - h / TROPOSPHERE_TOP_M, 0.0)
+    troposphere = RHO0_KGPM3 * ratio**TROPOSPHERE_DENSITY_EXPONENT
     if h.size and np.max(h) < TROPOPAUSE_M:
         return troposphere
     stratosphere = RHO_TROPOPAUSE_KGPM3 * np.exp(-(h - TROPOPAUSE_M) / _SCALE_HEIGHT_M)

@@ -28,11 +28,10 @@ import numpy as np
 from .atmosphere import (
     density_kgpm3,
     G0_MPS2,
-    LAPSE_KPM,
-    P0_PA,
-    R_AIR_JPKGK,
-    T0_K,
+    RHO0_KGPM3,
     TROPOPAUSE_M,
+    TROPOSPHERE_DENSITY_EXPONENT,
+    TROPOSPHERE_TOP_M,
 )
 from .dynamics import aero_areas_m2, DropConstants, Stage
 from .parameters import InputError, OpeningInputs, SPECS_BY_NAME
@@ -194,15 +193,9 @@ def _glide_steps(y: np.ndarray, c: DropConstants, glide_duration_s: float) -> in
     return int(min(max(MIN_STEPS_GLIDE, math.ceil(needed)), 200_000))
 
 
-#: Troposphere of :func:`density_kgpm3`: rho = rho_0 (1 - h / h_top)^(g / (R L) - 1).
-_RHO0_KGPM3 = P0_PA / (R_AIR_JPKGK * T0_K)
-_TROPOSPHERE_TOP_M = T0_K / LAPSE_KPM
-_DENSITY_EXPONENT = G0_MPS2 / (R_AIR_JPKGK * LAPSE_KPM) - 1.0
-
-
 def troposphere_density_kgpm3(altitude_m: np.ndarray, out: np.ndarray) -> np.ndarray:
     """The troposphere law of :func:`density_kgpm3` (h < 11 km) written into ``out``."""
-    return np.multiply(_troposphere_density_ratio(altitude_m, out), _RHO0_KGPM3, out=out)
+    return np.multiply(_troposphere_density_ratio(altitude_m, out), RHO0_KGPM3, out=out)
 
 
 def _troposphere_density_ratio(altitude_m: np.ndarray, out: np.ndarray) -> np.ndarray:
@@ -211,9 +204,9 @@ def _troposphere_density_ratio(altitude_m: np.ndarray, out: np.ndarray) -> np.nd
     The same power as :func:`density_kgpm3`, evaluated through numpy's vectorised log1p and
     exp, which are faster than its general power (agreement to a few ulp, see the tests).
     """
-    np.multiply(altitude_m, -1.0 / _TROPOSPHERE_TOP_M, out=out)
+    np.multiply(altitude_m, -1.0 / TROPOSPHERE_TOP_M, out=out)
     np.log1p(out, out=out)
-    out *= _DENSITY_EXPONENT
+    out *= TROPOSPHERE_DENSITY_EXPONENT
     return np.exp(out, out=out)
 
 
@@ -232,7 +225,7 @@ class _Kernel:
         self.troposphere = troposphere
         # -q / (M v) = -rho v / (2 M) = (rho / rho_0) v * (-rho_0 / (2 M)); the sign saves
         # a negation per slope.
-        self.q_coefficient = -0.5 * _RHO0_KGPM3 / np.asarray(c.total_mass_kg, dtype=float)
+        self.q_coefficient = -0.5 * RHO0_KGPM3 / np.asarray(c.total_mass_kg, dtype=float)
         self.k = np.empty((4, 3, n))
         self.stage_y = np.empty((3, n))
         self.speed = np.empty(n)
@@ -254,7 +247,7 @@ class _Kernel:
         if self.troposphere:
             _troposphere_density_ratio(h, out=nq)
         else:
-            np.multiply(density_kgpm3(h), 1.0 / _RHO0_KGPM3, out=nq)
+            np.multiply(density_kgpm3(h), 1.0 / RHO0_KGPM3, out=nq)
         nq *= v
         nq *= self.q_coefficient  # -q / (M v) = -rho v / (2 M)
         du, dw, dh = k
