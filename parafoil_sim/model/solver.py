@@ -7,7 +7,6 @@ the dense output of the stage that holds it, to well below 0.1 % in force and 1 
 
 from dataclasses import dataclass, field
 import math
-from typing import Optional
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -66,17 +65,12 @@ class DropResult:
 
     def state_at(self, t_s: float) -> np.ndarray:
         """Accurate state ``(v, theta, h, x)`` at any time of the window (dense output)."""
-        return self._segment_at(t_s).state(t_s)
+        return _segment_at(self.segments, t_s).state(t_s)
 
     def force_at(self, t_s: float) -> float:
         """Accurate opening force at any time of the window, N."""
-        return float(self._segment_at(t_s).force_n(t_s, DropConstants.from_inputs(self.inputs)))
-
-    def _segment_at(self, t_s: float) -> Segment:
-        for segment in self.segments:
-            if t_s <= segment.t_end_s:
-                return segment
-        return self.segments[-1]
+        constants = DropConstants.from_inputs(self.inputs)
+        return float(_segment_at(self.segments, t_s).force_n(t_s, constants))
 
 
 def simulate_drop(
@@ -118,7 +112,7 @@ def simulate_drop(
         )
     )
     columns = _series(segments, constants, grid)
-    summary = _summary(inputs, constants, segments, peak_time, peak_force, columns)
+    summary = _summary(inputs, segments, peak_time, peak_force)
     return DropResult(inputs=inputs, summary=summary, segments=tuple(segments), **columns)
 
 
@@ -227,24 +221,26 @@ def _series(segments, constants, grid) -> dict:
     }
 
 
-def _state_at(segments, t_s: float) -> Optional[np.ndarray]:
+def _segment_at(segments, t_s: float) -> Segment:
+    """The first segment that holds ``t_s`` (a kink time belongs to the earlier stage)."""
     for segment in segments:
-        if segment.t_start_s <= t_s <= segment.t_end_s:
-            return segment.state(t_s)
-    return None
+        if t_s <= segment.t_end_s:
+            return segment
+    return segments[-1]
 
 
-def _summary(inputs, constants, segments, peak_time, peak_force, columns) -> dict:
-    at_peak = _state_at(segments, peak_time)
-    at_open = _state_at(segments, inputs.t_f2_s)
-    final = segments[-1].state(segments[-1].t_end_s)
+def _summary(inputs, segments, peak_time, peak_force) -> dict:
+    peak_segment = _segment_at(segments, peak_time)
+    at_peak = peak_segment.state(peak_time)
+    end = segments[-1].t_end_s
+    at_open = _segment_at(segments, inputs.t_f2_s).state(inputs.t_f2_s)
+    at_open = at_open if inputs.t_f2_s <= end else None  # landed before full opening
+    final = segments[-1].state(end)
     return {
         'peak_force_n': peak_force,
         'peak_time_s': peak_time,
         'peak_load_factor': peak_force / (inputs.load_mass_kg * G0_MPS2),
-        'peak_stage': Stage(
-            next(s.stage for s in segments if s.t_start_s <= peak_time <= s.t_end_s)
-        ).name.lower(),
+        'peak_stage': peak_segment.stage.name.lower(),
         't_f1_s': inputs.t_f1_s,
         't_f2_s': inputs.t_f2_s,
         'velocity_at_peak_mps': float(at_peak[0]),
@@ -254,7 +250,7 @@ def _summary(inputs, constants, segments, peak_time, peak_force, columns) -> dic
         'path_angle_full_open_deg': (
             math.degrees(float(at_open[1])) if at_open is not None else None
         ),
-        'final_time_s': segments[-1].t_end_s,
+        'final_time_s': end,
         'final_speed_mps': float(final[0]),
         'final_path_angle_deg': math.degrees(float(final[1])),
         'final_altitude_m': float(final[2]),
