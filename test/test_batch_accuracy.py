@@ -93,35 +93,6 @@ def test_stratosphere_and_climbing_drops_match_solver():
     np.testing.assert_allclose(batch.peak_time_s, time, atol=1e-3)
 
 
-def test_batch_evaluates_the_inflation_law_only_inside_each_stage(monkeypatch):
-    """Every time at which the batch evaluates the inflation law lies in that law's stage."""
-    from parafoil_sim.model import batch
-    from parafoil_sim.model.dynamics import Stage
-
-    calls = []
-    original = batch.aero_areas_m2
-
-    def spy(stage, t, *args):
-        calls.append((stage, np.min(t), np.max(t)))
-        return original(stage, t, *args)
-
-    monkeypatch.setattr(batch, 'aero_areas_m2', spy)
-    inputs = OpeningInputs()
-    x = np.array([[200.0, 60.0, 40.0, 530.0, 3.0]])
-    batch.peak_forces(x, glide_duration_s=1.0)
-    assert {c[0] for c in calls} == set(Stage)
-    eps = 1e-12
-    for stage, t_min, t_max in calls:
-        if stage == Stage.INITIAL_INFLATION:
-            assert t_min >= 0.0 and t_max <= inputs.t_f1_s + eps
-        elif stage == Stage.FILLING:
-            assert inputs.t_f1_s - eps <= t_min and t_max <= inputs.t_f2_s + eps
-        else:
-            assert t_min >= inputs.t_f2_s - eps
-    # It sees the midpoints too: more calls than grid points.
-    assert len(calls) > 2 * (batch.STEPS_INITIAL_INFLATION + batch.STEPS_FILLING)
-
-
 def test_touchdown_force_counts_like_the_solver():
     # Table 3's 10 m row lands at 0.167 s, before its inflation peak.
     x = np.array([[2500.0, 325.0, 65.0, 10.0, 67.5], [200.0, 60.0, 40.0, 0.0, 30.0]])
@@ -129,3 +100,44 @@ def test_touchdown_force_counts_like_the_solver():
     force, time = solver_peaks(x)
     np.testing.assert_allclose(batch.peak_force_n, force, rtol=1e-3)
     np.testing.assert_allclose(batch.peak_time_s, time, atol=1e-3)
+    for row in x:
+        inputs = OpeningInputs(**dict(zip(PAPER_STUDY_INPUTS, map(float, row), strict=True)))
+        assert simulate_drop(inputs).summary['landed']
+
+
+def test_buffered_kernel_is_the_component_form_of_the_equations():
+    """The batch's in-place RK4 slopes and force equal dynamics.component_derivatives."""
+    from parafoil_sim.model import batch
+    from parafoil_sim.model.dynamics import (
+        component_derivatives,
+        DropConstants,
+        force_from_direction_n,
+        Stage,
+    )
+
+    rng = np.random.default_rng(11)
+    n = 64
+    values = OpeningInputs().as_dict()
+    values.update(
+        load_mass_kg=rng.uniform(1000, 4000, n),
+        canopy_area_m2=rng.uniform(100, 400, n),
+        deploy_speed_mps=rng.uniform(50, 80, n),
+    )
+    c, _, _ = batch._constants(values)
+    speed, theta = rng.uniform(10, 80, n), rng.uniform(-1.2, 1.5, n)
+    for troposphere, h in ((True, rng.uniform(0, 10000, n)), (False, rng.uniform(0, 20000, n))):
+        y = np.array([speed * np.cos(theta), speed * np.sin(theta), h])
+        kernel = batch._Kernel(n, c, troposphere=troposphere)
+        for stage in Stage:
+            t = DropConstants.stage_start_s(c, stage) + 0.3 * c.t_f1_s
+            k = np.empty((3, n))
+            force = np.empty(n)
+            drag, lift = kernel.areas(stage, t)
+            kernel.slope(y, drag, lift, k)
+            kernel.opening_force(y, drag, out=force)
+            du, dw, dh, dv = component_derivatives(stage, t, y[0], y[1], y[2], c)
+            np.testing.assert_allclose(k[0], du, rtol=1e-12, atol=1e-9)
+            np.testing.assert_allclose(k[1], dw, rtol=1e-12, atol=1e-9)
+            np.testing.assert_allclose(k[2], dh, rtol=1e-15)
+            expected = force_from_direction_n(dv, y[0] / speed, y[1] / speed, c.load_mass_kg)
+            np.testing.assert_allclose(force, expected, rtol=1e-12)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from parafoil_sim.model import OpeningInputs, simulate_drop
-from parafoil_sim.model.batch import PAPER_STUDY_INPUTS, peak_forces
+from parafoil_sim.model.batch import peak_forces
 from parafoil_sim.model.stepper import OpeningStepper
 
 TABLE4_LOW = np.array([1000.0, 100.0, 50.0, 100.0, 30.0])
@@ -46,16 +46,6 @@ def test_stepper_agrees_with_solver(inputs):
     assert grid_max <= s['peak_force_n'] * (1 + 1e-9)
 
 
-def test_batch_agrees_with_solver_on_random_table4_inputs():
-    rng = np.random.default_rng(20261214)
-    x = TABLE4_LOW + (TABLE4_HIGH - TABLE4_LOW) * rng.random((40, 5))
-    batch = peak_forces(x)
-    for row, force, time in zip(x, batch.peak_force_n, batch.peak_time_s, strict=True):
-        s = simulate_drop(OpeningInputs(**dict(zip(PAPER_STUDY_INPUTS, row, strict=True)))).summary
-        assert force == pytest.approx(s['peak_force_n'], rel=1e-3)
-        assert time == pytest.approx(s['peak_time_s'], abs=1e-3)
-
-
 def test_batch_other_columns_and_base():
     """Any subset of inputs may be columns; the rest come from base."""
     base = OpeningInputs(deploy_altitude_m=2000.0)
@@ -66,19 +56,3 @@ def test_batch_other_columns_and_base():
         s = simulate_drop(base.replace(**dict(zip(names, row, strict=True)))).summary
         assert force == pytest.approx(s['peak_force_n'], rel=1e-3)
         assert time == pytest.approx(s['peak_time_s'], abs=1e-3)
-
-
-def test_batch_handles_touchdown_like_the_solver():
-    x = np.array([[2500.0, 325.0, 65.0, 10.0, 67.5], [200.0, 60.0, 40.0, 0.0, 30.0]])
-    batch = peak_forces(x)
-    for row, force in zip(x, batch.peak_force_n, strict=True):
-        s = simulate_drop(OpeningInputs(**dict(zip(PAPER_STUDY_INPUTS, row, strict=True)))).summary
-        assert s['landed']
-        assert force == pytest.approx(s['peak_force_n'], rel=2e-3)
-
-
-def test_batch_progress_counts_every_drop():
-    seen = []
-    x = np.tile([200.0, 60.0, 40.0, 530.0, 3.0], (10, 1))
-    peak_forces(x, chunk_size=4, progress=seen.append)
-    assert seen == [4, 4, 2]

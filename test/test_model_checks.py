@@ -107,7 +107,7 @@ def _assert_no_crossing(calls, inputs):
     assert {c[0] for c in calls} == set(Stage)
     for stage, t_min, t_max in calls:
         if stage == Stage.INITIAL_INFLATION:
-            assert t_max <= inputs.t_f1_s + eps
+            assert t_min >= -eps and t_max <= inputs.t_f1_s + eps
         elif stage == Stage.FILLING:
             assert inputs.t_f1_s - eps <= t_min and t_max <= inputs.t_f2_s + eps
         else:
@@ -141,6 +141,8 @@ def test_batch_never_steps_across_a_kink(monkeypatch):
     x = np.array([[200.0, 60.0, 40.0, 530.0, 3.0]])
     batch.peak_forces(x, glide_duration_s=1.0)
     _assert_no_crossing(calls, OpeningInputs())
+    # The spy sees the RK4 midpoints too: more calls than grid points.
+    assert len(calls) > 2 * (batch.STEPS_INITIAL_INFLATION + batch.STEPS_FILLING)
 
 
 def test_kink_spy_detects_a_crossing(monkeypatch):
