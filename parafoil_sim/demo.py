@@ -57,10 +57,11 @@ def offline_validation(out: Path) -> None:
 
 def ros_drop(out: Path, logs: Path) -> int:
     """Start node and recorder, deploy, record, read back; returns the exit status."""
+    # In this process too (the readiness probe), and so in every process it starts.
+    os.environ.setdefault('ROS_DOMAIN_ID', str(random.SystemRandom().randint(1, 100)))
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
     env = dict(os.environ)
-    env.setdefault('ROS_DOMAIN_ID', str(random.SystemRandom().randint(1, 100)))
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env.setdefault('AMENT_PREFIX_PATH', sys.prefix)
     bin_dir = Path(sys.executable).parent
     ns = ['--ros-args', '-r', f'__ns:={NAMESPACE}']
     logs.mkdir(exist_ok=True)
@@ -72,7 +73,7 @@ def ros_drop(out: Path, logs: Path) -> int:
         [str(bin_dir / 'recorder'), *ns, '-p', f'output_dir:={logs}'], env=env
     )
     try:
-        if not _wait_for_recorder(env, timeout_s=20.0):
+        if not _wait_for_recorder(timeout_s=20.0):
             print('demo: the recorder did not subscribe in time', file=sys.stderr)
             return 1
         deploy = subprocess.run(
@@ -104,23 +105,23 @@ def ros_drop(out: Path, logs: Path) -> int:
     return _report(new[-1], out, time.monotonic() - started)
 
 
-def _wait_for_recorder(env: dict, timeout_s: float) -> bool:
-    """Wait until every topic of the node has a subscriber (the recorder) matched."""
-    code = (
-        'import sys, time, rclpy\n'
-        'rclpy.init()\n'
-        'n = rclpy.create_node("demo_probe")\n'
-        f'topics = ["{NAMESPACE}/" + t for t in {list(SIGNALS) + ["odometry", "phase"]}]\n'
-        f'end = time.monotonic() + {timeout_s}\n'
-        'while time.monotonic() < end:\n'
-        '    if all(n.count_subscribers(t) >= 1 and n.count_publishers(t) >= 1 '
-        'for t in topics):\n'
-        '        sys.exit(0)\n'
-        '    time.sleep(0.2)\n'
-        'sys.exit(1)\n'
-    )
-    done = subprocess.run([sys.executable, '-c', code], env=env, timeout=timeout_s + 30)
-    return done.returncode == 0
+def _wait_for_recorder(timeout_s: float) -> bool:
+    """Wait until every topic of the node has a publisher and a subscriber (the recorder)."""
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    topics = [f'{NAMESPACE}/{name}' for name in (*SIGNALS, 'odometry', 'phase')]
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        probe = rclpy.create_node('demo_probe')
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            if all(probe.count_subscribers(t) and probe.count_publishers(t) for t in topics):
+                return True
+            time.sleep(0.2)
+        return False
+    finally:
+        rclpy.try_shutdown()
 
 
 def _report(path: Path, out: Path, seconds: float) -> int:
