@@ -4,7 +4,7 @@ import signal
 import time
 
 import pytest
-from test_node_support import Graph, NodeProcess, run_deploy, stamp_ns, start_deploy
+from test_node_support import node_in, run_deploy, stamp_ns, start_deploy, watching
 
 NS = '/client'
 NODE = f'{NS}/parafoil_opening'
@@ -12,18 +12,14 @@ NODE = f'{NS}/parafoil_opening'
 
 @pytest.fixture(scope='module')
 def node(venv_bin, tmp_path_factory):
-    process = NodeProcess(venv_bin, tmp_path_factory.mktemp('client'), '-r', f'__ns:={NS}')
-    yield process
-    assert process.stop(signal.SIGINT) == 0, process.output()
+    with node_in(venv_bin, tmp_path_factory.mktemp('client'), NS, signal.SIGINT) as process:
+        yield process
 
 
 @pytest.fixture(scope='module')
 def graph(node):
-    graph = Graph('client_test')
-    graph.subscribe(NS)
-    graph.wait_matched()
-    yield graph
-    graph.close()
+    with watching(NS, 'client_test') as graph:
+        yield graph
 
 
 def test_unreachable_node_exits_3_within_the_timeout(venv_bin):

@@ -12,7 +12,7 @@ import statistics
 
 import numpy as np
 import pytest
-from test_node_support import Graph, NodeProcess, stamp_ns, start_deploy
+from test_node_support import node_in, stamp_ns, start_deploy, watching
 
 from parafoil_sim.model.parameters import OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
@@ -25,20 +25,14 @@ RATE_HZ = 100.0
 
 @pytest.fixture(scope='module')
 def node(venv_bin, tmp_path_factory):
-    process = NodeProcess(venv_bin, tmp_path_factory.mktemp('live'), '-r', f'__ns:={NS}')
-    yield process
-    status = process.stop(signal.SIGINT)
-    assert status == 0, process.output()
-    assert 'Traceback' not in process.stderr()
+    with node_in(venv_bin, tmp_path_factory.mktemp('live'), NS, signal.SIGINT) as process:
+        yield process
 
 
 @pytest.fixture(scope='module')
 def graph(node):
-    graph = Graph('live_test')
-    graph.subscribe(NS, clock=True)
-    graph.wait_matched()
-    yield graph
-    graph.close()
+    with watching(NS, 'live_test', clock=True) as graph:
+        yield graph
 
 
 @pytest.fixture(scope='module')

@@ -12,7 +12,7 @@ import time
 import pytest
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rclpy.parameter import Parameter
-from test_node_support import Graph, NodeProcess
+from test_node_support import Graph, node_in, watching
 
 from parafoil_sim.model.parameters import OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
@@ -26,20 +26,14 @@ NODE = f'{NS}/parafoil_opening'
 
 @pytest.fixture(scope='module')
 def node(venv_bin, tmp_path_factory):
-    process = NodeProcess(venv_bin, tmp_path_factory.mktemp('refusals'), '-r', f'__ns:={NS}')
-    yield process
-    status = process.stop(signal.SIGTERM)
-    assert status == 0, process.output()
-    assert 'Traceback' not in process.stderr()
+    with node_in(venv_bin, tmp_path_factory.mktemp('refusals'), NS, signal.SIGTERM) as process:
+        yield process
 
 
 @pytest.fixture(scope='module')
 def graph(node):
-    graph = Graph('refusals_test')
-    graph.subscribe(NS)
-    graph.wait_matched()
-    yield graph
-    graph.close()
+    with watching(NS, 'refusals_test') as graph:
+        yield graph
 
 
 def double(value: float) -> ParameterValue:

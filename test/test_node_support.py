@@ -4,12 +4,13 @@
 :class:`Graph` is the test's own rclpy context and node, with every wait bounded.
 """
 
+from contextlib import contextmanager
 import os
 from pathlib import Path
 import signal
 import subprocess
 import time
-from typing import Any, Callable, Optional
+from typing import Any, Callable, Iterator, Optional
 
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import Parameter, ParameterValue
@@ -62,6 +63,15 @@ class NodeProcess:
                 self.process.wait(timeout=5.0)
                 return None
         return self.process.returncode
+
+
+@contextmanager
+def node_in(venv_bin: str, log_dir: Path, ns: str, stop: int) -> Iterator[NodeProcess]:
+    """An installed opening_node in ``ns``; stopped with ``stop``, it must exit 0, cleanly."""
+    process = NodeProcess(venv_bin, log_dir, '-r', f'__ns:={ns}')
+    yield process
+    assert process.stop(stop) == 0, process.output()
+    assert 'Traceback' not in process.stderr()
 
 
 def run_deploy(venv_bin: str, *args: str, timeout_s: float = 20.0) -> subprocess.CompletedProcess:
@@ -197,3 +207,13 @@ class Graph:
         ok = self.spin_until(lambda: all(s.get_publisher_count() > 0 for s in subs), timeout_s)
         assert ok, "the node's publishers were not discovered"
         self.spin_for(0.5)
+
+
+@contextmanager
+def watching(ns: str, name: str, clock: bool = False) -> Iterator[Graph]:
+    """A test graph subscribed to the node's topics in ``ns``, matched before use."""
+    graph = Graph(name)
+    graph.subscribe(ns, clock=clock)
+    graph.wait_matched()
+    yield graph
+    graph.close()
