@@ -1,0 +1,59 @@
+"""What every parafoil_sim command line shares: exit statuses, option names, the output rule.
+
+Pure Python (no ROS, no numpy), so any command imports it at no cost.
+
+Exit statuses, one list for every executable (README "Exit statuses"):
+
+- ``OK`` (0): done.
+- ``FAILED`` (1): the work ran and did not succeed: a solver or a fit that did not converge,
+  a deploy the node refused, a drop that was aborted.
+- ``BAD_INPUT`` (2): refused before anything was computed or written: a bad option, input,
+  parameter, configuration file or output path. The message names it.
+- ``UNREACHABLE`` (3): the node did not answer (``deploy``).
+- ``DISK_FULL`` (4): the recorder ran out of space; the file is readable up to its last
+  complete chunk.
+- ``INTERRUPTED`` (130): stopped by SIGINT before it finished (the shell's 128 + 2).
+"""
+
+import enum
+from pathlib import Path
+from typing import Iterable
+
+
+class ExitStatus(enum.IntEnum):
+    """Exit status of every parafoil_sim executable."""
+
+    OK = 0
+    FAILED = 1
+    BAD_INPUT = 2
+    UNREACHABLE = 3
+    DISK_FULL = 4
+    INTERRUPTED = 130
+
+
+class UsageError(ValueError):
+    """Bad input on a command line: printed as one line, exit status 2."""
+
+
+def option_name(input_name: str) -> str:
+    """Command-line option of a model input: ``load_mass_kg`` -> ``--load-mass-kg``."""
+    return '--' + input_name.replace('_', '-')
+
+
+def refuse_existing_outputs(paths: Iterable[Path]) -> None:
+    """Raise :class:`UsageError` if any output exists, or if its folder does not.
+
+    The one output rule of every tool that writes: an existing file is never overwritten,
+    and nothing is written when any output would be refused.
+    """
+    for path in paths:
+        if path is None:
+            continue
+        path = Path(path)
+        parent = path.resolve().parent
+        if not parent.is_dir():
+            raise UsageError(f'output directory {parent} does not exist')
+        if path.is_dir():
+            raise UsageError(f'output {path} is a directory')
+        if path.exists():
+            raise UsageError(f'output {path} exists; nothing was overwritten')
