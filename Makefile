@@ -1,7 +1,18 @@
 # parafoil_sim: every target sets up the virtual environment it needs from nothing.
 SHELL := /bin/bash
 PYTHON ?= python3
+# ROS 2 distribution: jazzy (the LTS, default) or kilted. Each has its own venv and pins, since
+# the ros-jazzy-* wheels pin the same unprefixed ros-* names that Kilted uses.
+ROS_DISTRO ?= jazzy
+ifeq ($(ROS_DISTRO),jazzy)
 VENV ?= .venv
+REQUIREMENTS := requirements.txt
+else ifeq ($(ROS_DISTRO),kilted)
+VENV ?= .venv-kilted
+REQUIREMENTS := requirements-kilted.txt
+else
+$(error ROS_DISTRO=$(ROS_DISTRO): choose jazzy (default) or kilted)
+endif
 VENV_ABS := $(abspath $(VENV))
 BIN := $(VENV_ABS)/bin
 STAMP := $(VENV)/.installed
@@ -20,9 +31,9 @@ venv: $(STAMP)
 REQS_STAMP := $(VENV)/.requirements
 SOURCES := $(shell find parafoil_sim -name '*.py') $(wildcard config/*) setup.py setup.cfg package.xml
 
-$(REQS_STAMP): requirements.txt
+$(REQS_STAMP): $(REQUIREMENTS)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.txt
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r $(REQUIREMENTS)
 	touch $(REQS_STAMP)
 
 # A regular (wheel) install, as on a ROS 2 install: console scripts in bin/, package.xml,
@@ -47,4 +58,4 @@ bench: $(STAMP)
 	@for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 clean:
-	rm -rf $(VENV) build install log
+	rm -rf .venv .venv-kilted build install log
