@@ -17,7 +17,6 @@ from typing import Optional, Sequence
 
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParametersAtomically
-import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -27,6 +26,7 @@ from std_srvs.srv import Trigger
 
 from parafoil_sim.node.drop_session import FINAL_PHASES, IDLE, LANDED
 from parafoil_sim.node.parameters import NUMERIC_SPECS
+from parafoil_sim.ros_compat import ensure_ament_prefix, publisher_count, ros_context
 
 EXIT_OK = 0
 EXIT_REFUSED = 1
@@ -151,7 +151,7 @@ class DeployClient(Node):
             Float64, prefix + 'opening_force', self._on_force, QoSProfile(depth=100)
         )
         deadline = time.monotonic() + self.timeout_s
-        while not self.phases or force.get_publisher_count() == 0:
+        while not self.phases or publisher_count(self, force) == 0:
             if time.monotonic() > deadline:
                 raise DeployError(
                     f'unreachable: no phase from {prefix}phase within {self.timeout_s:g} s',
@@ -239,7 +239,8 @@ def main(args: Optional[Sequence[str]] = None) -> int:
     if not (options.timeout_s > 0.0):
         build_parser().error(f'--timeout-s must be > 0, got {options.timeout_s}')
     try:
-        with rclpy.init(args=argv):
+        ensure_ament_prefix()
+        with ros_context(argv):
             return run(options)
     except (KeyboardInterrupt, ExternalShutdownException):
         return 130

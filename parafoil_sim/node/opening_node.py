@@ -13,10 +13,8 @@ import time
 from typing import Any, Optional
 
 from nav_msgs.msg import Odometry
-import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -35,6 +33,7 @@ from parafoil_sim.node.drop_session import (
     Tick,
 )
 from parafoil_sim.node.parameters import declarations
+from parafoil_sim.ros_compat import ensure_ament_prefix, fast_executor, ros_context
 
 NODE_NAME = 'parafoil_opening'
 #: Longest wait of the spin loop before it checks for SIGINT or SIGTERM, s.
@@ -195,13 +194,15 @@ def main(args: Optional[list[str]] = None) -> int:
     The signals only set a flag that the spin loop checks (at least every 0.1 s), and the
     context is shut down after the loop: rclpy's own handlers shut it down at once, which
     races with a callback or a wait set in progress and can end in an RCLError traceback.
-    The executor is rclpy's EventsExecutor (C++): at 1000 Hz it costs about half the CPU per
-    tick of the SingleThreadedExecutor (bench/bench_node.py, docs/node.md).
+    The executor is rclpy's EventsExecutor (C++) where the distribution has it: at 1000 Hz
+    it costs about half the CPU per tick of the SingleThreadedExecutor (bench/bench_node.py,
+    docs/node.md).
     """
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
-    with rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO):
+    ensure_ament_prefix()
+    with ros_context(args, signal_handler_options=SignalHandlerOptions.NO):
         try:
             node = OpeningNode()
         except ParameterException as error:  # a bad -p or params-file value at start
@@ -211,7 +212,7 @@ def main(args: Optional[list[str]] = None) -> int:
                 file=sys.stderr,
             )
             return 2
-        executor = EventsExecutor()
+        executor = fast_executor()
         executor.add_node(node)
         try:
             while not stop.is_set():

@@ -132,6 +132,7 @@ def bag_metadata_yaml(
     topics: list[TopicRecord],
     start_ns: int | None,
     end_ns: int,
+    ros_distro: str,
 ) -> str:
     """Return the ``serialized_metadata`` text: rosbag2's BagMetadata YAML for one MCAP file."""
     count = sum(t.message_count for t in topics)
@@ -168,7 +169,7 @@ def bag_metadata_yaml(
             }
         ],
         'custom_data': {},
-        'ros_distro': os.environ.get('ROS_DISTRO', 'kilted'),
+        'ros_distro': ros_distro,
     }
     return dump_yaml(metadata)
 
@@ -186,6 +187,8 @@ class McapRecording:
         Uncompressed bytes after which a chunk is closed even between flushes.
     fsync
         Whether :meth:`flush` also asks the OS to put the data on the disk.
+    ros_distro
+        The ROS 2 distribution that records, for the rosbag2 metadata record.
 
     """
 
@@ -196,6 +199,7 @@ class McapRecording:
         chunk_size: int = 1024 * 1024,
         fsync: bool = True,
         library: str = LIBRARY,
+        ros_distro: str = '',
     ) -> None:
         self._compression = _CHUNK_NAMES[compression_type(compression)]
         if self._compression == 'zstd':
@@ -206,6 +210,7 @@ class McapRecording:
             self._compress = bytes
         self.path = path
         self._fsync = fsync
+        self._ros_distro = ros_distro
         self._chunk_size = chunk_size
         self._file: BinaryIO = open(path, 'xb')
         self._position = 0
@@ -395,6 +400,7 @@ class McapRecording:
                     list(self._topics.values()),
                     self._start_ns,
                     self._end_ns,
+                    self._ros_distro,
                 )
             },
         )

@@ -25,6 +25,7 @@ from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 from rclpy.utilities import remove_ros_args
 
+from ..ros_compat import ensure_ament_prefix, ros_distro
 from . import message_definitions
 from .mcap_file import compression_type, McapRecording, qos_dict
 from .recover import recover_main
@@ -162,6 +163,7 @@ class Recorder(Node):
                 compression=compression,
                 chunk_size=int(p('chunk_size_bytes').value),
                 fsync=bool(p('fsync').value),
+                ros_distro=ros_distro(),
             )
         except OSError as error:
             raise RecorderConfigError(
@@ -356,6 +358,7 @@ def main(args: list[str] | None = None) -> int:
     if options.recover:
         return recover_main(*options.recover)
 
+    ensure_ament_prefix()
     stop = threading.Event()
     previous = {
         s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)

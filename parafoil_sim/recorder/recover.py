@@ -296,6 +296,7 @@ def _copy_all(
                     list(report.topics.values()),
                     copier.start_ns,
                     copier.end_ns,
+                    ros_distro='',  # not known after a cut: the metadata record is lost
                 )
             },
         )
