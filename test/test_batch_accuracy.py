@@ -21,8 +21,8 @@ def solver_peaks(samples):
     for row in samples:
         inputs = OpeningInputs(**dict(zip(PAPER_STUDY_INPUTS, map(float, row), strict=True)))
         summary = simulate_drop(inputs).summary
-        force.append(summary['peak_force_n'])
-        time.append(summary['peak_time_s'])
+        force.append(summary.peak_force_n)
+        time.append(summary.peak_time_s)
     return np.array(force), np.array(time)
 
 
@@ -69,13 +69,17 @@ def test_batch_refuses_values_outside_an_input_range():
         peak_forces(x)
 
 
-def test_fast_troposphere_density_matches_the_atmosphere_module():
-    from parafoil_sim.model.atmosphere import density_kgpm3
-    from parafoil_sim.model.batch import troposphere_density_kgpm3
+def test_troposphere_density_is_the_power_law():
+    """The definition takes the power as exp(e log1p(-h / h_top)): the power to a few ulp."""
+    from parafoil_sim.model import atmosphere
 
     h = np.linspace(0.0, 10999.0, 5001)
-    fast = troposphere_density_kgpm3(h, out=np.empty_like(h))
-    np.testing.assert_allclose(fast, density_kgpm3(h), rtol=1e-13, atol=0.0)
+    power = atmosphere.RHO0_KGPM3 * (1.0 - h / atmosphere.TROPOSPHERE_TOP_M) ** (
+        atmosphere.TROPOSPHERE_DENSITY_EXPONENT
+    )
+    scalar = np.array([atmosphere.density_at_kgpm3(float(x)) for x in h])
+    np.testing.assert_allclose(scalar, power, rtol=1e-13, atol=0.0)
+    np.testing.assert_allclose(atmosphere.density_kgpm3(h), power, rtol=1e-13, atol=0.0)
 
 
 def test_stratosphere_and_climbing_drops_match_solver():
@@ -102,42 +106,19 @@ def test_touchdown_force_counts_like_the_solver():
     np.testing.assert_allclose(batch.peak_time_s, time, atol=1e-3)
     for row in x:
         inputs = OpeningInputs(**dict(zip(PAPER_STUDY_INPUTS, map(float, row), strict=True)))
-        assert simulate_drop(inputs).summary['landed']
+        assert simulate_drop(inputs).summary.landed
 
 
-def test_buffered_kernel_is_the_component_form_of_the_equations():
-    """The batch's in-place RK4 slopes and force equal dynamics.component_derivatives."""
-    from parafoil_sim.model import batch
-    from parafoil_sim.model.dynamics import (
-        component_derivatives,
-        DropConstants,
-        force_from_direction_n,
-        Stage,
-    )
+def test_batch_is_the_plain_python_definition():
+    """The compiled parallel kernel and the uncompiled one give the same peaks."""
+    from parafoil_sim.model import compiled
 
-    rng = np.random.default_rng(11)
-    n = 64
-    values = OpeningInputs().as_dict()
-    values.update(
-        load_mass_kg=rng.uniform(1000, 4000, n),
-        canopy_area_m2=rng.uniform(100, 400, n),
-        deploy_speed_mps=rng.uniform(50, 80, n),
-    )
-    c, _, _ = batch._constants(values)
-    speed, theta = rng.uniform(10, 80, n), rng.uniform(-1.2, 1.5, n)
-    for troposphere, h in ((True, rng.uniform(0, 10000, n)), (False, rng.uniform(0, 20000, n))):
-        y = np.array([speed * np.cos(theta), speed * np.sin(theta), h])
-        kernel = batch._Kernel(n, c, troposphere=troposphere)
-        for stage in Stage:
-            t = DropConstants.stage_start_s(c, stage) + 0.3 * c.t_f1_s
-            k = np.empty((3, n))
-            force = np.empty(n)
-            drag, lift = kernel.areas(stage, t)
-            kernel.slope(y, drag, lift, k)
-            kernel.opening_force(y, drag, out=force)
-            du, dw, dh, dv = component_derivatives(stage, t, y[0], y[1], y[2], c)
-            np.testing.assert_allclose(k[0], du, rtol=1e-12, atol=1e-9)
-            np.testing.assert_allclose(k[1], dw, rtol=1e-12, atol=1e-9)
-            np.testing.assert_allclose(k[2], dh, rtol=1e-15)
-            expected = force_from_direction_n(dv, y[0] / speed, y[1] / speed, c.load_mass_kg)
-            np.testing.assert_allclose(force, expected, rtol=1e-12)
+    x = table4_samples(4, seed=8)
+    fast = peak_forces(x)
+    compiled.PURE_PYTHON = True
+    try:
+        slow = peak_forces(x)
+    finally:
+        compiled.PURE_PYTHON = False
+    np.testing.assert_allclose(fast.peak_force_n, slow.peak_force_n, rtol=1e-12)
+    np.testing.assert_allclose(fast.peak_time_s, slow.peak_time_s, rtol=1e-12)

@@ -30,11 +30,11 @@ def test_stepper_agrees_with_solver(inputs):
     result = simulate_drop(inputs, glide_duration_s=2.0)
     s = result.summary
     stepper = OpeningStepper(inputs)
-    at_peak = stepper.advance_to(s['peak_time_s'])
-    assert at_peak.opening_force_n == pytest.approx(s['peak_force_n'], rel=1e-3)
+    at_peak = stepper.advance_to(s.peak_time_s)
+    assert at_peak.opening_force_n == pytest.approx(s.peak_force_n, rel=1e-3)
     # the fixed-step trajectory is the model's trajectory at arbitrary times
     stepper = OpeningStepper(inputs)
-    for t in (0.05, s['t_f1_s'], 0.5 * (s['t_f1_s'] + s['t_f2_s']), s['t_f2_s'] + 1.0):
+    for t in (0.05, s.t_f1_s, 0.5 * (s.t_f1_s + s.t_f2_s), s.t_f2_s + 1.0):
         sample = stepper.advance_to(t)
         assert sample.time_s == t
         assert sample.velocity_mps == pytest.approx(result.state_at(t)[0], rel=1e-6)
@@ -42,8 +42,8 @@ def test_stepper_agrees_with_solver(inputs):
     # sampled on a 1 ms grid, the largest force is the peak to 0.1 %
     fresh = OpeningStepper(inputs)
     grid_max = max(fresh.advance_to(k * 1e-3).opening_force_n for k in range(1, 1500))
-    assert grid_max == pytest.approx(s['peak_force_n'], rel=1e-3)
-    assert grid_max <= s['peak_force_n'] * (1 + 1e-9)
+    assert grid_max == pytest.approx(s.peak_force_n, rel=1e-3)
+    assert grid_max <= s.peak_force_n * (1 + 1e-9)
 
 
 def test_batch_other_columns_and_base():
@@ -54,5 +54,5 @@ def test_batch_other_columns_and_base():
     batch = peak_forces(x, names=names, base=base, chunk_size=3)
     for row, force, time in zip(x, batch.peak_force_n, batch.peak_time_s, strict=True):
         s = simulate_drop(base.replace(**dict(zip(names, row, strict=True)))).summary
-        assert force == pytest.approx(s['peak_force_n'], rel=1e-3)
-        assert time == pytest.approx(s['peak_time_s'], abs=1e-3)
+        assert force == pytest.approx(s.peak_force_n, rel=1e-3)
+        assert time == pytest.approx(s.peak_time_s, abs=1e-3)

@@ -46,17 +46,28 @@ TROPOSPHERE_TOP_M = T0_K / LAPSE_KPM  # where the troposphere law would reach 0 
 TROPOSPHERE_DENSITY_EXPONENT = _EXPONENT - 1.0
 
 
-def density_kgpm3(altitude_m):
-    """Air density, kg/m^3, at ``altitude_m`` (float in, float out; array in, array out).
+def density_at_kgpm3(altitude_m):
+    """Air density, kg/m^3, at one altitude (float): the law every engine evaluates.
 
     rho = p / (R T), written per layer so that the troposphere costs one power:
     rho = rho_0 (T / T_0)^(g / (R L) - 1) below 11 km, rho_11 exp(-(h - 11 km) / H) above.
+    The power is taken as exp(e log1p(-h / h_top)), equal to a few ulp and faster than the
+    general power (the engines spend most of their time here).
+    """
+    if altitude_m < TROPOPAUSE_M:
+        log_ratio = math.log1p(-altitude_m / TROPOSPHERE_TOP_M)
+        return RHO0_KGPM3 * math.exp(TROPOSPHERE_DENSITY_EXPONENT * log_ratio)
+    return RHO_TROPOPAUSE_KGPM3 * math.exp(-(altitude_m - TROPOPAUSE_M) / _SCALE_HEIGHT_M)
+
+
+def density_kgpm3(altitude_m):
+    """Air density, kg/m^3, at ``altitude_m`` (float in, float out; array in, array out).
+
+    Floats go through :func:`density_at_kgpm3`; arrays through the same two layer laws
+    written with numpy (the tests hold the two to 1e-14).
     """
     if isinstance(altitude_m, float | int):
-        if altitude_m < TROPOPAUSE_M:
-            ratio = 1.0 - altitude_m / TROPOSPHERE_TOP_M
-            return RHO0_KGPM3 * ratio**TROPOSPHERE_DENSITY_EXPONENT
-        return RHO_TROPOPAUSE_KGPM3 * math.exp(-(altitude_m - TROPOPAUSE_M) / _SCALE_HEIGHT_M)
+        return density_at_kgpm3(float(altitude_m))
     h = np.asarray(altitude_m, dtype=float)
     ratio = np.maximum(1.0 - h / TROPOSPHERE_TOP_M, 0.0)
     troposphere = RHO0_KGPM3 * ratio**TROPOSPHERE_DENSITY_EXPONENT

@@ -1,156 +1,312 @@
-"""The equations of the opening: inflation law, point-mass dynamics and opening force.
+"""The equations of the opening, written once: constants, law, right-hand side, Eq. 2, ground.
 
-Every function here takes floats or numpy arrays (one element per drop), so the single-drop
-solver, the real-time stepper and the vectorised batch all evaluate the same expressions.
+Derived constants, inflation law, right-hand side, Eq. 2, touchdown and the
+deployed-on-the-ground check.
 
-State ``y = (v, theta, h, x)``: speed along the path (m/s), path angle below the horizon
-(rad), altitude (m), downrange distance (m). Time ``t = 0`` at line stretch.
+Every function here is a plain Python function of floats (``math`` only, no numpy), so that
+it reads like the equations in ``docs/model.md``. The engines evaluate these very functions:
+:mod:`.compiled` compiles them with numba (the functions they call are swapped for their
+compiled selves, nothing is rewritten), and the solver, the stepper and the batch are loops
+around the compiled definitions. Called from Python they run as they are (slowly, exactly).
 
-The paper prints the path-angle equation as ``M v dtheta/dt = L - M g cos(theta)``. With
-theta positive below the horizon, as its speed equation implies, that sign lets gravity lift
-the path and the trajectory loops over. The sign used here is the physical one::
+State ``(u, w, h, x)``: downrange speed ``u = v cos(theta)``, downward speed
+``w = v sin(theta)`` (m/s), altitude ``h`` and downrange distance ``x`` (m), with ``v`` the
+speed along the path and ``theta`` the path angle below the horizon. Time ``t = 0`` at line
+stretch. Drag acts against the velocity and lift normal to it::
+
+    du/dt = q ((CA)_L w - (CA)_D u) / (M v)
+    dw/dt = g - q ((CA)_D w + (CA)_L u) / (M v)
+    dh/dt = -w,  dx/dt = u,  q = rho(h) v^2 / 2
+
+which is the path form with the physical sign of the path-angle equation::
 
     dv/dt     = g sin(theta) - q (CA)_D / M
     dtheta/dt = (g cos(theta) - q (CA)_L / M) / v
+
+(the paper prints ``M v dtheta/dt = L - M g cos(theta)``; see docs/model.md for why that sign
+loops the trajectory over).
 """
 
-from dataclasses import dataclass
 import enum
 import math
-from typing import Any
+from typing import NamedTuple
 
-import numpy as np
+from .atmosphere import density_at_kgpm3, G0_MPS2
 
-from .atmosphere import density_kgpm3, G0_MPS2
-from .parameters import OpeningInputs
+#: Stage numbers, as plain ints so the compiled code compares integers.
+INITIAL_INFLATION = 0
+FILLING = 1
+FULLY_OPEN = 2
 
 
 class Stage(enum.IntEnum):
     """The three stages of the inflation law, separated by kinks at t_f1 and t_f2."""
 
-    INITIAL_INFLATION = 0
-    FILLING = 1
-    FULLY_OPEN = 2
+    INITIAL_INFLATION = INITIAL_INFLATION
+    FILLING = FILLING
+    FULLY_OPEN = FULLY_OPEN
 
 
-@dataclass(frozen=True)
-class DropConstants:
-    """The derived constants of one drop, or of many (then every field is an array)."""
+class DropConstants(NamedTuple):
+    """The derived constants of one drop (floats; a named tuple so numba can take it)."""
 
-    load_mass_kg: Any
-    total_mass_kg: Any
-    drag_area_initial_m2: Any
-    drag_area_spread_m2: Any
-    drag_area_full_m2: Any
-    lift_area_full_m2: Any
-    inflation_exponent: Any
-    t_f1_s: Any
-    t_f2_s: Any
+    load_mass_kg: float
+    total_mass_kg: float
+    drag_area_initial_m2: float
+    drag_area_spread_m2: float
+    drag_area_full_m2: float
+    lift_area_full_m2: float
+    inflation_exponent: float
+    t_f1_s: float
+    t_f2_s: float
 
     @classmethod
-    def from_inputs(cls, inputs: OpeningInputs) -> 'DropConstants':
-        """Derive the constants of one validated drop."""
-        return cls(
-            load_mass_kg=inputs.load_mass_kg,
-            total_mass_kg=inputs.total_mass_kg,
-            drag_area_initial_m2=inputs.drag_area_initial_m2,
-            drag_area_spread_m2=inputs.drag_area_spread_m2,
-            drag_area_full_m2=inputs.drag_area_full_m2,
-            lift_area_full_m2=inputs.lift_area_full_m2,
-            inflation_exponent=inputs.inflation_exponent,
-            t_f1_s=inputs.t_f1_s,
-            t_f2_s=inputs.t_f2_s,
-        )
+    def from_inputs(cls, inputs) -> 'DropConstants':
+        """Derive the constants of one validated :class:`OpeningInputs`."""
+        return drop_constants(*(float(getattr(inputs, name)) for name in INPUT_ORDER))
 
-    def stage_start_s(self, stage: Stage):
+    def stage_start_s(self, stage: int) -> float:
         """Time at which ``stage`` begins, s."""
         return (0.0, self.t_f1_s, self.t_f2_s)[stage]
 
     def stage_at(self, t_s: float) -> Stage:
-        """Stage that holds time ``t_s`` (one drop): t_f1 belongs to filling, as in Eq. 4."""
-        if t_s < self.t_f1_s:
-            return Stage.INITIAL_INFLATION
-        if t_s <= self.t_f2_s:
-            return Stage.FILLING
-        return Stage.FULLY_OPEN
+        """Stage that holds time ``t_s``: t_f1 belongs to filling, as in Eq. 4."""
+        return Stage(stage_at(t_s, self))
 
 
-def aero_areas_m2(stage: Stage, t_s, c: DropConstants):
-    """Drag and lift areas ``((CA)_D, (CA)_L)`` in m^2 at time ``t_s`` within ``stage``.
+#: The arguments of :func:`drop_constants`, in order: the model inputs that shape the law.
+INPUT_ORDER = (
+    'load_mass_kg',
+    'parafoil_mass_kg',
+    'canopy_area_m2',
+    'deploy_speed_mps',
+    'drag_area_initial_ratio',
+    'drag_area_spread_ratio',
+    'drag_area_full_ratio',
+    'lift_area_full_ratio',
+    'lambda_initial',
+    'lambda_filling',
+    'inflation_exponent',
+)
+
+
+def nominal_diameter_m(canopy_area_m2):
+    """Nominal diameter D_0 = sqrt(4 A / pi), m."""
+    return math.sqrt(4.0 * canopy_area_m2 / math.pi)
+
+
+def opening_times_s(canopy_area_m2, deploy_speed_mps, lambda_initial, lambda_filling):
+    """End of initial inflation and of filling, ``(t_f1, t_f2)``, s (Eq. 3).
+
+    t_f1 = lambda_1 D_0 / v_k and t_f2 = t_f1 + lambda_2 D_0 / v_k.
+    """
+    diameter_m = nominal_diameter_m(canopy_area_m2)
+    t_f1 = lambda_initial * diameter_m / deploy_speed_mps
+    return t_f1, t_f1 + lambda_filling * diameter_m / deploy_speed_mps
+
+
+def drop_constants(
+    load_mass_kg,
+    parafoil_mass_kg,
+    canopy_area_m2,
+    deploy_speed_mps,
+    drag_area_initial_ratio,
+    drag_area_spread_ratio,
+    drag_area_full_ratio,
+    lift_area_full_ratio,
+    lambda_initial,
+    lambda_filling,
+    inflation_exponent,
+):
+    """The derived constants of a drop: masses, the four areas ((CA) = ratio A), t_f1, t_f2."""
+    t_f1, t_f2 = opening_times_s(canopy_area_m2, deploy_speed_mps, lambda_initial, lambda_filling)
+    return DropConstants(
+        load_mass_kg,
+        load_mass_kg + parafoil_mass_kg,
+        drag_area_initial_ratio * canopy_area_m2,
+        drag_area_spread_ratio * canopy_area_m2,
+        drag_area_full_ratio * canopy_area_m2,
+        lift_area_full_ratio * canopy_area_m2,
+        inflation_exponent,
+        t_f1,
+        t_f2,
+    )
+
+
+def stage_at(t_s, c):
+    """Stage that holds time ``t_s`` (t_f1 belongs to filling, t_f2 too)."""
+    if t_s < c.t_f1_s:
+        return INITIAL_INFLATION
+    if t_s <= c.t_f2_s:
+        return FILLING
+    return FULLY_OPEN
+
+
+def clip_unit(x):
+    """``x`` clipped to [0, 1]."""
+    return min(max(x, 0.0), 1.0)
+
+
+def aero_areas_m2(stage, t_s, c):
+    """Drag and lift areas ``((CA)_D, (CA)_L)`` in m^2 at time ``t_s`` within ``stage`` (Eq. 4).
 
     The caller says which stage the time lies in, so that an integrator working stage by
     stage never evaluates the law of the neighbouring stage across a kink.
     """
-    if stage == Stage.INITIAL_INFLATION:
-        fraction = _clip_unit(t_s / c.t_f1_s) ** c.inflation_exponent
+    if stage == INITIAL_INFLATION:
+        fraction = clip_unit(t_s / c.t_f1_s) ** c.inflation_exponent
         drag = c.drag_area_initial_m2 + (c.drag_area_spread_m2 - c.drag_area_initial_m2) * fraction
         return drag, 0.0
-    if stage == Stage.FILLING:
-        fraction = _clip_unit((t_s - c.t_f1_s) / (c.t_f2_s - c.t_f1_s))
+    if stage == FILLING:
+        fraction = clip_unit((t_s - c.t_f1_s) / (c.t_f2_s - c.t_f1_s))
         drag = c.drag_area_spread_m2 + (c.drag_area_full_m2 - c.drag_area_spread_m2) * fraction
         return drag, c.lift_area_full_m2 * fraction
     return c.drag_area_full_m2, c.lift_area_full_m2
 
 
-def _clip_unit(x):
-    if isinstance(x, float):
-        return min(max(x, 0.0), 1.0)
-    return np.clip(x, 0.0, 1.0)
-
-
-def derivatives(stage: Stage, t_s, v_mps, theta_rad, h_m, c: DropConstants):
-    """Time derivatives ``(dv/dt, dtheta/dt, dh/dt, dx/dt)`` of the state."""
+def slopes(stage, t_s, u_mps, w_mps, h_m, c):
+    """The right-hand side: ``(du/dt, dw/dt, dh/dt, dx/dt)`` at a state within ``stage``."""
     drag_m2, lift_m2 = aero_areas_m2(stage, t_s, c)
-    q_over_m = 0.5 * density_kgpm3(h_m) * v_mps * v_mps / c.total_mass_kg
-    trig = math if isinstance(theta_rad, float) else np
-    sin_theta = trig.sin(theta_rad)
-    cos_theta = trig.cos(theta_rad)
-    dv = G0_MPS2 * sin_theta - q_over_m * drag_m2
-    dtheta = (G0_MPS2 * cos_theta - q_over_m * lift_m2) / v_mps
-    return dv, dtheta, -v_mps * sin_theta, v_mps * cos_theta
+    return slopes_with_areas(drag_m2, lift_m2, u_mps, w_mps, h_m, c)
 
 
-def component_derivatives(stage: Stage, t_s, u_mps, w_mps, h_m, c: DropConstants):
-    """The same equations in velocity components, for the vectorised batch.
-
-    ``u = v cos(theta)`` (downrange) and ``w = v sin(theta)`` (downward). Drag acts against
-    the velocity and lift normal to it, which is what the path form says::
-
-        du/dt = q ((CA)_L w - (CA)_D u) / (M v)
-        dw/dt = g - q ((CA)_D w + (CA)_L u) / (M v)
-
-    It needs no trigonometric function per evaluation. Returns ``(du/dt, dw/dt, dh/dt,
-    dv/dt)``; the last is the path acceleration of :func:`derivatives`, for Eq. 2.
-    """
-    drag_m2, lift_m2 = aero_areas_m2(stage, t_s, c)
-    v_mps = np.sqrt(u_mps * u_mps + w_mps * w_mps)
-    q_over_mv = 0.5 * density_kgpm3(h_m) * v_mps / c.total_mass_kg
+def slopes_with_areas(drag_m2, lift_m2, u_mps, w_mps, h_m, c):
+    """:func:`slopes` with the drag and lift areas (m^2) of the time already evaluated."""
+    v_mps = math.sqrt(u_mps * u_mps + w_mps * w_mps)
+    q_over_mv = 0.5 * density_at_kgpm3(h_m) * v_mps / c.total_mass_kg
     du = q_over_mv * (lift_m2 * w_mps - drag_m2 * u_mps)
     dw = G0_MPS2 - q_over_mv * (drag_m2 * w_mps + lift_m2 * u_mps)
-    dv = G0_MPS2 * w_mps / v_mps - q_over_mv * v_mps * drag_m2
-    return du, dw, -w_mps, dv
+    return du, dw, -w_mps, u_mps
 
 
-def opening_force_n(accel_mps2, theta_rad, load_mass_kg):
-    """Opening force F_k of the paper's Eq. 2, N, from the path acceleration dv/dt."""
-    trig = math if isinstance(theta_rad, float) else np
-    return force_from_direction_n(
-        accel_mps2, trig.cos(theta_rad), trig.sin(theta_rad), load_mass_kg
+def aero_forces_n(stage, t_s, u_mps, w_mps, h_m, c):
+    """Drag and lift on the system, N: ``(q (CA)_D, q (CA)_L)`` with q = rho v^2 / 2."""
+    drag_m2, lift_m2 = aero_areas_m2(stage, t_s, c)
+    q_pa = 0.5 * density_at_kgpm3(h_m) * (u_mps * u_mps + w_mps * w_mps)
+    return q_pa * drag_m2, q_pa * lift_m2
+
+
+def path_rates(u_mps, w_mps, du, dw):
+    """Speed, its rate and the path angle's rate from the components: ``(v, dv/dt, dtheta/dt)``.
+
+    v = |(u, w)| (theta = atan2(w, u)); dv/dt = (u du + w dw) / v is the acceleration along
+    the path of Eq. 2, dtheta/dt = (u dw - w du) / v^2.
+    """
+    v2 = u_mps * u_mps + w_mps * w_mps
+    v = math.sqrt(v2)
+    return v, (u_mps * du + w_mps * dw) / v, (u_mps * dw - w_mps * du) / v2
+
+
+def opening_force_n(accel_mps2, cos_theta, sin_theta, load_mass_kg):
+    """Opening force F_k of the paper's Eq. 2, N, from the path acceleration dv/dt.
+
+    F_k = m_w sqrt((a cos(theta))^2 + (g - a sin(theta))^2): the line tension that holds the
+    load on the system's path.
+    """
+    horizontal = accel_mps2 * cos_theta
+    vertical = G0_MPS2 - accel_mps2 * sin_theta
+    return load_mass_kg * math.sqrt(horizontal * horizontal + vertical * vertical)
+
+
+def force_from_slopes(u_mps, w_mps, k, c):
+    """Path acceleration dv/dt (m/s^2) and opening force (N) from a state and its slopes."""
+    v, accel, _ = path_rates(u_mps, w_mps, k[0], k[1])
+    return accel, opening_force_n(accel, u_mps / v, w_mps / v, c.load_mass_kg)
+
+
+def state_force_n(stage, t_s, u_mps, w_mps, h_m, c):
+    """Path acceleration dv/dt (m/s^2) and opening force (N) at a state: ``(a, F_k)``."""
+    return force_from_slopes(u_mps, w_mps, slopes(stage, t_s, u_mps, w_mps, h_m, c), c)
+
+
+def step_stage(t_s, c):
+    """Stage whose law governs a step that starts at ``t_s`` (a step never crosses a kink)."""
+    if t_s < c.t_f1_s:
+        return INITIAL_INFLATION
+    if t_s < c.t_f2_s:
+        return FILLING
+    return FULLY_OPEN
+
+
+def deployed_on_ground(h_m, w_mps):
+    """True for a drop that starts at or below the ground heading down: it ends at t = 0."""
+    return h_m <= 0.0 and w_mps > 0.0
+
+
+def touchdown_fraction(h_start_m, h_end_m):
+    """Fraction of a step that ends below the ground at which h = 0 (h linear in the step)."""
+    return h_start_m / (h_start_m - h_end_m)
+
+
+def rk4_step(stage, t_s, u, w, h, x, dt_s, c, k1):
+    """One classical Runge-Kutta step of :func:`slopes` from ``(t, u, w, h, x)``.
+
+    ``k1`` is the slope at the start (the caller has it already, for the force there); the
+    inflation law is evaluated once at the midpoint, for k2 and k3.
+    """
+    half = 0.5 * dt_s
+    drag, lift = aero_areas_m2(stage, t_s + half, c)
+    k2 = slopes_with_areas(drag, lift, u + half * k1[0], w + half * k1[1], h + half * k1[2], c)
+    k3 = slopes_with_areas(drag, lift, u + half * k2[0], w + half * k2[1], h + half * k2[2], c)
+    k4 = slopes(stage, t_s + dt_s, u + dt_s * k3[0], w + dt_s * k3[1], h + dt_s * k3[2], c)
+    sixth = dt_s / 6.0
+    return (
+        u + sixth * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
+        w + sixth * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
+        h + sixth * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]),
+        x + sixth * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]),
     )
 
 
-def force_from_direction_n(accel_mps2, cos_theta, sin_theta, load_mass_kg):
-    """Eq. 2 with the path direction given by its cosine and sine, N."""
-    horizontal = accel_mps2 * cos_theta
-    vertical = G0_MPS2 - accel_mps2 * sin_theta
-    return load_mass_kg * np.sqrt(horizontal * horizontal + vertical * vertical)
+def rk4_step_to_ground(stage, t_s, u, w, h, x, dt_s, c, k1):
+    """One RK4 step, ended at touchdown if it crosses h = 0: ``(u, w, h, x, dt, landed)``.
+
+    The touchdown is where h, taken as linear over the step, reaches 0; the step is taken
+    again by RK4 to there and the altitude set to 0. The fixed-step engines (stepper, batch)
+    both end a drop this way.
+    """
+    u1, w1, h1, x1 = rk4_step(stage, t_s, u, w, h, x, dt_s, c, k1)
+    if h1 <= 0.0 < h:
+        dt_s = dt_s * touchdown_fraction(h, h1)
+        u1, w1, _, x1 = rk4_step(stage, t_s, u, w, h, x, dt_s, c, k1)
+        return u1, w1, 0.0, x1, dt_s, True
+    return u1, w1, h1, x1, dt_s, False
 
 
-def pitch_angle_rad(accel_mps2, theta_rad):
-    """Angle omega of the opening force of Eq. 2, rad."""
-    return np.arctan2(G0_MPS2 - accel_mps2 * np.sin(theta_rad), accel_mps2 * np.cos(theta_rad))
+def glide_rate_per_s(u_mps, w_mps, h_m, c):
+    """Bound on the fastest rate of the fully open equations, 1/s (sets glide step counts).
+
+    rho v ((CA)_D + (CA)_L) / M + 2 g / v: the aerodynamic and the gravity-turn rates.
+    """
+    v = max(math.sqrt(u_mps * u_mps + w_mps * w_mps), 1e-3)
+    area_m2 = c.drag_area_full_m2 + c.lift_area_full_m2
+    return density_at_kgpm3(h_m) * v * area_m2 / c.total_mass_kg + 2.0 * G0_MPS2 / v
 
 
-def glide_path_angle_rad(inputs: OpeningInputs) -> float:
-    """Steady-glide path angle atan((CA)_D,s / (CA)_L,s), rad (check 3 of the spec)."""
-    return float(np.arctan2(inputs.drag_area_full_m2, inputs.lift_area_full_m2))
+def glide_path_angle_rad(inputs) -> float:
+    """Steady-glide path angle atan((CA)_D,s / (CA)_L,s), rad (check 3 of docs/model.md)."""
+    return math.atan2(inputs.drag_area_full_m2, inputs.lift_area_full_m2)
+
+
+#: The functions :mod:`.compiled` compiles, callees before callers.
+COMPILED = (
+    'nominal_diameter_m',
+    'opening_times_s',
+    'drop_constants',
+    'stage_at',
+    'clip_unit',
+    'aero_areas_m2',
+    'slopes_with_areas',
+    'slopes',
+    'aero_forces_n',
+    'path_rates',
+    'opening_force_n',
+    'force_from_slopes',
+    'state_force_n',
+    'step_stage',
+    'deployed_on_ground',
+    'touchdown_fraction',
+    'rk4_step',
+    'rk4_step_to_ground',
+    'glide_rate_per_s',
+)

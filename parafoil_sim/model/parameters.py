@@ -10,6 +10,9 @@ from dataclasses import asdict, dataclass, fields
 import math
 from typing import Any, Mapping, Optional
 
+#: Simulated time after full opening (t_f2) before a drop ends, s: every engine's default.
+DEFAULT_GLIDE_DURATION_S = 10.0
+
 
 class InputError(ValueError):
     """A model input that breaks its bound, or is NaN or infinite."""
@@ -168,9 +171,16 @@ class OpeningInputs:
         return asdict(self)
 
     @property
+    def constants(self):
+        """The derived constants of this drop (:func:`.dynamics.drop_constants`)."""
+        from .dynamics import DropConstants
+
+        return DropConstants.from_inputs(self)
+
+    @property
     def total_mass_kg(self) -> float:
         """System mass M = m_w + m_s, kg."""
-        return self.load_mass_kg + self.parafoil_mass_kg
+        return self.constants.total_mass_kg
 
     @property
     def deploy_angle_rad(self) -> float:
@@ -180,34 +190,36 @@ class OpeningInputs:
     @property
     def nominal_diameter_m(self) -> float:
         """Nominal diameter D_0 = sqrt(4 A / pi), m."""
-        return math.sqrt(4.0 * self.canopy_area_m2 / math.pi)
+        from .dynamics import nominal_diameter_m
+
+        return nominal_diameter_m(self.canopy_area_m2)
 
     @property
     def t_f1_s(self) -> float:
         """End of initial inflation, t_f1 = lambda_1 D_0 / v_k, s."""
-        return self.lambda_initial * self.nominal_diameter_m / self.deploy_speed_mps
+        return self.constants.t_f1_s
 
     @property
     def t_f2_s(self) -> float:
         """End of filling, t_f2 = t_f1 + lambda_2 D_0 / v_k, s."""
-        return self.t_f1_s + self.lambda_filling * self.nominal_diameter_m / self.deploy_speed_mps
+        return self.constants.t_f2_s
 
     @property
     def drag_area_initial_m2(self) -> float:
         """(CA)_D,1, m^2."""
-        return self.drag_area_initial_ratio * self.canopy_area_m2
+        return self.constants.drag_area_initial_m2
 
     @property
     def drag_area_spread_m2(self) -> float:
         """(CA)_D,2, m^2."""
-        return self.drag_area_spread_ratio * self.canopy_area_m2
+        return self.constants.drag_area_spread_m2
 
     @property
     def drag_area_full_m2(self) -> float:
         """(CA)_D,s, m^2."""
-        return self.drag_area_full_ratio * self.canopy_area_m2
+        return self.constants.drag_area_full_m2
 
     @property
     def lift_area_full_m2(self) -> float:
         """(CA)_L,s, m^2."""
-        return self.lift_area_full_ratio * self.canopy_area_m2
+        return self.constants.lift_area_full_m2

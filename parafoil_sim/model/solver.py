@@ -1,50 +1,117 @@
-"""One drop, solved accurately with scipy's ``solve_ivp``, stage by stage.
+"""One drop, solved accurately, stage by stage, with the peak resolved.
 
 The inflation law has kinks at t_f1 and t_f2, so each stage is its own initial value problem:
-no step of the integrator crosses a kink. The peak of the opening force is then located on
-the dense output of the stage that holds it, to well below 0.1 % in force and 1 ms in time.
+no step crosses a kink. Each stage is integrated by adaptive Dormand-Prince 5(4)
+(:func:`.kernels.integrate_stage`, tolerance 1e-10) on the one definition of the equations,
+compiled; touchdown ends the window at the root of h on the dense output. The peak of the
+opening force is located on the dense output of the stage that holds it (a 512-point grid,
+then a golden-section search to 1e-9 s), well below 0.1 % in force and 1 ms in time.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 import math
+from typing import Optional
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.optimize import minimize_scalar
 
+from . import compiled
 from .atmosphere import G0_MPS2
-from .dynamics import derivatives, DropConstants, opening_force_n, Stage
-from .parameters import OpeningInputs
+from .dynamics import DropConstants, Stage
+from .parameters import DEFAULT_GLIDE_DURATION_S, OpeningInputs
 
-DEFAULT_GLIDE_DURATION_S = 10.0
+__all__ = [
+    'DEFAULT_GLIDE_DURATION_S',
+    'DEFAULT_OUTPUT_STEP_S',
+    'DropResult',
+    'DropSummary',
+    'Segment',
+    'SolverError',
+    'simulate_drop',
+]
+
 DEFAULT_OUTPUT_STEP_S = 0.005
 _RTOL = 1e-10
-_ATOL = np.array([1e-9, 1e-11, 1e-8, 1e-8])
+_ATOL = np.array([1e-9, 1e-9, 1e-8, 1e-8])  # u, w (m/s), h, x (m)
+_MAX_STEPS = 2_000_000
 _PEAK_GRID_POINTS = 512
 
 
 class SolverError(RuntimeError):
-    """The integrator did not succeed; the message is the solver's own."""
+    """The integrator did not succeed."""
+
+
+@dataclass(frozen=True)
+class DropSummary:
+    """The summary figures of one drop.
+
+    ``altitude_loss_opening_m`` and ``path_angle_full_open_deg`` are None for a drop that
+    landed before full opening (t_f2). :meth:`as_dict` gives the JSON/CSV keys.
+    """
+
+    peak_force_n: float
+    peak_time_s: float
+    peak_load_factor: float
+    peak_stage: Stage
+    t_f1_s: float
+    t_f2_s: float
+    velocity_at_peak_mps: float
+    altitude_loss_opening_m: Optional[float]
+    path_angle_full_open_deg: Optional[float]
+    final_time_s: float
+    final_speed_mps: float
+    final_path_angle_deg: float
+    final_altitude_m: float
+    landed: bool
+
+    def as_dict(self) -> dict:
+        """The figures as a plain mapping, ``peak_stage`` as its name (``initial_inflation``)."""
+        values = asdict(self)
+        values['peak_stage'] = self.peak_stage.name.lower()
+        return values
 
 
 @dataclass(frozen=True)
 class Segment:
-    """The solution over one stage: its time span and its dense output."""
+    """The solution over one stage: its time span and its dense output (Dormand-Prince)."""
 
     stage: Stage
     t_start_s: float
     t_end_s: float
-    dense: object = field(repr=False)
+    step_start_s: np.ndarray = field(repr=False)
+    step_s: np.ndarray = field(repr=False)
+    step_state: np.ndarray = field(repr=False)
+    step_dense: np.ndarray = field(repr=False)
+
+    def evaluate(self, t_s, constants: DropConstants) -> np.ndarray:
+        """Rows ``(u, w, h, x, dv/dt, F_k)`` at the times ``t_s`` (clipped to the segment)."""
+        times = np.atleast_1d(np.asarray(t_s, dtype=float))
+        out = np.empty((6, len(times)))
+        compiled.current().segment_series(
+            int(self.stage),
+            self.step_start_s,
+            self.step_s,
+            self.step_state,
+            self.step_dense,
+            self.t_start_s,
+            self.t_end_s,
+            times,
+            constants,
+            out,
+        )
+        return out
 
     def state(self, t_s):
         """State rows ``(v, theta, h, x)`` at ``t_s`` (float or array) inside the segment."""
-        return self.dense(np.clip(t_s, self.t_start_s, self.t_end_s))
+        u, w, h, x, _, _ = self.evaluate(t_s, self._constants)
+        state = np.array([np.hypot(u, w), np.arctan2(w, u), h, x])
+        return state[:, 0] if np.ndim(t_s) == 0 else state
 
     def force_n(self, t_s, constants: DropConstants):
         """Opening force at ``t_s`` (float or array) inside the segment, N."""
-        v, theta, h, _ = self.state(t_s)
-        accel = derivatives(self.stage, t_s, v, theta, h, constants)[0]
-        return opening_force_n(accel, theta, constants.load_mass_kg)
+        force = self.evaluate(t_s, constants)[5]
+        return float(force[0]) if np.ndim(t_s) == 0 else force
+
+    _constants: DropConstants = field(default=None, repr=False)
 
 
 @dataclass(frozen=True)
@@ -60,7 +127,7 @@ class DropResult:
     acceleration_mps2: np.ndarray
     opening_force_n: np.ndarray
     stage: np.ndarray
-    summary: dict
+    summary: DropSummary
     segments: tuple = field(repr=False, default=())
 
     def state_at(self, t_s: float) -> np.ndarray:
@@ -92,7 +159,7 @@ def simulate_drop(
     Raises
     ------
     SolverError
-        If ``solve_ivp`` reports failure in any stage.
+        If the integrator fails in any stage.
     """
     if not (math.isfinite(glide_duration_s) and glide_duration_s >= 0.0):
         raise ValueError(f'glide_duration_s = {glide_duration_s} must be finite and >= 0')
@@ -117,107 +184,90 @@ def simulate_drop(
 
 
 def _integrate_stages(inputs, constants, glide_duration_s) -> list:
+    engine = compiled.current()
     ends = (inputs.t_f1_s, inputs.t_f2_s, inputs.t_f2_s + glide_duration_s)
-    y = np.array([inputs.deploy_speed_mps, inputs.deploy_angle_rad, inputs.deploy_altitude_m, 0.0])
+    theta = inputs.deploy_angle_rad
+    speed = inputs.deploy_speed_mps
+    y = np.array([speed * math.cos(theta), speed * math.sin(theta), inputs.deploy_altitude_m, 0])
     t = 0.0
     segments = []
-    if y[2] <= 0.0 and math.sin(y[1]) > 0.0:  # deployed on the ground, heading down
-        return [Segment(Stage.INITIAL_INFLATION, 0.0, 0.0, _ConstantDense(y))]
-
-    def touchdown(t_s, state, *args):
-        return state[2]
-
-    touchdown.terminal = True
-    touchdown.direction = -1
+    if engine.deployed_on_ground(y[2], y[1]):
+        return [_segment(Stage.INITIAL_INFLATION, 0.0, 0.0, y, constants)]
     for stage, t_end in zip(Stage, ends, strict=True):
         if t_end <= t:
             continue
-
-        def rhs(t_s, state, stage=stage):
-            return derivatives(stage, t_s, state[0], state[1], state[2], constants)
-
-        sol = solve_ivp(
-            rhs,
-            (t, t_end),
-            y,
-            method='DOP853',
-            rtol=_RTOL,
-            atol=_ATOL,
-            dense_output=True,
-            events=touchdown,
+        n, t_old, h, y_old, q, t_final, y_final, touched = engine.integrate_stage(
+            int(stage), t, t_end, y, constants, _RTOL, _ATOL, _MAX_STEPS
         )
-        if not sol.success:
-            raise SolverError(f'solve_ivp failed in stage {stage.name.lower()}: {sol.message}')
-        segments.append(Segment(stage, t, float(sol.t[-1]), sol.sol))
-        t, y = float(sol.t[-1]), sol.y[:, -1]
-        if sol.status == 1:  # touchdown
+        if n < 0:
+            reason = 'too many steps' if n == -1 else 'step size too small'
+            raise SolverError(f'integration failed in stage {stage.name.lower()}: {reason}')
+        segments.append(
+            Segment(stage, t, float(t_final), t_old[:n], h[:n], y_old[:n], q[:n], constants)
+        )
+        t, y = float(t_final), y_final
+        if touched:
             break
     return segments
 
 
-class _ConstantDense:
-    """Dense output of a window of zero length."""
-
-    def __init__(self, y):
-        self._y = np.asarray(y, dtype=float)
-
-    def __call__(self, t_s):
-        return self._y if np.ndim(t_s) == 0 else np.repeat(self._y[:, None], len(t_s), axis=1)
+def _segment(stage, t_s, t_end_s, y, constants) -> Segment:
+    """A segment of zero length holding the state ``y``."""
+    return Segment(
+        stage,
+        t_s,
+        t_end_s,
+        np.array([t_s]),
+        np.array([0.0]),
+        np.asarray(y, dtype=float)[None, :],
+        np.zeros((1, 4, 4)),
+        constants,
+    )
 
 
 def _locate_peak(segments, constants) -> tuple:
+    engine = compiled.current()
     best_t, best_f = 0.0, -np.inf
-    for segment in segments:
-        if segment.t_end_s <= segment.t_start_s:
-            t_s, f_n = segment.t_start_s, float(segment.force_n(segment.t_start_s, constants))
+    for s in segments:
+        if s.t_end_s <= s.t_start_s:
+            t_s, f_n = s.t_start_s, s.force_n(s.t_start_s, constants)
         else:
-            t_s, f_n = _segment_peak(segment, constants)
+            t_s, f_n = engine.segment_peak(
+                int(s.stage),
+                s.step_start_s,
+                s.step_s,
+                s.step_state,
+                s.step_dense,
+                s.t_start_s,
+                s.t_end_s,
+                constants,
+                _PEAK_GRID_POINTS,
+                1e-9 * max(1.0, s.t_end_s),
+            )
         if f_n > best_f:
-            best_t, best_f = t_s, f_n
+            best_t, best_f = float(t_s), float(f_n)
     return best_t, best_f
 
 
-def _segment_peak(segment, constants) -> tuple:
-    grid = np.linspace(segment.t_start_s, segment.t_end_s, _PEAK_GRID_POINTS)
-    force = segment.force_n(grid, constants)
-    i = int(np.argmax(force))
-    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
-    result = minimize_scalar(
-        lambda t_s: -float(segment.force_n(t_s, constants)),
-        bounds=(lo, hi),
-        method='bounded',
-        options={'xatol': 1e-9 * max(1.0, segment.t_end_s)},
-    )
-    if result.success and -result.fun >= force[i]:
-        return float(result.x), float(-result.fun)
-    return float(grid[i]), float(force[i])
-
-
 def _series(segments, constants, grid) -> dict:
-    parts = {name: [] for name in ('state', 'accel', 'stage', 'time')}
+    parts, stages = [], []
     start = 0
     for k, segment in enumerate(segments):
         last = k == len(segments) - 1
         stop = len(grid) if last else int(np.searchsorted(grid, segment.t_end_s, side='left'))
-        t_s = grid[start:stop]
-        state = segment.state(t_s)
-        accel = derivatives(segment.stage, t_s, state[0], state[1], state[2], constants)[0]
-        parts['time'].append(t_s)
-        parts['state'].append(state)
-        parts['accel'].append(np.broadcast_to(accel, t_s.shape))
-        parts['stage'].append(np.full(t_s.shape, int(segment.stage)))
+        parts.append(segment.evaluate(grid[start:stop], constants))
+        stages.append(np.full(stop - start, int(segment.stage)))
         start = stop
-    state = np.concatenate(parts['state'], axis=1)
-    accel = np.concatenate(parts['accel'])
+    u, w, h, x, accel, force = np.concatenate(parts, axis=1)
     return {
-        'time_s': np.concatenate(parts['time']),
-        'velocity_mps': state[0],
-        'path_angle_rad': state[1],
-        'altitude_m': state[2],
-        'downrange_m': state[3],
+        'time_s': grid,
+        'velocity_mps': np.hypot(u, w),
+        'path_angle_rad': np.arctan2(w, u),
+        'altitude_m': h,
+        'downrange_m': x,
         'acceleration_mps2': accel,
-        'opening_force_n': opening_force_n(accel, state[1], constants.load_mass_kg),
-        'stage': np.concatenate(parts['stage']),
+        'opening_force_n': force,
+        'stage': np.concatenate(stages),
     }
 
 
@@ -229,30 +279,30 @@ def _segment_at(segments, t_s: float) -> Segment:
     return segments[-1]
 
 
-def _summary(inputs, segments, peak_time, peak_force) -> dict:
+def _summary(inputs, segments, peak_time, peak_force) -> DropSummary:
     peak_segment = _segment_at(segments, peak_time)
     at_peak = peak_segment.state(peak_time)
     end = segments[-1].t_end_s
     at_open = _segment_at(segments, inputs.t_f2_s).state(inputs.t_f2_s)
     at_open = at_open if inputs.t_f2_s <= end else None  # landed before full opening
     final = segments[-1].state(end)
-    return {
-        'peak_force_n': peak_force,
-        'peak_time_s': peak_time,
-        'peak_load_factor': peak_force / (inputs.load_mass_kg * G0_MPS2),
-        'peak_stage': peak_segment.stage.name.lower(),
-        't_f1_s': inputs.t_f1_s,
-        't_f2_s': inputs.t_f2_s,
-        'velocity_at_peak_mps': float(at_peak[0]),
-        'altitude_loss_opening_m': (
+    return DropSummary(
+        peak_force_n=peak_force,
+        peak_time_s=peak_time,
+        peak_load_factor=peak_force / (inputs.load_mass_kg * G0_MPS2),
+        peak_stage=peak_segment.stage,
+        t_f1_s=inputs.t_f1_s,
+        t_f2_s=inputs.t_f2_s,
+        velocity_at_peak_mps=float(at_peak[0]),
+        altitude_loss_opening_m=(
             inputs.deploy_altitude_m - float(at_open[2]) if at_open is not None else None
         ),
-        'path_angle_full_open_deg': (
+        path_angle_full_open_deg=(
             math.degrees(float(at_open[1])) if at_open is not None else None
         ),
-        'final_time_s': end,
-        'final_speed_mps': float(final[0]),
-        'final_path_angle_deg': math.degrees(float(final[1])),
-        'final_altitude_m': float(final[2]),
-        'landed': bool(final[2] <= 1e-6),
-    }
+        final_time_s=end,
+        final_speed_mps=float(final[0]),
+        final_path_angle_deg=math.degrees(float(final[1])),
+        final_altitude_m=float(final[2]),
+        landed=bool(final[2] <= 1e-6),
+    )

@@ -1,0 +1,393 @@
+"""The loops of the three engines around the one definition in :mod:`.dynamics`.
+
+Plain Python on floats and numpy arrays, written so that numba compiles them (see
+:mod:`.compiled`); no equation is written here, only integrators and searches that call
+:func:`~.dynamics.slopes`, :func:`~.dynamics.rk4_step_to_ground`,
+:func:`~.dynamics.force_from_slopes` and the checks. Run uncompiled, they are the reference
+path of the tests (a spy on the definition sees every evaluation).
+"""
+
+import math
+
+import numpy as np
+
+from .dynamics import (
+    deployed_on_ground,
+    drop_constants,
+    FILLING,
+    force_from_slopes,
+    FULLY_OPEN,
+    glide_rate_per_s,
+    INITIAL_INFLATION,
+    rk4_step_to_ground,
+    slopes,
+    state_force_n,
+    step_stage,
+)
+
+prange = range  # numba.prange once compiled
+
+# ---------------------------------------------------------------------------------------
+# Batch: fixed-step RK4 per drop, stage by stage on each drop's own grid.
+
+
+def refine_peak(forces, steps, t0, dt):
+    """Largest grid value and its time, refined by the parabola through three grid points.
+
+    The parabola is centred on the largest sample, or next to it when that is the first or
+    last of the stage (a peak against a kink); its vertex is used only where it lies among the
+    three points and above the largest sample.
+    """
+    i = 0
+    for k in range(1, steps + 1):
+        if forces[k] > forces[i]:
+            i = k
+    f_max = forces[i]
+    if steps < 2:
+        return f_max, t0 + i * dt
+    j = min(max(i, 1), steps - 1)
+    fm, f0, fp = forces[j - 1], forces[j], forces[j + 1]
+    curvature = fm - 2.0 * f0 + fp
+    if not (math.isfinite(curvature) and curvature < 0.0):
+        return f_max, t0 + i * dt
+    offset = 0.5 * (fm - fp) / curvature
+    vertex = f0 - 0.25 * (fm - fp) * offset
+    if math.isfinite(vertex) and abs(offset) <= 1.0 and vertex >= f_max:
+        return vertex, t0 + (j + offset) * dt
+    return f_max, t0 + i * dt
+
+
+def drop_peak(c, u, w, h, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide):
+    """Peak opening force (N) and its time (s) of one drop by fixed-step RK4."""
+    best_f = state_force_n(INITIAL_INFLATION, 0.0, u, w, h, c)[1]
+    best_t = 0.0
+    if deployed_on_ground(h, w):
+        return best_f, best_t
+    x = 0.0
+    for stage in range(3):
+        if stage == INITIAL_INFLATION:
+            t0, duration, steps = 0.0, c.t_f1_s, steps_initial
+        elif stage == FILLING:
+            t0, duration, steps = c.t_f1_s, c.t_f2_s - c.t_f1_s, steps_filling
+        else:
+            if glide_s <= 0.0:
+                break
+            needed = glide_s * glide_rate_per_s(u, w, h, c) / rate_step
+            t0, duration = c.t_f2_s, glide_s
+            steps = min(max(min_glide, int(math.ceil(needed))), max_glide)
+        dt = duration / steps
+        forces = np.full(steps + 1, -np.inf)
+        landed = False
+        for k in range(steps + 1):
+            t = t0 + k * dt
+            k1 = slopes(stage, t, u, w, h, c)
+            forces[k] = force_from_slopes(u, w, k1, c)[1]
+            if k == steps:
+                break
+            u, w, h, x, dt_used, landed = rk4_step_to_ground(stage, t, u, w, h, x, dt, c, k1)
+            if landed:  # the force at touchdown counts: the window ends there
+                f_land = state_force_n(stage, t + dt_used, u, w, h, c)[1]
+                if f_land > best_f:
+                    best_f, best_t = f_land, t + dt_used
+                break
+        f_peak, t_peak = refine_peak(forces, steps, t0, dt)
+        if f_peak > best_f:
+            best_f, best_t = f_peak, t_peak
+        if landed:
+            break
+    return best_f, best_t
+
+
+def batch_peaks(x, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide, out):
+    """Peaks of every column of ``x`` (13, N) into ``out`` (2, N); drops in parallel.
+
+    Rows of ``x``: the 11 arguments of :func:`~.dynamics.drop_constants`, then the deploy
+    altitude (m) and path angle (deg).
+    """
+    for i in prange(x.shape[1]):
+        c = drop_constants(
+            x[0, i], x[1, i], x[2, i], x[3, i], x[4, i], x[5, i], x[6, i], x[7, i], x[8, i],
+            x[9, i], x[10, i],
+        )  # fmt: skip
+        theta = math.radians(x[12, i])
+        u = x[3, i] * math.cos(theta)
+        w = x[3, i] * math.sin(theta)
+        f, t = drop_peak(
+            c, u, w, x[11, i], glide_s, steps_initial, steps_filling, min_glide, rate_step,
+            max_glide,
+        )  # fmt: skip
+        out[0, i] = f
+        out[1, i] = t
+
+
+# ---------------------------------------------------------------------------------------
+# Stepper: RK4 steps of at most step_s, cut at the kinks and at the requested time.
+
+
+def advance(t, u, w, h, x, landed, t_target, step_s, c):
+    """Advance one drop to ``t_target``: ``(t, u, w, h, x, landed, steps)``."""
+    steps = 0
+    while not landed and t < t_target:
+        stage = step_stage(t, c)
+        end = t_target
+        if t < c.t_f1_s < end:
+            end = c.t_f1_s
+        if t < c.t_f2_s < end:
+            end = c.t_f2_s
+        end = min(end, t + step_s)
+        k1 = slopes(stage, t, u, w, h, c)
+        u, w, h, x, dt, landed = rk4_step_to_ground(stage, t, u, w, h, x, end - t, c, k1)
+        steps += 1
+        # exactly on a kink when cut there: the next step is the next stage's
+        t = t + dt if landed else end
+    return t, u, w, h, x, landed, steps
+
+
+# ---------------------------------------------------------------------------------------
+# Solver: adaptive Dormand-Prince 5(4) per stage with its 4th-order dense output
+# (the coefficients of Dormand and Prince 1980, dense output of Shampine 1986).
+
+RK_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
+RK_A = np.array(
+    [
+        [0.0, 0.0, 0.0, 0.0, 0.0],
+        [1 / 5, 0.0, 0.0, 0.0, 0.0],
+        [3 / 40, 9 / 40, 0.0, 0.0, 0.0],
+        [44 / 45, -56 / 15, 32 / 9, 0.0, 0.0],
+        [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0.0],
+        [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
+    ]
+)
+RK_B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
+RK_E = np.array([-71 / 57600, 0.0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
+RK_P = np.array(
+    [
+        [1.0, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
+        [0.0, 0.0, 0.0, 0.0],
+        [
+            0.0,
+            131558114200 / 32700410799,
+            -68118460800 / 10900136933,
+            87487479700 / 32700410799,
+        ],
+        [0.0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
+        [
+            0.0,
+            127303824393 / 49829197408,
+            -318862633887 / 49829197408,
+            701980252875 / 199316789632,
+        ],
+        [0.0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
+        [0.0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
+    ]
+)
+
+
+def _rhs(stage, t, y, c, out):
+    k = slopes(stage, t, y[0], y[1], y[2], c)
+    out[0], out[1], out[2], out[3] = k[0], k[1], k[2], k[3]
+
+
+def dense_state(t_old, h, y_old, q, x, out):
+    """State at fraction ``x`` of a step from its dense-output coefficients, into ``out``."""
+    for i in range(4):
+        out[i] = y_old[i] + h * x * (q[i, 0] + x * (q[i, 1] + x * (q[i, 2] + x * q[i, 3])))
+
+
+def integrate_stage(stage, t0, t_end, y0, c, rtol, atol, max_steps):
+    """Dormand-Prince 5(4) from ``t0`` to ``t_end`` within ``stage``, ended at touchdown.
+
+    Returns ``(n, t_old, h, y_old, q, t_final, y_final, touched)``: the n accepted steps
+    (start time, length, start state, dense coefficients) and the final state. A step in
+    which h crosses 0 downwards ends the stage at the root of its dense output.
+    """
+    cap = 256
+    t_olds = np.empty(cap)
+    hs = np.empty(cap)
+    y_olds = np.empty((cap, 4))
+    qs = np.empty((cap, 4, 4))
+    k = np.empty((7, 4))
+    y = y0.copy()
+    y_new = np.empty(4)
+    y_stage = np.empty(4)
+    t = t0
+    _rhs(stage, t, y, c, k[0])
+    span = t_end - t0
+    h_abs = min(1e-3, span)
+    n = 0
+    touched = False
+    while t < t_end and not touched:
+        if n >= max_steps:
+            return -1, t_olds, hs, y_olds, qs, t, y, touched
+        rejected = False
+        while True:
+            h = min(h_abs, t_end - t)
+            for s in range(1, 6):
+                for i in range(4):
+                    acc = 0.0
+                    for j in range(s):
+                        acc += RK_A[s, j] * k[j, i]
+                    y_stage[i] = y[i] + h * acc
+                _rhs(stage, t + RK_C[s] * h, y_stage, c, k[s])
+            for i in range(4):
+                acc = 0.0
+                for j in range(6):
+                    acc += RK_B[j] * k[j, i]
+                y_new[i] = y[i] + h * acc
+            t_new = t + h if h < t_end - t else t_end
+            _rhs(stage, t_new, y_new, c, k[6])
+            norm = 0.0
+            for i in range(4):
+                err = 0.0
+                for j in range(7):
+                    err += RK_E[j] * k[j, i]
+                scale = atol[i] + max(abs(y[i]), abs(y_new[i])) * rtol
+                norm += (h * err / scale) ** 2
+            norm = math.sqrt(norm / 4.0)
+            if norm < 1.0:
+                factor = 10.0 if norm == 0.0 else min(10.0, 0.9 * norm**-0.2)
+                if rejected:
+                    factor = min(1.0, factor)
+                h_abs = h * factor
+                break
+            h_abs = h * max(0.2, 0.9 * norm**-0.2)
+            rejected = True
+            if h_abs < 1e-14 * max(1.0, abs(t)):
+                return -2, t_olds, hs, y_olds, qs, t, y, touched
+        if n == cap:
+            cap *= 2
+            t_olds = _grow1(t_olds, cap)
+            hs = _grow1(hs, cap)
+            y_olds = _grow2(y_olds, cap)
+            qs = _grow3(qs, cap)
+        t_olds[n] = t
+        hs[n] = h
+        for i in range(4):
+            y_olds[n, i] = y[i]
+            for m in range(4):
+                acc = 0.0
+                for j in range(7):
+                    acc += k[j, i] * RK_P[j, m]
+                qs[n, i, m] = acc
+        if y_new[2] <= 0.0 < y[2]:  # touchdown within this step: its root on the dense output
+            lo, hi = 0.0, 1.0
+            for _ in range(200):
+                mid = 0.5 * (lo + hi)
+                if mid <= lo or mid >= hi:
+                    break
+                dense_state(t, h, y, qs[n], mid, y_stage)
+                if y_stage[2] > 0.0:
+                    lo = mid
+                else:
+                    hi = mid
+            dense_state(t, h, y, qs[n], hi, y_new)
+            t_new = t + hi * h
+            touched = True
+        n += 1
+        t = t_new
+        for i in range(4):
+            y[i] = y_new[i]
+            k[0, i] = k[6, i]
+    return n, t_olds, hs, y_olds, qs, t, y, touched
+
+
+def _grow1(a, cap):
+    out = np.empty(cap)
+    out[: a.shape[0]] = a
+    return out
+
+
+def _grow2(a, cap):
+    out = np.empty((cap, a.shape[1]))
+    out[: a.shape[0]] = a
+    return out
+
+
+def _grow3(a, cap):
+    out = np.empty((cap, a.shape[1], a.shape[2]))
+    out[: a.shape[0]] = a
+    return out
+
+
+def segment_series(stage, t_olds, hs, y_olds, qs, t_start, t_end, times, c, out):
+    """State, path acceleration and force at ``times`` of one stage into ``out`` (6, M).
+
+    Rows of ``out``: u, w, h, x, dv/dt, F_k; times are clipped to the stage.
+    """
+    n = t_olds.shape[0]
+    y = np.empty(4)
+    for m in range(times.shape[0]):
+        t = min(max(times[m], t_start), t_end)
+        j = 0
+        if n > 0:
+            j = min(max(np.searchsorted(t_olds, t, side='right') - 1, 0), n - 1)
+            x = (t - t_olds[j]) / hs[j] if hs[j] > 0.0 else 0.0
+            dense_state(t_olds[j], hs[j], y_olds[j], qs[j], x, y)
+        accel, force = state_force_n(stage, t, y[0], y[1], y[2], c)
+        for i in range(4):
+            out[i, m] = y[i]
+        out[4, m] = accel
+        out[5, m] = force
+
+
+def segment_peak(stage, t_olds, hs, y_olds, qs, t_start, t_end, c, grid_points, xtol):
+    """Largest opening force of one stage and its time: a grid, then a golden search."""
+    times = np.linspace(t_start, t_end, grid_points)
+    out = np.empty((6, grid_points))
+    segment_series(stage, t_olds, hs, y_olds, qs, t_start, t_end, times, c, out)
+    i = 0
+    for m in range(1, grid_points):
+        if out[5, m] > out[5, i]:
+            i = m
+    lo = times[max(i - 1, 0)]
+    hi = times[min(i + 1, grid_points - 1)]
+    one = np.empty(1)
+    probe = np.empty((6, 1))
+    ratio = 0.5 * (math.sqrt(5.0) - 1.0)
+    a = hi - ratio * (hi - lo)
+    b = lo + ratio * (hi - lo)
+    one[0] = a
+    segment_series(stage, t_olds, hs, y_olds, qs, t_start, t_end, one, c, probe)
+    fa = probe[5, 0]
+    one[0] = b
+    segment_series(stage, t_olds, hs, y_olds, qs, t_start, t_end, one, c, probe)
+    fb = probe[5, 0]
+    while hi - lo > xtol:
+        if fa >= fb:
+            hi, b, fb = b, a, fa
+            a = hi - ratio * (hi - lo)
+            one[0] = a
+            segment_series(stage, t_olds, hs, y_olds, qs, t_start, t_end, one, c, probe)
+            fa = probe[5, 0]
+        else:
+            lo, a, fa = a, b, fb
+            b = lo + ratio * (hi - lo)
+            one[0] = b
+            segment_series(stage, t_olds, hs, y_olds, qs, t_start, t_end, one, c, probe)
+            fb = probe[5, 0]
+    best_t, best_f = times[i], out[5, i]
+    if fa > best_f:
+        best_t, best_f = a, fa
+    if fb > best_f:
+        best_t, best_f = b, fb
+    return best_t, best_f
+
+
+#: The functions :mod:`.compiled` compiles, callees before callers; ``batch_peaks`` runs
+#: its drops in parallel.
+COMPILED = (
+    'refine_peak',
+    'drop_peak',
+    'batch_peaks',
+    'advance',
+    '_rhs',
+    'dense_state',
+    '_grow1',
+    '_grow2',
+    '_grow3',
+    'integrate_stage',
+    'segment_series',
+    'segment_peak',
+)
+PARALLEL = ('batch_peaks',)
+_ = FULLY_OPEN
