@@ -155,7 +155,7 @@ def main() -> int:
     unit = rng.random((args.loop_samples, len(config.names)))
     x = config.to_physical(unit)
     rows = [config.base.replace(**dict(zip(config.names, map(float, r), strict=True))) for r in x]
-    reference = np.array([simulate_drop(inputs).summary['peak_force_n'] for inputs in rows])
+    reference = np.array([simulate_drop(inputs).summary.peak_force_n for inputs in rows])
     batch_error = float(
         np.max(np.abs(peak_forces(x, config.names).peak_force_n / reference - 1.0))
     )

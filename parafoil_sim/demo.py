@@ -41,13 +41,13 @@ def offline_validation(out: Path) -> None:
     s = result.summary
     print('== validation case (paper Tables 1 and 2), offline solver')
     print(
-        f'   model:       {s["peak_force_n"]:9.1f} N at {s["peak_time_s"]:.3f} s '
-        f'(t_f1 {s["t_f1_s"]:.3f} s, t_f2 {s["t_f2_s"]:.3f} s)'
+        f'   model:       {s.peak_force_n:9.1f} N at {s.peak_time_s:.3f} s '
+        f'(t_f1 {s.t_f1_s:.3f} s, t_f2 {s.t_f2_s:.3f} s)'
     )
     print(f'   paper:       {PAPER_PEAK[0]:9.1f} N at {PAPER_PEAK[1]:.2f} s')
     print(f'   flight test: {FLIGHT_TEST_PEAK[0]:9.1f} N at {FLIGHT_TEST_PEAK[1]:.2f} s')
     print(
-        f'   F_max t_peak = {s["peak_force_n"] * s["peak_time_s"]:.0f} N s (the closed form '
+        f'   F_max t_peak = {s.peak_force_n * s.peak_time_s:.0f} N s (the closed form '
         f"bounds it near 0.375 m_w v_k = {0.375 * 200 * 40:.0f} N s; the paper's figure "
         f'needs {PAPER_PEAK[0] * PAPER_PEAK[1]:.0f} N s: see README)'
     )
@@ -153,9 +153,7 @@ def _report(path: Path, out: Path, seconds: float) -> int:
         return 1
     k = max(range(len(force)), key=force.__getitem__)
     t0 = min(min(ts) for ts, _ in series.values() if ts)
-    print(
-        f'   predicted peak: {predicted["peak_force_n"]:.1f} N at {predicted["peak_time_s"]:.3f} s'
-    )
+    print(f'   predicted peak: {predicted.peak_force_n:.1f} N at {predicted.peak_time_s:.3f} s')
     if len(stamps) == len(force):  # one odometry per tick; its stamp - the first = sim time
         when = f'{stamps[k] - stamps[0]:.3f} s simulated (odometry stamps, 100 Hz ticks)'
     else:

@@ -102,13 +102,13 @@ def test_published_values_equal_the_offline_trajectory(validation_drop, referenc
     assert rec.odometry[0].header.frame_id == 'map'
     assert rec.odometry[0].child_frame_id == 'parafoil'
     assert times[0] == 0.0
-    assert times[-1] == pytest.approx(reference.summary['final_time_s'], abs=1e-6)
+    assert times[-1] == pytest.approx(reference.summary.final_time_s, abs=1e-6)
 
 
 def test_largest_published_force_is_the_predicted_peak(validation_drop, reference):
     forces = validation_drop[3].floats['opening_force']
-    assert max(forces) == pytest.approx(reference.summary['peak_force_n'], rel=0.01)
-    assert max(forces) <= reference.summary['peak_force_n'] * (1 + 1e-6)
+    assert max(forces) == pytest.approx(reference.summary.peak_force_n, rel=0.01)
+    assert max(forces) <= reference.summary.peak_force_n * (1 + 1e-6)
 
 
 def test_message_count_and_spacing_match_the_rate(validation_drop, reference):
@@ -116,7 +116,7 @@ def test_message_count_and_spacing_match_the_rate(validation_drop, reference):
     # One message per timer period, plus the state at t = 0 sent with the deploy reply and the
     # end of the drop. A tick that comes late is not made up for (the next one simply steps
     # further), so a loaded machine loses a few; it must never send more than the rate.
-    expected = reference.summary['final_time_s'] / RTF * RATE_HZ + 2
+    expected = reference.summary.final_time_s / RTF * RATE_HZ + 2
     assert 0.9 * expected <= len(times) <= expected + 1
     gaps = np.diff(times)
     assert statistics.median(gaps) == pytest.approx(RTF / RATE_HZ, rel=0.05)

@@ -114,7 +114,7 @@ def test_parameter_changes_during_a_drop_apply_to_the_next(graph):
     assert graph.spin_until(lambda: rec.phases[-1:] == ['idle'], 10.0), rec.phases
     heavy = simulate_drop(OpeningInputs(load_mass_kg=400.0), glide_duration_s=0.3)
     assert first == pytest.approx(8655.0, abs=0.05)
-    assert second == pytest.approx(heavy.summary['peak_force_n'], abs=0.05)
+    assert second == pytest.approx(heavy.summary.peak_force_n, abs=0.05)
     assert first_published == pytest.approx(first, rel=0.01)
     assert max(rec.floats['opening_force']) == pytest.approx(second, rel=0.01)
     restored = graph.set_parameters(

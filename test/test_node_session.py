@@ -104,8 +104,8 @@ def test_touchdown_ends_the_drop_with_landed():
     assert phases[-1] == 'landed' and phases[0] == 'initial_inflation'
     assert session.phase == 'landed'
     reference = simulate_drop(inputs)
-    assert reference.summary['landed']
-    assert session.time_s == pytest.approx(reference.summary['final_time_s'], abs=1e-4)
+    assert reference.summary.landed
+    assert session.time_s == pytest.approx(reference.summary.final_time_s, abs=1e-4)
 
 
 def test_deployed_on_the_ground_lands_at_once():
@@ -167,7 +167,7 @@ def test_prediction_reply_is_the_contract_text(reference):
     assert prediction.reply() == (
         'deployed: peak opening force 8655.0 N at 0.364 s; t_f1 1.093 s; t_f2 1.486 s'
     )
-    assert prediction.peak_force_n == reference.summary['peak_force_n']
+    assert prediction.peak_force_n == reference.summary.peak_force_n
 
 
 def test_opening_step_is_short_for_short_stages_and_capped():

@@ -25,21 +25,43 @@ Phases
 """
 
 from dataclasses import dataclass, field
+import enum
 import math
 from typing import Any, Mapping, Optional
 
 from parafoil_sim.model.dynamics import Stage
-from parafoil_sim.model.parameters import InputError, InputSpec, OpeningInputs, SPECS_BY_NAME
+from parafoil_sim.model.parameters import (
+    DEFAULT_GLIDE_DURATION_S,
+    InputError,
+    InputSpec,
+    OpeningInputs,
+    SPECS_BY_NAME,
+)
 from parafoil_sim.model.solver import simulate_drop
 from parafoil_sim.model.stepper import DropSample, OpeningStepper
 
-IDLE = 'idle'
-INITIAL_INFLATION = 'initial_inflation'
-FILLING = 'filling'
-GLIDING = 'gliding'
-LANDED = 'landed'
-ABORTED = 'aborted'
-PHASES = (IDLE, INITIAL_INFLATION, FILLING, GLIDING, LANDED, ABORTED)
+
+class Phase(str, enum.Enum):
+    """Phase of a drop; the value is the string published on the ``phase`` topic."""
+
+    IDLE = 'idle'
+    INITIAL_INFLATION = 'initial_inflation'
+    FILLING = 'filling'
+    GLIDING = 'gliding'
+    LANDED = 'landed'
+    ABORTED = 'aborted'
+
+    def __str__(self) -> str:
+        return self.value
+
+
+IDLE = Phase.IDLE
+INITIAL_INFLATION = Phase.INITIAL_INFLATION
+FILLING = Phase.FILLING
+GLIDING = Phase.GLIDING
+LANDED = Phase.LANDED
+ABORTED = Phase.ABORTED
+PHASES = tuple(Phase)
 ACTIVE_PHASES = (INITIAL_INFLATION, FILLING, GLIDING)
 OPENING_PHASES = ACTIVE_PHASES
 FINAL_PHASES = (IDLE, LANDED, ABORTED)
@@ -74,7 +96,7 @@ SETTING_SPECS: tuple[InputSpec, ...] = (
     ),
     InputSpec(
         'glide_duration_s',
-        10.0,
+        DEFAULT_GLIDE_DURATION_S,
         0.0,
         3600.0,
         's',
@@ -157,12 +179,12 @@ def predict(settings: DropSettings) -> Prediction:
     """Solve the drop offline (``simulate_drop``, some 30 ms) for the deploy reply."""
     summary = simulate_drop(settings.inputs, glide_duration_s=settings.glide_duration_s).summary
     return Prediction(
-        peak_force_n=float(summary['peak_force_n']),
-        peak_time_s=float(summary['peak_time_s']),
-        t_f1_s=float(summary['t_f1_s']),
-        t_f2_s=float(summary['t_f2_s']),
-        landed=bool(summary['landed']),
-        final_time_s=float(summary['final_time_s']),
+        peak_force_n=float(summary.peak_force_n),
+        peak_time_s=float(summary.peak_time_s),
+        t_f1_s=float(summary.t_f1_s),
+        t_f2_s=float(summary.t_f2_s),
+        landed=bool(summary.landed),
+        final_time_s=float(summary.final_time_s),
     )
 
 
@@ -188,7 +210,7 @@ class Tick:
 
     sample: DropSample
     stamp_ns: int
-    phases: tuple[str, ...]
+    phases: tuple[Phase, ...]
     finished: bool
 
     @property
@@ -269,7 +291,7 @@ class DropSession:
         self.phase = ABORTED
         return ABORTED
 
-    def _new_phases(self, time_s: float, sample: DropSample) -> tuple[str, ...]:
+    def _new_phases(self, time_s: float, sample: DropSample) -> tuple[Phase, ...]:
         # The stage of the model at this time (t_f1 and t_f2 belong to filling), and every
         # stage passed since the last tick, in order.
         reached = OPENING_PHASES.index(PHASE_OF_STAGE[sample.stage])

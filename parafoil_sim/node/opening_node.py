@@ -31,6 +31,7 @@ from parafoil_sim.node.drop_session import (
     DropSettings,
     IDLE,
     orientation_xyzw,
+    Phase,
     predict,
     Tick,
 )
@@ -186,7 +187,7 @@ class OpeningNode(Node):
             self._publish_phase(phase)
 
     def _publish_phase(self, phase: str) -> None:
-        self._phase_pub.publish(String(data=phase))
+        self._phase_pub.publish(String(data=Phase(phase).value))
 
 
 def main(args: Optional[list[str]] = None) -> int:

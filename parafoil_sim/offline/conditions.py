@@ -6,8 +6,8 @@ from typing import Mapping, Optional
 
 import yaml
 
-from ..model.parameters import InputError, OpeningInputs
-from ..model.solver import DEFAULT_GLIDE_DURATION_S, DropResult, simulate_drop
+from ..model.parameters import DEFAULT_GLIDE_DURATION_S, InputError, OpeningInputs
+from ..model.solver import DropResult, simulate_drop
 
 #: Summary figures printed for each row of a table, in order.
 TABLE_FIGURES = ('peak_force_n', 'peak_time_s', 'peak_stage', 't_f1_s', 't_f2_s')

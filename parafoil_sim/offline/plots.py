@@ -24,13 +24,13 @@ def plot_drop(result: DropResult, path: Path, title: str = '') -> Path:
         (np.degrees(result.path_angle_rad), 'path angle below horizon (deg)'),
         (result.opening_force_n / 1000.0, 'opening force (kN)'),
     )
-    opening_end = min(1.5 * s['t_f2_s'], result.time_s[-1])
+    opening_end = min(1.5 * s.t_f2_s, result.time_s[-1])
     for col, t_max in enumerate((opening_end, result.time_s[-1])):
         for row, (values, label) in enumerate(series):
             ax = axes[row, col]
             ax.plot(result.time_s, values, color='C0', lw=1.5)
             ax.set_xlim(0.0, t_max)
-            for t_kink, name in ((s['t_f1_s'], 't_f1'), (s['t_f2_s'], 't_f2')):
+            for t_kink, name in ((s.t_f1_s, 't_f1'), (s.t_f2_s, 't_f2')):
                 ax.axvline(t_kink, color='0.5', ls='--', lw=0.8)
                 if row == 0:
                     ax.text(
@@ -45,11 +45,11 @@ def plot_drop(result: DropResult, path: Path, title: str = '') -> Path:
             if col == 0:
                 ax.set_ylabel(label)
             ax.grid(alpha=0.3)
-        peak_kn = s['peak_force_n'] / 1000.0
-        axes[2, col].plot(s['peak_time_s'], peak_kn, 'o', color='C3')
+        peak_kn = s.peak_force_n / 1000.0
+        axes[2, col].plot(s.peak_time_s, peak_kn, 'o', color='C3')
         axes[2, col].annotate(
-            f'peak {peak_kn:.2f} kN at {s["peak_time_s"]:.3f} s',
-            (s['peak_time_s'], peak_kn),
+            f'peak {peak_kn:.2f} kN at {s.peak_time_s:.3f} s',
+            (s.peak_time_s, peak_kn),
             textcoords='offset points',
             xytext=(8, -12),
             fontsize=9,
@@ -66,22 +66,20 @@ def plot_drop(result: DropResult, path: Path, title: str = '') -> Path:
 def plot_group(results: list, varied: str, path: Path, title: str = '') -> Path:
     """Write a PNG of one group of conditions: speed and force against time, peak trend."""
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
-    t_end = max(1.6 * max(r.summary['t_f2_s'] for r in results), 0.1)
+    t_end = max(1.6 * max(r.summary.t_f2_s for r in results), 0.1)
     values = [r.inputs.as_dict()[varied] for r in results]
     for result, value in zip(results, values, strict=True):
         label = f'{varied} = {value:g}'
         axes[0].plot(result.time_s, result.velocity_mps, label=label)
         axes[1].plot(result.time_s, result.opening_force_n / 1000.0, label=label)
-        axes[1].plot(
-            result.summary['peak_time_s'], result.summary['peak_force_n'] / 1000.0, 'k.', ms=6
-        )
+        axes[1].plot(result.summary.peak_time_s, result.summary.peak_force_n / 1000.0, 'k.', ms=6)
     for ax, ylabel in ((axes[0], 'speed along path (m/s)'), (axes[1], 'opening force (kN)')):
         ax.set_xlim(0.0, t_end)
         ax.set_xlabel('time since line stretch (s)')
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    peaks = [r.summary['peak_force_n'] / 1000.0 for r in results]
+    peaks = [r.summary.peak_force_n / 1000.0 for r in results]
     axes[2].plot(values, peaks, 'o-', color='C3')
     axes[2].set_xlabel(varied)
     axes[2].set_ylabel('maximum opening force (kN)')

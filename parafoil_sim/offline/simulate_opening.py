@@ -12,11 +12,12 @@ from pathlib import Path
 import sys
 from typing import Optional, Sequence
 
-from ..model.parameters import INPUT_SPECS, InputError, OpeningInputs
-from ..model.solver import DEFAULT_GLIDE_DURATION_S, simulate_drop, SolverError
+from ..cli import ExitStatus, option_name, refuse_existing_outputs, UsageError
+from ..model.parameters import DEFAULT_GLIDE_DURATION_S, INPUT_SPECS, InputError, OpeningInputs
+from ..model.solver import simulate_drop, SolverError
 from .conditions import load_conditions, run_conditions, TABLE_FIGURES
 
-EXIT_BAD_INPUT = 2
+EXIT_BAD_INPUT = ExitStatus.BAD_INPUT
 SERIES_COLUMNS = (
     'time_s',
     'velocity_mps',
@@ -27,11 +28,6 @@ SERIES_COLUMNS = (
     'opening_force_n',
     'stage',
 )
-
-
-def option_name(input_name: str) -> str:
-    """Command-line option of a model input: ``load_mass_kg`` -> ``--load-mass-kg``."""
-    return '--' + input_name.replace('_', '-')
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -90,21 +86,21 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         overrides = {s.name: getattr(args, s.name) for s in INPUT_SPECS}
         overrides = {k: _number(k, v) for k, v in overrides.items() if v is not None}
         inputs = OpeningInputs.from_mapping(overrides)
-        for path in (args.csv, args.plot):
-            _check_writable(path)
+        refuse_existing_outputs((args.csv, args.plot))
         if args.conditions is not None:
             return _run_table(args, inputs, glide_s)
         result = simulate_drop(inputs, glide_duration_s=glide_s)
-    except InputError as error:
+    except (InputError, UsageError) as error:
         print(f'simulate_opening: error: {error}', file=sys.stderr)
         return EXIT_BAD_INPUT
     except SolverError as error:
         print(f'simulate_opening: solver failed: {error}', file=sys.stderr)
-        return 1
+        return ExitStatus.FAILED
+    summary = result.summary.as_dict()
     if args.json:
-        print(json.dumps(_jsonable({'inputs': inputs.as_dict(), **result.summary}), indent=2))
+        print(json.dumps(_jsonable({'inputs': inputs.as_dict(), **summary}), indent=2))
     else:
-        print(_summary_text(result.summary))
+        print(_summary_text(summary))
     if args.csv is not None:
         _write_csv(
             args.csv,
@@ -116,7 +112,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
         plot_drop(result, args.plot)
         print(f'plot written to {args.plot}', file=sys.stderr)
-    return 0
+    return ExitStatus.OK
 
 
 def _run_table(args, base: OpeningInputs, glide_s: float) -> int:
@@ -129,7 +125,7 @@ def _run_table(args, base: OpeningInputs, glide_s: float) -> int:
             c.condition_id,
             c.group,
             *(c.inputs.as_dict()[k] for k in varied),
-            *(r.summary[f] for f in TABLE_FIGURES),
+            *(r.summary.as_dict()[f] for f in TABLE_FIGURES),
         ]
         for c, r in zip(conditions, results, strict=True)
     ]
@@ -158,7 +154,7 @@ def _run_table(args, base: OpeningInputs, glide_s: float) -> int:
                 f'{conditions[members[-1]].condition_id}: {group}',
             )
             print(f'plot written to {path}', file=sys.stderr)
-    return 0
+    return ExitStatus.OK
 
 
 def _number(name: str, text: str) -> float:
@@ -173,16 +169,6 @@ def _glide_duration(text: str) -> float:
     if not (math.isfinite(value) and value >= 0.0):
         raise InputError(f'glide_duration_s = {value} must be finite and >= 0 s')
     return value
-
-
-def _check_writable(path: Optional[Path]) -> None:
-    if path is None:
-        return
-    parent = path.resolve().parent
-    if not parent.is_dir():
-        raise InputError(f'output directory {parent} does not exist')
-    if path.is_dir():
-        raise InputError(f'output {path} is a directory')
 
 
 def _write_csv(path: Path, header, rows) -> None:

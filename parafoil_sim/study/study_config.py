@@ -19,7 +19,7 @@ from typing import Any, Mapping, Optional
 import numpy as np
 import yaml
 
-from ..model.parameters import InputError, OpeningInputs, SPECS_BY_NAME
+from ..model.parameters import DEFAULT_GLIDE_DURATION_S, InputError, OpeningInputs, SPECS_BY_NAME
 
 #: Distributions a study input may have; both are bounded, so bounds can be checked exactly.
 DISTRIBUTIONS = ('uniform', 'triangular')
@@ -86,7 +86,7 @@ class StudyConfig:
     seed: int = 1
     num_resamples: int = 100
     conf_level: float = 0.95
-    glide_duration_s: float = 10.0
+    glide_duration_s: float = DEFAULT_GLIDE_DURATION_S
     source: str = ''
 
     @property
@@ -156,7 +156,7 @@ def config_from_mapping(data: Any, source: str = '') -> StudyConfig:
         seed=_integer(data, 'seed', 1, minimum=0),
         num_resamples=_integer(data, 'num_resamples', 100, minimum=2),
         conf_level=_conf_level(data.get('conf_level', 0.95)),
-        glide_duration_s=_glide(data.get('glide_duration_s', 10.0)),
+        glide_duration_s=_glide(data.get('glide_duration_s', DEFAULT_GLIDE_DURATION_S)),
         source=source,
     )
 
