@@ -13,9 +13,31 @@ compiles a variant with some module constants replaced (e.g. g = 0 for the close
 without the cache.
 """
 
+import sys
 import types
 
 from . import atmosphere, dynamics, kernels
+
+#: Modules numba imports at start only to probe for optional features the model does not use:
+#: scipy's BLAS (for np.dot, 0.15 s of scipy.linalg) and coverage (its line tracing). They
+#: are hidden while numba loads unless already imported; the model needs neither.
+_PROBES_NOT_USED = ('scipy.linalg', 'coverage')
+
+
+def _import_numba():
+    """Import numba without the start-up cost of the feature probes it would not need."""
+    if 'numba' in sys.modules:
+        return sys.modules['numba']
+    hidden = [name for name in _PROBES_NOT_USED if name not in sys.modules]
+    for name in hidden:
+        sys.modules[name] = None  # an import of it raises ImportError
+    try:
+        import numba
+    finally:
+        for name in hidden:
+            del sys.modules[name]
+    return numba
+
 
 _ENGINES: dict = {}
 
@@ -41,7 +63,7 @@ def build(overrides=None, cache=True, python=False) -> types.SimpleNamespace:
 
         prange = range
     else:
-        import numba
+        numba = _import_numba()
 
         def jit(function, parallel=False):
             return numba.njit(cache=cache, parallel=parallel, error_model='numpy')(function)
@@ -74,8 +96,20 @@ def engine(python: bool = False) -> types.SimpleNamespace:
     return _ENGINES['compiled']
 
 
-#: Set to True (tests) to run every engine on the uncompiled definition.
+#: True: every engine runs the uncompiled definition (set by :func:`use_python`, and by the
+#: tests that spy on the definition).
 PURE_PYTHON = False
+
+
+def use_python(python: bool = True) -> None:
+    """Run the engines on the uncompiled definition from now on (or again compiled).
+
+    For a command that solves one drop: numba's import and first call cost about 0.6 s, the
+    drop itself some 0.1 s uncompiled and 2 ms compiled, so the plain definition is the
+    faster way to one answer. Results agree to rounding (the tests hold them to 1e-12).
+    """
+    global PURE_PYTHON
+    PURE_PYTHON = bool(python)
 
 
 def current() -> types.SimpleNamespace:

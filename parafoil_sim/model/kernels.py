@@ -312,15 +312,19 @@ def _grow3(a, cap):
 def segment_series(stage, t_olds, hs, y_olds, qs, t_start, t_end, times, c, out):
     """State, path acceleration and force at ``times`` of one stage into ``out`` (6, M).
 
-    Rows of ``out``: u, w, h, x, dv/dt, F_k; times are clipped to the stage.
+    Rows of ``out``: u, w, h, x, dv/dt, F_k; times are clipped to the stage. The step that
+    holds each time is found by walking forward from the previous one (times are sorted).
     """
     n = t_olds.shape[0]
     y = np.empty(4)
+    j = 0
     for m in range(times.shape[0]):
         t = min(max(times[m], t_start), t_end)
-        j = 0
+        if m > 0 and t < times[m - 1]:
+            j = 0  # unsorted times: search from the first step again
+        while j + 1 < n and t_olds[j + 1] <= t:
+            j += 1
         if n > 0:
-            j = min(max(np.searchsorted(t_olds, t, side='right') - 1, 0), n - 1)
             x = (t - t_olds[j]) / hs[j] if hs[j] > 0.0 else 0.0
             dense_state(t_olds[j], hs[j], y_olds[j], qs[j], x, y)
         accel, force = state_force_n(stage, t, y[0], y[1], y[2], c)

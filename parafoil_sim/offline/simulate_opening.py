@@ -13,6 +13,7 @@ import sys
 from typing import Optional, Sequence
 
 from ..cli import ExitStatus, option_name, refuse_existing_outputs, UsageError
+from ..model import compiled
 from ..model.parameters import DEFAULT_GLIDE_DURATION_S, INPUT_SPECS, InputError, OpeningInputs
 from ..model.solver import simulate_drop, SolverError
 from .conditions import load_conditions, run_conditions, TABLE_FIGURES
@@ -89,6 +90,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         refuse_existing_outputs((args.csv, args.plot))
         if args.conditions is not None:
             return _run_table(args, inputs, glide_s)
+        compiled.use_python()  # one drop: cheaper uncompiled than numba's start-up
         result = simulate_drop(inputs, glide_duration_s=glide_s)
     except (InputError, UsageError) as error:
         print(f'simulate_opening: error: {error}', file=sys.stderr)
