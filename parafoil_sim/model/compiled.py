@@ -19,8 +19,9 @@ import types
 from . import atmosphere, dynamics, kernels
 
 #: Modules numba imports at start only to probe for optional features the model does not use:
-#: scipy's BLAS (for np.dot, 0.15 s of scipy.linalg) and coverage (its line tracing). They
-#: are hidden while numba loads unless already imported; the model needs neither.
+#: scipy's BLAS (for np.dot, 0.15 to 0.25 s of scipy.linalg) and coverage (its line tracing).
+#: They are hidden while numba loads and sets up its CPU target, unless already imported; the
+#: model needs neither (numba's np.dot is then unavailable in the process).
 _PROBES_NOT_USED = ('scipy.linalg', 'coverage')
 
 
@@ -33,6 +34,10 @@ def _import_numba():
         sys.modules[name] = None  # an import of it raises ImportError
     try:
         import numba
+        from numba.core.registry import cpu_target
+
+        # The target loads its registries (numba.np.arraymath probes BLAS) at first use.
+        cpu_target.target_context.refresh()
     finally:
         for name in hidden:
             del sys.modules[name]
