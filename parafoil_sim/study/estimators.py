@@ -21,18 +21,151 @@ through the very same code.
 
 from dataclasses import dataclass, field
 import time
-from typing import Callable, Optional, Sequence
+from typing import Callable, Optional, Sequence, Union
 
 import numpy as np
-from SALib.analyze import sobol as salib_analyze
-from SALib.sample import sobol as salib_sample
-from scipy.stats import norm, qmc
 
 Model = Callable[[np.ndarray], np.ndarray]
 UnitMap = Callable[[np.ndarray], np.ndarray]
-METHODS = ('saltelli', 'paper')
 #: Smallest N of the paper's estimator (a bootstrap needs a few rows).
 MIN_PAPER_SAMPLES = 4
+
+
+@dataclass(frozen=True)
+class Estimates:
+    """What a method's analysis returns: indices, half-widths and the outputs of A."""
+
+    S1: np.ndarray
+    S1_conf: np.ndarray
+    ST: np.ndarray
+    ST_conf: np.ndarray
+    base_outputs: np.ndarray
+    S2: Optional[np.ndarray] = None
+    S2_conf: Optional[np.ndarray] = None
+
+
+class StudyMethod:
+    """A way to estimate Sobol indices: its design, its analysis and the N it accepts.
+
+    The libraries a method needs are imported when it runs, so a command pays only for the
+    method it uses.
+    """
+
+    name: str = ''
+    second_order: bool = False  # whether it can estimate S2
+
+    def check_samples(self, samples: int) -> None:
+        """Raise ``ValueError`` if ``samples`` does not suit this method."""
+        if samples < 2:
+            raise ValueError(f'N = {samples} is too small; a study needs N >= 2 base samples')
+
+    def evaluations(self, samples: int, dims: int, second_order: bool = False) -> int:
+        """Number of model evaluations of one study."""
+        raise NotImplementedError
+
+    def design(self, samples: int, dims: int, seed: int, second_order: bool) -> np.ndarray:
+        """The unit-hypercube samples to evaluate, ``(evaluations, dims)``."""
+        raise NotImplementedError
+
+    def analyse(self, y, samples, dims, second_order, num_resamples, conf_level, seed):
+        """:class:`Estimates` from the outputs ``y`` of :meth:`design`."""
+        raise NotImplementedError
+
+
+class SaltelliMethod(StudyMethod):
+    """SALib's Sobol' sampling (scrambled, seeded, N a power of two) and its analysis."""
+
+    name = 'saltelli'
+    second_order = True
+
+    def check_samples(self, samples: int) -> None:
+        """See :meth:`StudyMethod.check_samples`."""
+        super().check_samples(samples)
+        if not is_power_of_two(samples):
+            below = 1 << max(samples.bit_length() - 1, 0)
+            raise ValueError(
+                f"N = {samples} is not a power of two; SALib's Sobol' sequence keeps its "
+                f'balance only at N = 2^k (nearest: {below} or {2 * below})'
+            )
+
+    def evaluations(self, samples: int, dims: int, second_order: bool = False) -> int:
+        """See :meth:`StudyMethod.evaluations`."""
+        return samples * ((2 * dims + 2) if second_order else (dims + 2))
+
+    @staticmethod
+    def _problem(dims: int) -> dict:
+        names = [f'x{i}' for i in range(dims)]
+        return {'num_vars': dims, 'names': names, 'bounds': [[0.0, 1.0]] * dims}
+
+    def design(self, samples, dims, seed, second_order):
+        """See :meth:`StudyMethod.design`."""
+        from SALib.sample import sobol as salib_sample
+
+        problem = self._problem(dims)
+        return salib_sample.sample(problem, samples, calc_second_order=second_order, seed=seed)
+
+    def analyse(self, y, samples, dims, second_order, num_resamples, conf_level, seed):
+        """See :meth:`StudyMethod.analyse`."""
+        from SALib.analyze import sobol as salib_analyze
+
+        # SALib seeds its bootstrap only for a truthy seed; seed + 1 is never 0.
+        result = salib_analyze.analyze(
+            self._problem(dims),
+            y,
+            calc_second_order=second_order,
+            num_resamples=num_resamples,
+            conf_level=conf_level,
+            seed=seed + 1,
+        )
+        s1, s1c, st, stc = (np.asarray(result[k]) for k in ('S1', 'S1_conf', 'ST', 'ST_conf'))
+        return Estimates(
+            S1=s1,
+            S1_conf=s1c,
+            ST=st,
+            ST_conf=stc,
+            base_outputs=y.reshape(samples, -1)[:, 0],  # rows of A
+            S2=np.asarray(result['S2']) if second_order else None,
+            S2_conf=np.asarray(result['S2_conf']) if second_order else None,
+        )
+
+
+class PaperMethod(StudyMethod):
+    """The paper's Eqs. 18 to 21 on two Latin hypercubes (see :func:`paper_design`)."""
+
+    name = 'paper'
+
+    def check_samples(self, samples: int) -> None:
+        """See :meth:`StudyMethod.check_samples`."""
+        super().check_samples(samples)
+        if samples < MIN_PAPER_SAMPLES:
+            raise ValueError(f'N = {samples} is too small; the paper method needs N >= 4')
+
+    def evaluations(self, samples: int, dims: int, second_order: bool = False) -> int:
+        """See :meth:`StudyMethod.evaluations`."""
+        return samples * (2 * dims + 1)
+
+    def design(self, samples, dims, seed, second_order):
+        """See :meth:`StudyMethod.design`."""
+        return paper_design(samples, dims, seed)
+
+    def analyse(self, y, samples, dims, second_order, num_resamples, conf_level, seed):
+        """See :meth:`StudyMethod.analyse`."""
+        s1, s1c, st, stc = paper_estimates(y, samples, dims, num_resamples, conf_level, seed + 1)
+        return Estimates(S1=s1, S1_conf=s1c, ST=st, ST_conf=stc, base_outputs=y[:samples])
+
+
+#: The study methods by name, in the order of the ``--method`` choices.
+METHODS: dict[str, StudyMethod] = {m.name: m for m in (SaltelliMethod(), PaperMethod())}
+
+
+def study_method(method: Union[str, StudyMethod]) -> StudyMethod:
+    """The method of that name (a :class:`StudyMethod` is returned as it is)."""
+    if isinstance(method, StudyMethod):
+        return method
+    try:
+        return METHODS[method]
+    except KeyError:
+        raise ValueError(f'unknown method {method!r}; known: {", ".join(METHODS)}') from None
 
 
 @dataclass
@@ -96,27 +229,16 @@ def is_power_of_two(n: int) -> bool:
     return n > 0 and (n & (n - 1)) == 0
 
 
-def evaluations_needed(method: str, samples: int, dims: int, second_order: bool = False) -> int:
+def evaluations_needed(
+    method: Union[str, StudyMethod], samples: int, dims: int, second_order: bool = False
+) -> int:
     """Number of model evaluations of one study."""
-    if method == 'saltelli':
-        return samples * ((2 * dims + 2) if second_order else (dims + 2))
-    if method == 'paper':
-        return samples * (2 * dims + 1)
-    raise ValueError(f'unknown method {method!r}; known: {", ".join(METHODS)}')
+    return study_method(method).evaluations(samples, dims, second_order)
 
 
-def check_samples(method: str, samples: int) -> None:
+def check_samples(method: Union[str, StudyMethod], samples: int) -> None:
     """Raise ``ValueError`` if ``samples`` does not suit ``method``."""
-    if samples < 2:
-        raise ValueError(f'N = {samples} is too small; a study needs N >= 2 base samples')
-    if method == 'saltelli' and not is_power_of_two(samples):
-        below = 1 << max(samples.bit_length() - 1, 0)
-        raise ValueError(
-            f"N = {samples} is not a power of two; SALib's Sobol' sequence keeps its balance "
-            f'only at N = 2^k (nearest: {below} or {2 * below})'
-        )
-    if method == 'paper' and samples < MIN_PAPER_SAMPLES:
-        raise ValueError(f'N = {samples} is too small; the paper method needs N >= 4')
+    study_method(method).check_samples(samples)
 
 
 def sobol_indices(
@@ -125,7 +247,7 @@ def sobol_indices(
     to_physical: UnitMap,
     samples: int,
     seed: int,
-    method: str = 'saltelli',
+    method: Union[str, StudyMethod] = 'saltelli',
     second_order: bool = False,
     num_resamples: int = 100,
     conf_level: float = 0.95,
@@ -151,18 +273,13 @@ def sobol_indices(
     num_resamples, conf_level
         Bootstrap resamples and level of the confidence intervals.
     """
-    if method not in METHODS:
-        raise ValueError(f'unknown method {method!r}; known: {", ".join(METHODS)}')
-    check_samples(method, samples)
-    if second_order and method != 'saltelli':
+    method = study_method(method)
+    method.check_samples(samples)
+    if second_order and not method.second_order:
         raise ValueError('second-order indices are available with --method saltelli only')
     dims = len(names)
     start = time.perf_counter()
-    if method == 'saltelli':
-        problem = {'num_vars': dims, 'names': list(names), 'bounds': [[0.0, 1.0]] * dims}
-        unit = salib_sample.sample(problem, samples, calc_second_order=second_order, seed=seed)
-    else:
-        unit = paper_design(samples, dims, seed)
+    unit = method.design(samples, dims, seed, second_order)
     sampled = time.perf_counter()
     y = np.asarray(model(to_physical(unit)), dtype=float).reshape(-1)
     if y.shape[0] != unit.shape[0]:
@@ -170,27 +287,12 @@ def sobol_indices(
     if not np.all(np.isfinite(y)):
         raise ValueError('model returned NaN or infinite values')
     evaluated = time.perf_counter()
-    if method == 'saltelli':
-        # SALib seeds its bootstrap only for a truthy seed; seed + 1 is never 0.
-        result = salib_analyze.analyze(
-            problem,
-            y,
-            calc_second_order=second_order,
-            num_resamples=num_resamples,
-            conf_level=conf_level,
-            seed=seed + 1,
-        )
-        s1, s1c, st, stc = (np.asarray(result[k]) for k in ('S1', 'S1_conf', 'ST', 'ST_conf'))
-        s2 = np.asarray(result['S2']) if second_order else None
-        s2c = np.asarray(result['S2_conf']) if second_order else None
-        base_y = y.reshape(samples, -1)[:, 0]  # rows of A
-    else:
-        s1, s1c, st, stc = paper_estimates(y, samples, dims, num_resamples, conf_level, seed + 1)
-        s2 = s2c = None
-        base_y = y[:samples]
+    est = method.analyse(y, samples, dims, second_order, num_resamples, conf_level, seed)
+    s1, s1c, st, stc, s2, s2c = est.S1, est.S1_conf, est.ST, est.ST_conf, est.S2, est.S2_conf
+    base_y = est.base_outputs
     done = time.perf_counter()
     return SobolIndices(
-        method=method,
+        method=method.name,
         names=list(names),
         S1=s1,
         S1_conf=s1c,
@@ -220,6 +322,8 @@ def paper_design(samples: int, dims: int, seed: int) -> np.ndarray:
     A and B are two independent Latin hypercubes of N rows. ``B_A^(i)`` is B with column i
     from A, ``A_B^(i)`` is A with column i from B. Shape ``(N (2 D + 1), D)``.
     """
+    from scipy.stats import qmc
+
     rng = np.random.default_rng(seed)
     a = qmc.LatinHypercube(d=dims, seed=rng).random(samples)
     b = qmc.LatinHypercube(d=dims, seed=rng).random(samples)
@@ -256,6 +360,8 @@ def paper_estimates(
     The bootstrap draws N rows with replacement ``num_resamples`` times (the same rows for
     every input) and takes the spread of the re-estimated indices, as SALib does.
     """
+    from scipy.stats import norm
+
     f_a = y[:samples]
     f_ba = y[samples : (dims + 1) * samples].reshape(dims, samples)
     f_ab = y[(dims + 1) * samples :].reshape(dims, samples)
@@ -277,7 +383,7 @@ def convergence(
     to_physical: UnitMap,
     sample_sizes: Sequence[int],
     seed: int,
-    method: str = 'saltelli',
+    method: Union[str, StudyMethod] = 'saltelli',
     num_resamples: int = 100,
     conf_level: float = 0.95,
 ) -> list:

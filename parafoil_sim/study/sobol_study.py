@@ -21,16 +21,10 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from ..cli import ExitStatus, UsageError
 from ..model.batch import peak_forces
 from ..model.parameters import InputError
-from .estimators import (
-    check_samples,
-    convergence,
-    evaluations_needed,
-    METHODS,
-    sobol_indices,
-    SobolIndices,
-)
+from .estimators import convergence, METHODS, sobol_indices, SobolIndices, study_method
 from .study_config import ConfigError, default_config_path, load_config, StudyConfig
 
 PROG = 'sobol_study'
@@ -39,10 +33,6 @@ RESULT_FILES = ('indices.json', 'indices.csv', 'indices.png')
 CONVERGENCE_FILES = ('convergence.json', 'convergence.png')
 #: The progress bar appears only when a run lasts longer than this, s.
 PROGRESS_DELAY_S = 1.0
-
-
-class UsageError(Exception):
-    """Bad input on the command line; exit status 2."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -73,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         '--method',
-        choices=METHODS,
+        choices=list(METHODS),
         default='saltelli',
         help='saltelli: SALib Sobol sampling and analysis; paper: Eqs. 18-21 on two Latin '
         'hypercubes',
@@ -96,7 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def parse_sizes(text: str, method: str) -> list:
+def parse_sizes(text: str, method) -> list:
     """Parse ``N1,N2,...`` into sorted unique sample sizes valid for ``method``."""
     try:
         sizes = sorted({int(part) for part in text.split(',') if part.strip()})
@@ -108,7 +98,7 @@ def parse_sizes(text: str, method: str) -> list:
         raise UsageError('--convergence: no sample size given')
     for n in sizes:
         try:
-            check_samples(method, n)
+            study_method(method).check_samples(n)
         except ValueError as error:
             raise UsageError(f'--convergence: {error}') from None
     return sizes
@@ -226,7 +216,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         return _run(args)
     except (UsageError, ConfigError, InputError) as error:
         print(f'{PROG}: error: {error}', file=sys.stderr)
-        return 2
+        return ExitStatus.BAD_INPUT
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -235,25 +225,26 @@ def _run(args: argparse.Namespace) -> int:
     seed = config.seed if args.seed is None else args.seed
     if seed < 0:
         raise UsageError(f'--seed {seed}: the seed must be >= 0')
+    method = METHODS[args.method]
     try:
-        check_samples(args.method, samples)
+        method.check_samples(samples)
     except ValueError as error:
         raise UsageError(f'--samples: {error}') from None
-    if args.second_order and args.method != 'saltelli':
+    if args.second_order and not method.second_order:
         raise UsageError('--second-order needs --method saltelli (SALib)')
-    sizes = parse_sizes(args.convergence, args.method) if args.convergence else []
+    sizes = parse_sizes(args.convergence, method) if args.convergence else []
     check_output_dir(args.out)
 
     dims = len(config.names)
-    total = evaluations_needed(args.method, samples, dims, args.second_order) + sum(
-        evaluations_needed(args.method, n, dims) for n in sizes
+    total = method.evaluations(samples, dims, args.second_order) + sum(
+        method.evaluations(n, dims) for n in sizes
     )
     bar = _progress_bar(total, disabled=args.no_progress)
     model = make_model(config, progress=bar.update if bar is not None else None)
     common = {
         'num_resamples': config.num_resamples,
         'conf_level': config.conf_level,
-        'method': args.method,
+        'method': method,
     }
     started = time.perf_counter()
     try:
@@ -295,7 +286,7 @@ def _run(args: argparse.Namespace) -> int:
             f'({sum(r.evaluations for r in series)} evaluations)'
         )
     print(f'wrote {args.out}/ in {elapsed:.2f} s')
-    return 0
+    return ExitStatus.OK
 
 
 def _progress_bar(total: int, disabled: bool):
