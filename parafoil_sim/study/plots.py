@@ -1,6 +1,6 @@
 """Figures of the study: indices with their intervals (Fig. 11), indices against N (Fig. 10).
 
-matplotlib is imported lazily with the Agg backend, so the study runs headless.
+matplotlib is imported lazily and drawn by Agg without pyplot, so the study runs headless.
 """
 
 from pathlib import Path
@@ -11,24 +11,22 @@ import numpy as np
 from .estimators import SobolIndices
 
 
-def _pyplot():
-    import matplotlib
+def _figure(**kwargs):
+    """A matplotlib Figure drawn by Agg, without pyplot (which costs 0.3 s to import)."""
+    from matplotlib.figure import Figure
 
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
-    return plt
+    return Figure(**kwargs)
 
 
 def indices_bar_chart(
     result: SobolIndices, path: Path, title: Optional[str] = None, labels: Sequence = ()
 ) -> None:
     """Bar chart of S1 and ST with their confidence intervals, written to ``path`` (PNG)."""
-    plt = _pyplot()
     names = list(labels) or list(result.names)
     x = np.arange(len(names))
     width = 0.38
-    fig, ax = plt.subplots(figsize=(7.0, 4.0), dpi=120)
+    fig = _figure(figsize=(7.0, 4.0), dpi=120)
+    ax = fig.subplots()
     ax.bar(x - width / 2, result.S1, width, yerr=result.S1_conf, capsize=4, label='first order S1')
     ax.bar(x + width / 2, result.ST, width, yerr=result.ST_conf, capsize=4, label='total ST')
     ax.set_xticks(x, names, rotation=15)
@@ -46,14 +44,13 @@ def indices_bar_chart(
     )
     fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
 
 
 def convergence_chart(results: Sequence[SobolIndices], path: Path) -> None:
     """S1 and ST of every input against the number of base samples N (log axis), PNG."""
-    plt = _pyplot()
     n = np.array([r.samples for r in results])
-    fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.0), dpi=120, sharey=True)
+    fig = _figure(figsize=(10.0, 4.0), dpi=120)
+    axes = fig.subplots(1, 2, sharey=True)
     for ax, key in zip(axes, ('S1', 'ST'), strict=True):
         values = np.array([getattr(r, key) for r in results])
         conf = np.array([getattr(r, key + '_conf') for r in results])
@@ -77,4 +74,3 @@ def convergence_chart(results: Sequence[SobolIndices], path: Path) -> None:
     axes[1].legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path)
-    plt.close(fig)
