@@ -1,56 +1,152 @@
-"""Model timings: one drop (in process and as the simulate_opening command) and a batch.
+"""Model timings, this tree against a baseline commit, side by side in one run (`make bench`).
 
-Run with `make bench`. Medians of repeats; the ratio of one batch drop to one solver drop is
-measured in the same run.
+Figures: one drop by the solver (in process, ms), one stepper step (us), the 28 672 drops of a
+Table 4 study by the batch (drops/s), the first batch call of a fresh process (the import and,
+for the compiled model, numba's start-up and its cache load), and the whole
+``simulate_opening --json`` command. Each figure is measured in fresh child processes that
+alternate between the two trees (A B A B ...), and the median of the repeats is quoted, so a
+machine whose load drifts moves both alike.
+
+The baseline is the commit before the one definition (``--baseline-commit``, default
+9619247), exported with ``git archive`` into a temporary directory; ``--baseline DIR`` uses a
+tree that is already there.
 """
 
+import argparse
+import json
 import os
+from pathlib import Path
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
-import numpy as np
+REPO = Path(__file__).resolve().parents[1]
+BASELINE_COMMIT = '9619247'
 
+# Runs inside a child, with PYTHONPATH at one tree; prints one JSON line.
+CHILD = r"""
+import json, statistics, sys, time
+t0 = time.perf_counter()
+import numpy as np
 from parafoil_sim.model import OpeningInputs, simulate_drop
 from parafoil_sim.model.batch import peak_forces
 from parafoil_sim.model.stepper import OpeningStepper
-
+imported = time.perf_counter() - t0
 LOW = np.array([1000.0, 100.0, 50.0, 100.0, 30.0])
 HIGH = np.array([4000.0, 400.0, 80.0, 7000.0, 90.0])
-
-
-def median_time(fn, repeats):
+x = LOW + (HIGH - LOW) * np.random.default_rng(0).random((28672, 5))
+t0 = time.perf_counter()
+peak_forces(x[:64])
+first_batch = time.perf_counter() - t0
+def median_s(fn, repeats):
     times = []
     for _ in range(repeats):
-        start = time.perf_counter()
+        t = time.perf_counter()
         fn()
-        times.append(time.perf_counter() - start)
+        times.append(time.perf_counter() - t)
     return statistics.median(times)
-
-
-def main():
-    inputs = OpeningInputs()
-    solver_s = median_time(lambda: simulate_drop(inputs), 21)
-    exe = os.path.join(os.path.dirname(sys.executable), 'simulate_opening')
-    cli_s = median_time(
-        lambda: subprocess.run([exe, '--json'], check=True, capture_output=True), 5
-    )
-    x = LOW + (HIGH - LOW) * np.random.default_rng(0).random((28672, 5))
-    batch_s = median_time(lambda: peak_forces(x), 5)
+inputs = OpeningInputs()
+simulate_drop(inputs)
+solver = median_s(lambda: simulate_drop(inputs), 21)
+batch = median_s(lambda: peak_forces(x), 3)
+steps = []
+for _ in range(5):
     stepper = OpeningStepper(inputs)
-    start = time.perf_counter()
+    t = time.perf_counter()
     stepper.advance_to(inputs.t_f2_s + 10.0)
-    step_us = (time.perf_counter() - start) / stepper.steps_taken * 1e6
-    print(f'simulate_drop, validation case (in process): {solver_s * 1e3:.1f} ms (median of 21)')
-    print(f'simulate_opening --json (whole command):      {cli_s:.2f} s (median of 5)')
-    print(
-        f'peak_forces, 28 672 Table 4 drops:            {batch_s:.2f} s (median of 5), '
-        f'{28672 / batch_s:,.0f} drops/s'
+    steps.append((time.perf_counter() - t) / stepper.steps_taken)
+print(json.dumps({'import_s': imported, 'first_batch_s': first_batch, 'solver_s': solver,
+                  'batch_s': batch, 'step_s': statistics.median(steps)}))
+"""
+
+
+def baseline_tree(args) -> Path:
+    """The baseline sources: ``--baseline`` or the commit exported into a temporary dir."""
+    if args.baseline is not None:
+        return args.baseline
+    target = Path(tempfile.mkdtemp(prefix='parafoil-baseline-'))
+    archive = subprocess.run(
+        ['git', '-C', str(REPO), 'archive', args.baseline_commit, 'parafoil_sim'],
+        check=True,
+        capture_output=True,
+    ).stdout
+    subprocess.run(['tar', '-x', '-C', str(target)], input=archive, check=True)
+    return target
+
+
+def child_env(tree: Path) -> dict:
+    env = dict(os.environ)
+    env['PYTHONPATH'] = str(tree)
+    return env
+
+
+def in_process(tree: Path) -> dict:
+    done = subprocess.run(
+        [sys.executable, '-c', CHILD],
+        env=child_env(tree),
+        check=True,
+        capture_output=True,
+        text=True,
     )
-    print(f'batch vs solver per drop (same run):          {solver_s / (batch_s / 28672):.0f}x')
-    print(f'stepper: {step_us:.1f} us per 1 ms internal step ({stepper.steps_taken} steps)')
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def command_s(tree: Path, module: str, *argv: str) -> float:
+    start = time.perf_counter()
+    subprocess.run(
+        [sys.executable, '-m', module, *argv],
+        env=child_env(tree),
+        check=True,
+        capture_output=True,
+        cwd=tempfile.gettempdir(),
+    )
+    return time.perf_counter() - start
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--baseline', type=Path, default=None, help='baseline source tree')
+    parser.add_argument('--baseline-commit', default=BASELINE_COMMIT)
+    parser.add_argument('--repeats', type=int, default=3, help='child processes per tree')
+    parser.add_argument('--command-repeats', type=int, default=7)
+    args = parser.parse_args()
+    trees = {'new': REPO, 'old': baseline_tree(args)}
+    in_process(REPO)  # compiles the new tree's model once if its cache is cold
+    runs = {name: [] for name in trees}
+    for _ in range(args.repeats):
+        for name, tree in trees.items():
+            runs[name].append(in_process(tree))
+    commands = {name: [] for name in trees}
+    for _ in range(args.command_repeats):
+        for name, tree in trees.items():
+            commands[name].append(
+                command_s(tree, 'parafoil_sim.offline.simulate_opening', '--json')
+            )
+
+    def med(name, key):
+        return statistics.median(r[key] for r in runs[name])
+
+    rows = [
+        ('solver, one validation drop, in process', 'ms', lambda n: med(n, 'solver_s') * 1e3),
+        ('stepper, one 1 ms RK4 step', 'us', lambda n: med(n, 'step_s') * 1e6),
+        ('batch, 28 672 Table 4 drops', 'drops/s', lambda n: 28672 / med(n, 'batch_s')),
+        ('import of the model', 's', lambda n: med(n, 'import_s')),
+        ('first batch call (64 drops) in a fresh process', 's', lambda n: med(n, 'first_batch_s')),
+        ('simulate_opening --json, whole command', 's', lambda n: statistics.median(commands[n])),
+    ]
+    print(
+        f'old = {args.baseline_commit} ({trees["old"]}), new = this tree; medians of '
+        f'{args.repeats} child processes each (commands: {args.command_repeats}), alternating'
+    )
+    print(f'{"figure":<50} {"unit":>8} {"old":>10} {"new":>10} {"new/old":>8}')
+    for label, unit, value in rows:
+        old, new = value('old'), value('new')
+        print(f'{label:<50} {unit:>8} {old:>10.4g} {new:>10.4g} {new / old:>8.2f}')
+    print(f'cpu count {os.cpu_count()}, load average {os.getloadavg()[0]:.1f}')
+    return 0
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

@@ -17,10 +17,12 @@ N = 65 536. The verdicts printed are the measured ones; nothing here is tuned to
 import argparse
 import json
 import math
+import os
 from pathlib import Path
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -28,7 +30,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
 from parafoil_sim.model.batch import peak_forces
-from parafoil_sim.model.dynamics import derivatives, DropConstants, opening_force_n, Stage
+from parafoil_sim.model.dynamics import DropConstants, slopes, Stage, state_force_n
 from parafoil_sim.model.parameters import OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
 from parafoil_sim.study.estimators import sobol_indices
@@ -67,10 +69,14 @@ def study(config, samples, seed=1):
 
 
 def loop_peak(inputs: OpeningInputs, rtol: float, glide_duration_s: float = 10.0) -> float:
-    """Peak force of one drop by solve_ivp (RK45) stage by stage, peak on the dense output."""
+    """Peak force of one drop by solve_ivp (RK45) stage by stage, peak on the dense output.
+
+    The right-hand side and the force are the model's one definition, run as plain Python.
+    """
     c = DropConstants.from_inputs(inputs)
-    y = np.array([inputs.deploy_speed_mps, inputs.deploy_angle_rad, inputs.deploy_altitude_m, 0])
-    atol = rtol * np.array([1.0, 1e-2, 10.0, 10.0])
+    theta, speed = inputs.deploy_angle_rad, inputs.deploy_speed_mps
+    y = np.array([speed * math.cos(theta), speed * math.sin(theta), inputs.deploy_altitude_m, 0.0])
+    atol = rtol * np.array([1.0, 1.0, 10.0, 10.0])
     t, best = 0.0, -math.inf
 
     def touchdown(t_s, state):
@@ -80,7 +86,7 @@ def loop_peak(inputs: OpeningInputs, rtol: float, glide_duration_s: float = 10.0
     for stage, t_end in zip(Stage, (c.t_f1_s, c.t_f2_s, c.t_f2_s + glide_duration_s), strict=True):
 
         def rhs(t_s, s, stage=stage):
-            return derivatives(stage, t_s, s[0], s[1], s[2], c)
+            return slopes(int(stage), t_s, s[0], s[1], s[2], c)
 
         sol = solve_ivp(
             rhs, (t, t_end), y, rtol=rtol, atol=atol, dense_output=True, events=touchdown
@@ -88,12 +94,10 @@ def loop_peak(inputs: OpeningInputs, rtol: float, glide_duration_s: float = 10.0
 
         def force(t_s, sol=sol, stage=stage):
             s = sol.sol(t_s)
-            return opening_force_n(
-                derivatives(stage, t_s, s[0], s[1], s[2], c)[0], s[1], c.load_mass_kg
-            )
+            return state_force_n(int(stage), t_s, s[0], s[1], s[2], c)[1]
 
         grid = np.linspace(t, sol.t[-1], 200)
-        values = force(grid)
+        values = np.array([force(g) for g in grid])
         i = int(np.argmax(values))
         lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
         refined = minimize_scalar(lambda s: -float(force(s)), bounds=(lo, hi), method='bounded')
@@ -102,6 +106,26 @@ def loop_peak(inputs: OpeningInputs, rtol: float, glide_duration_s: float = 10.0
         if sol.status == 1:
             break
     return best
+
+
+def whole_command_side_by_side(baseline: Path, samples: int, repeats: int) -> dict:
+    """Wall seconds of the whole ``sobol_study`` command, this tree and the baseline, A B A B."""
+    walls = {'new': [], 'old': []}
+    trees = {'new': REPO, 'old': baseline}
+    for _ in range(repeats):
+        for name, tree in trees.items():
+            with tempfile.TemporaryDirectory() as out:
+                env = dict(os.environ, PYTHONPATH=str(tree))
+                argv = ['--samples', str(samples), '--out', str(Path(out) / 'r')]
+                start = time.perf_counter()
+                subprocess.run(
+                    [sys.executable, '-m', 'parafoil_sim.study.sobol_study', *argv],
+                    env=env,
+                    check=True,
+                    capture_output=True,
+                )
+                walls[name].append(time.perf_counter() - start)
+    return {name: statistics.median(values) for name, values in walls.items()}
 
 
 def child_peak_rss(samples: int) -> dict:
@@ -131,8 +155,26 @@ def main() -> int:
     parser.add_argument('--loop-repeats', type=int, default=3)
     parser.add_argument('--memory-samples', type=int, default=65536)
     parser.add_argument('--json', type=Path, default=None, help='also write the figures here')
+    parser.add_argument('--command-repeats', type=int, default=3)
+    parser.add_argument(
+        '--baseline', type=Path, default=None, help='baseline tree (default: 9619247 exported)'
+    )
     args = parser.parse_args()
     config = load_config(CONFIG)
+
+    # 0. The whole command against the baseline commit, side by side.
+    import bench_model
+
+    baseline = bench_model.baseline_tree(
+        argparse.Namespace(baseline=args.baseline, baseline_commit=bench_model.BASELINE_COMMIT)
+    )
+    command = whole_command_side_by_side(baseline, args.samples, args.command_repeats)
+    print(
+        f'sobol_study --samples {args.samples}, whole command, median of '
+        f'{args.command_repeats}, alternating: old ({bench_model.BASELINE_COMMIT}) '
+        f'{command["old"]:.2f} s, new {command["new"]:.2f} s, new/old '
+        f'{command["new"] / command["old"]:.2f}'
+    )
 
     # 1. The full study.
     study(config, 64)  # warm up imports and caches
@@ -198,6 +240,7 @@ def main() -> int:
 
     verdicts = {
         'study under 2 s (wall, median)': wall < 2.0,
+        'whole command under 2 s (wall, median)': command['new'] < 2.0,
         'at least 100 x the loop (whole study)': speedup_study >= 100.0,
         f'peak RSS under 1 GiB at N = {args.memory_samples}': memory['peak_rss'] < GIB,
     }
@@ -208,6 +251,7 @@ def main() -> int:
             json.dumps(
                 {
                     'samples': args.samples,
+                    'command_wall_s': command,
                     'evaluations': evals,
                     'study_wall_s': wall,
                     'study_cpu_s': cpu,

@@ -36,6 +36,10 @@ def _import_numba():
         import numba
         from numba.core.registry import cpu_target
 
+        # The batch's drops are independent and short: numba's own queue of threads, which
+        # does not spin while it waits (OpenMP's does, and steals CPU from a shared machine).
+        numba.config.THREADING_LAYER = 'workqueue'
+
         # The target loads its registries (numba.np.arraymath probes BLAS) at first use.
         cpu_target.target_context.refresh()
     finally:

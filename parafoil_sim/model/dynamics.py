@@ -59,6 +59,7 @@ class DropConstants(NamedTuple):
     inflation_exponent: float
     t_f1_s: float
     t_f2_s: float
+    half_inverse_mass_per_kg: float  # 1 / (2 M), for q / (M v) = rho v / (2 M)
 
     @classmethod
     def from_inputs(cls, inputs) -> 'DropConstants':
@@ -130,6 +131,7 @@ def drop_constants(
         inflation_exponent,
         t_f1,
         t_f2,
+        0.5 / (load_mass_kg + parafoil_mass_kg),
     )
 
 
@@ -173,7 +175,7 @@ def slopes(stage, t_s, u_mps, w_mps, h_m, c):
 def slopes_with_areas(drag_m2, lift_m2, u_mps, w_mps, h_m, c):
     """:func:`slopes` with the drag and lift areas (m^2) of the time already evaluated."""
     v_mps = math.sqrt(u_mps * u_mps + w_mps * w_mps)
-    q_over_mv = 0.5 * density_at_kgpm3(h_m) * v_mps / c.total_mass_kg
+    q_over_mv = density_at_kgpm3(h_m) * v_mps * c.half_inverse_mass_per_kg  # q / (M v)
     du = q_over_mv * (lift_m2 * w_mps - drag_m2 * u_mps)
     dw = G0_MPS2 - q_over_mv * (drag_m2 * w_mps + lift_m2 * u_mps)
     return du, dw, -w_mps, u_mps
@@ -211,7 +213,8 @@ def opening_force_n(accel_mps2, cos_theta, sin_theta, load_mass_kg):
 def force_from_slopes(u_mps, w_mps, k, c):
     """Path acceleration dv/dt (m/s^2) and opening force (N) from a state and its slopes."""
     v, accel, _ = path_rates(u_mps, w_mps, k[0], k[1])
-    return accel, opening_force_n(accel, u_mps / v, w_mps / v, c.load_mass_kg)
+    inverse_v = 1.0 / v
+    return accel, opening_force_n(accel, u_mps * inverse_v, w_mps * inverse_v, c.load_mass_kg)
 
 
 def state_force_n(stage, t_s, u_mps, w_mps, h_m, c):
