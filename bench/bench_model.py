@@ -57,8 +57,16 @@ for _ in range(5):
     t = time.perf_counter()
     stepper.advance_to(inputs.t_f2_s + 10.0)
     steps.append((time.perf_counter() - t) / stepper.steps_taken)
+ticks = []
+for _ in range(5):
+    stepper = OpeningStepper(inputs)
+    t = time.perf_counter()
+    for k in range(1, 576):  # the node's 50 Hz ticks over the drop, each a call and a sample
+        stepper.advance_to(0.02 * k)
+    ticks.append((time.perf_counter() - t) / 575)
 print(json.dumps({'import_s': imported, 'first_batch_s': first_batch, 'solver_s': solver,
-                  'batch_s': batch, 'step_s': statistics.median(steps)}))
+                  'batch_s': batch, 'step_s': statistics.median(steps),
+                  'tick_s': statistics.median(ticks)}))
 """
 
 
@@ -89,6 +97,7 @@ def in_process(tree: Path) -> dict:
         check=True,
         capture_output=True,
         text=True,
+        cwd=tempfile.gettempdir(),  # not the repository: '-c' puts the working dir first
     )
     return json.loads(done.stdout.strip().splitlines()[-1])
 
@@ -131,6 +140,7 @@ def main() -> int:
     rows = [
         ('solver, one validation drop, in process', 'ms', lambda n: med(n, 'solver_s') * 1e3),
         ('stepper, one 1 ms RK4 step', 'us', lambda n: med(n, 'step_s') * 1e6),
+        ('stepper, one 20 ms tick (advance_to + sample)', 'us', lambda n: med(n, 'tick_s') * 1e6),
         ('batch, 28 672 Table 4 drops', 'drops/s', lambda n: 28672 / med(n, 'batch_s')),
         ('import of the model', 's', lambda n: med(n, 'import_s')),
         ('first batch call (64 drops) in a fresh process', 's', lambda n: med(n, 'first_batch_s')),

@@ -123,6 +123,7 @@ def whole_command_side_by_side(baseline: Path, samples: int, repeats: int) -> di
                     env=env,
                     check=True,
                     capture_output=True,
+                    cwd=out,  # not the repository: '-m' puts the working dir first on the path
                 )
                 walls[name].append(time.perf_counter() - start)
     return {name: statistics.median(values) for name, values in walls.items()}
