@@ -56,3 +56,19 @@ def test_batch_other_columns_and_base():
         s = simulate_drop(base.replace(**dict(zip(names, row, strict=True)))).summary
         assert force == pytest.approx(s.peak_force_n, rel=1e-3)
         assert time == pytest.approx(s.peak_time_s, abs=1e-3)
+
+
+def test_stepper_aero_forces_are_the_drag_and_lift_of_the_state():
+    """D = q (CA)_D and L = q (CA)_L; along the path, dv/dt = g sin(theta) - D / M."""
+    import math
+
+    from parafoil_sim.model.atmosphere import G0_MPS2
+
+    inputs = OpeningInputs()
+    stepper = OpeningStepper(inputs)
+    for t in (0.2, 1.3, 3.0):  # one time in each stage
+        sample = stepper.advance_to(t)
+        drag, lift = stepper.aero_forces_n()
+        assert drag > 0.0 and (lift > 0.0) == (t > inputs.t_f1_s)
+        expected = G0_MPS2 * math.sin(sample.path_angle_rad) - drag / inputs.total_mass_kg
+        assert sample.acceleration_mps2 == pytest.approx(expected, rel=1e-12, abs=1e-12)

@@ -91,6 +91,16 @@ class OpeningStepper:
             self.steps_taken += steps
         return self.sample()
 
+    def aero_forces_n(self) -> tuple[float, float]:
+        """Drag and lift on the system at the current state, N (:func:`.dynamics.aero_forces_n`).
+
+        Their vector sum over M is the aerodynamic acceleration, sqrt(D^2 + L^2) / M.
+        """
+        engine = compiled.current()
+        u, w, h, _ = self._y
+        stage = engine.stage_at(self._t, self._c)
+        return engine.aero_forces_n(stage, self._t, u, w, h, self._c)
+
     def sample(self) -> 'DropSample':
         """Return the current state with its acceleration and opening force."""
         engine = compiled.current()
