@@ -31,6 +31,7 @@ $(STAMP): $(REQS_STAMP) $(SOURCES)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps \
 		--no-build-isolation --force-reinstall .
 	rm -rf build *.egg-info
+	$(BIN)/python -P -m parafoil_sim.model.compiled  # compile and cache the installed model once
 	touch $(STAMP)
 
 demo: $(STAMP)

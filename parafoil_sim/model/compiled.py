@@ -124,3 +124,33 @@ def use_python(python: bool = True) -> None:
 def current() -> types.SimpleNamespace:
     """The engine the solver, stepper and batch use now."""
     return engine(python=PURE_PYTHON)
+
+
+def warm_up() -> float:
+    """Load (or, on the first run after an install, compile and cache) every engine; seconds.
+
+    One short drop through the solver, the stepper and the batch, with the argument types
+    they use, so that a process that must not stall later (the node's first deploy and
+    tick) pays numba's start-up here.
+    """
+    import time
+
+    import numpy as np
+
+    from .batch import peak_forces
+    from .parameters import OpeningInputs
+    from .solver import simulate_drop
+    from .stepper import OpeningStepper
+
+    start = time.perf_counter()
+    inputs = OpeningInputs()
+    simulate_drop(inputs, glide_duration_s=0.1)
+    stepper = OpeningStepper(inputs)
+    stepper.advance_to(0.01)
+    stepper.aero_forces_n()
+    peak_forces(np.array([[200.0, 60.0, 40.0, 530.0, 3.0]]), glide_duration_s=0.1)
+    return time.perf_counter() - start
+
+
+if __name__ == '__main__':
+    print(f'parafoil_sim model compiled and cached in {warm_up():.1f} s')

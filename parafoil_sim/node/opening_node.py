@@ -25,6 +25,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64, String
 from std_srvs.srv import Trigger
 
+from parafoil_sim.model import compiled
 from parafoil_sim.node.drop_session import (
     CHILD_FRAME_ID,
     DropSession,
@@ -202,6 +203,7 @@ def main(args: Optional[list[str]] = None) -> int:
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
+    compiled.warm_up()  # numba's start-up now, not in the first deploy or tick
     with rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO):
         try:
             node = OpeningNode()
