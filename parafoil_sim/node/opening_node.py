@@ -23,12 +23,14 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64, String
 from std_srvs.srv import Trigger
 
+from parafoil_sim.model import compiled
 from parafoil_sim.node.drop_session import (
     CHILD_FRAME_ID,
     DropSession,
     DropSettings,
     IDLE,
     orientation_xyzw,
+    Phase,
     predict,
     Tick,
 )
@@ -185,7 +187,7 @@ class OpeningNode(Node):
             self._publish_phase(phase)
 
     def _publish_phase(self, phase: str) -> None:
-        self._phase_pub.publish(String(data=phase))
+        self._phase_pub.publish(String(data=Phase(phase).value))
 
 
 def main(args: Optional[list[str]] = None) -> int:
@@ -202,6 +204,7 @@ def main(args: Optional[list[str]] = None) -> int:
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
     ensure_ament_prefix()
+    compiled.warm_up()  # numba's start-up now, not in the first deploy or tick
     with ros_context(args, signal_handler_options=SignalHandlerOptions.NO):
         try:
             node = OpeningNode()

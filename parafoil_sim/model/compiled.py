@@ -1,0 +1,156 @@
+"""The one definition compiled: numba over :mod:`.dynamics` and the engines' loops.
+
+Nothing is rewritten for speed. Each function named in ``dynamics.COMPILED`` and
+``kernels.COMPILED`` is compiled from its own code object, in a namespace where the functions
+it calls are their compiled selves (and ``prange`` is numba's), so the compiled model is the
+Python definition, evaluated by LLVM. ``cache=True`` keeps the machine code next to the
+sources (or in numba's user cache when that is not writable), so a command pays the
+compilation once per install and afterwards only loads it.
+
+:func:`engine` returns the compiled functions; ``engine(python=True)`` the very same
+functions uncompiled, for the tests that spy on the definition. ``build(overrides)``
+compiles a variant with some module constants replaced (e.g. g = 0 for the closed form),
+without the cache.
+"""
+
+import sys
+import types
+
+from . import atmosphere, dynamics, kernels
+
+#: Modules numba imports at start only to probe for optional features the model does not use:
+#: scipy's BLAS (for np.dot, 0.15 to 0.25 s of scipy.linalg) and coverage (its line tracing).
+#: They are hidden while numba loads and sets up its CPU target, unless already imported; the
+#: model needs neither (numba's np.dot is then unavailable in the process).
+_PROBES_NOT_USED = ('scipy.linalg', 'coverage')
+
+
+def _import_numba():
+    """Import numba without the start-up cost of the feature probes it would not need."""
+    if 'numba' in sys.modules:
+        return sys.modules['numba']
+    hidden = [name for name in _PROBES_NOT_USED if name not in sys.modules]
+    for name in hidden:
+        sys.modules[name] = None  # an import of it raises ImportError
+    try:
+        import numba
+        from numba.core.registry import cpu_target
+
+        # The batch's drops are independent and short: numba's own queue of threads, which
+        # does not spin while it waits (OpenMP's does, and steals CPU from a shared machine).
+        numba.config.THREADING_LAYER = 'workqueue'
+
+        # The target loads its registries (numba.np.arraymath probes BLAS) at first use.
+        cpu_target.target_context.refresh()
+    finally:
+        for name in hidden:
+            del sys.modules[name]
+    return numba
+
+
+_ENGINES: dict = {}
+
+
+def _rebind(function, namespace):
+    clone = types.FunctionType(
+        function.__code__, namespace, function.__name__, function.__defaults__
+    )
+    clone.__qualname__ = function.__qualname__
+    clone.__module__ = function.__module__
+    clone.__doc__ = function.__doc__
+    return clone
+
+
+def build(overrides=None, cache=True, python=False) -> types.SimpleNamespace:
+    """Compile (or, with ``python=True``, rebind uncompiled) the model and its engines."""
+    overrides = dict(overrides or {})
+    compiled = {}
+    if python:
+
+        def jit(function, parallel=False):
+            return function
+
+        prange = range
+    else:
+        numba = _import_numba()
+
+        def jit(function, parallel=False):
+            return numba.njit(cache=cache, parallel=parallel, error_model='numpy')(function)
+
+        prange = numba.prange
+    for module, names, parallel in (
+        (atmosphere, ('density_at_kgpm3',), ()),
+        (dynamics, dynamics.COMPILED, ()),
+        (kernels, kernels.COMPILED, kernels.PARALLEL),
+    ):
+        namespace = dict(vars(module))
+        namespace.update(compiled)
+        namespace.update(overrides)
+        namespace['prange'] = prange
+        for name in names:
+            clone = _rebind(getattr(module, name), namespace)
+            namespace[name] = compiled[name] = jit(clone, parallel=name in parallel)
+    return types.SimpleNamespace(**compiled)
+
+
+def engine(python: bool = False) -> types.SimpleNamespace:
+    """The model's functions, compiled (default, cached) or as plain Python (``python``)."""
+    if python:
+        # Plain Python: the module functions themselves, so a spy set on dynamics sees calls.
+        functions = {name: getattr(dynamics, name) for name in dynamics.COMPILED}
+        functions.update({name: getattr(kernels, name) for name in kernels.COMPILED})
+        return types.SimpleNamespace(**functions)
+    if 'compiled' not in _ENGINES:
+        _ENGINES['compiled'] = build()
+    return _ENGINES['compiled']
+
+
+#: True: every engine runs the uncompiled definition (set by :func:`use_python`, and by the
+#: tests that spy on the definition).
+PURE_PYTHON = False
+
+
+def use_python(python: bool = True) -> None:
+    """Run the engines on the uncompiled definition from now on (or again compiled).
+
+    For a command that solves one drop: numba's import and first call cost about 0.6 s, the
+    drop itself some 0.1 s uncompiled and 2 ms compiled, so the plain definition is the
+    faster way to one answer. Results agree to rounding (the tests hold them to 1e-12).
+    """
+    global PURE_PYTHON
+    PURE_PYTHON = bool(python)
+
+
+def current() -> types.SimpleNamespace:
+    """The engine the solver, stepper and batch use now."""
+    return engine(python=PURE_PYTHON)
+
+
+def warm_up() -> float:
+    """Load (or, on the first run after an install, compile and cache) every engine; seconds.
+
+    One short drop through the solver, the stepper and the batch, with the argument types
+    they use, so that a process that must not stall later (the node's first deploy and
+    tick) pays numba's start-up here.
+    """
+    import time
+
+    import numpy as np
+
+    from .batch import peak_forces
+    from .parameters import OpeningInputs
+    from .solver import simulate_drop
+    from .stepper import OpeningStepper
+
+    start = time.perf_counter()
+    inputs = OpeningInputs()
+    simulate_drop(inputs, glide_duration_s=0.1)
+    stepper = OpeningStepper(inputs)
+    stepper.advance_to(0.01)
+    stepper.aero_forces_n()
+    peak_forces(np.array([[200.0, 60.0, 40.0, 530.0, 3.0]]), glide_duration_s=0.1)
+    return time.perf_counter() - start
+
+
+if __name__ == '__main__':
+    print(f'parafoil_sim model compiled and cached in {warm_up():.1f} s')
