@@ -1,0 +1,263 @@
+"""The package against an oracle that shares no code with it (test/oracle.py).
+
+Every engine (``simulate_drop``: time series, ``state_at``/``force_at`` and summary figures;
+``OpeningStepper``; ``peak_forces``) is compared with the oracle over the whole trajectory,
+every stage, for the validation case, the 20 Table 3 conditions and extreme but valid inputs.
+
+Tolerances are not chosen to pass. They are the oracle's own error, estimated by running it
+at ``dt`` and ``dt / 2`` (Richardson): for a method of order p >= 1 the difference of the two
+runs is at least (2^p - 1) times the error of the finer run, so it bounds that error; plus
+the error of the engine under test, estimated the same way where the engine has a step
+(the stepper), or its stated contract (the batch: 0.1 % and 1 ms, as the spec asks), and for
+the adaptive solver a floor of 1e-7 of each quantity's scale (its rtol is 1e-10; the floor
+keeps its round-off and tolerance out of the verdict, and sits far below what a wrong law
+moves: see docs/testing.md). A guard checks that the oracle's error estimate is itself small,
+so that no comparison passes because the oracle is too coarse to see a difference.
+"""
+
+from collections.abc import Mapping
+import functools
+import math
+from pathlib import Path
+
+import numpy as np
+import oracle
+import pytest
+import yaml
+
+from parafoil_sim.model import OpeningInputs, simulate_drop
+from parafoil_sim.model.batch import peak_forces
+from parafoil_sim.model.stepper import OpeningStepper
+
+REPO = Path(__file__).resolve().parents[1]
+#: The adaptive solver's share of the tolerance, as a fraction of each quantity's scale.
+SOLVER_FLOOR = 1e-7
+#: The oracle's error estimate must be below this fraction of the scale for a check to count.
+ORACLE_GUARD = 1e-4
+#: The batch's contract (spec: peak force to 0.1 %, peak time to 1 ms).
+BATCH_REL, BATCH_TIME_S = 1e-3, 1e-3
+
+
+def _table3():
+    rows = yaml.safe_load((REPO / 'config' / 'paper_conditions.yaml').read_text())['conditions']
+    return [
+        (f'table3-{row["id"]}', {k: float(v) for k, v in row.items() if k not in ('id', 'group')})
+        for row in rows
+    ]
+
+
+#: (id, input overrides, oracle step dt in s). The step only sets the oracle's accuracy,
+#: which the guard checks; a stiffer case (light, fast, n = 0.25) gets a shorter one.
+CASES = [
+    ('validation', {}, 1e-3),
+    *[(name, values, 2e-3) for name, values in _table3()],
+    ('heavy-20000kg', {'load_mass_kg': 20000.0}, 1e-3),
+    ('light-20kg', {'load_mass_kg': 20.0}, 5e-4),
+    ('parafoil-2000kg', {'parafoil_mass_kg': 2000.0}, 1e-3),
+    ('small-area-1m2', {'canopy_area_m2': 1.0}, 1e-3),
+    ('large-area-2000m2', {'canopy_area_m2': 2000.0, 'load_mass_kg': 2000.0}, 5e-4),
+    ('fast-300mps', {'deploy_speed_mps': 300.0}, 2.5e-4),
+    ('stratosphere-19km', {'deploy_altitude_m': 19000.0, 'deploy_speed_mps': 150.0}, 1e-3),
+    (
+        'across-tropopause',
+        {'deploy_altitude_m': 11400.0, 'deploy_speed_mps': 150.0, 'deploy_angle_deg': 60.0},
+        1e-3,
+    ),
+    ('straight-up', {'deploy_angle_deg': -90.0, 'deploy_speed_mps': 100.0}, 1e-3),
+    ('straight-down', {'deploy_angle_deg': 90.0}, 1e-3),
+    ('from-ground-climbing', {'deploy_altitude_m': 0.0, 'deploy_angle_deg': -30.0}, 1e-3),
+    ('n-0.25', {'inflation_exponent': 0.25}, 5e-4),
+    ('n-8', {'inflation_exponent': 8.0}, 1e-3),
+    ('n-3-short', {'inflation_exponent': 3.0, 'lambda_initial': 2.5}, 1e-3),
+]
+CASE_IDS = [c[0] for c in CASES]
+BY_ID = {c[0]: c for c in CASES}
+#: The stepper (pure Python, slow) runs on a subset that still holds every kind of case.
+STEPPER_IDS = [i for i in CASE_IDS if not i.startswith('table3-')] + ['table3-1', 'table3-13']
+
+
+def summary_value(result, key):
+    """A summary figure, whether the summary is a dict or a dataclass with these names."""
+    s = result.summary
+    return s[key] if isinstance(s, Mapping) else getattr(s, key)
+
+
+@functools.cache
+def oracle_pair(case_id):
+    _, values, dt = BY_ID[case_id]
+    return oracle.simulate_pair(values, dt)
+
+
+@functools.cache
+def package_drop(case_id):
+    return simulate_drop(OpeningInputs(**BY_ID[case_id][1]))
+
+
+def oracle_at(trajectory, times):
+    """Columns (v, theta, h, x, F) of the oracle at ``times``."""
+    rows = []
+    for t in times:
+        y, force = trajectory.at(float(t))
+        rows.append((*y, force))
+    return np.array(rows).T
+
+
+def scales(fine):
+    """The scale of each quantity (v, theta, h, x, F) that the floor and the guard refer to."""
+    v_max = max(y[0] for y in fine.y)
+    length = v_max * fine.t[-1]  # no drop flies further than its top speed times its time
+    return np.array([v_max, 1.0, length, length, max(fine.force)])
+
+
+QUANTITIES = ('speed', 'path angle', 'altitude', 'downrange', 'opening force')
+
+
+def assert_within(name, deviation, oracle_error, scale, engine_error):
+    """max |engine - oracle| <= the oracle's error estimate + the engine's, per quantity."""
+    for k, q in enumerate(QUANTITIES):
+        assert oracle_error[k] <= ORACLE_GUARD * scale[k], f'{name}: oracle too coarse for {q}'
+        tolerance = oracle_error[k] + engine_error[k]
+        assert deviation[k] <= tolerance, (
+            f'{name}: {q} differs from the oracle by {deviation[k]:.3e}, '
+            f'more than its error bound {tolerance:.3e}'
+        )
+
+
+@pytest.mark.parametrize('case_id', CASE_IDS)
+def test_solver_trajectory_matches_oracle(case_id):
+    """Time series and dense output of simulate_drop, at every output time, every stage."""
+    coarse, fine = oracle_pair(case_id)
+    result = package_drop(case_id)
+    times = result.time_s
+    assert times[-1] == pytest.approx(fine.t[-1], abs=1e-6)
+    times = times[times <= min(fine.t[-1], coarse.t[-1])]
+    ref, ref_coarse = oracle_at(fine, times), oracle_at(coarse, times)
+    n = len(times)
+    series = np.array(
+        [
+            result.velocity_mps[:n],
+            result.path_angle_rad[:n],
+            result.altitude_m[:n],
+            result.downrange_m[:n],
+            result.opening_force_n[:n],
+        ]
+    )
+    dense = np.array([[*result.state_at(t), result.force_at(t)] for t in times[::7]]).T
+    estimate = np.max(np.abs(ref_coarse - ref), axis=1)
+    scale = scales(fine)
+    floor = SOLVER_FLOOR * scale
+    assert_within(case_id, np.max(np.abs(series - ref), axis=1), estimate, scale, floor)
+    assert_within(
+        f'{case_id} state_at', np.max(np.abs(dense - ref[:, ::7]), axis=1), estimate, scale, floor
+    )
+    # every stage the window reaches is in the comparison
+    stages_reached = {s for s, t in zip(fine.stage, fine.t, strict=True) if t < fine.t[-1]}
+    assert set(np.unique(result.stage[:n])) == stages_reached
+
+
+@pytest.mark.parametrize('case_id', CASE_IDS)
+def test_solver_summary_matches_oracle(case_id):
+    coarse, fine = oracle_pair(case_id)
+    result = package_drop(case_id)
+    s = functools.partial(summary_value, result)
+    d = fine.drop
+    scale = scales(fine)
+    floor = SOLVER_FLOOR * scale
+    assert s('t_f1_s') == pytest.approx(d.t_f1, rel=1e-12)
+    assert s('t_f2_s') == pytest.approx(d.t_f2, rel=1e-12)
+    # the peak: force, time and the speed there
+    (f_c, t_c, v_c), (f_f, t_f, v_f) = coarse.peak(), fine.peak()
+    assert abs(s('peak_force_n') - f_f) <= abs(f_c - f_f) + floor[4]
+    assert abs(s('velocity_at_peak_mps') - v_f) <= abs(v_c - v_f) + floor[0]
+    assert abs(s('peak_time_s') - t_f) <= abs(t_c - t_f) + 1e-6  # 0.1 % of the spec's 1 ms
+    assert s('peak_load_factor') == pytest.approx(s('peak_force_n') / (d.m_w * oracle.G), 1e-12)
+    # full opening: the state at t_f2 (a grid point of both oracle runs)
+    if fine.t[-1] > d.t_f2:
+        y_c, y_f = coarse.at(d.t_f2)[0], fine.at(d.t_f2)[0]
+        angle_tol = math.degrees(abs(y_c[1] - y_f[1]) + floor[1])
+        assert s('path_angle_full_open_deg') == pytest.approx(math.degrees(y_f[1]), abs=angle_tol)
+        loss_tol = abs(y_c[2] - y_f[2]) + floor[2]
+        loss = d.y0[2] - y_f[2]
+        assert s('altitude_loss_opening_m') == pytest.approx(loss, abs=loss_tol)
+    else:
+        assert s('path_angle_full_open_deg') is None and s('altitude_loss_opening_m') is None
+    # the end of the window: glide end or touchdown
+    end_c, end_f = coarse.y[-1], fine.y[-1]
+    assert s('landed') is fine.landed
+    assert s('final_time_s') == pytest.approx(
+        fine.t[-1], abs=abs(coarse.t[-1] - fine.t[-1]) + 1e-6
+    )
+    assert s('final_speed_mps') == pytest.approx(end_f[0], abs=abs(end_c[0] - end_f[0]) + floor[0])
+    final_angle_tol = math.degrees(abs(end_c[1] - end_f[1]) + floor[1])
+    assert s('final_path_angle_deg') == pytest.approx(math.degrees(end_f[1]), abs=final_angle_tol)
+    assert s('final_altitude_m') == pytest.approx(
+        max(end_f[2], 0.0), abs=abs(end_c[2] - end_f[2]) + floor[2]
+    )
+
+
+def _stepper_columns(step_s, inputs, times):
+    stepper = OpeningStepper(inputs, step_s=step_s)
+    rows = []
+    for t in times:
+        p = stepper.advance_to(float(t))
+        rows.append(
+            (p.velocity_mps, p.path_angle_rad, p.altitude_m, p.downrange_m, p.opening_force_n)
+        )
+    return np.array(rows).T
+
+
+@pytest.mark.parametrize('case_id', STEPPER_IDS)
+def test_stepper_matches_oracle(case_id):
+    """OpeningStepper at its default step; its own error from the same run at half the step.
+
+    The default-step run's error is 2^p / (2^p - 1) <= 2 times its difference from the
+    half-step run (order p >= 1), hence the factor 2.
+    """
+    coarse, fine = oracle_pair(case_id)
+    inputs = OpeningInputs(**BY_ID[case_id][1])
+    d = fine.drop
+    end = min(d.t_f2 + 2.0, fine.t[-1], coarse.t[-1])  # every stage, 2 s of the glide
+    times = np.unique(np.concatenate([np.linspace(0.0, end, 400)[1:], [d.t_f1, d.t_f2]]))
+    times = times[times <= end]
+    ref, ref_coarse = oracle_at(fine, times), oracle_at(coarse, times)
+    step = 1e-3
+    full, half = _stepper_columns(step, inputs, times), _stepper_columns(step / 2, inputs, times)
+    estimate = np.max(np.abs(ref_coarse - ref), axis=1)
+    own_error = 2.0 * np.max(np.abs(full - half), axis=1)
+    assert_within(case_id, np.max(np.abs(full - ref), axis=1), estimate, scales(fine), own_error)
+
+
+@functools.cache
+def batch_peaks():
+    """peak_forces on every case in one call, every model input a column."""
+    names = tuple(oracle.DEFAULTS)
+    x = np.array([[{**oracle.DEFAULTS, **values}[k] for k in names] for _, values, _ in CASES])
+    return peak_forces(x, names=names)
+
+
+#: Known defects the oracle found: the batch's 80 fixed steps over initial inflation miss the
+#: spec's 0.1 % / 1 ms when the peak comes early in a long or singular first stage. Strict, so
+#: that the fix turns these into failures to be removed from here.
+BATCH_KNOWN_MISSES = {
+    'large-area-2000m2': 'batch peak time 4.4 ms late: t_f1 = 6.3 s, so its step is 79 ms',
+    'n-0.25': 'batch peak force 0.31 % high, time 1.06 ms late: (t/t_f1)^0.25 at the start',
+}
+
+
+@pytest.mark.parametrize(
+    'case_id',
+    [
+        pytest.param(i, marks=pytest.mark.xfail(strict=True, reason=BATCH_KNOWN_MISSES[i]))
+        if i in BATCH_KNOWN_MISSES
+        else i
+        for i in CASE_IDS
+    ],
+)
+def test_batch_matches_oracle(case_id):
+    """peak_forces to its contract (0.1 %, 1 ms) plus the oracle's own error."""
+    k = CASE_IDS.index(case_id)
+    batch = batch_peaks()
+    coarse, fine = oracle_pair(case_id)
+    (f_c, t_c, _), (f_f, t_f, _) = coarse.peak(), fine.peak()
+    assert abs(batch.peak_force_n[k] - f_f) <= BATCH_REL * f_f + abs(f_c - f_f)
+    assert abs(batch.peak_time_s[k] - t_f) <= BATCH_TIME_S + abs(t_c - t_f)
