@@ -222,7 +222,8 @@ def test_closed_form_without_gravity(no_gravity, n):
     result = simulate_drop(inputs, glide_duration_s=0.0)
     s = functools.partial(summary_value, result)
     t_f1 = lam * math.sqrt(4 * area / math.pi) / v_k
-    c = 1.1116 * 0.8 * area / (2 * m_w * t_f1**n)
+    drag_area_spread = 48.0 / 60.0 * area  # (CA)_D,2 by the spec's default ratio
+    c = 1.1116 * drag_area_spread / (2 * m_w * t_f1**n)
     t_peak = (n * (n + 1) / ((n + 2) * c * v_k)) ** (1 / (n + 1))
     assert str(getattr(s('peak_stage'), 'name', s('peak_stage'))).lower() == 'initial_inflation'
     assert s('velocity_at_peak_mps') == pytest.approx(v_k * (n + 2) / (2 * n + 2), rel=1e-6)
