@@ -29,8 +29,15 @@ def test_closed_form_without_gravity(monkeypatch, n):
     assert s['peak_force_n'] * s['peak_time_s'] == pytest.approx(expected, rel=1e-3)
 
 
-def test_closed_form_n1_is_three_eighths():
-    assert 1 * (1 + 2) / (4 * (1 + 1)) == 0.375
+def test_closed_form_n1_is_three_eighths(monkeypatch):
+    """The spec's figure for n = 1, F_max t_peak = 0.375 m_w v_k, from the solver."""
+    monkeypatch.setattr(dynamics, 'G0_MPS2', 0.0)
+    inputs = OpeningInputs(
+        deploy_angle_deg=0.0, drag_area_initial_ratio=1e-12, lambda_initial=40.0
+    )
+    s = simulate_drop(inputs, glide_duration_s=0.0).summary
+    product = s['peak_force_n'] * s['peak_time_s']
+    assert product / (inputs.load_mass_kg * inputs.deploy_speed_mps) == pytest.approx(0.375, 1e-3)
 
 
 def _paper_table():

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import oracle
 import pytest
+import regression_values
 import yaml
 
 from parafoil_sim.model import OpeningInputs, simulate_drop
@@ -261,3 +262,38 @@ def test_batch_matches_oracle(case_id):
     (f_c, t_c, _), (f_f, t_f, _) = coarse.peak(), fine.peak()
     assert abs(batch.peak_force_n[k] - f_f) <= BATCH_REL * f_f + abs(f_c - f_f)
     assert abs(batch.peak_time_s[k] - t_f) <= BATCH_TIME_S + abs(t_c - t_f)
+
+
+def test_recorded_values_are_unchanged_and_agree_with_the_oracle():
+    """regression_values.py: the model's own outputs, checked for change and against the oracle.
+
+    "Unchanged" means to 1e-7, the solver's floor above: a change below it is not a change of
+    the model. The recorded peaks must also agree with the oracle, so the regression file
+    never carries a number that nothing independent supports.
+    """
+    result = package_drop('validation')
+    for key, recorded in regression_values.VALIDATION_SUMMARY.items():
+        now = summary_value(result, key)
+        if isinstance(recorded, float):
+            assert now == pytest.approx(recorded, rel=SOLVER_FLOOR), key
+        else:
+            assert str(getattr(now, 'name', now)).lower() == str(recorded).lower(), key
+    recorded = regression_values.VALIDATION_SUMMARY
+    printed = regression_values.VALIDATION_PRINTED
+    assert f'{recorded["peak_force_n"]:.1f}' == printed['peak_force_n']
+    assert f'{recorded["peak_time_s"]:.3f}' == printed['peak_time_s']
+    d = oracle.Drop({})
+    assert regression_values.DEPLOYED_MESSAGE == (
+        f'deployed: peak opening force {printed["peak_force_n"]} N at {printed["peak_time_s"]} s;'
+        f' t_f1 {d.t_f1:.3f} s; t_f2 {d.t_f2:.3f} s'
+    )
+    peaks = {'validation': (recorded['peak_force_n'], recorded['peak_time_s'])}
+    peaks.update({f'table3-{k}': v for k, v in regression_values.TABLE3_PEAKS.items()})
+    for case_id, (force, time) in peaks.items():
+        now = package_drop(case_id)
+        assert summary_value(now, 'peak_force_n') == pytest.approx(force, rel=SOLVER_FLOOR)
+        assert summary_value(now, 'peak_time_s') == pytest.approx(time, rel=SOLVER_FLOOR)
+        coarse, fine = oracle_pair(case_id)
+        (f_c, t_c, _), (f_f, t_f, _) = coarse.peak(), fine.peak()
+        assert abs(force - f_f) <= abs(f_c - f_f) + SOLVER_FLOOR * f_f, case_id
+        assert abs(time - t_f) <= abs(t_c - t_f) + 1e-6, case_id

@@ -7,6 +7,7 @@ from pathlib import Path
 import subprocess
 
 import pytest
+from regression_values import VALIDATION_SUMMARY
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -25,8 +26,9 @@ def test_json_summary_of_the_validation_case(venv_bin):
     done = run(venv_bin, '--json')
     assert done.returncode == 0, done.stderr
     summary = json.loads(done.stdout)
-    assert summary['peak_force_n'] == pytest.approx(8655.0, abs=0.5)
-    assert summary['peak_time_s'] == pytest.approx(0.364, abs=1e-3)
+    # the model's recorded output (regression_values.py); test_oracle.py checks the model
+    assert summary['peak_force_n'] == pytest.approx(VALIDATION_SUMMARY['peak_force_n'], rel=1e-7)
+    assert summary['peak_time_s'] == pytest.approx(VALIDATION_SUMMARY['peak_time_s'], rel=1e-7)
     for key in (
         't_f1_s',
         't_f2_s',
@@ -52,7 +54,8 @@ def test_csv_and_plot(venv_bin, tmp_path):
     assert done.returncode == 0, done.stderr
     rows = list(csv.DictReader((tmp_path / 'drop.csv').open()))
     assert float(rows[0]['time_s']) == 0.0 and float(rows[0]['velocity_mps']) == 40.0
-    assert max(float(r['opening_force_n']) for r in rows) == pytest.approx(8655.0, abs=0.5)
+    peak = VALIDATION_SUMMARY['peak_force_n']  # the peak time is a row of the series
+    assert max(float(r['opening_force_n']) for r in rows) == pytest.approx(peak, rel=1e-7)
     assert (tmp_path / 'd.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
 
 
