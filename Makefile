@@ -13,7 +13,7 @@ export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
 export MPLBACKEND ?= Agg
 export PATH := $(BIN):$(PATH)
 
-.PHONY: demo test lint bench venv clean
+.PHONY: demo test lint bench mutate venv clean
 
 venv: $(STAMP)
 
@@ -45,6 +45,10 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	@for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
+
+# Mutation run over a copy of the model (test/mutation/mutants.py); not part of `make test`.
+mutate: $(STAMP)
+	$(BIN)/python test/mutation/run_mutants.py
 
 clean:
 	rm -rf $(VENV) build install log

@@ -211,21 +211,66 @@ def _stepper_columns(step_s, inputs, times):
 def test_stepper_matches_oracle(case_id):
     """OpeningStepper at its default step; its own error from the same run at half the step.
 
-    The default-step run's error is 2^p / (2^p - 1) <= 2 times its difference from the
-    half-step run (order p >= 1), hence the factor 2.
+    In flight, the default-step run's error is 2^p / (2^p - 1) <= 2 times its difference
+    from the half-step run (order p >= 1), hence the factor 2. Touchdown is placed by linear
+    interpolation of h over the last step, which is not a smooth function of the step, so
+    there the bound is the interpolation error instead: |dt| <= step^2 max|h''| / (8 |h'|).
     """
     coarse, fine = oracle_pair(case_id)
     inputs = OpeningInputs(**BY_ID[case_id][1])
     d = fine.drop
-    end = min(d.t_f2 + 2.0, fine.t[-1], coarse.t[-1])  # every stage, 2 s of the glide
+    step = 1e-3
+    # every stage and 2 s of the glide; a drop that lands, up to its last step in the air
+    t_land = fine.t[-1] if fine.landed else math.inf
+    end = t_land - step if fine.landed else d.t_f2 + 2.0
     times = np.unique(np.concatenate([np.linspace(0.0, end, 400)[1:], [d.t_f1, d.t_f2]]))
     times = times[times <= end]
     ref, ref_coarse = oracle_at(fine, times), oracle_at(coarse, times)
-    step = 1e-3
     full, half = _stepper_columns(step, inputs, times), _stepper_columns(step / 2, inputs, times)
     estimate = np.max(np.abs(ref_coarse - ref), axis=1)
     own_error = 2.0 * np.max(np.abs(full - half), axis=1)
     assert_within(case_id, np.max(np.abs(full - ref), axis=1), estimate, scales(fine), own_error)
+    if not fine.landed:
+        return
+    landed = OpeningStepper(inputs, step_s=step).advance_to(t_land + 0.5)
+    assert landed.landed and landed.altitude_m == 0.0
+    stage = fine.stage[-1]
+    ends = [fine.at(t) for t in (t_land - step, t_land)]
+    rates = [d.rates(stage, t, y) for t, (y, _) in zip((t_land - step, t_land), ends, strict=True)]
+    h_dd = max(
+        abs(dv * math.sin(y[1]) + y[0] * math.cos(y[1]) * dtheta)
+        for (y, _), (dv, dtheta, _, _) in zip(ends, rates, strict=True)
+    )
+    late = step**2 * h_dd / (8 * abs(rates[1][2])) + abs(coarse.t[-1] - t_land)
+    assert landed.time_s == pytest.approx(t_land, abs=late)
+    force_rate = (ends[1][1] - fine.at(t_land - 1e-4)[1]) / 1e-4
+    y_land = (*fine.y[-1], fine.force[-1])
+    got = (landed.velocity_mps, landed.path_angle_rad, 0.0, landed.downrange_m)
+    got = (*got, landed.opening_force_n)
+    for k, rate in enumerate((*rates[1][:2], 0.0, rates[1][3], force_rate)):
+        tolerance = estimate[k] + own_error[k] + abs(rate) * late
+        assert abs(got[k] - y_land[k]) <= tolerance, f'{QUANTITIES[k]} at touchdown'
+
+
+@pytest.mark.parametrize('case_id', ['validation', 'n-3-short'])
+def test_stepper_and_oracle_converge_at_fourth_order(case_id):
+    """Halving the step cuts the error 16-fold (RK4) in both fixed-step integrators.
+
+    This is what makes the Richardson bounds above sound (order p >= 1 is all they assume),
+    and it catches a stepper that is convergent but of lower order, which those bounds would
+    let through. Measured as log2 of the ratio of successive differences at steps 20, 10 and
+    5 ms, on output times that are multiples of 20 ms.
+    """
+    values = BY_ID[case_id][1]
+    inputs = OpeningInputs(**values)
+    times = 0.02 * np.arange(1, int((inputs.t_f2_s + 1.0) / 0.02))
+    stepper = [_stepper_columns(h, inputs, times) for h in (0.02, 0.01, 0.005)]
+    oracles = [oracle_at(oracle.simulate(values, 0.02, 1.0, refine=r), times) for r in (1, 2, 4)]
+    for name, (a, b, c) in (('stepper', stepper), ('oracle', oracles)):
+        d1 = np.max(np.abs(a - b), axis=1)
+        d2 = np.max(np.abs(b - c), axis=1)
+        order = np.log2(d1 / d2)
+        assert np.all((3.5 < order) & (order < 4.5)), f'{name}: observed orders {order}'
 
 
 @functools.cache
@@ -297,3 +342,58 @@ def test_recorded_values_are_unchanged_and_agree_with_the_oracle():
         (f_c, t_c, _), (f_f, t_f, _) = coarse.peak(), fine.peak()
         assert abs(force - f_f) <= abs(f_c - f_f) + SOLVER_FLOOR * f_f, case_id
         assert abs(time - t_f) <= abs(t_c - t_f) + 1e-6, case_id
+
+
+def agreement_table():
+    """Rows (case, engine, max |deviation| / scale per quantity, same for the oracle's error)."""
+    rows = []
+    for case_id in CASE_IDS:
+        coarse, fine = oracle_pair(case_id)
+        result = package_drop(case_id)
+        times = result.time_s[result.time_s <= min(fine.t[-1], coarse.t[-1])]
+        ref, ref_coarse = oracle_at(fine, times), oracle_at(coarse, times)
+        n = len(times)
+        series = np.array(
+            [
+                result.velocity_mps[:n],
+                result.path_angle_rad[:n],
+                result.altitude_m[:n],
+                result.downrange_m[:n],
+                result.opening_force_n[:n],
+            ]
+        )
+        scale = scales(fine)
+        oracle_error = np.max(np.abs(ref_coarse - ref), axis=1) / scale
+        rows.append((case_id, np.max(np.abs(series - ref), axis=1) / scale, oracle_error))
+    return rows
+
+
+if __name__ == '__main__':
+    # python test/test_oracle.py: the figures quoted in docs/testing.md
+    print('solver time series vs oracle, max |deviation| / scale (oracle error estimate)')
+    print(f'{"case":24s}' + ''.join(f'{q:>22s}' for q in QUANTITIES))
+    worst = np.zeros(5)
+    worst_oracle = np.zeros(5)
+    for case_id, deviation, oracle_error in agreement_table():
+        worst = np.maximum(worst, deviation)
+        worst_oracle = np.maximum(worst_oracle, oracle_error)
+        cells = ''.join(
+            f'{a:11.1e} ({b:7.1e})' for a, b in zip(deviation, oracle_error, strict=True)
+        )
+        print(f'{case_id:24s}{cells}')
+    cells = ''.join(f'{a:11.1e} ({b:7.1e})' for a, b in zip(worst, worst_oracle, strict=True))
+    print(f'{"worst":24s}{cells}')
+    batch = batch_peaks()
+    print('\npeaks vs oracle: solver and batch, relative force and time (ms) differences')
+    for k, case_id in enumerate(CASE_IDS):
+        coarse, fine = oracle_pair(case_id)
+        f_f, t_f, _ = fine.peak()
+        result = package_drop(case_id)
+        solver_force = summary_value(result, 'peak_force_n') / f_f - 1
+        solver_time = (summary_value(result, 'peak_time_s') - t_f) * 1e3
+        batch_force = batch.peak_force_n[k] / f_f - 1
+        batch_time = (batch.peak_time_s[k] - t_f) * 1e3
+        print(
+            f'{case_id:24s} solver {solver_force:+9.1e} {solver_time:+9.1e} ms'
+            f'   batch {batch_force:+9.1e} {batch_time:+8.3f} ms'
+        )
