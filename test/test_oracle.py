@@ -103,6 +103,12 @@ def oracle_at(trajectory, times):
     return np.array(rows).T
 
 
+def solver_series(result, n):
+    """Columns (v, theta, h, x, F) of the first ``n`` rows of the solver's time series."""
+    columns = ('velocity_mps', 'path_angle_rad', 'altitude_m', 'downrange_m', 'opening_force_n')
+    return np.array([getattr(result, name)[:n] for name in columns])
+
+
 def scales(fine):
     """The scale of each quantity (v, theta, h, x, F) that the floor and the guard refer to."""
     v_max = max(y[0] for y in fine.y)
@@ -134,15 +140,7 @@ def test_solver_trajectory_matches_oracle(case_id):
     times = times[times <= min(fine.t[-1], coarse.t[-1])]
     ref, ref_coarse = oracle_at(fine, times), oracle_at(coarse, times)
     n = len(times)
-    series = np.array(
-        [
-            result.velocity_mps[:n],
-            result.path_angle_rad[:n],
-            result.altitude_m[:n],
-            result.downrange_m[:n],
-            result.opening_force_n[:n],
-        ]
-    )
+    series = solver_series(result, n)
     dense = np.array([[*result.state_at(t), result.force_at(t)] for t in times[::7]]).T
     estimate = np.max(np.abs(ref_coarse - ref), axis=1)
     scale = scales(fine)
@@ -184,7 +182,7 @@ def test_solver_summary_matches_oracle(case_id):
         assert s('path_angle_full_open_deg') is None and s('altitude_loss_opening_m') is None
     # the end of the window: glide end or touchdown
     end_c, end_f = coarse.y[-1], fine.y[-1]
-    assert s('landed') is fine.landed
+    assert bool(s('landed')) == fine.landed
     assert s('final_time_s') == pytest.approx(
         fine.t[-1], abs=abs(coarse.t[-1] - fine.t[-1]) + 1e-6
     )
@@ -353,15 +351,7 @@ def agreement_table():
         times = result.time_s[result.time_s <= min(fine.t[-1], coarse.t[-1])]
         ref, ref_coarse = oracle_at(fine, times), oracle_at(coarse, times)
         n = len(times)
-        series = np.array(
-            [
-                result.velocity_mps[:n],
-                result.path_angle_rad[:n],
-                result.altitude_m[:n],
-                result.downrange_m[:n],
-                result.opening_force_n[:n],
-            ]
-        )
+        series = solver_series(result, n)
         scale = scales(fine)
         oracle_error = np.max(np.abs(ref_coarse - ref), axis=1) / scale
         rows.append((case_id, np.max(np.abs(series - ref), axis=1) / scale, oracle_error))
