@@ -104,3 +104,67 @@ def test_bad_conditions_file_names_the_row(venv_bin, tmp_path):
     assert done.returncode == 2
     assert 'condition 7' in done.stderr and 'canopy_area_m2' in done.stderr
     assert not (tmp_path / 'o.csv').exists()
+
+
+def test_json_has_pflanz_beside_the_model(venv_bin):
+    summary = json.loads(run(venv_bin, '--json').stdout)
+    assert summary['pflanz_peak_force_n'] == pytest.approx(
+        summary['pflanz_x1']
+        * 0.5
+        * summary_density(summary['inputs']['deploy_altitude_m'])
+        * 40.0**2
+        * 48.0,
+        rel=1e-9,
+    )
+    assert 0.0 < summary['pflanz_x1'] < 1.0 and summary['ballistic_parameter'] > 0.0
+    text = run(venv_bin).stdout
+    assert 'pflanz_peak_force_n' in text and 'model peak / Pflanz peak' in text
+
+
+def summary_density(altitude_m):
+    from parafoil_sim.model.atmosphere import density_kgpm3
+
+    return float(density_kgpm3(altitude_m))
+
+
+def test_csv_is_never_overwritten(venv_bin, tmp_path):
+    out = tmp_path / 'drop.csv'
+    out.write_text('keep me\n')
+    done = run(venv_bin, '--csv', str(out))
+    assert done.returncode == 2 and str(out) in done.stderr
+    assert out.read_text() == 'keep me\n'
+    plot = tmp_path / 't3_load_mass.png'
+    plot.write_bytes(b'keep')
+    done = run(
+        venv_bin,
+        '--conditions',
+        'config/paper_conditions.yaml',
+        '--plot',
+        str(tmp_path / 't3.png'),
+    )
+    assert done.returncode == 2 and 't3_load_mass.png' in done.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['drop.csv', 't3_load_mass.png']
+
+
+def test_touchdown_row_of_table3(venv_bin, tmp_path):
+    """Condition 13 lands 0.17 s after line stretch, before t_f1: the rows say so."""
+    done = run(
+        venv_bin, '--conditions', 'config/paper_conditions.yaml', '--csv', str(tmp_path / 't.csv')
+    )
+    assert done.returncode == 0, done.stderr
+    row13 = next(line for line in done.stdout.splitlines() if line.split()[0] == '13')
+    assert 'True' in row13.split()
+    rows = {int(r['id']): r for r in csv.DictReader((tmp_path / 't.csv').open())}
+    assert rows[13]['landed'] == 'True' and rows[13]['t_f1_s'] == '' and rows[13]['t_f2_s'] == ''
+    assert rows[14]['landed'] == 'False' and float(rows[14]['t_f1_s']) > 0.0
+    records = {
+        r['id']: r
+        for r in json.loads(
+            run(venv_bin, '--conditions', 'config/paper_conditions.yaml', '--json').stdout
+        )
+    }
+    assert records[13]['landed'] is True
+    assert records[13]['t_f1_s'] is None and records[13]['t_f2_s'] is None
+    assert records[13]['peak_time_s'] < 0.2
+    assert all(records[i]['landed'] is False for i in records if i != 13)
+    assert all(records[i]['pflanz_peak_force_n'] > 0.0 for i in records)

@@ -9,6 +9,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..model.solver import DropResult  # noqa: E402
+from .options import summary_dict  # noqa: E402
 
 
 def plot_drop(result: DropResult, path: Path, title: str = '') -> Path:
@@ -17,27 +18,34 @@ def plot_drop(result: DropResult, path: Path, title: str = '') -> Path:
     The left column shows the opening (up to 1.5 t_f2), the right column the whole window.
     t_f1, t_f2 and the peak are marked.
     """
-    s = result.summary
+    s = summary_dict(result)
     fig, axes = plt.subplots(3, 2, figsize=(12, 8.5), sharex='col')
     series = (
         (result.velocity_mps, 'speed along path (m/s)'),
         (np.degrees(result.path_angle_rad), 'path angle below horizon (deg)'),
         (result.opening_force_n / 1000.0, 'opening force (kN)'),
     )
-    opening_end = min(1.5 * s['t_f2_s'], result.time_s[-1])
+    opening_end = max(min(1.5 * s['t_f2_s'], result.time_s[-1]), 1e-3)
     for col, t_max in enumerate((opening_end, result.time_s[-1])):
         for row, (values, label) in enumerate(series):
             ax = axes[row, col]
             ax.plot(result.time_s, values, color='C0', lw=1.5)
             ax.set_xlim(0.0, t_max)
-            for t_kink, name in ((s['t_f1_s'], 't_f1'), (s['t_f2_s'], 't_f2')):
+            # t_f1 written left of its line, t_f2 right of its own: apart at any time scale.
+            for t_kink, name, align in (
+                (s['t_f1_s'], 't_f1 ', 'right'),
+                (s['t_f2_s'], ' t_f2', 'left'),
+            ):
+                if t_kink > result.time_s[-1]:
+                    continue  # touched down before this kink
                 ax.axvline(t_kink, color='0.5', ls='--', lw=0.8)
                 if row == 0:
                     ax.text(
                         t_kink,
-                        1.0,
-                        f' {name}',
+                        0.98,
+                        name,
                         transform=ax.get_xaxis_transform(),
+                        ha=align,
                         va='top',
                         fontsize=8,
                         color='0.3',
@@ -66,23 +74,40 @@ def plot_drop(result: DropResult, path: Path, title: str = '') -> Path:
 def plot_group(results: list, varied: str, path: Path, title: str = '') -> Path:
     """Write a PNG of one group of conditions: speed and force against time, peak trend."""
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
-    t_end = max(1.6 * max(r.summary['t_f2_s'] for r in results), 0.1)
+    t_end = max(1.6 * max(summary_dict(r)['t_f2_s'] for r in results), 0.1)
     values = [r.inputs.as_dict()[varied] for r in results]
-    for result, value in zip(results, values, strict=True):
-        label = f'{varied} = {value:g}'
-        axes[0].plot(result.time_s, result.velocity_mps, label=label)
+    summaries = [summary_dict(r) for r in results]
+    landed = [bool(s['landed']) for s in summaries]
+    for result, s, value, down in zip(results, summaries, values, landed, strict=True):
+        label = f'{varied} = {value:g}' + (' (touchdown)' if down else '')
+        line = axes[0].plot(result.time_s, result.velocity_mps, label=label)[0]
         axes[1].plot(result.time_s, result.opening_force_n / 1000.0, label=label)
-        axes[1].plot(
-            result.summary['peak_time_s'], result.summary['peak_force_n'] / 1000.0, 'k.', ms=6
-        )
+        if down:  # the window ends at the ground: mark the impact, not a peak
+            t_ground = result.time_s[-1]
+            axes[0].plot(t_ground, result.velocity_mps[-1], 'x', color=line.get_color(), ms=9)
+            axes[1].plot(t_ground, result.opening_force_n[-1] / 1000.0, 'x', color='k', ms=9)
+        else:
+            axes[1].plot(s['peak_time_s'], s['peak_force_n'] / 1000.0, 'k.', ms=6)
     for ax, ylabel in ((axes[0], 'speed along path (m/s)'), (axes[1], 'opening force (kN)')):
         ax.set_xlim(0.0, t_end)
         ax.set_xlabel('time since line stretch (s)')
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    peaks = [r.summary['peak_force_n'] / 1000.0 for r in results]
-    axes[2].plot(values, peaks, 'o-', color='C3')
+    peaks = np.array([s['peak_force_n'] / 1000.0 for s in summaries])
+    aloft = ~np.array(landed)
+    axes[2].plot(np.array(values)[aloft], peaks[aloft], 'o-', color='C3', label='opens aloft')
+    if not aloft.all():
+        axes[2].plot(
+            np.array(values)[~aloft],
+            peaks[~aloft],
+            'x',
+            color='k',
+            ms=10,
+            mew=2,
+            label='touchdown: force at impact',
+        )
+        axes[2].legend(fontsize=8)
     axes[2].set_xlabel(varied)
     axes[2].set_ylabel('maximum opening force (kN)')
     axes[2].grid(alpha=0.3)

@@ -1,22 +1,27 @@
 """simulate_opening: one drop, or a table of drops, offline (no ROS graph).
 
 Every model input is an option named like the parameter (``--load-mass-kg 200``). Bad input
-is refused with a message naming the input and exit status 2, before any file is written.
+is refused with a message naming the input and exit status 2, before any file is written;
+an existing output file is never overwritten (:func:`parafoil_sim.cli.refuse_existing_outputs`).
+Beside the model's peak it prints Pflanz's hand estimate for the same inputs
+(:mod:`.pflanz`).
 """
 
 import argparse
-import csv
 import json
 import math
 from pathlib import Path
 import sys
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
-from ..model.parameters import INPUT_SPECS, InputError, OpeningInputs
+from ..cli import ExitStatus, refuse_existing_outputs, UsageError
+from ..model.parameters import InputError, OpeningInputs
 from ..model.solver import DEFAULT_GLIDE_DURATION_S, simulate_drop, SolverError
-from .conditions import load_conditions, run_conditions, TABLE_FIGURES
+from .conditions import load_conditions, run_conditions
+from .options import add_input_options, input_overrides, jsonable, number, summary_dict, write_csv
+from .pflanz import pflanz_estimate
 
-EXIT_BAD_INPUT = 2
+PROG = 'simulate_opening'
 SERIES_COLUMNS = (
     'time_s',
     'velocity_mps',
@@ -27,31 +32,28 @@ SERIES_COLUMNS = (
     'opening_force_n',
     'stage',
 )
-
-
-def option_name(input_name: str) -> str:
-    """Command-line option of a model input: ``load_mass_kg`` -> ``--load-mass-kg``."""
-    return '--' + input_name.replace('_', '-')
+#: Figures of each row of a conditions table, in order. t_f1_s / t_f2_s are blank (null)
+#: for a drop that touched down before reaching them.
+TABLE_COLUMNS = (
+    'peak_force_n',
+    'peak_time_s',
+    'peak_stage',
+    't_f1_s',
+    't_f2_s',
+    'landed',
+    'pflanz_peak_force_n',
+    'pflanz_x1',
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser; its options come from the model's input list."""
     parser = argparse.ArgumentParser(
-        prog='simulate_opening',
+        prog=PROG,
         description='Simulate the opening of a ram-air parafoil offline. Defaults are the '
-        "paper's validation case.",
+        "paper's validation case. Existing output files are never overwritten.",
     )
-    model = parser.add_argument_group('model inputs (defaults: the validation case)')
-    for spec in INPUT_SPECS:
-        model.add_argument(
-            option_name(spec.name),
-            dest=spec.name,
-            type=str,
-            default=None,
-            metavar='X',
-            help=f'{spec.description}, {spec.unit}, {spec.bound_text()} '
-            f'(default {spec.default:g})',
-        )
+    add_input_options(parser, 'model inputs (defaults: the validation case)')
     parser.add_argument(
         '--glide-duration-s',
         type=str,
@@ -64,13 +66,14 @@ def build_parser() -> argparse.ArgumentParser:
         '--csv',
         type=Path,
         metavar='FILE',
-        help='write the time series (or the table with --conditions) as CSV',
+        help='write the time series (or the table with --conditions) as CSV; must not exist',
     )
     parser.add_argument(
         '--plot',
         type=Path,
         metavar='FILE',
-        help='write a PNG figure (with --conditions: one per group, FILE_<group>.png)',
+        help='write a PNG figure (with --conditions: one per group, FILE_<group>.png); '
+        'must not exist',
     )
     parser.add_argument(
         '--conditions',
@@ -83,64 +86,82 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Console entry point; returns the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    args = build_parser().parse_args(argv)
     try:
         glide_s = _glide_duration(args.glide_duration_s)
-        overrides = {s.name: getattr(args, s.name) for s in INPUT_SPECS}
-        overrides = {k: _number(k, v) for k, v in overrides.items() if v is not None}
-        inputs = OpeningInputs.from_mapping(overrides)
-        for path in (args.csv, args.plot):
-            _check_writable(path)
+        inputs = OpeningInputs.from_mapping(input_overrides(args))
         if args.conditions is not None:
-            return _run_table(args, inputs, glide_s)
+            conditions = load_conditions(args.conditions, inputs)
+            refuse_existing_outputs([args.csv, *_group_plot_paths(args.plot, conditions)])
+            return _run_table(args, conditions, glide_s)
+        refuse_existing_outputs([args.csv, args.plot])
         result = simulate_drop(inputs, glide_duration_s=glide_s)
-    except InputError as error:
-        print(f'simulate_opening: error: {error}', file=sys.stderr)
-        return EXIT_BAD_INPUT
+    except (InputError, UsageError) as error:
+        print(f'{PROG}: error: {error}', file=sys.stderr)
+        return ExitStatus.BAD_INPUT
     except SolverError as error:
-        print(f'simulate_opening: solver failed: {error}', file=sys.stderr)
-        return 1
+        print(f'{PROG}: solver failed: {error}', file=sys.stderr)
+        return ExitStatus.FAILED
+    summary = {**summary_dict(result), **pflanz_estimate(inputs).as_dict()}
     if args.json:
-        print(json.dumps(_jsonable({'inputs': inputs.as_dict(), **result.summary}), indent=2))
+        print(json.dumps(jsonable({'inputs': inputs.as_dict(), **summary}), indent=2))
     else:
-        print(_summary_text(result.summary))
+        print(summary_text(summary))
     if args.csv is not None:
-        _write_csv(
+        write_csv(
             args.csv,
             SERIES_COLUMNS,
             zip(*(getattr(result, c) for c in SERIES_COLUMNS), strict=True),
         )
+        print(f'CSV written to {args.csv}', file=sys.stderr)
     if args.plot is not None:
         from .plots import plot_drop
 
         plot_drop(result, args.plot)
         print(f'plot written to {args.plot}', file=sys.stderr)
-    return 0
+    return ExitStatus.OK
 
 
-def _run_table(args, base: OpeningInputs, glide_s: float) -> int:
-    conditions = load_conditions(args.conditions, base)
+def table_row(result: Any) -> dict[str, Any]:
+    """The figures of :data:`TABLE_COLUMNS` for one drop (None where it never got there)."""
+    s = summary_dict(result)
+    end = s['final_time_s']
+    row = {name: s.get(name) for name in TABLE_COLUMNS}
+    row['landed'] = bool(s['landed'])
+    for kink in ('t_f1_s', 't_f2_s'):
+        if s[kink] > end:  # touched down before this kink: the drop never reached it
+            row[kink] = None
+    pflanz = pflanz_estimate(result.inputs)
+    row['pflanz_peak_force_n'] = pflanz.peak_force_n
+    row['pflanz_x1'] = pflanz.x1
+    return row
+
+
+def _group_plot_paths(plot: Optional[Path], conditions: list) -> list:
+    if plot is None:
+        return []
+    from .plots import group_plot_path
+
+    return [group_plot_path(plot, g) for g in dict.fromkeys(c.group for c in conditions)]
+
+
+def _run_table(args, conditions: list, glide_s: float) -> int:
     results = run_conditions(conditions, glide_duration_s=glide_s)
     varied = sorted({k for c in conditions for k in c.overrides})
-    header = ['id', 'group', *varied, *TABLE_FIGURES]
-    rows = [
-        [
-            c.condition_id,
-            c.group,
-            *(c.inputs.as_dict()[k] for k in varied),
-            *(r.summary[f] for f in TABLE_FIGURES),
-        ]
-        for c, r in zip(conditions, results, strict=True)
-    ]
+    header = ['id', 'group', *varied, *TABLE_COLUMNS]
+    rows = []
+    for c, r in zip(conditions, results, strict=True):
+        figures = table_row(r)
+        values = c.inputs.as_dict()
+        rows.append([c.condition_id, c.group, *(values[k] for k in varied), *figures.values()])
     if args.json:
-        print(
-            json.dumps([_jsonable(dict(zip(header, row, strict=True))) for row in rows], indent=2)
-        )
+        records = [jsonable(dict(zip(header, row, strict=True))) for row in rows]
+        print(json.dumps(records, indent=2))
     else:
-        print(_table_text(header, rows))
+        print(table_text(header, rows))
     if args.csv is not None:
-        _write_csv(args.csv, header, rows)
+        write_csv(args.csv, header, rows)
+        print(f'CSV written to {args.csv}', file=sys.stderr)
     if args.plot is not None:
         from .plots import group_plot_path, plot_group
 
@@ -158,66 +179,40 @@ def _run_table(args, base: OpeningInputs, glide_s: float) -> int:
                 f'{conditions[members[-1]].condition_id}: {group}',
             )
             print(f'plot written to {path}', file=sys.stderr)
-    return 0
-
-
-def _number(name: str, text: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise InputError(f'{name} = {text!r} is not a number') from None
+    return ExitStatus.OK
 
 
 def _glide_duration(text: str) -> float:
-    value = _number('glide_duration_s', text)
+    value = number('glide_duration_s', text)
     if not (math.isfinite(value) and value >= 0.0):
         raise InputError(f'glide_duration_s = {value} must be finite and >= 0 s')
     return value
 
 
-def _check_writable(path: Optional[Path]) -> None:
-    if path is None:
-        return
-    parent = path.resolve().parent
-    if not parent.is_dir():
-        raise InputError(f'output directory {parent} does not exist')
-    if path.is_dir():
-        raise InputError(f'output {path} is a directory')
+def _text(value: Any) -> str:
+    if value is None:
+        return '-'
+    return f'{value:.6g}' if isinstance(value, float) else str(value)
 
 
-def _write_csv(path: Path, header, rows) -> None:
-    tmp = path.with_name(path.name + '.tmp')
-    with tmp.open('w', newline='') as stream:
-        writer = csv.writer(stream)
-        writer.writerow(header)
-        for row in rows:
-            writer.writerow([_cell(v) for v in row])
-    tmp.replace(path)
-    print(f'CSV written to {path}', file=sys.stderr)
-
-
-def _cell(value):
-    return f'{value:.9g}' if isinstance(value, float) else value
-
-
-def _jsonable(values: dict) -> dict:
-    return {k: (float(v) if hasattr(v, 'dtype') else v) for k, v in values.items()}
-
-
-def _summary_text(summary: dict) -> str:
+def summary_text(summary: dict) -> str:
+    """The summary as aligned ``name  value`` lines, Pflanz's estimate beside the peak."""
     width = max(len(k) for k in summary)
-    lines = []
-    for key, value in summary.items():
-        text = f'{value:.6g}' if isinstance(value, float) else str(value)
-        lines.append(f'{key:<{width}}  {text}')
+    lines = [f'{key:<{width}}  {_text(value)}' for key, value in summary.items()]
+    ratio = summary['peak_force_n'] / summary['pflanz_peak_force_n']
+    lines.append(
+        f'model peak / Pflanz peak = {ratio:.3f} (Pflanz: no gravity, no path angle, '
+        'constant density, drag area to (CA)_D,2 over t_f1)'
+    )
     return '\n'.join(lines)
 
 
-def _table_text(header, rows) -> str:
-    cells = [[_cell(v) if not isinstance(v, float) else f'{v:.6g}' for v in r] for r in rows]
-    widths = [max(len(str(h)), *(len(str(r[i])) for r in cells)) for i, h in enumerate(header)]
+def table_text(header, rows) -> str:
+    """Rows as a right-aligned plain-text table; None shows as '-'."""
+    cells = [[_text(v) for v in r] for r in rows]
+    widths = [max(len(str(h)), *(len(r[i]) for r in cells)) for i, h in enumerate(header)]
     lines = ['  '.join(f'{h:>{w}}' for h, w in zip(header, widths, strict=True))]
-    lines += ['  '.join(f'{v!s:>{w}}' for v, w in zip(r, widths, strict=True)) for r in cells]
+    lines += ['  '.join(f'{v:>{w}}' for v, w in zip(r, widths, strict=True)) for r in cells]
     return '\n'.join(lines)
 
 
