@@ -27,6 +27,8 @@ setup(
             'recorder = parafoil_sim.recorder.recorder_node:main',
             'simulate_opening = parafoil_sim.offline.simulate_opening:main',
             'sobol_study = parafoil_sim.study.sobol_study:main',
+            'design_loads = parafoil_sim.loads.design_loads:main',
+            'calibrate_opening = parafoil_sim.calibration.calibrate_opening:main',
         ],
     },
 )
