@@ -16,9 +16,11 @@ Two kinds of measurement:
 - **One measured peak** (:func:`fit_peak`): the model's peak force and peak time match a
   measured pair, relative residuals ``(F / F_m - 1, t / t_m - 1)``. Every evaluation goes
   through the vectorised batch (:func:`parafoil_sim.model.batch.peak_forces`): the point and
-  its finite-difference neighbours are one call with the fitted inputs as columns. Two
-  inputs fitted to two numbers have no residual to estimate an error from: no standard
-  errors. The fitted model's peak is then recomputed with the solver.
+  its finite-difference neighbours are one call with the fitted inputs as columns. From the
+  batch's optimum the solver takes the last Newton steps (a handful of runs), because the
+  batch's fixed grids lose accuracy where the first stage is long or n < 1 (0.6 % in peak
+  time at n = 0.6, lambda_1 = 16). Two inputs fitted to two numbers have no residual to
+  estimate an error from: no standard errors.
 
 The fitted inputs are kept inside their bounds (:data:`SPECS_BY_NAME`), and scaled by their
 starting values so that the optimiser sees numbers of order one.
@@ -237,6 +239,18 @@ def fit_peak(
         return ((peaks(rows) - r0) / step[:, None]).T
 
     solution = _solve(problem, residual, max_evaluations, jac=jacobian)
+    if solution.success:
+        # The batch's fixed grids are accurate to about 1e-4 on common inputs but less where
+        # the first stage is long or n < 1; the solver finishes from the batch's optimum (a
+        # few solver runs, a Newton step or two).
+        problem.x0 = solution.x
+
+        def solver_residual(x):
+            problem.evaluations += 1
+            summary = simulate_drop(problem.inputs(x)).summary
+            return np.array([summary['peak_force_n'], summary['peak_time_s']]) / target - 1.0
+
+        solution = _solve(problem, solver_residual, max_evaluations)
     fitted = problem.inputs(solution.x)
     summary = simulate_drop(fitted).summary
     problem.evaluations += 1
