@@ -10,6 +10,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..model.solver import simulate_drop  # noqa: E402
+from ..offline.plots import save_figure  # noqa: E402
 from .fit import FitResult  # noqa: E402
 from .trace import Trace  # noqa: E402
 
@@ -85,9 +86,4 @@ def plot_fit(result: FitResult, path: Path, trace: Optional[Trace] = None) -> Pa
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    path = Path(path)
-    tmp = path.with_name(path.stem + '.tmp' + path.suffix)
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    return save_figure(fig, path)

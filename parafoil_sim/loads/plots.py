@@ -8,6 +8,8 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..offline.plots import save_figure  # noqa: E402
+
 
 def loads_figure(result, path: Path) -> Path:
     """Histogram (left) and exceedance curve (right) with percentiles, 95/95 and limit marked."""
@@ -69,9 +71,4 @@ def loads_figure(result, path: Path) -> Path:
         f'maximum opening force, N = {n} drops, seed {result.seed}: ' + ', '.join(result.names)
     )
     fig.tight_layout()
-    path = Path(path)
-    tmp = path.with_name(path.stem + '.tmp' + path.suffix)
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    return save_figure(fig, path)

@@ -68,7 +68,7 @@ def plot_drop(result: DropResult, path: Path, title: str = '') -> Path:
     axes[0, 1].set_title('whole drop')
     fig.suptitle(title or _inputs_title(result))
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_group(results: list, varied: str, path: Path, title: str = '') -> Path:
@@ -113,7 +113,7 @@ def plot_group(results: list, varied: str, path: Path, title: str = '') -> Path:
     axes[2].grid(alpha=0.3)
     fig.suptitle(title or f'varying {varied}')
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _inputs_title(result: DropResult) -> str:
@@ -125,7 +125,8 @@ def _inputs_title(result: DropResult) -> str:
     )
 
 
-def _save(fig, path: Path) -> Path:
+def save_figure(fig, path: Path) -> Path:
+    """Save ``fig`` as PNG through a temporary file renamed when complete, and close it."""
     path = Path(path)
     tmp = path.with_name(path.stem + '.tmp' + path.suffix)
     fig.savefig(tmp, dpi=110)
