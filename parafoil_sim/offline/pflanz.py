@@ -1,7 +1,8 @@
 """Pflanz's hand method for the opening load, beside the full model.
 
-Pflanz's method (Knacke, *Parachute Recovery Systems Design Manual*, 1992, section 5.3;
-Pflanz 1942) estimates the peak opening force of a canopy whose drag area grows in time,
+Pflanz's method (Pflanz 1942; as given in Knacke, *Parachute Recovery Systems Design
+Manual*, 1992, chapter 5, with the opening-force reduction factor X_1) estimates the peak
+opening force of a canopy whose drag area grows in time,
 for a system that flies horizontally at constant density with gravity left out, so that
 only drag decelerates it::
 
@@ -14,9 +15,11 @@ stretch. This equation has an exact solution: ``d(1/v)/dt = rho S(t) / (2 M)``, 
 
     A = 2 M / (rho S_2 v_k t_f)
 
-(Knacke's definition, there written with the weight, ``A = 2 W / (rho g (C_D S)_p v_s t_f)``,
-the same number; Pflanz's own paper and some later texts use the reciprocal or fold ``n + 1``
-into it, so check the definition before comparing tables)::
+(Knacke's definition, there written with the weight W = M g,
+``A = 2 W / (rho g (C_D S)_p v_s t_f)``: the same number, twice the system mass over the
+mass of air the spread canopy sweeps in t_f at the deploy speed. Other texts fold constants
+or the filling distance into their ballistic parameter; compare tables only after checking
+which one they use)::
 
     v_k / v(tau) = 1 + (s_1 tau + (1 - s_1) tau^(n+1) / (n+1)) / A
 
@@ -126,7 +129,8 @@ def pflanz_estimate(inputs: OpeningInputs) -> PflanzEstimate:
 
     The drag area grows from (CA)_D,1 to (CA)_D,2 as (t / t_f1)^n (the model's first
     stage), at the deploy speed and the density at the deploy altitude, gravity and path
-    angle left out; M is the system mass m_w + m_s.
+    angle left out; M is the system mass m_w + m_s, so the force is the drag on the whole
+    system (the model's F_k acts on the load m_w: the same when m_s = 0, the default).
     """
     rho = float(density_kgpm3(inputs.deploy_altitude_m))
     spread = inputs.drag_area_spread_m2
