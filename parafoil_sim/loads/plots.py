@@ -27,7 +27,11 @@ def loads_figure(result, path: Path) -> Path:
     ordered = np.sort(force_kn)
     n = len(ordered)
     exceed = 1.0 - np.arange(1, n + 1) / (n + 1)
-    cdf.semilogy(ordered, exceed, color='C0', lw=1.5, label='empirical')
+    # The curve needs every point only in the tail; elsewhere 4000 of them draw it as well.
+    shown = np.unique(
+        np.r_[np.linspace(0, n - 1, 4000).astype(int), np.arange(max(n - 4000, 0), n)]
+    )
+    cdf.semilogy(ordered[shown], exceed[shown], color='C0', lw=1.5, label='empirical')
     cdf.set_xlabel('maximum opening force (kN)')
     cdf.set_ylabel('probability of exceeding')
     cdf.set_ylim(max(0.3 / n, 1e-7), 1.0)
