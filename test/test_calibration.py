@@ -13,6 +13,7 @@ import pytest
 from parafoil_sim.calibration.fit import fit_peak, fit_trace, UnreachableTarget
 from parafoil_sim.calibration.trace import Trace
 from parafoil_sim.model import OpeningInputs, simulate_drop
+from parafoil_sim.offline.options import summary_dict
 
 REPO = Path(__file__).resolve().parents[1]
 TRUTH = {'inflation_exponent': 2.0, 'lambda_initial': 4.0}
@@ -80,12 +81,12 @@ def test_two_target_fit_reproduces_the_targets(target):
     # peak_force_n and peak_time_s are the solver's, not the batch's that was fitted
     assert result.peak_force_n == pytest.approx(target[0], rel=1e-3)
     assert result.peak_time_s == pytest.approx(target[1], rel=1e-3)
-    check = simulate_drop(result.inputs).summary
+    check = summary_dict(simulate_drop(result.inputs))
     assert check['peak_force_n'] == pytest.approx(target[0], rel=1e-3)
 
 
 def test_peak_of_known_inputs_gives_them_back():
-    summary = simulate_drop(OpeningInputs(**TRUTH)).summary
+    summary = summary_dict(simulate_drop(OpeningInputs(**TRUTH)))
     result = fit_peak(summary['peak_force_n'], summary['peak_time_s'])
     for name, value in TRUTH.items():
         assert result.fitted[name] == pytest.approx(value, rel=2e-3)

@@ -6,6 +6,7 @@ import pytest
 
 from parafoil_sim.model import dynamics, OpeningInputs, simulate_drop
 from parafoil_sim.model.atmosphere import density_kgpm3
+from parafoil_sim.offline.options import summary_dict
 from parafoil_sim.offline.pflanz import pflanz_estimate, pflanz_x1
 
 
@@ -68,7 +69,7 @@ def test_x1_against_the_model_without_gravity(monkeypatch, n, lambda_initial):
         lambda_initial=lambda_initial,
         inflation_exponent=n,
     )
-    summary = simulate_drop(inputs, glide_duration_s=0.0).summary
+    summary = summary_dict(simulate_drop(inputs, glide_duration_s=0.0))
     estimate = pflanz_estimate(inputs)
     assert summary['peak_force_n'] == pytest.approx(estimate.peak_force_n, rel=1e-3)
     assert summary['peak_time_s'] == pytest.approx(estimate.peak_time_s, rel=1e-3, abs=1e-3)

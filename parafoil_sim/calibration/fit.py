@@ -37,6 +37,7 @@ from ..cli import UsageError
 from ..model.batch import peak_forces
 from ..model.parameters import InputError, OpeningInputs, SPECS_BY_NAME
 from ..model.solver import simulate_drop
+from ..offline.options import summary_dict
 from .trace import Trace
 
 DEFAULT_FIT: tuple[str, ...] = ('inflation_exponent', 'lambda_initial')
@@ -168,7 +169,7 @@ def fit_trace(
     m, p = len(trace.time_s), len(names)
     rss = float(np.sum(solution.fun**2))
     errors = _standard_errors(solution.jac, rss / (m - p), names)
-    summary = simulate_drop(fitted, glide_duration_s=0.0).summary
+    summary = summary_dict(simulate_drop(fitted))
     peak = trace.peak_index
     return FitResult(
         names=names,
@@ -247,12 +248,12 @@ def fit_peak(
 
         def solver_residual(x):
             problem.evaluations += 1
-            summary = simulate_drop(problem.inputs(x)).summary
+            summary = summary_dict(simulate_drop(problem.inputs(x)))
             return np.array([summary['peak_force_n'], summary['peak_time_s']]) / target - 1.0
 
         solution = _solve(problem, solver_residual, max_evaluations)
     fitted = problem.inputs(solution.x)
-    summary = simulate_drop(fitted).summary
+    summary = summary_dict(simulate_drop(fitted))
     problem.evaluations += 1
     result = FitResult(
         names=names,

@@ -10,6 +10,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..model.solver import simulate_drop  # noqa: E402
+from ..offline.options import summary_dict  # noqa: E402
 from ..offline.plots import save_figure  # noqa: E402
 from .fit import FitResult  # noqa: E402
 from .trace import Trace  # noqa: E402
@@ -37,12 +38,13 @@ def plot_fit(result: FitResult, path: Path, trace: Optional[Trace] = None) -> Pa
         drop = simulate_drop(inputs, glide_duration_s=max(0.0, end - inputs.t_f2_s) + 0.01)
         keep = drop.time_s <= end
         curves[label] = drop
-        peak = drop.summary['peak_force_n']
+        summary = summary_dict(drop)
+        peak = summary['peak_force_n']
         ax.plot(
             drop.time_s[keep],
             drop.opening_force_n[keep] / 1000.0,
             lw=1.6,
-            label=f'{label}: peak {peak / 1000:.2f} kN at {drop.summary["peak_time_s"]:.3f} s',
+            label=f'{label}: peak {peak / 1000:.2f} kN at {summary["peak_time_s"]:.3f} s',
             **style,
         )
     if trace is not None:
