@@ -1,6 +1,8 @@
 """Session-wide isolation: every test session gets its own DDS domain on localhost only."""
 
+import importlib
 import os
+import pkgutil
 import random
 import sys
 
@@ -20,3 +22,22 @@ import pytest  # noqa: E402
 def venv_bin() -> str:
     """Directory holding the installed console scripts of this environment."""
     return os.path.dirname(sys.executable)
+
+
+@pytest.fixture
+def no_gravity(monkeypatch):
+    """g = 0 in every module of the model that holds standard gravity.
+
+    In fact 1e-12 m/s^2: zero to 1e-13 of the accelerations here, yet the load factor
+    F / (m_w g) of the summary stays finite.
+    """
+    import parafoil_sim.model
+    from parafoil_sim.model import compiled
+
+    # The compiled engine holds g as a constant of its machine code: run the plain definition.
+    monkeypatch.setattr(compiled, 'PURE_PYTHON', True)
+    for info in pkgutil.walk_packages(parafoil_sim.model.__path__, 'parafoil_sim.model.'):
+        module = importlib.import_module(info.name)
+        for name in ('G0_MPS2', 'G_MPS2', 'GRAVITY_MPS2'):
+            if isinstance(getattr(module, name, None), float):
+                monkeypatch.setattr(module, name, 1e-12)

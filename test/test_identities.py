@@ -6,17 +6,14 @@ figures, the atmosphere functions), so these tests hold through a rewrite of the
 
 from collections.abc import Mapping
 import functools
-import importlib
 import math
-import pkgutil
 
 import numpy as np
 import oracle
 import pytest
 from scipy.integrate import quad
 
-import parafoil_sim.model
-from parafoil_sim.model import compiled, OpeningInputs, simulate_drop
+from parafoil_sim.model import OpeningInputs, simulate_drop
 from parafoil_sim.model.atmosphere import density_kgpm3, pressure_pa, temperature_k
 
 G = 9.80665  # m/s^2, standard gravity (3rd CGPM, 1901)
@@ -183,22 +180,6 @@ def test_steady_glide_angle_and_speed():
 
 
 # --- Closed form of the spec's check 1 -------------------------------------------------------
-@pytest.fixture
-def no_gravity(monkeypatch):
-    """g = 0 in every module of the model that holds standard gravity.
-
-    In fact 1e-12 m/s^2: zero to 1e-13 of the accelerations here, yet the load factor
-    F / (m_w g) of the summary stays finite.
-    """
-    # The compiled engine holds g as a constant of its machine code: run the plain definition.
-    monkeypatch.setattr(compiled, 'PURE_PYTHON', True)
-    for info in pkgutil.walk_packages(parafoil_sim.model.__path__, 'parafoil_sim.model.'):
-        module = importlib.import_module(info.name)
-        for name in ('G0_MPS2', 'G_MPS2', 'GRAVITY_MPS2'):
-            if isinstance(getattr(module, name, None), float):
-                monkeypatch.setattr(module, name, 1e-12)
-
-
 @pytest.mark.parametrize('n', [0.5, 1.0, 2.0, 4.0])
 def test_closed_form_without_gravity(no_gravity, n):
     """Check 1 of the spec: g = 0, (CA)_D,1 = 0, theta_k = 0, M = m_w; h and rho stay put.

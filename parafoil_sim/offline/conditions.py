@@ -10,7 +10,6 @@ from ..model.parameters import DEFAULT_GLIDE_DURATION_S, InputError, OpeningInpu
 from ..model.solver import DropResult, simulate_drop
 
 #: Summary figures printed for each row of a table, in order.
-TABLE_FIGURES = ('peak_force_n', 'peak_time_s', 'peak_stage', 't_f1_s', 't_f2_s')
 
 
 @dataclass(frozen=True)
