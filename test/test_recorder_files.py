@@ -233,7 +233,7 @@ def test_same_records_as_the_mcap_writer(tmp_path):
     definition = message_definitions.message_definition('nav_msgs/msg/Odometry')
     rec = McapRecording(str(ours), fsync=False)
     with open(theirs, 'wb') as stream:
-        writer = Writer(stream)
+        writer = Writer(stream, enable_data_crcs=True)
         writer.start(mcap_file.PROFILE, mcap_file.LIBRARY)
         channel = rec.add_channel('/odom', 'nav_msgs/msg/Odometry', definition, [qos_dict()], 'h')
         schema_id = writer.register_schema('nav_msgs/msg/Odometry', 'ros2msg', definition.encode())

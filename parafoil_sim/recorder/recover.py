@@ -4,8 +4,9 @@ The input is read record by record from the start, so no summary or index is nee
 schema, channel and message found in complete chunks is copied, and the readable front of a
 chunk cut in the middle is salvaged too. Reading stops at the data end record, at the cut, or at
 the first record that does not parse (a power loss can leave zeros or garbage at the end). The
-output is written with the same profile and chunk compression; for the ``ros2`` profile a fresh
-``rosbag2`` metadata record describes what was recovered. Nothing here imports rclpy.
+output is written by the recorder's own writer (:class:`.mcap_file.McapRecording`) with the same
+profile, chunk compression and ids; for the ``ros2`` profile a fresh ``rosbag2`` metadata record
+describes what was recovered. Nothing here imports rclpy.
 """
 
 from dataclasses import dataclass, field
@@ -21,20 +22,19 @@ from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.records import Attachment, Channel, Chunk, Header, Message, Metadata, Schema
-from mcap.writer import CompressionType, Writer
 import yaml
 import zstandard
 
 from .mcap_file import (
-    bag_metadata_yaml,
     COMPRESSIONS,
+    DISTRO_METADATA_NAME,
+    MAGIC,
+    McapRecording,
     METADATA_KEY,
     METADATA_NAME,
-    PROFILE,
     TopicRecord,
 )
 
-MAGIC = b'\x89MCAP0\r\n'
 EXIT_BAD_INPUT = 2
 _KNOWN_OPCODES = {int(op) for op in Opcode}
 
@@ -57,6 +57,7 @@ class RecoveryReport:
     stopped_at: int = 0
     reason: str = ''
     topics: dict[int, TopicRecord] = field(default_factory=dict)
+    ros_distro: str = ''
 
 
 @dataclass
@@ -144,50 +145,51 @@ def _partial_chunk_data(content: bytes) -> bytes:
 
 
 class _Copier:
-    def __init__(self, writer: Writer, report: RecoveryReport) -> None:
-        self.writer = writer
+    """Copies schemas, channels and messages into the recording, keeping their ids."""
+
+    def __init__(self, recording: McapRecording, report: RecoveryReport) -> None:
+        self.recording = recording
         self.report = report
-        self.schemas: dict[int, int] = {}
         self.schema_names: dict[int, str] = {}
-        self.channels: dict[int, int] = {}
-        self.start_ns: int | None = None
-        self.end_ns = 0
+        self.channels: set[int] = set()
 
     def copy(self, record: Schema | Channel | Message, salvaged: bool = False) -> None:
         if isinstance(record, Schema):
-            if record.id not in self.schemas:
-                self.schemas[record.id] = self.writer.register_schema(
-                    record.name, record.encoding, record.data
+            if record.id not in self.schema_names:
+                self.recording.add_schema(
+                    record.name,
+                    record.data.decode('utf-8', 'surrogateescape'),
+                    schema_id=record.id,
+                    encoding=record.encoding,
                 )
                 self.schema_names[record.id] = record.name
                 self.report.schemas += 1
         elif isinstance(record, Channel):
             if record.id not in self.channels:
-                new_id = self.writer.register_channel(
+                schema_id = record.schema_id if record.schema_id in self.schema_names else 0
+                self.recording.add_channel_record(
                     record.topic,
                     record.message_encoding,
-                    self.schemas.get(record.schema_id, 0),
+                    schema_id,
                     dict(record.metadata),
+                    _topic_record(record, self.schema_names.get(record.schema_id, '')),
+                    channel_id=record.id,
                 )
-                self.channels[record.id] = new_id
+                self.channels.add(record.id)
                 self.report.channels += 1
-                self.report.topics[new_id] = _topic_record(
-                    record, self.schema_names.get(record.schema_id, '')
-                )
         else:
-            channel_id = self.channels.get(record.channel_id)
-            if channel_id is None:
+            if record.channel_id not in self.channels:
                 self.report.skipped += 1
                 return
-            self.writer.add_message(
-                channel_id, record.log_time, record.data, record.publish_time, record.sequence
+            self.recording.write(
+                record.channel_id,
+                record.log_time,
+                record.publish_time,
+                record.data,
+                record.sequence,
             )
             self.report.messages += 1
             self.report.salvaged += int(salvaged)
-            self.report.topics[channel_id].message_count += 1
-            if self.start_ns is None or record.log_time < self.start_ns:
-                self.start_ns = record.log_time
-            self.end_ns = max(self.end_ns, record.log_time)
 
 
 def _topic_record(channel: Channel, type_name: str) -> TopicRecord:
@@ -203,21 +205,55 @@ def _topic_record(channel: Channel, type_name: str) -> TopicRecord:
     )
 
 
-def _first_compression(path: str) -> CompressionType:
-    with open(path, 'rb') as stream:
-        stream.read(len(MAGIC))
-        for raw in _records(stream, os.path.getsize(path)):
-            if raw.opcode == Opcode.CHUNK and len(raw.content) >= 32:
-                (length,) = struct.unpack_from('<I', raw.content, 28)
-                name = raw.content[32 : 32 + length].decode('utf-8', 'replace')
-                return COMPRESSIONS.get(name or 'none', CompressionType.ZSTD)
-            if raw.opcode in (Opcode.DATA_END, Opcode.FOOTER) or not raw.complete:
+@dataclass
+class _Front:
+    """What the front of the input says before its first chunk."""
+
+    header: Header
+    compression: str = 'zstd'
+    ros_distro: str = ''
+
+
+def _read_front(stream: BinaryIO, size: int, in_path: str) -> _Front:
+    """The header, the first chunk's compression and the distribution record, if there."""
+    stream.seek(len(MAGIC))
+    front: _Front | None = None
+    for raw in _records(stream, size):
+        if not raw.complete:
+            break
+        if front is None:
+            if raw.opcode != Opcode.HEADER:
                 break
-    return CompressionType.ZSTD
+            front = _Front(Header.read(ReadDataStream(BytesIO(raw.content))))
+            continue
+        if raw.opcode == Opcode.METADATA:
+            try:
+                metadata = Metadata.read(ReadDataStream(BytesIO(raw.content)))
+            except (McapError, struct.error, ValueError):
+                break
+            if metadata.name == DISTRO_METADATA_NAME:
+                front.ros_distro = metadata.metadata.get('ros_distro', '')
+        elif raw.opcode == Opcode.CHUNK:
+            if len(raw.content) >= 32:
+                (length,) = struct.unpack_from('<I', raw.content, 28)
+                name = raw.content[32 : 32 + length].decode('utf-8', 'replace') or 'none'
+                front.compression = name if name in COMPRESSIONS else 'zstd'
+            break
+        elif raw.opcode in (Opcode.DATA_END, Opcode.FOOTER):
+            break
+    if front is None:
+        raise RecoveryError(f"input '{in_path}' has no readable MCAP header")
+    stream.seek(len(MAGIC))
+    return front
 
 
 def recover(in_path: str, out_path: str) -> RecoveryReport:
     """Copy everything readable of ``in_path`` into a new, finished MCAP file ``out_path``.
+
+    The output is written by :class:`McapRecording`, the recorder's own writer, with the
+    input's profile, chunk compression and schema and channel ids, and for the ``ros2`` profile
+    a fresh ``rosbag2`` metadata record with the distribution the input names (its
+    ``parafoil_sim`` record, written right after the header, or its ``rosbag2`` record).
 
     Raises
     ------
@@ -233,43 +269,38 @@ def recover(in_path: str, out_path: str) -> RecoveryReport:
     with open(in_path, 'rb') as stream:
         if stream.read(len(MAGIC)) != MAGIC:
             raise RecoveryError(f"input '{in_path}' is not an MCAP file (no MCAP magic)")
+        front = _read_front(stream, size, in_path)
         report = RecoveryReport()
-        out = open(out_path, 'xb')
+        recording = McapRecording(
+            out_path,
+            compression=front.compression,
+            fsync=True,
+            library=f'{front.header.library} (recovered)'.strip(),
+            ros_distro=front.ros_distro,
+            profile=front.header.profile,
+        )
         try:
-            writer = Writer(out, compression=_first_compression(in_path))
-            _copy_all(stream, size, writer, report, in_path, os.path.basename(out_path))
-            out.flush()
-            os.fsync(out.fileno())
-            out.close()
+            _copy_all(stream, size, recording, report)
+            if not recording.close():
+                raise recording.failed or OSError(f"could not finish '{out_path}'")
         except BaseException:
-            out.close()
+            recording.close()
             os.unlink(out_path)
             raise
+    report.topics = recording.topic_records()
+    report.ros_distro = recording.ros_distro
     return report
 
 
 def _copy_all(
-    stream: BinaryIO,
-    size: int,
-    writer: Writer,
-    report: RecoveryReport,
-    in_path: str,
-    out_name: str,
+    stream: BinaryIO, size: int, recording: McapRecording, report: RecoveryReport
 ) -> None:
-    copier = _Copier(writer, report)
-    profile = ''
-    started = False
+    copier = _Copier(recording, report)
     report.reason = f'no data end record; it ends at byte {size}'
     for raw in _records(stream, size):
         report.stopped_at = raw.offset
         if raw.opcode == Opcode.HEADER and raw.complete:
-            header = Header.read(ReadDataStream(BytesIO(raw.content)))
-            profile = header.profile
-            writer.start(profile=profile, library=f'{header.library} (recovered)'.strip())
-            started = True
-            continue
-        if not started:
-            raise RecoveryError(f"input '{in_path}' has no readable MCAP header")
+            continue  # the recording wrote it from the front read first
         if not raw.complete:
             if raw.opcode == Opcode.CHUNK:
                 for record in _inner_records(_partial_chunk_data(raw.content)):
@@ -281,29 +312,13 @@ def _copy_all(
             report.reason = 'data end record'
             break
         try:
-            _copy_record(raw, copier, writer)
+            _copy_record(raw, copier, recording)
         except (McapError, zstandard.ZstdError, RuntimeError, struct.error, ValueError) as error:
             report.reason = f'unreadable record at byte {raw.offset}: {error}'
             break
-    if not started:
-        raise RecoveryError(f"input '{in_path}' has no readable MCAP header")
-    if profile == PROFILE:
-        writer.add_metadata(
-            METADATA_NAME,
-            {
-                METADATA_KEY: bag_metadata_yaml(
-                    out_name,
-                    list(report.topics.values()),
-                    copier.start_ns,
-                    copier.end_ns,
-                    ros_distro='',  # not known after a cut: the metadata record is lost
-                )
-            },
-        )
-    writer.finish()
 
 
-def _copy_record(raw: _Raw, copier: _Copier, writer: Writer) -> None:
+def _copy_record(raw: _Raw, copier: _Copier, recording: McapRecording) -> None:
     stream = ReadDataStream(BytesIO(raw.content))
     if raw.opcode == Opcode.CHUNK:
         chunk = Chunk.read(stream)
@@ -319,17 +334,28 @@ def _copy_record(raw: _Raw, copier: _Copier, writer: Writer) -> None:
         copier.copy(Message.read(stream, len(raw.content)))
     elif raw.opcode == Opcode.METADATA:
         metadata = Metadata.read(stream)
-        if metadata.name != METADATA_NAME:
-            writer.add_metadata(metadata.name, dict(metadata.metadata))
+        if metadata.name == METADATA_NAME:  # a fresh one is written; keep its distribution
+            if not recording.ros_distro:
+                recording.ros_distro = _bag_distro(metadata)
+        elif metadata.name != DISTRO_METADATA_NAME:  # that one the recording wrote already
+            recording.add_metadata(metadata.name, dict(metadata.metadata))
     elif raw.opcode == Opcode.ATTACHMENT:
         attachment = Attachment.read(stream)
-        writer.add_attachment(
-            attachment.create_time,
+        recording.add_attachment(
             attachment.log_time,
+            attachment.create_time,
             attachment.name,
             attachment.media_type,
             attachment.data,
         )
+
+
+def _bag_distro(metadata: Metadata) -> str:
+    try:
+        bag = yaml.safe_load(metadata.metadata.get(METADATA_KEY, '')) or {}
+    except yaml.YAMLError:
+        return ''
+    return str(bag.get('ros_distro', '')) if isinstance(bag, dict) else ''
 
 
 def recover_main(in_path: str, out_path: str) -> int:
