@@ -6,10 +6,13 @@ Publishes, for i in 0..count-1: velocity = i, trajectory_angle = i / 1000, openi
 2 i, odometry with pose.position.x = i and header.stamp = i ms, and phase = 'p<k>' every 100
 messages (transient local, depth 1), with the node's QoS (reliable, keep last 10), paced like
 the node (a late tick is not followed by a catch-up burst). Waits for ``--wait-subscribers``
-subscriptions on every topic first, then prints ``START <ns>``, ``SENT <i> <ns>`` every 100
-ticks, one line ``PUBLISHED <topic> <count>`` per topic and ``DONE <ns>`` at the end. With
-``--count 0`` it publishes until SIGTERM/SIGINT. Only the topics named by ``--topics`` are
-published.
+matched subscriptions on every topic (its side of the match), prints ``MATCHED``, and with
+``--go-on-stdin`` waits for a line on stdin (the test sends it when the recorder says
+``ready:``, its side of the match); then prints ``START <ns>``, ``SENT <i> <ns>`` every 100
+ticks, waits until every subscriber acknowledged every message (reliable), prints one line
+``PUBLISHED <topic> <count>`` per topic and ``DONE <ns>``, and stays until SIGTERM/SIGINT (or
+``--linger`` s). With ``--count 0`` it publishes until SIGTERM/SIGINT. Only the topics named
+by ``--topics`` are published. No wait here is a fixed sleep: each is on a condition, bounded.
 """
 
 import argparse
@@ -19,6 +22,7 @@ import time
 
 from nav_msgs.msg import Odometry
 import rclpy
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -61,7 +65,9 @@ def main() -> int:
     parser.add_argument('--topics', default=','.join(ALL))
     parser.add_argument('--wait-subscribers', type=int, default=1)
     parser.add_argument('--wait-timeout', type=float, default=10.0)
-    parser.add_argument('--linger', type=float, default=1.0)
+    parser.add_argument('--linger', type=float, default=-1.0, help='s; < 0: until a signal')
+    parser.add_argument('--go-on-stdin', action='store_true')
+    parser.add_argument('--ack-timeout', type=float, default=20.0)
     args = parser.parse_args(remove_ros_args(sys.argv)[1:])
     topics = [t for t in args.topics.split(',') if t]
 
@@ -86,7 +92,10 @@ def main() -> int:
             print('TIMEOUT waiting for subscribers', flush=True)
             return 1
         time.sleep(0.02)
-    time.sleep(0.2)  # let the subscriptions' matching settle on both sides
+    print('MATCHED', flush=True)
+    if args.go_on_stdin and not sys.stdin.readline():
+        print('NO GO: stdin closed', flush=True)
+        return 1
 
     counts = dict.fromkeys(topics, 0)
     period = 1.0 / args.rate
@@ -107,11 +116,16 @@ def main() -> int:
         i += 1
         if i % 100 == 0:
             print(f'SENT {i} {time.time_ns()}', flush=True)
+    # Reliable: every matched subscriber has every message once it acknowledged them all.
+    # (Stopped by a signal, a subscriber may be gone: no wait then.)
+    acked = bool(stop) or all(
+        p.wait_for_all_acked(Duration(seconds=args.ack_timeout)) for p in pubs.values()
+    )
     for topic, n in counts.items():
         print(f'PUBLISHED {topic} {n}', flush=True)
-    print(f'DONE {time.time_ns()}', flush=True)
+    print(f'DONE {time.time_ns()}' + ('' if acked else ' NOT ACKED'), flush=True)
     end = time.monotonic() + args.linger
-    while time.monotonic() < end and not stop:
+    while (args.linger < 0 or time.monotonic() < end) and not stop:
         time.sleep(0.02)
     node.destroy_node()
     rclpy.try_shutdown()

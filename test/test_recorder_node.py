@@ -1,21 +1,35 @@
-"""The installed `recorder` executable against a real publisher process on a private graph."""
+"""The installed `recorder` executable against a real publisher process on a private graph.
+
+No fixed sleeps: every wait is on a condition (a line in a process's output, a message in the
+file on disk), bounded. The publisher starts when both ends of every topic matched: its own
+subscription count and the recorder's `ready:`; it says DONE when every message was
+acknowledged, so a SIGINT then loses nothing. Counts are compared between what was published
+and what was recorded; timings are in bench/bench_recorder.py.
+"""
 
 from dataclasses import dataclass
+from io import BytesIO
 import json
 import os
 from pathlib import Path
 import signal
+import struct
 import subprocess
 import sys
 import time
 
 from ament_index_python.packages import get_package_share_directory
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
+from mcap.records import Channel, Message
+from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
+from mcap_structure import check as check_structure
 import pytest
 from rosbags.highlevel import AnyReader
 import yaml
 
+from parafoil_sim.model import OpeningInputs
 from parafoil_sim.recorder import message_definitions
 
 HERE = Path(__file__).resolve().parent
@@ -48,9 +62,32 @@ class Processes:
         log = self.directory / f'{name}.log'
         env = PUBLISHER_ENV if cmd[:2] == [sys.executable, PUBLISHER] else None
         with open(log, 'w') as out:
-            proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env)
+            proc = subprocess.Popen(
+                cmd, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.PIPE, env=env
+            )
         self.started.append((proc, log))
         return proc
+
+    def go(self, proc: subprocess.Popen) -> None:
+        """Start a publisher spawned with --go-on-stdin."""
+        proc.stdin.write(b'go\n')
+        proc.stdin.flush()
+
+    def start_when_matched(self, rec: subprocess.Popen, pub: subprocess.Popen) -> None:
+        """Both ends matched: the recorder's `ready:`, the publisher's MATCHED; then go."""
+        self.wait_for(rec, 'ready:', timeout=30)
+        self.wait_for(pub, 'MATCHED', timeout=30)
+        self.go(pub)
+
+    def finish(self, rec: subprocess.Popen, pub: subprocess.Popen, sig=signal.SIGINT) -> int:
+        """Wait for DONE (every message acknowledged), stop the recorder, then the publisher."""
+        done = self.wait_for(pub, 'DONE', timeout=90)
+        assert 'NOT ACKED' not in done, done
+        rec.send_signal(sig)
+        returncode = rec.wait(timeout=20)
+        pub.send_signal(signal.SIGTERM)
+        pub.wait(timeout=10)
+        return returncode
 
     def log(self, proc: subprocess.Popen) -> str:
         return next(log for p, log in self.started if p is proc).read_text()
@@ -78,6 +115,36 @@ def procs(tmp_path):
     p = Processes(tmp_path)
     yield p
     p.close()
+
+
+def on_disk(path: Path) -> list[tuple[str, bytes]]:
+    """(topic, CDR bytes) of every message in the complete chunks of a file being written."""
+    channels, messages = {}, []
+    reader = StreamReader(BytesIO(path.read_bytes()), skip_magic=False)
+    try:
+        for record in reader.records:
+            if isinstance(record, Channel):
+                channels[record.id] = record.topic
+            elif isinstance(record, Message):
+                messages.append((channels[record.channel_id], record.data))
+    except (McapError, EOFError, ValueError, struct.error):
+        pass  # the end of what reached the disk so far
+    return messages
+
+
+def wait_on_disk(path: Path, enough, timeout: float) -> list[tuple[str, bytes]]:
+    """Wait until the messages in the file's complete chunks satisfy ``enough``."""
+    deadline = time.monotonic() + timeout
+    while True:
+        messages = on_disk(path) if path.exists() else []
+        if enough(messages):
+            return messages
+        assert time.monotonic() < deadline, f'{len(messages)} messages on disk, not enough'
+        time.sleep(0.05)
+
+
+def float64(cdr: bytes) -> float:
+    return struct.unpack_from('<d', cdr, 4)[0]
 
 
 def recorder_cmd(venv_bin: str, output_dir: Path, *params: str) -> list[str]:
@@ -127,11 +194,12 @@ def recording(tmp_path_factory, venv_bin) -> Recording:
         cmd = recorder_cmd(venv_bin, directory / 'logs')
         cmd[2:2] = ['--params-file', params_file]
         rec = p.spawn('recorder', cmd)
-        pub = p.spawn('publisher', publisher_cmd('--rate', str(RATE_HZ), '--count', str(COUNT)))
-        assert pub.wait(timeout=25) == 0, p.log(pub)
-        time.sleep(0.5)
-        rec.send_signal(signal.SIGINT)
-        returncode = rec.wait(timeout=10)
+        pub = p.spawn(
+            'publisher',
+            publisher_cmd('--rate', str(RATE_HZ), '--count', str(COUNT), '--go-on-stdin'),
+        )
+        p.start_when_matched(rec, pub)
+        returncode = p.finish(rec, pub)
         return Recording(
             only_file(directory / 'logs'), published(p.log(pub)), returncode, p.log(rec)
         )
@@ -201,8 +269,7 @@ def test_mcap_reader_with_embedded_schemas_only(recording):
             assert schema.name == TOPICS[topic]
             assert schema.encoding == 'ros2msg'
             assert channel.message_encoding == 'cdr'
-            assert 0 < message.publish_time <= message.log_time
-            assert message.log_time - message.publish_time < 5_000_000_000
+            assert 0 < message.publish_time <= message.log_time  # sent before received
             values[topic].append(value_of(topic, msg))
     for topic in TOPICS:
         assert values[topic] == expected_values(topic), topic
@@ -272,16 +339,20 @@ def test_foxglove_layout_paths_resolve_in_the_recording(recording):
 
 
 def test_sigterm_leaves_a_finished_indexed_file(procs, tmp_path, venv_bin):
-    rec = procs.spawn('recorder', recorder_cmd(venv_bin, tmp_path / 'logs', 'compression:=lz4'))
-    pub = procs.spawn(
-        'publisher', publisher_cmd('--rate', '500', '--count', '300', '--topics', 'velocity')
+    rec = procs.spawn(
+        'recorder',
+        recorder_cmd(venv_bin, tmp_path / 'logs', 'compression:=lz4', *VELOCITY_ONLY),
     )
-    assert pub.wait(timeout=20) == 0, procs.log(pub)
-    time.sleep(0.3)
-    rec.send_signal(signal.SIGTERM)
-    assert rec.wait(timeout=10) == 0, procs.log(rec)
+    pub = procs.spawn(
+        'publisher',
+        publisher_cmd('--rate', '500', '--count', '300', '--topics', 'velocity', '--go-on-stdin'),
+    )
+    procs.start_when_matched(rec, pub)
+    assert procs.finish(rec, pub, signal.SIGTERM) == 0, procs.log(rec)
     assert 'Traceback' not in procs.log(rec)
-    with open(only_file(tmp_path / 'logs'), 'rb') as f:
+    path = only_file(tmp_path / 'logs')
+    assert check_structure(str(path)).problems == []
+    with open(path, 'rb') as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
         assert {c.compression for c in summary.chunk_indexes} == {'lz4'}
@@ -289,28 +360,25 @@ def test_sigterm_leaves_a_finished_indexed_file(procs, tmp_path, venv_bin):
     assert values == [float(i) for i in range(300)]
 
 
-def test_sigkill_then_recover_keeps_everything_before_the_last_flush(procs, tmp_path, venv_bin):
-    flush_period_s = 0.5
-    rec = procs.spawn(
-        'recorder',
-        recorder_cmd(
-            venv_bin,
-            tmp_path / 'logs',
-            f'flush_period_s:={flush_period_s}',
-            'topics:=[velocity]',
-            'types:=[std_msgs/msg/Float64]',
+VELOCITY_ONLY = ('topics:=[velocity]', 'types:=[std_msgs/msg/Float64]')
+
+
+def test_sigkill_then_recover_keeps_every_message_of_a_complete_chunk(procs, tmp_path, venv_bin):
+    """What a complete chunk on disk held before the SIGKILL is all in the recovered file."""
+    rec = procs.spawn('recorder', recorder_cmd(venv_bin, tmp_path / 'logs', *VELOCITY_ONLY))
+    pub = procs.spawn(
+        'publisher',
+        publisher_cmd(
+            '--rate', str(RATE_HZ), '--count', '0', '--topics', 'velocity', '--go-on-stdin'
         ),
     )
-    pub = procs.spawn(
-        'publisher', publisher_cmd('--rate', str(RATE_HZ), '--count', '0', '--topics', 'velocity')
-    )
-    procs.wait_for(pub, 'SENT 2500 ', timeout=20)
-    killed_at = time.time_ns()
+    procs.start_when_matched(rec, pub)
+    cut = only_file(tmp_path / 'logs')
+    seen = wait_on_disk(cut, lambda m: len(m) >= 1000, timeout=30)
     rec.kill()
     rec.wait(timeout=10)
     pub.send_signal(signal.SIGTERM)
     pub.wait(timeout=10)
-    cut = only_file(tmp_path / 'logs')
     with open(cut, 'rb') as f, pytest.raises(Exception):  # noqa: B017 - really cut: no footer
         make_reader(f).get_summary()
 
@@ -319,49 +387,149 @@ def test_sigkill_then_recover_keeps_everything_before_the_last_flush(procs, tmp_
         [os.path.join(venv_bin, 'recorder'), '--recover', str(cut), str(out)],
         capture_output=True,
         text=True,
-        timeout=20,
+        timeout=30,
     )
     assert recovery.returncode == 0, recovery.stderr
+    assert check_structure(str(out)).problems == []
     with open(out, 'rb') as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         assert reader.get_summary().chunk_indexes
         values = [m.data for _, _, _, m in reader.iter_decoded_messages()]
-    assert values == [float(i) for i in range(len(values))]
-    # Every message sent more than one flush period (plus delivery slack) before the kill.
-    must_have = 0
-    for line in procs.log(pub).splitlines():
-        if line.startswith('SENT '):
-            _, sent, stamp = line.split()
-            if int(stamp) <= killed_at - int((flush_period_s + 0.25) * 1e9):
-                must_have = int(sent)
-    assert must_have >= 1000
-    assert len(values) >= must_have
+        metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+    bag = yaml.safe_load(metadata['rosbag2']['serialized_metadata'])
+    assert values == [float(i) for i in range(len(values))]  # in order, no gap
+    assert len(values) >= len(seen)  # every message of a chunk that was on disk
+    assert bag['ros_distro'] in ('jazzy', 'kilted', 'humble')  # kept from the cut file
 
 
 def test_latched_phase_is_recorded_when_the_recorder_starts_late(procs, tmp_path, venv_bin):
     pub = procs.spawn(
         'publisher',
-        publisher_cmd(
-            '--count',
-            '1',
-            '--topics',
-            'velocity,phase',
-            '--wait-subscribers',
-            '0',
-            '--linger',
-            '15',
+        publisher_cmd('--count', '1', '--topics', 'velocity,phase', '--wait-subscribers', '0'),
+    )
+    procs.wait_for(pub, 'DONE', timeout=30)
+    rec = procs.spawn(
+        'recorder',
+        recorder_cmd(
+            venv_bin,
+            tmp_path / 'logs',
+            'topics:=[velocity, phase]',
+            'types:=[std_msgs/msg/Float64, std_msgs/msg/String]',
+            'transient_local_topics:=[phase]',
         ),
     )
-    procs.wait_for(pub, 'DONE', timeout=15)
-    rec = procs.spawn('recorder', recorder_cmd(venv_bin, tmp_path / 'logs'))
-    procs.wait_for(rec, f'subscribed to {NS}/phase', timeout=15)
-    time.sleep(1.0)
+    procs.wait_for(rec, 'ready:', timeout=30)
+    path = only_file(tmp_path / 'logs')
+    wait_on_disk(path, lambda m: any(t == f'{NS}/phase' for t, _ in m), timeout=30)
     rec.send_signal(signal.SIGINT)
     assert rec.wait(timeout=10) == 0, procs.log(rec)
-    with AnyReader([only_file(tmp_path / 'logs')]) as reader:
+    with AnyReader([path]) as reader:
         got = {c.topic: reader.deserialize(raw, c.msgtype).data for c, _, raw in reader.messages()}
     # The latched phase arrives late; the volatile velocity sent before the start does not.
     assert got == {f'{NS}/phase': 'p0'}
+
+
+def test_recording_passes_the_structural_check(recording):
+    structure = check_structure(str(recording.path))
+    assert structure.problems == []
+    assert structure.messages == sum(recording.published.values())
+
+
+def test_ready_waits_for_every_topic_and_comes_again_after_a_late_publisher(
+    procs, tmp_path, venv_bin
+):
+    rec = procs.spawn(
+        'recorder',
+        recorder_cmd(
+            venv_bin,
+            tmp_path / 'logs',
+            'topics:=[velocity, phase]',
+            'types:=[std_msgs/msg/Float64, std_msgs/msg/String]',
+        ),
+    )
+    first = procs.spawn('publisher', publisher_cmd('--count', '0', '--topics', 'velocity'))
+    procs.wait_for(first, 'MATCHED', timeout=30)
+    procs.wait_for(rec, f'{NS}/velocity: 1 matched', timeout=30)
+    assert 'ready:' not in procs.log(rec)  # phase has no publisher yet
+    second = procs.spawn('publisher_2', publisher_cmd('--count', '0', '--topics', 'phase'))
+    procs.wait_for(rec, 'ready:', timeout=30)
+    second.send_signal(signal.SIGTERM)
+    second.wait(timeout=10)
+    procs.wait_for(rec, 'not ready: no publisher of /parafoil/phase', timeout=30)
+    third = procs.spawn('publisher_3', publisher_cmd('--count', '0', '--topics', 'phase'))
+    deadline = time.monotonic() + 30
+    while procs.log(rec).count('ready:') - procs.log(rec).count('not ready:') < 2:
+        assert time.monotonic() < deadline, procs.log(rec)
+        assert rec.poll() is None, procs.log(rec)
+        time.sleep(0.05)
+    for proc in (third, first):
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=10)
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait(timeout=10) == 0, procs.log(rec)
+
+
+def drop_ended(messages: list[tuple[str, bytes]]) -> bool:
+    phases = [cdr for topic, cdr in messages if topic == f'{NS}/phase']
+    return any(b'gliding' in a and b'idle' in b for a, b in zip(phases, phases[1:], strict=False))
+
+
+@pytest.mark.parametrize('run', range(3))
+def test_a_deploy_after_ready_is_recorded_from_t0(procs, tmp_path, venv_bin, run):
+    """Recorder and node started together, deploy as soon as `ready:`: the drop from t = 0."""
+    ns = ['--ros-args', '-r', f'__ns:={NS}']
+    node = procs.spawn(
+        'node', [os.path.join(venv_bin, 'opening_node'), *ns, '-p', 'glide_duration_s:=0.5']
+    )
+    rec = procs.spawn('recorder', recorder_cmd(venv_bin, tmp_path / 'logs'))
+    procs.wait_for(rec, 'ready:', timeout=60)
+    deploy = subprocess.run(
+        [os.path.join(venv_bin, 'deploy'), '--node', f'{NS}/parafoil_opening', '--wait']
+        + ['--timeout-s', '60'],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert deploy.returncode == 0, deploy.stderr
+    reply = deploy.stdout
+    path = only_file(tmp_path / 'logs')
+    wait_on_disk(path, drop_ended, timeout=60)  # the 'idle' after 'gliding' is on disk
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait(timeout=20) == 0, procs.log(rec)
+    node.send_signal(signal.SIGINT)
+    node.wait(timeout=20)
+
+    odometry, forces, phases = [], [], []
+    with open(path, 'rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, channel, _, msg in reader.iter_decoded_messages(log_time_order=False):
+            topic = channel.topic.removeprefix(NS + '/')
+            if topic == 'odometry':
+                stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+                odometry.append((stamp, msg))
+            elif topic == 'opening_force':
+                forces.append(msg.data)
+            elif topic == 'phase':
+                phases.append(msg.data)
+    inputs = OpeningInputs()
+    first_stamp, first = odometry[0]
+    assert first_stamp == min(s for s, _ in odometry)  # the deploy's own message comes first
+    assert first.pose.pose.position.x == 0.0  # the state at t = 0: at the deploy point,
+    assert first.pose.pose.position.z == inputs.deploy_altitude_m  # at its altitude,
+    assert first.twist.twist.linear.x == inputs.deploy_speed_mps  # at the deploy speed
+    assert len(forces) == len(odometry)  # one force per tick
+    assert phases[:2] == ['idle', 'initial_inflation']
+    assert phases[-2:] == ['gliding', 'idle']
+    # The peak: ticks on both sides of the predicted peak time, and the recorded maximum at
+    # least what the deploy client saw on its own subscription.
+    peak_time_s = float(reply.split(' at ')[1].split(' s')[0])
+    times = [(s - first_stamp) * 1e-9 for s, _ in odometry]
+    assert min(times) < peak_time_s < max(times)
+    seen = float(reply.split('largest opening force seen ')[1].split(' N')[0])
+    seen_count = int(reply.split(' in ')[-1].split(' messages')[0])
+    assert round(max(forces), 1) >= seen
+    assert len(forces) >= seen_count
+    assert check_structure(str(path)).problems == []
 
 
 @pytest.mark.parametrize(

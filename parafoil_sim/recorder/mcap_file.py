@@ -283,9 +283,13 @@ class McapRecording:
         try:
             head = MAGIC + _serialise(Header(profile=profile, library=library))
             if ros_distro:
-                head += self._metadata_record(
+                record = self._metadata_record(
                     DISTRO_METADATA_NAME, {'ros_distro': ros_distro, 'library': library}
                 )
+                self._metadata_indexes.append(
+                    MetadataIndex(offset=len(head), length=len(record), name=DISTRO_METADATA_NAME)
+                )
+                head += record
             self._output(head)
             self._sync()
         except OSError:  # a full disk at start: no file is left behind

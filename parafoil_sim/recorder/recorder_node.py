@@ -2,11 +2,22 @@
 
 ``recorder [--ros-args ...]`` records; ``recorder --recover IN OUT`` turns a file cut by
 SIGKILL or power loss into a complete, indexed one (see :mod:`.recover`).
+
+It subscribes to every configured topic at start, with the configured type and QoS, so a
+publisher is recorded from the moment DDS matches it; a line beginning ``ready:`` on stdout
+says that every topic has a matched publisher (again after a topic lost its publishers and a
+late one matched). Everything else it says goes to the log (stderr).
+
+Exit statuses (:class:`parafoil_sim.cli.ExitStatus`): 0 after SIGINT or SIGTERM with the file
+finished; 2 for a bad parameter, before any file is created; 4 when the disk is full, at start
+(no file is left) or while recording (the file ends with its last complete chunk, summary
+written when there was room); 1 when writing failed otherwise.
 """
 
 import argparse
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from datetime import datetime, timezone
+import errno
 import os
 import signal
 import sys
@@ -14,7 +25,7 @@ import threading
 import time
 from typing import Any, Callable
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
@@ -25,26 +36,44 @@ from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 from rclpy.utilities import remove_ros_args
 
-from ..ros_compat import ensure_ament_prefix, ros_distro
+from ..cli import ExitStatus
+from ..ros_compat import ensure_ament_prefix, publisher_count, ros_distro
 from . import message_definitions
-from .mcap_file import compression_type, McapRecording, qos_dict
+from .mcap_file import compression_type, McapRecording, qos_dict, RecordingWriteError
 from .recover import recover_main
 
-DEFAULT_TOPICS = ['velocity', 'trajectory_angle', 'opening_force', 'odometry', 'phase']
-DEFAULT_TYPES = [
-    'std_msgs/msg/Float64',
-    'std_msgs/msg/Float64',
-    'std_msgs/msg/Float64',
-    'nav_msgs/msg/Odometry',
-    'std_msgs/msg/String',
-]
-EXIT_BAD_INPUT = 2
+
+@dataclass(frozen=True)
+class RecordedTopic:
+    """A topic the recorder records by default: relative name, type, latched or not."""
+
+    name: str
+    type_name: str
+    transient_local: bool = False
+
+
+#: The node's topics (interfaces.md), the one list the recorder's defaults come from.
+DEFAULT_TOPICS = (
+    RecordedTopic('velocity', 'std_msgs/msg/Float64'),
+    RecordedTopic('trajectory_angle', 'std_msgs/msg/Float64'),
+    RecordedTopic('opening_force', 'std_msgs/msg/Float64'),
+    RecordedTopic('odometry', 'nav_msgs/msg/Odometry'),
+    RecordedTopic('phase', 'std_msgs/msg/String', transient_local=True),
+)
+DEFAULT_LATCHED = [t.name for t in DEFAULT_TOPICS if t.transient_local]
 # Messages taken per callback beyond the one the executor delivered.
 DRAIN_LIMIT = 256
+# Period of the check of matched publishers and their offered QoS, s.
+GRAPH_PERIOD_S = 0.1
+DISK_FULL_ERRNOS = (errno.ENOSPC, errno.EDQUOT)
 
 
 class RecorderConfigError(ValueError):
     """A parameter the recorder cannot start with; the message names it."""
+
+
+class DiskFullAtStart(OSError):
+    """The output directory has no room for one chunk: refused before anything is recorded."""
 
 
 @dataclass
@@ -54,8 +83,11 @@ class _Topic:
     definition: str
     type_hash: str
     msg_class: Any
+    qos: QoSProfile
+    subscription: Subscription | None = None
     channel_id: int | None = None
-    warned_type: bool = False
+    matched: int = 0
+    warned: set[str] = field(default_factory=set)
 
 
 def new_recording_path(output_dir: str, prefix: str, now: datetime | None = None) -> str:
@@ -70,7 +102,11 @@ def new_recording_path(output_dir: str, prefix: str, now: datetime | None = None
 
 def offered_qos(endpoint: TopicEndpointInfo) -> dict[str, Any]:
     """Return a publisher's offered QoS in rosbag2's YAML form."""
-    qos = endpoint.qos_profile
+    return qos_yaml(endpoint.qos_profile)
+
+
+def qos_yaml(qos: QoSProfile) -> dict[str, Any]:
+    """Return a QoS profile in rosbag2's YAML form."""
     return qos_dict(
         history=qos.history.short_key,
         depth=qos.depth,
@@ -84,28 +120,64 @@ def offered_qos(endpoint: TopicEndpointInfo) -> dict[str, Any]:
     )
 
 
-def request_qos(endpoints: list[TopicEndpointInfo], depth: int) -> QoSProfile:
-    """Return a subscription QoS that matches every publisher and loses nothing it can keep.
+def requested_qos(transient_local: bool, depth: int) -> QoSProfile:
+    """The QoS the recorder asks for at start: reliable, keep last ``depth``.
 
-    Reliable when all publishers are, transient local when all are (so the latched ``phase``
-    arrives), keep last ``depth``: a deep queue between DDS and the executor.
+    Transient local for a latched topic (so its last message, published before the recorder
+    started, arrives), volatile otherwise (a transient-local request would not match a
+    volatile publisher).
     """
-    reliable = all(e.qos_profile.reliability == ReliabilityPolicy.RELIABLE for e in endpoints)
-    latched = all(e.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for e in endpoints)
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
         depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL
+        if transient_local
+        else DurabilityPolicy.VOLATILE,
+    )
+
+
+def compatible_qos(requested: QoSProfile, offers: list[QoSProfile]) -> QoSProfile:
+    """The request relaxed just enough to match every offer (as rosbag2 adapts its request).
+
+    Best effort if a publisher is, volatile if a publisher is; otherwise ``requested``.
+    """
+    reliable = requested.reliability == ReliabilityPolicy.RELIABLE and all(
+        q.reliability == ReliabilityPolicy.RELIABLE for q in offers
+    )
+    latched = requested.durability == DurabilityPolicy.TRANSIENT_LOCAL and all(
+        q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offers
+    )
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=requested.depth,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )
 
 
-class Recorder(Node):
-    """Subscribes to its topics with raw=True and writes what arrives to one MCAP file.
+def check_free_space(output_dir: str, needed_bytes: int) -> None:
+    """Raise :class:`DiskFullAtStart` when ``output_dir`` has less than ``needed_bytes`` free."""
+    stat = os.statvfs(output_dir)
+    free = stat.f_bavail * stat.f_frsize
+    if free < needed_bytes:
+        raise DiskFullAtStart(
+            errno.ENOSPC,
+            f'{free} bytes free, less than one chunk ({needed_bytes} bytes)',
+            output_dir,
+        )
 
-    A subscription is made when a topic's first publisher is discovered, with a QoS adapted to
-    the publishers' offers (as rosbag2 does), and the channel carries those offers. The file is
-    flushed every ``flush_period_s`` and finished by :meth:`close`.
+
+class Recorder(Node):
+    """Subscribes to its topics at start with raw=True and writes what arrives to one MCAP file.
+
+    Every configured topic is subscribed at start with its configured type and QoS
+    (:func:`requested_qos`); a check every :data:`GRAPH_PERIOD_S` then only confirms what DDS
+    matched: it counts each subscription's matched publishers, prints ``ready:`` on stdout when
+    every topic has one, and relaxes a subscription whose request a publisher cannot match
+    (:func:`compatible_qos`), with a warning. A topic's channel is made at its first message and
+    carries the publishers' offered QoS. The file is flushed every ``flush_period_s`` and
+    finished by :meth:`close`.
     """
 
     def __init__(self, **kwargs: Any) -> None:
@@ -117,9 +189,11 @@ class Recorder(Node):
         p = self.get_parameter
         names = list(p('topics').value)
         types = list(p('types').value)
+        latched = list(p('transient_local_topics').value or [])
         output_dir = str(p('output_dir').value)
         compression = str(p('compression').value)
         self._depth = int(p('history_depth').value)
+        chunk_size = int(p('chunk_size_bytes').value)
         flush_period = float(p('flush_period_s').value)
 
         if not names:
@@ -128,6 +202,11 @@ class Recorder(Node):
             raise RecorderConfigError(
                 f"parameters 'topics' ({len(names)} entries) and 'types' ({len(types)} entries) "
                 'must have the same length'
+            )
+        unknown = sorted(set(latched) - set(names))
+        if unknown and latched != DEFAULT_LATCHED:  # the default applies to the topics given
+            raise RecorderConfigError(
+                f"parameter 'transient_local_topics': {', '.join(unknown)} not in 'topics'"
             )
         try:
             compression_type(compression)
@@ -150,6 +229,7 @@ class Recorder(Node):
                     message_definitions.message_definition(parsed),
                     message_definitions.type_hash(parsed),
                     message_definitions.message_class(parsed),
+                    requested_qos(name in latched, self._depth),
                 )
             except message_definitions.UnknownMessageType as error:
                 raise RecorderConfigError(f"parameter 'types' (topic '{name}'): {error}") from None
@@ -157,34 +237,50 @@ class Recorder(Node):
             os.makedirs(output_dir, exist_ok=True)
             if not os.access(output_dir, os.W_OK | os.X_OK):
                 raise PermissionError('permission denied')
-            path = new_recording_path(output_dir, str(p('file_prefix').value))
+        except OSError as error:
+            raise RecorderConfigError(
+                f"parameter 'output_dir': '{output_dir}' cannot be written: "
+                f'{error.strerror or error}'
+            ) from None
+        check_free_space(output_dir, chunk_size)
+        path = new_recording_path(output_dir, str(p('file_prefix').value))
+        try:
             self._recording = McapRecording(
                 path,
                 compression=compression,
-                chunk_size=int(p('chunk_size_bytes').value),
+                chunk_size=chunk_size,
                 fsync=bool(p('fsync').value),
                 ros_distro=ros_distro(),
             )
         except OSError as error:
+            if error.errno in DISK_FULL_ERRNOS:
+                raise
             raise RecorderConfigError(
                 f"parameter 'output_dir': '{output_dir}' cannot be written: "
                 f'{error.strerror or error}'
             ) from None
         for topic in self._topics.values():
             self._recording.add_schema(topic.type_name, topic.definition)
-
+            self._subscribe(topic, topic.qos)
+        self._ready = False
         self._flush_timer = self.create_timer(flush_period, self._recording.flush)
-        self._discovery_timer = self.create_timer(0.1, self._discover)
+        self._graph_timer = self.create_timer(GRAPH_PERIOD_S, self._check_graph)
         self.get_logger().info(
-            f'recording {len(self._topics)} topics ({", ".join(self._topics)}) to {path}, '
-            f'{compression} chunks, flushed every {flush_period:g} s'
+            f'subscribed to {len(self._topics)} topics ({", ".join(self._topics)}), recording '
+            f'to {path}, {compression} chunks, flushed every {flush_period:g} s; "ready:" '
+            'follows when every topic has a matched publisher'
         )
-        self._discover()
+        self._check_graph()
 
     @property
     def path(self) -> str:
         """The file being written."""
         return self._recording.path
+
+    @property
+    def recording(self) -> McapRecording:
+        """The file's writer."""
+        return self._recording
 
     def _declare_parameters(self) -> None:
         def describe(text: str, **kwargs: Any) -> ParameterDescriptor:
@@ -192,13 +288,22 @@ class Recorder(Node):
 
         self.declare_parameter(
             'topics',
-            DEFAULT_TOPICS,
+            [t.name for t in DEFAULT_TOPICS],
             describe('topics to record, resolved in the node namespace'),
         )
         self.declare_parameter(
             'types',
-            DEFAULT_TYPES,
+            [t.type_name for t in DEFAULT_TOPICS],
             describe("message type of each entry of 'topics', pkg/msg/Type"),
+        )
+        self.declare_parameter(
+            'transient_local_topics',
+            DEFAULT_LATCHED,
+            describe(
+                "entries of 'topics' subscribed transient local (latched: their last message "
+                'published before the recorder started is recorded); the others volatile',
+                type=ParameterType.PARAMETER_STRING_ARRAY,
+            ),
         )
         self.declare_parameter(
             'output_dir', 'logs', describe('directory of the recordings, created if missing')
@@ -213,7 +318,8 @@ class Recorder(Node):
             'flush_period_s',
             0.5,
             describe(
-                'period of the flush to disk, s: the most data a SIGKILL or power loss costs',
+                'period of the flush to disk, s: the most data a SIGKILL, power loss or full '
+                'disk costs',
                 floating_point_range=[FloatingPointRange(from_value=0.01, to_value=1.0, step=0.0)],
             ),
         )
@@ -224,7 +330,8 @@ class Recorder(Node):
             'chunk_size_bytes',
             1024 * 1024,
             describe(
-                'uncompressed chunk size, bytes, after which a chunk closes between flushes',
+                'uncompressed chunk size, bytes, after which a chunk closes between flushes; '
+                'the free space needed at start',
                 integer_range=[IntegerRange(from_value=1024, to_value=1 << 30, step=0)],
             ),
         )
@@ -237,57 +344,104 @@ class Recorder(Node):
             ),
         )
 
-    def _discover(self) -> None:
-        pending = [t for t in self._topics.values() if t.channel_id is None]
-        for topic in pending:
-            endpoints = self.get_publishers_info_by_topic(topic.name)
-            matching = [e for e in endpoints if e.topic_type == topic.type_name]
-            if len(matching) < len(endpoints) and not topic.warned_type:
-                topic.warned_type = True
-                others = sorted({e.topic_type for e in endpoints} - {topic.type_name})
-                self.get_logger().warning(
-                    f"'{topic.name}' has publishers of type {', '.join(others)}, "
-                    f'not {topic.type_name}: those are not recorded'
-                )
-            if matching:
-                self._subscribe(topic, matching)
-        if all(t.channel_id is not None for t in self._topics.values()):
-            self._discovery_timer.cancel()
-
-    def _subscribe(self, topic: _Topic, endpoints: list[TopicEndpointInfo]) -> None:
-        channel_id = self._recording.add_channel(
-            topic.name,
-            topic.type_name,
-            topic.definition,
-            [offered_qos(e) for e in endpoints],
-            topic.type_hash,
-        )
-        topic.channel_id = channel_id
-        qos = request_qos(endpoints, self._depth)
-        subscription: list[Subscription] = []
-        subscription.append(
+    def _subscribe(self, topic: _Topic, qos: QoSProfile) -> None:
+        holder: list[Subscription] = []
+        holder.append(
             self.create_subscription(
-                topic.msg_class,
-                topic.name,
-                self._writer_for(channel_id, topic.msg_class, subscription),
-                qos,
-                raw=True,
+                topic.msg_class, topic.name, self._writer_for(topic, holder), qos, raw=True
             )
         )
-        self.get_logger().info(
-            f'subscribed to {topic.name} ({topic.type_name}, {qos.reliability.short_key}, '
-            f'{qos.durability.short_key})'
-        )
+        topic.subscription, topic.qos = holder[0], qos
+
+    def _check_graph(self) -> None:
+        """Confirm what DDS matched: readiness, offered types and QoS."""
+        for topic in self._topics.values():
+            endpoints = self.get_publishers_info_by_topic(topic.name)
+            matching = [e for e in endpoints if e.topic_type == topic.type_name]
+            others = sorted({e.topic_type for e in endpoints} - {topic.type_name})
+            if others:
+                self._warn_once(
+                    topic,
+                    'type:' + ','.join(others),
+                    f"'{topic.name}' has publishers of type {', '.join(others)}, "
+                    f'not {topic.type_name}: those are not recorded',
+                )
+            offers = [e.qos_profile for e in matching]
+            relaxed = compatible_qos(topic.qos, offers)
+            if relaxed != topic.qos:
+                self.get_logger().warning(
+                    f"'{topic.name}': a publisher offers {relaxed.reliability.short_key}, "
+                    f'{relaxed.durability.short_key}, which the request '
+                    f'({topic.qos.reliability.short_key}, {topic.qos.durability.short_key}) '
+                    'does not match: subscribed again with that QoS'
+                )
+                old = topic.subscription
+                self._subscribe(topic, relaxed)  # the new one first: nothing is missed
+                self.destroy_subscription(old)
+            if topic.qos.durability == DurabilityPolicy.VOLATILE and any(
+                q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offers
+            ):
+                self._warn_once(
+                    topic,
+                    'latched',
+                    f"'{topic.name}' is offered transient local but subscribed volatile: a "
+                    'message published before the recorder matched is not recorded (list it in '
+                    "'transient_local_topics')",
+                )
+            matched = publisher_count(self, topic.subscription)
+            if matched != topic.matched:
+                self.get_logger().info(f'{topic.name}: {matched} matched publisher(s)')
+            topic.matched = matched
+        missing = [t.name for t in self._topics.values() if not t.matched]
+        if not missing and not self._ready:
+            self._ready = True
+            print(
+                f'ready: every topic has a matched publisher ({len(self._topics)} topics); '
+                f'recording to {self.path}',
+                flush=True,
+            )
+        elif missing and self._ready:
+            self._ready = False
+            self.get_logger().warning(
+                f'not ready: no publisher of {", ".join(missing)} (ready: follows when one '
+                'matches)'
+            )
+
+    def _warn_once(self, topic: _Topic, key: str, text: str) -> None:
+        if key not in topic.warned:
+            topic.warned.add(key)
+            self.get_logger().warning(text)
+
+    def _channel(self, topic: _Topic) -> int:
+        """The topic's channel, made at its first message with the offers known then."""
+        if topic.channel_id is None:
+            offers = [
+                offered_qos(e)
+                for e in self.get_publishers_info_by_topic(topic.name)
+                if e.topic_type == topic.type_name
+            ]
+            topic.channel_id = self._recording.add_channel(
+                topic.name,
+                topic.type_name,
+                topic.definition,
+                offers or [qos_yaml(topic.qos)],  # not yet in the graph: the QoS it matched
+                topic.type_hash,
+            )
+        return topic.channel_id
 
     def _writer_for(
-        self, channel_id: int, msg_class: Any, subscription: list[Subscription]
+        self, topic: _Topic, holder: list[Subscription]
     ) -> Callable[[bytes, Any], None]:
         write = self._recording.write
+        msg_class = topic.msg_class
+        channel: list[int] = []
 
         def record(data: bytes, info: Any) -> None:
+            if not channel:
+                channel.append(self._channel(topic))
             received = info['received_timestamp'] or time.time_ns()
             write(
-                channel_id,
+                channel[0],
                 received,
                 info['source_timestamp'] or received,
                 data,
@@ -295,7 +449,7 @@ class Recorder(Node):
             )
 
         def take_queued(limit: int | None) -> None:
-            handle = subscription[0].handle
+            handle = holder[0].handle
             with handle:
                 n = 0
                 while limit is None or n < limit:
@@ -316,24 +470,33 @@ class Recorder(Node):
         self._take_all.append(lambda: take_queued(None))
         return on_message
 
-    def close(self) -> None:
-        """Finish the file: last chunk, rosbag2 metadata, summary and indexes."""
+    def close(self) -> bool:
+        """Finish the file: last chunk, rosbag2 metadata, summary and indexes.
+
+        Returns whether the file was finished. After a write error nothing more is taken from
+        the queues; the summary is still tried after the last complete chunk.
+        """
         if self._recording.closed:
-            return
+            return False
         self._flush_timer.cancel()
-        self._discovery_timer.cancel()
-        for take_all in self._take_all:  # what arrived before the signal is kept
-            try:
-                take_all()
-            except RuntimeError as error:  # InvalidHandle, RCLError: the context is gone
-                self.get_logger().warning(f'could not take the last queued messages: {error}')
+        self._graph_timer.cancel()
+        if self._recording.failed is None:
+            for take_all in self._take_all:  # what arrived before the signal is kept
+                try:
+                    take_all()
+                except RecordingWriteError:
+                    break
+                except RuntimeError as error:  # InvalidHandle, RCLError: the context is gone
+                    self.get_logger().warning(f'could not take the last queued messages: {error}')
         for topic in self._topics.values():
             if topic.channel_id is None:
-                self.get_logger().warning(f'no publisher of {topic.name} was seen')
-        self._recording.close()
-        self.get_logger().info(
-            f'wrote {self._recording.message_count} messages to {self._recording.path}'
-        )
+                self.get_logger().warning(f'no message of {topic.name} was recorded')
+        finished = self._recording.close()
+        if self._recording.failed is None:
+            self.get_logger().info(
+                f'wrote {self._recording.message_count} messages to {self._recording.path}'
+            )
+        return finished
 
 
 def _parse_cli(argv: list[str]) -> argparse.Namespace:
@@ -349,6 +512,23 @@ def _parse_cli(argv: list[str]) -> argparse.Namespace:
         help='rewrite the readable part of the cut recording IN as a complete file OUT',
     )
     return parser.parse_args(argv)
+
+
+def write_failure_line(
+    error: RecordingWriteError, recording: McapRecording, finished: bool
+) -> str:
+    """The one line that reports a failed write, and what the file holds."""
+    what = 'disk full' if error.errno in DISK_FULL_ERRNOS else 'write failed'
+    kept = (
+        'summary written: the file is complete'
+        if finished
+        else f"no room for the summary: 'recorder --recover {recording.path} OUT' completes it"
+    )
+    return (
+        f'recorder: {what} ({error.strerror}) writing {recording.path}: stopped; '
+        f'{recording.message_count} messages up to its last complete chunk are in the file, '
+        f'{error.lost} of the chunk in progress lost; {kept}'
+    )
 
 
 def main(args: list[str] | None = None) -> int:
@@ -370,22 +550,39 @@ def main(args: list[str] | None = None) -> int:
                 node = Recorder()
             except RecorderConfigError as error:
                 print(f'recorder: {error}', file=sys.stderr)
-                return EXIT_BAD_INPUT
+                return ExitStatus.BAD_INPUT
+            except OSError as error:  # a full disk at start: nothing was recorded or left
+                print(
+                    f'recorder: disk full at start, nothing recorded: {error.filename}: '
+                    f'{error.strerror}',
+                    file=sys.stderr,
+                )
+                return ExitStatus.DISK_FULL
             executor = SingleThreadedExecutor()
             executor.add_node(node)
+            failure: RecordingWriteError | None = None
             try:
                 while not stop.is_set() and rclpy.ok():
-                    executor.spin_once(timeout_sec=0.1)
+                    try:
+                        executor.spin_once(timeout_sec=0.1)
+                    except RecordingWriteError as error:
+                        failure = error
+                        break
             finally:
-                node.close()
+                finished = node.close()
                 executor.shutdown()
                 node.destroy_node()
+            if failure is not None:
+                print(write_failure_line(failure, node.recording, finished), file=sys.stderr)
+                if failure.errno in DISK_FULL_ERRNOS:
+                    return ExitStatus.DISK_FULL
+                return ExitStatus.FAILED
         finally:
             rclpy.try_shutdown()
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-    return 0
+    return ExitStatus.OK
 
 
 if __name__ == '__main__':

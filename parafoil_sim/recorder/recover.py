@@ -25,6 +25,7 @@ from mcap.records import Attachment, Channel, Chunk, Header, Message, Metadata, 
 import yaml
 import zstandard
 
+from ..cli import ExitStatus
 from .mcap_file import (
     COMPRESSIONS,
     DISTRO_METADATA_NAME,
@@ -35,7 +36,6 @@ from .mcap_file import (
     TopicRecord,
 )
 
-EXIT_BAD_INPUT = 2
 _KNOWN_OPCODES = {int(op) for op in Opcode}
 
 
@@ -364,7 +364,7 @@ def recover_main(in_path: str, out_path: str) -> int:
         report = recover(in_path, out_path)
     except (RecoveryError, OSError) as error:
         print(f'recorder --recover: {error}', file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return ExitStatus.BAD_INPUT
     state = 'finished' if report.finished_input else f'cut short ({report.reason})'
     print(
         f'recovered {report.messages} messages ({report.salvaged} from a cut chunk) on '
