@@ -68,6 +68,17 @@ class Processes:
         self.started.append((proc, log))
         return proc
 
+    def ready_count(self, rec: subprocess.Popen) -> int:
+        """Lines of the recorder's output that begin with `ready:`."""
+        return sum(line.startswith('ready:') for line in self.log(rec).splitlines())
+
+    def wait_ready(self, rec: subprocess.Popen, count: int = 1, timeout: float = 30) -> None:
+        """Wait for the recorder's ``count``-th `ready:` line."""
+        deadline = time.monotonic() + timeout
+        while self.ready_count(rec) < count:
+            assert time.monotonic() < deadline and rec.poll() is None, self.log(rec)
+            time.sleep(0.05)
+
     def go(self, proc: subprocess.Popen) -> None:
         """Start a publisher spawned with --go-on-stdin."""
         proc.stdin.write(b'go\n')
@@ -75,7 +86,7 @@ class Processes:
 
     def start_when_matched(self, rec: subprocess.Popen, pub: subprocess.Popen) -> None:
         """Both ends matched: the recorder's `ready:`, the publisher's MATCHED; then go."""
-        self.wait_for(rec, 'ready:', timeout=30)
+        self.wait_ready(rec)
         self.wait_for(pub, 'MATCHED', timeout=30)
         self.go(pub)
 
@@ -418,7 +429,7 @@ def test_latched_phase_is_recorded_when_the_recorder_starts_late(procs, tmp_path
             'transient_local_topics:=[phase]',
         ),
     )
-    procs.wait_for(rec, 'ready:', timeout=30)
+    procs.wait_ready(rec)
     path = only_file(tmp_path / 'logs')
     wait_on_disk(path, lambda m: any(t == f'{NS}/phase' for t, _ in m), timeout=30)
     rec.send_signal(signal.SIGINT)
@@ -450,18 +461,14 @@ def test_ready_waits_for_every_topic_and_comes_again_after_a_late_publisher(
     first = procs.spawn('publisher', publisher_cmd('--count', '0', '--topics', 'velocity'))
     procs.wait_for(first, 'MATCHED', timeout=30)
     procs.wait_for(rec, f'{NS}/velocity: 1 matched', timeout=30)
-    assert 'ready:' not in procs.log(rec)  # phase has no publisher yet
+    assert procs.ready_count(rec) == 0  # phase has no publisher yet
     second = procs.spawn('publisher_2', publisher_cmd('--count', '0', '--topics', 'phase'))
-    procs.wait_for(rec, 'ready:', timeout=30)
+    procs.wait_ready(rec)
     second.send_signal(signal.SIGTERM)
     second.wait(timeout=10)
     procs.wait_for(rec, 'not ready: no publisher of /parafoil/phase', timeout=30)
     third = procs.spawn('publisher_3', publisher_cmd('--count', '0', '--topics', 'phase'))
-    deadline = time.monotonic() + 30
-    while procs.log(rec).count('ready:') - procs.log(rec).count('not ready:') < 2:
-        assert time.monotonic() < deadline, procs.log(rec)
-        assert rec.poll() is None, procs.log(rec)
-        time.sleep(0.05)
+    procs.wait_ready(rec, count=2)
     for proc in (third, first):
         proc.send_signal(signal.SIGTERM)
         proc.wait(timeout=10)
@@ -482,7 +489,7 @@ def test_a_deploy_after_ready_is_recorded_from_t0(procs, tmp_path, venv_bin, run
         'node', [os.path.join(venv_bin, 'opening_node'), *ns, '-p', 'glide_duration_s:=0.5']
     )
     rec = procs.spawn('recorder', recorder_cmd(venv_bin, tmp_path / 'logs'))
-    procs.wait_for(rec, 'ready:', timeout=60)
+    procs.wait_ready(rec, timeout=60)
     deploy = subprocess.run(
         [os.path.join(venv_bin, 'deploy'), '--node', f'{NS}/parafoil_opening', '--wait']
         + ['--timeout-s', '60'],

@@ -267,8 +267,8 @@ class Recorder(Node):
         self._graph_timer = self.create_timer(GRAPH_PERIOD_S, self._check_graph)
         self.get_logger().info(
             f'subscribed to {len(self._topics)} topics ({", ".join(self._topics)}), recording '
-            f'to {path}, {compression} chunks, flushed every {flush_period:g} s; "ready:" '
-            'follows when every topic has a matched publisher'
+            f'to {path}, {compression} chunks, flushed every {flush_period:g} s; a line beginning '
+            "'ready' on stdout follows when every topic has a matched publisher"
         )
         self._check_graph()
 
@@ -403,8 +403,8 @@ class Recorder(Node):
         elif missing and self._ready:
             self._ready = False
             self.get_logger().warning(
-                f'not ready: no publisher of {", ".join(missing)} (ready: follows when one '
-                'matches)'
+                f'not ready: no publisher of {", ".join(missing)} (a ready line follows when '
+                'one matches)'
             )
 
     def _warn_once(self, topic: _Topic, key: str, text: str) -> None:
