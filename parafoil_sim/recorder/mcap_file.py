@@ -239,7 +239,8 @@ class McapRecording:
     profile
         The header's profile (``ros2``: a ``rosbag2`` metadata record is written at close).
     open_file
-        Opens ``path`` for writing (tests pass one whose writes fail).
+        Opens ``path`` for writing; default :func:`create_exclusive` (tests pass one whose
+        writes fail).
 
     """
 
@@ -252,7 +253,7 @@ class McapRecording:
         library: str = LIBRARY,
         ros_distro: str = '',
         profile: str = PROFILE,
-        open_file: Callable[[str], BinaryIO] = create_exclusive,
+        open_file: Callable[[str], BinaryIO] | None = None,
     ) -> None:
         self._compression = _CHUNK_NAMES[compression_type(compression)]
         if self._compression == 'zstd':
@@ -279,7 +280,7 @@ class McapRecording:
         self._failed: RecordingWriteError | None = None
         self._closed = False
         self._new_chunk()
-        self._file: BinaryIO = open_file(path)
+        self._file: BinaryIO = (open_file or create_exclusive)(path)
         try:
             head = MAGIC + _serialise(Header(profile=profile, library=library))
             if ros_distro:
