@@ -63,11 +63,32 @@ def test_odometry_definition_is_rosbag2_form_from_installed_files():
     assert names.index('builtin_interfaces/Time') == names.index('std_msgs/Header') + 1
 
 
-def test_definitions_parse_in_mcap_ros2_and_rosbags():
-    for type_name in ('nav_msgs/msg/Odometry', 'std_msgs/msg/Float64', 'std_msgs/msg/String'):
-        text = message_definitions.message_definition(type_name)
-        assert type_name in generate_dynamic(type_name, text)
-        assert type_name in get_types_from_msg(text, type_name)
+NESTED = {  # the telemetry types of issue 9: nested types of other packages, arrays of them
+    'sensor_msgs/msg/Imu': {'std_msgs/Header', 'geometry_msgs/Quaternion'},
+    'sensor_msgs/msg/NavSatFix': {'sensor_msgs/NavSatStatus', 'builtin_interfaces/Time'},
+    'sensor_msgs/msg/FluidPressure': {'std_msgs/Header'},
+    'geometry_msgs/msg/WrenchStamped': {'geometry_msgs/Wrench', 'geometry_msgs/Vector3'},
+    'diagnostic_msgs/msg/DiagnosticArray': {
+        'diagnostic_msgs/DiagnosticStatus',
+        'diagnostic_msgs/KeyValue',
+    },
+}
+
+
+@pytest.mark.parametrize(
+    'type_name',
+    ['nav_msgs/msg/Odometry', 'std_msgs/msg/Float64', 'std_msgs/msg/String', *NESTED],
+)
+def test_definitions_parse_in_mcap_ros2_and_rosbags(type_name):
+    text = message_definitions.message_definition(type_name)
+    assert type_name in generate_dynamic(type_name, text)
+    assert type_name in get_types_from_msg(text, type_name)
+    _, nested = split_definition(text)
+    names = [name for name, _ in nested]
+    assert set(names) >= NESTED.get(type_name, set())
+    assert len(names) == len(set(names))
+    for name, body in nested:  # each nested text is the installed file
+        assert body == installed_msg(*name.split('/')), name
 
 
 def test_flat_type_has_no_nested_section():

@@ -6,6 +6,7 @@ import shutil
 
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+from mcap_structure import check as check_structure
 import pytest
 from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
@@ -169,3 +170,76 @@ def test_cli_recovers(tmp_path, capsys):
     assert 'recovered 20 messages' in capsys.readouterr().out
     assert velocities(out) == [float(i) for i in range(20)]
     assert os.path.getsize(out) > 0
+
+
+@pytest.mark.parametrize('compression', ['zstd', 'lz4', 'none'])
+def test_recovered_and_normal_files_pass_the_structural_check(tmp_path, compression):
+    cut = killed_copy(tmp_path, compression, flushed=45, unflushed=3)
+    assert check_structure(str(tmp_path / 'live.mcap')).problems == []  # the normal file
+    out = tmp_path / 'fixed.mcap'
+    recover(str(cut), str(out))
+    structure = check_structure(str(out))
+    assert structure.problems == []
+    assert structure.messages == 40
+
+
+def test_the_structural_check_finds_what_mcap_doctor_found(tmp_path):
+    """mcap's Writer (which --recover used) points a summary offset at a missing group."""
+    from mcap.writer import Writer
+
+    path = tmp_path / 'writer.mcap'
+    with open(path, 'wb') as stream:
+        writer = Writer(stream)
+        writer.start('ros2', 'test')
+        schema = writer.register_schema('std_msgs/msg/Float64', 'ros2msg', b'float64 data\n')
+        channel = writer.register_channel('/velocity', 'cdr', schema)
+        writer.add_message(channel, 1, serialize_message(Float64(data=1.0)), 1)
+        writer.finish()
+    problems = check_structure(str(path)).problems
+    assert any('points at no group' in p and '0xa' in p for p in problems), problems
+
+
+def test_the_structural_check_finds_a_flipped_bit(tmp_path):
+    rec, cid = start(tmp_path / 'whole.mcap', 'none')
+    write(rec, cid, 0, 30)
+    rec.close()
+    data = bytearray((tmp_path / 'whole.mcap').read_bytes())
+    with open(tmp_path / 'whole.mcap', 'rb') as f:
+        chunk = make_reader(f).get_summary().chunk_indexes[1]
+    data[chunk.chunk_start_offset + chunk.chunk_length - 3] ^= 0x10  # inside a message
+    (tmp_path / 'flipped.mcap').write_bytes(data)
+    problems = check_structure(str(tmp_path / 'flipped.mcap')).problems
+    assert any('CRC' in p for p in problems), problems
+
+
+def test_recover_keeps_the_distribution_ids_metadata_and_attachments(tmp_path):
+    rec = McapRecording(str(tmp_path / 'live.mcap'), fsync=False, ros_distro='kilted')
+    cid = rec.add_channel(
+        '/velocity',
+        'std_msgs/msg/Float64',
+        message_definitions.message_definition('std_msgs/msg/Float64'),
+        [qos_dict()],
+        message_definitions.type_hash('std_msgs/msg/Float64'),
+        channel_id=7,
+    )
+    rec.add_attachment(5, 6, 'notes.txt', 'text/plain', b'drop 1')
+    rec.add_metadata('test_rig', {'site': 'range 3'})
+    write(rec, cid, 0, 20)
+    cut = tmp_path / 'cut.mcap'
+    cut.write_bytes((tmp_path / 'live.mcap').read_bytes())  # no summary, no rosbag2 record
+    rec.close()
+    out = tmp_path / 'out.mcap'
+    report = recover(str(cut), str(out))
+    assert report.ros_distro == 'kilted'
+    assert check_structure(str(out)).problems == []
+    with open(out, 'rb') as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        assert set(summary.channels) == {7}
+        assert reader.get_header().library == 'parafoil_sim recorder (recovered)'
+        metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+        attachments = [(a.name, a.data) for a in reader.iter_attachments()]
+    assert yaml.safe_load(metadata['rosbag2']['serialized_metadata'])['ros_distro'] == 'kilted'
+    assert metadata['test_rig'] == {'site': 'range 3'}
+    assert metadata['parafoil_sim']['ros_distro'] == 'kilted'
+    assert attachments == [('notes.txt', b'drop 1')]
