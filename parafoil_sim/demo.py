@@ -15,6 +15,7 @@ import random
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 NAMESPACE = '/parafoil'
@@ -57,7 +58,7 @@ def offline_validation(out: Path) -> None:
 
 def ros_drop(out: Path, logs: Path) -> int:
     """Start node and recorder, deploy, record, read back; returns the exit status."""
-    # In this process too (the readiness probe), and so in every process it starts.
+    # In this process, and so in every process it starts.
     os.environ.setdefault('ROS_DOMAIN_ID', str(random.SystemRandom().randint(1, 100)))
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
@@ -70,11 +71,15 @@ def ros_drop(out: Path, logs: Path) -> int:
     started = time.monotonic()
     node = subprocess.Popen([str(bin_dir / 'opening_node'), *ns], env=env)
     recorder = subprocess.Popen(
-        [str(bin_dir / 'recorder'), *ns, '-p', f'output_dir:={logs}'], env=env
+        [str(bin_dir / 'recorder'), *ns, '-p', f'output_dir:={logs}'],
+        env=env,
+        stdout=subprocess.PIPE,
+        text=True,
     )
+    ready = _watch_for_ready(recorder)
     try:
-        if not _wait_for_recorder(timeout_s=20.0):
-            print('demo: the recorder did not subscribe in time', file=sys.stderr)
+        if not _wait_for_ready(recorder, ready, timeout_s=30.0):
+            print('demo: the recorder did not say ready: in time', file=sys.stderr)
             return 1
         deploy = subprocess.run(
             [str(bin_dir / 'deploy'), '--node', NODE, '--wait', '--timeout-s', '30'],
@@ -105,23 +110,31 @@ def ros_drop(out: Path, logs: Path) -> int:
     return _report(new[-1], out, time.monotonic() - started)
 
 
-def _wait_for_recorder(timeout_s: float) -> bool:
-    """Wait until every topic of the node has a publisher and a subscriber (the recorder)."""
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
+def _watch_for_ready(recorder: subprocess.Popen) -> threading.Event:
+    """Echo the recorder's stdout; the event is set at its first line beginning ``ready:``.
 
-    topics = [f'{NAMESPACE}/{name}' for name in (*SIGNALS, 'odometry', 'phase')]
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    try:
-        probe = rclpy.create_node('demo_probe')
-        end = time.monotonic() + timeout_s
-        while time.monotonic() < end:
-            if all(probe.count_subscribers(t) and probe.count_publishers(t) for t in topics):
-                return True
-            time.sleep(0.2)
-        return False
-    finally:
-        rclpy.try_shutdown()
+    The recorder prints that line when every topic it records has a matched publisher: from
+    then on, what the node publishes is recorded (docs/recorder.md).
+    """
+    ready = threading.Event()
+
+    def read() -> None:
+        for line in recorder.stdout:
+            print(f'   recorder: {line.rstrip()}', flush=True)
+            if line.startswith('ready:'):
+                ready.set()
+
+    threading.Thread(target=read, name='recorder stdout', daemon=True).start()
+    return ready
+
+
+def _wait_for_ready(recorder: subprocess.Popen, ready: threading.Event, timeout_s: float) -> bool:
+    """Wait for the recorder's ``ready:`` line; False if it exits or the time runs out first."""
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end and recorder.poll() is None:
+        if ready.wait(timeout=0.1):
+            return True
+    return ready.is_set()
 
 
 def _report(path: Path, out: Path, seconds: float) -> int:
