@@ -19,7 +19,14 @@ CPU time stops growing):
 The two kinds alternate, each in its own process, for ``--repeats`` repeats; printed are each
 repeat's figures and the recorder / floor ratios of the same repeat, then medians.
 
-``python bench/bench_recorder.py [--repeats 5] [--messages 30000] [--rate 10000] [--burst 256]``
+Then, with ``--kills`` repeats (the timings the recorder tests do not assert): the time from
+the recorder's start to its ``ready:`` line, with a 1000 Hz publisher already up; and the data
+a SIGKILL costs, in seconds: a publisher sends its wall clock as the value of every message,
+the recorder is killed at a random moment 1 to 2 s after ``ready:``, the file is recovered,
+and the loss is the kill time minus the last recovered value (against ``flush_period_s``).
+
+``python bench/bench_recorder.py [--repeats 5] [--messages 30000] [--rate 10000] [--burst 256]
+[--kills 5]``
 """
 
 import argparse
@@ -83,6 +90,80 @@ def publisher(count: int, rate: float, burst: int) -> int:
     node.destroy_node()
     rclpy.shutdown()
     return 0
+
+
+def clock_publisher(rate: float) -> int:
+    """Publish the wall clock (s since the epoch) at ``rate`` until SIGTERM."""
+    import rclpy
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rclpy.signals import SignalHandlerOptions
+    from std_msgs.msg import Float64
+
+    stop = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.append(True))
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    node = Node('bench_clock_publisher')
+    pub = node.create_publisher(
+        Float64, TOPIC, QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    )
+    message, period, target = Float64(), 1.0 / rate, time.monotonic()
+    while not stop:
+        target = max(target + period, time.monotonic())
+        delay = target - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+        message.data = time.time()
+        pub.publish(message)
+    node.destroy_node()
+    rclpy.try_shutdown()
+    return 0
+
+
+def kill_trial(workdir: Path, flush_period_s: float) -> dict:
+    """Recorder start to ``ready:``, and the seconds of data a SIGKILL costs."""
+    out = workdir / f'kill_{time.monotonic_ns()}'
+    out.mkdir()
+    recorder_bin = os.path.join(os.path.dirname(sys.executable), 'recorder')
+    env = dict(os.environ, RMW_FASTRTPS_PUBLICATION_MODE='SYNCHRONOUS')
+    pub = subprocess.Popen(
+        [sys.executable, __file__, '--role', 'clock', '--rate', '1000'], env=env
+    )
+    try:
+        time.sleep(1.0)  # the publisher up first, as a node already running
+        started = time.monotonic()
+        rec = subprocess.Popen(
+            [recorder_bin, '--ros-args', '-p', f'output_dir:={out}']
+            + ['-p', f'topics:=[{TOPIC}]', '-p', 'types:=[std_msgs/msg/Float64]']
+            + ['-p', f'flush_period_s:={flush_period_s}'],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+        )
+        for line in rec.stdout:
+            if line.startswith('ready:'):
+                break
+        ready_s = time.monotonic() - started
+        time.sleep(random.uniform(1.0, 2.0))
+        killed = time.time()
+        rec.kill()
+        rec.wait(timeout=10)
+    finally:
+        pub.send_signal(signal.SIGTERM)
+        pub.wait(timeout=10)
+    cut = next(out.glob('*.mcap'))
+    fixed = out / 'recovered.mcap'
+    subprocess.run(
+        [recorder_bin, '--recover', str(cut), str(fixed)], check=True, capture_output=True
+    )
+    from mcap.reader import make_reader
+
+    last = 0.0
+    with open(fixed, 'rb') as f:
+        for _, _, message in make_reader(f).iter_messages():
+            last = max(last, struct.unpack_from('<d', message.data, 4)[0])
+    return {'ready_s': ready_s, 'lost_s': killed - last}
 
 
 def bare(depth: int) -> int:
@@ -239,7 +320,7 @@ def orchestrate(args: argparse.Namespace) -> int:
                 f'({rec["received"]}/{args.messages})',
                 flush=True,
             )
-    for key, unit in (('throughput', 'msg/s'), ('capacity', 'msg/CPU-s')):
+    for key, unit in (('throughput', 'msg/s'), ('capacity', 'msg/CPU-s')) if rows else ():
         b = statistics.median(r['bare'][key] for r in rows)
         r_ = statistics.median(r['recorder'][key] for r in rows)
         ratio = statistics.median(r['recorder'][key] / r['bare'][key] for r in rows)
@@ -248,8 +329,28 @@ def orchestrate(args: argparse.Namespace) -> int:
             f'same-repeat ratios {ratio:.2f} (target >= 0.80)',
             flush=True,
         )
+    if args.kills:
+        flush_period_s = 0.5
+        with tempfile.TemporaryDirectory(prefix='bench_recorder_') as tmp:
+            kills = []
+            for n in range(args.kills):
+                kills.append(kill_trial(Path(tmp), flush_period_s))
+                print(
+                    f'kill {n + 1}: ready: {kills[-1]["ready_s"]:.2f} s after the recorder '
+                    f'started; SIGKILL cost {kills[-1]["lost_s"]:.3f} s of data',
+                    flush=True,
+                )
+        ready = [k['ready_s'] for k in kills]
+        lost = [k['lost_s'] for k in kills]
+        print(
+            f'start to ready: median {statistics.median(ready):.2f} s, max {max(ready):.2f} s; '
+            f'data lost at SIGKILL: median {statistics.median(lost):.3f} s, max '
+            f'{max(lost):.3f} s (flush_period_s {flush_period_s} s)',
+            flush=True,
+        )
     lossless = all(r['bare']['lossless'] and r['recorder']['lossless'] for r in rows)
-    print(f'every trial lossless: {lossless}', flush=True)
+    if rows:
+        print(f'every trial lossless: {lossless}', flush=True)
     if not lossless:  # reported, not fatal: `make bench` goes on to the other benchmarks
         print('WARNING: a trial lost messages; its figures are not "without loss"', flush=True)
     return 0
@@ -257,15 +358,18 @@ def orchestrate(args: argparse.Namespace) -> int:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--role', choices=['bare', 'publisher'], help=argparse.SUPPRESS)
+    parser.add_argument('--role', choices=['bare', 'publisher', 'clock'], help=argparse.SUPPRESS)
     parser.add_argument('--depth', type=int, default=1000, help=argparse.SUPPRESS)
     parser.add_argument('--messages', type=int, default=30000, help='messages per trial')
     parser.add_argument('--rate', type=float, default=10000.0, help='publishing rate, msg/s')
     parser.add_argument('--burst', type=int, default=256, help='messages per burst')
     parser.add_argument('--repeats', type=int, default=5)
+    parser.add_argument('--kills', type=int, default=5, help='SIGKILL trials (0: none)')
     args = parser.parse_args()
     if args.role == 'publisher':
         return publisher(args.messages, args.rate, args.burst)
+    if args.role == 'clock':
+        return clock_publisher(args.rate)
     if args.role == 'bare':
         return bare(args.depth)
     return orchestrate(args)
