@@ -67,6 +67,7 @@ def main() -> int:
     parser.add_argument('--wait-timeout', type=float, default=10.0)
     parser.add_argument('--linger', type=float, default=-1.0, help='s; < 0: until a signal')
     parser.add_argument('--go-on-stdin', action='store_true')
+    parser.add_argument('--best-effort', action='store_true', help='offer best effort')
     parser.add_argument('--ack-timeout', type=float, default=20.0)
     args = parser.parse_args(remove_ros_args(sys.argv)[1:])
     topics = [t for t in args.topics.split(',') if t]
@@ -76,7 +77,12 @@ def main() -> int:
         signal.signal(sig, lambda *_: stop.append(True))
     rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
     node = Node('recorder_test_publisher')
-    reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    reliable = QoSProfile(
+        depth=10,
+        reliability=ReliabilityPolicy.BEST_EFFORT
+        if args.best_effort
+        else ReliabilityPolicy.RELIABLE,
+    )
     latched = QoSProfile(
         depth=1,
         reliability=ReliabilityPolicy.RELIABLE,

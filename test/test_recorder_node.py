@@ -440,6 +440,37 @@ def test_latched_phase_is_recorded_when_the_recorder_starts_late(procs, tmp_path
     assert got == {f'{NS}/phase': 'p0'}
 
 
+def test_a_best_effort_publisher_is_recorded_after_the_request_is_relaxed(
+    procs, tmp_path, venv_bin
+):
+    rec = procs.spawn('recorder', recorder_cmd(venv_bin, tmp_path / 'logs', *VELOCITY_ONLY))
+    pub = procs.spawn(
+        'publisher',
+        publisher_cmd(
+            '--rate',
+            '100',
+            '--count',
+            '100',
+            '--topics',
+            'velocity',
+            '--best-effort',
+            '--go-on-stdin',
+        ),
+    )
+    procs.start_when_matched(rec, pub)
+    assert 'offers best_effort, volatile' in procs.log(rec)
+    path = only_file(tmp_path / 'logs')
+    wait_on_disk(path, lambda m: len(m) >= 100, timeout=30)  # best effort: localhost, 100 Hz
+    assert procs.finish(rec, pub) == 0, procs.log(rec)
+    with open(path, 'rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        channel = next(iter(reader.get_summary().channels.values()))
+        values = [m.data for _, _, _, m in reader.iter_decoded_messages()]
+    assert values == [float(i) for i in range(100)]
+    offered = yaml.safe_load(channel.metadata['offered_qos_profiles'])
+    assert [q['reliability'] for q in offered] == ['best_effort']
+
+
 def test_recording_passes_the_structural_check(recording):
     structure = check_structure(str(recording.path))
     assert structure.problems == []

@@ -88,6 +88,7 @@ class _Topic:
     channel_id: int | None = None
     matched: int = 0
     warned: set[str] = field(default_factory=set)
+    take_all: Callable[[], None] | None = None  # takes what the subscription has queued
 
 
 def new_recording_path(output_dir: str, prefix: str, now: datetime | None = None) -> str:
@@ -213,7 +214,6 @@ class Recorder(Node):
         except ValueError as error:
             raise RecorderConfigError(f"parameter 'compression': {error}") from None
         self._topics: dict[str, _Topic] = {}
-        self._take_all: list[Callable[[], None]] = []
         for name, type_name in zip(names, types, strict=True):
             try:
                 resolved = self.resolve_topic_name(name)
@@ -254,7 +254,7 @@ class Recorder(Node):
             )
         except OSError as error:
             if error.errno in DISK_FULL_ERRNOS:
-                raise
+                raise DiskFullAtStart(error.errno, error.strerror, path) from None
             raise RecorderConfigError(
                 f"parameter 'output_dir': '{output_dir}' cannot be written: "
                 f'{error.strerror or error}'
@@ -467,7 +467,7 @@ class Recorder(Node):
             # starve the other topics or the flush timer.
             take_queued(DRAIN_LIMIT)
 
-        self._take_all.append(lambda: take_queued(None))
+        topic.take_all = lambda: take_queued(None)
         return on_message
 
     def close(self) -> bool:
@@ -481,9 +481,9 @@ class Recorder(Node):
         self._flush_timer.cancel()
         self._graph_timer.cancel()
         if self._recording.failed is None:
-            for take_all in self._take_all:  # what arrived before the signal is kept
+            for topic in self._topics.values():  # what arrived before the signal is kept
                 try:
-                    take_all()
+                    topic.take_all()
                 except RecordingWriteError:
                     break
                 except RuntimeError as error:  # InvalidHandle, RCLError: the context is gone
@@ -551,7 +551,7 @@ def main(args: list[str] | None = None) -> int:
             except RecorderConfigError as error:
                 print(f'recorder: {error}', file=sys.stderr)
                 return ExitStatus.BAD_INPUT
-            except OSError as error:  # a full disk at start: nothing was recorded or left
+            except DiskFullAtStart as error:  # nothing was recorded, no file is left
                 print(
                     f'recorder: disk full at start, nothing recorded: {error.filename}: '
                     f'{error.strerror}',
