@@ -87,6 +87,7 @@ class _Topic:
     subscription: Subscription | None = None
     channel_id: int | None = None
     matched: int = 0
+    known: int = 0  # publishers in the graph, of any type
     warned: set[str] = field(default_factory=set)
     take_all: Callable[[], None] | None = None  # takes what the subscription has queued
 
@@ -354,44 +355,20 @@ class Recorder(Node):
         topic.subscription, topic.qos = holder[0], qos
 
     def _check_graph(self) -> None:
-        """Confirm what DDS matched: readiness, offered types and QoS."""
+        """Confirm what DDS matched: readiness, offered types and QoS.
+
+        The publishers' types and QoS (a graph query of about 0.1 ms per topic) are read only
+        when the number of publishers in the graph or of matched ones changed.
+        """
         for topic in self._topics.values():
-            endpoints = self.get_publishers_info_by_topic(topic.name)
-            matching = [e for e in endpoints if e.topic_type == topic.type_name]
-            others = sorted({e.topic_type for e in endpoints} - {topic.type_name})
-            if others:
-                self._warn_once(
-                    topic,
-                    'type:' + ','.join(others),
-                    f"'{topic.name}' has publishers of type {', '.join(others)}, "
-                    f'not {topic.type_name}: those are not recorded',
-                )
-            offers = [e.qos_profile for e in matching]
-            relaxed = compatible_qos(topic.qos, offers)
-            if relaxed != topic.qos:
-                self.get_logger().warning(
-                    f"'{topic.name}': a publisher offers {relaxed.reliability.short_key}, "
-                    f'{relaxed.durability.short_key}, which the request '
-                    f'({topic.qos.reliability.short_key}, {topic.qos.durability.short_key}) '
-                    'does not match: subscribed again with that QoS'
-                )
-                old = topic.subscription
-                self._subscribe(topic, relaxed)  # the new one first: nothing is missed
-                self.destroy_subscription(old)
-            if topic.qos.durability == DurabilityPolicy.VOLATILE and any(
-                q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offers
-            ):
-                self._warn_once(
-                    topic,
-                    'latched',
-                    f"'{topic.name}' is offered transient local but subscribed volatile: a "
-                    'message published before the recorder matched is not recorded (list it in '
-                    "'transient_local_topics')",
-                )
-            matched = publisher_count(self, topic.subscription)
-            if matched != topic.matched:
-                self.get_logger().info(f'{topic.name}: {matched} matched publisher(s)')
-            topic.matched = matched
+            known = self.count_publishers(topic.name)
+            if (known, publisher_count(self, topic.subscription)) != (topic.known, topic.matched):
+                topic.known = known
+                self._confirm_offers(topic)
+                matched = publisher_count(self, topic.subscription)
+                if matched != topic.matched:
+                    self.get_logger().info(f'{topic.name}: {matched} matched publisher(s)')
+                topic.matched = matched
         missing = [t.name for t in self._topics.values() if not t.matched]
         if not missing and not self._ready:
             self._ready = True
@@ -405,6 +382,41 @@ class Recorder(Node):
             self.get_logger().warning(
                 f'not ready: no publisher of {", ".join(missing)} (a ready line follows when '
                 'one matches)'
+            )
+
+    def _confirm_offers(self, topic: _Topic) -> None:
+        """Warn of publishers of another type; relax a request that an offer cannot match."""
+        endpoints = self.get_publishers_info_by_topic(topic.name)
+        matching = [e for e in endpoints if e.topic_type == topic.type_name]
+        others = sorted({e.topic_type for e in endpoints} - {topic.type_name})
+        if others:
+            self._warn_once(
+                topic,
+                'type:' + ','.join(others),
+                f"'{topic.name}' has publishers of type {', '.join(others)}, "
+                f'not {topic.type_name}: those are not recorded',
+            )
+        offers = [e.qos_profile for e in matching]
+        relaxed = compatible_qos(topic.qos, offers)
+        if relaxed != topic.qos:
+            self.get_logger().warning(
+                f"'{topic.name}': a publisher offers {relaxed.reliability.short_key}, "
+                f'{relaxed.durability.short_key}, which the request '
+                f'({topic.qos.reliability.short_key}, {topic.qos.durability.short_key}) '
+                'does not match: subscribed again with that QoS'
+            )
+            old = topic.subscription
+            self._subscribe(topic, relaxed)  # the new one first: nothing is missed
+            self.destroy_subscription(old)
+        if topic.qos.durability == DurabilityPolicy.VOLATILE and any(
+            q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offers
+        ):
+            self._warn_once(
+                topic,
+                'latched',
+                f"'{topic.name}' is offered transient local but subscribed volatile: a "
+                'message published before the recorder matched is not recorded (list it in '
+                "'transient_local_topics')",
             )
 
     def _warn_once(self, topic: _Topic, key: str, text: str) -> None:
