@@ -235,3 +235,19 @@ def test_recorder_refuses_a_full_disk_at_start(procs, small_disk, tmp_path, venv
     assert len(lines) == 1 and lines[0].startswith('recorder: disk full at start'), lines
     assert 'ready:' not in result.stdout
     assert list((small_disk or tmp_path).rglob('*.mcap')) == []
+
+
+def test_recover_onto_a_full_disk_exits_4_and_leaves_nothing(tmp_path, monkeypatch, capsys):
+    import parafoil_sim.recorder.mcap_file as mcap_file
+    from parafoil_sim.recorder.recorder_node import main
+
+    rec, cid = start(tmp_path / 'cut.mcap', limit=1 << 30)
+    record_one = serialize_message(Float64(data=1.0))
+    for i in range(50):
+        rec.write(cid, 1000 + i, 1000 + i, record_one, i)
+    rec.flush()  # cut after a flush: never closed
+    monkeypatch.setattr(mcap_file, 'create_exclusive', full_after(300))
+    out = tmp_path / 'out.mcap'
+    assert main(['recorder', '--recover', str(tmp_path / 'cut.mcap'), str(out)]) == 4
+    assert 'No space left' in capsys.readouterr().err
+    assert not out.exists()

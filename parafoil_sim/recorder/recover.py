@@ -10,6 +10,7 @@ describes what was recovered. Nothing here imports rclpy.
 """
 
 from dataclasses import dataclass, field
+import errno
 from io import BytesIO
 import os
 import struct
@@ -359,11 +360,17 @@ def _bag_distro(metadata: Metadata) -> str:
 
 
 def recover_main(in_path: str, out_path: str) -> int:
-    """Command line entry of ``recorder --recover IN OUT``; returns the exit status."""
+    """Command line entry of ``recorder --recover IN OUT``; returns the exit status.
+
+    2 for a missing or non-MCAP input or an existing output, 4 when the output's disk is full
+    (nothing is left of the output then), 0 when recovered.
+    """
     try:
         report = recover(in_path, out_path)
     except (RecoveryError, OSError) as error:
         print(f'recorder --recover: {error}', file=sys.stderr)
+        if isinstance(error, OSError) and error.errno in (errno.ENOSPC, errno.EDQUOT):
+            return ExitStatus.DISK_FULL
         return ExitStatus.BAD_INPUT
     state = 'finished' if report.finished_input else f'cut short ({report.reason})'
     print(
