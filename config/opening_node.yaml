@@ -24,3 +24,18 @@
     glide_duration_s: 10.0  # s, [0, 3600]
     publish_clock: false
     frame_id: map
+    # Telemetry for a GNC stack (imu, riser_force, static_pressure, fix): deploy point (PX4
+    # SITL home), heading through the air, constant wind (moves the ground position only)
+    # and seeded sensor noise (off by default; standard deviations below).
+    deploy_latitude_deg: 47.397742  # deg, (-90, 90)
+    deploy_longitude_deg: 8.545594  # deg, [-180, 180]
+    track_heading_deg: 0.0  # deg clockwise from north, [0, 360)
+    wind_east_mps: 0.0  # m/s, towards east
+    wind_north_mps: 0.0  # m/s, towards north
+    imu_accel_noise_mps2: 0.05  # m/s^2, [0, inf)
+    imu_gyro_noise_radps: 0.005  # rad/s, [0, inf)
+    pressure_noise_pa: 10.0  # Pa, [0, inf)
+    gnss_horizontal_noise_m: 2.5  # m, [0, inf)
+    gnss_vertical_noise_m: 5.0  # m, [0, inf)
+    sensor_noise: false
+    noise_seed: 0

@@ -2,13 +2,11 @@
 # Topic names are relative: with `-r __ns:=/parafoil` they resolve to /parafoil/velocity etc.
 /**:
   ros__parameters:
-    topics: [velocity, trajectory_angle, opening_force, odometry, phase]
-    types:
-      - std_msgs/msg/Float64
-      - std_msgs/msg/Float64
-      - std_msgs/msg/Float64
-      - nav_msgs/msg/Odometry
-      - std_msgs/msg/String
+    # topics and types are left out, so the recorder records its defaults: the node's topic
+    # contract (parafoil_sim/topics.py), the five state topics and the GNC telemetry (imu,
+    # riser_force, static_pressure, fix, /diagnostics). To record fewer, list them:
+    #   topics: [odometry, imu]
+    #   types: [nav_msgs/msg/Odometry, sensor_msgs/msg/Imu]
     output_dir: logs            # a new timestamped file per run; never overwrites one
     file_prefix: parafoil
     compression: zstd           # zstd, lz4 or none (chunk compression)

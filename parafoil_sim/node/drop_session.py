@@ -24,6 +24,7 @@ Phases
     boundaries at once reports each of them, in order.
 """
 
+from collections import deque
 from dataclasses import dataclass, field
 import math
 from typing import Any, Mapping, Optional
@@ -32,6 +33,12 @@ from parafoil_sim.model.dynamics import Stage
 from parafoil_sim.model.parameters import InputError, InputSpec, OpeningInputs, SPECS_BY_NAME
 from parafoil_sim.model.solver import simulate_drop
 from parafoil_sim.model.stepper import DropSample, OpeningStepper
+from parafoil_sim.model.telemetry import (
+    SensorReadings,
+    Telemetry,
+    TelemetrySample,
+    TelemetrySettings,
+)
 
 IDLE = 'idle'
 INITIAL_INFLATION = 'initial_inflation'
@@ -97,6 +104,7 @@ class DropSettings:
     glide_duration_s: float = SETTINGS_BY_NAME['glide_duration_s'].default
     publish_clock: bool = PUBLISH_CLOCK_DEFAULT
     frame_id: str = FRAME_ID_DEFAULT
+    telemetry: TelemetrySettings = field(default_factory=TelemetrySettings)
 
     def __post_init__(self) -> None:
         for spec in SETTING_SPECS:
@@ -121,7 +129,8 @@ class DropSettings:
             for name in (*SETTINGS_BY_NAME, 'publish_clock', 'frame_id')
             if name in values
         }
-        return cls(inputs=OpeningInputs.from_mapping(model), **own)
+        telemetry = TelemetrySettings.from_values(values)
+        return cls(inputs=OpeningInputs.from_mapping(model), telemetry=telemetry, **own)
 
     @property
     def end_time_s(self) -> float:
@@ -182,14 +191,26 @@ def orientation_xyzw(path_angle_rad: float) -> tuple[float, float, float, float]
     return (0.0, math.sin(half), 0.0, math.cos(half))
 
 
+#: A tick is late when it comes more than this many periods after the previous one.
+LATE_TICK_PERIODS = 1.5
+#: Window of the achieved tick rate, s.
+RATE_WINDOW_S = 1.0
+
+
 @dataclass(frozen=True)
 class Tick:
-    """What one tick publishes: the state, its stamp, new phases, and whether the drop ended."""
+    """What one tick publishes: the state, its stamp, new phases, and whether the drop ended.
+
+    ``telemetry`` is the instruments' truth at the state; ``sensors`` what the sensors report
+    (the truth plus this tick's noise when sensor_noise is on).
+    """
 
     sample: DropSample
     stamp_ns: int
     phases: tuple[str, ...]
     finished: bool
+    telemetry: TelemetrySample
+    sensors: SensorReadings
 
     @property
     def time_s(self) -> float:
@@ -215,6 +236,9 @@ class DropSession:
         self.wall_start_s = wall_start_s
         self.epoch_ns = int(epoch_ns)
         self._stepper = OpeningStepper(settings.inputs, step_s=opening_step_s(settings.inputs))
+        self._telemetry = Telemetry(settings.inputs, settings.telemetry)
+        self._recent_wall_s: deque[float] = deque()
+        self.late_ticks = 0
         self._last_time_s: Optional[float] = None
         self.phase = IDLE
         self.finished = False
@@ -255,13 +279,35 @@ class DropSession:
         if not all(math.isfinite(x) for x in (*state, sample.opening_force_n)):
             raise FloatingPointError(f'the model state is not finite at t = {time_s:.6f} s')
         phases = self._new_phases(time_s, sample)
+        telemetry = self._telemetry.sample(sample)
+        sensors = self._telemetry.readings(telemetry, self.ticks)
+        self._count_tick(wall_now_s)
         self._last_time_s = time_s
         self.ticks += 1
         self.largest_force_n = max(self.largest_force_n, sample.opening_force_n)
         if phases:
             self.phase = phases[-1]
         self.finished = self.phase in FINAL_PHASES
-        return Tick(sample, self.stamp_ns(time_s), phases, self.finished)
+        return Tick(sample, self.stamp_ns(time_s), phases, self.finished, telemetry, sensors)
+
+    def achieved_rate_hz(self, wall_now_s: float) -> float:
+        """Ticks per second over the last second of wall time (since deploy if shorter), Hz.
+
+        The tick at deploy opens the window and is not counted.
+        """
+        start = max(wall_now_s - RATE_WINDOW_S, self.wall_start_s)
+        span = wall_now_s - start
+        if span <= 0.0:
+            return 0.0
+        return sum(1 for w in self._recent_wall_s if start < w <= wall_now_s) / span
+
+    def _count_tick(self, wall_now_s: float) -> None:
+        recent = self._recent_wall_s
+        if recent and wall_now_s - recent[-1] > LATE_TICK_PERIODS * self.settings.period_s:
+            self.late_ticks += 1
+        recent.append(wall_now_s)
+        while recent[0] <= wall_now_s - RATE_WINDOW_S:
+            recent.popleft()
 
     def abort(self) -> str:
         """End the drop; return the phase to publish (``aborted``)."""

@@ -12,36 +12,31 @@ import threading
 import time
 from typing import Any, Optional
 
-from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.timer import Timer
-from rosgraph_msgs.msg import Clock as ClockMsg
-from std_msgs.msg import Float64, String
 from std_srvs.srv import Trigger
 
+from parafoil_sim import topics
 from parafoil_sim.node.drop_session import (
-    CHILD_FRAME_ID,
     DropSession,
     DropSettings,
     IDLE,
-    orientation_xyzw,
     predict,
     Tick,
 )
+from parafoil_sim.node.health import drop_status
 from parafoil_sim.node.parameters import declarations
+from parafoil_sim.node.telemetry_messages import TickMessages
 from parafoil_sim.ros_compat import ensure_ament_prefix, fast_executor, ros_context
 
 NODE_NAME = 'parafoil_opening'
 #: Longest wait of the spin loop before it checks for SIGINT or SIGTERM, s.
 SPIN_TIMEOUT_S = 0.1
-DATA_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-PHASE_QOS = QoSProfile(
-    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
-)
+#: Period of /diagnostics, s.
+DIAGNOSTICS_PERIOD_S = 1.0
 
 
 class OpeningNode(Node):
@@ -53,22 +48,20 @@ class OpeningNode(Node):
         for declaration in declarations():
             self.declare_parameter(declaration.name, declaration.default, declaration.descriptor)
             self._names.append(declaration.name)
-        self._velocity_pub = self.create_publisher(Float64, 'velocity', DATA_QOS)
-        self._angle_pub = self.create_publisher(Float64, 'trajectory_angle', DATA_QOS)
-        self._force_pub = self.create_publisher(Float64, 'opening_force', DATA_QOS)
-        self._odometry_pub = self.create_publisher(Odometry, 'odometry', DATA_QOS)
-        self._phase_pub = self.create_publisher(String, 'phase', PHASE_QOS)
+        self._messages = TickMessages(NODE_NAME)
+        self._tick_pubs = [self._publisher(t) for t in topics.TICK_TOPICS]  # in TICK_TOPICS order
+        self._phase_pub = self._publisher(topics.PHASE)
+        self._diagnostics_pub = self._publisher(topics.DIAGNOSTICS)
         self._clock_pub = None  # created at the first deploy with publish_clock true
+        self._drops_completed = 0
         self.create_service(Trigger, 'deploy', self._on_deploy)
         self.create_service(Trigger, 'abort', self._on_abort)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._session: Optional[DropSession] = None
         self._timer: Optional[Timer] = None
         self._last_stamp_ns = 0
-        self._odometry = Odometry(child_frame_id=CHILD_FRAME_ID)
-        self._velocity_msg, self._angle_msg, self._force_msg = Float64(), Float64(), Float64()
-        self._clock_msg = ClockMsg()
         self._publish_phase(IDLE)
+        self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics, clock=self._steady)
         self.get_logger().info('ready: call deploy to start a drop')
 
     @property
@@ -95,7 +88,7 @@ class OpeningNode(Node):
             self.get_logger().warning(response.message)
             return response
         if settings.publish_clock and self._clock_pub is None:
-            self._clock_pub = self.create_publisher(ClockMsg, '/clock', DATA_QOS)
+            self._clock_pub = self._publisher(topics.CLOCK)
         epoch_ns = max(time.time_ns(), self._last_stamp_ns + 1)
         self._session = DropSession(settings, time.monotonic(), epoch_ns)
         self._restart_timer(settings.period_s)
@@ -150,42 +143,36 @@ class OpeningNode(Node):
         self._timer = self.create_timer(period_s, self._on_timer, clock=self._steady)
 
     def _end_drop(self, phase: Optional[str]) -> None:
+        self._drops_completed += 1
         if self._timer is not None:
             self._timer.cancel()
         if phase is not None:
             self._publish_phase(phase)
 
-    def _publish_tick(self, tick: Tick, settings: DropSettings) -> None:
-        # The messages are built once and refilled: at 1000 Hz construction costs show.
-        sample = tick.sample
-        self._last_stamp_ns = tick.stamp_ns
-        odometry = self._odometry
-        stamp = odometry.header.stamp
-        stamp.sec, stamp.nanosec = divmod(tick.stamp_ns, 1_000_000_000)
-        if settings.publish_clock:
-            self._clock_msg.clock = stamp
-            self._clock_pub.publish(self._clock_msg)
-        odometry.header.frame_id = settings.frame_id
-        position = odometry.pose.pose.position
-        position.x, position.z = sample.downrange_m, sample.altitude_m
-        orientation = odometry.pose.pose.orientation
-        orientation.x, orientation.y, orientation.z, orientation.w = orientation_xyzw(
-            sample.path_angle_rad
+    def _publisher(self, topic: topics.Topic):
+        return self.create_publisher(
+            topic.message_class(), topic.name, topics.qos_profile(topic.qos)
         )
-        odometry.twist.twist.linear.x = sample.velocity_mps  # child frame: x along the path
-        self._odometry_pub.publish(odometry)
-        for publisher, message, value in (
-            (self._velocity_pub, self._velocity_msg, sample.velocity_mps),
-            (self._angle_pub, self._angle_msg, sample.path_angle_rad),
-            (self._force_pub, self._force_msg, sample.opening_force_n),
-        ):
-            message.data = value
+
+    def _publish_tick(self, tick: Tick, settings: DropSettings) -> None:
+        # The messages are built once and refilled (telemetry_messages): at 1000 Hz
+        # construction costs show. Every message of the tick carries the odometry's stamp.
+        self._last_stamp_ns = tick.stamp_ns
+        messages = self._messages.fill(tick, settings)
+        if settings.publish_clock:
+            self._clock_pub.publish(self._messages.clock)
+        for publisher, message in zip(self._tick_pubs, messages, strict=True):
             publisher.publish(message)
         for phase in tick.phases:
             self._publish_phase(phase)
 
+    def _publish_diagnostics(self) -> None:
+        status = drop_status(self._session, time.monotonic(), self._drops_completed)
+        message = self._messages.diagnostics(status, self.get_clock().now().to_msg())
+        self._diagnostics_pub.publish(message)
+
     def _publish_phase(self, phase: str) -> None:
-        self._phase_pub.publish(String(data=phase))
+        self._phase_pub.publish(self._messages.phase(phase))
 
 
 def main(args: Optional[list[str]] = None) -> int:

@@ -14,9 +14,20 @@ A missing bound becomes plus or minus the largest float.
 import sys
 from typing import Any, NamedTuple
 
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    ParameterType,
+)
 
 from parafoil_sim.model.parameters import INPUT_SPECS, InputSpec
+from parafoil_sim.model.telemetry import (
+    NOISE_SEED_DEFAULT,
+    NOISE_SEED_MAX,
+    SENSOR_NOISE_DEFAULT,
+    TELEMETRY_SPECS,
+)
 from parafoil_sim.node.drop_session import (
     CHILD_FRAME_ID,
     FRAME_ID_DEFAULT,
@@ -24,7 +35,7 @@ from parafoil_sim.node.drop_session import (
     SETTING_SPECS,
 )
 
-NUMERIC_SPECS: tuple[InputSpec, ...] = INPUT_SPECS + SETTING_SPECS
+NUMERIC_SPECS: tuple[InputSpec, ...] = INPUT_SPECS + SETTING_SPECS + TELEMETRY_SPECS
 
 
 class Declaration(NamedTuple):
@@ -76,6 +87,29 @@ def declarations() -> list[Declaration]:
                 type=ParameterType.PARAMETER_STRING,
                 description=f'odometry frame (x downrange, z altitude); child frame '
                 f'{CHILD_FRAME_ID!r}',
+            ),
+        )
+    )
+    result.append(
+        Declaration(
+            'sensor_noise',
+            SENSOR_NOISE_DEFAULT,
+            ParameterDescriptor(
+                name='sensor_noise',
+                type=ParameterType.PARAMETER_BOOL,
+                description='add white Gaussian noise to imu, static_pressure and fix',
+            ),
+        )
+    )
+    result.append(
+        Declaration(
+            'noise_seed',
+            NOISE_SEED_DEFAULT,
+            ParameterDescriptor(
+                name='noise_seed',
+                type=ParameterType.PARAMETER_INTEGER,
+                description='seed of the sensor noise: the same seed and ticks, the same noise',
+                integer_range=[IntegerRange(from_value=0, to_value=NOISE_SEED_MAX, step=1)],
             ),
         )
     )

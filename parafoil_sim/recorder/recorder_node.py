@@ -25,19 +25,15 @@ from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 from rclpy.utilities import remove_ros_args
 
+from .. import topics
 from ..ros_compat import ensure_ament_prefix, ros_distro
 from . import message_definitions
 from .mcap_file import compression_type, McapRecording, qos_dict
 from .recover import recover_main
 
-DEFAULT_TOPICS = ['velocity', 'trajectory_angle', 'opening_force', 'odometry', 'phase']
-DEFAULT_TYPES = [
-    'std_msgs/msg/Float64',
-    'std_msgs/msg/Float64',
-    'std_msgs/msg/Float64',
-    'nav_msgs/msg/Odometry',
-    'std_msgs/msg/String',
-]
+# The node's topic contract (parafoil_sim/topics.py): the state topics and the telemetry.
+DEFAULT_TOPICS = topics.recorded_names()
+DEFAULT_TYPES = topics.recorded_types()
 EXIT_BAD_INPUT = 2
 # Messages taken per callback beyond the one the executor delivered.
 DRAIN_LIMIT = 256

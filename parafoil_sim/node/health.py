@@ -1,0 +1,63 @@
+"""The node's health status for ``/diagnostics``, without ROS.
+
+Once a second the node asks :func:`drop_status` for one status, ``parafoil_opening: drop``,
+and copies it into a ``diagnostic_msgs/DiagnosticStatus``. The level is WARN while a drop runs
+and the achieved tick rate over the last second is under :data:`WARN_RATE_FRACTION` of
+``update_rate_hz``; OK otherwise.
+"""
+
+from dataclasses import dataclass
+import enum
+from typing import Optional
+
+from parafoil_sim.node.drop_session import DropSession, IDLE
+
+STATUS_NAME = 'parafoil_opening: drop'
+#: WARN below this fraction of update_rate_hz.
+WARN_RATE_FRACTION = 0.95
+#: The first half second of a drop is too short a window to judge the rate.
+MIN_WINDOW_S = 0.5
+
+
+class Level(enum.IntEnum):
+    """diagnostic_msgs/DiagnosticStatus levels used here."""
+
+    OK = 0
+    WARN = 1
+
+
+@dataclass(frozen=True)
+class DropStatus:
+    """One diagnostic status: level, message and ``(key, value)`` pairs."""
+
+    level: Level
+    message: str
+    values: tuple[tuple[str, str], ...]
+
+
+def drop_status(
+    session: Optional[DropSession], wall_now_s: float, drops_completed: int
+) -> DropStatus:
+    """The status of the node's current (or last) drop at monotonic wall time ``wall_now_s``."""
+    active = session is not None and not session.finished
+    phase = IDLE if session is None else session.phase
+    sim_time_s = 0.0 if session is None else session.time_s
+    late = 0 if session is None else session.late_ticks
+    target_hz = 0.0 if session is None else session.settings.update_rate_hz
+    rate_hz = session.achieved_rate_hz(wall_now_s) if active else 0.0
+    level, message = Level.OK, f'{phase}: no drop running'
+    if active:
+        message = f'{phase}: {rate_hz:.1f} Hz of {target_hz:g} Hz'
+        judged = wall_now_s - session.wall_start_s >= MIN_WINDOW_S
+        if judged and rate_hz < WARN_RATE_FRACTION * target_hz:
+            level = Level.WARN
+            message += f' (under {WARN_RATE_FRACTION:.0%})'
+    values = (
+        ('phase', phase),
+        ('simulated_time_s', f'{sim_time_s:.6f}'),
+        ('achieved_rate_hz', f'{rate_hz:.2f}'),
+        ('update_rate_hz', f'{target_hz:g}'),
+        ('late_ticks', str(late)),
+        ('drops_completed', str(drops_completed)),
+    )
+    return DropStatus(level, message, values)
