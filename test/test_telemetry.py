@@ -369,3 +369,27 @@ def test_health_counts_late_ticks_and_is_ok_when_idle():
     assert dict(drop_status(session, 0.1, 0).values)['late_ticks'] == '2'
     idle = drop_status(None, 5.0, 0)
     assert idle.level is Level.OK and dict(idle.values)['phase'] == 'idle'
+
+
+def test_simulate_opening_csv_has_the_telemetry_columns(tmp_path):
+    import csv
+
+    from parafoil_sim.model.telemetry import TELEMETRY_COLUMNS
+    from parafoil_sim.offline.simulate_opening import main
+
+    path = tmp_path / 'drop.csv'
+    assert main(['--csv', str(path)]) == 0
+    rows = list(csv.DictReader(path.open()))
+    assert set(TELEMETRY_COLUMNS) <= set(rows[0])
+    m_w = INPUTS.load_mass_kg
+    for row in rows[::50]:
+        value = {k: float(v) for k, v in row.items()}
+        # the path acceleration in the same row is the specific force plus gravity along v
+        along = value['specific_force_x_mps2'] + G0_MPS2 * math.sin(value['path_angle_rad'])
+        assert along == pytest.approx(value['acceleration_mps2'], rel=1e-6, abs=1e-6)
+        assert value['riser_force_x_n'] == pytest.approx(
+            m_w * value['specific_force_x_mps2'], rel=1e-6
+        )
+        assert value['static_pressure_pa'] == pytest.approx(
+            pressure_pa(value['altitude_m']), rel=1e-8
+        )

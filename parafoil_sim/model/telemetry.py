@@ -423,3 +423,33 @@ class SensorNoise:
             north_m=n[8],
             up_m=n[9],
         )
+
+
+def telemetry_columns(result: Any, telemetry: Optional[Telemetry] = None) -> dict[str, list]:
+    """The :data:`TELEMETRY_COLUMNS` of a solved drop (``solver.DropResult``), row by row.
+
+    Truth only (no noise), at the default deploy point, heading and wind unless ``telemetry``
+    says otherwise.
+    """
+    telemetry = telemetry or Telemetry(result.inputs)
+    columns: dict[str, list] = {name: [] for name in TELEMETRY_COLUMNS}
+    rows = zip(
+        result.time_s,
+        result.velocity_mps,
+        result.path_angle_rad,
+        result.altitude_m,
+        result.downrange_m,
+        result.acceleration_mps2,
+        result.opening_force_n,
+        result.stage,
+        strict=True,
+    )
+    for t, v, theta, h, x, accel, force, stage in rows:
+        state = DropSample(
+            float(t), float(v), float(theta), float(h), float(x), float(accel), float(force),
+            Stage(int(stage)), False,
+        )  # fmt: skip
+        sample = telemetry.sample(state)
+        for name in TELEMETRY_COLUMNS:
+            columns[name].append(getattr(sample, name))
+    return columns

@@ -14,6 +14,7 @@ from typing import Optional, Sequence
 
 from ..model.parameters import INPUT_SPECS, InputError, OpeningInputs
 from ..model.solver import DEFAULT_GLIDE_DURATION_S, simulate_drop, SolverError
+from ..model.telemetry import TELEMETRY_COLUMNS, telemetry_columns
 from .conditions import load_conditions, run_conditions, TABLE_FIGURES
 
 EXIT_BAD_INPUT = 2
@@ -106,10 +107,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     else:
         print(_summary_text(result.summary))
     if args.csv is not None:
+        telemetry = telemetry_columns(result)  # truth at the default deploy point, no wind
         _write_csv(
             args.csv,
-            SERIES_COLUMNS,
-            zip(*(getattr(result, c) for c in SERIES_COLUMNS), strict=True),
+            SERIES_COLUMNS + TELEMETRY_COLUMNS,
+            zip(
+                *(getattr(result, c) for c in SERIES_COLUMNS),
+                *(telemetry[c] for c in TELEMETRY_COLUMNS),
+                strict=True,
+            ),
         )
     if args.plot is not None:
         from .plots import plot_drop
