@@ -16,18 +16,14 @@ import pytest
 from rosbags.highlevel import AnyReader
 import yaml
 
+from parafoil_sim import topics
 from parafoil_sim.recorder import message_definitions
 
 HERE = Path(__file__).resolve().parent
 PUBLISHER = str(HERE / 'recorder_publisher.py')
 NS = '/parafoil'
-TOPICS = {
-    'velocity': 'std_msgs/msg/Float64',
-    'trajectory_angle': 'std_msgs/msg/Float64',
-    'opening_force': 'std_msgs/msg/Float64',
-    'odometry': 'nav_msgs/msg/Odometry',
-    'phase': 'std_msgs/msg/String',
-}
+# What test/recorder_publisher.py publishes: the five state topics of the contract.
+TOPICS = {t.name: t.type_name for t in topics.STATE_TOPICS}
 RATE_HZ = 1000
 COUNT = 3000  # 3 s at the node's maximum rate
 # The test publisher publishes from its own thread (Fast DDS synchronous mode), so what it counts
@@ -265,6 +261,8 @@ def test_foxglove_layout_paths_resolve_in_the_recording(recording):
             first.setdefault(channel.topic, msg)
     for path in paths:
         topic, *fields = path.split('.')
+        if topic.removeprefix(f'{NS}/') not in TOPICS:
+            continue  # telemetry: test_telemetry_node.py resolves those in a node's recording
         value = first[topic]
         for name in fields:
             value = getattr(value, name)
