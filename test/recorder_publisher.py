@@ -25,14 +25,10 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 from std_msgs.msg import Float64, String
 
-ALL = ['velocity', 'trajectory_angle', 'opening_force', 'odometry', 'phase']
-TYPES = {
-    'velocity': Float64,
-    'trajectory_angle': Float64,
-    'opening_force': Float64,
-    'odometry': Odometry,
-    'phase': String,
-}
+from parafoil_sim.topics import STATE_TOPICS
+
+ALL = [t.name for t in STATE_TOPICS]
+TYPES = {t.name: t.message_class() for t in STATE_TOPICS}
 
 
 def values(topic: str, i: int):

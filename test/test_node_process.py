@@ -7,9 +7,11 @@ import sys
 import pytest
 from test_node_support import Graph, NodeProcess, run_deploy
 
+from parafoil_sim import topics as contract
 from parafoil_sim.node.parameters import declarations
 
-TOPICS = ('velocity', 'trajectory_angle', 'opening_force', 'odometry', 'phase')
+# Every relative topic of the contract (/diagnostics and /clock stay at the root).
+TOPICS = tuple(t.name for t in contract.TOPICS if not t.name.startswith('/'))
 INSTALLED_YAML = Path(sys.prefix) / 'share' / 'parafoil_sim' / 'config' / 'opening_node.yaml'
 
 

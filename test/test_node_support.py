@@ -24,7 +24,9 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64, String
 from std_srvs.srv import Trigger
 
-FLOAT_TOPICS = ('velocity', 'trajectory_angle', 'opening_force')
+from parafoil_sim.topics import STATE_TOPICS
+
+FLOAT_TOPICS = tuple(t.name for t in STATE_TOPICS if t.type_name == 'std_msgs/msg/Float64')
 PHASE_QOS = QoSProfile(
     depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
 )
