@@ -7,6 +7,9 @@
    the recorder stopped with SIGINT at the end of the drop; the recording read back with the
    mcap reader and the schemas it embeds; the predicted and recorded peaks, the message counts
    and the MCAP path printed; the three signals read back plotted (``out/demo_recording.png``).
+   The GNC telemetry read back too: peak specific force (imu) and riser force beside the
+   opening force, static pressure, the fix track and the last /diagnostics status; plotted in
+   ``out/demo_telemetry.png``.
 """
 
 import os
@@ -110,7 +113,9 @@ def _wait_for_recorder(timeout_s: float) -> bool:
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
-    topics = [f'{NAMESPACE}/{name}' for name in (*SIGNALS, 'odometry', 'phase')]
+    from .topics import recorded
+
+    topics = [t.name if t.name.startswith('/') else f'{NAMESPACE}/{t.name}' for t in recorded()]
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     try:
         probe = rclpy.create_node('demo_probe')
@@ -134,6 +139,8 @@ def _report(path: Path, out: Path, seconds: float) -> int:
     counts = {}
     phases = []
     stamps = []
+    telemetry = {'imu': [], 'riser_force': [], 'static_pressure': [], 'fix': []}
+    diagnostics = []
     with path.open('rb') as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for _, channel, message, ros_msg in reader.iter_decoded_messages():
@@ -146,6 +153,10 @@ def _report(path: Path, out: Path, seconds: float) -> int:
                 phases.append(ros_msg.data)
             elif topic == 'odometry':
                 stamps.append(ros_msg.header.stamp.sec + ros_msg.header.stamp.nanosec * 1e-9)
+            elif topic in telemetry:
+                telemetry[topic].append(ros_msg)
+            elif topic == 'diagnostics':
+                diagnostics.append(ros_msg)
     predicted = simulate_drop(OpeningInputs()).summary
     force_t, force = series['opening_force']
     if not force:
@@ -163,11 +174,100 @@ def _report(path: Path, out: Path, seconds: float) -> int:
     print(f'   recorded peak:  {force[k]:.1f} N at {when}')
     print('   messages: ' + ', '.join(f'{t} {n}' for t, n in sorted(counts.items())))
     print(f'   phases: {" -> ".join(phases)}')
+    _report_telemetry(telemetry, diagnostics, force, stamps)
     print(f'   recording: {path}')
     plot = _plot(series, t0, out / 'demo_recording.png', path.name)
     print(f'   plot of the recording: {plot}')
+    if len(stamps) == len(telemetry['imu']) == len(force):
+        plot = _plot_telemetry(telemetry, force, stamps, out / 'demo_telemetry.png', path.name)
+        print(f'   plot of the telemetry: {plot}')
     print(f'   demo took {seconds:.1f} s')
     return 0
+
+
+def _report_telemetry(telemetry: dict, diagnostics: list, force: list, stamps: list) -> None:
+    import math
+
+    imu, riser = telemetry['imu'], telemetry['riser_force']
+    if not imu or not riser or not telemetry['fix']:
+        print('   telemetry: none recorded')
+        return
+    f = [math.hypot(m.linear_acceleration.x, m.linear_acceleration.z) for m in imu]
+    r = [math.hypot(m.wrench.force.x, m.wrench.force.z) for m in riser]
+    k = max(range(len(f)), key=f.__getitem__)
+    t_k = (stamp_s(imu[k].header.stamp) - stamps[0]) if stamps else math.nan
+    print(
+        f'   imu: peak specific force {f[k]:.2f} m/s^2 ({f[k] / 9.80665:.2f} g) at {t_k:.3f} s;'
+        f' riser_force peak {max(r):.1f} N vs opening_force peak {max(force):.1f} N'
+    )
+    pressure = [m.fluid_pressure for m in telemetry['static_pressure']]
+    print(
+        f'   static_pressure: {pressure[0]:.1f} Pa at deploy -> {pressure[-1]:.1f} Pa at the end'
+    )
+    first, last = telemetry['fix'][0], telemetry['fix'][-1]
+    print(
+        f'   fix: {first.latitude:.6f}, {first.longitude:.6f} -> {last.latitude:.6f},'
+        f' {last.longitude:.6f} (altitude {first.altitude:.1f} -> {last.altitude:.1f} m)'
+    )
+    if diagnostics:
+        status = diagnostics[-1].status[0]
+        values = ', '.join(f'{kv.key} {kv.value}' for kv in status.values)
+        print(f'   /diagnostics ({len(diagnostics)}): {status.name}: {status.message}; {values}')
+
+
+def stamp_s(stamp) -> float:
+    """A ROS time stamp in seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def _plot_telemetry(telemetry: dict, force: list, stamps: list, path: Path, title: str) -> Path:
+    import math
+
+    import matplotlib
+
+    from .model import OpeningInputs
+    from .model.telemetry import Telemetry, TelemetrySettings
+
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    t = [s - stamps[0] for s in stamps]
+    imu = telemetry['imu']
+    f = [math.hypot(m.linear_acceleration.x, m.linear_acceleration.z) for m in imu]
+    riser = [
+        math.hypot(m.wrench.force.x, m.wrench.force.z) * 1e-3 for m in telemetry['riser_force']
+    ]
+    fix = telemetry['fix']
+    first = TelemetrySettings(
+        deploy_latitude_deg=fix[0].latitude, deploy_longitude_deg=fix[0].longitude
+    )
+    local = Telemetry(OpeningInputs(), first)
+    east, north = zip(
+        *(local.local_en_m(m.latitude, m.longitude, m.altitude) for m in fix), strict=True
+    )
+    fig, (ax_f, ax_force, ax_map) = plt.subplots(1, 3, figsize=(14, 4.2))
+    ax_f.plot(t, f, lw=1)
+    ax_f.set_xlabel('simulated time (s)')
+    ax_f.set_ylabel('|specific force| on imu (m/s^2)')
+    ax_f.grid(alpha=0.3)
+    ax_force.plot(t, [x * 1e-3 for x in force], label='opening_force F_k (Eq. 2)')
+    ax_force.plot(t, riser, '--', label='riser_force m_w |f|')
+    ax_force.set_xlabel('simulated time (s)')
+    ax_force.set_ylabel('force (kN)')
+    ax_force.legend()
+    ax_force.grid(alpha=0.3)
+    for ax in (ax_f, ax_force):
+        ax.set_xlim(0.0, 3.0)
+    ax_map.plot(east, north, '.-', ms=2)
+    ax_map.set_xlabel('east of the first fix (m)')
+    ax_map.set_ylabel('north of the first fix (m)')
+    ax_map.set_aspect('equal', adjustable='datalim')
+    ax_map.grid(alpha=0.3)
+    fig.suptitle(f'GNC telemetry read back from {title}')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def _plot(series: dict, t0: float, path: Path, title: str) -> Path:

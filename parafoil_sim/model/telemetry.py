@@ -308,6 +308,17 @@ class Telemetry:
         )
         return lat, lon
 
+    def local_en_m(self, latitude_deg: float, longitude_deg: float, altitude_m: float):
+        """East and north of a geodetic point from the deploy point, m (geodetic_deg inverted)."""
+        s = self.settings
+        north = math.radians(latitude_deg - s.deploy_latitude_deg) * (
+            self._meridian_m + altitude_m
+        )
+        east = math.radians(longitude_deg - s.deploy_longitude_deg) * (
+            (self._prime_m + altitude_m) * self._cos_lat0
+        )
+        return east, north
+
     def noise(self, tick_index: int) -> Optional['NoiseDraw']:
         """The noise of tick ``tick_index`` (None when sensor_noise is off)."""
         return None if self._noise is None else self._noise.draw(tick_index)
