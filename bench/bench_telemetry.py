@@ -304,6 +304,8 @@ def record_drop(bin_dir: Path, workdir: Path, depth: int) -> dict:
     tick_counts = [recorded_counts.get(t.name, 0) for t in TICK_TOPICS]
     during = sum(v for k, v in received.items() if k != '/diagnostics')
     return {
+        'recorded': recorded_counts,
+        'received': received,
         'ticks': ticks,
         'lossless': all(n == ticks for n in tick_counts)
         and all(recorded_counts.get(t.name, 0) == received[t.name] for t in TICK_TOPICS),
@@ -323,7 +325,7 @@ def orchestrate(options: argparse.Namespace) -> int:
     os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
     duration_s = OpeningInputs().t_f2_s + 10.0
     bin_dir = Path(sys.executable).parent
-    rates = [float(r) for r in options.rates.split(',')]
+    rates = [] if options.skip_node else [float(r) for r in options.rates.split(',')]
     runs = {(k, r): [] for r in rates for k in ('node', 'bare')}
     records = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -341,6 +343,8 @@ def orchestrate(options: argparse.Namespace) -> int:
             if not options.skip_recorder:
                 record = record_drop(bin_dir, Path(tmp), depth=20000)
                 records.append(record)
+                if not record['lossless']:
+                    print(f'    recorded {record["recorded"]}\n    raw floor {record["received"]}')
                 print(
                     f'  repeat {repeat + 1} recorder 1000 Hz: {record["ticks"]} ticks,'
                     f' lossless {record["lossless"]}, CPU recorder {record["recorder_cpu_s"]:.2f}'
@@ -405,6 +409,7 @@ def main() -> int:
     parser.add_argument('--repeats', type=int, default=3)
     parser.add_argument('--rates', default='100,1000')
     parser.add_argument('--skip-recorder', action='store_true')
+    parser.add_argument('--skip-node', action='store_true', help='the recorder part only')
     parser.add_argument('--json', help='write the runs and the summary to this file')
     options = parser.parse_args()
     if options.role == 'bare':
