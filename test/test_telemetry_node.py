@@ -1,10 +1,12 @@
 """Out of process: the installed opening_node and recorder, two drops, read back from the MCAP.
 
-Drop A: 200 Hz, 2x real time, a track of 30 degrees and a wind, no noise. Drop B: 1 kHz, real
-time, sensor noise on. The recorder records its defaults (the whole topic contract); the
-checks read the file with mcap + mcap_ros2 (embedded schemas only) and with rosbags. The i-th
-opening_force message (no header) belongs to the i-th odometry: one tick publishes them in
-order on one reliable connection each, and the file holds every message (counts checked).
+A short warm-up drop first (10x real time, no glide), not checked: a recorder that has just
+subscribed can miss the first messages while the node's writers match it. Drop A: 200 Hz, 2x
+real time, a track of 30 degrees and a wind, no noise. Drop B: 1 kHz, real time, sensor noise
+on. The recorder records its defaults (the whole topic contract); the checks read the file with
+mcap + mcap_ros2 (embedded schemas only) and with rosbags. The i-th opening_force message (no
+header) belongs to the i-th odometry: one tick publishes them in order on one reliable
+connection each, and the file holds every message (counts checked).
 """
 
 from collections import defaultdict
@@ -37,7 +39,9 @@ NS = '/telemetry'
 NODE = f'{NS}/parafoil_opening'
 ROOT = Path(__file__).resolve().parent.parent
 INPUTS = OpeningInputs()
+WARM_UP = {'real_time_factor': 10.0, 'glide_duration_s': 0.0}
 DROP_A = {
+    'glide_duration_s': 10.0,
     'update_rate_hz': 200.0,
     'real_time_factor': 2.0,
     'track_heading_deg': 30.0,
@@ -79,15 +83,15 @@ class Drops:
         return self.by_topic[relative(topic)]
 
     def drop(self, index: int) -> dict[str, list]:
-        """The tick topics of drop ``index`` (0 or 1), split where the speed jumps back up.
+        """The tick topics of drop ``index`` (0 A, 1 B), split where the speed jumps back up.
 
         (Drop B's stamps follow drop A's directly: at 2x real time drop A's stamps ran ahead
         of the wall clock, and stamps never run backwards.)
         """
         speed = [m.data for m in self.topic(topics.VELOCITY)]
         starts = [0] + [i for i in range(1, len(speed)) if speed[i] - speed[i - 1] > 20.0]
-        assert len(starts) == 2, 'expected two drops'
-        window = slice(starts[index], None if index else starts[1])
+        assert len(starts) == 3, 'expected the warm-up and two drops'
+        window = slice(starts[index + 1], starts[index + 2] if index == 0 else None)
         return {t.name: self.topic(t)[window] for t in topics.TICK_TOPICS}
 
 
@@ -120,7 +124,7 @@ def recording(venv_bin, tmp_path_factory) -> Drops:
         assert graph.spin_until(lambda: log.read_text().count('subscribed to') == every, 20.0), (
             log.read_text()
         )
-        for values in (DROP_A, DROP_B):
+        for values in (WARM_UP, DROP_A, DROP_B):
             assert graph.spin_until(lambda: phases and phases[-1] == 'idle', 20.0), phases
             ended = len(phases) + 1
             result = graph.set_parameters(NODE, **values)
@@ -281,7 +285,7 @@ def test_diagnostics_at_1_hz_with_the_drop_status(recording):
         'late_ticks',
         'drops_completed',
     }
-    assert values[-1]['drops_completed'] == '2'
+    assert values[-1]['drops_completed'] == '3'
     running = [v for v in values if v['phase'] != 'idle']
     assert running, 'no status while a drop ran'
     stamps = [stamp_ns(a.header.stamp) for a in arrays]
