@@ -260,7 +260,9 @@ def test_noise_on_the_sensors_only_with_matching_covariances(recording):
         vertical.append(fix.altitude - state.altitude_m)
         # truth topics carry none
         assert riser.wrench.force.x == pytest.approx(truth.riser_force_x_n, rel=1e-9)
-    assert len(accel) > 3000
+    # 3.5 s at 1 kHz; a loaded machine skips late ticks. 1000 samples or more put 10 % at
+    # 4.5 standard errors of a sample standard deviation (1 / sqrt(2 n)).
+    assert len(accel) > 1000
     for column in np.array(accel).T:
         assert np.std(column) == pytest.approx(settings.imu_accel_noise_mps2, rel=0.10)
     assert np.std(pressure) == pytest.approx(settings.pressure_noise_pa, rel=0.10)
