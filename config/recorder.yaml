@@ -2,10 +2,11 @@
 # Topic names are relative: with `-r __ns:=/parafoil` they resolve to /parafoil/velocity etc.
 /**:
   ros__parameters:
-    # topics, types, transient_local_topics: by default the node's topics, from the one table
-    # in parafoil_sim/recorder/recorder_node.py (DEFAULT_TOPICS). To record others, e.g.:
-    # topics: [velocity, phase]
-    # types: [std_msgs/msg/Float64, std_msgs/msg/String]
+    # topics, types, transient_local_topics: by default the node's topic contract
+    # (parafoil_sim/topics.py): the five state topics and the GNC telemetry (imu, riser_force,
+    # static_pressure, fix, /diagnostics), phase latched. To record fewer, list them, e.g.:
+    # topics: [odometry, imu, phase]
+    # types: [nav_msgs/msg/Odometry, sensor_msgs/msg/Imu, std_msgs/msg/String]
     # transient_local_topics: [phase]    # latched: subscribed transient local
     output_dir: logs            # a new timestamped file per run; never overwrites one
     file_prefix: parafoil

@@ -18,6 +18,7 @@ from ..cli import ExitStatus, refuse_existing_outputs, UsageError
 from ..model import compiled
 from ..model.parameters import DEFAULT_GLIDE_DURATION_S, InputError, OpeningInputs
 from ..model.solver import simulate_drop, SolverError
+from ..model.telemetry import TELEMETRY_COLUMNS, telemetry_columns
 from .conditions import load_conditions, run_conditions
 from .options import add_input_options, input_overrides, jsonable, number, write_csv
 from .pflanz import pflanz_estimate
@@ -110,10 +111,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     else:
         print(summary_text(summary))
     if args.csv is not None:
+        telemetry = telemetry_columns(result)  # truth at the default deploy point, no wind
         write_csv(
             args.csv,
-            SERIES_COLUMNS,
-            zip(*(getattr(result, c) for c in SERIES_COLUMNS), strict=True),
+            SERIES_COLUMNS + TELEMETRY_COLUMNS,
+            zip(
+                *(getattr(result, c) for c in SERIES_COLUMNS),
+                *(telemetry[c] for c in TELEMETRY_COLUMNS),
+                strict=True,
+            ),
         )
         print(f'CSV written to {args.csv}', file=sys.stderr)
     if args.plot is not None:

@@ -36,31 +36,17 @@ from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 from rclpy.utilities import remove_ros_args
 
+from .. import topics
 from ..cli import ExitStatus
 from ..ros_compat import ensure_ament_prefix, publisher_count, ros_distro
 from . import message_definitions
 from .mcap_file import compression_type, McapRecording, qos_dict, RecordingWriteError
 from .recover import recover_main
 
-
-@dataclass(frozen=True)
-class RecordedTopic:
-    """A topic the recorder records by default: relative name, type, latched or not."""
-
-    name: str
-    type_name: str
-    transient_local: bool = False
-
-
-#: The node's topics (interfaces.md), the one list the recorder's defaults come from.
-DEFAULT_TOPICS = (
-    RecordedTopic('velocity', 'std_msgs/msg/Float64'),
-    RecordedTopic('trajectory_angle', 'std_msgs/msg/Float64'),
-    RecordedTopic('opening_force', 'std_msgs/msg/Float64'),
-    RecordedTopic('odometry', 'nav_msgs/msg/Odometry'),
-    RecordedTopic('phase', 'std_msgs/msg/String', transient_local=True),
-)
-DEFAULT_LATCHED = [t.name for t in DEFAULT_TOPICS if t.transient_local]
+#: The recorder's defaults: the node's topic contract (parafoil_sim/topics.py), the five state
+#: topics and the GNC telemetry; the latched ones (phase) are subscribed transient local.
+DEFAULT_TOPICS = topics.recorded()
+DEFAULT_LATCHED = [t.name for t in DEFAULT_TOPICS if t.qos.transient_local]
 # Messages taken per callback beyond the one the executor delivered.
 DRAIN_LIMIT = 256
 # Period of the check of matched publishers and their offered QoS, s.
