@@ -29,10 +29,13 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 from std_msgs.msg import Float64, String
 
-from parafoil_sim.topics import STATE_TOPICS
+from parafoil_sim import topics as contract
 
-ALL = [t.name for t in STATE_TOPICS]
-TYPES = {t.name: t.message_class() for t in STATE_TOPICS}
+#: Every topic the recorder records by default: the state topics carry known values, the
+#: telemetry topics default messages of their types (stamped where they have a header).
+ALL = [t.name for t in contract.recorded()]
+TYPES = {t.name: t.message_class() for t in contract.recorded()}
+LATCHED = {t.name for t in contract.recorded() if t.qos.transient_local}
 
 
 def values(topic: str, i: int):
@@ -51,7 +54,13 @@ def values(topic: str, i: int):
         msg.pose.pose.position.x = float(i)
         msg.twist.twist.linear.x = 0.5 * i
         return msg
-    return String(data=f'p{i // 100}')
+    if topic == 'phase':
+        return String(data=f'p{i // 100}')
+    msg = TYPES[topic]()
+    if hasattr(msg, 'header'):
+        msg.header.stamp.sec = i // 1000
+        msg.header.stamp.nanosec = (i % 1000) * 1_000_000
+    return msg
 
 
 def main() -> int:
@@ -85,7 +94,7 @@ def main() -> int:
         durability=DurabilityPolicy.TRANSIENT_LOCAL,
     )
     pubs = {
-        t: node.create_publisher(TYPES[t], t, latched if t == 'phase' else reliable)
+        t: node.create_publisher(TYPES[t], t, latched if t in LATCHED else reliable)
         for t in topics
     }
     deadline = time.monotonic() + args.wait_timeout
@@ -111,7 +120,7 @@ def main() -> int:
         if delay > 0:
             time.sleep(delay)
         for topic, pub in pubs.items():
-            if topic == 'phase' and i % 100:
+            if topic in LATCHED and i % 100:
                 continue
             pub.publish(values(topic, i))
             counts[topic] += 1

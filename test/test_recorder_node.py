@@ -36,8 +36,8 @@ from parafoil_sim.recorder import message_definitions
 HERE = Path(__file__).resolve().parent
 PUBLISHER = str(HERE / 'recorder_publisher.py')
 NS = '/parafoil'
-# What test/recorder_publisher.py publishes: the five state topics of the contract.
-TOPICS = {t.name: t.type_name for t in topics.STATE_TOPICS}
+# What test/recorder_publisher.py publishes: every topic the recorder records by default.
+TOPICS = {t.name: t.type_name for t in topics.recorded()}
 RATE_HZ = 1000
 COUNT = 3000  # 3 s at the node's maximum rate
 # The test publisher publishes from its own thread (Fast DDS synchronous mode), so what it counts
@@ -171,7 +171,7 @@ def published(log: str) -> dict[str, int]:
     for line in log.splitlines():
         if line.startswith('PUBLISHED '):
             _, topic, n = line.split()
-            counts[f'{NS}/{topic}'] = int(n)
+            counts[topic if topic.startswith('/') else f'{NS}/{topic}'] = int(n)
     return counts
 
 
@@ -230,12 +230,12 @@ def test_sigint_leaves_a_finished_indexed_file(recording):
 
 
 def test_every_message_at_1000_hz_is_in_the_file(recording):
+    # every topic of the contract; the latched phase once per 100 ticks
     assert recording.published == {
-        f'{NS}/velocity': COUNT,
-        f'{NS}/trajectory_angle': COUNT,
-        f'{NS}/opening_force': COUNT,
-        f'{NS}/odometry': COUNT,
-        f'{NS}/phase': COUNT // 100,
+        (t.name if t.name.startswith('/') else f'{NS}/{t.name}'): (
+            COUNT // 100 if t.qos.transient_local else COUNT
+        )
+        for t in topics.recorded()
     }
     with open(recording.path, 'rb') as f:
         summary = make_reader(f).get_summary()
@@ -256,13 +256,17 @@ def expected_values(topic: str) -> list:
         return [2.0 * i for i in range(n)]
     if topic == 'odometry':
         return [(float(i), i // 1000, (i % 1000) * 1_000_000, 'map') for i in range(n)]
-    return [f'p{i // 100}' for i in range(0, n, 100)]
+    if topic == 'phase':
+        return [f'p{i // 100}' for i in range(0, n, 100)]
+    return [(i // 1000, (i % 1000) * 1_000_000) for i in range(n)]  # telemetry: the stamp
 
 
 def value_of(topic: str, msg) -> object:
     if topic == 'odometry':
         stamp = msg.header.stamp
         return (msg.pose.pose.position.x, stamp.sec, stamp.nanosec, msg.header.frame_id)
+    if hasattr(msg, 'header'):
+        return (msg.header.stamp.sec, msg.header.stamp.nanosec)
     return msg.data
 
 

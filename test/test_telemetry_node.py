@@ -146,10 +146,11 @@ def recording(venv_bin, tmp_path_factory) -> Drops:
         topics.qos_profile(topics.DIAGNOSTICS.qos),
     )
     try:
-        every = len(topics.recorded())
-        assert graph.spin_until(lambda: log.read_text().count('subscribed to') == every, 20.0), (
-            log.read_text()
-        )
+        # the recorder says ready: once every topic it records has a matched publisher
+        assert graph.spin_until(
+            lambda: any(line.startswith('ready:') for line in log.read_text().splitlines()),
+            20.0,
+        ), log.read_text()
         for values in (WARM_UP, DROP_A, DROP_B):
             assert graph.spin_until(lambda: phases and phases[-1] == 'idle', 20.0), phases
             ended = len(phases) + 1
