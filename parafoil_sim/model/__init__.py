@@ -1,11 +1,13 @@
-"""The opening model: pure Python on numpy and scipy, no ROS.
+"""The opening model: pure Python on numpy, compiled by numba, no ROS.
 
 - :mod:`.parameters`: the inputs, their defaults, bounds and units (one list for all).
 - :mod:`.atmosphere`: the 1976 Standard Atmosphere.
-- :mod:`.dynamics`: inflation law, equations of motion, opening force.
-- :mod:`.solver`: one drop with ``solve_ivp``, stage by stage, peak resolved.
+- :mod:`.dynamics`: the one definition: constants, inflation law, equations, Eq. 2, ground.
+- :mod:`.kernels`: the engines' loops around it (RK4, Dormand-Prince, peak searches).
+- :mod:`.compiled`: both compiled by numba (cached), or run as plain Python.
+- :mod:`.solver`: one drop, adaptive, stage by stage, peak resolved.
 - :mod:`.stepper`: fixed-step stepper for the real-time node.
-- :mod:`.batch`: many drops at once, vectorised, for the Sobol study.
+- :mod:`.batch`: many drops at once, in parallel, for the Sobol study.
 """
 
 from .parameters import INPUT_SPECS, InputError, InputSpec, OpeningInputs, SPECS_BY_NAME

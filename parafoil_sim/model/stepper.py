@@ -52,7 +52,6 @@ class OpeningStepper:
         self.inputs = inputs
         self.step_s = step_s
         self._c = DropConstants.from_inputs(inputs)
-        self._kinks = (self._c.t_f1_s, self._c.t_f2_s)
         self._t = 0.0
         theta = inputs.deploy_angle_rad
         speed = inputs.deploy_speed_mps
