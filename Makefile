@@ -31,7 +31,8 @@ $(STAMP): $(REQS_STAMP) $(SOURCES)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps \
 		--no-build-isolation --force-reinstall .
 	rm -rf build *.egg-info
-	$(BIN)/python -P -m parafoil_sim.model.compiled  # compile and cache the installed model once
+	$(BIN)/python -P -c 'from parafoil_sim.model.compiled import warm_up; \
+		print(f"parafoil_sim: model compiled and cached in {warm_up():.1f} s")'  # once per install
 	touch $(STAMP)
 
 demo: $(STAMP)

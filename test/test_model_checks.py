@@ -1,6 +1,10 @@
 """The checks of opening_model.md that any correct implementation passes."""
 
+import json
 import math
+from pathlib import Path
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -11,12 +15,6 @@ from parafoil_sim.model.batch import peak_forces, STEPS_FILLING, STEPS_INITIAL_I
 from parafoil_sim.model.dynamics import glide_path_angle_rad, Stage
 from parafoil_sim.model.stepper import OpeningStepper
 from parafoil_sim.offline.conditions import load_conditions, run_conditions
-
-
-@pytest.fixture(scope='module')
-def weightless_engine():
-    """The model compiled with g = 0 (a variant build of the one definition, not cached)."""
-    return compiled.build({'G0_MPS2': 0.0}, cache=False)
 
 
 def _closed_form_inputs(n):
@@ -44,25 +42,49 @@ def _engine_peaks(inputs):
     return peaks
 
 
+# The compiled variant with g = 0 is built in a child process: numba's cached machine code of
+# the default build and a second, uncached build of the same functions in one process can
+# resolve each other's symbols.
+_WEIGHTLESS_CHILD = """
+import json, sys
+sys.path.insert(0, {test_dir!r})
+from parafoil_sim.model import batch, compiled
+import test_model_checks as checks
+weightless = compiled.build({{'G0_MPS2': 0.0}}, cache=False)
+compiled.current = lambda: weightless
+batch.STEPS_INITIAL_INFLATION = 10 * batch.STEPS_INITIAL_INFLATION
+peaks = checks._engine_peaks(checks._closed_form_inputs({n!r}))
+rows = {{k: [None if x is None else float(x) for x in v] for k, v in peaks.items()}}
+print(json.dumps(rows))
+"""
+
+
 @pytest.mark.parametrize('n', [1.0, 2.0])
 @pytest.mark.parametrize('mode', ['compiled', 'python'])
-def test_closed_form_without_gravity(monkeypatch, weightless_engine, mode, n):
+def test_closed_form_without_gravity(monkeypatch, mode, n):
     """Check 1: g = 0, (CA)_D,1 = 0, theta_k = 0, peak inside initial inflation.
 
     Every engine, on the compiled definition built with g = 0 and on the plain Python one.
     The initial stage here lasts 8.7 s, 25 times a Table 4 stage, so the batch's grid gets
     ten times its 80 steps (its accuracy on the Table 4 box is checked against the solver).
     """
-    monkeypatch.setattr(batch, 'STEPS_INITIAL_INFLATION', 10 * STEPS_INITIAL_INFLATION)
+    inputs = _closed_form_inputs(n)
     if mode == 'compiled':
-        monkeypatch.setattr(compiled, 'current', lambda: weightless_engine)
+        code = _WEIGHTLESS_CHILD.format(test_dir=str(Path(__file__).parent), n=n)
+        done = subprocess.run(
+            [sys.executable, '-c', code], capture_output=True, text=True, timeout=600
+        )
+        assert done.returncode == 0, done.stderr
+        peaks = json.loads(done.stdout.strip().splitlines()[-1])
     else:
+        monkeypatch.setattr(batch, 'STEPS_INITIAL_INFLATION', 10 * STEPS_INITIAL_INFLATION)
         monkeypatch.setattr(compiled, 'PURE_PYTHON', True)
         monkeypatch.setattr(dynamics, 'G0_MPS2', 0.0)
-    inputs = _closed_form_inputs(n)
+        peaks = _engine_peaks(inputs)
     v_k, m_w = inputs.deploy_speed_mps, inputs.load_mass_kg
     expected = m_w * v_k * n * (n + 2) / (4 * (n + 1))
-    for engine, (force, time, speed) in _engine_peaks(inputs).items():
+    assert set(peaks) == {'solver', 'stepper', 'batch'}
+    for engine, (force, time, speed) in peaks.items():
         if speed is not None:
             assert speed == pytest.approx(v_k * (n + 2) / (2 * n + 2), rel=1e-3), engine
         assert force * time == pytest.approx(expected, rel=1e-3), engine

@@ -13,6 +13,9 @@ compiles a variant with some module constants replaced (e.g. g = 0 for the close
 without the cache.
 """
 
+import hashlib
+import os
+from pathlib import Path
 import sys
 import types
 
@@ -51,6 +54,30 @@ def _import_numba():
 _ENGINES: dict = {}
 
 
+def cache_dir() -> Path:
+    """Where the compiled model is cached: one folder per content of the model's sources.
+
+    numba checks a cached function only against its own source file, so a caller in
+    ``kernels.py`` would keep the code it inlined from an older ``dynamics.py``. Keying the
+    folder by a hash of every compiled source makes any edit compile afresh. The folder is
+    ``__pycache__`` beside the sources when writable, else ``$NUMBA_CACHE_DIR`` or
+    ``~/.cache/parafoil_sim``.
+    """
+    sources = (atmosphere, dynamics, kernels, sys.modules[__name__])
+    digest = hashlib.sha256(b''.join(Path(m.__file__).read_bytes() for m in sources))
+    name = f'numba-{digest.hexdigest()[:16]}'
+    here = Path(__file__).resolve().parent / '__pycache__'
+    fallback = Path(os.environ.get('NUMBA_CACHE_DIR') or Path.home() / '.cache' / 'parafoil_sim')
+    for base in (here, fallback):
+        try:
+            base.mkdir(parents=True, exist_ok=True)
+        except OSError:
+            continue
+        if os.access(base, os.W_OK):
+            return base / name
+    return fallback / name
+
+
 def _rebind(function, namespace):
     clone = types.FunctionType(
         function.__code__, namespace, function.__name__, function.__defaults__
@@ -78,6 +105,18 @@ def build(overrides=None, cache=True, python=False) -> types.SimpleNamespace:
             return numba.njit(cache=cache, parallel=parallel, error_model='numpy')(function)
 
         prange = numba.prange
+    if cache and not python:
+        previous = numba.config.CACHE_DIR
+        numba.config.CACHE_DIR = str(cache_dir())  # read when each function is decorated
+    try:
+        _compile_all(compiled, overrides, jit, prange)
+    finally:
+        if cache and not python:
+            numba.config.CACHE_DIR = previous
+    return types.SimpleNamespace(**compiled)
+
+
+def _compile_all(compiled, overrides, jit, prange) -> None:
     for module, names, parallel in (
         (atmosphere, ('density_at_kgpm3',), ()),
         (dynamics, dynamics.COMPILED, ()),
@@ -90,7 +129,6 @@ def build(overrides=None, cache=True, python=False) -> types.SimpleNamespace:
         for name in names:
             clone = _rebind(getattr(module, name), namespace)
             namespace[name] = compiled[name] = jit(clone, parallel=name in parallel)
-    return types.SimpleNamespace(**compiled)
 
 
 def engine(python: bool = False) -> types.SimpleNamespace:
@@ -150,7 +188,3 @@ def warm_up() -> float:
     stepper.aero_forces_n()
     peak_forces(np.array([[200.0, 60.0, 40.0, 530.0, 3.0]]), glide_duration_s=0.1)
     return time.perf_counter() - start
-
-
-if __name__ == '__main__':
-    print(f'parafoil_sim model compiled and cached in {warm_up():.1f} s')
