@@ -10,6 +10,9 @@ from dataclasses import asdict, dataclass, fields
 import math
 from typing import Any, Mapping, Optional
 
+#: The unit of a ratio or factor; never printed (see :meth:`InputSpec.with_unit`).
+DIMENSIONLESS = '1'
+
 
 class InputError(ValueError):
     """A model input that breaks its bound, or is NaN or infinite."""
@@ -39,6 +42,15 @@ class InputSpec:
         right = ')' if (self.upper_open or self.upper is None) else ']'
         return f'{left}{lo}, {hi}{right}'
 
+    def with_unit(self, text: str) -> str:
+        """Return ``text`` followed by the unit; a dimensionless input (unit ``1``) has none."""
+        return text if self.unit == DIMENSIONLESS else f'{text} {self.unit}'
+
+    @property
+    def unit_label(self) -> str:
+        """The unit for a description: ``kg``, or ``dimensionless`` for unit ``1``."""
+        return 'dimensionless' if self.unit == DIMENSIONLESS else self.unit
+
     def check(self, value: float) -> float:
         """Return ``value`` as a float, or raise :class:`InputError` naming the input."""
         try:
@@ -55,7 +67,8 @@ class InputSpec:
         )
         if below or above:
             raise InputError(
-                f'{self.name} = {number:g} {self.unit} is outside {self.bound_text()} {self.unit}'
+                f'{self.name} = {self.with_unit(f"{number:g}")} is outside'
+                f' {self.with_unit(self.bound_text())}'
             )
         return number
 

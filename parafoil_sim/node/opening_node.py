@@ -13,9 +13,12 @@ import time
 from typing import Any, Optional
 
 from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import ParameterException
+from rclpy.duration import Duration
+from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.timer import Timer
@@ -23,6 +26,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64, String
 from std_srvs.srv import Trigger
 
+from parafoil_sim.cli import ExitStatus, UsageError
 from parafoil_sim.node.drop_session import (
     CHILD_FRAME_ID,
     DropSession,
@@ -32,8 +36,18 @@ from parafoil_sim.node.drop_session import (
     predict,
     Tick,
 )
-from parafoil_sim.node.parameters import declarations
-from parafoil_sim.ros_compat import ensure_ament_prefix, fast_executor, ros_context
+from parafoil_sim.node.parameters import as_doubles, declarations, refusal
+from parafoil_sim.ros_compat import (
+    add_pre_set_callback,
+    ensure_environment,
+    fast_executor,
+    isolate_from_graph,
+    own_arguments,
+    rewrite_overrides,
+    ros_context,
+    start_error,
+    START_ERRORS,
+)
 
 NODE_NAME = 'parafoil_opening'
 #: Longest wait of the spin loop before it checks for SIGINT or SIGTERM, s.
@@ -49,6 +63,14 @@ class OpeningNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
+        # Every route that sets a parameter meets the model's bounds here, -p and params file
+        # included (checked before the first declaration, in the model's words).
+        overrides = rewrite_overrides(self, as_doubles)
+        reason = refusal(overrides)
+        if reason is not None:
+            raise UsageError(reason)
+        add_pre_set_callback(self, as_doubles)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         self._names = []
         for declaration in declarations():
             self.declare_parameter(declaration.name, declaration.default, declaration.descriptor)
@@ -70,6 +92,21 @@ class OpeningNode(Node):
         self._clock_msg = ClockMsg()
         self._publish_phase(IDLE)
         self.get_logger().info('ready: call deploy to start a drop')
+
+    def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
+        reason = refusal(parameters)
+        return SetParametersResult(successful=reason is None, reason=reason or '')
+
+    def stop_drop(self, timeout_s: float = 1.0) -> None:
+        """End an active drop with phase ``aborted`` and wait (bounded) for it to be delivered.
+
+        Called when the node is stopped (SIGINT, SIGTERM), so that followers of ``phase``
+        see the drop end instead of waiting for one that will never come.
+        """
+        if not self.active:
+            return
+        self._end_drop(self._session.abort())
+        self._phase_pub.wait_for_all_acked(Duration(seconds=timeout_s))
 
     @property
     def active(self) -> bool:
@@ -188,36 +225,115 @@ class OpeningNode(Node):
         self._phase_pub.publish(String(data=phase))
 
 
+USAGE = """usage: opening_node [-h] [--ros-args [-r __ns:=/parafoil] [-p NAME:=VALUE]
+                    [--params-file FILE] ...]
+
+The real-time opening simulator: call its deploy service (or the deploy executable) to start
+a drop; it publishes the state at update_rate_hz while the drop runs. SIGINT or SIGTERM stop
+it (an active drop is ended with phase aborted first). Exit status 0, or 2 for a bad
+parameter, params file, name or namespace at start. Topic and service names are relative:
+-r __ns:=/parafoil moves them all. An integer is taken for a floating-point parameter
+(-p load_mass_kg:=250). See docs/node.md."""
+
+
+def describe() -> str:
+    """Return the ``--help`` text: usage, then the parameters, services and topics.
+
+    They are read from an :class:`OpeningNode` built in a context with discovery off (it
+    never joins a graph), so the text lists what the node really declares and creates.
+    """
+    isolate_from_graph()
+    quiet = ['--ros-args', '--log-level', 'fatal', '--disable-rosout-logs']
+    with ros_context([NODE_NAME, *quiet, '--disable-external-lib-logs']):
+        node = OpeningNode()
+        try:
+            lines = [USAGE, '', 'parameters (name, default: description; allowed values):']
+            for declaration in declarations():
+                descriptor = node.describe_parameter(declaration.name)
+                allowed = descriptor.additional_constraints
+                lines.append(
+                    f'  {declaration.name}, {declaration.default!r}: {descriptor.description}'
+                    + (f'; {allowed}' if allowed else '')
+                )
+            lines.append('services (std_srvs/srv/Trigger unless named):')
+            for service in node.services:
+                if not service.srv_name.lstrip('/').startswith(f'{NODE_NAME}/'):
+                    lines.append(
+                        f'  {service.srv_name.lstrip("/")}: {_type_name(service.srv_type)}'
+                    )
+            lines.append(f'  and the standard parameter services under {NODE_NAME}/')
+            lines.append('topics (published while a drop runs; phase latched, sent on change):')
+            for publisher in node.publishers:
+                name = publisher.topic_name
+                if name not in ('/rosout', '/parameter_events'):
+                    lines.append(f'  {name.lstrip("/")}: {_type_name(publisher.msg_type)}')
+            lines.append('  /clock: rosgraph_msgs/msg/Clock, with publish_clock true')
+            return '\n'.join(lines)
+        finally:
+            node.destroy_node()
+
+
+def _type_name(cls: type) -> str:
+    """``std_msgs.msg._float64.Float64`` -> ``std_msgs/msg/Float64``."""
+    package = cls.__module__.split('.')[0]
+    kind = cls.__module__.split('.')[1]
+    return f'{package}/{kind}/{cls.__name__}'
+
+
 def main(args: Optional[list[str]] = None) -> int:
-    """Run the node until SIGINT or SIGTERM; exit status 0 (2 for a bad parameter at start).
+    """Run the node until SIGINT or SIGTERM; exit status 0 (2 for bad input at start).
 
     The signals only set a flag that the spin loop checks (at least every 0.1 s), and the
     context is shut down after the loop: rclpy's own handlers shut it down at once, which
     races with a callback or a wait set in progress and can end in an RCLError traceback.
+    A drop still active then is ended with phase ``aborted`` (:meth:`OpeningNode.stop_drop`).
     The executor is rclpy's EventsExecutor (C++) where the distribution has it: at 1000 Hz
     it costs about half the CPU per tick of the SingleThreadedExecutor (bench/bench_node.py,
     docs/node.md).
     """
+    argv = list(sys.argv if args is None else args)
+    ensure_environment()
+    try:
+        own = own_arguments(argv)
+    except UsageError as error:
+        print(f'opening_node: {error}', file=sys.stderr)
+        return ExitStatus.BAD_INPUT
+    if own in (['-h'], ['--help']):
+        print(describe())
+        return ExitStatus.OK
+    if own:
+        print(
+            f'opening_node: unknown argument {own[0]!r}; see opening_node --help', file=sys.stderr
+        )
+        return ExitStatus.BAD_INPUT
     stop = threading.Event()
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, lambda *_: stop.set())
-    ensure_ament_prefix()
-    with ros_context(args, signal_handler_options=SignalHandlerOptions.NO):
-        try:
-            node = OpeningNode()
-        except ParameterException as error:  # a bad -p or params-file value at start
-            print(
-                f'opening_node: {error}; numeric parameters are doubles within their range'
-                f' (write 250.0, not 250)',
-                file=sys.stderr,
-            )
-            return 2
-        executor = fast_executor()
-        executor.add_node(node)
-        try:
-            while not stop.is_set():
-                executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
-        finally:
-            executor.shutdown()
-            node.destroy_node()
-    return 0
+    try:
+        with ros_context(argv, signal_handler_options=SignalHandlerOptions.NO):
+            try:
+                node = OpeningNode()
+            except (ParameterException, NameValidationException, *START_ERRORS) as error:
+                raise UsageError(_start_message(error)) from None
+            executor = fast_executor()
+            executor.add_node(node)
+            try:
+                while not stop.is_set():
+                    executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+                node.stop_drop()
+            finally:
+                executor.shutdown()
+                node.destroy_node()
+    except UsageError as error:  # bad parameter, params file, name or namespace at start
+        print(f'opening_node: {error}', file=sys.stderr)
+        return ExitStatus.BAD_INPUT
+    return ExitStatus.OK
+
+
+def _start_message(error: Exception) -> str:
+    """One line for a node that cannot be built from its arguments."""
+    if isinstance(error, NameValidationException):
+        return ' '.join(str(error).split()[:-1]).rstrip(':')  # the caret line says no more
+    if isinstance(error, ParameterException):
+        return f'{error} (see opening_node --help)'
+    return start_error(error)
