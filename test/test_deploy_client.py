@@ -1,10 +1,20 @@
 """The installed `deploy` executable against the installed opening_node."""
 
 import signal
-import time
 
 import pytest
-from test_node_support import node_in, run_deploy, stamp_ns, start_deploy, watching
+from test_node_support import (
+    deploy_while_spinning,
+    node_in,
+    run_deploy,
+    stamp_ns,
+    start_deploy,
+    watching,
+)
+
+from parafoil_sim.model.parameters import INPUT_SPECS, InputError
+from parafoil_sim.node.parameters import declarations, NUMERIC_SPECS
+from parafoil_sim.node.parameters import NUMERIC_BY_NAME as SPECS
 
 NS = '/client'
 NODE = f'{NS}/parafoil_opening'
@@ -22,26 +32,38 @@ def graph(node):
         yield graph
 
 
-def test_unreachable_node_exits_3_within_the_timeout(venv_bin):
-    start = time.monotonic()
-    result = run_deploy(venv_bin, '--node', '/nobody/parafoil_opening', '--timeout-s', '1')
+ALL_NAMES = [d.name for d in declarations()]
+
+
+def complete(rec) -> bool:
+    """Every topic holds one message per tick received on odometry."""
+    return {len(v) for v in rec.floats.values()} == {len(rec.odometry)}
+
+
+@pytest.mark.parametrize('extra', [(), ('--wait',), ('--load-mass-kg', '100'), ('--abort',)])
+def test_no_node_exits_3_saying_there_is_no_node(venv_bin, extra):
+    result = run_deploy(venv_bin, '--node', '/nobody/parafoil_opening', '--timeout-s', '1', *extra)
     assert result.returncode == 3
-    assert 'unreachable' in result.stderr and '/nobody/deploy' in result.stderr
+    assert result.stderr.startswith('deploy: unreachable: no node /nobody/parafoil_opening')
     assert result.stdout == ''
-    assert time.monotonic() - start < 8.0
 
 
-def test_unreachable_with_parameters_names_the_parameter_service(venv_bin):
-    result = run_deploy(
-        venv_bin, '--node', '/nobody/parafoil_opening', '--load-mass-kg', '100', '--timeout-s', '1'
-    )
-    assert result.returncode == 3
-    assert '/nobody/parafoil_opening/set_parameters_atomically' in result.stderr
+@pytest.mark.parametrize(
+    'args',
+    [('--timeout-s', '0'), ('--load-mass-kg', 'heavy'), ('--abort', '--load-mass-kg', '100')],
+)
+def test_bad_command_line_exits_2_in_one_line(venv_bin, args):
+    result = run_deploy(venv_bin, *args)
+    assert result.returncode == 2
+    assert len(result.stderr.splitlines()) == 1 and 'Traceback' not in result.stderr
 
 
-def test_bad_command_line_exits_2(venv_bin):
-    assert run_deploy(venv_bin, '--timeout-s', '0').returncode == 2
-    assert run_deploy(venv_bin, '--load-mass-kg', 'heavy').returncode == 2
+def test_help_says_what_options_left_out_do(venv_bin):
+    result = run_deploy(venv_bin, '--help')
+    assert result.returncode == 0
+    text = ' '.join(result.stdout.split())
+    assert "Options left out keep the node's current values" in text
+    assert '--defaults' in text and '--abort' in text
 
 
 @pytest.mark.parametrize(
@@ -49,42 +71,83 @@ def test_bad_command_line_exits_2(venv_bin):
     [
         ('--load-mass-kg', '-1'),
         ('--load-mass-kg', 'nan'),
+        ('--load-mass-kg', '0'),
         ('--deploy-speed-mps', '301'),
         ('--deploy-angle-deg', '-91'),
         ('--canopy-area-m2', 'inf'),
         ('--real-time-factor', '1000'),
     ],
 )
-def test_out_of_range_is_refused_with_the_node_reason(venv_bin, node, option, value):
-    result = run_deploy(venv_bin, '--node', NODE, option, value)
-    assert result.returncode == 1, result.stdout
-    parameter = option[2:].replace('-', '_')
-    assert result.stderr.startswith('deploy: refused:') and parameter in result.stderr
-    assert 'deployed' not in result.stdout
+def test_a_bad_value_exits_2_with_the_model_message_and_changes_nothing(
+    venv_bin, graph, option, value
+):
+    before = graph.get_parameters(NODE, *ALL_NAMES)
+    # A valid option beside the bad one is not applied either.
+    result = run_deploy(venv_bin, '--node', NODE, '--parafoil-mass-kg', '5', option, value)
+    spec = SPECS[option[2:].replace('-', '_')]
+    with pytest.raises(InputError) as refused:
+        spec.check(float(value))
+    assert result.returncode == 2, result.stdout
+    assert str(refused.value) in result.stderr and len(result.stderr.splitlines()) == 1
+    assert ' 1 ' not in result.stderr
+    assert result.stdout == ''
+    assert graph.get_parameters(NODE, *ALL_NAMES) == before
 
 
-def test_the_parameter_set_is_atomic(venv_bin, graph):
-    result = run_deploy(
-        venv_bin, '--node', NODE, '--load-mass-kg', '150', '--canopy-area-m2', '5e3'
-    )
-    assert result.returncode == 1 and 'canopy_area_m2' in result.stderr
-    values = graph.get_parameters(NODE, 'load_mass_kg', 'canopy_area_m2')
-    assert values == {'load_mass_kg': 200.0, 'canopy_area_m2': 60.0}
-
-
-def test_an_open_endpoint_is_refused_by_the_deploy_with_its_reason(venv_bin, graph):
+def test_a_deploy_refused_during_a_drop_leaves_every_parameter(venv_bin, graph):
+    rec = graph.recording
+    rec.clear()
+    before = graph.get_parameters(NODE, *ALL_NAMES)
+    assert graph.trigger(f'{NS}/deploy').success
     try:
-        result = run_deploy(venv_bin, '--node', NODE, '--load-mass-kg', '0')
-        assert result.returncode == 1
-        assert 'load_mass_kg = 0 kg is outside (0, 20000] kg' in result.stderr
+        assert graph.spin_until(lambda: 'initial_inflation' in rec.phases, 10.0), rec.phases
+        for args in (('--load-mass-kg', '300'), ('--defaults', '--deploy-speed-mps', '50')):
+            result = run_deploy(venv_bin, '--node', NODE, *args)
+            assert result.returncode == 1
+            assert 'a drop is active' in result.stderr
+            assert graph.get_parameters(NODE, *ALL_NAMES) == before, args
     finally:
-        assert graph.set_parameters(NODE, load_mass_kg=200.0).result.successful
+        aborted = run_deploy(venv_bin, '--node', NODE, '--abort')
+    assert aborted.returncode == 0 and aborted.stdout.startswith('aborted at t = ')
+    assert graph.spin_until(lambda: rec.phases[-1:] == ['aborted'], 10.0), rec.phases
+    again = run_deploy(venv_bin, '--node', NODE, '--abort')
+    assert again.returncode == 1 and 'no drop is active' in again.stderr
+
+
+def test_options_left_out_keep_the_node_values_and_defaults_resets_the_inputs(venv_bin, graph):
+    rec = graph.recording
+    fast = ('--real-time-factor', '20', '--glide-duration-s', '0')
+    try:
+        assert graph.set_parameters(
+            NODE, load_mass_kg=250.0, canopy_area_m2=50.0
+        ).result.successful
+        rec.clear()
+        result = deploy_while_spinning(
+            graph, venv_bin, '--node', NODE, '--deploy-speed-mps', '45', *fast, '--wait'
+        )
+        assert result.returncode == 0, result.stderr
+        values = graph.get_parameters(NODE, 'load_mass_kg', 'canopy_area_m2', 'deploy_speed_mps')
+        assert values == {'load_mass_kg': 250.0, 'canopy_area_m2': 50.0, 'deploy_speed_mps': 45.0}
+        result = deploy_while_spinning(
+            graph, venv_bin, '--node', NODE, '--defaults', *fast, '--wait'
+        )
+        assert result.returncode == 0, result.stderr
+        defaults = {s.name: s.default for s in INPUT_SPECS}
+        assert graph.get_parameters(NODE, *defaults) == defaults
+        assert graph.get_parameters(NODE, 'real_time_factor') == {'real_time_factor': 20.0}
+        assert result.stdout.startswith('deployed: peak opening force 8655.0 N at 0.364 s')
+        # Leave no message of these drops in flight for the next test.
+        assert graph.spin_until(lambda: rec.phases.count('idle') == 2 and complete(rec), 10.0)
+    finally:
+        restored = graph.set_parameters(NODE, **{s.name: s.default for s in NUMERIC_SPECS})
+        assert restored.result.successful
 
 
 def test_parameters_are_set_and_a_relative_node_name_resolves_in_the_namespace(venv_bin, graph):
     rec = graph.recording
     rec.clear()
-    result = run_deploy(
+    result = deploy_while_spinning(
+        graph,
         venv_bin,
         '--deploy-speed-mps',
         '50',
@@ -101,7 +164,7 @@ def test_parameters_are_set_and_a_relative_node_name_resolves_in_the_namespace(v
         assert result.stdout.startswith('deployed: peak opening force')
         assert graph.get_parameters(NODE, 'deploy_speed_mps')['deploy_speed_mps'] == 50.0
         assert graph.spin_until(lambda: rec.phases[-1:] == ['idle'], 10.0), rec.phases
-        assert rec.odometry[0].twist.twist.linear.x == 50.0
+        assert rec.odometry[0].twist.twist.linear.x == 50.0  # the state at t = 0
     finally:
         restored = graph.set_parameters(
             NODE, deploy_speed_mps=40.0, glide_duration_s=10.0, real_time_factor=1.0

@@ -8,7 +8,6 @@ plus the simulated time, and the first message of a drop is the state at t = 0, 
 
 import re
 import signal
-import statistics
 
 import numpy as np
 import pytest
@@ -20,7 +19,6 @@ from parafoil_sim.model.solver import simulate_drop
 NS = '/live'
 NODE = f'{NS}/parafoil_opening'
 RTF = 5.0
-RATE_HZ = 100.0
 
 
 @pytest.fixture(scope='module')
@@ -50,9 +48,17 @@ def validation_drop(venv_bin, node, graph):
     finally:
         client.kill()
     assert finished, 'deploy --wait did not return'
-    graph.spin_until(lambda: 'idle' in rec.phases, 2.0)
-    graph.spin_for(0.2)
+    # The last tick publishes the end of the drop on every topic, then the phase: wait until
+    # every topic holds as many messages as odometry and the end has arrived (reliable
+    # delivery may repair a lost sample late).
+    graph.spin_until(lambda: 'idle' in rec.phases and all_topics_complete(rec), 10.0)
     return client.returncode, out, err, rec
+
+
+def all_topics_complete(rec) -> bool:
+    """Every float topic holds one message per odometry message, the last at the drop's end."""
+    counts = {len(values) for values in rec.floats.values()}
+    return counts == {len(rec.odometry)} and len(rec.odometry) > 1
 
 
 @pytest.fixture(scope='module')
@@ -67,9 +73,13 @@ def test_deploy_replies_with_the_prediction_and_follows_the_drop(validation_drop
     assert lines[0] == (
         'deployed: peak opening force 8655.0 N at 0.364 s; t_f1 1.093 s; t_f2 1.486 s'
     )
-    match = re.search(r'drop ended: idle; largest opening force seen ([0-9.]+) N', lines[-1])
+    match = re.search(
+        r'drop ended: idle; largest opening force seen ([0-9.]+) N in ([0-9]+) messages', lines[-1]
+    )
     assert match, out
     assert float(match.group(1)) == pytest.approx(max(rec.floats['opening_force']), rel=1e-3)
+    # Two receivers of one publication, both reliable: the client saw what the test saw.
+    assert int(match.group(2)) == len(rec.floats['opening_force'])
 
 
 def test_phases_arrive_in_order(validation_drop):
@@ -111,16 +121,20 @@ def test_largest_published_force_is_the_predicted_peak(validation_drop, referenc
     assert max(forces) <= reference.summary['peak_force_n'] * (1 + 1e-6)
 
 
-def test_message_count_and_spacing_match_the_rate(validation_drop, reference):
-    times, _ = paired(validation_drop[3])
-    # One message per timer period, plus the state at t = 0 sent with the deploy reply and the
-    # end of the drop. A tick that comes late is not made up for (the next one simply steps
-    # further), so a loaded machine loses a few; it must never send more than the rate.
-    expected = reference.summary['final_time_s'] / RTF * RATE_HZ + 2
-    assert 0.9 * expected <= len(times) <= expected + 1
-    gaps = np.diff(times)
-    assert statistics.median(gaps) == pytest.approx(RTF / RATE_HZ, rel=0.05)
-    assert np.all(gaps > 0.0)
+def test_every_published_tick_arrived_from_t0_to_the_end(validation_drop, reference):
+    """Counts compared between what was published and what arrived, not against the clock.
+
+    Each tick publishes odometry and the three floats; the stamps say which ticks were
+    published (the first at t = 0, the last at the end of the drop), so every topic must hold
+    one message per stamp, in order, none twice. Rates and gaps are measured in
+    bench/bench_node.py, not here.
+    """
+    times, floats = paired(validation_drop[3])
+    assert times[0] == 0.0
+    assert times[-1] == pytest.approx(reference.summary['final_time_s'], abs=1e-6)
+    assert np.all(np.diff(times) > 0.0)
+    assert len(times) > 2
+    assert {len(values) for values in floats.values()} == {len(times)}
 
 
 def test_publish_clock_stamps_the_same_simulation_clock(node, graph):
@@ -136,7 +150,6 @@ def test_publish_clock_stamps_the_same_simulation_clock(node, graph):
     # A sample lost on the way is repaired by reliable delivery, possibly late: wait for the
     # two topics to hold as many messages, not a fixed time.
     graph.spin_until(lambda: len(rec.clock_ns) == len(rec.odometry), 5.0)
-    graph.spin_for(0.2)
     odometry_ns = [stamp_ns(m.header.stamp) for m in rec.odometry]
     assert len(rec.clock_ns) == len(odometry_ns) > 10
     assert rec.clock_ns == odometry_ns

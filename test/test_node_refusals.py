@@ -7,18 +7,18 @@ tested in process (a stepper made to fail), since nothing makes the real one fai
 import math
 import re
 import signal
-import time
 
 import pytest
 from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import DescribeParameters, GetParameterTypes
 from rclpy.parameter import Parameter
-from test_node_support import Graph, node_in, watching
+from test_node_support import Graph, node_in, stamp_ns, watching
 
-from parafoil_sim.model.parameters import OpeningInputs
+from parafoil_sim.model.parameters import InputError, OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
 from parafoil_sim.model.stepper import OpeningStepper
 from parafoil_sim.node.opening_node import OpeningNode
-from parafoil_sim.node.parameters import NUMERIC_SPECS
+from parafoil_sim.node.parameters import declarations, NUMERIC_SPECS
 
 NS = '/refusals'
 NODE = f'{NS}/parafoil_opening'
@@ -49,32 +49,88 @@ def outside_values(spec):
     return values
 
 
-def test_every_out_of_range_or_nan_parameter_is_refused(node, graph):
+ALL_NAMES = [d.name for d in declarations()]
+
+
+def model_message(spec, value) -> str:
+    """The refusal in the model's words, from InputSpec.check (no ROS involved)."""
+    with pytest.raises(InputError) as refused:
+        spec.check(value)
+    return str(refused.value)
+
+
+@pytest.mark.parametrize('atomically', [True, False])
+def test_every_out_of_bound_value_is_refused_with_the_model_message(node, graph, atomically):
+    before = graph.get_parameters(NODE, *ALL_NAMES)
     for spec in NUMERIC_SPECS:
         for value in outside_values(spec):
-            result = graph.set_raw(NODE, spec.name, double(value)).result
+            if atomically:
+                result = graph.set_raw(NODE, spec.name, double(value)).result
+            else:
+                result = graph.set_parameters(NODE, atomically=False, **{spec.name: value})[0]
             assert not result.successful, (spec.name, value)
-            assert spec.name in result.reason
-        assert graph.get_parameters(NODE, spec.name)[spec.name] == spec.default
+            assert result.reason == model_message(spec, value)
+            assert 'out of range' not in result.reason and ' 1 ' not in result.reason + ' '
+        assert graph.get_parameters(NODE, *ALL_NAMES) == before, spec.name
     assert node.alive()
 
 
+@pytest.mark.parametrize('spec', [s for s in NUMERIC_SPECS if s.lower_open or s.upper_open])
+def test_an_open_bound_endpoint_is_refused_when_set(graph, spec):
+    endpoint = spec.lower if spec.lower_open else spec.upper
+    result = graph.set_raw(NODE, spec.name, double(endpoint)).result
+    assert not result.successful
+    assert result.reason == model_message(spec, endpoint)
+    assert graph.get_parameters(NODE, spec.name) == {spec.name: spec.default}
+
+
+def test_a_refused_atomic_set_changes_no_parameter(graph):
+    before = graph.get_parameters(NODE, *ALL_NAMES)
+    result = graph.set_parameters(NODE, load_mass_kg=150.0, deploy_speed_mps=301.0).result
+    assert not result.successful
+    assert result.reason == 'deploy_speed_mps = 301 m/s is outside (0, 300] m/s'
+    assert graph.get_parameters(NODE, *ALL_NAMES) == before
+
+
+@pytest.mark.parametrize('atomically', [True, False])
+def test_an_integer_is_taken_for_a_double(graph, atomically):
+    value = ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=250)
+    try:
+        if atomically:
+            assert graph.set_raw(NODE, 'load_mass_kg', value).result.successful
+        else:
+            assert graph.set_parameters(NODE, atomically=False, load_mass_kg=250)[0].successful
+        assert graph.get_parameters(NODE, 'load_mass_kg') == {'load_mass_kg': 250.0}
+        types = graph.call(
+            GetParameterTypes,
+            f'{NODE}/get_parameter_types',
+            GetParameterTypes.Request(names=['load_mass_kg']),
+        ).types
+        assert list(types) == [ParameterType.PARAMETER_DOUBLE]
+    finally:
+        assert graph.set_parameters(NODE, load_mass_kg=200.0).result.successful
+
+
 def test_a_wrong_type_is_refused(graph):
+    before = graph.get_parameters(NODE, *ALL_NAMES)
     wrong = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value='heavy')
     assert not graph.set_raw(NODE, 'load_mass_kg', wrong).result.successful
+    boolean = ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=True)
+    assert not graph.set_raw(NODE, 'load_mass_kg', boolean).result.successful
+    assert graph.get_parameters(NODE, *ALL_NAMES) == before
 
 
-@pytest.mark.parametrize('spec', [s for s in NUMERIC_SPECS if s.lower_open or s.upper_open])
-def test_an_open_bound_endpoint_passes_ros_but_deploy_refuses_it(graph, spec):
-    endpoint = spec.lower if spec.lower_open else spec.upper
-    assert graph.set_raw(NODE, spec.name, double(endpoint)).result.successful
-    try:
-        reply = graph.trigger(f'{NS}/deploy')
-        assert not reply.success
-        assert reply.message.startswith('refused: ') and spec.name in reply.message
-        assert spec.bound_text() in reply.message
-    finally:
-        assert graph.set_raw(NODE, spec.name, double(spec.default)).result.successful
+def test_descriptors_state_the_bound_without_a_ros_range(graph):
+    request = DescribeParameters.Request(names=[s.name for s in NUMERIC_SPECS])
+    descriptors = graph.call(
+        DescribeParameters, f'{NODE}/describe_parameters', request
+    ).descriptors
+    for spec, descriptor in zip(NUMERIC_SPECS, descriptors, strict=True):
+        assert spec.bound_text() in descriptor.additional_constraints
+        assert descriptor.type == ParameterType.PARAMETER_DOUBLE
+        assert list(descriptor.floating_point_range) == []  # docs/node.md: why
+        if spec.unit == '1':
+            assert descriptor.description.endswith('dimensionless')
 
 
 def test_deploy_during_a_drop_and_abort_when_idle_are_refused(node, graph):
@@ -82,17 +138,30 @@ def test_deploy_during_a_drop_and_abort_when_idle_are_refused(node, graph):
     reply = graph.trigger(f'{NS}/abort')
     assert not reply.success and 'no drop is active' in reply.message
     rec.clear()
+    before = graph.get_parameters(NODE, *ALL_NAMES)
     assert graph.trigger(f'{NS}/deploy').success
-    graph.spin_for(0.2)
+    assert graph.spin_until(lambda: 'initial_inflation' in rec.phases, 5.0), rec.phases
     reply = graph.trigger(f'{NS}/deploy')
     assert not reply.success and 'a drop is active' in reply.message
-    assert graph.trigger(f'{NS}/abort').success
+    assert graph.get_parameters(NODE, *ALL_NAMES) == before
+    aborted = graph.trigger(f'{NS}/abort')
+    assert aborted.success
+    abort_time_s = float(re.match(r'aborted at t = ([0-9.]+) s', aborted.message).group(1))
     assert graph.spin_until(lambda: rec.phases[-1:] == ['aborted'], 5.0), rec.phases
     reply = graph.trigger(f'{NS}/abort')
     assert not reply.success and 'phase aborted' in reply.message
-    count = len(rec.odometry)
-    graph.spin_for(0.3)
-    assert len(rec.odometry) == count, 'an aborted drop kept publishing'
+    # Nothing after the abort: the next drop's first message (stamped later than any of this
+    # drop) is the barrier; every message of this drop before it is from t <= the abort time.
+    first = len(rec.odometry)
+    epoch_ns = stamp_ns(rec.odometry[0].header.stamp)
+    assert graph.trigger(f'{NS}/deploy').success
+    assert graph.spin_until(lambda: rec.phases.count('initial_inflation') == 2, 5.0)
+    assert graph.trigger(f'{NS}/abort').success
+    assert graph.spin_until(lambda: rec.phases.count('aborted') == 2, 5.0), rec.phases
+    stamps = [stamp_ns(m.header.stamp) for m in rec.odometry]
+    second_epoch = stamps[first]
+    old = [(t - epoch_ns) * 1e-9 for t in stamps if t < second_epoch]
+    assert len(old) == first and max(old) <= abort_time_s + 5e-4, 'kept publishing'
     assert node.alive()
 
 
@@ -134,8 +203,8 @@ def test_fifty_deploy_abort_cycles_leave_it_working(node, graph):
         assert deployed.success, (cycle, deployed.message)
         aborted = graph.trigger(f'{NS}/abort')
         assert aborted.success, (cycle, aborted.message)
-    graph.spin_for(0.3)
-    assert rec.phases[-1] == 'aborted' and 'initial_inflation' in rec.phases
+    assert graph.spin_until(lambda: rec.phases[-1:] == ['aborted'], 5.0), rec.phases
+    assert 'initial_inflation' in rec.phases
     assert graph.set_parameters(
         NODE, glide_duration_s=0.3, real_time_factor=10.0
     ).result.successful
@@ -179,6 +248,6 @@ def test_a_failed_tick_aborts_the_drop_and_not_the_node(monkeypatch):
         graph.close()
 
 
-def test_the_node_survived(node):
-    time.sleep(0.1)
+def test_the_node_survived(node, graph):
+    assert graph.get_parameters(NODE, 'load_mass_kg') == {'load_mass_kg': 200.0}
     assert node.alive()

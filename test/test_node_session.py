@@ -3,9 +3,9 @@
 import dataclasses
 import math
 from pathlib import Path
-import sys
 
 import pytest
+from rclpy.parameter import Parameter
 import yaml
 
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError, OpeningInputs
@@ -20,7 +20,7 @@ from parafoil_sim.node.drop_session import (
     orientation_xyzw,
     predict,
 )
-from parafoil_sim.node.parameters import declarations, NUMERIC_SPECS
+from parafoil_sim.node.parameters import as_doubles, declarations, NUMERIC_SPECS, refusal
 
 ROOT = Path(__file__).resolve().parents[1]
 EPOCH_NS = 1_700_000_000_123_456_789
@@ -141,7 +141,7 @@ def test_a_non_finite_state_raises(monkeypatch):
         ({'load_mass_kg': 0.0}, r'load_mass_kg = 0 kg is outside \(0, 20000\]'),
         ({'deploy_speed_mps': math.inf}, 'deploy_speed_mps'),
         ({'canopy_area_m2': 2000.5}, 'canopy_area_m2'),
-        ({'real_time_factor': 0.0}, r'real_time_factor = 0 1 is outside \(0, 100\]'),
+        ({'real_time_factor': 0.0}, r'real_time_factor = 0 is outside \(0, 100\]$'),
         ({'update_rate_hz': math.nan}, 'update_rate_hz'),
         ({'glide_duration_s': -1.0}, 'glide_duration_s'),
         ({'frame_id': ' '}, 'frame_id'),
@@ -205,14 +205,34 @@ def test_descriptors_come_from_the_model_list():
         declaration = by_name[spec.name]
         descriptor = declaration.descriptor
         assert declaration.default == spec.default
-        assert descriptor.description.endswith(f', {spec.unit}')
-        (interval,) = descriptor.floating_point_range
-        assert interval.from_value <= spec.default <= interval.to_value
-        assert interval.from_value == (-sys.float_info.max if spec.lower is None else spec.lower)
-        assert interval.to_value == (sys.float_info.max if spec.upper is None else spec.upper)
+        assert descriptor.description.endswith(f', {spec.unit_label}')
+        # The bound is text, not a FloatingPointRange (docs/node.md, "Parameters").
+        assert list(descriptor.floating_point_range) == []
+        assert descriptor.additional_constraints.startswith(
+            f'allowed {spec.with_unit(spec.bound_text())};'
+        )
+        assert ' 1;' not in descriptor.additional_constraints
     speed = by_name['deploy_speed_mps'].descriptor
-    assert speed.floating_point_range[0].to_value == 300.0
     assert '(0, 300] m/s' in speed.additional_constraints
+    ratio = by_name['lambda_initial'].descriptor
+    assert ratio.description.endswith(', dimensionless')
+    assert ratio.additional_constraints.startswith('allowed (0, inf);')
+
+
+def test_integers_become_doubles_and_refusals_are_the_model_words():
+    converted = as_doubles(
+        [Parameter('load_mass_kg', value=250), Parameter('publish_clock', value=True)]
+    )
+    assert converted[0].type_ == Parameter.Type.DOUBLE and converted[0].value == 250.0
+    assert converted[1].type_ == Parameter.Type.BOOL
+    assert refusal(converted) is None
+    assert refusal([Parameter('deploy_speed_mps', value=301.0)]) == (
+        'deploy_speed_mps = 301 m/s is outside (0, 300] m/s'
+    )
+    assert refusal([Parameter('lambda_initial', value=0.0)]) == (
+        'lambda_initial = 0 is outside (0, inf)'
+    )
+    assert refusal([Parameter('frame_id', value=' ')]) is not None
 
 
 def test_yaml_defaults_equal_the_declarations():

@@ -94,6 +94,22 @@ def start_deploy(venv_bin: str, *args: str) -> subprocess.Popen:
     )
 
 
+def deploy_while_spinning(graph: 'Graph', venv_bin: str, *args: str, timeout_s: float = 30.0):
+    """Run ``deploy`` to completion while ``graph`` keeps receiving (nothing is dropped).
+
+    The node's writers keep the last 10 samples: a test that does not spin while a drop runs
+    loses the start of it. Returns a CompletedProcess.
+    """
+    client = start_deploy(venv_bin, *args)
+    try:
+        finished = graph.spin_until(lambda: client.poll() is not None, timeout_s)
+        out, err = client.communicate(timeout=5.0)
+    finally:
+        client.kill()
+    assert finished, f'deploy {args} did not return'
+    return subprocess.CompletedProcess(client.args, client.returncode, out, err)
+
+
 class Recording:
     """Everything received on the node's topics, in arrival order."""
 
@@ -128,11 +144,6 @@ class Graph:
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.shutdown(context=self.context)
-
-    def spin_for(self, seconds: float) -> None:
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.01)
 
     def spin_until(self, done: Callable[[], bool], timeout_s: float) -> bool:
         end = time.monotonic() + timeout_s
@@ -180,7 +191,10 @@ class Graph:
         }
 
     def subscribe(self, namespace: str, clock: bool = False) -> Recording:
-        """Subscribe to the five topics of the node in ``namespace`` (and /clock)."""
+        """Subscribe to the five topics of the node in ``namespace`` (and /clock).
+
+        ``phase`` is subscribed last, on purpose: see :meth:`wait_matched`.
+        """
         rec = self.recording
         for name in FLOAT_TOPICS:
             self.node.create_subscription(
@@ -192,21 +206,29 @@ class Graph:
         self.node.create_subscription(
             Odometry, f'{namespace}/odometry', rec.odometry.append, DATA_QOS
         )
-        self.node.create_subscription(
-            String, f'{namespace}/phase', lambda m: rec.phases.append(m.data), PHASE_QOS
-        )
         if clock:
             self.node.create_subscription(
                 Clock, '/clock', lambda m: rec.clock_ns.append(stamp_ns(m.clock)), DATA_QOS
             )
+        self.node.create_subscription(
+            String, f'{namespace}/phase', lambda m: rec.phases.append(m.data), PHASE_QOS
+        )
         return rec
 
     def wait_matched(self, timeout_s: float = 10.0) -> None:
-        """Wait until every subscription sees its publisher, then a moment for the other side."""
+        """Wait until both sides of every subscription are matched, as conditions.
+
+        Our side: each subscription counts a publisher. The node's side: its ``phase``
+        publisher (transient local) has delivered the current phase to us, so it has matched
+        our ``phase`` reader, which was created last; discovery announces our readers in
+        creation order on a reliable channel, so the node has matched the others before it.
+        """
         subs = [s for s in self.node.subscriptions if s.topic_name != '/clock']
-        ok = self.spin_until(lambda: all(s.get_publisher_count() > 0 for s in subs), timeout_s)
-        assert ok, "the node's publishers were not discovered"
-        self.spin_for(0.5)
+        rec = self.recording
+        ok = self.spin_until(
+            lambda: all(s.get_publisher_count() > 0 for s in subs) and rec.phases, timeout_s
+        )
+        assert ok, "the node's publishers were not discovered, or no latched phase arrived"
 
 
 @contextmanager

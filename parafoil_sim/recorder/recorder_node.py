@@ -25,7 +25,7 @@ from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 from rclpy.utilities import remove_ros_args
 
-from ..ros_compat import ensure_ament_prefix, ros_distro
+from ..ros_compat import ensure_environment, ros_distro
 from . import message_definitions
 from .mcap_file import compression_type, McapRecording, qos_dict
 from .recover import recover_main
@@ -358,7 +358,7 @@ def main(args: list[str] | None = None) -> int:
     if options.recover:
         return recover_main(*options.recover)
 
-    ensure_ament_prefix()
+    ensure_environment()
     stop = threading.Event()
     previous = {
         s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)
