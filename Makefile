@@ -29,7 +29,8 @@ export PATH := $(BIN):$(PATH)
 venv: $(STAMP)
 
 REQS_STAMP := $(VENV)/.requirements
-SOURCES := $(shell find parafoil_sim -name '*.py') $(wildcard config/*) setup.py setup.cfg package.xml
+SOURCES := $(shell find parafoil_sim -name '*.py') $(wildcard config/* launch/*) setup.py setup.cfg \
+	package.xml
 
 $(REQS_STAMP): $(REQUIREMENTS)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)

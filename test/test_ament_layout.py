@@ -3,9 +3,11 @@
 import json
 import os
 from pathlib import Path
+import re
 import shutil
 import subprocess
 import sys
+from xml.etree import ElementTree
 
 import pytest
 
@@ -21,7 +23,16 @@ def colcon_install(tmp_path_factory):
         REPO,
         src,
         ignore=shutil.ignore_patterns(
-            '.venv', '.git', 'build', 'install', 'log', 'logs', 'out', '__pycache__', '*.egg-info'
+            '.venv',
+            '.venv-kilted',
+            '.git',
+            'build',
+            'install',
+            'log',
+            'logs',
+            'out',
+            '__pycache__',
+            '*.egg-info',
         ),
     )
     colcon = os.path.join(os.path.dirname(sys.executable), 'colcon')
@@ -80,3 +91,61 @@ def test_ros2_run_lookup_finds_and_runs_simulate_opening(colcon_install):
     )
     assert done.returncode == 0, done.stderr
     assert json.loads(done.stdout)['peak_force_n'] == pytest.approx(8655.0, abs=0.5)
+
+
+#: The arguments of the launch file and their defaults (interfaces.md, "deploy").
+LAUNCH_ARGUMENTS = {
+    'namespace': '/parafoil',
+    'params_file': '$(find-pkg-share parafoil_sim)/config/opening_node.yaml',
+    'record': 'true',
+}
+SUBSTITUTION = re.compile(r'\$\((\S+) ([^)]*)\)')
+
+
+def launch_tree(colcon_install) -> ElementTree.Element:
+    path = colcon_install / 'parafoil_sim' / 'share' / 'parafoil_sim' / 'launch'
+    return ElementTree.parse(path / 'parafoil.launch.xml').getroot()  # well-formed or raises
+
+
+def resolve(text: str, share: Path, arguments: dict[str, str]) -> str:
+    """Expand $(find-pkg-share parafoil_sim) and $(var NAME) as ros2launch would."""
+
+    def one(match: re.Match) -> str:
+        kind, value = match.group(1), match.group(2).strip()
+        if kind == 'find-pkg-share':
+            assert value == 'parafoil_sim', f'a launch file names package {value!r}'
+            return str(share)
+        assert kind == 'var', f'unexpected substitution $({kind} ...)'
+        assert value in arguments, f'$(var {value}) is not a declared argument'
+        return resolve(arguments[value], share, arguments)
+
+    return SUBSTITUTION.sub(one, text)
+
+
+def test_launch_file_is_installed_and_declares_its_arguments(colcon_install):
+    root = launch_tree(colcon_install)
+    assert root.tag == 'launch'
+    declared = {arg.get('name'): arg.get('default') for arg in root.iter('arg')}
+    assert declared == LAUNCH_ARGUMENTS
+    assert all(arg.get('description') for arg in root.iter('arg'))
+
+
+def test_everything_the_launch_file_names_exists_in_the_install(colcon_install):
+    prefix = colcon_install / 'parafoil_sim'
+    share = prefix / 'share' / 'parafoil_sim'
+    root = launch_tree(colcon_install)
+    arguments = {arg.get('name'): arg.get('default') for arg in root.iter('arg')}
+    nodes = list(root.iter('node'))
+    assert [node.get('exec') for node in nodes] == ['opening_node', 'recorder']
+    for node in nodes:
+        assert node.get('pkg') == 'parafoil_sim'
+        exe = prefix / 'lib' / 'parafoil_sim' / node.get('exec')
+        assert exe.is_file() and os.access(exe, os.X_OK), exe
+        assert resolve(node.get('namespace'), share, arguments) == '/parafoil'
+        for param in node.iter('param'):
+            assert Path(resolve(param.get('from'), share, arguments)).is_file(), param.attrib
+    recorder = nodes[1]
+    assert recorder.get('if') == '$(var record)' and nodes[0].get('if') is None
+    for element in root.iter():  # no other substitution hides a name that is not installed
+        for value in element.attrib.values():
+            resolve(value, share, arguments)
