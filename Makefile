@@ -24,7 +24,7 @@ export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
 export MPLBACKEND ?= Agg
 export PATH := $(BIN):$(PATH)
 
-.PHONY: demo test lint bench venv clean
+.PHONY: demo test test-cross lint bench venv clean
 
 venv: $(STAMP)
 
@@ -48,8 +48,17 @@ $(STAMP): $(REQS_STAMP) $(SOURCES)
 demo: $(STAMP)
 	$(BIN)/python -m parafoil_sim.demo
 
+# test/cross_distro needs both venvs: `make test-cross`, not collected here.
 test: $(STAMP)
-	$(BIN)/python -m pytest -q test
+	$(BIN)/python -m pytest -q test --ignore=test/cross_distro
+
+# A Kilted node driven by the Jazzy client, a Jazzy node recorded by the Kilted recorder
+# (Fast DDS 2.14 and 3.2 on localhost). Each process starts with only PATH and the domain.
+test-cross:
+	$(MAKE) venv ROS_DISTRO=jazzy
+	$(MAKE) venv ROS_DISTRO=kilted
+	JAZZY_BIN=$(abspath .venv)/bin KILTED_BIN=$(abspath .venv-kilted)/bin \
+		$(abspath .venv)/bin/python -m pytest -q test/cross_distro
 
 lint: $(STAMP)
 	$(BIN)/ruff check parafoil_sim test bench
