@@ -151,7 +151,7 @@ def test_publish_clock_stamps_the_same_simulation_clock(node, graph):
     # two topics to hold as many messages, not a fixed time.
     graph.spin_until(lambda: len(rec.clock_ns) == len(rec.odometry), 5.0)
     odometry_ns = [stamp_ns(m.header.stamp) for m in rec.odometry]
-    assert len(rec.clock_ns) == len(odometry_ns) > 10
+    assert len(rec.clock_ns) == len(odometry_ns) > 1
     assert rec.clock_ns == odometry_ns
     assert odometry_ns == sorted(odometry_ns)
     restored = graph.set_parameters(

@@ -111,8 +111,9 @@ def test_a_signal_during_a_drop_publishes_aborted_and_exits_cleanly(venv_bin, tm
             node.process.send_signal(sig)
             # Followers of phase see the drop end: no hanging on a node that went away.
             assert graph.spin_until(lambda: rec.phases[-1:] == ['aborted'], 10.0), rec.phases
+            status = node.process.wait(timeout=10.0)
     finally:
-        status = node.stop(sig)
+        node.stop(signal.SIGKILL)  # only if it is still running
     assert status == 0, node.output()
     assert 'Traceback' not in node.stderr(), node.stderr()
 

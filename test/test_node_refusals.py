@@ -212,7 +212,9 @@ def test_fifty_deploy_abort_cycles_leave_it_working(node, graph):
     reply = graph.trigger(f'{NS}/deploy')
     assert reply.success and reply.message.startswith('deployed: peak opening force')
     assert graph.spin_until(lambda: rec.phases[-1:] == ['idle'], 10.0), rec.phases
-    assert rec.phases[0] == 'initial_inflation' and len(rec.odometry) > 10
+    # The number of ticks depends on the machine's load (a late tick is not made up): only
+    # that the drop ran from its start to its end is asserted here.
+    assert rec.phases[0] == 'initial_inflation' and rec.odometry
     assert node.alive()
 
 

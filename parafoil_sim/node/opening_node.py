@@ -307,8 +307,12 @@ def main(args: Optional[list[str]] = None) -> int:
         )
         return ExitStatus.BAD_INPUT
     stop = threading.Event()
+
+    def on_signal(*_: Any) -> None:
+        stop.set()
+
     for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: stop.set())
+        signal.signal(signum, on_signal)
     try:
         with ros_context(argv, signal_handler_options=SignalHandlerOptions.NO):
             try:
@@ -327,6 +331,12 @@ def main(args: Optional[list[str]] = None) -> int:
     except UsageError as error:  # bad parameter, params file, name or namespace at start
         print(f'opening_node: {error}', file=sys.stderr)
         return ExitStatus.BAD_INPUT
+    finally:
+        # Python's finalisation (which takes a moment with the DDS threads) puts a Python
+        # signal handler back to the default action, so a second SIGINT or SIGTERM meanwhile
+        # would end the process by the signal instead of exit 0. It is exiting: ignore them.
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, signal.SIG_IGN)
     return ExitStatus.OK
 
 
