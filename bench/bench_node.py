@@ -48,7 +48,6 @@ TARGET = {'rate_100': 0.99, 'rate_1000': 0.95, 'p99_ratio': 1.5, 'cpu_ratio': 1.
 def run_bare(namespace: str, rate_hz: float, duration_s: float, executor_kind: str) -> int:
     """The floor: a timer publishing the node's four messages per tick, nothing else."""
     from nav_msgs.msg import Odometry
-    import rclpy
     from rclpy.clock import Clock, ClockType
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.experimental import EventsExecutor
@@ -57,6 +56,8 @@ def run_bare(namespace: str, rate_hz: float, duration_s: float, executor_kind: s
     from rclpy.signals import SignalHandlerOptions
     from std_msgs.msg import Float64, String
     from std_srvs.srv import Trigger
+
+    from parafoil_sim.ros_compat import ros_context
 
     data_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
     phase_qos = QoSProfile(
@@ -100,7 +101,7 @@ def run_bare(namespace: str, rate_hz: float, duration_s: float, executor_kind: s
                 self.phase_pub.publish(String(data='idle'))
 
     stop = threading.Event()
-    with rclpy.init(signal_handler_options=SignalHandlerOptions.NO):
+    with ros_context(signal_handler_options=SignalHandlerOptions.NO):
         for signum in (signal.SIGINT, signal.SIGTERM):
             signal.signal(signum, lambda *_: stop.set())
         node = BarePublisher()
@@ -122,9 +123,11 @@ def run_subscriber(namespace: str, timeout_s: float) -> int:
     from std_msgs.msg import String
     from std_srvs.srv import Trigger
 
+    from parafoil_sim.ros_compat import ros_context
+
     arrivals: list[float] = []
     phases: list[str] = []
-    with rclpy.init():
+    with ros_context():
         node = rclpy.create_node(f'bench_subscriber_{os.getpid()}')
         executor = EventsExecutor()
         executor.add_node(node)
