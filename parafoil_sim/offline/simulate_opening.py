@@ -49,7 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
             type=str,
             default=None,
             metavar='X',
-            help=f'{spec.description}, {spec.unit}, {spec.bound_text()} '
+            help=f'{spec.description}, {spec.unit_label}, {spec.bound_text()} '
             f'(default {spec.default:g})',
         )
     parser.add_argument(

@@ -182,16 +182,16 @@ def parse_input(name: Any, spec: Any) -> StudyInput:
     upper = _number(spec, 'upper', name)
     if not lower < upper:
         raise ConfigError(
-            f'{name}: the bound [{lower:g}, {upper:g}] {model_spec.unit} is empty; lower must be '
-            'below upper (to hold an input at one value, put it under `fixed`)'
+            f'{name}: the bound {model_spec.with_unit(f"[{lower:g}, {upper:g}]")} is empty;'
+            ' lower must be below upper (to hold an input at one value, put it under `fixed`)'
         )
     for label, value in (('lower', lower), ('upper', upper)):
         try:
             model_spec.check(value)
         except InputError:
             raise ConfigError(
-                f'{name}: {label} bound {value:g} {model_spec.unit} is outside the allowed range '
-                f'{model_spec.bound_text()} {model_spec.unit}'
+                f'{name}: {label} bound {model_spec.with_unit(f"{value:g}")} is outside the'
+                f' allowed range {model_spec.with_unit(model_spec.bound_text())}'
             ) from None
     mode = None
     if distribution == 'triangular':
