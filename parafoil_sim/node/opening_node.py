@@ -255,7 +255,7 @@ def describe() -> str:
                     f'  {declaration.name}, {declaration.default!r}: {descriptor.description}'
                     + (f'; {allowed}' if allowed else '')
                 )
-            lines.append('services (std_srvs/srv/Trigger unless named):')
+            lines.append('services:')
             for service in node.services:
                 if not service.srv_name.lstrip('/').startswith(f'{NODE_NAME}/'):
                     lines.append(
