@@ -265,3 +265,12 @@ def test_bad_start_input_is_one_line_and_exit_2(venv_bin, tmp_path, case):
         with pytest.raises(InputError) as refused:
             SPECS_BY_NAME['load_mass_kg'].check(value)
         assert lines[0] == f'opening_node: {refused.value}'
+
+
+@pytest.mark.parametrize('exe', ['recorder', 'deploy'])
+def test_the_other_ros_executables_refuse_a_bad_params_file_in_one_line(venv_bin, tmp_path, exe):
+    (tmp_path / 'syntax.yaml').write_text('/**:\n  ros__parameters: [\n')
+    done = start(venv_bin, exe, '--ros-args', '--params-file', 'syntax.yaml', cwd=tmp_path)
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f'{exe}: ') and 'params file' in lines[0]

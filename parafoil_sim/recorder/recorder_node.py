@@ -23,9 +23,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
-from rclpy.utilities import remove_ros_args
 
-from ..ros_compat import ensure_environment, ros_distro
+from ..cli import UsageError
+from ..ros_compat import ensure_environment, own_arguments, ros_distro
 from . import message_definitions
 from .mcap_file import compression_type, McapRecording, qos_dict
 from .recover import recover_main
@@ -354,7 +354,12 @@ def _parse_cli(argv: list[str]) -> argparse.Namespace:
 def main(args: list[str] | None = None) -> int:
     """Run the recorder until SIGINT or SIGTERM, or recover a file with --recover."""
     argv = list(sys.argv if args is None else args)
-    options = _parse_cli(remove_ros_args(argv)[1:])
+    try:
+        own = own_arguments(argv)  # a params file or -p / -r rule rcl cannot parse: one line
+    except UsageError as error:
+        print(f'recorder: {error}', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    options = _parse_cli(own)
     if options.recover:
         return recover_main(*options.recover)
 
