@@ -24,12 +24,13 @@ export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
 export MPLBACKEND ?= Agg
 export PATH := $(BIN):$(PATH)
 
-.PHONY: demo test lint bench mutate venv clean
+.PHONY: demo test test-cross lint bench mutate venv clean
 
 venv: $(STAMP)
 
 REQS_STAMP := $(VENV)/.requirements
-SOURCES := $(shell find parafoil_sim -name '*.py') $(wildcard config/*) setup.py setup.cfg package.xml
+SOURCES := $(shell find parafoil_sim -name '*.py') $(wildcard config/* launch/*) setup.py setup.cfg \
+	package.xml
 
 $(REQS_STAMP): $(REQUIREMENTS)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -49,8 +50,17 @@ $(STAMP): $(REQS_STAMP) $(SOURCES)
 demo: $(STAMP)
 	$(BIN)/python -m parafoil_sim.demo
 
+# test/cross_distro needs both venvs: `make test-cross`, not collected here.
 test: $(STAMP)
-	$(BIN)/python -m pytest -q test
+	$(BIN)/python -m pytest -q test --ignore=test/cross_distro
+
+# A Kilted node driven by the Jazzy client, a Jazzy node recorded by the Kilted recorder
+# (Fast DDS 2.14 and 3.2 on localhost). Each process starts with only PATH and the domain.
+test-cross:
+	$(MAKE) venv ROS_DISTRO=jazzy
+	$(MAKE) venv ROS_DISTRO=kilted
+	JAZZY_BIN=$(abspath .venv)/bin KILTED_BIN=$(abspath .venv-kilted)/bin \
+		$(abspath .venv)/bin/python -m pytest -q test/cross_distro
 
 lint: $(STAMP)
 	$(BIN)/ruff check parafoil_sim test bench

@@ -119,7 +119,7 @@ class InputDistribution:
             f'{n}={v:g}'
             for n, v in zip(self.distribution.parameters, self.parameters, strict=True)
         )
-        return f'{self.distribution.key}({args}) {SPECS_BY_NAME[self.name].unit}'
+        return SPECS_BY_NAME[self.name].with_unit(f'{self.distribution.key}({args})')
 
     def as_dict(self) -> dict[str, Any]:
         """Plain mapping for JSON output."""
@@ -247,7 +247,7 @@ def config_from_mapping(document: Any, source: str = '') -> LoadsConfig:
             spec = SPECS_BY_NAME[name]
             raise ConfigError(
                 f'inputs.{name}: {item.describe()} puts {outside:.3g} of its probability outside '
-                f'the allowed {spec.bound_text()} {spec.unit} (at most '
+                f'the allowed {spec.with_unit(spec.bound_text())} (at most '
                 f'{MAX_OUTSIDE_PROBABILITY:g}); truncate it (truncnorm) or narrow it'
             )
         inputs.append(item)

@@ -24,7 +24,7 @@ def add_input_options(parser: argparse.ArgumentParser, title: str, help_suffix: 
             type=str,
             default=None,
             metavar='X',
-            help=f'{spec.description}, {spec.unit}, {spec.bound_text()} '
+            help=f'{spec.description}, {spec.unit_label}, {spec.bound_text()} '
             f'(default {spec.default:g}){help_suffix}',
         )
 

@@ -34,11 +34,10 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
-from rclpy.utilities import remove_ros_args
 
 from .. import topics
-from ..cli import ExitStatus
-from ..ros_compat import ensure_ament_prefix, publisher_count, ros_distro
+from ..cli import ExitStatus, UsageError
+from ..ros_compat import ensure_environment, own_arguments, publisher_count, ros_distro
 from . import message_definitions
 from .mcap_file import compression_type, McapRecording, qos_dict, RecordingWriteError
 from .recover import recover_main
@@ -532,11 +531,16 @@ def write_failure_line(
 def main(args: list[str] | None = None) -> int:
     """Run the recorder until SIGINT or SIGTERM, or recover a file with --recover."""
     argv = list(sys.argv if args is None else args)
-    options = _parse_cli(remove_ros_args(argv)[1:])
+    try:
+        own = own_arguments(argv)  # a params file or -p / -r rule rcl cannot parse: one line
+    except UsageError as error:
+        print(f'recorder: {error}', file=sys.stderr)
+        return EXIT_BAD_INPUT
+    options = _parse_cli(own)
     if options.recover:
         return recover_main(*options.recover)
 
-    ensure_ament_prefix()
+    ensure_environment()
     stop = threading.Event()
     previous = {
         s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)
