@@ -535,7 +535,7 @@ def main(args: list[str] | None = None) -> int:
         own = own_arguments(argv)  # a params file or -p / -r rule rcl cannot parse: one line
     except UsageError as error:
         print(f'recorder: {error}', file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return ExitStatus.BAD_INPUT
     options = _parse_cli(own)
     if options.recover:
         return recover_main(*options.recover)
