@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from parafoil_sim.model import INPUT_SPECS, InputError, OpeningInputs
+from parafoil_sim.model.parameters import WING_LOADING_BOUNDS_KGPM2
 from parafoil_sim.model.batch import peak_forces, validate_columns
 
 
@@ -39,13 +40,32 @@ def test_bad_value_is_refused_with_its_name(spec, value):
 def test_closed_bounds_are_allowed(spec):
     for bound, is_open in ((spec.lower, spec.lower_open), (spec.upper, spec.upper_open)):
         if bound is not None and not is_open:
-            assert getattr(OpeningInputs(**{spec.name: bound}), spec.name) == bound
+            values = {spec.name: bound, **_wing_loading_companion(spec.name, bound)}
+            assert getattr(OpeningInputs(**values), spec.name) == bound
+
+
+def _wing_loading_companion(name, value):
+    # A mass or area at its bound, with the other for a wing loading near 10 kg/m^2, in range.
+    if name == 'load_mass_kg':
+        return {'canopy_area_m2': min(max(value / 10.0, 0.5), 2000.0)}
+    if name == 'canopy_area_m2':
+        return {'load_mass_kg': min(max(value * 10.0, 1.0), 20000.0)}
+    return {}
+
+
+def test_wing_loading_is_refused_naming_the_inputs():
+    lower, upper = WING_LOADING_BOUNDS_KGPM2
+    for load_kg in (0.99 * lower * 60.0, 1.01 * upper * 60.0):
+        with pytest.raises(InputError, match=r'load_mass_kg \+ parafoil_mass_kg\) / canopy_'):
+            OpeningInputs(load_mass_kg=load_kg, canopy_area_m2=60.0)
+    for load_kg in (lower * 60.0, upper * 60.0):
+        assert OpeningInputs(load_mass_kg=load_kg, canopy_area_m2=60.0).load_mass_kg == load_kg
 
 
 def test_message_names_value_and_bound():
     with pytest.raises(InputError) as info:
         OpeningInputs(deploy_speed_mps=301.0)
-    assert str(info.value) == 'deploy_speed_mps = 301 m/s is outside (0, 300] m/s'
+    assert str(info.value) == 'deploy_speed_mps = 301 m/s is outside [10, 300] m/s'
 
 
 def test_non_number_and_unknown_name_are_refused():

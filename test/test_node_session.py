@@ -138,10 +138,10 @@ def test_a_non_finite_state_raises(monkeypatch):
     ('values', 'names'),
     [
         ({'load_mass_kg': math.nan}, 'load_mass_kg'),
-        ({'load_mass_kg': 0.0}, r'load_mass_kg = 0 kg is outside \(0, 20000\]'),
+        ({'load_mass_kg': 0.0}, r'load_mass_kg = 0 kg is outside \[1, 20000\]'),
         ({'deploy_speed_mps': math.inf}, 'deploy_speed_mps'),
         ({'canopy_area_m2': 2000.5}, 'canopy_area_m2'),
-        ({'real_time_factor': 0.0}, r'real_time_factor = 0 1 is outside \(0, 100\]'),
+        ({'real_time_factor': 0.0}, r'real_time_factor = 0 1 is outside \[0.01, 100\]'),
         ({'update_rate_hz': math.nan}, 'update_rate_hz'),
         ({'glide_duration_s': -1.0}, 'glide_duration_s'),
         ({'frame_id': ' '}, 'frame_id'),
@@ -212,7 +212,7 @@ def test_descriptors_come_from_the_model_list():
         assert interval.to_value == (sys.float_info.max if spec.upper is None else spec.upper)
     speed = by_name['deploy_speed_mps'].descriptor
     assert speed.floating_point_range[0].to_value == 300.0
-    assert '(0, 300] m/s' in speed.additional_constraints
+    assert '[10, 300] m/s' in speed.additional_constraints
 
 
 def test_yaml_defaults_equal_the_declarations():

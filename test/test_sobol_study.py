@@ -150,11 +150,11 @@ def test_held_inputs_come_from_fixed_and_defaults():
     config = config_from_mapping(
         {
             'inputs': {'load_mass_kg': {'lower': 1000.0, 'upper': 2000.0}},
-            'fixed': {'canopy_area_m2': 200.0},
+            'fixed': {'canopy_area_m2': 80.0},
         }
     )
     assert config.names == ('load_mass_kg',)
-    assert config.base.canopy_area_m2 == 200.0
+    assert config.base.canopy_area_m2 == 80.0
     assert config.base.deploy_speed_mps == 40.0  # the default
 
 
@@ -180,7 +180,7 @@ def test_table4_config_holds_the_paper_bounds():
         ({'wing_span_m': {'lower': 1.0, 'upper': 2.0}}, 'unknown model input'),
         ({'load_mass_kg': {'lower': 3000.0, 'upper': 3000.0}}, 'is empty'),
         ({'load_mass_kg': {'lower': 4000.0, 'upper': 1000.0}}, 'is empty'),
-        ({'load_mass_kg': {'lower': 0.0, 'upper': 100.0}}, r'outside the allowed range \(0'),
+        ({'load_mass_kg': {'lower': 0.0, 'upper': 100.0}}, r'outside the allowed range \[1'),
         ({'deploy_angle_deg': {'lower': 30.0, 'upper': 120.0}}, 'upper bound 120'),
         ({'deploy_speed_mps': {'lower': 50.0}}, 'missing `upper`'),
         ({'deploy_speed_mps': {'lower': 50, 'upper': 'fast'}}, 'not a number'),

@@ -34,7 +34,7 @@ from .atmosphere import (
     TROPOSPHERE_TOP_M,
 )
 from .dynamics import aero_areas_m2, DropConstants, Stage
-from .parameters import InputError, OpeningInputs, SPECS_BY_NAME
+from .parameters import check_wing_loading, InputError, OpeningInputs, SPECS_BY_NAME
 from .solver import DEFAULT_GLIDE_DURATION_S
 
 #: The columns of the paper's Sobol study (its Table 4), in its order.
@@ -118,6 +118,12 @@ def peak_forces(
     base = OpeningInputs() if base is None else base
     if len(set(names)) != len(names):
         raise InputError(f'an input appears twice among the columns {list(names)}')
+    column = {name: x[:, j] for j, name in enumerate(names)}
+    mass = column.get('load_mass_kg', base.load_mass_kg)
+    check_wing_loading(
+        mass + column.get('parafoil_mass_kg', base.parafoil_mass_kg),
+        column.get('canopy_area_m2', base.canopy_area_m2),
+    )
     force = np.empty(len(x))
     time = np.empty(len(x))
     for start in range(0, len(x), max(int(chunk_size), 1)):

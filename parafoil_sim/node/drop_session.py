@@ -60,23 +60,23 @@ MIN_STEP_S = 1e-4
 #: Internal steps per stage during the opening (short stages get shorter steps).
 STEPS_PER_STAGE = 50
 
-#: Numeric settings of the node, checked like the model inputs.
+#: Numeric settings of the node, checked like the model inputs. With the model's bounds (the
+#: opening lasts at most 250 s + 250 s) a drop lasts at most 500 s + 600 s simulated, so at
+#: most 1100 / 0.01 s = 31 h of wall time, and never less than one tick.
 SETTING_SPECS: tuple[InputSpec, ...] = (
+    # 1 Hz: slower is no longer a stream; 1000 Hz: the fastest a Python node ticks steadily.
     InputSpec('update_rate_hz', 100.0, 1.0, 1000.0, 'Hz', 'publishing rate while a drop runs'),
-    InputSpec(
-        'real_time_factor',
-        1.0,
-        0.0,
-        100.0,
-        '1',
-        'simulated seconds per wall second',
-        lower_open=True,
-    ),
+    # 0.01: a slow motion of 100 that keeps the wall duration of a drop bounded (5e-324 never
+    # advanced); 100: faster than that the ticks at 1000 Hz skip the opening.
+    InputSpec('real_time_factor', 1.0, 0.01, 100.0, '1', 'simulated seconds per wall second'),
+    # At least 0.1 s so that every drop reaches the gliding phase (t_f2 itself belongs to
+    # filling; 0 skipped the phase); at most ten minutes of steady glide, which also bounds
+    # the deploy prediction (0.15 s from 20 km).
     InputSpec(
         'glide_duration_s',
         10.0,
-        0.0,
-        3600.0,
+        0.1,
+        600.0,
         's',
         'simulated time after full opening (t_f2) before the drop ends',
     ),
