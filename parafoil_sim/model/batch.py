@@ -51,6 +51,8 @@ STEPS_FILLING = 30
 MIN_STEPS_GLIDE = 100
 #: Glide steps are set per chunk so that the fastest rate times the step stays below this.
 GLIDE_RATE_STEP_PRODUCT = 0.5
+#: During the opening, more steps than the fixed counts only where RK4 would be unstable.
+STABLE_RATE_STEP_PRODUCT = 2.0
 DEFAULT_CHUNK_SIZE = 4096
 
 
@@ -176,11 +178,16 @@ def _chunk_peaks(values: dict, glide_duration_s: float) -> tuple:
     # The sample at line stretch always counts, even for a drop deployed on the ground.
     best_f = kernel.force_at(Stage.INITIAL_INFLATION, np.zeros(n), y, out=np.empty(n))
     landed = (y[2] <= 0.0) & (y[1] > 0.0)
+    largest_drag_m2 = np.maximum(c.drag_area_initial_m2, c.drag_area_spread_m2)
     stages = [
-        (Stage.INITIAL_INFLATION, np.zeros(n), t_f1, STEPS_INITIAL_INFLATION),
-        (Stage.FILLING, t_f1, t_f2 - t_f1, STEPS_FILLING),
+        (Stage.INITIAL_INFLATION, np.zeros(n), t_f1, STEPS_INITIAL_INFLATION, largest_drag_m2),
+        (Stage.FILLING, t_f1, t_f2 - t_f1, STEPS_FILLING, None),
     ]
-    for stage, t0, duration, steps in stages:
+    for stage, t0, duration, steps, drag_m2 in stages:
+        # The fixed count, or more where a drop is so stiff (a light load under a large
+        # canopy, a long stage) that classical RK4 would diverge: its stability limit is a
+        # rate times step of 2.8 on the real axis, kept below STABLE_RATE_STEP_PRODUCT.
+        steps = max(steps, _glide_steps(y, c, duration, drag_m2, 0, STABLE_RATE_STEP_PRODUCT))
         landed = kernel.integrate_stage(stage, t0, duration, steps, y, landed, best_f, best_t)
     if glide_duration_s > 0.0:
         steps = _glide_steps(y, c, glide_duration_s)
@@ -189,14 +196,19 @@ def _chunk_peaks(values: dict, glide_duration_s: float) -> tuple:
     return best_f, best_t
 
 
-def _glide_steps(y: np.ndarray, c: DropConstants, glide_duration_s: float) -> int:
+def _glide_steps(
+    y, c, duration_s, drag_m2=None, least=MIN_STEPS_GLIDE, product=GLIDE_RATE_STEP_PRODUCT
+) -> int:
+    # Steps over ``duration_s`` (s, per drop or one) so that the fastest rate of any drop
+    # times the step stays below ``product``; areas of the full canopy by default.
+    drag_m2 = c.drag_area_full_m2 if drag_m2 is None else drag_m2
     v = np.maximum(np.hypot(y[0], y[1]), 1e-3)
     rate = (
-        density_kgpm3(y[2]) * v * (c.drag_area_full_m2 + c.lift_area_full_m2) / c.total_mass_kg
+        density_kgpm3(y[2]) * v * (drag_m2 + c.lift_area_full_m2) / c.total_mass_kg
         + 2.0 * G0_MPS2 / v
     )
-    needed = glide_duration_s * float(np.max(rate)) / GLIDE_RATE_STEP_PRODUCT
-    return int(min(max(MIN_STEPS_GLIDE, math.ceil(needed)), 200_000))
+    needed = float(np.nanmax(rate * duration_s)) / product
+    return int(min(max(least, math.ceil(needed)), 200_000))
 
 
 def troposphere_density_kgpm3(altitude_m: np.ndarray, out: np.ndarray) -> np.ndarray:

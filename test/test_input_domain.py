@@ -1,0 +1,212 @@
+"""Every point of the input box either is refused, naming an input, or gives a drop that ends.
+
+Property-based (hypothesis) over the whole box of :data:`INPUT_SPECS` and the node's
+:data:`SETTING_SPECS` (``glide_duration_s``), bounds and extremes included: hypothesis draws
+the endpoints, the smallest positive float above an open zero and values in between. Each of
+the three engines, through its public function only, must then either refuse the point with
+an :class:`InputError` that names an input, or finish the drop within :data:`BUDGET_S` of wall
+time with finite numbers: the solver (``simulate_drop``), the stepper (``OpeningStepper``
+advanced to the end of the window with the node's steps) and the batch (``peak_forces``).
+
+The budget is a hang detector, not a timing: some 20 times the slowest drop of the box seen on
+this machine, idle (about 3 s: a batch chunk of stiff drops, or a 300 s opening stepped at
+5 ms); the machine is shared, so it is generous. Timings live in bench/.
+The runs are derandomised (the same examples every run) and keep no example database.
+"""
+
+import contextlib
+import math
+import signal
+
+from hypothesis import event, given, HealthCheck, Phase, settings
+from hypothesis import strategies as st
+import numpy as np
+import pytest
+
+from parafoil_sim.model.batch import peak_forces
+from parafoil_sim.model.parameters import (
+    INPUT_SPECS,
+    InputError,
+    OpeningInputs,
+    SPECS_BY_NAME,
+    WING_LOADING_BOUNDS_KGPM2,
+)
+from parafoil_sim.model.solver import simulate_drop
+from parafoil_sim.model.stepper import OpeningStepper
+from parafoil_sim.node.drop_session import (
+    DropSession,
+    DropSettings,
+    GLIDE_STEP_S,
+    opening_step_s,
+    SETTINGS_BY_NAME,
+)
+
+#: Wall time one drop may take before the example fails, s (a hang detector; see above).
+BUDGET_S = 60.0
+NAMES = tuple(spec.name for spec in INPUT_SPECS)
+
+
+def engine_settings(max_examples):
+    """The settings of every test here, with its number of examples."""
+    return settings(
+        max_examples=max_examples,
+        deadline=None,  # the budget is enforced by an alarm instead, so that a hang fails too
+        derandomize=True,
+        database=None,
+        phases=(Phase.explicit, Phase.generate),  # a failure is reported as found, unshrunk
+        suppress_health_check=[HealthCheck.too_slow],
+    )
+
+
+def value_in(spec):
+    """Floats anywhere in the bound of ``spec``, its endpoints drawn often."""
+    inside = st.floats(
+        min_value=spec.lower,
+        max_value=spec.upper,
+        exclude_min=spec.lower_open,
+        exclude_max=spec.upper_open,
+        allow_nan=False,
+        allow_infinity=False,
+    )
+    bounds = ((spec.lower, spec.lower_open), (spec.upper, spec.upper_open))
+    ends = [bound for bound, is_open in bounds if not is_open]
+    if spec.lower_open and spec.lower == 0.0:
+        ends.append(5e-324)  # the smallest positive float
+    return st.one_of(st.sampled_from(ends), inside) if ends else inside
+
+
+BOX = st.fixed_dictionaries({spec.name: value_in(spec) for spec in INPUT_SPECS})
+
+
+@st.composite
+def flying(draw):
+    """A point of the box whose load is set from a wing loading drawn within its bounds."""
+    values = draw(BOX)
+    lower, upper = WING_LOADING_BOUNDS_KGPM2
+    loading = draw(st.one_of(st.sampled_from([lower, upper]), st.floats(lower, upper)))
+    load = SPECS_BY_NAME['load_mass_kg']
+    mass = loading * values['canopy_area_m2'] - values['parafoil_mass_kg']
+    values['load_mass_kg'] = min(max(mass, load.lower), load.upper)
+    return values
+
+
+#: Every point of the box, and as often points that fly (independent draws of mass and area
+#: mostly break the wing-loading bound).
+INPUTS = st.one_of(BOX, flying())
+GLIDE = value_in(SETTINGS_BY_NAME['glide_duration_s'])
+
+
+@contextlib.contextmanager
+def budget(seconds=BUDGET_S):
+    """Fail the example with TimeoutError if the block runs longer than ``seconds``."""
+
+    def expire(signum, frame):
+        raise TimeoutError(f'the drop took more than {seconds:g} s of wall time')
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def names_an_input(error):
+    text = str(error)
+    return any(name in text for name in (*SPECS_BY_NAME, *SETTINGS_BY_NAME))
+
+
+def inputs_or_refusal(values):
+    """The validated inputs, or None after checking that the refusal names an input."""
+    try:
+        inputs = OpeningInputs(**values)
+    except InputError as error:
+        assert names_an_input(error), error
+        event('refused')
+        return None
+    event('flies')
+    return inputs
+
+
+def finite(*values):
+    return all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in values)
+
+
+@pytest.fixture(scope='module', autouse=True)
+def warm_engines():
+    # First calls import and, where an engine compiles, compile: not part of any budget.
+    inputs = OpeningInputs()
+    simulate_drop(inputs, glide_duration_s=1.0)
+    OpeningStepper(inputs).advance_to(0.01)
+    peak_forces(np.array([[getattr(inputs, n) for n in NAMES]]), names=NAMES)
+
+
+@engine_settings(100)
+@given(values=INPUTS, glide_s=GLIDE)
+def test_solver_refuses_or_ends(values, glide_s):
+    inputs = inputs_or_refusal(values)
+    if inputs is None:
+        return
+    with budget():
+        result = simulate_drop(inputs, glide_duration_s=glide_s)
+    end_s = inputs.t_f2_s + glide_s
+    assert result.time_s[0] == 0.0 and result.time_s[-1] <= end_s * (1 + 1e-12)
+    assert finite(result.velocity_mps, result.path_angle_rad, result.altitude_m)
+    assert finite(result.opening_force_n) and np.max(result.opening_force_n) > 0.0
+    # It ends at the end of the window or on the ground, never before for no reason.
+    assert math.isclose(result.time_s[-1], end_s, rel_tol=1e-9) or result.altitude_m[-1] < 1e-6
+
+
+@engine_settings(50)
+@given(values=INPUTS, glide_s=GLIDE)
+def test_stepper_refuses_or_ends(values, glide_s):
+    inputs = inputs_or_refusal(values)
+    if inputs is None:
+        return
+    end_s = inputs.t_f2_s + glide_s
+    stepper = OpeningStepper(inputs, step_s=opening_step_s(inputs))  # the node's steps
+    with budget():
+        sample = stepper.advance_to(inputs.t_f2_s)
+        stepper.step_s = GLIDE_STEP_S
+        sample = stepper.advance_to(end_s)
+    assert sample.landed or sample.time_s == end_s
+    state = (sample.velocity_mps, sample.path_angle_rad, sample.altitude_m, sample.downrange_m)
+    assert finite(*state, sample.opening_force_n)
+
+
+@engine_settings(50)
+@given(rows=st.lists(INPUTS, min_size=1, max_size=3), glide_s=GLIDE)
+def test_batch_refuses_or_ends(rows, glide_s):
+    x = np.array([[row[name] for name in NAMES] for row in rows])
+    try:
+        with budget():
+            peaks = peak_forces(x, names=NAMES, glide_duration_s=glide_s)
+    except InputError as error:
+        assert names_an_input(error), error
+        # A refusal is right only if some row is itself refused.
+        assert any(inputs_or_refusal(row) is None for row in rows), error
+        return
+    assert all(inputs_or_refusal(row) is not None for row in rows)
+    assert finite(peaks.peak_force_n, peaks.peak_time_s)
+    assert np.all(peaks.peak_force_n > 0.0)
+
+
+@engine_settings(40)
+@given(values=INPUTS, glide_s=GLIDE)
+def test_node_drop_passes_every_phase_and_ends(values, glide_s):
+    # The node's own loop, on a simulated wall clock at the fastest real-time factor.
+    inputs = inputs_or_refusal(values)
+    if inputs is None:
+        return
+    drop = DropSettings(inputs=inputs, glide_duration_s=glide_s, real_time_factor=100.0)
+    session = DropSession(drop, wall_start_s=0.0, epoch_ns=0)
+    phases, wall_s = [], 0.0
+    with budget():
+        while not session.finished:
+            phases.extend(session.tick(wall_s).phases)
+            wall_s += drop.period_s
+    if phases[-1] == 'landed':
+        assert phases[:-1] == ['initial_inflation', 'filling', 'gliding'][: len(phases) - 1]
+    else:
+        assert phases == ['initial_inflation', 'filling', 'gliding', 'idle']
