@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from parafoil_sim.model import INPUT_SPECS, InputError, OpeningInputs
-from parafoil_sim.model.parameters import WING_LOADING_BOUNDS_KGPM2
 from parafoil_sim.model.batch import peak_forces, validate_columns
+from parafoil_sim.model.parameters import WING_LOADING_BOUNDS_KGPM2
 
 
 def _bad_values(spec):

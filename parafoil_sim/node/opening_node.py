@@ -29,10 +29,10 @@ from parafoil_sim.node.drop_session import (
     DropSettings,
     IDLE,
     orientation_xyzw,
-    predict,
     Tick,
 )
 from parafoil_sim.node.parameters import declarations
+from parafoil_sim.node.prediction import BudgetedPredictor
 from parafoil_sim.ros_compat import ensure_ament_prefix, fast_executor, ros_context
 
 NODE_NAME = 'parafoil_opening'
@@ -44,11 +44,51 @@ PHASE_QOS = QoSProfile(
 )
 
 
+#: How long a starting node watches the graph for a live node of its own name, s. Absence can
+#: only be concluded after a wait: discovery showed the first node in 0.3 to 2 s on this
+#: machine. A twin that discovery has not shown by then is missed.
+TWIN_DISCOVERY_S = 2.5
+
+
+class DuplicateNodeError(RuntimeError):
+    """Another opening_node with the same fully qualified name is live."""
+
+
+def live_twin(node: Node, deadline_s: float) -> Optional[str]:
+    """Return the name of ``node`` if the graph shows a second node of that name, else None.
+
+    Polls the graph (discovery runs in the middleware's threads; nothing to spin) until a twin
+    appears or the monotonic clock reaches ``deadline_s``.
+    """
+    own = node.get_fully_qualified_name()
+    while True:
+        names = [
+            f'{namespace.rstrip("/")}/{name}'
+            for name, namespace in node.get_node_names_and_namespaces()
+        ]
+        if names.count(own) > 1:
+            return own
+        if time.monotonic() >= deadline_s:
+            return None
+        time.sleep(0.05)  # a poll interval, not a wait for a condition
+
+
 class OpeningNode(Node):
     """Steps the opening model in real time and publishes its state while a drop runs."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
+        deadline_s = time.monotonic() + TWIN_DISCOVERY_S
+        # The deploy's prediction, bounded in wall time; the first one imports and caches.
+        self._predict = BudgetedPredictor()
+        self._predict.warm_up()
+        twin = live_twin(self, deadline_s)  # before any service or publisher of ours exists
+        if twin is not None:
+            self.destroy_node()
+            raise DuplicateNodeError(
+                f'a node {twin} is already running; one opening_node per namespace (start this'
+                f' one in another namespace: --ros-args -r __ns:=/other)'
+            )
         self._names = []
         for declaration in declarations():
             self.declare_parameter(declaration.name, declaration.default, declaration.descriptor)
@@ -88,8 +128,8 @@ class OpeningNode(Node):
         values = {name: self.get_parameter(name).value for name in self._names}
         try:
             settings = DropSettings.from_values(values)
-            prediction = predict(settings)
-        except Exception as error:  # bad inputs (InputError) or a failed prediction
+            prediction = self._predict(settings)  # at most PREDICTION_BUDGET_S
+        except Exception as error:  # bad inputs, a failed prediction or one over its budget
             response.success = False
             response.message = f'refused: {error}'
             self.get_logger().warning(response.message)
@@ -211,6 +251,9 @@ def main(args: Optional[list[str]] = None) -> int:
                 f' (write 250.0, not 250)',
                 file=sys.stderr,
             )
+            return 2
+        except DuplicateNodeError as error:
+            print(f'opening_node: {error}', file=sys.stderr)
             return 2
         executor = fast_executor()
         executor.add_node(node)

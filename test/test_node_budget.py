@@ -1,0 +1,151 @@
+"""The deploy prediction has a wall-time budget and never keeps the node from answering.
+
+The inputs that wedged the node (issue 12) are now refused when they are set; with the slowest
+predictions still inside the box, ``abort`` is answered and SIGTERM ends the node within 1 s,
+the guarantee of the README ("Limits and guarantees"), whatever was deployed. The budget
+itself is checked on :class:`BudgetedPredictor` with a prediction that waits for the test.
+"""
+
+import os
+import signal
+import threading
+import time
+
+import pytest
+from rclpy.parameter import Parameter as RclpyParameter
+from std_srvs.srv import Trigger
+from test_node_support import Graph, NodeProcess
+
+from parafoil_sim.node.drop_session import DropSettings
+from parafoil_sim.node.prediction import BudgetedPredictor, PREDICTION_BUDGET_S, PredictionRefused
+
+#: The guarantee under test: abort answered and SIGTERM obeyed within this, s.
+ANSWER_WITHIN_S = 1.0
+#: Inputs of issue 12 that wedged the node or never ended, each refused when set now.
+WEDGING = (
+    ('load_mass_kg', 5e-324),
+    ('load_mass_kg', 1e-8),
+    ('lift_area_full_ratio', 1e308),
+    ('drag_area_spread_ratio', 1e308),
+    ('drag_area_full_ratio', 1e308),
+    ('lambda_initial', 1e308),
+    ('real_time_factor', 5e-324),
+    ('deploy_speed_mps', 5e-324),
+)
+#: Among the slowest predictions inside the box: a glide ratio of 30 from 20 km, 600 s of
+#: glide (some 0.3 s to solve on an idle machine, longer on a loaded one).
+SLOW_BUT_VALID = {
+    'deploy_altitude_m': 20000.0,
+    'drag_area_full_ratio': 0.05,
+    'lift_area_full_ratio': 1.5,
+    'load_mass_kg': 120.0,
+    'glide_duration_s': 600.0,
+}
+
+
+def test_budget_refuses_naming_it_and_then_waits_for_the_late_one():
+    release = threading.Event()
+    calls = []
+
+    def slow(settings):
+        calls.append(settings)
+        assert release.wait(30.0)
+        return 'late'
+
+    predictor = BudgetedPredictor(budget_s=0.05, function=slow)
+    with pytest.raises(PredictionRefused, match='longer than its budget of 0.05 s'):
+        predictor(DropSettings())
+    with pytest.raises(PredictionRefused, match='exceeded its budget of 0.05 s and still runs'):
+        predictor(DropSettings())
+    assert len(calls) == 1  # the second was refused without starting another
+    release.set()
+    predictor._late.join(10.0)
+    assert predictor(DropSettings()) == 'late'
+
+
+def test_prediction_errors_reach_the_caller():
+    def failing(settings):
+        raise FloatingPointError('no solution')
+
+    with pytest.raises(FloatingPointError, match='no solution'):
+        BudgetedPredictor(function=failing)(DropSettings())
+
+
+def test_real_prediction_fits_the_budget_on_the_validation_case():
+    prediction = BudgetedPredictor()(DropSettings())
+    assert prediction.reply().startswith('deployed: peak opening force')
+    assert PREDICTION_BUDGET_S + 0.1 + 0.2 < ANSWER_WITHIN_S  # wait + spin + shutdown
+
+
+@pytest.fixture
+def slow_node(venv_bin, tmp_path):
+    ns = f'/budget_{os.getpid()}'
+    graph = Graph('budget_test')
+    node = NodeProcess(venv_bin, tmp_path, '-r', f'__ns:={ns}')
+    name = f'{ns}/parafoil_opening'
+    deploy = graph.node.create_client(Trigger, f'{ns}/deploy')
+    abort = graph.node.create_client(Trigger, f'{ns}/abort')
+    try:
+        assert deploy.wait_for_service(timeout_sec=20.0), node.output()
+        assert abort.wait_for_service(timeout_sec=20.0), node.output()
+        yield graph, node, name, deploy, abort
+    finally:
+        node.stop(signal.SIGKILL)
+        graph.close()
+
+
+def test_wedging_inputs_of_the_issue_are_refused_when_set(slow_node):
+    graph, _, name, _, _ = slow_node
+    for parameter, value in WEDGING:
+        result = graph.set_parameters(name, **{parameter: value}).result
+        assert not result.successful, (parameter, value)
+        assert parameter in result.reason or 'range' in result.reason, result.reason
+
+
+def answer(graph, future, timeout_s):
+    graph.executor.spin_until_future_complete(future, timeout_sec=timeout_s)
+    return future.result() if future.done() else None
+
+
+def test_abort_is_answered_within_1_s_of_a_slow_deploy(slow_node):
+    graph, node, name, deploy, abort = slow_node
+    assert graph.set_parameters(name, **SLOW_BUT_VALID).result.successful
+    deployed = deploy.call_async(Trigger.Request())
+    sent = time.monotonic()
+    aborted = abort.call_async(Trigger.Request())  # queued behind the deploy's prediction
+    reply = answer(graph, aborted, 10.0)
+    latency = time.monotonic() - sent
+    print(f'abort answered {latency:.3f} s after it was sent behind a slow deploy')
+    assert reply is not None and latency < ANSWER_WITHIN_S, (latency, node.output())
+    deploy_reply = answer(graph, deployed, 10.0)
+    assert deploy_reply is not None
+    if deploy_reply.success:  # the prediction fitted its budget: the abort ended the drop
+        assert reply.success and reply.message.startswith('aborted at t = '), reply.message
+    else:  # over budget on a loaded machine: refused, naming the budget
+        assert f'budget of {PREDICTION_BUDGET_S:g} s' in deploy_reply.message
+        assert reply.message.startswith('refused: no drop is active')
+    assert node.alive()
+
+
+def test_sigterm_ends_the_node_within_1_s_of_a_slow_deploy(slow_node):
+    graph, node, name, deploy, _ = slow_node
+    assert graph.set_parameters(name, **SLOW_BUT_VALID).result.successful
+    deploy.call_async(Trigger.Request())
+    graph.executor.spin_once(timeout_sec=0.0)
+    node.process.send_signal(signal.SIGTERM)
+    sent = time.monotonic()
+    status = node.process.wait(timeout=10.0)
+    latency = time.monotonic() - sent
+    print(f'SIGTERM to exit {latency:.3f} s during a slow deploy')
+    assert status == 0 and latency < ANSWER_WITHIN_S, (status, latency, node.output())
+    assert 'Traceback' not in node.stderr()
+
+
+def test_parameters_of_the_issue_name_the_input_when_deployed(slow_node):
+    # Values inside ROS's closed ranges but outside an open model bound are refused at deploy.
+    graph, _, name, deploy, _ = slow_node
+    parameter = RclpyParameter('drag_area_spread_ratio', value=0.0)
+    assert graph.set_parameters(name, **{parameter.name: parameter.value}).result.successful
+    reply = answer(graph, deploy.call_async(Trigger.Request()), 10.0)
+    assert reply is not None and not reply.success
+    assert 'drag_area_spread_ratio' in reply.message, reply.message
