@@ -76,7 +76,7 @@ def test_an_open_endpoint_is_refused_by_the_deploy_with_its_reason(venv_bin, gra
     try:
         result = run_deploy(venv_bin, '--node', NODE, '--load-mass-kg', '0')
         assert result.returncode == 1
-        assert 'load_mass_kg = 0 kg is outside (0, 20000] kg' in result.stderr
+        assert 'load_mass_kg = 0 kg is outside [1, 20000] kg' in result.stderr
     finally:
         assert graph.set_parameters(NODE, load_mass_kg=200.0).result.successful
 
