@@ -74,11 +74,11 @@ def test_the_parameter_set_is_atomic(venv_bin, graph):
 
 def test_an_open_endpoint_is_refused_by_the_deploy_with_its_reason(venv_bin, graph):
     try:
-        result = run_deploy(venv_bin, '--node', NODE, '--load-mass-kg', '0')
+        result = run_deploy(venv_bin, '--node', NODE, '--drag-area-spread-ratio', '0')
         assert result.returncode == 1
-        assert 'load_mass_kg = 0 kg is outside [1, 20000] kg' in result.stderr
+        assert 'drag_area_spread_ratio = 0 1 is outside (0, 2] 1' in result.stderr
     finally:
-        assert graph.set_parameters(NODE, load_mass_kg=200.0).result.successful
+        assert graph.set_parameters(NODE, drag_area_spread_ratio=0.8).result.successful
 
 
 def test_parameters_are_set_and_a_relative_node_name_resolves_in_the_namespace(venv_bin, graph):

@@ -16,7 +16,9 @@ The runs are derandomised (the same examples every run) and keep no example data
 
 import contextlib
 import math
+import os
 import signal
+import subprocess
 
 from hypothesis import event, given, HealthCheck, Phase, settings
 from hypothesis import strategies as st
@@ -210,3 +212,42 @@ def test_node_drop_passes_every_phase_and_ends(values, glide_s):
         assert phases[:-1] == ['initial_inflation', 'filling', 'gliding'][: len(phases) - 1]
     else:
         assert phases == ['initial_inflation', 'filling', 'gliding', 'idle']
+
+
+def test_a_glide_of_zero_is_refused_naming_it():
+    # 0 skipped the gliding phase; the bound now keeps every drop's phase sequence complete.
+    with pytest.raises(InputError, match=r'glide_duration_s = 0 s is outside \[0.1, 600\] s'):
+        DropSettings(glide_duration_s=0.0)
+
+
+@pytest.mark.parametrize(
+    'option,value,name',
+    [
+        ('--load-mass-kg', '1e-6', 'load_mass_kg'),  # a traceback before the bounds
+        ('--deploy-speed-mps', '5e-324', 'deploy_speed_mps'),  # 'math domain error' before
+        ('--lambda-initial', '1e308', 'lambda_initial'),  # an infinite t_f1 before
+    ],
+)
+def test_command_line_refuses_the_inputs_of_the_issue_in_one_line(venv_bin, option, value, name):
+    result = subprocess.run(
+        [os.path.join(venv_bin, 'simulate_opening'), option, value, '--json'],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.returncode == 2, result.stderr
+    assert result.stdout == '' and 'Traceback' not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and name in lines[0], result.stderr
+
+
+@pytest.mark.parametrize('angle_deg', [-1e-220, 0.0, -5.0])
+def test_a_drop_from_the_ground_lands_when_the_solver_says(angle_deg):
+    # Found by the search above: deployed at h = 0 level or climbing, the stepper never saw
+    # the ground again (it looked for a crossing from above) and flew underground to overflow.
+    inputs = OpeningInputs(deploy_altitude_m=0.0, deploy_angle_deg=angle_deg)
+    result = simulate_drop(inputs)
+    sample = OpeningStepper(inputs, step_s=1e-3).advance_to(inputs.t_f2_s + 10.0)
+    assert sample.landed and sample.altitude_m == 0.0
+    assert result.altitude_m[-1] < 1e-6
+    assert math.isclose(sample.time_s, result.time_s[-1], abs_tol=1e-6)

@@ -90,7 +90,7 @@ class OpeningStepper:
             end = min(end, self._t + self.step_s)
             y_next = self._rk4(stage, self._t, self._y, end - self._t)
             self.steps_taken += 1
-            if y_next[2] <= 0.0 < self._y[2]:
+            if y_next[2] < 0.0 <= self._y[2]:  # from the ground too (deployed at h = 0)
                 fraction = self._y[2] / (self._y[2] - y_next[2])
                 dt = (end - self._t) * fraction
                 self._y = self._rk4(stage, self._t, self._y, dt)
