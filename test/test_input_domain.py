@@ -9,8 +9,8 @@ time with finite numbers: the solver (``simulate_drop``), the stepper (``Opening
 advanced to the end of the window with the node's steps) and the batch (``peak_forces``).
 
 The budget is a hang detector, not a timing: some 20 times the slowest drop of the box seen on
-this machine, idle (about 3 s: a batch chunk of stiff drops, or a 300 s opening stepped at
-5 ms); the machine is shared, so it is generous. Timings live in bench/.
+this shared machine under load (about 3 s: a batch chunk of stiff drops, or a 300 s opening
+stepped at 5 ms). Timings live in bench/.
 The runs are derandomised (the same examples every run) and keep no example database.
 """
 

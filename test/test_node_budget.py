@@ -33,7 +33,7 @@ WEDGING = (
     ('deploy_speed_mps', 5e-324),
 )
 #: Among the slowest predictions inside the box: a glide ratio of 30 from 20 km, 600 s of
-#: glide (some 0.3 s to solve on an idle machine, longer on a loaded one).
+#: glide (0.3 to 0.7 s to solve on this shared machine: often over the budget).
 SLOW_BUT_VALID = {
     'deploy_altitude_m': 20000.0,
     'drag_area_full_ratio': 0.05,
@@ -43,37 +43,44 @@ SLOW_BUT_VALID = {
 }
 
 
-def test_budget_refuses_naming_it_and_then_waits_for_the_late_one():
-    release = threading.Event()
-    calls = []
+def _never_ends(settings):
+    threading.Event().wait()  # a prediction that would never end (in the worker process)
 
-    def slow(settings):
-        calls.append(settings)
-        assert release.wait(30.0)
-        return 'late'
 
-    predictor = BudgetedPredictor(budget_s=0.05, function=slow)
-    with pytest.raises(PredictionRefused, match='longer than its budget of 0.05 s'):
-        predictor(DropSettings())
-    with pytest.raises(PredictionRefused, match='exceeded its budget of 0.05 s and still runs'):
-        predictor(DropSettings())
-    assert len(calls) == 1  # the second was refused without starting another
-    release.set()
-    predictor._late.join(10.0)
-    assert predictor(DropSettings()) == 'late'
+def _fails(settings):
+    raise FloatingPointError('no solution')
+
+
+def test_budget_refuses_naming_it_and_kills_the_worker():
+    predictor = BudgetedPredictor(budget_s=0.2, function=_never_ends)
+    try:
+        predictor.warm_up()
+        worker = predictor._process
+        with pytest.raises(PredictionRefused, match='longer than its budget of 0.2 s'):
+            predictor(DropSettings())
+        assert not worker.is_alive()  # killed, not left computing
+        assert predictor._process is not worker and predictor._process.is_alive()
+    finally:
+        predictor.close()
 
 
 def test_prediction_errors_reach_the_caller():
-    def failing(settings):
-        raise FloatingPointError('no solution')
-
-    with pytest.raises(FloatingPointError, match='no solution'):
-        BudgetedPredictor(function=failing)(DropSettings())
+    predictor = BudgetedPredictor(budget_s=30.0, function=_fails)
+    try:
+        with pytest.raises(FloatingPointError, match='no solution'):
+            predictor(DropSettings())
+    finally:
+        predictor.close()
 
 
 def test_real_prediction_fits_the_budget_on_the_validation_case():
-    prediction = BudgetedPredictor()(DropSettings())
-    assert prediction.reply().startswith('deployed: peak opening force')
+    predictor = BudgetedPredictor()
+    try:
+        predictor.warm_up()
+        prediction = predictor(DropSettings())
+    finally:
+        predictor.close()
+    assert prediction.reply().startswith('deployed: peak opening force ')
     assert PREDICTION_BUDGET_S + 0.1 + 0.2 < ANSWER_WITHIN_S  # wait + spin + shutdown
 
 

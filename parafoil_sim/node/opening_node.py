@@ -45,9 +45,10 @@ PHASE_QOS = QoSProfile(
 
 
 #: How long a starting node watches the graph for a live node of its own name, s. Absence can
-#: only be concluded after a wait: discovery showed the first node in 0.3 to 2 s on this
-#: machine. A twin that discovery has not shown by then is missed.
-TWIN_DISCOVERY_S = 2.5
+#: only be concluded after a wait: discovery showed the first node in 0.3 to over 2.5 s on this
+#: shared machine (2.5 s missed it once in 3 runs of the test). A twin not shown by then is
+#: missed.
+TWIN_DISCOVERY_S = 5.0
 
 
 class DuplicateNodeError(RuntimeError):
