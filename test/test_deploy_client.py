@@ -116,7 +116,7 @@ def test_a_deploy_refused_during_a_drop_leaves_every_parameter(venv_bin, graph):
 
 def test_options_left_out_keep_the_node_values_and_defaults_resets_the_inputs(venv_bin, graph):
     rec = graph.recording
-    fast = ('--real-time-factor', '20', '--glide-duration-s', '0')
+    fast = ('--real-time-factor', '20', '--glide-duration-s', '0.1')
     try:
         assert graph.set_parameters(
             NODE, load_mass_kg=250.0, canopy_area_m2=50.0

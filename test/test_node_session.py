@@ -138,10 +138,10 @@ def test_a_non_finite_state_raises(monkeypatch):
     ('values', 'names'),
     [
         ({'load_mass_kg': math.nan}, 'load_mass_kg'),
-        ({'load_mass_kg': 0.0}, r'load_mass_kg = 0 kg is outside \(0, 20000\]'),
+        ({'load_mass_kg': 0.0}, r'load_mass_kg = 0 kg is outside \[1, 20000\]'),
         ({'deploy_speed_mps': math.inf}, 'deploy_speed_mps'),
         ({'canopy_area_m2': 2000.5}, 'canopy_area_m2'),
-        ({'real_time_factor': 0.0}, r'real_time_factor = 0 is outside \(0, 100\]$'),
+        ({'real_time_factor': 0.0}, r'real_time_factor = 0 is outside \[0.01, 100\]$'),
         ({'update_rate_hz': math.nan}, 'update_rate_hz'),
         ({'glide_duration_s': -1.0}, 'glide_duration_s'),
         ({'frame_id': ' '}, 'frame_id'),
@@ -213,10 +213,10 @@ def test_descriptors_come_from_the_model_list():
         )
         assert ' 1;' not in descriptor.additional_constraints
     speed = by_name['deploy_speed_mps'].descriptor
-    assert '(0, 300] m/s' in speed.additional_constraints
+    assert '[10, 300] m/s' in speed.additional_constraints
     ratio = by_name['lambda_initial'].descriptor
     assert ratio.description.endswith(', dimensionless')
-    assert ratio.additional_constraints.startswith('allowed (0, inf);')
+    assert ratio.additional_constraints.startswith('allowed [0.5, 50];')
 
 
 def test_integers_become_doubles_and_refusals_are_the_model_words():
@@ -227,10 +227,10 @@ def test_integers_become_doubles_and_refusals_are_the_model_words():
     assert converted[1].type_ == Parameter.Type.BOOL
     assert refusal(converted) is None
     assert refusal([Parameter('deploy_speed_mps', value=301.0)]) == (
-        'deploy_speed_mps = 301 m/s is outside (0, 300] m/s'
+        'deploy_speed_mps = 301 m/s is outside [10, 300] m/s'
     )
     assert refusal([Parameter('lambda_initial', value=0.0)]) == (
-        'lambda_initial = 0 is outside (0, inf)'
+        'lambda_initial = 0 is outside [0.5, 50]'
     )
     assert refusal([Parameter('frame_id', value=' ')]) is not None
 

@@ -23,7 +23,13 @@ import numpy as np
 
 from . import compiled
 from .dynamics import INPUT_ORDER
-from .parameters import DEFAULT_GLIDE_DURATION_S, InputError, OpeningInputs, SPECS_BY_NAME
+from .parameters import (
+    check_wing_loading,
+    DEFAULT_GLIDE_DURATION_S,
+    InputError,
+    OpeningInputs,
+    SPECS_BY_NAME,
+)
 
 #: The columns of the paper's Sobol study (its Table 4), in its order.
 PAPER_STUDY_INPUTS: tuple[str, ...] = (
@@ -108,6 +114,12 @@ def peak_forces(
     names = list(names)
     if len(set(names)) != len(names):
         raise InputError(f'an input appears twice among the columns {list(names)}')
+    column = {name: x[:, j] for j, name in enumerate(names)}
+    check_wing_loading(
+        column.get('load_mass_kg', base.load_mass_kg)
+        + column.get('parafoil_mass_kg', base.parafoil_mass_kg),
+        column.get('canopy_area_m2', base.canopy_area_m2),
+    )
     out = np.empty((2, len(x)))
     rows = _KERNEL_ROWS
     engine = compiled.current()

@@ -236,6 +236,15 @@ def deployed_on_ground(h_m, w_mps):
     return h_m <= 0.0 and w_mps > 0.0
 
 
+def reaches_ground(h_start_m, h_end_m):
+    """True for a step that goes down to or through h = 0 from at or above the ground.
+
+    A drop deployed on the ground level or climbing starts at h = 0: its first step down is
+    its touchdown (at t = 0), not a flight below the ground.
+    """
+    return h_end_m <= 0.0 <= h_start_m and h_end_m < h_start_m
+
+
 def touchdown_fraction(h_start_m, h_end_m):
     """Fraction of a step that ends below the ground at which h = 0 (h linear in the step)."""
     return h_start_m / (h_start_m - h_end_m)
@@ -269,7 +278,7 @@ def rk4_step_to_ground(stage, t_s, u, w, h, x, dt_s, c, k1):
     both end a drop this way.
     """
     u1, w1, h1, x1 = rk4_step(stage, t_s, u, w, h, x, dt_s, c, k1)
-    if h1 <= 0.0 < h:
+    if reaches_ground(h, h1):
         dt_s = dt_s * touchdown_fraction(h, h1)
         u1, w1, _, x1 = rk4_step(stage, t_s, u, w, h, x, dt_s, c, k1)
         return u1, w1, 0.0, x1, dt_s, True
@@ -308,6 +317,7 @@ COMPILED = (
     'state_force_n',
     'step_stage',
     'deployed_on_ground',
+    'reaches_ground',
     'touchdown_fraction',
     'rk4_step',
     'rk4_step_to_ground',

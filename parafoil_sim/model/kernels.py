@@ -19,6 +19,7 @@ from .dynamics import (
     FULLY_OPEN,
     glide_rate_per_s,
     INITIAL_INFLATION,
+    reaches_ground,
     rk4_step_to_ground,
     slopes,
     state_force_n,
@@ -269,7 +270,7 @@ def integrate_stage(stage, t0, t_end, y0, c, rtol, atol, max_steps):
                 for j in range(7):
                     acc += k[j, i] * RK_P[j, m]
                 qs[n, i, m] = acc
-        if y_new[2] <= 0.0 < y[2]:  # touchdown within this step: its root on the dense output
+        if reaches_ground(y[2], y_new[2]):  # touchdown in this step: root on the dense output
             lo, hi = 0.0, 1.0
             for _ in range(200):
                 mid = 0.5 * (lo + hi)

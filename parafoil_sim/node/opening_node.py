@@ -30,11 +30,11 @@ from parafoil_sim.node.drop_session import (
     DropSettings,
     IDLE,
     Phase,
-    predict,
     Tick,
 )
 from parafoil_sim.node.health import drop_status
 from parafoil_sim.node.parameters import as_doubles, declarations, refusal
+from parafoil_sim.node.prediction import BudgetedPredictor
 from parafoil_sim.node.telemetry_messages import TickMessages
 from parafoil_sim.ros_compat import (
     add_pre_set_callback,
@@ -55,10 +55,41 @@ SPIN_TIMEOUT_S = 0.1
 DIAGNOSTICS_PERIOD_S = 1.0
 
 
+#: How long a starting node watches the graph for a live node of its own name, s. Absence can
+#: only be concluded after a wait: discovery showed the first node in 0.3 to over 2.5 s on this
+#: shared machine (2.5 s missed it once in 3 runs of the test). A twin not shown by then is
+#: missed.
+TWIN_DISCOVERY_S = 5.0
+
+
+class DuplicateNodeError(RuntimeError):
+    """Another opening_node with the same fully qualified name is live."""
+
+
+def live_twin(node: Node, deadline_s: float) -> Optional[str]:
+    """Return the name of ``node`` if the graph shows a second node of that name, else None.
+
+    Polls the graph (discovery runs in the middleware's threads; nothing to spin) until a twin
+    appears or the monotonic clock reaches ``deadline_s``.
+    """
+    own = node.get_fully_qualified_name()
+    while True:
+        names = [
+            f'{namespace.rstrip("/")}/{name}'
+            for name, namespace in node.get_node_names_and_namespaces()
+        ]
+        if names.count(own) > 1:
+            return own
+        if time.monotonic() >= deadline_s:
+            return None
+        time.sleep(0.05)  # a poll interval, not a wait for a condition
+
+
 class OpeningNode(Node):
     """Steps the opening model in real time and publishes its state while a drop runs."""
 
-    def __init__(self, **kwargs: Any) -> None:
+    def __init__(self, guard: bool = True, **kwargs: Any) -> None:
+        """``guard`` False (for ``--help``): no prediction worker, no watch for a twin."""
         super().__init__(NODE_NAME, **kwargs)
         # Every route that sets a parameter meets the model's bounds here, -p and params file
         # included (checked before the first declaration, in the model's words).
@@ -68,6 +99,19 @@ class OpeningNode(Node):
             raise UsageError(reason)
         add_pre_set_callback(self, as_doubles)
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._predict: Optional[BudgetedPredictor] = None
+        if guard:
+            deadline_s = time.monotonic() + TWIN_DISCOVERY_S
+            # The deploy's prediction, bounded in wall time; the first one imports and caches.
+            self._predict = BudgetedPredictor()
+            self._predict.warm_up()
+            twin = live_twin(self, deadline_s)  # before any service or publisher of ours exists
+            if twin is not None:
+                self.destroy_node()
+                raise DuplicateNodeError(
+                    f'a node {twin} is already running; one opening_node per namespace (start'
+                    f' this one in another namespace: --ros-args -r __ns:=/other)'
+                )
         self._names = []
         for declaration in declarations():
             self.declare_parameter(declaration.name, declaration.default, declaration.descriptor)
@@ -120,8 +164,8 @@ class OpeningNode(Node):
         values = {name: self.get_parameter(name).value for name in self._names}
         try:
             settings = DropSettings.from_values(values)
-            prediction = predict(settings)
-        except Exception as error:  # bad inputs (InputError) or a failed prediction
+            prediction = self._predict(settings)  # at most PREDICTION_BUDGET_S
+        except Exception as error:  # bad inputs, a failed prediction or one over its budget
             response.success = False
             response.message = f'refused: {error}'
             self.get_logger().warning(response.message)
@@ -234,7 +278,7 @@ def describe() -> str:
     isolate_from_graph()
     quiet = ['--ros-args', '--log-level', 'fatal', '--disable-rosout-logs']
     with ros_context([NODE_NAME, *quiet, '--disable-external-lib-logs']):
-        node = OpeningNode()
+        node = OpeningNode(guard=False)
         try:
             lines = [USAGE, '', 'parameters (name, default: description; allowed values):']
             for declaration in declarations():
@@ -309,6 +353,8 @@ def main(args: Optional[list[str]] = None) -> int:
                 node = OpeningNode()
             except (ParameterException, NameValidationException, *START_ERRORS) as error:
                 raise UsageError(_start_message(error)) from None
+            except DuplicateNodeError as error:
+                raise UsageError(str(error)) from None
             executor = fast_executor()
             executor.add_node(node)
             try:
