@@ -115,7 +115,10 @@ def test_jazzy_node_recorded_by_kilted_recorder(
         tmp_path / 'recorder.log',
     )
     started.append(recorder)
-    assert recorder.wait_for(lambda log: log.count('subscribed to') >= 5, 30.0), recorder.log()
+    # ready: once every topic the recorder records has a matched publisher (docs/recorder.md)
+    assert recorder.wait_for(
+        lambda log: any(line.startswith('ready:') for line in log.splitlines()), 30.0
+    ), recorder.log()
     done = deploy_wait(jazzy_bin, bare_env, tmp_path)
     assert done.returncode == 0, done.stderr
     received = int(ENDED.search(done.stdout.splitlines()[-1]).group(2))
