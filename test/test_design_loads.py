@@ -230,7 +230,10 @@ def test_installed_design_loads_writes_its_results_once(venv_bin, tmp_path):
 
 def test_installed_bad_config_exit_2(venv_bin, tmp_path):
     config = tmp_path / 'c.yaml'
-    config.write_text('inputs:\n  load_mass_kg: {normal: [1.0, 1.0]}\n')
+    # P(load < 1 kg, its lower bound) = Phi(-1) = 0.159; on a 0.5 m^2 canopy (wing loading)
+    config.write_text(
+        'inputs:\n  load_mass_kg: {normal: [2.0, 1.0]}\nfixed:\n  canopy_area_m2: 0.5\n'
+    )
     done = run(venv_bin, '--config', str(config), '--out', str(tmp_path / 'o'))
     assert done.returncode == 2 and 'load_mass_kg' in done.stderr and '0.159' in done.stderr
     assert 'Traceback' not in done.stderr and not (tmp_path / 'o').exists()

@@ -227,7 +227,7 @@ def test_engines_run_the_compiled_definition():
     """The compiled functions are the plain Python definition: equal to rounding."""
     python, fast = compiled.engine(python=True), compiled.engine()
     rng = np.random.default_rng(5)
-    c = dynamics.DropConstants.from_inputs(OpeningInputs(canopy_area_m2=300.0))
+    c = dynamics.DropConstants.from_inputs(OpeningInputs(canopy_area_m2=90.0))
     for _ in range(200):
         stage = int(rng.integers(3))
         args = (stage, rng.uniform(0, 2), *rng.uniform(-50, 80, 2), rng.uniform(0, 2e4), c)

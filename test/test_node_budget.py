@@ -12,7 +12,6 @@ import threading
 import time
 
 import pytest
-from rclpy.parameter import Parameter as RclpyParameter
 from std_srvs.srv import Trigger
 from test_node_support import Graph, NodeProcess
 
@@ -148,11 +147,12 @@ def test_sigterm_ends_the_node_within_1_s_of_a_slow_deploy(slow_node):
     assert 'Traceback' not in node.stderr()
 
 
-def test_parameters_of_the_issue_name_the_input_when_deployed(slow_node):
-    # Values inside ROS's closed ranges but outside an open model bound are refused at deploy.
-    graph, _, name, deploy, _ = slow_node
-    parameter = RclpyParameter('drag_area_spread_ratio', value=0.0)
-    assert graph.set_parameters(name, **{parameter.name: parameter.value}).result.successful
-    reply = answer(graph, deploy.call_async(Trigger.Request()), 10.0)
-    assert reply is not None and not reply.success
-    assert 'drag_area_spread_ratio' in reply.message, reply.message
+def test_an_open_bound_endpoint_is_refused_when_set_naming_the_input(slow_node):
+    # drag_area_spread_ratio is (0, 2]: its endpoint 0 is refused when it is set (every route
+    # is checked then), in the model's words, and the parameter keeps its value.
+    graph, _, name, _, _ = slow_node
+    before = graph.get_parameters(name, 'drag_area_spread_ratio')
+    result = graph.set_parameters(name, drag_area_spread_ratio=0.0).result
+    assert not result.successful
+    assert result.reason == 'drag_area_spread_ratio = 0 is outside (0, 2]', result.reason
+    assert graph.get_parameters(name, 'drag_area_spread_ratio') == before

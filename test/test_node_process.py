@@ -224,7 +224,7 @@ def test_the_node_and_deploy_work_with_nothing_set(venv_bin, tmp_path):
             '--real-time-factor',
             '20',
             '--glide-duration-s',
-            '0',
+            '0.1',
             '--wait',
             cwd=tmp_path,
         )

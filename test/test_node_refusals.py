@@ -88,7 +88,7 @@ def test_a_refused_atomic_set_changes_no_parameter(graph):
     before = graph.get_parameters(NODE, *ALL_NAMES)
     result = graph.set_parameters(NODE, load_mass_kg=150.0, deploy_speed_mps=301.0).result
     assert not result.successful
-    assert result.reason == 'deploy_speed_mps = 301 m/s is outside (0, 300] m/s'
+    assert result.reason == 'deploy_speed_mps = 301 m/s is outside [10, 300] m/s'
     assert graph.get_parameters(NODE, *ALL_NAMES) == before
 
 

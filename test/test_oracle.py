@@ -52,11 +52,13 @@ def _table3():
 CASES = [
     ('validation', {}, 1e-3),
     *[(name, values, 2e-3) for name, values in _table3()],
-    ('heavy-20000kg', {'load_mass_kg': 20000.0}, 1e-3),
-    ('light-20kg', {'load_mass_kg': 20.0}, 5e-4),
+    # the corners of the input box: heaviest load at the highest wing loading (50 kg/m^2),
+    # light loads at the lowest (2 kg/m^2), the smallest and the largest canopy
+    ('heavy-20000kg', {'load_mass_kg': 20000.0, 'canopy_area_m2': 400.0}, 1e-3),
+    ('light-20kg', {'load_mass_kg': 20.0, 'canopy_area_m2': 10.0}, 5e-4),
     ('parafoil-2000kg', {'parafoil_mass_kg': 2000.0}, 1e-3),
-    ('small-area-1m2', {'canopy_area_m2': 1.0}, 1e-3),
-    ('large-area-2000m2', {'canopy_area_m2': 2000.0, 'load_mass_kg': 2000.0}, 5e-4),
+    ('small-area-0.5m2', {'canopy_area_m2': 0.5, 'load_mass_kg': 10.0}, 1e-3),
+    ('large-area-2000m2', {'canopy_area_m2': 2000.0, 'load_mass_kg': 4000.0}, 5e-4),
     ('fast-300mps', {'deploy_speed_mps': 300.0}, 2.5e-4),
     ('stratosphere-19km', {'deploy_altitude_m': 19000.0, 'deploy_speed_mps': 150.0}, 1e-3),
     (
@@ -64,7 +66,7 @@ CASES = [
         {'deploy_altitude_m': 11400.0, 'deploy_speed_mps': 150.0, 'deploy_angle_deg': 60.0},
         1e-3,
     ),
-    ('straight-up', {'deploy_angle_deg': -90.0, 'deploy_speed_mps': 100.0}, 1e-3),
+    ('climb-60deg', {'deploy_angle_deg': -60.0, 'deploy_speed_mps': 100.0}, 1e-3),
     ('straight-down', {'deploy_angle_deg': 90.0}, 1e-3),
     ('from-ground-climbing', {'deploy_altitude_m': 0.0, 'deploy_angle_deg': -30.0}, 1e-3),
     ('n-0.25', {'inflation_exponent': 0.25}, 5e-4),

@@ -53,7 +53,7 @@ def test_ballistic_parameter_of_the_validation_case():
 
 
 @pytest.mark.parametrize('n', [1.0, 2.0])
-@pytest.mark.parametrize('lambda_initial', [0.4, 3.0, 10.0, 40.0])  # 0.4: peak at t_f1
+@pytest.mark.parametrize('lambda_initial', [0.5, 3.0, 10.0, 40.0])  # 0.5: peak at t_f1
 def test_x1_against_the_model_without_gravity(no_gravity, n, lambda_initial):
     """The full model with g = 0, theta_k = 0 and (almost) no initial drag area is Pflanz.
 

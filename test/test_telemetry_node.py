@@ -39,7 +39,7 @@ NS = '/telemetry'
 NODE = f'{NS}/parafoil_opening'
 ROOT = Path(__file__).resolve().parent.parent
 INPUTS = OpeningInputs()
-WARM_UP = {'real_time_factor': 10.0, 'glide_duration_s': 0.0}
+WARM_UP = {'real_time_factor': 10.0, 'glide_duration_s': 0.1}
 DROP_A = {
     'glide_duration_s': 10.0,
     'update_rate_hz': 200.0,
