@@ -17,7 +17,11 @@ Exit statuses, one list for every executable (README "Exit statuses"):
 
 import enum
 from pathlib import Path
-from typing import Iterable
+import sys
+from typing import Any, Iterable, Optional
+
+#: A long run shows its progress bar only after this many seconds, s.
+PROGRESS_DELAY_S = 1.0
 
 
 class ExitStatus(enum.IntEnum):
@@ -57,3 +61,25 @@ def refuse_existing_outputs(paths: Iterable[Path]) -> None:
             raise UsageError(f'output {path} is a directory')
         if path.exists():
             raise UsageError(f'output {path} exists; nothing was overwritten')
+
+
+def progress_bar(total: int, program: str, disabled: bool = False) -> Optional[Any]:
+    """A tqdm bar on stderr counting ``total`` drops, shown only on a terminal; None if off.
+
+    Hidden when stderr is not a terminal and for runs shorter than :data:`PROGRESS_DELAY_S`.
+    tqdm is imported here, so a command that shows no bar does not pay for it.
+    """
+    if disabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(
+        total=total,
+        unit='drop',
+        unit_scale=True,
+        file=sys.stderr,
+        delay=PROGRESS_DELAY_S,
+        disable=None,  # hidden when stderr is not a terminal
+        desc=program,
+        leave=False,
+    )

@@ -345,8 +345,9 @@ def test_progress_bar_goes_to_a_terminal_stderr_only(tmp_path):
     import termios
 
     code = (
-        'import sys; from parafoil_sim.study import sobol_study as s; '
-        's.PROGRESS_DELAY_S = 0.0; '
+        'import sys; from parafoil_sim import cli; '
+        'from parafoil_sim.study import sobol_study as s; '
+        'cli.PROGRESS_DELAY_S = 0.0; '
         f'sys.exit(s.main(["--samples", "64", "--out", {str(tmp_path / "t")!r}]))'
     )
     leader, follower = pty.openpty()

@@ -26,7 +26,7 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-from ..cli import ExitStatus, UsageError
+from ..cli import ExitStatus, progress_bar, UsageError
 from ..model.batch import peak_forces
 from ..model.parameters import InputError
 from .config import ConfigError, default_config_path, load_config, LoadsConfig
@@ -47,7 +47,6 @@ DEFAULT_SAMPLES = 100_000
 DEFAULT_SEED = 0
 #: Drops drawn and evaluated together; the batch integrates them in its own smaller chunks.
 CHUNK_SIZE = 65_536
-PROGRESS_DELAY_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -312,7 +311,7 @@ def _run(args: argparse.Namespace) -> int:
         if not (np.isfinite(limit) and limit > 0.0):
             raise UsageError(f'--limit-load-n {limit} must be finite and > 0 N')
     check_output_dir(args.out)
-    bar = _progress_bar(samples, disabled=args.no_progress)
+    bar = progress_bar(samples, PROG, disabled=args.no_progress)
     try:
         result = run_design_loads(
             config, samples, seed, limit, progress=bar.update if bar is not None else None
@@ -327,23 +326,6 @@ def _run(args: argparse.Namespace) -> int:
         print(format_table(result))
         print(f'wrote {args.out}/ ({", ".join(RESULT_FILES)})')
     return ExitStatus.OK
-
-
-def _progress_bar(total: int, disabled: bool):
-    if disabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(
-        total=total,
-        unit='drop',
-        unit_scale=True,
-        file=sys.stderr,
-        delay=PROGRESS_DELAY_S,
-        disable=None,  # hidden when stderr is not a terminal
-        desc=PROG,
-        leave=False,
-    )
 
 
 if __name__ == '__main__':

@@ -21,7 +21,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..cli import ExitStatus, UsageError
+from ..cli import ExitStatus, progress_bar, UsageError
 from ..model.batch import peak_forces
 from ..model.parameters import InputError
 from .estimators import convergence, METHODS, sobol_indices, SobolIndices, study_method
@@ -31,8 +31,6 @@ PROG = 'sobol_study'
 DEFAULT_OUT_DIR = 'sobol_results'
 RESULT_FILES = ('indices.json', 'indices.csv', 'indices.png')
 CONVERGENCE_FILES = ('convergence.json', 'convergence.png')
-#: The progress bar appears only when a run lasts longer than this, s.
-PROGRESS_DELAY_S = 1.0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -239,7 +237,7 @@ def _run(args: argparse.Namespace) -> int:
     total = method.evaluations(samples, dims, args.second_order) + sum(
         method.evaluations(n, dims) for n in sizes
     )
-    bar = _progress_bar(total, disabled=args.no_progress)
+    bar = progress_bar(total, PROG, disabled=args.no_progress)
     model = make_model(config, progress=bar.update if bar is not None else None)
     common = {
         'num_resamples': config.num_resamples,
@@ -287,23 +285,6 @@ def _run(args: argparse.Namespace) -> int:
         )
     print(f'wrote {args.out}/ in {elapsed:.2f} s')
     return ExitStatus.OK
-
-
-def _progress_bar(total: int, disabled: bool):
-    if disabled:
-        return None
-    from tqdm import tqdm
-
-    return tqdm(
-        total=total,
-        unit='drop',
-        unit_scale=True,
-        file=sys.stderr,
-        delay=PROGRESS_DELAY_S,
-        disable=None,  # hidden when stderr is not a terminal
-        desc=PROG,
-        leave=False,
-    )
 
 
 if __name__ == '__main__':
