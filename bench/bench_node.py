@@ -197,12 +197,32 @@ def measure(kind: str, rate_hz: float, duration_s: float, bin_dir: Path) -> dict
         command = [sys.executable, __file__, '--role', 'bare', '--ns', namespace]
         command += ['--rate', str(rate_hz), '--duration', str(duration_s)]
         command += ['--executor', executor]
-    publisher = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    subscriber = [sys.executable, __file__, '--role', 'subscriber', '--ns', namespace]
+    return time_drop(kind, rate_hz, command, subscriber)
+
+
+def stop_process(process: subprocess.Popen, timeout_s: float = 10.0) -> None:
+    """SIGINT, then SIGKILL if it has not exited within ``timeout_s``."""
+    if process.poll() is None:
+        process.send_signal(signal.SIGINT)
+        try:
+            process.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+
+
+def time_drop(kind: str, rate_hz: float, publisher_cmd: list, subscriber_cmd: list) -> dict:
+    """Start a publisher and its timing subscriber; the subscriber's figures and the CPU.
+
+    The subscriber says ``ready`` once matched, starts timing on ``go`` and prints one JSON
+    line of figures; the publisher's CPU seconds over that span are added as ``cpu_s``.
+    """
+    publisher = subprocess.Popen(
+        publisher_cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     subscriber = subprocess.Popen(
-        [sys.executable, __file__, '--role', 'subscriber', '--ns', namespace],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        text=True,
+        subscriber_cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
     )
     try:
         line = subscriber.stdout.readline().strip()
@@ -215,14 +235,8 @@ def measure(kind: str, rate_hz: float, duration_s: float, bin_dir: Path) -> dict
         result['cpu_s'] = cpu_seconds(publisher.pid) - cpu_start
         subscriber.wait(timeout=10.0)
     finally:
-        for process in (subscriber, publisher):
-            if process.poll() is None:
-                process.send_signal(signal.SIGINT)
-                try:
-                    process.wait(timeout=10.0)
-                except subprocess.TimeoutExpired:
-                    process.kill()
-                    process.wait()
+        stop_process(subscriber)
+        stop_process(publisher)
     result.update(kind=kind, setpoint_hz=rate_hz)
     return result
 

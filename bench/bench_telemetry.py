@@ -37,32 +37,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent))
 
-from bench_node import cpu_seconds, run_subscriber  # noqa: E402
-
-
-def run_timer_subscriber(namespace: str, timeout_s: float) -> int:
-    """bench_node's subscriber, with rclpy.init as a context manager on every distribution.
-
-    Jazzy's ``rclpy.init()`` returns None, so bench_node's ``with rclpy.init():`` fails there
-    (until bench_node is ported; issue 8).
-    """
-    from contextlib import contextmanager
-
-    import rclpy
-
-    original = rclpy.init
-
-    @contextmanager
-    def init(*args, **kwargs):
-        original(*args, **kwargs)
-        try:
-            yield
-        finally:
-            rclpy.try_shutdown()
-
-    rclpy.init = init
-    return run_subscriber(namespace, timeout_s)
-
+from bench_node import cpu_seconds, run_subscriber, stop_process, time_drop  # noqa: E402
 
 TARGET = {'rate_100': 0.99, 'rate_1000': 0.95, 'p99_ratio': 1.5, 'cpu_ratio': 1.5}
 CAPACITY_TARGET = 0.8
@@ -190,16 +165,6 @@ def run_raw(namespace: str, depth: int) -> int:
     return 0
 
 
-def stop_process(process: subprocess.Popen) -> None:
-    if process.poll() is None:
-        process.send_signal(signal.SIGINT)
-        try:
-            process.wait(timeout=20.0)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
-
-
 def measure(kind: str, rate_hz: float, duration_s: float, bin_dir: Path) -> dict:
     """One drop of the node or the floor, timed by bench_node's subscriber process."""
     namespace = f'/bench_tel_{kind}_{int(rate_hz)}_{os.getpid()}'
@@ -209,29 +174,9 @@ def measure(kind: str, rate_hz: float, duration_s: float, bin_dir: Path) -> dict
     else:
         command = [sys.executable, __file__, '--role', 'bare', '--ns', namespace]
         command += ['--rate', str(rate_hz), '--duration', str(duration_s)]
-    publisher = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    subscriber = subprocess.Popen(
-        [sys.executable, __file__, '--role', 'subscriber', '--ns', namespace]
-        + ['--duration', str(duration_s)],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        line = subscriber.stdout.readline().strip()
-        if line != 'ready':
-            raise RuntimeError(f'{kind} at {rate_hz} Hz: subscriber said {line!r}')
-        cpu_start = cpu_seconds(publisher.pid)
-        subscriber.stdin.write('go\n')
-        subscriber.stdin.flush()
-        result = json.loads(subscriber.stdout.readline())
-        result['cpu_s'] = cpu_seconds(publisher.pid) - cpu_start
-        subscriber.wait(timeout=10.0)
-    finally:
-        stop_process(subscriber)
-        stop_process(publisher)
-    result.update(kind=kind, setpoint_hz=rate_hz)
-    return result
+    subscriber = [sys.executable, __file__, '--role', 'subscriber', '--ns', namespace]
+    subscriber += ['--duration', str(duration_s)]
+    return time_drop(kind, rate_hz, command, subscriber)
 
 
 def record_drop(bin_dir: Path, workdir: Path, depth: int) -> dict:
@@ -415,7 +360,7 @@ def main() -> int:
     if options.role == 'bare':
         return run_bare(options.ns, options.rate, options.duration)
     if options.role == 'subscriber':
-        return run_timer_subscriber(options.ns, timeout_s=options.duration + 60.0)
+        return run_subscriber(options.ns, timeout_s=options.duration + 60.0)
     if options.role == 'raw':
         return run_raw(options.ns, options.depth)
     return orchestrate(options)
