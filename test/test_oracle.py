@@ -301,10 +301,7 @@ def batch_peaks():
 #: Known defects the oracle found: the batch's 80 fixed steps over initial inflation miss the
 #: spec's 0.1 % / 1 ms when the peak comes early in a long or singular first stage. Strict, so
 #: that the fix turns these into failures to be removed from here.
-BATCH_KNOWN_MISSES = {
-    'large-area-2000m2': 'batch peak time 4.4 ms late: t_f1 = 6.3 s, so its step is 79 ms',
-    'n-0.25': 'batch peak force 0.31 % high, time 1.06 ms late: (t/t_f1)^0.25 at the start',
-}
+BATCH_KNOWN_MISSES: dict[str, str] = {}
 
 
 @pytest.mark.parametrize(

@@ -40,6 +40,16 @@ MIN_STEPS_GLIDE = 100
 MAX_STEPS_GLIDE = 200_000
 #: Glide steps are set per drop so that the fastest rate times the step stays below this.
 GLIDE_RATE_STEP_PRODUCT = 0.5
+#: The batch's contract (spec): peak force to 0.1 %, peak time to 1 ms.
+CONTRACT_FORCE_REL = 1e-3
+CONTRACT_TIME_S = 1e-3
+#: Share of the contract given to the parabola that refines the peak between grid points; the
+#: other half is left to the RK4 error of the state. A stage whose vertex error bound exceeds it is
+#: run again with more steps (kernels.drop_peak), so the step near the peak follows the
+#: contract, not the stage's length.
+PEAK_ERROR_SHARE = 0.5
+#: Most steps a stage is given when its peak asks for more (about 1 ms steps over 20 s).
+MAX_STEPS_STAGE = 20_000
 DEFAULT_CHUNK_SIZE = 4096
 
 
@@ -125,6 +135,9 @@ def peak_forces(
             MIN_STEPS_GLIDE,
             GLIDE_RATE_STEP_PRODUCT,
             MAX_STEPS_GLIDE,
+            PEAK_ERROR_SHARE * CONTRACT_TIME_S,
+            PEAK_ERROR_SHARE * CONTRACT_FORCE_REL,
+            MAX_STEPS_STAGE,
             chunk := np.empty((2, stop - start)),
         )
         out[:, start:stop] = chunk

@@ -31,12 +31,15 @@ prange = range  # numba.prange once compiled
 # Batch: fixed-step RK4 per drop, stage by stage on each drop's own grid.
 
 
-def refine_peak(forces, steps, t0, dt):
-    """Largest grid value and its time, refined by the parabola through three grid points.
+def refine_peak(forces, steps):
+    """Largest grid value, its (fractional) index and the parabola's error bounds.
 
-    The parabola is centred on the largest sample, or next to it when that is the first or
-    last of the stage (a peak against a kink); its vertex is used only where it lies among the
-    three points and above the largest sample.
+    Returns ``(f, position, index_error, force_error)``. The parabola through three grid points
+    is centred on the largest sample, or next to it when that is the first or last of the
+    stage (a peak against a kink); its vertex is used only where it lies among the three
+    points and above the largest sample. With the vertex used, ``index_error`` bounds the
+    error of its position (in grid steps) and ``force_error`` that of its value (N), from the
+    third difference f''' h^3 (see :func:`peak_error_bounds`); both are 0 for a grid value.
     """
     i = 0
     for k in range(1, steps + 1):
@@ -44,21 +47,98 @@ def refine_peak(forces, steps, t0, dt):
             i = k
     f_max = forces[i]
     if steps < 2:
-        return f_max, t0 + i * dt
+        return f_max, float(i), 0.0, 0.0
     j = min(max(i, 1), steps - 1)
     fm, f0, fp = forces[j - 1], forces[j], forces[j + 1]
     curvature = fm - 2.0 * f0 + fp
     if not (math.isfinite(curvature) and curvature < 0.0):
-        return f_max, t0 + i * dt
+        return f_max, float(i), 0.0, 0.0
     offset = 0.5 * (fm - fp) / curvature
     vertex = f0 - 0.25 * (fm - fp) * offset
     if math.isfinite(vertex) and abs(offset) <= 1.0 and vertex >= f_max:
-        return vertex, t0 + (j + offset) * dt
-    return f_max, t0 + i * dt
+        index_error, force_error = peak_error_bounds(forces, steps, j, offset, curvature)
+        return vertex, j + offset, index_error, force_error
+    return f_max, float(i), 0.0, 0.0
 
 
-def drop_peak(c, u, w, h, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide):
-    """Peak opening force (N) and its time (s) of one drop by fixed-step RK4."""
+def peak_error_bounds(forces, steps, j, offset, curvature):
+    """Error of the parabola's vertex through ``forces[j - 1 : j + 2]``: (index, force).
+
+    With D2 and D3 the second and third differences (grid units), a cubic's vertex taken from
+    the parabola is off by (D3 / D2) (1/6 + offset^2 / 2) steps (the central first difference
+    carries D3 / 6, the Taylor step from the centre to the peak D3 offset^2 / 2), and its value
+    by at most |D3| max|s (s^2 - 1)| / 6 = |D3| / (9 sqrt 3) (interpolation error of the
+    parabola within the three points). D3 is taken on the side of the vertex, or on the other
+    where the stage ends; with fewer than four points the bounds are infinite (refine).
+    """
+    if steps < 3:
+        return math.inf, math.inf
+    if (offset >= 0.0 and j + 2 <= steps) or j - 2 < 0:
+        third = forces[j + 2] - 3.0 * forces[j + 1] + 3.0 * forces[j] - forces[j - 1]
+    else:
+        third = forces[j + 1] - 3.0 * forces[j] + 3.0 * forces[j - 1] - forces[j - 2]
+    if not math.isfinite(third):
+        return math.inf, math.inf
+    index_error = abs(third / curvature) * (1.0 / 6.0 + 0.5 * offset * offset)
+    return index_error, abs(third) / (9.0 * math.sqrt(3.0))
+
+
+def grid_time(t0, duration, power, position, steps):
+    """Time of grid position ``position`` (of ``steps``) on a stage graded by ``power``, s.
+
+    t = t0 + duration (position / steps)^power: uniform for power 1, finer at the stage's
+    start for power > 1.
+    """
+    return t0 + duration * (position / steps) ** power
+
+
+def stage_grid_power(stage, c):
+    """Grading of a stage's grid: 1/n in initial inflation for n < 1, else 1 (uniform).
+
+    (t/t_f1)^n is singular at t = 0 for n < 1 (its slope is infinite), which costs RK4 its
+    order on a uniform grid. On t = t_f1 s^(1/n) the area is linear in s and dt/ds = t_f1
+    s^(1/n - 1) / n is smooth, so the drop is as smooth in s as a drop with n = 1 is in t.
+    """
+    if stage == INITIAL_INFLATION and c.inflation_exponent < 1.0:
+        return 1.0 / c.inflation_exponent
+    return 1.0
+
+
+def stage_run(stage, c, u, w, h, x, t0, duration, steps, power):
+    """RK4 over one stage on its grid: ``(forces, u, w, h, x, landed, t_land, f_land)``."""
+    forces = np.full(steps + 1, -np.inf)
+    landed = False
+    t_land, f_land = 0.0, -np.inf
+    t = t0
+    for k in range(steps + 1):
+        k1 = slopes(stage, t, u, w, h, c)
+        forces[k] = force_from_slopes(u, w, k1, c)[1]
+        if k == steps:
+            break
+        t_next = grid_time(t0, duration, power, k + 1.0, steps)
+        if k + 1 == steps:
+            t_next = t0 + duration  # the stage ends exactly on its kink
+        u, w, h, x, dt_used, landed = rk4_step_to_ground(stage, t, u, w, h, x, t_next - t, c, k1)
+        if landed:  # the force at touchdown counts: the window ends there
+            t_land = t + dt_used
+            f_land = state_force_n(stage, t_land, u, w, h, c)[1]
+            break
+        t = t_next
+    return forces, u, w, h, x, landed, t_land, f_land
+
+
+def drop_peak(
+    c, u, w, h, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide,
+    peak_time_tol_s, peak_force_rel_tol, max_steps,
+):  # fmt: skip
+    """Peak opening force (N) and its time (s) of one drop by fixed-step RK4.
+
+    Each stage starts on its base step count. If the stage holds the largest force so far at
+    a parabola vertex whose error bound (:func:`peak_error_bounds`) exceeds
+    ``peak_time_tol_s`` or ``peak_force_rel_tol`` of the force, the stage is run again from
+    its start with the count that brings the bound within them (the time bound scales as
+    h^2, the force bound as h^3), up to ``max_steps``.
+    """
     best_f = state_force_n(INITIAL_INFLATION, 0.0, u, w, h, c)[1]
     best_t = 0.0
     if deployed_on_ground(h, w):
@@ -75,30 +155,40 @@ def drop_peak(c, u, w, h, glide_s, steps_initial, steps_filling, min_glide, rate
             needed = glide_s * glide_rate_per_s(u, w, h, c) / rate_step
             t0, duration = c.t_f2_s, glide_s
             steps = min(max(min_glide, int(math.ceil(needed))), max_glide)
-        dt = duration / steps
-        forces = np.full(steps + 1, -np.inf)
-        landed = False
-        for k in range(steps + 1):
-            t = t0 + k * dt
-            k1 = slopes(stage, t, u, w, h, c)
-            forces[k] = force_from_slopes(u, w, k1, c)[1]
-            if k == steps:
+        power = stage_grid_power(stage, c)
+        start = (u, w, h, x)
+        f_peak, position, landed, t_land, f_land = -np.inf, 0.0, False, 0.0, -np.inf
+        while True:
+            u, w, h, x = start
+            forces, u, w, h, x, landed, t_land, f_land = stage_run(
+                stage, c, u, w, h, x, t0, duration, steps, power
+            )
+            f_peak, position, index_error, force_error = refine_peak(forces, steps)
+            if landed or f_peak < best_f or steps >= max_steps:
                 break
-            u, w, h, x, dt_used, landed = rk4_step_to_ground(stage, t, u, w, h, x, dt, c, k1)
-            if landed:  # the force at touchdown counts: the window ends there
-                f_land = state_force_n(stage, t + dt_used, u, w, h, c)[1]
-                if f_land > best_f:
-                    best_f, best_t = f_land, t + dt_used
+            # the local step at the peak, s: duration d(s^power)/ds / steps
+            local_dt = duration * power * (max(position, 0.5) / steps) ** (power - 1.0) / steps
+            time_factor = math.sqrt(index_error * local_dt / peak_time_tol_s)
+            force_factor = (force_error / (peak_force_rel_tol * f_peak)) ** (1.0 / 3.0)
+            factor = max(time_factor, force_factor)
+            if factor <= 1.0:
                 break
-        f_peak, t_peak = refine_peak(forces, steps, t0, dt)
+            steps = min(int(math.ceil(1.1 * factor * steps)) if math.isfinite(factor)
+                        else 4 * steps, max_steps)  # fmt: skip
+        t_peak = grid_time(t0, duration, power, position, steps)
         if f_peak > best_f:
             best_f, best_t = f_peak, t_peak
         if landed:
+            if f_land > best_f:
+                best_f, best_t = f_land, t_land
             break
     return best_f, best_t
 
 
-def batch_peaks(x, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide, out):
+def batch_peaks(
+    x, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide, peak_time_tol_s,
+    peak_force_rel_tol, max_steps, out,
+):  # fmt: skip
     """Peaks of every column of ``x`` (13, N) into ``out`` (2, N); drops in parallel.
 
     Rows of ``x``: the 11 arguments of :func:`~.dynamics.drop_constants`, then the deploy
@@ -114,7 +204,7 @@ def batch_peaks(x, glide_s, steps_initial, steps_filling, min_glide, rate_step, 
         w = x[3, i] * math.sin(theta)
         f, t = drop_peak(
             c, u, w, x[11, i], glide_s, steps_initial, steps_filling, min_glide, rate_step,
-            max_glide,
+            max_glide, peak_time_tol_s, peak_force_rel_tol, max_steps,
         )  # fmt: skip
         out[0, i] = f
         out[1, i] = t
@@ -380,7 +470,11 @@ def segment_peak(stage, t_olds, hs, y_olds, qs, t_start, t_end, c, grid_points, 
 #: The functions :mod:`.compiled` compiles, callees before callers; ``batch_peaks`` runs
 #: its drops in parallel.
 COMPILED = (
+    'peak_error_bounds',
     'refine_peak',
+    'grid_time',
+    'stage_grid_power',
+    'stage_run',
     'drop_peak',
     'batch_peaks',
     'advance',

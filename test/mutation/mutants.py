@@ -5,7 +5,12 @@ Each row is (name, file under parafoil_sim/, exact source snippet, replacement, 
 breaks, and why it is equivalent if it is expected to survive). The snippet must occur
 exactly once in the file; when the code has moved, run_mutants.py stops with
 'snippet not found' naming the row, so that the row can be retargeted rather than silently
-skipped. Written against the code of commit 9619247.
+skipped. Retargeted to the model written once (dynamics.py, kernels.py; commit f1247bc).
+
+The compiled engines are built from the same functions, so a row in atmosphere.py,
+dynamics.py or kernels.py reaches the solver, the stepper and the batch alike; the runner
+gives every mutant a fresh numba cache (see run_mutants.py), so no engine runs machine code
+compiled from the unmutated sources.
 """
 
 from typing import NamedTuple, Optional
@@ -20,358 +25,600 @@ class Mutant(NamedTuple):
     equivalent: Optional[str] = None
 
 
+def _m(name, file, snippet, replacement, breaks, equivalent=None):
+    return Mutant(name, file, snippet, replacement, breaks, equivalent)
+
+
+ATM = 'model/atmosphere.py'
+DYN = 'model/dynamics.py'
+KER = 'model/kernels.py'
+PAR = 'model/parameters.py'
+SOL = 'model/solver.py'
+STE = 'model/stepper.py'
+BAT = 'model/batch.py'
+
 MUTANTS = (
-    # --- atmosphere: constants and layer laws --------------------------------------------
-    Mutant(
+    # --- atmosphere: constants and layer laws (every engine evaluates density_at_kgpm3) ----
+    _m(
         'stratosphere-scale-height-sea-level-T',
-        'model/atmosphere.py',
+        ATM,
         '_SCALE_HEIGHT_M = R_AIR_JPKGK * T_TROPOPAUSE_K / G0_MPS2',
         '_SCALE_HEIGHT_M = R_AIR_JPKGK * T0_K / G0_MPS2',
         'isothermal layer: scale height from 288.15 K instead of 216.65 K (issue 13)',
     ),
-    Mutant(
+    _m(
         'troposphere-density-pressure-exponent',
-        'model/atmosphere.py',
+        ATM,
         'TROPOSPHERE_DENSITY_EXPONENT = _EXPONENT - 1.0',
         'TROPOSPHERE_DENSITY_EXPONENT = _EXPONENT',
         'troposphere density with the pressure exponent g/(R L), not g/(R L) - 1 (issue 13)',
     ),
-    Mutant(
+    _m(
         'lapse-rate',
-        'model/atmosphere.py',
+        ATM,
         'LAPSE_KPM = 0.0065',
         'LAPSE_KPM = 0.0060',
         'troposphere lapse rate 6.0 K/km instead of 6.5',
     ),
-    Mutant(
+    _m(
         'gas-constant',
-        'model/atmosphere.py',
+        ATM,
         'R_AIR_JPKGK = 287.05287',
         'R_AIR_JPKGK = 287.0',
         'specific gas constant of air off by 1.8e-4',
     ),
-    Mutant(
+    _m(
         'tropopause-altitude',
-        'model/atmosphere.py',
+        ATM,
         'TROPOPAUSE_M = 11000.0',
         'TROPOPAUSE_M = 11500.0',
         'tropopause at 11.5 km',
     ),
-    Mutant(
-        'gravity',
-        'model/atmosphere.py',
-        'G0_MPS2 = 9.80665',
-        'G0_MPS2 = 9.81',
-        'standard gravity rounded to 9.81',
+    _m('gravity', ATM, 'G0_MPS2 = 9.80665', 'G0_MPS2 = 9.81', 'standard gravity rounded to 9.81'),
+    _m(
+        'tropopause-pressure-density-exponent',
+        ATM,
+        'P_TROPOPAUSE_PA = P0_PA * (T_TROPOPAUSE_K / T0_K) ** _EXPONENT',
+        'P_TROPOPAUSE_PA = P0_PA * (T_TROPOPAUSE_K / T0_K) ** (_EXPONENT - 1.0)',
+        'pressure at 11 km (so the stratosphere density) with the density exponent',
     ),
-    Mutant(
+    _m(
         'troposphere-pressure-exponent',
-        'model/atmosphere.py',
-        '1.0) / T0_K) ** _EXPONENT',
-        '1.0) / T0_K) ** (_EXPONENT - 1.0)',
-        'troposphere pressure with the density exponent',
+        ATM,
+        'return P0_PA * ratio**_EXPONENT',
+        'return P0_PA * ratio ** (_EXPONENT - 1.0)',
+        'pressure_pa (telemetry) in the troposphere with the density exponent',
     ),
-    Mutant(
-        'stratosphere-density-scalar',
-        'model/atmosphere.py',
+    _m(
+        'sea-level-density-tropopause-T',
+        ATM,
+        'RHO0_KGPM3 = P0_PA / (R_AIR_JPKGK * T0_K)',
+        'RHO0_KGPM3 = P0_PA / (R_AIR_JPKGK * T_TROPOPAUSE_K)',
+        'sea-level density from the tropopause temperature',
+    ),
+    _m(
+        'tropopause-density-sea-level-T',
+        ATM,
+        'RHO_TROPOPAUSE_KGPM3 = P_TROPOPAUSE_PA / (R_AIR_JPKGK * T_TROPOPAUSE_K)',
+        'RHO_TROPOPAUSE_KGPM3 = P_TROPOPAUSE_PA / (R_AIR_JPKGK * T0_K)',
+        'density at 11 km from the sea-level temperature (stratosphere 25 % light)',
+    ),
+    _m(
+        'troposphere-density-exponent-off',
+        ATM,
+        'return RHO0_KGPM3 * math.exp(TROPOSPHERE_DENSITY_EXPONENT * log_ratio)',
+        'return RHO0_KGPM3 * math.exp((TROPOSPHERE_DENSITY_EXPONENT + 0.01) * log_ratio)',
+        'troposphere density exponent off by 0.01 (the law every engine evaluates)',
+    ),
+    _m(
+        'troposphere-density-climbs',
+        ATM,
+        'log_ratio = math.log1p(-altitude_m / TROPOSPHERE_TOP_M)',
+        'log_ratio = math.log1p(altitude_m / TROPOSPHERE_TOP_M)',
+        'troposphere density that grows with altitude',
+    ),
+    _m(
+        'stratosphere-density-half-decay',
+        ATM,
         'return RHO_TROPOPAUSE_KGPM3 * math.exp(-(altitude_m - TROPOPAUSE_M) / _SCALE_HEIGHT_M)',
         'return RHO_TROPOPAUSE_KGPM3 * math.exp(-(altitude_m - TROPOPAUSE_M) / 2 / _SCALE_HEIGHT_M)',
-        'stratosphere density (float path: solver and stepper) decays half as fast',
+        'stratosphere density decays half as fast (the law every engine evaluates)',
     ),
-    Mutant(
+    _m(
+        'tropopause-layer-switch-late',
+        ATM,
+        '    if altitude_m < TROPOPAUSE_M:\n        log_ratio',
+        '    if altitude_m < TROPOPAUSE_M + 500.0:\n        log_ratio',
+        'troposphere law continued 500 m into the stratosphere',
+    ),
+    _m(
         'troposphere-density-array',
-        'model/atmosphere.py',
+        ATM,
         '    troposphere = RHO0_KGPM3 * ratio**TROPOSPHERE_DENSITY_EXPONENT',
         '    troposphere = RHO0_KGPM3 * ratio ** (TROPOSPHERE_DENSITY_EXPONENT + 0.01)',
-        'troposphere density of the array path (time series, batch above 11 km) only',
+        'troposphere density of the array path (density_kgpm3 on arrays) only',
     ),
-    # --- inflation law, stage by stage -----------------------------------------------------
-    Mutant(
+    # --- inflation law, stage by stage (Eq. 4) ---------------------------------------------
+    _m(
         'initial-law-exponent-ignored',
-        'model/dynamics.py',
-        'fraction = _clip_unit(t_s / c.t_f1_s) ** c.inflation_exponent',
-        'fraction = _clip_unit(t_s / c.t_f1_s)',
+        DYN,
+        'fraction = clip_unit(t_s / c.t_f1_s) ** c.inflation_exponent',
+        'fraction = clip_unit(t_s / c.t_f1_s)',
         'initial inflation always linear, whatever n',
     ),
-    Mutant(
+    _m(
         'initial-law-over-t_f2',
-        'model/dynamics.py',
-        'fraction = _clip_unit(t_s / c.t_f1_s) ** c.inflation_exponent',
-        'fraction = _clip_unit(t_s / c.t_f2_s) ** c.inflation_exponent',
+        DYN,
+        'fraction = clip_unit(t_s / c.t_f1_s) ** c.inflation_exponent',
+        'fraction = clip_unit(t_s / c.t_f2_s) ** c.inflation_exponent',
         'initial inflation normalised by t_f2 (reaches only part of (CA)_D,2 at t_f1)',
     ),
-    Mutant(
+    _m(
         'initial-law-drops-initial-area',
-        'model/dynamics.py',
+        DYN,
         'drag = c.drag_area_initial_m2 + (c.drag_area_spread_m2 - c.drag_area_initial_m2) * fraction',
         'drag = c.drag_area_initial_m2 + c.drag_area_spread_m2 * fraction',
         'initial inflation ends at (CA)_D,1 + (CA)_D,2 instead of (CA)_D,2',
     ),
-    Mutant(
+    _m(
+        'initial-law-has-lift',
+        DYN,
+        '        return drag, 0.0\n',
+        '        return drag, c.lift_area_full_m2 * fraction\n',
+        'lift during initial inflation (the paper has none before t_f1)',
+    ),
+    _m(
         'filling-lift-quadratic',
-        'model/dynamics.py',
+        DYN,
         'return drag, c.lift_area_full_m2 * fraction',
         'return drag, c.lift_area_full_m2 * fraction**2',
         'filling-stage lift law made quadratic (issue 13: passed all 279 tests)',
     ),
-    Mutant(
+    _m(
         'filling-drag-quadratic',
-        'model/dynamics.py',
+        DYN,
         'drag = c.drag_area_spread_m2 + (c.drag_area_full_m2 - c.drag_area_spread_m2) * fraction',
         'drag = c.drag_area_spread_m2 + (c.drag_area_full_m2 - c.drag_area_spread_m2) * fraction**2',
         'filling-stage drag law made quadratic',
     ),
-    Mutant(
+    _m(
+        'filling-fraction-over-t_f2',
+        DYN,
+        'fraction = clip_unit((t_s - c.t_f1_s) / (c.t_f2_s - c.t_f1_s))',
+        'fraction = clip_unit((t_s - c.t_f1_s) / c.t_f2_s)',
+        'filling fraction normalised by t_f2, not by the filling time t_f2 - t_f1',
+    ),
+    _m(
         'glide-no-lift',
-        'model/dynamics.py',
+        DYN,
         'return c.drag_area_full_m2, c.lift_area_full_m2',
         'return c.drag_area_full_m2, 0.0',
         'fully open canopy without lift (the glide law)',
     ),
-    Mutant(
+    _m(
         'glide-areas-swapped',
-        'model/dynamics.py',
+        DYN,
         'return c.drag_area_full_m2, c.lift_area_full_m2',
         'return c.lift_area_full_m2, c.drag_area_full_m2',
         'fully open drag and lift areas swapped (glide at atan(L/D))',
     ),
-    Mutant(
+    _m(
+        'clip-removed',
+        DYN,
+        'return min(max(x, 0.0), 1.0)',
+        'return x',
+        'the stage fractions not clipped to [0, 1]',
+        'every caller passes a time inside the stage it names (the engines never evaluate a'
+        ' law across its kink: the kink spies check that), so the fraction is in [0, 1]'
+        ' already and the clip never acts',
+    ),
+    _m(
         'stage-at-t_f1-in-initial',
-        'model/dynamics.py',
-        '        if t_s < self.t_f1_s:\n            return Stage.INITIAL_INFLATION',
-        '        if t_s <= self.t_f1_s:\n            return Stage.INITIAL_INFLATION',
+        DYN,
+        '    if t_s < c.t_f1_s:\n        return INITIAL_INFLATION\n    if t_s <= c.t_f2_s:',
+        '    if t_s <= c.t_f1_s:\n        return INITIAL_INFLATION\n    if t_s <= c.t_f2_s:',
         'the instant t_f1 assigned to initial inflation instead of filling',
         'both laws give (CA)_D,2 and zero lift at t_f1 exactly, so every output is the same',
     ),
-    # --- equations of motion --------------------------------------------------------------
-    Mutant(
-        'path-angle-paper-sign',
-        'model/dynamics.py',
-        'dtheta = (G0_MPS2 * cos_theta - q_over_m * lift_m2) / v_mps',
-        'dtheta = (q_over_m * lift_m2 - G0_MPS2 * cos_theta) / v_mps',
-        "the paper's printed sign of the path-angle equation",
+    _m(
+        'step-at-t_f2-filling',
+        DYN,
+        '    if t_s < c.t_f2_s:\n',
+        '    if t_s <= c.t_f2_s:\n',
+        'the step starting exactly at t_f2 takes the filling law (clipped at fraction 1 it'
+        ' gives the fully-open areas, so only the kink spy sees it)',
     ),
-    Mutant(
+    # --- equations of motion ----------------------------------------------------------------
+    _m(
+        'path-angle-paper-sign',
+        DYN,
+        'du = q_over_mv * (lift_m2 * w_mps - drag_m2 * u_mps)\n'
+        '    dw = G0_MPS2 - q_over_mv * (drag_m2 * w_mps + lift_m2 * u_mps)',
+        'du = q_over_mv * (-lift_m2 * w_mps - drag_m2 * u_mps)\n'
+        '    dw = G0_MPS2 - q_over_mv * (drag_m2 * w_mps - lift_m2 * u_mps)',
+        "lift the other way: the paper's printed sign of the path-angle equation",
+    ),
+    _m(
+        'lift-sign-downrange',
+        DYN,
+        'du = q_over_mv * (lift_m2 * w_mps - drag_m2 * u_mps)',
+        'du = q_over_mv * (-lift_m2 * w_mps - drag_m2 * u_mps)',
+        'lift pushes the downrange speed the wrong way (du only)',
+    ),
+    _m(
         'drag-sign',
-        'model/dynamics.py',
-        'dv = G0_MPS2 * sin_theta - q_over_m * drag_m2',
-        'dv = G0_MPS2 * sin_theta + q_over_m * drag_m2',
+        DYN,
+        'du = q_over_mv * (lift_m2 * w_mps - drag_m2 * u_mps)\n'
+        '    dw = G0_MPS2 - q_over_mv * (drag_m2 * w_mps + lift_m2 * u_mps)',
+        'du = q_over_mv * (lift_m2 * w_mps + drag_m2 * u_mps)\n'
+        '    dw = G0_MPS2 - q_over_mv * (-drag_m2 * w_mps + lift_m2 * u_mps)',
         'drag accelerates',
     ),
-    Mutant(
-        'gravity-component',
-        'model/dynamics.py',
-        'dv = G0_MPS2 * sin_theta - q_over_m * drag_m2',
-        'dv = G0_MPS2 * cos_theta - q_over_m * drag_m2',
-        'gravity along the path with cos instead of sin',
+    _m(
+        'gravity-downrange',
+        DYN,
+        'du = q_over_mv * (lift_m2 * w_mps - drag_m2 * u_mps)\n    dw = G0_MPS2 - q_over_mv',
+        'du = G0_MPS2 + q_over_mv * (lift_m2 * w_mps - drag_m2 * u_mps)\n    dw = 0.0 - q_over_mv',
+        'gravity along the downrange axis instead of down',
     ),
-    Mutant(
+    _m(
+        'gravity-sign',
+        DYN,
+        'dw = G0_MPS2 - q_over_mv',
+        'dw = -G0_MPS2 - q_over_mv',
+        'gravity pulls up',
+    ),
+    _m(
         'dynamic-pressure-no-half',
-        'model/dynamics.py',
-        'q_over_m = 0.5 * density_kgpm3(h_m) * v_mps * v_mps / c.total_mass_kg',
-        'q_over_m = density_kgpm3(h_m) * v_mps * v_mps / c.total_mass_kg',
-        'q = rho v^2 instead of rho v^2 / 2 (solver and stepper)',
+        DYN,
+        '        0.5 / (load_mass_kg + parafoil_mass_kg),',
+        '        1.0 / (load_mass_kg + parafoil_mass_kg),',
+        'q = rho v^2 instead of rho v^2 / 2 in the equations of motion',
     ),
-    Mutant(
+    _m(
         'equations-load-mass-only',
-        'model/dynamics.py',
-        'q_over_m = 0.5 * density_kgpm3(h_m) * v_mps * v_mps / c.total_mass_kg',
-        'q_over_m = 0.5 * density_kgpm3(h_m) * v_mps * v_mps / c.load_mass_kg',
+        DYN,
+        '        0.5 / (load_mass_kg + parafoil_mass_kg),',
+        '        0.5 / load_mass_kg,',
         'M = m_w in the equations (the parafoil mass forgotten)',
     ),
-    Mutant(
-        'altitude-rate-sign',
-        'model/dynamics.py',
-        'return dv, dtheta, -v_mps * sin_theta, v_mps * cos_theta',
-        'return dv, dtheta, v_mps * sin_theta, v_mps * cos_theta',
-        'dh/dt = +v sin(theta): the drop climbs when it dives',
+    _m(
+        'total-mass-without-parafoil',
+        DYN,
+        '        load_mass_kg + parafoil_mass_kg,\n        drag_area_initial_ratio',
+        '        load_mass_kg,\n        drag_area_initial_ratio',
+        'the total mass M = m_w (summary, glide step rate), equations unchanged',
     ),
-    # --- Eq. 2 -------------------------------------------------------------------------------
-    Mutant(
+    _m(
+        'dynamic-pressure-linear-in-v',
+        DYN,
+        'q_over_mv = density_at_kgpm3(h_m) * v_mps * c.half_inverse_mass_per_kg',
+        'q_over_mv = density_at_kgpm3(h_m) * c.half_inverse_mass_per_kg',
+        'aerodynamic force proportional to v instead of v^2',
+    ),
+    _m(
+        'density-at-sea-level',
+        DYN,
+        'q_over_mv = density_at_kgpm3(h_m) * v_mps',
+        'q_over_mv = density_at_kgpm3(0.0) * v_mps',
+        'density of sea level at every altitude',
+    ),
+    _m(
+        'speed-l1-norm',
+        DYN,
+        '    v_mps = math.sqrt(u_mps * u_mps + w_mps * w_mps)\n    q_over_mv',
+        '    v_mps = abs(u_mps) + abs(w_mps)\n    q_over_mv',
+        'speed as |u| + |w| in the aerodynamic force',
+    ),
+    _m(
+        'altitude-rate-sign',
+        DYN,
+        'return du, dw, -w_mps, u_mps',
+        'return du, dw, w_mps, u_mps',
+        'dh/dt = +w: the drop climbs when it dives',
+    ),
+    _m(
+        'downrange-rate-w',
+        DYN,
+        'return du, dw, -w_mps, u_mps',
+        'return du, dw, -w_mps, w_mps',
+        'dx/dt = w instead of u',
+    ),
+    _m(
+        'aero-forces-no-half',
+        DYN,
+        'q_pa = 0.5 * density_at_kgpm3(h_m) * (u_mps * u_mps + w_mps * w_mps)',
+        'q_pa = density_at_kgpm3(h_m) * (u_mps * u_mps + w_mps * w_mps)',
+        "drag and lift in newtons (the node's aero_forces_n) with q = rho v^2",
+    ),
+    # --- Eq. 2 and the path rates -------------------------------------------------------------
+    _m(
         'eq2-gravity-sign',
-        'model/dynamics.py',
+        DYN,
         'vertical = G0_MPS2 - accel_mps2 * sin_theta',
         'vertical = G0_MPS2 + accel_mps2 * sin_theta',
         'Eq. 2 with g + a sin(theta)',
     ),
-    Mutant(
+    _m(
         'eq2-components-swapped',
-        'model/dynamics.py',
+        DYN,
         'horizontal = accel_mps2 * cos_theta',
         'horizontal = accel_mps2 * sin_theta',
         'Eq. 2 with a sin(theta) as the horizontal component',
     ),
-    # --- t_f1, t_f2, inputs -------------------------------------------------------------------
-    Mutant(
+    _m(
+        'eq2-total-mass',
+        DYN,
+        'opening_force_n(accel, u_mps * inverse_v, w_mps * inverse_v, c.load_mass_kg)',
+        'opening_force_n(accel, u_mps * inverse_v, w_mps * inverse_v, c.total_mass_kg)',
+        'Eq. 2 with M = m_w + m_s instead of m_w',
+    ),
+    _m(
+        'path-acceleration-sign',
+        DYN,
+        'return v, (u_mps * du + w_mps * dw) / v,',
+        'return v, (u_mps * du - w_mps * dw) / v,',
+        'dv/dt = (u du - w dw) / v',
+    ),
+    # --- t_f1, t_f2 and the derived constants (Eq. 3) -----------------------------------------
+    _m(
         't_f1-uses-lambda-filling',
-        'model/parameters.py',
-        'return self.lambda_initial * self.nominal_diameter_m / self.deploy_speed_mps',
-        'return self.lambda_filling * self.nominal_diameter_m / self.deploy_speed_mps',
+        DYN,
+        't_f1 = lambda_initial * diameter_m / deploy_speed_mps',
+        't_f1 = lambda_filling * diameter_m / deploy_speed_mps',
         't_f1 = lambda_2 D_0 / v_k',
     ),
-    Mutant(
+    _m(
         't_f2-uses-lambda-initial',
-        'model/parameters.py',
-        'return self.t_f1_s + self.lambda_filling * self.nominal_diameter_m / self.deploy_speed_mps',
-        'return self.t_f1_s + self.lambda_initial * self.nominal_diameter_m / self.deploy_speed_mps',
+        DYN,
+        'return t_f1, t_f1 + lambda_filling * diameter_m / deploy_speed_mps',
+        'return t_f1, t_f1 + lambda_initial * diameter_m / deploy_speed_mps',
         't_f2 = t_f1 + lambda_1 D_0 / v_k',
     ),
-    Mutant(
+    _m(
+        't_f2-without-t_f1',
+        DYN,
+        'return t_f1, t_f1 + lambda_filling * diameter_m / deploy_speed_mps',
+        'return t_f1, lambda_filling * diameter_m / deploy_speed_mps',
+        't_f2 = lambda_2 D_0 / v_k (filling time taken for its end)',
+    ),
+    _m(
         'nominal-diameter',
-        'model/parameters.py',
-        'return math.sqrt(4.0 * self.canopy_area_m2 / math.pi)',
-        'return math.sqrt(self.canopy_area_m2 / math.pi)',
+        DYN,
+        'return math.sqrt(4.0 * canopy_area_m2 / math.pi)',
+        'return math.sqrt(canopy_area_m2 / math.pi)',
         'D_0 = sqrt(A / pi), the radius',
     ),
-    Mutant(
-        'total-mass-without-parafoil',
-        'model/parameters.py',
-        'return self.load_mass_kg + self.parafoil_mass_kg',
-        'return self.load_mass_kg',
-        'M = m_w everywhere',
+    _m(
+        'spread-area-from-full-ratio',
+        DYN,
+        '        drag_area_spread_ratio * canopy_area_m2,',
+        '        drag_area_full_ratio * canopy_area_m2,',
+        '(CA)_D,2 taken from the fully open ratio',
     ),
-    Mutant(
+    _m(
+        'lift-area-from-drag-ratio',
+        DYN,
+        '        lift_area_full_ratio * canopy_area_m2,',
+        '        drag_area_full_ratio * canopy_area_m2,',
+        '(CA)_L,s taken from the drag ratio',
+    ),
+    # --- defaults (the paper's validation case) -----------------------------------------------
+    _m(
         'default-lambda-filling',
-        'model/parameters.py',
+        PAR,
         "_spec('lambda_filling', 1.8,",
         "_spec('lambda_filling', 2.0,",
         'default lambda_2 = 2.0, not the paper 1.8',
     ),
-    Mutant(
+    _m(
+        'default-lambda-initial',
+        PAR,
+        "_spec('lambda_initial', 5.0,",
+        "_spec('lambda_initial', 4.0,",
+        'default lambda_1 = 4.0, not the paper 5',
+    ),
+    _m(
         'default-spread-drag-area',
-        'model/parameters.py',
+        PAR,
         '        48.0 / 60.0,\n',
         '        46.0 / 60.0,\n',
         'default (CA)_D,2 = 46 m^2 on 60, not the paper 48',
     ),
-    # --- the solver -------------------------------------------------------------------------
-    Mutant(
+    _m(
+        'default-lift-area',
+        PAR,
+        '        34.8 / 60.0,\n',
+        '        36.0 / 60.0,\n',
+        'default (CA)_L,s = 36 m^2 on 60, not the paper 34.8',
+    ),
+    # --- classical Runge-Kutta and touchdown (stepper and batch) ------------------------------
+    _m(
+        'rk4-weights',
+        DYN,
+        '        u + sixth * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),\n'
+        '        w + sixth * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),',
+        '        u + sixth * (k1[0] + 3.0 * k2[0] + k3[0] + k4[0]),\n'
+        '        w + sixth * (k1[1] + 3.0 * k2[1] + k3[1] + k4[1]),',
+        'RK4 weights (1, 3, 1, 1) / 6 on u and w: consistent, second order only',
+    ),
+    _m(
+        'rk4-k4-at-midpoint-time',
+        DYN,
+        'k4 = slopes(stage, t_s + dt_s,',
+        'k4 = slopes(stage, t_s + half,',
+        'k4 evaluates the inflation law at the midpoint time, not the step end',
+    ),
+    _m(
+        'rk4-altitude-weights',
+        DYN,
+        '        h + sixth * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]),',
+        '        h + sixth * (k1[2] + 2.0 * (k2[2] + k3[2]) + k1[2]),',
+        'RK4 altitude update with k1 for k4',
+    ),
+    _m(
+        'touchdown-at-step-end',
+        DYN,
+        'return h_start_m / (h_start_m - h_end_m)',
+        'return 1.0',
+        'touchdown placed at the end of the step that crosses h = 0',
+    ),
+    _m(
+        'touchdown-altitude-not-zeroed',
+        DYN,
+        'return u1, w1, 0.0, x1, dt_s, True',
+        'return u1, w1, h1, x1, dt_s, True',
+        'the landed state keeps the full step altitude (below ground)',
+    ),
+    _m(
+        'deployed-at-ground-flies',
+        DYN,
+        'return h_m <= 0.0 and w_mps > 0.0',
+        'return h_m < 0.0 and w_mps > 0.0',
+        'a drop deployed at h = 0 heading down is integrated (underground)',
+    ),
+    # --- the stepper's loop (kernels.advance) -------------------------------------------------
+    _m(
+        'stepper-t_f1-not-cut',
+        KER,
+        '        if t < c.t_f1_s < end:\n            end = c.t_f1_s\n',
+        '',
+        'fixed steps run across t_f1',
+    ),
+    _m(
+        'stepper-t_f2-not-cut',
+        KER,
+        '        if t < c.t_f2_s < end:\n            end = c.t_f2_s\n',
+        '',
+        'fixed steps run across t_f2',
+    ),
+    _m(
+        'stepper-double-step',
+        KER,
+        'end = min(end, t + step_s)',
+        'end = min(end, t + 2.0 * step_s)',
+        'stepper steps twice as long as step_s',
+    ),
+    _m(
+        'stepper-landing-time-at-step-end',
+        KER,
+        't = t + dt if landed else end',
+        't = end',
+        'the time of touchdown set to the end of the step that crossed h = 0',
+    ),
+    _m(
+        'stepper-start-angle-swapped',
+        STE,
+        '            speed * math.cos(theta),\n            speed * math.sin(theta),',
+        '            speed * math.sin(theta),\n            speed * math.cos(theta),',
+        'stepper starts with u and w swapped',
+    ),
+    # --- the solver -----------------------------------------------------------------------------
+    _m(
         'solver-peak-unrefined',
-        'model/solver.py',
-        'if result.success and -result.fun >= force[i]:',
-        'if False:',
-        'peak force from the 512-point grid only, not refined',
+        KER,
+        'while hi - lo > xtol:',
+        'while False:',
+        'peak force from the 512-point grid and two probes only, no golden search',
     ),
-    Mutant(
-        'solver-loose-tolerance',
-        'model/solver.py',
-        '_RTOL = 1e-10',
-        '_RTOL = 1e-5',
-        'the solver at rtol 1e-5',
+    _m('solver-loose-tolerance', SOL, '_RTOL = 1e-10', '_RTOL = 1e-5', 'the solver at rtol 1e-5'),
+    _m(
+        'solver-error-norm-loose',
+        KER,
+        'norm = math.sqrt(norm / 4.0)',
+        'norm = math.sqrt(norm / 400.0)',
+        'Dormand-Prince error norm ten times too small (tolerance 10x loose)',
     ),
-    Mutant(
+    _m(
+        'solver-weight-wrong',
+        KER,
+        'RK_B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])',
+        'RK_B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 12 / 84])',
+        'a Dormand-Prince weight wrong (weights no longer sum to 1)',
+    ),
+    _m(
+        'solver-dense-output-cubic',
+        KER,
+        'x * (q[i, 1] + x * (q[i, 2] + x * q[i, 3]))',
+        'x * (q[i, 1] + x * q[i, 2])',
+        'dense output truncated to third order (time series, peak, touchdown)',
+    ),
+    _m(
         'solver-touchdown-missed',
-        'model/solver.py',
-        'touchdown.direction = -1',
-        'touchdown.direction = 1',
-        'touchdown event only when climbing through h = 0',
+        KER,
+        'if y_new[2] <= 0.0 < y[2]:',
+        'if False:',
+        'the solver never detects touchdown',
     ),
-    Mutant(
+    _m(
         'solver-full-open-at-t_f1',
-        'model/solver.py',
+        SOL,
         'at_open = _segment_at(segments, inputs.t_f2_s).state(inputs.t_f2_s)',
-        'at_open = _segment_at(segments, inputs.t_f2_s).state(inputs.t_f1_s)',
+        'at_open = _segment_at(segments, inputs.t_f1_s).state(inputs.t_f1_s)',
         'path_angle_full_open_deg and altitude_loss_opening_m taken at t_f1',
     ),
-    Mutant(
+    _m(
         'solver-altitude-loss-sign',
-        'model/solver.py',
+        SOL,
         'inputs.deploy_altitude_m - float(at_open[2]) if at_open',
         'float(at_open[2]) - inputs.deploy_altitude_m if at_open',
         'altitude_loss_opening_m with the wrong sign',
     ),
-    Mutant(
-        'solver-force-with-total-mass',
-        'model/solver.py',
-        'return opening_force_n(accel, theta, constants.load_mass_kg)',
-        'return opening_force_n(accel, theta, constants.total_mass_kg)',
-        'Eq. 2 with M = m_w + m_s instead of m_w (peak and force_at)',
-    ),
-    # --- the stepper -------------------------------------------------------------------------
-    Mutant(
-        'stepper-kinks-not-cut',
-        'model/stepper.py',
-        'if self._t < kink < end:',
-        'if False:',
-        'fixed steps run across t_f1 and t_f2',
-    ),
-    Mutant(
-        'stepper-rk4-weights',
-        'model/stepper.py',
-        'sixth * (k1 + 2.0 * k2 + 2.0 * k3 + k4)',
-        'sixth * (k1 + 3.0 * k2 + 1.0 * k3 + k4)',
-        'RK4 weights (1, 3, 1, 1) / 6: consistent, second order only',
-    ),
-    Mutant(
-        'stepper-step-at-t_f2-filling',
-        'model/stepper.py',
-        'if t_s < self._kinks[1]:',
-        'if t_s <= self._kinks[1]:',
-        'the step starting exactly at t_f2 takes the filling law (clipped at fraction 1 it'
-        ' gives the fully-open areas, so only the kink spy sees it)',
-    ),
-    Mutant(
-        'stepper-touchdown-at-step-end',
-        'model/stepper.py',
-        'fraction = self._y[2] / (self._y[2] - y_next[2])',
-        'fraction = 1.0',
-        'touchdown placed at the end of the step that crosses h = 0',
-    ),
-    # --- the batch ---------------------------------------------------------------------------
-    Mutant(
-        'batch-t_f2',
-        'model/batch.py',
-        "t_f2 = t_f1 + values['lambda_filling'] * diameter / speed",
-        "t_f2 = t_f1 + values['lambda_initial'] * diameter / speed",
-        'batch: t_f2 = t_f1 + lambda_1 D_0 / v_k',
-    ),
-    Mutant(
-        'batch-lift-sign',
-        'model/batch.py',
-        '            du -= tmp\n',
-        '            du += tmp\n',
-        'batch: lift pushes the downrange speed the wrong way',
-    ),
-    Mutant(
-        'batch-troposphere-exponent',
-        'model/batch.py',
-        'out *= TROPOSPHERE_DENSITY_EXPONENT',
-        'out *= TROPOSPHERE_DENSITY_EXPONENT + 1.0',
-        "batch's fast troposphere density with the pressure exponent",
-    ),
-    Mutant(
-        'batch-always-troposphere',
-        'model/batch.py',
-        'troposphere=ceiling_m + 1.0 < TROPOPAUSE_M',
-        'troposphere=True',
-        'batch: troposphere law above 11 km',
-    ),
-    Mutant(
-        'batch-eq2-gravity-sign',
-        'model/batch.py',
-        'np.subtract(G0_MPS2, f, out=f)',
-        'np.add(G0_MPS2, f, out=f)',
-        'batch: Eq. 2 with g + a sin(theta)',
-    ),
-    Mutant(
+    # --- the batch --------------------------------------------------------------------------------
+    _m(
         'batch-touchdown-not-counted',
-        'model/batch.py',
-        'better = force > best_f[idx]',
-        'better = force > np.inf',
+        KER,
+        'if f_land > best_f:',
+        'if False:',
         'batch: the force at touchdown never counts',
     ),
-    Mutant(
+    _m(
         'batch-parabola-vertex',
-        'model/batch.py',
+        KER,
         'offset = 0.5 * (fm - fp) / curvature',
         'offset = 0.25 * (fm - fp) / curvature',
         "batch: the parabola's vertex misplaced (half the offset)",
     ),
-    Mutant(
+    _m(
+        'batch-peak-never-refined',
+        KER,
+        '            if factor <= 1.0:\n                break',
+        '            break',
+        "batch: the stage's step never follows the peak's error bound (80 steps whatever t_f1)",
+    ),
+    _m(
+        'batch-grid-not-graded',
+        KER,
+        '        return 1.0 / c.inflation_exponent\n',
+        '        return 1.0\n',
+        'batch: uniform grid in initial inflation for n < 1 (t^n singular at 0)',
+    ),
+    _m(
         'batch-coarse-initial-stage',
-        'model/batch.py',
+        BAT,
         'STEPS_INITIAL_INFLATION = 80',
         'STEPS_INITIAL_INFLATION = 20',
         'batch: 20 RK4 steps over initial inflation instead of 80',
+    ),
+    _m(
+        'batch-glide-unstable-step',
+        BAT,
+        'GLIDE_RATE_STEP_PRODUCT = 0.5',
+        'GLIDE_RATE_STEP_PRODUCT = 4.0',
+        'batch: glide step beyond RK4 stability (rate x step = 4 > 2.8)',
+    ),
+    _m(
+        'batch-columns-ignored',
+        BAT,
+        'columns[k] = x[start:stop, names.index(name)] if name in names else getattr(base, name)',
+        'columns[k] = getattr(base, name)',
+        'batch: every drop is the base case',
+    ),
+    _m(
+        'batch-start-angle-from-altitude',
+        KER,
+        'theta = math.radians(x[12, i])',
+        'theta = math.radians(x[11, i] * 0.0 + x[12, i] * 0.5)',
+        'batch: the deploy angle halved',
     ),
 )

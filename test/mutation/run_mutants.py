@@ -3,8 +3,12 @@
 For each row of :data:`mutants.MUTANTS` the package is copied to a temporary directory, the
 one snippet is replaced, and the model tests run with that copy first on the path
 (``python -P``, ``PYTHONPATH``: neither the work tree nor the installed package can shadow
-it). A mutant is killed when a test fails (``-x``: the first failure ends the run), survives
-otherwise. An unmutated copy runs first as the control: it must pass.
+it). The compiled engines are built from the very functions mutated, so each copy compiles
+afresh: the copy carries no ``__pycache__``, ``NUMBA_CACHE_DIR`` points into its own temporary
+directory, and the runner checks that the copy's numba cache folder
+(``compiled.cache_dir()``, named by a hash of the model sources) lies there before it runs the
+tests; no mutant can run machine code compiled from the unmutated sources. A mutant is
+killed when a test fails (``-x``: the first failure ends the run), survives otherwise. An unmutated copy runs first as the control: it must pass.
 
 Usage: run_mutants.py [--list] [--tests FILE ...] [NAME ...]
 
@@ -37,6 +41,11 @@ MODEL_TESTS = (
     'test/test_batch_accuracy.py',
 )
 TIMEOUT_S = 900
+#: Prints where the package is imported from and where its compiled model would be cached.
+_WHERE = (
+    'import parafoil_sim; from parafoil_sim.model import compiled; '
+    'print(parafoil_sim.__file__); print(compiled.cache_dir())'
+)
 
 
 def check_snippets(mutants) -> list[str]:
@@ -62,16 +71,24 @@ def run_tests(mutant: Mutant | None, tests=MODEL_TESTS) -> tuple[str, str, float
         if mutant is not None:
             path = copy / mutant.file
             path.write_text(path.read_text().replace(mutant.snippet, mutant.replacement))
-        env = {**os.environ, 'PYTHONPATH': tmp, 'PYTHONDONTWRITEBYTECODE': '1'}
+        env = {
+            **os.environ,
+            'PYTHONPATH': tmp,
+            'PYTHONDONTWRITEBYTECODE': '1',
+            'NUMBA_CACHE_DIR': str(Path(tmp) / 'numba_cache'),
+        }
         where = subprocess.run(
-            [sys.executable, '-P', '-c', 'import parafoil_sim; print(parafoil_sim.__file__)'],
+            [sys.executable, '-P', '-c', _WHERE],
             env=env,
             capture_output=True,
             text=True,
             cwd=REPO,
         )
-        if not where.stdout.startswith(str(copy)):
-            raise SystemExit(f'the copy is not the package imported: {where.stdout}{where.stderr}')
+        lines = where.stdout.splitlines()
+        if len(lines) != 2 or not all(line.startswith(tmp) for line in lines):
+            raise SystemExit(
+                f'the copy and its numba cache are not the ones used: {where.stdout}{where.stderr}'
+            )
         start = time.monotonic()
         try:
             done = subprocess.run(
