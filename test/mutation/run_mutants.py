@@ -8,7 +8,8 @@ afresh: the copy carries no ``__pycache__``, ``NUMBA_CACHE_DIR`` points into its
 directory, and the runner checks that the copy's numba cache folder
 (``compiled.cache_dir()``, named by a hash of the model sources) lies there before it runs the
 tests; no mutant can run machine code compiled from the unmutated sources. A mutant is
-killed when a test fails (``-x``: the first failure ends the run), survives otherwise. An unmutated copy runs first as the control: it must pass.
+killed when a test fails (``-x``: the first failure ends the run), survives otherwise. An
+unmutated copy runs first as the control: it must pass.
 
 Usage: run_mutants.py [--list] [--tests FILE ...] [NAME ...]
 
