@@ -39,7 +39,9 @@ def refine_peak(forces, steps):
     stage (a peak against a kink); its vertex is used only where it lies among the three
     points and above the largest sample. With the vertex used, ``index_error`` bounds the
     error of its position (in grid steps) and ``force_error`` that of its value (N), from the
-    third difference f''' h^3 (see :func:`peak_error_bounds`); both are 0 for a grid value.
+    third difference f''' h^3 (see :func:`peak_error_bounds`); for a grid value they are 0 at
+    the stage's ends (the kinks, exact grid times) and infinite inside (a peak the parabola
+    does not resolve: the stage is refined).
     """
     i = 0
     for k in range(1, steps + 1):
@@ -51,14 +53,17 @@ def refine_peak(forces, steps):
     j = min(max(i, 1), steps - 1)
     fm, f0, fp = forces[j - 1], forces[j], forces[j + 1]
     curvature = fm - 2.0 * f0 + fp
+    # A grid value that is no parabola's vertex is exact in time only on a stage's end (a
+    # peak against a kink); inside the stage its error is unknown, so the bound is infinite.
+    unknown = 0.0 if i == 0 or i == steps else math.inf
     if not (math.isfinite(curvature) and curvature < 0.0):
-        return f_max, float(i), 0.0, 0.0
+        return f_max, float(i), unknown, unknown
     offset = 0.5 * (fm - fp) / curvature
     vertex = f0 - 0.25 * (fm - fp) * offset
     if math.isfinite(vertex) and abs(offset) <= 1.0 and vertex >= f_max:
         index_error, force_error = peak_error_bounds(forces, steps, j, offset, curvature)
         return vertex, j + offset, index_error, force_error
-    return f_max, float(i), 0.0, 0.0
+    return f_max, float(i), unknown, unknown
 
 
 def peak_error_bounds(forces, steps, j, offset, curvature):
@@ -68,19 +73,23 @@ def peak_error_bounds(forces, steps, j, offset, curvature):
     the parabola is off by (D3 / D2) (1/6 + offset^2 / 2) steps (the central first difference
     carries D3 / 6, the Taylor step from the centre to the peak D3 offset^2 / 2), and its value
     by at most |D3| max|s (s^2 - 1)| / 6 = |D3| / (9 sqrt 3) (interpolation error of the
-    parabola within the three points). D3 is taken on the side of the vertex, or on the other
-    where the stage ends; with fewer than four points the bounds are infinite (refine).
+    parabola within the three points). D3 is taken on both sides of the three points, and the
+    larger used, so that a sharp peak (where D3 changes across them: the fourth derivative)
+    is not judged by its flatter side; at a stage's end the one side there is. With fewer than
+    four points the bounds are infinite (refine).
     """
     if steps < 3:
         return math.inf, math.inf
-    if (offset >= 0.0 and j + 2 <= steps) or j - 2 < 0:
-        third = forces[j + 2] - 3.0 * forces[j + 1] + 3.0 * forces[j] - forces[j - 1]
-    else:
-        third = forces[j + 1] - 3.0 * forces[j] + 3.0 * forces[j - 1] - forces[j - 2]
+    third = 0.0
+    if j + 2 <= steps:
+        third = abs(forces[j + 2] - 3.0 * forces[j + 1] + 3.0 * forces[j] - forces[j - 1])
+    if j - 2 >= 0:
+        left = abs(forces[j + 1] - 3.0 * forces[j] + 3.0 * forces[j - 1] - forces[j - 2])
+        third = max(third, left)
     if not math.isfinite(third):
         return math.inf, math.inf
-    index_error = abs(third / curvature) * (1.0 / 6.0 + 0.5 * offset * offset)
-    return index_error, abs(third) / (9.0 * math.sqrt(3.0))
+    index_error = third / abs(curvature) * (1.0 / 6.0 + 0.5 * offset * offset)
+    return index_error, third / (9.0 * math.sqrt(3.0))
 
 
 def grid_time(t0, duration, power, position, steps):
