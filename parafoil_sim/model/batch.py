@@ -8,9 +8,15 @@ are held at ``base``.
 Each drop is integrated with classical Runge-Kutta on its own grid, stage by stage in the
 stage's normalised time, so that every drop has its kinks t_f1 and t_f2 exactly on grid
 points and no step crosses one. The peak is the largest grid value refined by a parabola
-through its neighbours. Step counts are fixed per stage (the glide's from each drop's own
-fastest rate), not tuned per input: the tests check the result against the adaptive
-single-drop solver to 0.1 %.
+through its neighbours. Each stage starts on a fixed step count (the glide's from each
+drop's own fastest rate); the contract (peak force to 0.1 %, peak time to 1 ms) then sets the
+step where the peak is: the parabola's error is bounded from the third differences of the
+grid (f''' h^3: time error ~ h^2, force error ~ h^3), and a stage whose bound exceeds half the
+contract is run again with the step that brings it within (:func:`.kernels.drop_peak`). For
+n < 1 the initial stage is graded, t = t_f1 s^(1/n) on a uniform grid in s, which makes the
+(t/t_f1)^n law, singular at t = 0, linear in s. On the Table 4 box 2 % of the drops are
+refined; a 6.3 s initial inflation (2000 m^2, 2000 kg) gets the steps its peak needs. The tests
+check the result against the adaptive single-drop solver and the oracle over the input box.
 
 The loop is :func:`.kernels.batch_peaks` over the one definition of the equations
 (:mod:`.dynamics`), compiled by numba with the drops shared among the cores.
