@@ -41,6 +41,7 @@ MODEL_TESTS = (
     'test/test_oracle.py',
     'test/test_batch_accuracy.py',
     'test/test_batch_contract.py',
+    'test/test_system_mass.py',
 )
 TIMEOUT_S = 900
 #: Prints where the package is imported from and where its compiled model would be cached.
