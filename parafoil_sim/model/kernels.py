@@ -98,6 +98,8 @@ def grid_time(t0, duration, power, position, steps):
     t = t0 + duration (position / steps)^power: uniform for power 1, finer at the stage's
     start for power > 1.
     """
+    if power == 1.0:  # no power on a uniform grid (every stage but a graded first one)
+        return t0 + duration * (position / steps)
     return t0 + duration * (position / steps) ** power
 
 
