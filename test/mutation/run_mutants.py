@@ -42,6 +42,7 @@ MODEL_TESTS = (
     'test/test_batch_accuracy.py',
     'test/test_batch_contract.py',
     'test/test_system_mass.py',
+    'test/test_ground_start.py',
 )
 TIMEOUT_S = 900
 #: Prints where the package is imported from and where its compiled model would be cached.
