@@ -8,9 +8,15 @@ are held at ``base``.
 Each drop is integrated with classical Runge-Kutta on its own grid, stage by stage in the
 stage's normalised time, so that every drop has its kinks t_f1 and t_f2 exactly on grid
 points and no step crosses one. The peak is the largest grid value refined by a parabola
-through its neighbours. Step counts are fixed per stage (the glide's from each drop's own
-fastest rate), not tuned per input: the tests check the result against the adaptive
-single-drop solver to 0.1 %.
+through its neighbours. Each stage starts on a fixed step count (the glide's from each
+drop's own fastest rate); the contract (peak force to 0.1 %, peak time to 1 ms) then sets the
+step where the peak is: the parabola's error is bounded from the third differences of the
+grid (f''' h^3: time error ~ h^2, force error ~ h^3), and a stage whose bound exceeds half the
+contract is run again with the step that brings it within (:func:`.kernels.drop_peak`). For
+n < 1 the initial stage is graded, t = t_f1 s^(1/n) on a uniform grid in s, which makes the
+(t/t_f1)^n law, singular at t = 0, linear in s. On the Table 4 box 2 % of the drops are
+refined; a 6.3 s initial inflation (2000 m^2, 2000 kg) gets the steps its peak needs. The tests
+check the result against the adaptive single-drop solver and the oracle over the input box.
 
 The loop is :func:`.kernels.batch_peaks` over the one definition of the equations
 (:mod:`.dynamics`), compiled by numba with the drops shared among the cores.
@@ -46,6 +52,16 @@ MIN_STEPS_GLIDE = 100
 MAX_STEPS_GLIDE = 200_000
 #: Glide steps are set per drop so that the fastest rate times the step stays below this.
 GLIDE_RATE_STEP_PRODUCT = 0.5
+#: The batch's contract (spec): peak force to 0.1 %, peak time to 1 ms.
+CONTRACT_FORCE_REL = 1e-3
+CONTRACT_TIME_S = 1e-3
+#: Share of the contract given to the parabola that refines the peak between grid points; the
+#: other half is left to the RK4 error of the state. A stage whose vertex error bound exceeds it is
+#: run again with more steps (kernels.drop_peak), so the step near the peak follows the
+#: contract, not the stage's length.
+PEAK_ERROR_SHARE = 0.5
+#: Most steps a stage is given when its peak asks for more (about 1 ms steps over 20 s).
+MAX_STEPS_STAGE = 20_000
 DEFAULT_CHUNK_SIZE = 4096
 
 
@@ -137,6 +153,9 @@ def peak_forces(
             MIN_STEPS_GLIDE,
             GLIDE_RATE_STEP_PRODUCT,
             MAX_STEPS_GLIDE,
+            PEAK_ERROR_SHARE * CONTRACT_TIME_S,
+            PEAK_ERROR_SHARE * CONTRACT_FORCE_REL,
+            MAX_STEPS_STAGE,
             chunk := np.empty((2, stop - start)),
         )
         out[:, start:stop] = chunk
