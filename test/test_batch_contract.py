@@ -15,35 +15,42 @@ import pytest
 
 from parafoil_sim.model import OpeningInputs, simulate_drop
 from parafoil_sim.model.batch import peak_forces
-from parafoil_sim.model.parameters import SPECS_BY_NAME
+from parafoil_sim.model.parameters import InputError, SPECS_BY_NAME
 
 #: The spec's contract for the batch.
 FORCE_REL, TIME_S = 1e-3, 1e-3
-#: Inputs drawn log-uniformly (ranges of decades), from this fraction of the upper bound.
-LOG_UNIFORM = {
-    'load_mass_kg': 1e-3,
-    'canopy_area_m2': 1e-3,
-    'deploy_speed_mps': 1e-2,
-}
+#: Inputs drawn log-uniformly between their bounds (ranges of decades).
+LOG_UNIFORM = ('load_mass_kg', 'canopy_area_m2', 'deploy_speed_mps')
 UNIFORM = ('deploy_altitude_m', 'deploy_angle_deg')
 
 
 def box_samples(n, seed):
+    """``n`` points of the input box: drawn over each input's bounds, kept where the inputs
+    together are valid (the wing loading bound), so the rows spread over the whole box."""
     rng = np.random.default_rng(seed)
     names = [*LOG_UNIFORM, *UNIFORM, 'inflation_exponent', 'parafoil_mass_kg']
-    cols = []
-    for name in LOG_UNIFORM:
-        hi = SPECS_BY_NAME[name].upper
-        cols.append(hi * np.exp(rng.uniform(math.log(LOG_UNIFORM[name]), 0.0, n)))
-    for name in UNIFORM:
-        spec = SPECS_BY_NAME[name]
-        cols.append(rng.uniform(spec.lower, spec.upper, n))
-    n_spec = SPECS_BY_NAME['inflation_exponent']
-    cols.append(np.exp(rng.uniform(math.log(n_spec.lower), math.log(n_spec.upper), n)))
-    cols.append(
-        rng.uniform(0.0, 1.0, n) * np.minimum(cols[0], SPECS_BY_NAME['parafoil_mass_kg'].upper)
-    )
-    return names, np.column_stack(cols)
+    rows = []
+    while len(rows) < n:
+        row = {}
+        for name in LOG_UNIFORM:
+            spec = SPECS_BY_NAME[name]
+            row[name] = math.exp(rng.uniform(math.log(spec.lower), math.log(spec.upper)))
+        for name in UNIFORM:
+            spec = SPECS_BY_NAME[name]
+            row[name] = rng.uniform(spec.lower, spec.upper)
+        n_spec = SPECS_BY_NAME['inflation_exponent']
+        row['inflation_exponent'] = math.exp(
+            rng.uniform(math.log(n_spec.lower), math.log(n_spec.upper))
+        )
+        row['parafoil_mass_kg'] = rng.uniform(0.0, 1.0) * min(
+            row['load_mass_kg'], SPECS_BY_NAME['parafoil_mass_kg'].upper
+        )
+        try:
+            OpeningInputs(**row)
+        except InputError:
+            continue  # outside the box taken as a whole (wing loading): draw again
+        rows.append([row[name] for name in names])
+    return names, np.array(rows)
 
 
 def test_batch_meets_its_contract_over_the_input_box():
@@ -51,7 +58,7 @@ def test_batch_meets_its_contract_over_the_input_box():
     # the extremes the oracle found: a long initial inflation, and n at its lower bound
     extra = np.array(
         [
-            [2000.0, 2000.0, 40.0, 530.0, 3.0, 1.0, 0.0],
+            [4000.0, 2000.0, 40.0, 530.0, 3.0, 1.0, 0.0],
             [200.0, 60.0, 40.0, 530.0, 3.0, SPECS_BY_NAME['inflation_exponent'].lower, 0.0],
             [20000.0, 2000.0, 50.0, 15000.0, 80.0, 0.25, 2000.0],
         ]
