@@ -241,6 +241,27 @@ def time_drop(kind: str, rate_hz: float, publisher_cmd: list, subscriber_cmd: li
     return result
 
 
+def report_targets(summary: dict, rates) -> None:
+    """Print the node against the bare publisher for each rate, and each target met or not.
+
+    ``summary`` holds the medians ``node_<rate>`` and ``bare_<rate>`` (rate_hz, gap_p99_ms,
+    cpu_s) of one run, so every figure is a ratio measured side by side.
+    """
+    print('\nagainst the targets:')
+    for rate in rates:
+        node, bare = summary[f'node_{int(rate)}'], summary[f'bare_{int(rate)}']
+        need = TARGET['rate_100'] if rate <= 100 else TARGET['rate_1000']
+        share = node['rate_hz'] / rate
+        p99 = node['gap_p99_ms'] / bare['gap_p99_ms']
+        cpu = node['cpu_s'] / bare['cpu_s']
+        print(
+            f'  {rate:.0f} Hz, node vs bare: rate {100 * share:.1f} % (need >= {100 * need:.0f} %:'
+            f' {"met" if share >= need else "NOT met"}); p99 gap {p99:.2f} x bare'
+            f' ({"met" if p99 <= TARGET["p99_ratio"] else "NOT met"}); CPU {cpu:.2f} x bare'
+            f' ({"met" if cpu <= TARGET["cpu_ratio"] else "NOT met"})'
+        )
+
+
 def median_of(runs: list, key: str) -> float:
     return statistics.median(run[key] for run in runs)
 
@@ -289,19 +310,7 @@ def orchestrate(options: argparse.Namespace) -> int:
                 f' {100 * figures["rate_hz"] / rate:.1f} | {figures["gap_median_ms"]:.3f} |'
                 f' {figures["gap_p99_ms"]:.3f} | {figures["cpu_s"]:.2f} |'
             )
-    print('\nagainst the targets:')
-    for rate in rates:
-        node, bare = summary[f'node_{int(rate)}'], summary[f'bare_{int(rate)}']
-        need = TARGET['rate_100'] if rate <= 100 else TARGET['rate_1000']
-        share = node['rate_hz'] / rate
-        p99 = node['gap_p99_ms'] / bare['gap_p99_ms']
-        cpu = node['cpu_s'] / bare['cpu_s']
-        print(
-            f'  {rate:.0f} Hz, node vs bare: rate {100 * share:.1f} % (need >= {100 * need:.0f} %:'
-            f' {"met" if share >= need else "NOT met"}); p99 gap {p99:.2f} x bare'
-            f' ({"met" if p99 <= TARGET["p99_ratio"] else "NOT met"}); CPU {cpu:.2f} x bare'
-            f' ({"met" if cpu <= TARGET["cpu_ratio"] else "NOT met"})'
-        )
+    report_targets(summary, rates)
     if options.json:
         Path(options.json).write_text(
             json.dumps({'summary': summary, 'runs': [r for v in runs.values() for r in v]})

@@ -37,9 +37,14 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent))
 
-from bench_node import cpu_seconds, run_subscriber, stop_process, time_drop  # noqa: E402
+from bench_node import (  # noqa: E402
+    cpu_seconds,
+    report_targets,
+    run_subscriber,
+    stop_process,
+    time_drop,
+)
 
-TARGET = {'rate_100': 0.99, 'rate_1000': 0.95, 'p99_ratio': 1.5, 'cpu_ratio': 1.5}
 CAPACITY_TARGET = 0.8
 
 
@@ -317,19 +322,7 @@ def orchestrate(options: argparse.Namespace) -> int:
                 f' {100 * fig["rate_hz"] / rate:.1f} | {fig["gap_p99_ms"]:.3f} |'
                 f' {fig["cpu_s"]:.2f} |'
             )
-    print('\nagainst the targets:')
-    for rate in rates:
-        node, bare = summary[f'node_{int(rate)}'], summary[f'bare_{int(rate)}']
-        need = TARGET['rate_100'] if rate <= 100 else TARGET['rate_1000']
-        share = node['rate_hz'] / rate
-        p99 = node['gap_p99_ms'] / bare['gap_p99_ms']
-        cpu = node['cpu_s'] / bare['cpu_s']
-        print(
-            f'  {rate:.0f} Hz: rate {100 * share:.1f} % (need >= {100 * need:.0f} %:'
-            f' {"met" if share >= need else "NOT met"}); p99 gap {p99:.2f} x bare'
-            f' ({"met" if p99 <= TARGET["p99_ratio"] else "NOT met"}); CPU {cpu:.2f} x bare'
-            f' ({"met" if cpu <= TARGET["cpu_ratio"] else "NOT met"})'
-        )
+    report_targets(summary, rates)
     if records:
         ratio = statistics.median(r['capacity_ratio'] for r in records)
         lossless = all(r['lossless'] for r in records)
