@@ -14,7 +14,12 @@ import pytest
 from scipy.integrate import quad
 
 from parafoil_sim.model import OpeningInputs, simulate_drop
-from parafoil_sim.model.atmosphere import density_kgpm3, pressure_pa, temperature_k
+from parafoil_sim.model.atmosphere import (
+    density_kgpm3,
+    density_near_kgpm3,
+    pressure_pa,
+    temperature_k,
+)
 
 G = 9.80665  # m/s^2, standard gravity (3rd CGPM, 1901)
 
@@ -86,6 +91,39 @@ def test_layers_meet_at_the_tropopause():
     below, above = np.nextafter(11000.0, 0.0), 11000.0
     for law in (temperature_k, pressure_pa, density_kgpm3):
         assert float(law(below)) == pytest.approx(float(law(above)), rel=1e-12)
+
+
+# Steps of the fixed-step engines: the relative step dh / (h_top - h) (dh / H above 11 km)
+# at the series limit 1e-3 and its sign, below it, and beyond it (the law itself is taken).
+RELATIVE_STEPS = (1e-3, -1e-3, 0.999e-3, 3e-4, 1e-6, 2e-3, -0.05, 0.3)
+#: Troposphere top (where the 1976 lapse would reach 0 K) and the stratosphere's scale
+#: height, from the table constants: T0 / L and R T11 / g.
+H_TOP_M = 288.15 / 0.0065
+SCALE_HEIGHT_M = 287.05287 * 216.65 / G
+
+
+@pytest.mark.parametrize('relative_step', RELATIVE_STEPS)
+def test_density_near_an_altitude_is_the_ideal_gas_law(relative_step):
+    """The density a step takes from its start equals p / (R T) at its end, to rounding.
+
+    The oracle evaluates the 1976 pressure and temperature at h + dh (its own code); the
+    tolerance is 2e-15, a few rounding errors of either side: a series short by one power
+    is 3e-13 off at the limit, one taken beyond it 1e-6 or more.
+    """
+    h_m = np.concatenate([np.linspace(0.0, 10900.0, 41), np.linspace(11000.0, 19900.0, 31)])
+    length_m = np.where(h_m < 11000.0, H_TOP_M - h_m, SCALE_HEIGHT_M)
+    for h, length in zip(h_m, length_m, strict=True):
+        dh = relative_step * length
+        if (h < 11000.0) != (h + dh < 11000.0):
+            continue  # across the tropopause: below
+        near = density_near_kgpm3(float(h), density_kgpm3(float(h)), float(dh))
+        assert near == pytest.approx(oracle.density(h + dh), rel=2e-15, abs=0.0), (h, dh)
+
+
+def test_density_near_across_the_tropopause_is_the_law():
+    for h, dh in ((10990.0, 20.0), (11010.0, -20.0), (10999.999, 0.002)):
+        near = density_near_kgpm3(h, density_kgpm3(h), dh)
+        assert near == pytest.approx(oracle.density(h + dh), rel=2e-15, abs=0.0)
 
 
 # --- Energy: drag takes it, lift does no work, gravity trades it with height ---------------

@@ -65,6 +65,40 @@ def density_at_kgpm3(altitude_m):
     return RHO_TROPOPAUSE_KGPM3 * math.exp(-(altitude_m - TROPOPAUSE_M) / _SCALE_HEIGHT_M)
 
 
+#: Largest relative step (dh / (h_top - h) below 11 km, dh / H above) that
+#: :func:`density_near_kgpm3` takes by its series: there the first term left out is below
+#: 1e-16 of the density (0.084 s^5 and s^5 / 120), less than the rounding of the law itself.
+DENSITY_SERIES_LIMIT = 1e-3
+_E = TROPOSPHERE_DENSITY_EXPONENT
+#: Coefficients of (1 - s)^e = 1 - e s (1 - (e - 1) s / 2 (1 - (e - 2) s / 3 (1 - ...))).
+_C1, _C2, _C3, _C4 = _E, (_E - 1.0) / 2.0, (_E - 2.0) / 3.0, (_E - 3.0) / 4.0
+
+
+def density_near_kgpm3(altitude_m, density_kgpm3_at, step_m):
+    """Air density at ``altitude_m + step_m``, kg/m^3, from the density at ``altitude_m``.
+
+    The same layer laws as :func:`density_at_kgpm3`, taken relative to a nearby altitude whose
+    density is known, so that an integrator's step costs one evaluation of the law instead of
+    four: in the troposphere rho(h + dh) / rho(h) = (1 - s)^e with s = dh / (h_top - h), in the
+    stratosphere exp(-x) with x = dh / H, each summed to its fourth power in Horner form. For
+    |s|, |x| <= :data:`DENSITY_SERIES_LIMIT` the sum equals the law to rounding (the tests
+    hold it to 1e-15 of :func:`density_at_kgpm3`, a few ulp); a longer step, or one that crosses
+    11 km, evaluates the law itself.
+    """
+    end_m = altitude_m + step_m
+    if altitude_m < TROPOPAUSE_M and end_m < TROPOPAUSE_M:
+        s = step_m / (TROPOSPHERE_TOP_M - altitude_m)
+        if abs(s) <= DENSITY_SERIES_LIMIT:
+            ratio = 1.0 - _C1 * s * (1.0 - _C2 * s * (1.0 - _C3 * s * (1.0 - _C4 * s)))
+            return density_kgpm3_at * ratio
+    elif altitude_m >= TROPOPAUSE_M and end_m >= TROPOPAUSE_M:
+        x = step_m / _SCALE_HEIGHT_M
+        if abs(x) <= DENSITY_SERIES_LIMIT:
+            ratio = 1.0 - x * (1.0 - x / 2.0 * (1.0 - x / 3.0 * (1.0 - x / 4.0)))
+            return density_kgpm3_at * ratio
+    return density_at_kgpm3(end_m)
+
+
 def density_kgpm3(altitude_m):
     """Air density, kg/m^3, at ``altitude_m`` (float in, float out; array in, array out).
 

@@ -118,7 +118,7 @@ def build(overrides=None, cache=True, python=False) -> types.SimpleNamespace:
 
 def _compile_all(compiled, overrides, jit, prange) -> None:
     for module, names, parallel in (
-        (atmosphere, ('density_at_kgpm3',), ()),
+        (atmosphere, ('density_at_kgpm3', 'density_near_kgpm3'), ()),
         (dynamics, dynamics.COMPILED, ()),
         (kernels, kernels.COMPILED, kernels.PARALLEL),
     ):

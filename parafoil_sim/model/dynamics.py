@@ -31,7 +31,7 @@ import enum
 import math
 from typing import NamedTuple
 
-from .atmosphere import density_at_kgpm3, G0_MPS2
+from .atmosphere import density_at_kgpm3, density_near_kgpm3, G0_MPS2
 
 #: Stage numbers, as plain ints so the compiled code compares integers.
 INITIAL_INFLATION = 0
@@ -169,13 +169,13 @@ def aero_areas_m2(stage, t_s, c):
 def slopes(stage, t_s, u_mps, w_mps, h_m, c):
     """The right-hand side: ``(du/dt, dw/dt, dh/dt, dx/dt)`` at a state within ``stage``."""
     drag_m2, lift_m2 = aero_areas_m2(stage, t_s, c)
-    return slopes_with_areas(drag_m2, lift_m2, u_mps, w_mps, h_m, c)
+    return slopes_with_areas(drag_m2, lift_m2, u_mps, w_mps, density_at_kgpm3(h_m), c)
 
 
-def slopes_with_areas(drag_m2, lift_m2, u_mps, w_mps, h_m, c):
-    """:func:`slopes` with the drag and lift areas (m^2) of the time already evaluated."""
+def slopes_with_areas(drag_m2, lift_m2, u_mps, w_mps, rho_kgpm3, c):
+    """:func:`slopes` from the drag and lift areas (m^2) and the air density (kg/m^3) there."""
     v_mps = math.sqrt(u_mps * u_mps + w_mps * w_mps)
-    q_over_mv = density_at_kgpm3(h_m) * v_mps * c.half_inverse_mass_per_kg  # q / (M v)
+    q_over_mv = rho_kgpm3 * v_mps * c.half_inverse_mass_per_kg  # q / (M v)
     du = q_over_mv * (lift_m2 * w_mps - drag_m2 * u_mps)
     dw = G0_MPS2 - q_over_mv * (drag_m2 * w_mps + lift_m2 * u_mps)
     return du, dw, -w_mps, u_mps
@@ -250,17 +250,35 @@ def touchdown_fraction(h_start_m, h_end_m):
     return h_start_m / (h_start_m - h_end_m)
 
 
-def rk4_step(stage, t_s, u, w, h, x, dt_s, c, k1):
+def step_start(stage, t_s, u_mps, w_mps, h_m, c):
+    """What a step needs at its start: the slopes :func:`slopes` there and the air density.
+
+    Returns ``(k1, rho)``: the caller takes the force at the start from ``k1``, and
+    :func:`rk4_step` the densities within the step from ``rho`` (one evaluation of the law per
+    step, see :func:`~.atmosphere.density_near_kgpm3`).
+    """
+    drag_m2, lift_m2 = aero_areas_m2(stage, t_s, c)
+    rho_kgpm3 = density_at_kgpm3(h_m)
+    return slopes_with_areas(drag_m2, lift_m2, u_mps, w_mps, rho_kgpm3, c), rho_kgpm3
+
+
+def rk4_step(stage, t_s, u, w, h, x, dt_s, c, k1, rho):
     """One classical Runge-Kutta step of :func:`slopes` from ``(t, u, w, h, x)``.
 
-    ``k1`` is the slope at the start (the caller has it already, for the force there); the
-    inflation law is evaluated once at the midpoint, for k2 and k3.
+    ``k1`` and ``rho`` are the slope and the air density at the start (:func:`step_start`; the
+    caller has them already, for the force there). The inflation law is evaluated once at
+    the midpoint, for k2 and k3; the density at the three later points from ``rho`` by
+    :func:`~.atmosphere.density_near_kgpm3`, equal to the law to rounding.
     """
     half = 0.5 * dt_s
     drag, lift = aero_areas_m2(stage, t_s + half, c)
-    k2 = slopes_with_areas(drag, lift, u + half * k1[0], w + half * k1[1], h + half * k1[2], c)
-    k3 = slopes_with_areas(drag, lift, u + half * k2[0], w + half * k2[1], h + half * k2[2], c)
-    k4 = slopes(stage, t_s + dt_s, u + dt_s * k3[0], w + dt_s * k3[1], h + dt_s * k3[2], c)
+    rho2 = density_near_kgpm3(h, rho, half * k1[2])
+    k2 = slopes_with_areas(drag, lift, u + half * k1[0], w + half * k1[1], rho2, c)
+    rho3 = density_near_kgpm3(h, rho, half * k2[2])
+    k3 = slopes_with_areas(drag, lift, u + half * k2[0], w + half * k2[1], rho3, c)
+    drag4, lift4 = aero_areas_m2(stage, t_s + dt_s, c)
+    rho4 = density_near_kgpm3(h, rho, dt_s * k3[2])
+    k4 = slopes_with_areas(drag4, lift4, u + dt_s * k3[0], w + dt_s * k3[1], rho4, c)
     sixth = dt_s / 6.0
     return (
         u + sixth * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
@@ -270,17 +288,17 @@ def rk4_step(stage, t_s, u, w, h, x, dt_s, c, k1):
     )
 
 
-def rk4_step_to_ground(stage, t_s, u, w, h, x, dt_s, c, k1):
+def rk4_step_to_ground(stage, t_s, u, w, h, x, dt_s, c, k1, rho):
     """One RK4 step, ended at touchdown if it crosses h = 0: ``(u, w, h, x, dt, landed)``.
 
     The touchdown is where h, taken as linear over the step, reaches 0; the step is taken
     again by RK4 to there and the altitude set to 0. The fixed-step engines (stepper, batch)
     both end a drop this way.
     """
-    u1, w1, h1, x1 = rk4_step(stage, t_s, u, w, h, x, dt_s, c, k1)
+    u1, w1, h1, x1 = rk4_step(stage, t_s, u, w, h, x, dt_s, c, k1, rho)
     if reaches_ground(h, h1):
         dt_s = dt_s * touchdown_fraction(h, h1)
-        u1, w1, _, x1 = rk4_step(stage, t_s, u, w, h, x, dt_s, c, k1)
+        u1, w1, _, x1 = rk4_step(stage, t_s, u, w, h, x, dt_s, c, k1, rho)
         return u1, w1, 0.0, x1, dt_s, True
     return u1, w1, h1, x1, dt_s, False
 
@@ -310,6 +328,7 @@ COMPILED = (
     'aero_areas_m2',
     'slopes_with_areas',
     'slopes',
+    'step_start',
     'aero_forces_n',
     'path_rates',
     'opening_force_n',

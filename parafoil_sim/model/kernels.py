@@ -2,9 +2,10 @@
 
 Plain Python on floats and numpy arrays, written so that numba compiles them (see
 :mod:`.compiled`); no equation is written here, only integrators and searches that call
-:func:`~.dynamics.slopes`, :func:`~.dynamics.rk4_step_to_ground`,
-:func:`~.dynamics.force_from_slopes` and the checks. Run uncompiled, they are the reference
-path of the tests (a spy on the definition sees every evaluation).
+:func:`~.dynamics.slopes`, :func:`~.dynamics.step_start`,
+:func:`~.dynamics.rk4_step_to_ground`, :func:`~.dynamics.force_from_slopes` and the checks.
+Run uncompiled, they are the reference path of the tests (a spy on the definition sees every
+evaluation).
 """
 
 import math
@@ -24,6 +25,7 @@ from .dynamics import (
     slopes,
     state_force_n,
     step_stage,
+    step_start,
 )
 
 prange = range  # numba.prange once compiled
@@ -123,14 +125,16 @@ def stage_run(stage, c, u, w, h, x, t0, duration, steps, power):
     t_land, f_land = 0.0, -np.inf
     t = t0
     for k in range(steps + 1):
-        k1 = slopes(stage, t, u, w, h, c)
+        k1, rho = step_start(stage, t, u, w, h, c)
         forces[k] = force_from_slopes(u, w, k1, c)[1]
         if k == steps:
             break
         t_next = grid_time(t0, duration, power, k + 1.0, steps)
         if k + 1 == steps:
             t_next = t0 + duration  # the stage ends exactly on its kink
-        u, w, h, x, dt_used, landed = rk4_step_to_ground(stage, t, u, w, h, x, t_next - t, c, k1)
+        u, w, h, x, dt_used, landed = rk4_step_to_ground(
+            stage, t, u, w, h, x, t_next - t, c, k1, rho
+        )
         if landed:  # the force at touchdown counts: the window ends there
             t_land = t + dt_used
             f_land = state_force_n(stage, t_land, u, w, h, c)[1]
@@ -237,8 +241,8 @@ def advance(t, u, w, h, x, landed, t_target, step_s, c):
         if t < c.t_f2_s < end:
             end = c.t_f2_s
         end = min(end, t + step_s)
-        k1 = slopes(stage, t, u, w, h, c)
-        u, w, h, x, dt, landed = rk4_step_to_ground(stage, t, u, w, h, x, end - t, c, k1)
+        k1, rho = step_start(stage, t, u, w, h, c)
+        u, w, h, x, dt, landed = rk4_step_to_ground(stage, t, u, w, h, x, end - t, c, k1, rho)
         steps += 1
         # exactly on a kink when cut there: the next step is the next stage's
         t = t + dt if landed else end

@@ -125,6 +125,27 @@ MUTANTS = (
         'stratosphere density decays half as fast (the law every engine evaluates)',
     ),
     _m(
+        'density-series-third-order',
+        ATM,
+        '(1.0 - _C3 * s * (1.0 - _C4 * s))',
+        '(1.0 - _C3 * s)',
+        'the troposphere series of density_near_kgpm3 stops at s^3 (3e-13 off at the limit)',
+    ),
+    _m(
+        'density-series-limit-loose',
+        ATM,
+        'DENSITY_SERIES_LIMIT = 1e-3',
+        'DENSITY_SERIES_LIMIT = 1e-1',
+        'the series is taken over steps where it is not exact (1e-6 off at s = 0.1)',
+    ),
+    _m(
+        'density-series-step-from-start',
+        DYN,
+        'rho4 = density_near_kgpm3(h, rho, dt_s * k3[2])',
+        'rho4 = density_near_kgpm3(h, rho, half * k3[2])',
+        'k4 takes the density of the midpoint altitude',
+    ),
+    _m(
         'tropopause-layer-switch-late',
         ATM,
         '    if altitude_m < TROPOPAUSE_M:\n        log_ratio',
@@ -292,16 +313,16 @@ MUTANTS = (
     _m(
         'dynamic-pressure-linear-in-v',
         DYN,
-        'q_over_mv = density_at_kgpm3(h_m) * v_mps * c.half_inverse_mass_per_kg',
-        'q_over_mv = density_at_kgpm3(h_m) * c.half_inverse_mass_per_kg',
+        'q_over_mv = rho_kgpm3 * v_mps * c.half_inverse_mass_per_kg',
+        'q_over_mv = rho_kgpm3 * c.half_inverse_mass_per_kg',
         'aerodynamic force proportional to v instead of v^2',
     ),
     _m(
         'density-at-sea-level',
         DYN,
-        'q_over_mv = density_at_kgpm3(h_m) * v_mps',
-        'q_over_mv = density_at_kgpm3(0.0) * v_mps',
-        'density of sea level at every altitude',
+        '    rho_kgpm3 = density_at_kgpm3(h_m)\n',
+        '    rho_kgpm3 = density_at_kgpm3(0.0)\n',
+        'density of sea level at every altitude (the fixed-step engines: stepper, batch)',
     ),
     _m(
         'speed-l1-norm',
@@ -445,8 +466,8 @@ MUTANTS = (
     _m(
         'rk4-k4-at-midpoint-time',
         DYN,
-        'k4 = slopes(stage, t_s + dt_s,',
-        'k4 = slopes(stage, t_s + half,',
+        'drag4, lift4 = aero_areas_m2(stage, t_s + dt_s, c)',
+        'drag4, lift4 = aero_areas_m2(stage, t_s + half, c)',
         'k4 evaluates the inflation law at the midpoint time, not the step end',
     ),
     _m(
@@ -546,7 +567,7 @@ MUTANTS = (
     _m(
         'solver-touchdown-missed',
         KER,
-        'if y_new[2] <= 0.0 < y[2]:',
+        'if reaches_ground(y[2], y_new[2]):',
         'if False:',
         'the solver never detects touchdown',
     ),
