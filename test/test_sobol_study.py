@@ -370,3 +370,40 @@ def test_progress_bar_goes_to_a_terminal_stderr_only(tmp_path):
     assert child.returncode == 0
     assert b'sobol_study:' in terminal and b'/448' in terminal  # a bar over 64 x 7 drops
     assert 'sum S1' in stdout and '%|' not in stdout
+
+
+def _children(pid):
+    """Process ids of the children of ``pid`` (Linux /proc)."""
+    found = []
+    for task in Path(f'/proc/{pid}/task').iterdir():
+        found += [int(c) for c in (task / 'children').read_text().split()]
+    return found
+
+
+def test_installed_executable_interrupted_exits_130_and_ends_its_worker(venv_bin, tmp_path):
+    import signal
+    import time
+
+    out = tmp_path / 'big'
+    child = subprocess.Popen(
+        [installed(venv_bin), '--samples', '262144', '--out', str(out), '--no-progress'],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=tmp_path,
+        start_new_session=True,  # its own process group, as a shell's foreground job
+    )
+    deadline = time.monotonic() + 60.0
+    workers = []
+    while not workers and child.poll() is None and time.monotonic() < deadline:
+        workers = _children(child.pid)
+        time.sleep(0.01)  # polling for the condition: the worker has started
+    assert workers, 'the command started no worker process'
+    os.killpg(child.pid, signal.SIGINT)  # Ctrl-C reaches the whole foreground group
+    _, err = child.communicate(timeout=60)
+    assert child.returncode == 130, err
+    assert 'interrupted; nothing written' in err and 'Traceback' not in err
+    assert not out.exists() or not any(out.iterdir())
+    for pid in workers:  # gone, or a zombie waiting for its reaper: not running
+        stat = Path(f'/proc/{pid}/stat')
+        assert not stat.exists() or stat.read_text().rsplit(')', 1)[1].split()[0] == 'Z'

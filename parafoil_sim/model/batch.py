@@ -100,6 +100,25 @@ def validate_columns(samples: np.ndarray, names: Sequence[str]) -> np.ndarray:
     return x
 
 
+def checked_samples(samples: np.ndarray, names: Sequence[str], base: OpeningInputs) -> np.ndarray:
+    """``samples`` as a float (N, D) array of valid drops, or raise :class:`InputError`.
+
+    Each column within its input's bounds (:func:`validate_columns`), no input twice, and the
+    wing loading of every row (columns, else ``base``) within its bounds.
+    """
+    x = validate_columns(samples, names)
+    names = list(names)
+    if len(set(names)) != len(names):
+        raise InputError(f'an input appears twice among the columns {names}')
+    column = {name: x[:, j] for j, name in enumerate(names)}
+    check_wing_loading(
+        column.get('load_mass_kg', base.load_mass_kg)
+        + column.get('parafoil_mass_kg', base.parafoil_mass_kg),
+        column.get('canopy_area_m2', base.canopy_area_m2),
+    )
+    return x
+
+
 def peak_forces(
     samples: np.ndarray,
     names: Sequence[str] = PAPER_STUDY_INPUTS,
@@ -125,17 +144,9 @@ def peak_forces(
     progress
         Called with the number of drops finished after each chunk.
     """
-    x = validate_columns(samples, names)
     base = OpeningInputs() if base is None else base
+    x = checked_samples(samples, names, base)
     names = list(names)
-    if len(set(names)) != len(names):
-        raise InputError(f'an input appears twice among the columns {list(names)}')
-    column = {name: x[:, j] for j, name in enumerate(names)}
-    check_wing_loading(
-        column.get('load_mass_kg', base.load_mass_kg)
-        + column.get('parafoil_mass_kg', base.parafoil_mass_kg),
-        column.get('canopy_area_m2', base.canopy_area_m2),
-    )
     out = np.empty((2, len(x)))
     rows = _KERNEL_ROWS
     engine = compiled.current()

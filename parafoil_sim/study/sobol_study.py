@@ -26,6 +26,7 @@ from ..model.batch import peak_forces
 from ..model.parameters import InputError
 from .estimators import convergence, METHODS, sobol_indices, SobolIndices, study_method
 from .study_config import ConfigError, default_config_path, load_config, StudyConfig
+from .worker import StudyWorker, WorkerError
 
 PROG = 'sobol_study'
 DEFAULT_OUT_DIR = 'sobol_results'
@@ -116,11 +117,15 @@ def check_output_dir(out: Path) -> None:
             )
 
 
-def make_model(config: StudyConfig, progress=None):
-    """The opening model in SALib's contract: X (M, D) in the inputs' units -> peak force, N."""
+def make_model(config: StudyConfig, progress=None, evaluate=peak_forces):
+    """The opening model in SALib's contract: X (M, D) in the inputs' units -> peak force, N.
+
+    ``evaluate`` is :func:`~parafoil_sim.model.batch.peak_forces` or a function with its
+    signature (the command's :meth:`.StudyWorker.peak_forces`).
+    """
 
     def model(x: np.ndarray) -> np.ndarray:
-        return peak_forces(
+        return evaluate(
             x,
             names=config.names,
             base=config.base,
@@ -165,8 +170,12 @@ def _study_record(config: StudyConfig, result: SobolIndices) -> dict:
     return record
 
 
-def write_results(out: Path, config: StudyConfig, result: SobolIndices) -> None:
-    """Write indices.json, indices.csv and indices.png."""
+def _call(function, *args):
+    return function(*args)
+
+
+def write_results(out: Path, config: StudyConfig, result: SobolIndices, draw=_call) -> None:
+    """Write indices.json, indices.csv and indices.png (drawn by ``draw(function, *args)``)."""
     from .plots import indices_bar_chart
 
     (out / 'indices.json').write_text(
@@ -183,11 +192,13 @@ def write_results(out: Path, config: StudyConfig, result: SobolIndices) -> None:
                     for v in (result.S1, result.S1_conf, result.ST, result.ST_conf)
                 ]
             )
-    indices_bar_chart(result, out / 'indices.png')
+    draw(indices_bar_chart, result, out / 'indices.png')
 
 
-def write_convergence(out: Path, config: StudyConfig, results: Sequence[SobolIndices]) -> None:
-    """Write convergence.json and convergence.png."""
+def write_convergence(
+    out: Path, config: StudyConfig, results: Sequence[SobolIndices], draw=_call
+) -> None:
+    """Write convergence.json and convergence.png (drawn by ``draw(function, *args)``)."""
     from .plots import convergence_chart
 
     record = {
@@ -204,17 +215,23 @@ def write_convergence(out: Path, config: StudyConfig, results: Sequence[SobolInd
     for key in ('S1', 'S1_conf', 'ST', 'ST_conf'):
         record[key] = [[float(v) for v in getattr(r, key)] for r in results]
     (out / 'convergence.json').write_text(json.dumps(record, indent=2) + '\n', encoding='utf-8')
-    convergence_chart(results, out / 'convergence.png')
+    draw(convergence_chart, results, out / 'convergence.png')
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    """Run the study; exit status 0 on success, 2 on bad input."""
+    """Run the study; exit status 0 on success, 2 on bad input (see :class:`.ExitStatus`)."""
     args = build_parser().parse_args(argv)
     try:
         return _run(args)
     except (UsageError, ConfigError, InputError) as error:
         print(f'{PROG}: error: {error}', file=sys.stderr)
         return ExitStatus.BAD_INPUT
+    except WorkerError as error:
+        print(f'{PROG}: error: {error}; nothing written', file=sys.stderr)
+        return ExitStatus.FAILED
+    except KeyboardInterrupt:
+        print(f'{PROG}: interrupted; nothing written', file=sys.stderr)
+        return ExitStatus.INTERRUPTED
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -237,38 +254,43 @@ def _run(args: argparse.Namespace) -> int:
     total = method.evaluations(samples, dims, args.second_order) + sum(
         method.evaluations(n, dims) for n in sizes
     )
-    bar = progress_bar(total, PROG, disabled=args.no_progress)
-    model = make_model(config, progress=bar.update if bar is not None else None)
     common = {
         'num_resamples': config.num_resamples,
         'conf_level': config.conf_level,
         'method': method,
     }
-    started = time.perf_counter()
-    try:
-        result = sobol_indices(
-            model,
-            config.names,
-            config.to_physical,
-            samples=samples,
-            seed=seed,
-            second_order=args.second_order,
-            **common,
+    # The worker loads the compiled model and matplotlib on the second core while SALib is
+    # imported on this one; it evaluates the drops and draws the figures.
+    with StudyWorker() as worker:
+        bar = progress_bar(total, PROG, disabled=args.no_progress)
+        model = make_model(
+            config, progress=bar.update if bar is not None else None, evaluate=worker.peak_forces
         )
-        series = (
-            convergence(model, config.names, config.to_physical, sizes, seed=seed, **common)
-            if sizes
-            else []
-        )
-    finally:
-        if bar is not None:
-            bar.close()
-    elapsed = time.perf_counter() - started
+        started = time.perf_counter()
+        try:
+            result = sobol_indices(
+                model,
+                config.names,
+                config.to_physical,
+                samples=samples,
+                seed=seed,
+                second_order=args.second_order,
+                **common,
+            )
+            series = (
+                convergence(model, config.names, config.to_physical, sizes, seed=seed, **common)
+                if sizes
+                else []
+            )
+        finally:
+            if bar is not None:
+                bar.close()
+        elapsed = time.perf_counter() - started
 
-    args.out.mkdir(parents=True, exist_ok=True)
-    write_results(args.out, config, result)
-    if series:
-        write_convergence(args.out, config, series)
+        args.out.mkdir(parents=True, exist_ok=True)
+        write_results(args.out, config, result, draw=worker.call)
+        if series:
+            write_convergence(args.out, config, series, draw=worker.call)
     print(format_table(result))
     if result.S2 is not None:
         print('second order S2 (row i, column j > i):')
