@@ -109,10 +109,21 @@ def loop_peak(inputs: OpeningInputs, rtol: float, glide_duration_s: float = 10.0
 
 
 def whole_command_side_by_side(baseline: Path, samples: int, repeats: int) -> dict:
-    """Wall seconds of the whole ``sobol_study`` command, this tree and the baseline, A B A B."""
+    """Wall seconds of the whole ``sobol_study`` command, this tree and the baseline, A B A B.
+
+    Each tree's bytecode is compiled first (as an install does; with PYTHONDONTWRITEBYTECODE
+    a tree on PYTHONPATH would compile its sources at every run) and each runs once untimed
+    (numba's cache of this tree).
+    """
     walls = {'new': [], 'old': []}
     trees = {'new': REPO, 'old': baseline}
-    for _ in range(repeats):
+    for tree in trees.values():
+        subprocess.run(
+            [sys.executable, '-m', 'compileall', '-q', str(tree / 'parafoil_sim')],
+            check=True,
+            capture_output=True,
+        )
+    for rep in range(repeats + 1):
         for name, tree in trees.items():
             with tempfile.TemporaryDirectory() as out:
                 env = dict(os.environ, PYTHONPATH=str(tree))
@@ -125,7 +136,8 @@ def whole_command_side_by_side(baseline: Path, samples: int, repeats: int) -> di
                     capture_output=True,
                     cwd=out,  # not the repository: '-m' puts the working dir first on the path
                 )
-                walls[name].append(time.perf_counter() - start)
+                if rep:  # the first round warms the caches
+                    walls[name].append(time.perf_counter() - start)
     return {name: statistics.median(values) for name, values in walls.items()}
 
 
@@ -156,7 +168,7 @@ def main() -> int:
     parser.add_argument('--loop-repeats', type=int, default=3)
     parser.add_argument('--memory-samples', type=int, default=65536)
     parser.add_argument('--json', type=Path, default=None, help='also write the figures here')
-    parser.add_argument('--command-repeats', type=int, default=3)
+    parser.add_argument('--command-repeats', type=int, default=7)
     parser.add_argument(
         '--baseline', type=Path, default=None, help='baseline tree (default: 9619247 exported)'
     )

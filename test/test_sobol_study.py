@@ -407,3 +407,21 @@ def test_installed_executable_interrupted_exits_130_and_ends_its_worker(venv_bin
     for pid in workers:  # gone, or a zombie waiting for its reaper: not running
         stat = Path(f'/proc/{pid}/stat')
         assert not stat.exists() or stat.read_text().rsplit(')', 1)[1].split()[0] == 'Z'
+
+
+def test_the_command_leaves_numba_and_matplotlib_to_its_worker(tmp_path):
+    """The command's own process imports SALib only; the worker loads the model and figures."""
+    import sys
+
+    code = (
+        'import sys; from parafoil_sim.study import sobol_study as s; '
+        f'rc = s.main(["--samples", "32", "--out", {str(tmp_path / "r")!r}]); '
+        'print(sorted(m for m in ("numba", "matplotlib", "SALib") if m in sys.modules)); '
+        'sys.exit(rc)'
+    )
+    done = subprocess.run(
+        [sys.executable, '-c', code], capture_output=True, text=True, timeout=120, cwd=tmp_path
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip().splitlines()[-1] == "['SALib']"
+    assert (tmp_path / 'r' / 'indices.png').stat().st_size > 0
