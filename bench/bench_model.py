@@ -76,12 +76,25 @@ def baseline_tree(args) -> Path:
         return args.baseline
     target = Path(tempfile.mkdtemp(prefix='parafoil-baseline-'))
     archive = subprocess.run(
-        ['git', '-C', str(REPO), 'archive', args.baseline_commit, 'parafoil_sim'],
+        ['git', '-C', str(REPO), 'archive', args.baseline_commit, 'parafoil_sim', 'config'],
         check=True,
         capture_output=True,
     ).stdout
     subprocess.run(['tar', '-x', '-C', str(target)], input=archive, check=True)
     return target
+
+
+def compile_bytecode(tree: Path) -> None:
+    """Compile a tree's bytecode, as an install does.
+
+    PYTHONDONTWRITEBYTECODE is set on these machines, so a tree on PYTHONPATH would compile
+    its sources again in every timed child.
+    """
+    subprocess.run(
+        [sys.executable, '-m', 'compileall', '-q', str(tree / 'parafoil_sim')],
+        check=True,
+        capture_output=True,
+    )
 
 
 def child_env(tree: Path) -> dict:
@@ -122,6 +135,8 @@ def main() -> int:
     parser.add_argument('--command-repeats', type=int, default=7)
     args = parser.parse_args()
     trees = {'new': REPO, 'old': baseline_tree(args)}
+    for tree in trees.values():
+        compile_bytecode(tree)
     in_process(REPO)  # compiles the new tree's model once if its cache is cold
     runs = {name: [] for name in trees}
     for _ in range(args.repeats):

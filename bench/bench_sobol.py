@@ -117,17 +117,23 @@ def whole_command_side_by_side(baseline: Path, samples: int, repeats: int) -> di
     """
     walls = {'new': [], 'old': []}
     trees = {'new': REPO, 'old': baseline}
+    import bench_model
+
     for tree in trees.values():
-        subprocess.run(
-            [sys.executable, '-m', 'compileall', '-q', str(tree / 'parafoil_sim')],
-            check=True,
-            capture_output=True,
-        )
+        bench_model.compile_bytecode(tree)
     for rep in range(repeats + 1):
         for name, tree in trees.items():
             with tempfile.TemporaryDirectory() as out:
                 env = dict(os.environ, PYTHONPATH=str(tree))
-                argv = ['--samples', str(samples), '--out', str(Path(out) / 'r')]
+                config = str(tree / 'config' / 'sobol.yaml')  # each tree's own
+                argv = [
+                    '--config',
+                    config,
+                    '--samples',
+                    str(samples),
+                    '--out',
+                    str(Path(out) / 'r'),
+                ]
                 start = time.perf_counter()
                 subprocess.run(
                     [sys.executable, '-m', 'parafoil_sim.study.sobol_study', *argv],

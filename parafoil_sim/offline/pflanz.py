@@ -30,22 +30,26 @@ and the force over the dynamic pressure at deploy times the spread drag area, th
 
 For ``s_1 = 0`` the maximum is at ``tau^(n+1) = n (n+1) A / (n+2)`` when that is below 1,
 else at ``tau = 1``; the function :func:`pflanz_x1` maximises ``X`` numerically for any
-``s_1`` (the tests check it against that closed form and against the model with gravity off).
+``s_1``, on nested grids (the tests check it against that closed form and against the model
+with gravity off).
 The Pflanz peak force is ``X_1 q_k S_2`` with ``q_k = rho(h_k) v_k^2 / 2``.
 
-Pure: numpy and scipy, no ROS, nothing from the model but its inputs and the atmosphere.
+Pure: numpy only (scipy.optimize would cost ``simulate_opening`` 0.35 s of import), no ROS,
+nothing from the model but its inputs and the atmosphere.
 """
 
 from dataclasses import dataclass
 import math
 
 import numpy as np
-from scipy.optimize import minimize_scalar
 
 from ..model.atmosphere import density_kgpm3
 from ..model.parameters import OpeningInputs
 
 _GRID_POINTS = 2049
+#: Nested grids after the first: each spans the two cells around the last one's maximum, so
+#: the bracket shrinks 1024-fold a round and is 1e-12 of t_f wide after four.
+_REFINEMENTS = 4
 
 
 @dataclass(frozen=True)
@@ -107,20 +111,15 @@ def pflanz_x1(
         raise ValueError(f'exponent {exponent} must be finite and > 0')
     if not (initial_ratio >= 0.0 and math.isfinite(initial_ratio)):
         raise ValueError(f'initial drag area ratio {initial_ratio} must be finite and >= 0')
-    grid = np.linspace(0.0, 1.0, _GRID_POINTS)
-    values = load_factor(grid, ballistic_parameter, exponent, initial_ratio)
-    i = int(np.argmax(values))
-    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
-    best_tau, best = float(grid[i]), float(values[i])
-    if 0 < i < len(grid) - 1:
-        result = minimize_scalar(
-            lambda tau: -float(load_factor(tau, ballistic_parameter, exponent, initial_ratio)),
-            bounds=(lo, hi),
-            method='bounded',
-            options={'xatol': 1e-12},
-        )
-        if result.success and -result.fun >= best:
-            best_tau, best = float(result.x), float(-result.fun)
+    lo, hi = 0.0, 1.0
+    best, best_tau = -math.inf, 0.0
+    for _ in range(_REFINEMENTS + 1):
+        grid = np.linspace(lo, hi, _GRID_POINTS)
+        values = load_factor(grid, ballistic_parameter, exponent, initial_ratio)
+        i = int(np.argmax(values))
+        if values[i] >= best:
+            best, best_tau = float(values[i]), float(grid[i])
+        lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
     return best, best_tau
 
 
