@@ -3,8 +3,9 @@
 Every other batch check has its peak in the initial inflation. Here a heavy load deployed
 slowly in a climb opens gently and then dives to its glide speed, so the largest force of the
 window comes in the fully open stage, after t_f2, where the batch's glide step rule sets the
-accuracy. The reference is the adaptive Dormand-Prince solver (another integrator, its own
-step control).
+accuracy. Over 600 s the drop lands (from 5000 m) in that stage: a stage that ends at
+touchdown is refined as any other (it was not, and the peak time came 23 ms late). The
+reference is the adaptive Dormand-Prince solver (another integrator, its own step control).
 """
 
 import numpy as np
@@ -23,22 +24,13 @@ GLIDE_PEAK = {
 }
 
 
-#: A known miss, kept strict so that the fix shows: over a 600 s glide the batch's glide step
-#: (about 85 ms, set by the stability of the whole glide) is not refined around a peak that
-#: lies in it, and the peak time comes 23 ms late (the force is within 2e-5).
-LONG_GLIDE_MISS = pytest.mark.xfail(
-    strict=True, reason='batch: a peak in a 600 s glide is not refined (time 23 ms late)'
-)
-
-
-@pytest.mark.parametrize(
-    'glide_duration_s', [20.0, 60.0, pytest.param(600.0, marks=LONG_GLIDE_MISS)]
-)
+@pytest.mark.parametrize('glide_duration_s', [20.0, 60.0, 600.0])
 def test_a_peak_in_the_glide_meets_the_contract(glide_duration_s):
     inputs = OpeningInputs(**GLIDE_PEAK)
     reference = simulate_drop(inputs, glide_duration_s=glide_duration_s).summary
     assert reference.peak_stage == Stage.FULLY_OPEN  # the case does what it is here for
     assert reference.peak_time_s > reference.t_f2_s
+    assert reference.landed == (glide_duration_s == 600.0)  # the long glide ends on the ground
     names = list(GLIDE_PEAK)
     x = np.array([[GLIDE_PEAK[name] for name in names]])
     peaks = peak_forces(x, names=names, base=inputs, glide_duration_s=glide_duration_s)

@@ -153,7 +153,9 @@ def drop_peak(
     a parabola vertex whose error bound (:func:`peak_error_bounds`) exceeds
     ``peak_time_tol_s`` or ``peak_force_rel_tol`` of the force, the stage is run again from
     its start with the count that brings the bound within them (the time bound scales as
-    h^2, the force bound as h^3), up to ``max_steps``.
+    h^2, the force bound as h^3), up to ``max_steps``; a stage that ends at touchdown too,
+    unless its largest value is the last before the touchdown (then the touchdown's own force
+    is compared).
     """
     best_f = state_force_n(INITIAL_INFLATION, 0.0, u, w, h, c)[1]
     best_t = 0.0
@@ -180,8 +182,10 @@ def drop_peak(
                 stage, c, u, w, h, x, t0, duration, steps, power
             )
             f_peak, position, index_error, force_error = refine_peak(forces, steps)
-            if landed or f_peak < best_f or steps >= max_steps:
+            if f_peak < best_f or steps >= max_steps:
                 break
+            if landed and not math.isfinite(index_error):
+                break  # a peak against the touchdown: the grid value stands (f_land is checked)
             # the local step at the peak, s: duration d(s^power)/ds / steps
             local_dt = duration * power * (max(position, 0.5) / steps) ** (power - 1.0) / steps
             time_factor = math.sqrt(index_error * local_dt / peak_time_tol_s)

@@ -622,6 +622,13 @@ MUTANTS = (
         'batch: 20 RK4 steps over initial inflation instead of 80',
     ),
     _m(
+        'batch-landed-stage-not-refined',
+        KER,
+        '            if f_peak < best_f or steps >= max_steps:\n',
+        '            if landed or f_peak < best_f or steps >= max_steps:\n',
+        'batch: a stage that ends at touchdown is never refined (the 600 s glide peak 23 ms late)',
+    ),
+    _m(
         'batch-glide-unstable-step',
         BAT,
         'GLIDE_RATE_STEP_PRODUCT = 0.5',

@@ -41,6 +41,7 @@ MODEL_TESTS = (
     'test/test_oracle.py',
     'test/test_batch_accuracy.py',
     'test/test_batch_contract.py',
+    'test/test_batch_glide_peak.py',
     'test/test_system_mass.py',
     'test/test_ground_start.py',
 )
