@@ -21,7 +21,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..cli import ExitStatus, progress_bar, UsageError
+from ..cli import ExitStatus, progress_bar, skip_exit_collection, UsageError
 from ..model.batch import peak_forces
 from ..model.parameters import InputError
 from .estimators import convergence, METHODS, sobol_indices, SobolIndices, study_method
@@ -219,10 +219,17 @@ def write_convergence(
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    """Run the study; exit status 0 on success, 2 on bad input (see :class:`.ExitStatus`)."""
+    """Run the study; exit status 0 on success, 2 on bad input (see :class:`.ExitStatus`).
+
+    Run as the executable (``argv`` None), its exit skips the final garbage collection
+    (:func:`.cli.skip_exit_collection`).
+    """
     args = build_parser().parse_args(argv)
     try:
-        return _run(args)
+        status = _run(args)
+        if argv is None:
+            skip_exit_collection()
+        return status
     except (UsageError, ConfigError, InputError) as error:
         print(f'{PROG}: error: {error}', file=sys.stderr)
         return ExitStatus.BAD_INPUT
