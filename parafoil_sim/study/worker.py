@@ -4,21 +4,21 @@ A study command spends most of its first second importing, one library after the
 SALib's own imports (scipy.stats, pandas) about 0.6 s, numba's start-up with the compiled
 model about 0.4 s and matplotlib about 0.3 s. :class:`StudyWorker` starts a worker process
 that loads the compiled model and matplotlib on the second core while the command imports
-SALib and draws its design on the first. The
-drops are then sent to it in chunks (the progress follows the chunks as they come back), and
-the figures are drawn there. The worker runs :func:`parafoil_sim.model.batch.peak_forces`
-itself, so its numbers are those of the batch in process, to the bit (the tests compare them).
+SALib and draws its design on the first. The drops are then sent to it in chunks (the
+progress follows the chunks as they come back), and the figures are drawn there. The worker
+runs :func:`parafoil_sim.model.batch.peak_forces` itself, so its numbers are those of the
+batch in process, to the bit (the tests compare them).
 
 The inputs are checked in the command's process before anything is sent, so bad input is
 refused with the batch's own message. A worker that dies is reported as
 :class:`WorkerError`.
 
-The worker is forked where the platform can (:data:`START_METHOD`): a spawned one would
-start a fresh interpreter and import the command's modules again (0.3 to 0.4 s measured, more
-than the worker saves), and would import the ``__main__`` module of whatever started it. The
-fork is taken before the command has started a thread of its own (numpy's BLAS pool only,
-which OpenBLAS re-creates in the child), and the worker never touches numba in the parent:
-the parent imports neither numba nor matplotlib.
+The worker is forked where the platform can (:data:`START_METHOD`). A spawned one starts a
+fresh interpreter and imports the command's modules again (0.3 to 0.4 s measured, which left
+it behind the command), and imports the ``__main__`` module of whatever started it. The fork
+is taken before the command has started a thread of its own (numpy's BLAS pool only, which
+OpenBLAS re-creates in the child), and nothing that numba or matplotlib set up is forked: the
+command's process imports neither.
 """
 
 import importlib
