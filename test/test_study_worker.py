@@ -58,3 +58,25 @@ def test_a_worker_that_has_died_is_reported():
             worker.peak_forces(_samples(3), names=NAMES)
     finally:
         worker.close()
+
+
+def test_the_worker_ends_when_the_command_is_gone_without_closing_it():
+    """A command that dies (killed, os._exit) leaves no worker behind waiting for it."""
+    from pathlib import Path
+    import subprocess
+    import sys
+    import time
+
+    code = (
+        'import os; from parafoil_sim.study.worker import StudyWorker; '
+        'w = StudyWorker(modules=()); print(w._process.pid, flush=True); os._exit(0)'
+    )
+    done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=60)
+    pid = int(done.stdout.split()[-1])
+    stat = Path(f'/proc/{pid}/stat')
+    deadline = time.monotonic() + 60.0
+    while stat.exists() and time.monotonic() < deadline:
+        if stat.read_text().rsplit(')', 1)[1].split()[0] == 'Z':
+            break
+        time.sleep(0.05)  # polling for the condition: the orphaned worker has exited
+    assert not stat.exists() or stat.read_text().rsplit(')', 1)[1].split()[0] == 'Z', pid

@@ -36,6 +36,7 @@ from ..model.batch import (
     PAPER_STUDY_INPUTS,
     peak_forces,
 )
+from ..model.compiled import warm_up_batch
 from ..model.parameters import DEFAULT_GLIDE_DURATION_S, OpeningInputs
 
 #: How the worker is started: forked (see the module's notes), else spawned.
@@ -48,12 +49,15 @@ class WorkerError(RuntimeError):
     """The worker process ended before it returned what was sent to it."""
 
 
-def _serve(connection: Connection, modules: Sequence[str]) -> None:
+def _serve(connection: Connection, commands_end: Connection, modules: Sequence[str]) -> None:
     # The worker: numba's start-up and the cached machine code of the batch (one drop loads
     # it), the modules asked for, then one reply per request until the command hangs up.
-    # Ctrl-C is the command's to handle (it ends the worker).
+    # A forked worker holds a copy of the command's end of the pipe: closed here, so that the
+    # worker reads end-of-file as soon as the command has gone, however it went. Ctrl-C is
+    # the command's to handle (it ends the worker); SIGINT is blocked from the fork on.
+    commands_end.close()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    peak_forces(np.array([[200.0, 60.0, 40.0, 530.0, 3.0]]), glide_duration_s=0.1)
+    warm_up_batch()
     for name in modules:
         importlib.import_module(name)
     while True:
@@ -94,9 +98,18 @@ class StudyWorker:
         context = multiprocessing.get_context(START_METHOD)
         self._connection, theirs = context.Pipe()
         self._process = context.Process(
-            target=_serve, args=(theirs, tuple(modules)), name='study-worker', daemon=True
+            target=_serve,
+            args=(theirs, self._connection, tuple(modules)),
+            name='study-worker',
+            daemon=True,
         )
-        self._process.start()
+        # The worker inherits the blocked SIGINT, so a Ctrl-C during its start cannot stop it
+        # before it ignores SIGINT; one that comes meanwhile reaches the command on unblock.
+        mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            self._process.start()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         theirs.close()
 
     def __enter__(self) -> 'StudyWorker':
