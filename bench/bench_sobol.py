@@ -25,6 +25,7 @@ import sys
 import tempfile
 import time
 
+import bench_model
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
@@ -117,8 +118,6 @@ def whole_command_side_by_side(baseline: Path, samples: int, repeats: int) -> di
     """
     walls = {'new': [], 'old': []}
     trees = {'new': REPO, 'old': baseline}
-    import bench_model
-
     for tree in trees.values():
         bench_model.compile_bytecode(tree)
     for rep in range(repeats + 1):
@@ -182,8 +181,6 @@ def main() -> int:
     config = load_config(CONFIG)
 
     # 0. The whole command against the baseline commit, side by side.
-    import bench_model
-
     baseline = bench_model.baseline_tree(
         argparse.Namespace(baseline=args.baseline, baseline_commit=bench_model.BASELINE_COMMIT)
     )

@@ -164,6 +164,18 @@ def current() -> types.SimpleNamespace:
     return engine(python=PURE_PYTHON)
 
 
+def warm_up_batch() -> None:
+    """Load (or compile) the batch alone: one validation-case drop with a 0.1 s glide."""
+    import numpy as np
+
+    from .batch import PAPER_STUDY_INPUTS, peak_forces
+    from .parameters import OpeningInputs
+
+    inputs = OpeningInputs()
+    row = [[getattr(inputs, name) for name in PAPER_STUDY_INPUTS]]
+    peak_forces(np.array(row, dtype=float), glide_duration_s=0.1)
+
+
 def warm_up() -> float:
     """Load (or, on the first run after an install, compile and cache) every engine; seconds.
 
@@ -173,9 +185,6 @@ def warm_up() -> float:
     """
     import time
 
-    import numpy as np
-
-    from .batch import peak_forces
     from .parameters import OpeningInputs
     from .solver import simulate_drop
     from .stepper import OpeningStepper
@@ -186,5 +195,5 @@ def warm_up() -> float:
     stepper = OpeningStepper(inputs)
     stepper.advance_to(0.01)
     stepper.aero_forces_n()
-    peak_forces(np.array([[200.0, 60.0, 40.0, 530.0, 3.0]]), glide_duration_s=0.1)
+    warm_up_batch()
     return time.perf_counter() - start

@@ -168,8 +168,7 @@ def aero_areas_m2(stage, t_s, c):
 
 def slopes(stage, t_s, u_mps, w_mps, h_m, c):
     """The right-hand side: ``(du/dt, dw/dt, dh/dt, dx/dt)`` at a state within ``stage``."""
-    drag_m2, lift_m2 = aero_areas_m2(stage, t_s, c)
-    return slopes_with_areas(drag_m2, lift_m2, u_mps, w_mps, density_at_kgpm3(h_m), c)
+    return step_start(stage, t_s, u_mps, w_mps, h_m, c)[0]
 
 
 def slopes_with_areas(drag_m2, lift_m2, u_mps, w_mps, rho_kgpm3, c):
@@ -327,8 +326,8 @@ COMPILED = (
     'clip_unit',
     'aero_areas_m2',
     'slopes_with_areas',
-    'slopes',
     'step_start',
+    'slopes',
     'aero_forces_n',
     'path_rates',
     'opening_force_n',
