@@ -229,18 +229,6 @@ def is_power_of_two(n: int) -> bool:
     return n > 0 and (n & (n - 1)) == 0
 
 
-def evaluations_needed(
-    method: Union[str, StudyMethod], samples: int, dims: int, second_order: bool = False
-) -> int:
-    """Number of model evaluations of one study."""
-    return study_method(method).evaluations(samples, dims, second_order)
-
-
-def check_samples(method: Union[str, StudyMethod], samples: int) -> None:
-    """Raise ``ValueError`` if ``samples`` does not suit ``method``."""
-    study_method(method).check_samples(samples)
-
-
 def sobol_indices(
     model: Model,
     names: Sequence[str],
@@ -388,8 +376,9 @@ def convergence(
     conf_level: float = 0.95,
 ) -> list:
     """One :func:`sobol_indices` run per sample size (the paper's Fig. 10), same seed each."""
+    method = study_method(method)
     for n in sample_sizes:
-        check_samples(method, n)
+        method.check_samples(n)
     return [
         sobol_indices(
             model,
