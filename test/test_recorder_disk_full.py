@@ -21,6 +21,7 @@ from mcap_ros2.decoder import DecoderFactory
 from mcap_structure import check as check_structure
 import pytest
 from rclpy.serialization import serialize_message
+from recording_helpers import add_typed_channel
 from std_msgs.msg import Float64
 from test_recorder_node import (
     float64,
@@ -33,8 +34,7 @@ from test_recorder_node import (
 )
 
 from parafoil_sim.cli import ExitStatus
-from parafoil_sim.recorder import message_definitions
-from parafoil_sim.recorder.mcap_file import McapRecording, qos_dict, RecordingWriteError
+from parafoil_sim.recorder.mcap_file import McapRecording, RecordingWriteError
 from parafoil_sim.recorder.recover import recover
 
 HERE = Path(__file__).resolve().parent
@@ -67,13 +67,7 @@ def velocities(path: Path) -> list[float]:
 
 def start(path: Path, limit: int) -> tuple[McapRecording, int]:
     rec = McapRecording(str(path), compression='none', fsync=False, open_file=full_after(limit))
-    cid = rec.add_channel(
-        '/velocity',
-        'std_msgs/msg/Float64',
-        message_definitions.message_definition('std_msgs/msg/Float64'),
-        [qos_dict()],
-        message_definitions.type_hash('std_msgs/msg/Float64'),
-    )
+    cid = add_typed_channel(rec, '/velocity', 'std_msgs/msg/Float64')
     return rec, cid
 
 

@@ -10,6 +10,7 @@ from mcap_ros2.decoder import DecoderFactory
 from nav_msgs.msg import Odometry
 import pytest
 from rclpy.serialization import serialize_message
+from recording_helpers import add_typed_channel
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.typesys import get_types_from_msg
 from std_msgs.msg import Float64
@@ -153,20 +154,8 @@ def test_qos_yaml_is_what_rosbags_reads():
 
 def write_sample(path, compression='zstd', count=50):
     rec = McapRecording(str(path), compression=compression, fsync=False)
-    cid = rec.add_channel(
-        '/velocity',
-        'std_msgs/msg/Float64',
-        message_definitions.message_definition('std_msgs/msg/Float64'),
-        [qos_dict()],
-        message_definitions.type_hash('std_msgs/msg/Float64'),
-    )
-    oid = rec.add_channel(
-        '/odometry',
-        'nav_msgs/msg/Odometry',
-        message_definitions.message_definition('nav_msgs/msg/Odometry'),
-        [qos_dict()],
-        message_definitions.type_hash('nav_msgs/msg/Odometry'),
-    )
+    cid = add_typed_channel(rec, '/velocity', 'std_msgs/msg/Float64')
+    oid = add_typed_channel(rec, '/odometry', 'nav_msgs/msg/Odometry')
     for i in range(count):
         rec.write(cid, 1000 + i, 900 + i, serialize_message(Float64(data=float(i))), i)
         odom = Odometry()

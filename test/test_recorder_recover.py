@@ -9,12 +9,12 @@ from mcap_ros2.decoder import DecoderFactory
 from mcap_structure import check as check_structure
 import pytest
 from rclpy.serialization import serialize_message
+from recording_helpers import add_typed_channel
 from rosbags.highlevel import AnyReader
 from std_msgs.msg import Float64
 import yaml
 
-from parafoil_sim.recorder import message_definitions
-from parafoil_sim.recorder.mcap_file import McapRecording, qos_dict
+from parafoil_sim.recorder.mcap_file import McapRecording
 from parafoil_sim.recorder.recorder_node import main
 from parafoil_sim.recorder.recover import recover, RecoveryError
 
@@ -23,13 +23,7 @@ FLUSH_EVERY = 10
 
 def start(path, compression='zstd'):
     rec = McapRecording(str(path), compression=compression, fsync=False)
-    cid = rec.add_channel(
-        '/velocity',
-        'std_msgs/msg/Float64',
-        message_definitions.message_definition('std_msgs/msg/Float64'),
-        [qos_dict()],
-        message_definitions.type_hash('std_msgs/msg/Float64'),
-    )
+    cid = add_typed_channel(rec, '/velocity', 'std_msgs/msg/Float64')
     return rec, cid
 
 
@@ -214,14 +208,7 @@ def test_the_structural_check_finds_a_flipped_bit(tmp_path):
 
 def test_recover_keeps_the_distribution_ids_metadata_and_attachments(tmp_path):
     rec = McapRecording(str(tmp_path / 'live.mcap'), fsync=False, ros_distro='kilted')
-    cid = rec.add_channel(
-        '/velocity',
-        'std_msgs/msg/Float64',
-        message_definitions.message_definition('std_msgs/msg/Float64'),
-        [qos_dict()],
-        message_definitions.type_hash('std_msgs/msg/Float64'),
-        channel_id=7,
-    )
+    cid = add_typed_channel(rec, '/velocity', 'std_msgs/msg/Float64', channel_id=7)
     rec.add_attachment(5, 6, 'notes.txt', 'text/plain', b'drop 1')
     rec.add_metadata('test_rig', {'site': 'range 3'})
     write(rec, cid, 0, 20)
