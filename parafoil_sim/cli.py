@@ -39,6 +39,33 @@ class UsageError(ValueError):
     """Bad input on a command line: printed as one line, exit status 2."""
 
 
+class ConfigError(ValueError):
+    """A configuration file that cannot be run; the message says which entry and why (exit 2)."""
+
+
+def installed_config_path(name: str) -> Path:
+    """``config/<name>`` as installed (ament index, install prefix), else the source copy.
+
+    The share directory of the ament index first, then ``share/parafoil_sim/config`` and
+    ``config`` above this file (an install prefix, the source tree); ``config/<name>``
+    relative to the working directory when none holds it.
+    """
+    candidates = []
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        candidates.append(Path(get_package_share_directory('parafoil_sim')) / 'config')
+    except Exception:  # no ament index in this environment: try the other places
+        pass
+    for parent in Path(__file__).resolve().parents:
+        candidates.append(parent / 'share' / 'parafoil_sim' / 'config')
+        candidates.append(parent / 'config')
+    for directory in candidates:
+        if (directory / name).is_file():
+            return directory / name
+    return Path('config') / name
+
+
 def skip_exit_collection() -> None:
     """Let the interpreter's exit skip its last garbage collection over what is alive now.
 

@@ -25,15 +25,12 @@ import numpy as np
 from scipy import stats
 import yaml
 
+from ..cli import ConfigError, installed_config_path
 from ..model.parameters import InputError, OpeningInputs, SPECS_BY_NAME
 
 #: Largest probability a distribution may put outside its input's allowed range.
 MAX_OUTSIDE_PROBABILITY = 1e-6
 _TOP_LEVEL_KEYS = {'inputs', 'fixed', 'samples', 'seed', 'limit_load_n', 'glide_duration_s'}
-
-
-class ConfigError(ValueError):
-    """A design-load configuration that cannot be run; the message says which entry and why."""
 
 
 class Distribution(enum.Enum):
@@ -181,20 +178,7 @@ def _outside(spec, column: np.ndarray) -> np.ndarray:
 
 def default_config_path(name: str = 'design_loads.yaml') -> Path:
     """The installed ``config/<name>`` (ament index, install prefix) or the source copy."""
-    candidates = []
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        candidates.append(Path(get_package_share_directory('parafoil_sim')) / 'config')
-    except Exception:  # no ament index in this environment: try the other places
-        pass
-    for parent in Path(__file__).resolve().parents:
-        candidates.append(parent / 'share' / 'parafoil_sim' / 'config')
-        candidates.append(parent / 'config')
-    for directory in candidates:
-        if (directory / name).is_file():
-            return directory / name
-    return Path('config') / name
+    return installed_config_path(name)
 
 
 def load_config(path: Path) -> LoadsConfig:

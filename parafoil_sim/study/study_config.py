@@ -19,6 +19,7 @@ from typing import Any, Mapping, Optional
 import numpy as np
 import yaml
 
+from ..cli import ConfigError, installed_config_path
 from ..model.parameters import DEFAULT_GLIDE_DURATION_S, InputError, OpeningInputs, SPECS_BY_NAME
 
 #: Distributions a study input may have; both are bounded, so bounds can be checked exactly.
@@ -32,10 +33,6 @@ _TOP_LEVEL_KEYS = {
     'conf_level',
     'glide_duration_s',
 }
-
-
-class ConfigError(ValueError):
-    """A study configuration or option that cannot be run; the message says why."""
 
 
 @dataclass(frozen=True)
@@ -242,19 +239,4 @@ def _glide(value: Any) -> float:
 
 def default_config_path() -> Path:
     """The installed ``config/sobol.yaml`` (ament index, install prefix) or the source copy."""
-    candidates = []
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        candidates.append(Path(get_package_share_directory('parafoil_sim')) / 'config')
-    except Exception:  # no ament index in this environment: try the other places
-        pass
-    here = Path(__file__).resolve()
-    for parent in here.parents:
-        candidates.append(parent / 'share' / 'parafoil_sim' / 'config')
-        candidates.append(parent / 'config')
-    for directory in candidates:
-        path = directory / 'sobol.yaml'
-        if path.is_file():
-            return path
-    return Path('config') / 'sobol.yaml'
+    return installed_config_path('sobol.yaml')
