@@ -7,7 +7,9 @@ import random
 import sys
 
 # Set before any rclpy import or subprocess start, so nodes started by tests inherit them.
-os.environ['ROS_DOMAIN_ID'] = str(random.SystemRandom().randint(1, 100))
+# The whole valid range (Fast DDS maps domains 0 to 232 to UDP ports), so that suites run side
+# by side on one machine rarely share a domain.
+os.environ['ROS_DOMAIN_ID'] = str(random.SystemRandom().randint(1, 232))
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
 os.environ.setdefault('MPLBACKEND', 'Agg')
