@@ -2,7 +2,7 @@
 
 The inputs that wedged the node (issue 12) are now refused when they are set; with the slowest
 predictions still inside the box, ``abort`` is answered and SIGTERM ends the node within 1 s,
-the guarantee of the README ("Limits and guarantees"), whatever was deployed. The budget
+the guarantee of docs/node.md ("Limits and guarantees"), whatever was deployed. The budget
 itself is checked on :class:`BudgetedPredictor` with a prediction that waits for the test.
 """
 

@@ -10,7 +10,7 @@ from parafoil_sim.offline.pflanz import pflanz_estimate, pflanz_x1
 
 
 def closed_form_x1(ballistic, n):
-    """X_1 for S_1 = 0 from the g = 0 identities of README check 1.
+    """X_1 for S_1 = 0 from the g = 0 identities of docs/model.md check 1.
 
     With m dv/dt = -q S_2 (t/t_f)^n the peak has v* = v_k (n+2)/(2n+2) and
     F* t* = m v_k n (n+2) / (4 (n+1)); with F* = q_k S_2 (v*/v_k)^2 tau*^n these give

@@ -122,6 +122,6 @@ def test_covariances_follow_the_settings():
     assert noisy.riser_force.header.frame_id == noisy.imu.header.frame_id == 'parafoil'
 
 
-def test_readme_topic_table_is_the_contract():
-    readme = (ROOT / 'README.md').read_text()
-    assert topics.markdown_table() in readme
+def test_docs_topic_table_is_the_contract():
+    telemetry_doc = (ROOT / 'docs' / 'telemetry.md').read_text()
+    assert topics.markdown_table() in telemetry_doc

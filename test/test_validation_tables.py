@@ -1,4 +1,4 @@
-"""The README's model tables come out of the code to the printed digit."""
+"""The model tables of docs/validation.md come out of the code to the printed digit."""
 
 from pathlib import Path
 import re
@@ -13,12 +13,12 @@ from parafoil_sim.study.sobol_study import make_model
 from parafoil_sim.study.study_config import default_config_path, load_config
 
 REPO = Path(__file__).resolve().parents[1]
-README = (REPO / 'README.md').read_text(encoding='utf-8')
+VALIDATION = (REPO / 'docs' / 'validation.md').read_text(encoding='utf-8')
 
 
 def _table(heading_pattern: str) -> list:
     """The rows (lists of cell strings) of the first table after a line matching the pattern."""
-    lines = README.splitlines()
+    lines = VALIDATION.splitlines()
     start = next(i for i, line in enumerate(lines) if re.search(heading_pattern, line))
     rows = []
     first = start if lines[start].startswith('|') else start + 1
