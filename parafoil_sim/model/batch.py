@@ -28,10 +28,10 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from . import compiled
-from .dynamics import INPUT_ORDER
 from .parameters import (
     check_wing_loading,
     DEFAULT_GLIDE_DURATION_S,
+    INPUT_ORDER,
     InputError,
     OpeningInputs,
     SPECS_BY_NAME,
@@ -148,16 +148,15 @@ def peak_forces(
     x = checked_samples(samples, names, base)
     names = list(names)
     out = np.empty((2, len(x)))
-    rows = _KERNEL_ROWS
     engine = compiled.current()
     step = max(int(chunk_size), 1)
     for start in range(0, len(x), step):
         stop = min(start + step, len(x))
-        columns = np.empty((len(rows), stop - start))
-        for k, name in enumerate(rows):
-            columns[k] = x[start:stop, names.index(name)] if name in names else getattr(base, name)
+        rows = np.empty((stop - start, len(INPUT_ORDER)))  # every input, in the specs' order
+        for k, name in enumerate(INPUT_ORDER):
+            rows[:, k] = x[start:stop, names.index(name)] if name in names else getattr(base, name)
         engine.batch_peaks(
-            columns,
+            rows,
             float(glide_duration_s),
             STEPS_INITIAL_INFLATION,
             STEPS_FILLING,
@@ -173,7 +172,3 @@ def peak_forces(
         if progress is not None:
             progress(stop - start)
     return BatchPeaks(peak_force_n=out[0].copy(), peak_time_s=out[1].copy())
-
-
-#: The rows of the kernel's input array: the arguments of drop_constants, then the start.
-_KERNEL_ROWS = (*INPUT_ORDER, 'deploy_altitude_m', 'deploy_angle_deg')

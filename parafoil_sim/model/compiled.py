@@ -19,7 +19,7 @@ from pathlib import Path
 import sys
 import types
 
-from . import atmosphere, dynamics, kernels
+from . import atmosphere, dynamics, input_specs, kernels
 
 #: Modules numba imports at start only to probe for optional features the model does not use:
 #: scipy's BLAS (for np.dot, 0.15 to 0.25 s of scipy.linalg) and coverage (its line tracing).
@@ -58,12 +58,13 @@ def cache_dir() -> Path:
     """Where the compiled model is cached: one folder per content of the model's sources.
 
     numba checks a cached function only against its own source file, so a caller in
-    ``kernels.py`` would keep the code it inlined from an older ``dynamics.py``. Keying the
-    folder by a hash of every compiled source makes any edit compile afresh. The folder is
+    ``kernels.py`` would keep the code it inlined from an older ``dynamics.py`` (or the
+    columns it froze from an older ``input_specs.py``). Keying the folder by a hash of every
+    source the compiled code reads makes any edit compile afresh. The folder is
     ``__pycache__`` beside the sources when writable, else ``$NUMBA_CACHE_DIR`` or
     ``~/.cache/parafoil_sim``.
     """
-    sources = (atmosphere, dynamics, kernels, sys.modules[__name__])
+    sources = (atmosphere, input_specs, dynamics, kernels, sys.modules[__name__])
     digest = hashlib.sha256(b''.join(Path(m.__file__).read_bytes() for m in sources))
     name = f'numba-{digest.hexdigest()[:16]}'
     here = Path(__file__).resolve().parent / '__pycache__'

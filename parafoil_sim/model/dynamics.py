@@ -32,6 +32,7 @@ import math
 from typing import NamedTuple
 
 from .atmosphere import density_at_kgpm3, density_near_kgpm3, G0_MPS2
+from .input_specs import COLUMN
 
 #: Stage numbers, as plain ints so the compiled code compares integers.
 INITIAL_INFLATION = 0
@@ -64,7 +65,7 @@ class DropConstants(NamedTuple):
     @classmethod
     def from_inputs(cls, inputs) -> 'DropConstants':
         """Derive the constants of one validated :class:`OpeningInputs`."""
-        return drop_constants(*(float(getattr(inputs, name)) for name in INPUT_ORDER))
+        return drop_constants(inputs.row())
 
     def stage_start_s(self, stage: int) -> float:
         """Time at which ``stage`` begins, s."""
@@ -73,22 +74,6 @@ class DropConstants(NamedTuple):
     def stage_at(self, t_s: float) -> Stage:
         """Stage that holds time ``t_s``: t_f1 belongs to filling, as in Eq. 4."""
         return Stage(stage_at(t_s, self))
-
-
-#: The arguments of :func:`drop_constants`, in order: the model inputs that shape the law.
-INPUT_ORDER = (
-    'load_mass_kg',
-    'parafoil_mass_kg',
-    'canopy_area_m2',
-    'deploy_speed_mps',
-    'drag_area_initial_ratio',
-    'drag_area_spread_ratio',
-    'drag_area_full_ratio',
-    'lift_area_full_ratio',
-    'lambda_initial',
-    'lambda_filling',
-    'inflation_exponent',
-)
 
 
 def nominal_diameter_m(canopy_area_m2):
@@ -106,33 +91,40 @@ def opening_times_s(canopy_area_m2, deploy_speed_mps, lambda_initial, lambda_fil
     return t_f1, t_f1 + lambda_filling * diameter_m / deploy_speed_mps
 
 
-def drop_constants(
-    load_mass_kg,
-    parafoil_mass_kg,
-    canopy_area_m2,
-    deploy_speed_mps,
-    drag_area_initial_ratio,
-    drag_area_spread_ratio,
-    drag_area_full_ratio,
-    lift_area_full_ratio,
-    lambda_initial,
-    lambda_filling,
-    inflation_exponent,
-):
-    """The derived constants of a drop: masses, the four areas ((CA) = ratio A), t_f1, t_f2."""
-    t_f1, t_f2 = opening_times_s(canopy_area_m2, deploy_speed_mps, lambda_initial, lambda_filling)
+def drop_constants(values):
+    """The derived constants of a drop: masses, the four areas ((CA) = ratio A), t_f1, t_f2.
+
+    ``values``: the drop's inputs in :data:`~.input_specs.INPUT_ORDER` (a row of the batch, or
+    :meth:`OpeningInputs.row`), read by :data:`~.input_specs.COLUMN`.
+    """
+    load_mass_kg = values[COLUMN.load_mass_kg]
+    total_mass_kg = load_mass_kg + values[COLUMN.parafoil_mass_kg]
+    canopy_area_m2 = values[COLUMN.canopy_area_m2]
+    t_f1, t_f2 = opening_times_s(
+        canopy_area_m2,
+        values[COLUMN.deploy_speed_mps],
+        values[COLUMN.lambda_initial],
+        values[COLUMN.lambda_filling],
+    )
     return DropConstants(
         load_mass_kg,
-        load_mass_kg + parafoil_mass_kg,
-        drag_area_initial_ratio * canopy_area_m2,
-        drag_area_spread_ratio * canopy_area_m2,
-        drag_area_full_ratio * canopy_area_m2,
-        lift_area_full_ratio * canopy_area_m2,
-        inflation_exponent,
+        total_mass_kg,
+        values[COLUMN.drag_area_initial_ratio] * canopy_area_m2,
+        values[COLUMN.drag_area_spread_ratio] * canopy_area_m2,
+        values[COLUMN.drag_area_full_ratio] * canopy_area_m2,
+        values[COLUMN.lift_area_full_ratio] * canopy_area_m2,
+        values[COLUMN.inflation_exponent],
         t_f1,
         t_f2,
-        0.5 / (load_mass_kg + parafoil_mass_kg),
+        0.5 / total_mass_kg,
     )
+
+
+def initial_state(values):
+    """State ``(u, w, h, x)`` at line stretch from a drop's inputs (as :func:`drop_constants`)."""
+    theta = math.radians(values[COLUMN.deploy_angle_deg])
+    speed = values[COLUMN.deploy_speed_mps]
+    return speed * math.cos(theta), speed * math.sin(theta), values[COLUMN.deploy_altitude_m], 0.0
 
 
 def stage_at(t_s, c):
@@ -322,6 +314,7 @@ COMPILED = (
     'nominal_diameter_m',
     'opening_times_s',
     'drop_constants',
+    'initial_state',
     'stage_at',
     'clip_unit',
     'aero_areas_m2',

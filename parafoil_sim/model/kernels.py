@@ -20,6 +20,7 @@ from .dynamics import (
     FULLY_OPEN,
     glide_rate_per_s,
     INITIAL_INFLATION,
+    initial_state,
     reaches_ground,
     rk4_step_to_ground,
     slopes,
@@ -206,24 +207,21 @@ def drop_peak(
 
 
 def batch_peaks(
-    x, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide, peak_time_tol_s,
-    peak_force_rel_tol, max_steps, out,
+    samples, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide,
+    peak_time_tol_s, peak_force_rel_tol, max_steps, out,
 ):  # fmt: skip
-    """Peaks of every column of ``x`` (13, N) into ``out`` (2, N); drops in parallel.
+    """Peaks of every row of ``samples`` (N, D) into ``out`` (2, N); drops in parallel.
 
-    Rows of ``x``: the 11 arguments of :func:`~.dynamics.drop_constants`, then the deploy
-    altitude (m) and path angle (deg).
+    A row holds one drop's inputs in :data:`~.input_specs.INPUT_ORDER`; the definition reads
+    them (:func:`~.dynamics.drop_constants`, :func:`~.dynamics.initial_state`), this loop
+    names none.
     """
-    for i in prange(x.shape[1]):
-        c = drop_constants(
-            x[0, i], x[1, i], x[2, i], x[3, i], x[4, i], x[5, i], x[6, i], x[7, i], x[8, i],
-            x[9, i], x[10, i],
-        )  # fmt: skip
-        theta = math.radians(x[12, i])
-        u = x[3, i] * math.cos(theta)
-        w = x[3, i] * math.sin(theta)
+    for i in prange(samples.shape[0]):
+        values = samples[i]
+        c = drop_constants(values)
+        u, w, h, _ = initial_state(values)
         f, t = drop_peak(
-            c, u, w, x[11, i], glide_s, steps_initial, steps_filling, min_glide, rate_step,
+            c, u, w, h, glide_s, steps_initial, steps_filling, min_glide, rate_step,
             max_glide, peak_time_tol_s, peak_force_rel_tol, max_steps,
         )  # fmt: skip
         out[0, i] = f

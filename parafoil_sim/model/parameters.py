@@ -1,215 +1,63 @@
-"""The inputs of the opening model: one list of names, defaults, bounds and units.
+"""One drop's inputs as a typed value: :class:`OpeningInputs`, made from the one spec list.
 
-Everything that takes model inputs (the solver, the real-time node's parameter descriptors,
-the command lines, the Sobol study's bounds) reads them from :data:`INPUT_SPECS`, so there is
-a single source for what an input is called, what it defaults to and what it may be.
-Defaults are the paper's validation case (its Tables 1 and 2).
+The inputs themselves (names, defaults, bounds, units) are stated once, in
+:data:`.input_specs.INPUT_SPECS`; :class:`OpeningInputs` has one float field per entry, in
+its order, with its default, and checks each against its bound on construction. This module
+re-exports the spec list's names, so ``from parafoil_sim.model.parameters import INPUT_SPECS``
+and the like keep working.
 """
 
 from dataclasses import asdict, dataclass, fields
 import math
-from typing import Any, Mapping, Optional
+from typing import Any, Mapping
 
-import numpy as np
-
-#: Simulated time after full opening (t_f2) before a drop ends, s: every engine's default.
-DEFAULT_GLIDE_DURATION_S = 10.0
-
-#: The unit of a ratio or factor; never printed (see :meth:`InputSpec.with_unit`).
-DIMENSIONLESS = '1'
-
-
-class InputError(ValueError):
-    """A model input that breaks its bound, or is NaN or infinite."""
-
-
-@dataclass(frozen=True)
-class InputSpec:
-    """Name, default, bound and unit of one model input.
-
-    A bound is ``None`` where there is none; ``lower_open`` / ``upper_open`` make it strict.
-    """
-
-    name: str
-    default: float
-    lower: Optional[float]
-    upper: Optional[float]
-    unit: str
-    description: str
-    lower_open: bool = False
-    upper_open: bool = False
-
-    def bound_text(self) -> str:
-        """Return the allowed interval in the usual bracket notation, e.g. ``(0, 300]``."""
-        lo = '-inf' if self.lower is None else f'{self.lower:g}'
-        hi = 'inf' if self.upper is None else f'{self.upper:g}'
-        left = '(' if (self.lower_open or self.lower is None) else '['
-        right = ')' if (self.upper_open or self.upper is None) else ']'
-        return f'{left}{lo}, {hi}{right}'
-
-    def with_unit(self, text: str) -> str:
-        """Return ``text`` followed by the unit; a dimensionless input (unit ``1``) has none."""
-        return text if self.unit == DIMENSIONLESS else f'{text} {self.unit}'
-
-    @property
-    def unit_label(self) -> str:
-        """The unit for a description: ``kg``, or ``dimensionless`` for unit ``1``."""
-        return 'dimensionless' if self.unit == DIMENSIONLESS else self.unit
-
-    def check(self, value: float) -> float:
-        """Return ``value`` as a float, or raise :class:`InputError` naming the input."""
-        try:
-            number = float(value)
-        except (TypeError, ValueError):
-            raise InputError(f'{self.name} = {value!r} is not a number') from None
-        if not math.isfinite(number):
-            raise InputError(f'{self.name} = {number} is not finite; allowed {self.bound_text()}')
-        below = self.lower is not None and (
-            number <= self.lower if self.lower_open else number < self.lower
-        )
-        above = self.upper is not None and (
-            number >= self.upper if self.upper_open else number > self.upper
-        )
-        if below or above:
-            raise InputError(
-                f'{self.name} = {self.with_unit(f"{number:g}")} is outside'
-                f' {self.with_unit(self.bound_text())}'
-            )
-        return number
-
-
-def _spec(name, default, lower, upper, unit, description, lower_open=False, upper_open=False):
-    return InputSpec(name, default, lower, upper, unit, description, lower_open, upper_open)
-
-
-#: Every model input, in the order of the paper's tables. Each bound has a physical reason
-#: (the comment above it) and together they keep every drop finite and computable: with the
-#: wing-loading bound below, the fastest rate of the equations, rho_0 v_k (CA)_D / M, stays
-#: below 400 /s (300 m/s, CD 2 on 2 kg/m^2) and each stage lasts 0.3 ms to 250 s, so every
-#: drop ends (test/test_input_domain.py).
-INPUT_SPECS: tuple[InputSpec, ...] = (
-    # 1 kg: the smallest payloads that ram-air parafoils carry (sondes, small drones); 20 t:
-    # the heaviest precision airdrop systems. A load of 1e-8 kg made the equations stiff.
-    _spec('load_mass_kg', 200.0, 1.0, 20000.0, 'kg', 'mass of the suspended load m_w'),
-    # Up to a tenth of the heaviest load (canopy, lines and slider).
-    _spec(
-        'parafoil_mass_kg', 0.0, 0.0, 2000.0, 'kg', 'mass of the parafoil m_s (not in the paper)'
-    ),
-    # 0.5 m^2: the smallest ram-air canopies (drone recovery); 2000 m^2: twice the largest built.
-    _spec('canopy_area_m2', 60.0, 0.5, 2000.0, 'm^2', 'canopy area A'),
-    # 10 m/s (q = 60 Pa at sea level): below it a ram-air canopy cannot take its shape at line
-    # stretch; 300 m/s is Mach 0.9, the limit of an incompressible model.
-    _spec('deploy_speed_mps', 40.0, 10.0, 300.0, 'm/s', 'speed along the path at line stretch'),
-    # The 1976 Standard Atmosphere of the model ends at 20 km.
-    _spec('deploy_altitude_m', 530.0, 0.0, 20000.0, 'm', 'altitude at line stretch'),
-    # Level to vertical descent after release or a drogue, and climbs of up to 60 deg; a
-    # steeper climb stalls at the apex, where the path form (dtheta/dt ~ 1/v) is singular.
-    _spec(
-        'deploy_angle_deg', 3.0, -60.0, 90.0, 'deg', 'path angle at line stretch, below horizon'
-    ),
-    # At line stretch the canopy is a packed bundle: at most a tenth of the canopy area
-    # (30 times the paper's 0.2 m^2 on 60 m^2).
-    _spec(
-        'drag_area_initial_ratio',
-        0.2 / 60.0,
-        0.0,
-        0.1,
-        '1',
-        'drag area at line stretch over canopy area, (CA)_D,1 / A',
-        True,
-    ),
-    # Drag coefficients on the canopy area: no canopy exceeds CD ~ 1.5 (a hemispherical cup,
-    # the draggiest shape); 2 leaves room for over-inflation.
-    _spec(
-        'drag_area_spread_ratio',
-        48.0 / 60.0,
-        0.0,
-        2.0,
-        '1',
-        'drag area at the end of initial inflation over canopy area, (CA)_D,2 / A',
-        True,
-    ),
-    # A full ram-air canopy with its lines has CD >= ~0.1 (glide ratio <= ~6); 0.05 with the
-    # lift bound allows glide ratios up to 30. Upper bound as the spread ratio.
-    _spec(
-        'drag_area_full_ratio',
-        12.6 / 60.0,
-        0.05,
-        2.0,
-        '1',
-        'drag area of the full canopy over canopy area, (CA)_D,s / A',
-    ),
-    # A ram-air wing stalls below CL ~ 1.2 on its area; 1.5 leaves margin.
-    _spec(
-        'lift_area_full_ratio',
-        34.8 / 60.0,
-        0.0,
-        1.5,
-        '1',
-        'lift area of the full canopy over canopy area, (CA)_L,s / A',
-    ),
-    # The stages last lambda nominal diameters of travel (the paper: 5 and 1.8); measured fill
-    # distances lie within about 1 to 30 diameters, so [0.5, 50] and [0.1, 50]: with the speed
-    # and area bounds, t_f1 and t_f2 - t_f1 lie between 0.3 ms and 250 s. lambda_1 = 1e308
-    # made t_f1 infinite.
-    _spec('lambda_initial', 5.0, 0.5, 50.0, '1', 'initial inflation time factor lambda_1'),
-    _spec('lambda_filling', 1.8, 0.1, 50.0, '1', 'filling time factor lambda_2'),
-    # Shape of the initial inflation law: from a fast start (n = 1/4) to a late one (n = 8).
-    _spec('inflation_exponent', 1.0, 0.25, 8.0, '1', 'exponent n of the initial inflation law'),
+from .dynamics import DropConstants, nominal_diameter_m
+from .input_specs import (
+    check_wing_loading,
+    COLUMN,
+    DEFAULT_GLIDE_DURATION_S,
+    DIMENSIONLESS,
+    INPUT_ORDER,
+    INPUT_SPECS,
+    InputColumns,
+    InputError,
+    InputSpec,
+    SPECS_BY_NAME,
+    WING_LOADING_BOUNDS_KGPM2,
 )
 
-#: Wing loading (load_mass_kg + parafoil_mass_kg) / canopy_area_m2, kg/m^2: ram-air systems
-#: fly between about 3 (paragliders; the paper's case is 3.3) and 25 (heavy cargo); [2, 50]
-#: leaves margin both sides. The one bound on a combination of inputs: 1 kg under 2000 m^2
-#: falls at 6 cm/s, where the equations are stiff and the fixed-step engines diverge.
-WING_LOADING_BOUNDS_KGPM2 = (2.0, 50.0)
+__all__ = [
+    'COLUMN',
+    'DEFAULT_GLIDE_DURATION_S',
+    'DIMENSIONLESS',
+    'INPUT_ORDER',
+    'INPUT_SPECS',
+    'InputColumns',
+    'InputError',
+    'InputSpec',
+    'OpeningInputs',
+    'SPECS_BY_NAME',
+    'WING_LOADING_BOUNDS_KGPM2',
+    'check_wing_loading',
+]
 
 
-def check_wing_loading(total_mass_kg: Any, canopy_area_m2: Any) -> None:
-    """Raise :class:`InputError` naming the inputs if a wing loading is outside its bounds.
-
-    Takes floats or arrays (one element per drop; the message names the first bad row).
-    """
-    mass = np.atleast_1d(np.asarray(total_mass_kg, dtype=float))
-    area = np.atleast_1d(np.asarray(canopy_area_m2, dtype=float))
-    loading = mass / area
-    lower, upper = WING_LOADING_BOUNDS_KGPM2
-    bad = ~((loading >= lower) & (loading <= upper))
-    if bad.any():
-        row = int(np.argmax(bad))
-        where = f'row {row}: ' if loading.size > 1 else ''
-        raise InputError(
-            f'{where}wing loading (load_mass_kg + parafoil_mass_kg) / canopy_area_m2 = '
-            f'{float(np.broadcast_to(mass, loading.shape)[row]):g} kg / '
-            f'{float(np.broadcast_to(area, loading.shape)[row]):g} m^2 = {loading[row]:g} '
-            f'kg/m^2 is outside [{lower:g}, {upper:g}] kg/m^2'
-        )
+def _fields_from_specs(cls):
+    """Make ``cls`` a frozen dataclass with one float field per input spec, in their order."""
+    cls.__annotations__ = {spec.name: float for spec in INPUT_SPECS}
+    for spec in INPUT_SPECS:
+        setattr(cls, spec.name, spec.default)
+    return dataclass(frozen=True)(cls)
 
 
-SPECS_BY_NAME: dict[str, InputSpec] = {spec.name: spec for spec in INPUT_SPECS}
-
-
-@dataclass(frozen=True)
+@_fields_from_specs
 class OpeningInputs:
     """The inputs of one drop, validated on construction.
 
-    Defaults are the paper's validation case. Areas scale with ``canopy_area_m2`` through the
-    ratios; see ``drag_area_*_m2`` and ``lift_area_full_m2``.
+    One float field per entry of :data:`INPUT_SPECS`, in its order and with its default (the
+    paper's validation case): ``OpeningInputs(load_mass_kg=150.0)``. Areas scale with
+    ``canopy_area_m2`` through the ratios; see ``drag_area_*_m2`` and ``lift_area_full_m2``.
     """
-
-    load_mass_kg: float = SPECS_BY_NAME['load_mass_kg'].default
-    parafoil_mass_kg: float = SPECS_BY_NAME['parafoil_mass_kg'].default
-    canopy_area_m2: float = SPECS_BY_NAME['canopy_area_m2'].default
-    deploy_speed_mps: float = SPECS_BY_NAME['deploy_speed_mps'].default
-    deploy_altitude_m: float = SPECS_BY_NAME['deploy_altitude_m'].default
-    deploy_angle_deg: float = SPECS_BY_NAME['deploy_angle_deg'].default
-    drag_area_initial_ratio: float = SPECS_BY_NAME['drag_area_initial_ratio'].default
-    drag_area_spread_ratio: float = SPECS_BY_NAME['drag_area_spread_ratio'].default
-    drag_area_full_ratio: float = SPECS_BY_NAME['drag_area_full_ratio'].default
-    lift_area_full_ratio: float = SPECS_BY_NAME['lift_area_full_ratio'].default
-    lambda_initial: float = SPECS_BY_NAME['lambda_initial'].default
-    lambda_filling: float = SPECS_BY_NAME['lambda_filling'].default
-    inflation_exponent: float = SPECS_BY_NAME['inflation_exponent'].default
 
     def __post_init__(self) -> None:
         for field in fields(self):
@@ -236,11 +84,13 @@ class OpeningInputs:
         """Return the inputs as a plain ``{name: value}`` dictionary."""
         return asdict(self)
 
-    @property
-    def constants(self):
-        """The derived constants of this drop (:func:`.dynamics.drop_constants`)."""
-        from .dynamics import DropConstants
+    def row(self) -> tuple[float, ...]:
+        """The values in :data:`INPUT_ORDER`: one row of the batch (read by :data:`COLUMN`)."""
+        return tuple(getattr(self, name) for name in INPUT_ORDER)
 
+    @property
+    def constants(self) -> DropConstants:
+        """The derived constants of this drop (:func:`.dynamics.drop_constants`)."""
         return DropConstants.from_inputs(self)
 
     @property
@@ -256,8 +106,6 @@ class OpeningInputs:
     @property
     def nominal_diameter_m(self) -> float:
         """Nominal diameter D_0 = sqrt(4 A / pi), m."""
-        from .dynamics import nominal_diameter_m
-
         return nominal_diameter_m(self.canopy_area_m2)
 
     @property

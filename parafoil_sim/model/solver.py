@@ -16,7 +16,7 @@ import numpy as np
 
 from . import compiled
 from .atmosphere import G0_MPS2
-from .dynamics import DropConstants, Stage
+from .dynamics import DropConstants, initial_state, Stage
 from .parameters import DEFAULT_GLIDE_DURATION_S, OpeningInputs
 
 __all__ = [
@@ -186,9 +186,7 @@ def simulate_drop(
 def _integrate_stages(inputs, constants, glide_duration_s) -> list:
     engine = compiled.current()
     ends = (inputs.t_f1_s, inputs.t_f2_s, inputs.t_f2_s + glide_duration_s)
-    theta = inputs.deploy_angle_rad
-    speed = inputs.deploy_speed_mps
-    y = np.array([speed * math.cos(theta), speed * math.sin(theta), inputs.deploy_altitude_m, 0])
+    y = np.array(initial_state(inputs.row()))
     t = 0.0
     segments = []
     if engine.deployed_on_ground(y[2], y[1]):

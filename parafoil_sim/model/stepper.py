@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import math
 
 from . import compiled
-from .dynamics import DropConstants, Stage
+from .dynamics import DropConstants, initial_state, Stage
 from .parameters import OpeningInputs
 
 DEFAULT_STEP_S = 1e-3
@@ -53,14 +53,7 @@ class OpeningStepper:
         self.step_s = step_s
         self._c = DropConstants.from_inputs(inputs)
         self._t = 0.0
-        theta = inputs.deploy_angle_rad
-        speed = inputs.deploy_speed_mps
-        self._y = (
-            speed * math.cos(theta),
-            speed * math.sin(theta),
-            inputs.deploy_altitude_m,
-            0.0,
-        )
+        self._y = initial_state(inputs.row())
         self._landed = compiled.current().deployed_on_ground(self._y[2], self._y[1])
         self.steps_taken = 0
 

@@ -32,7 +32,7 @@ def _m(name, file, snippet, replacement, breaks, equivalent=None):
 ATM = 'model/atmosphere.py'
 DYN = 'model/dynamics.py'
 KER = 'model/kernels.py'
-PAR = 'model/parameters.py'
+SPE = 'model/input_specs.py'
 SOL = 'model/solver.py'
 STE = 'model/stepper.py'
 BAT = 'model/batch.py'
@@ -292,22 +292,22 @@ MUTANTS = (
     _m(
         'dynamic-pressure-no-half',
         DYN,
-        '        0.5 / (load_mass_kg + parafoil_mass_kg),',
-        '        1.0 / (load_mass_kg + parafoil_mass_kg),',
+        '        0.5 / total_mass_kg,',
+        '        1.0 / total_mass_kg,',
         'q = rho v^2 instead of rho v^2 / 2 in the equations of motion',
     ),
     _m(
         'equations-load-mass-only',
         DYN,
-        '        0.5 / (load_mass_kg + parafoil_mass_kg),',
+        '        0.5 / total_mass_kg,',
         '        0.5 / load_mass_kg,',
         'M = m_w in the equations (the parafoil mass forgotten)',
     ),
     _m(
         'total-mass-without-parafoil',
         DYN,
-        '        load_mass_kg + parafoil_mass_kg,\n        drag_area_initial_ratio',
-        '        load_mass_kg,\n        drag_area_initial_ratio',
+        '        total_mass_kg,\n        values[COLUMN.drag_area_initial_ratio]',
+        '        load_mass_kg,\n        values[COLUMN.drag_area_initial_ratio]',
         'the total mass M = m_w (summary, glide step rate), equations unchanged',
     ),
     _m(
@@ -413,42 +413,42 @@ MUTANTS = (
     _m(
         'spread-area-from-full-ratio',
         DYN,
-        '        drag_area_spread_ratio * canopy_area_m2,',
-        '        drag_area_full_ratio * canopy_area_m2,',
+        '        values[COLUMN.drag_area_spread_ratio] * canopy_area_m2,',
+        '        values[COLUMN.drag_area_full_ratio] * canopy_area_m2,',
         '(CA)_D,2 taken from the fully open ratio',
     ),
     _m(
         'lift-area-from-drag-ratio',
         DYN,
-        '        lift_area_full_ratio * canopy_area_m2,',
-        '        drag_area_full_ratio * canopy_area_m2,',
+        '        values[COLUMN.lift_area_full_ratio] * canopy_area_m2,',
+        '        values[COLUMN.drag_area_full_ratio] * canopy_area_m2,',
         '(CA)_L,s taken from the drag ratio',
     ),
     # --- defaults (the paper's validation case) -----------------------------------------------
     _m(
         'default-lambda-filling',
-        PAR,
+        SPE,
         "_spec('lambda_filling', 1.8,",
         "_spec('lambda_filling', 2.0,",
         'default lambda_2 = 2.0, not the paper 1.8',
     ),
     _m(
         'default-lambda-initial',
-        PAR,
+        SPE,
         "_spec('lambda_initial', 5.0,",
         "_spec('lambda_initial', 4.0,",
         'default lambda_1 = 4.0, not the paper 5',
     ),
     _m(
         'default-spread-drag-area',
-        PAR,
+        SPE,
         '        48.0 / 60.0,\n',
         '        46.0 / 60.0,\n',
         'default (CA)_D,2 = 46 m^2 on 60, not the paper 48',
     ),
     _m(
         'default-lift-area',
-        PAR,
+        SPE,
         '        34.8 / 60.0,\n',
         '        36.0 / 60.0,\n',
         'default (CA)_L,s = 36 m^2 on 60, not the paper 34.8',
@@ -528,11 +528,11 @@ MUTANTS = (
         'the time of touchdown set to the end of the step that crossed h = 0',
     ),
     _m(
-        'stepper-start-angle-swapped',
-        STE,
-        '            speed * math.cos(theta),\n            speed * math.sin(theta),',
-        '            speed * math.sin(theta),\n            speed * math.cos(theta),',
-        'stepper starts with u and w swapped',
+        'start-angle-swapped',
+        DYN,
+        'return speed * math.cos(theta), speed * math.sin(theta),',
+        'return speed * math.sin(theta), speed * math.cos(theta),',
+        'every engine starts with u and w swapped (dynamics.initial_state)',
     ),
     # --- the solver -----------------------------------------------------------------------------
     _m(
@@ -638,15 +638,15 @@ MUTANTS = (
     _m(
         'batch-columns-ignored',
         BAT,
-        'columns[k] = x[start:stop, names.index(name)] if name in names else getattr(base, name)',
-        'columns[k] = getattr(base, name)',
+        'rows[:, k] = x[start:stop, names.index(name)] if name in names else getattr(base, name)',
+        'rows[:, k] = getattr(base, name)',
         'batch: every drop is the base case',
     ),
     _m(
-        'batch-start-angle-from-altitude',
+        'batch-start-from-the-first-row',
         KER,
-        'theta = math.radians(x[12, i])',
-        'theta = math.radians(x[11, i] * 0.0 + x[12, i] * 0.5)',
-        'batch: the deploy angle halved',
+        'u, w, h, _ = initial_state(values)',
+        'u, w, h, _ = initial_state(samples[0])',
+        "batch: every drop starts from the first row's speed, altitude and angle",
     ),
 )
