@@ -28,18 +28,19 @@ def venv_bin() -> str:
 
 @pytest.fixture
 def no_gravity(monkeypatch):
-    """g = 0 in every module of the model that holds standard gravity.
+    """g = 0 in every module of the model that holds standard gravity; the engine to pass.
 
     In fact 1e-12 m/s^2: zero to 1e-13 of the accelerations here, yet the load factor
-    F / (m_w g) of the summary stays finite.
+    F / (m_w g) of the summary stays finite. The compiled engine holds g as a constant of its
+    machine code, so the fixture's value is the plain definition: pass it to the engine,
+    ``simulate_drop(inputs, engine=no_gravity)``.
     """
     import parafoil_sim.model
     from parafoil_sim.model import compiled
 
-    # The compiled engine holds g as a constant of its machine code: run the plain definition.
-    monkeypatch.setattr(compiled, 'PURE_PYTHON', True)
     for info in pkgutil.walk_packages(parafoil_sim.model.__path__, 'parafoil_sim.model.'):
         module = importlib.import_module(info.name)
         for name in ('G0_MPS2', 'G_MPS2', 'GRAVITY_MPS2'):
             if isinstance(getattr(module, name, None), float):
                 monkeypatch.setattr(module, name, 1e-12)
+    return compiled.plain_python()

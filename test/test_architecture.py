@@ -1,7 +1,7 @@
-"""The package's shape: no batch column read by a hand-written position.
+"""The package's shape: no import circle, and no batch column read by a hand-written position.
 
-Read from the sources (``ast``), not by importing them; the checker is shown to fail on a
-snippet that breaks the rule, so that a pass means something.
+Both are read from the sources (``ast``), not by importing them, and both checkers are shown
+to fail on a snippet that breaks their rule, so that a pass means something.
 """
 
 import ast
@@ -11,6 +11,98 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / 'parafoil_sim'
 MODEL = PACKAGE / 'model'
+
+
+# --- imports -----------------------------------------------------------------------------------
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(PACKAGE.parent).with_suffix('').parts
+    return '.'.join(parts[:-1] if parts[-1] == '__init__' else parts)
+
+
+def _modules() -> dict[str, Path]:
+    return {_module_name(path): path for path in sorted(PACKAGE.rglob('*.py'))}
+
+
+def imports_of(name: str, source: str, modules) -> set[str]:
+    """The package's modules that ``source`` (module ``name``) imports, anywhere in its body.
+
+    ``import a.b`` and ``from a import b`` name module a.b when it is one, else a; relative
+    imports are resolved against ``name``. Imports inside functions count: a circle closed at
+    call time is still a circle.
+    """
+    is_package = name in modules and modules[name].name == '__init__.py'
+    package = name if is_package else name.rpartition('.')[0]
+    found = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split('.')
+                base = base[: len(base) - (node.level - 1)]
+                target = '.'.join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module
+            for alias in node.names:
+                child = f'{target}.{alias.name}'
+                found.add(child if child in modules else target)
+    return {module for module in found if module in modules and module != name}
+
+
+def import_graph(modules) -> dict[str, set[str]]:
+    return {
+        name: imports_of(name, path.read_text(encoding='utf-8'), modules)
+        for name, path in modules.items()
+    }
+
+
+def find_cycle(graph: dict[str, set[str]]):
+    """One import circle of ``graph`` as a list of modules (first = last), or None."""
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
+    path: list[str] = []
+
+    def visit(node):
+        state[node] = 1
+        path.append(node)
+        for child in sorted(graph.get(node, ())):
+            if state.get(child) == 1:
+                return path[path.index(child) :] + [child]
+            if child not in state:
+                cycle = visit(child)
+                if cycle:
+                    return cycle
+        path.pop()
+        state[node] = 2
+        return None
+
+    for node in sorted(graph):
+        if node not in state:
+            cycle = visit(node)
+            if cycle:
+                return cycle
+    return None
+
+
+def test_no_import_cycle_in_the_package():
+    """No module of parafoil_sim imports, directly or through others, itself."""
+    modules = _modules()
+    graph = import_graph(modules)
+    assert 'parafoil_sim.model.solver' in graph['parafoil_sim.model.warm_up']  # graph is read
+    cycle = find_cycle(graph)
+    assert cycle is None, 'import circle: ' + ' -> '.join(cycle)
+
+
+def test_the_cycle_finder_finds_a_circle():
+    modules = {'p': Path('__init__.py'), 'p.a': Path('a.py'), 'p.b': Path('b.py')}
+    graph = {
+        'p': set(),
+        'p.a': imports_of('p.a', 'from . import b', modules),
+        'p.b': imports_of('p.b', 'def f():\n    from .a import thing\n', modules),
+    }
+    assert graph == {'p': set(), 'p.a': {'p.b'}, 'p.b': {'p.a'}}
+    assert find_cycle(graph) == ['p.a', 'p.b', 'p.a']
 
 
 # --- batch columns -----------------------------------------------------------------------------

@@ -115,10 +115,6 @@ def test_batch_is_the_plain_python_definition():
 
     x = table4_samples(4, seed=8)
     fast = peak_forces(x)
-    compiled.PURE_PYTHON = True
-    try:
-        slow = peak_forces(x)
-    finally:
-        compiled.PURE_PYTHON = False
+    slow = peak_forces(x, engine=compiled.plain_python())
     np.testing.assert_allclose(fast.peak_force_n, slow.peak_force_n, rtol=1e-12)
     np.testing.assert_allclose(fast.peak_time_s, slow.peak_time_s, rtol=1e-12)

@@ -240,7 +240,7 @@ def test_closed_form_without_gravity(no_gravity, n):
         lambda_initial=lam,
         inflation_exponent=n,
     )
-    result = simulate_drop(inputs, glide_duration_s=0.0)
+    result = simulate_drop(inputs, glide_duration_s=0.0, engine=no_gravity)
     s = functools.partial(summary_value, result)
     t_f1 = lam * math.sqrt(4 * area / math.pi) / v_k
     drag_area_spread = 48.0 / 60.0 * area  # (CA)_D,2 by the spec's default ratio

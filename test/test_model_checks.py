@@ -26,18 +26,18 @@ def _closed_form_inputs(n):
     )
 
 
-def _engine_peaks(inputs):
+def _engine_peaks(inputs, engine):
     """(force, time, speed at peak) of the solver, the stepper (1 ms grid) and the batch."""
-    s = simulate_drop(inputs, glide_duration_s=0.0).summary
+    s = simulate_drop(inputs, glide_duration_s=0.0, engine=engine).summary
     assert s.peak_stage == Stage.INITIAL_INFLATION
     peaks = {'solver': (s.peak_force_n, s.peak_time_s, s.velocity_at_peak_mps)}
-    stepper = OpeningStepper(inputs)
+    stepper = OpeningStepper(inputs, engine=engine)
     samples = [stepper.advance_to(k * 1e-3) for k in range(1, int(s.peak_time_s * 2e3))]
     best = max(samples, key=lambda sample: sample.opening_force_n)
     peaks['stepper'] = (best.opening_force_n, best.time_s, best.velocity_mps)
     names = ('inflation_exponent', 'lambda_initial', 'drag_area_initial_ratio')
     x = np.array([[getattr(inputs, name) for name in names]])
-    batch = peak_forces(x, names=names, base=inputs, glide_duration_s=0.0)
+    batch = peak_forces(x, names=names, base=inputs, glide_duration_s=0.0, engine=engine)
     peaks['batch'] = (batch.peak_force_n[0], batch.peak_time_s[0], None)
     return peaks
 
@@ -51,9 +51,8 @@ sys.path.insert(0, {test_dir!r})
 from parafoil_sim.model import batch, compiled
 import test_model_checks as checks
 weightless = compiled.build({{'G0_MPS2': 0.0}}, cache=False)
-compiled.current = lambda: weightless
 batch.STEPS_INITIAL_INFLATION = 10 * batch.STEPS_INITIAL_INFLATION
-peaks = checks._engine_peaks(checks._closed_form_inputs({n!r}))
+peaks = checks._engine_peaks(checks._closed_form_inputs({n!r}), weightless)
 rows = {{k: [None if x is None else float(x) for x in v] for k, v in peaks.items()}}
 print(json.dumps(rows))
 """
@@ -78,9 +77,8 @@ def test_closed_form_without_gravity(monkeypatch, mode, n):
         peaks = json.loads(done.stdout.strip().splitlines()[-1])
     else:
         monkeypatch.setattr(batch, 'STEPS_INITIAL_INFLATION', 10 * STEPS_INITIAL_INFLATION)
-        monkeypatch.setattr(compiled, 'PURE_PYTHON', True)
         monkeypatch.setattr(dynamics, 'G0_MPS2', 0.0)
-        peaks = _engine_peaks(inputs)
+        peaks = _engine_peaks(inputs, compiled.plain_python())
     v_k, m_w = inputs.deploy_speed_mps, inputs.load_mass_kg
     expected = m_w * v_k * n * (n + 2) / (4 * (n + 1))
     assert set(peaks) == {'solver', 'stepper', 'batch'}
@@ -92,12 +90,11 @@ def test_closed_form_without_gravity(monkeypatch, mode, n):
 
 def test_closed_form_n1_is_three_eighths(monkeypatch):
     """The spec's figure for n = 1, F_max t_peak = 0.375 m_w v_k, from the solver (no gravity)."""
-    monkeypatch.setattr(compiled, 'PURE_PYTHON', True)
     monkeypatch.setattr(dynamics, 'G0_MPS2', 0.0)
     inputs = OpeningInputs(
         deploy_angle_deg=0.0, drag_area_initial_ratio=1e-12, lambda_initial=40.0
     )
-    s = simulate_drop(inputs, glide_duration_s=0.0).summary
+    s = simulate_drop(inputs, glide_duration_s=0.0, engine=compiled.plain_python()).summary
     product = s.peak_force_n * s.peak_time_s
     assert product / (inputs.load_mass_kg * inputs.deploy_speed_mps) == pytest.approx(0.375, 1e-3)
 
@@ -158,10 +155,15 @@ def test_steady_glide_angle():
     )
 
 
+#: The plain Python definition: the module functions themselves, which a spy on them sees.
+PLAIN = compiled.plain_python()
+
+
 def _recording(monkeypatch):
     """Record (stage, t) of every evaluation of the inflation law of the one definition.
 
-    The engines run on the plain Python definition, so the spy sees every evaluation.
+    The engines run on the plain Python definition (:data:`PLAIN`), so the spy sees every
+    evaluation.
     """
     calls = []
     original = dynamics.aero_areas_m2
@@ -170,7 +172,6 @@ def _recording(monkeypatch):
         calls.append((stage, t, t))
         return original(stage, t, *args)
 
-    monkeypatch.setattr(compiled, 'PURE_PYTHON', True)
     monkeypatch.setattr(dynamics, 'aero_areas_m2', spy)
     return calls
 
@@ -190,14 +191,14 @@ def _assert_no_crossing(calls, inputs):
 def test_solver_never_steps_across_a_kink(monkeypatch):
     inputs = OpeningInputs()
     calls = _recording(monkeypatch)
-    simulate_drop(inputs, glide_duration_s=2.0)
+    simulate_drop(inputs, glide_duration_s=2.0, engine=PLAIN)
     _assert_no_crossing(calls, inputs)
 
 
 def test_stepper_never_steps_across_a_kink(monkeypatch):
     inputs = OpeningInputs()
     calls = _recording(monkeypatch)
-    s = OpeningStepper(inputs, step_s=0.0123)  # a step that does not divide t_f1 or t_f2
+    s = OpeningStepper(inputs, step_s=0.0123, engine=PLAIN)  # 0.0123 divides neither kink
     for k in range(1, 40):
         s.advance_to(0.05 * k)
     _assert_no_crossing(calls, inputs)
@@ -206,7 +207,7 @@ def test_stepper_never_steps_across_a_kink(monkeypatch):
 def test_batch_never_steps_across_a_kink(monkeypatch):
     calls = _recording(monkeypatch)
     x = np.array([[200.0, 60.0, 40.0, 530.0, 3.0]])
-    peak_forces(x, glide_duration_s=1.0)
+    peak_forces(x, glide_duration_s=1.0, engine=PLAIN)
     _assert_no_crossing(calls, OpeningInputs())
     # The spy sees the RK4 midpoints too: more calls than grid points.
     assert len(calls) > 2 * (STEPS_INITIAL_INFLATION + STEPS_FILLING)
@@ -217,7 +218,7 @@ def test_kink_spy_detects_a_crossing(monkeypatch):
     inputs = OpeningInputs()
     calls = _recording(monkeypatch)
     monkeypatch.setattr(kernels, 'step_stage', lambda t, c: dynamics.INITIAL_INFLATION)
-    s = OpeningStepper(inputs, step_s=0.0123)
+    s = OpeningStepper(inputs, step_s=0.0123, engine=PLAIN)
     s.advance_to(1.2)
     with pytest.raises(AssertionError):
         _assert_no_crossing(calls + [(Stage.FILLING, 1.2, 1.2), (Stage.FULLY_OPEN, 2, 2)], inputs)
@@ -225,7 +226,7 @@ def test_kink_spy_detects_a_crossing(monkeypatch):
 
 def test_engines_run_the_compiled_definition():
     """The compiled functions are the plain Python definition: equal to rounding."""
-    python, fast = compiled.engine(python=True), compiled.engine()
+    python, fast = compiled.plain_python(), compiled.engine()
     rng = np.random.default_rng(5)
     c = dynamics.DropConstants.from_inputs(OpeningInputs(canopy_area_m2=90.0))
     for _ in range(200):

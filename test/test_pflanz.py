@@ -68,7 +68,7 @@ def test_x1_against_the_model_without_gravity(no_gravity, n, lambda_initial):
         lambda_initial=lambda_initial,
         inflation_exponent=n,
     )
-    summary = simulate_drop(inputs, glide_duration_s=0.0).summary
+    summary = simulate_drop(inputs, glide_duration_s=0.0, engine=no_gravity).summary
     estimate = pflanz_estimate(inputs)
     assert summary.peak_force_n == pytest.approx(estimate.peak_force_n, rel=1e-3)
     assert summary.peak_time_s == pytest.approx(estimate.peak_time_s, rel=1e-3, abs=1e-3)

@@ -126,6 +126,7 @@ def peak_forces(
     glide_duration_s: float = DEFAULT_GLIDE_DURATION_S,
     chunk_size: int = DEFAULT_CHUNK_SIZE,
     progress: Optional[Callable[[int], None]] = None,
+    engine: Optional[compiled.Engine] = None,
 ) -> BatchPeaks:
     """Peak opening force and peak time of every row of ``samples``.
 
@@ -143,12 +144,15 @@ def peak_forces(
         Drops integrated together; bounds the memory to a few MB per chunk.
     progress
         Called with the number of drops finished after each chunk.
+    engine
+        The implementation that runs: default the compiled one (:func:`.compiled.engine`),
+        :func:`.compiled.plain_python` for the uncompiled definition.
     """
     base = OpeningInputs() if base is None else base
     x = checked_samples(samples, names, base)
     names = list(names)
     out = np.empty((2, len(x)))
-    engine = compiled.current()
+    engine = compiled.engine() if engine is None else engine
     step = max(int(chunk_size), 1)
     for start in range(0, len(x), step):
         stop = min(start + step, len(x))

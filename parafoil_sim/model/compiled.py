@@ -7,10 +7,12 @@ Python definition, evaluated by LLVM. ``cache=True`` keeps the machine code next
 sources (or in numba's user cache when that is not writable), so a command pays the
 compilation once per install and afterwards only loads it.
 
-:func:`engine` returns the compiled functions; ``engine(python=True)`` the very same
-functions uncompiled, for the tests that spy on the definition. ``build(overrides)``
-compiles a variant with some module constants replaced (e.g. g = 0 for the closed form),
-without the cache.
+:func:`engine` returns the compiled functions, :func:`plain_python` the very same functions
+uncompiled, for the tests that spy on the definition and for a one-drop command. Which one
+runs is the caller's choice, passed to the engines as their ``engine`` argument (the
+compiled one by default); nothing here is a mode. ``build(overrides)`` compiles a variant
+with some module constants replaced (e.g. g = 0 for the closed form), without the cache.
+Warming the engines up is :mod:`.warm_up`'s, above them.
 """
 
 import hashlib
@@ -51,7 +53,12 @@ def _import_numba():
     return numba
 
 
-_ENGINES: dict = {}
+#: An implementation of the model: the functions of ``dynamics.COMPILED`` and
+#: ``kernels.COMPILED`` as attributes (compiled by :func:`engine`, plain by
+#: :func:`plain_python`). The solver, the stepper and the batch take one as ``engine``.
+Engine = types.SimpleNamespace
+
+_ENGINES: dict = {}  # the compiled engine, built once a process
 
 
 def cache_dir() -> Path:
@@ -89,7 +96,7 @@ def _rebind(function, namespace):
     return clone
 
 
-def build(overrides=None, cache=True, python=False) -> types.SimpleNamespace:
+def build(overrides=None, cache=True, python=False) -> Engine:
     """Compile (or, with ``python=True``, rebind uncompiled) the model and its engines."""
     overrides = dict(overrides or {})
     compiled = {}
@@ -114,7 +121,7 @@ def build(overrides=None, cache=True, python=False) -> types.SimpleNamespace:
     finally:
         if cache and not python:
             numba.config.CACHE_DIR = previous
-    return types.SimpleNamespace(**compiled)
+    return Engine(**compiled)
 
 
 def _compile_all(compiled, overrides, jit, prange) -> None:
@@ -132,69 +139,21 @@ def _compile_all(compiled, overrides, jit, prange) -> None:
             namespace[name] = compiled[name] = jit(clone, parallel=name in parallel)
 
 
-def engine(python: bool = False) -> types.SimpleNamespace:
-    """The model's functions, compiled (default, cached) or as plain Python (``python``)."""
-    if python:
-        # Plain Python: the module functions themselves, so a spy set on dynamics sees calls.
-        functions = {name: getattr(dynamics, name) for name in dynamics.COMPILED}
-        functions.update({name: getattr(kernels, name) for name in kernels.COMPILED})
-        return types.SimpleNamespace(**functions)
+def engine() -> Engine:
+    """The compiled model and its engines' loops: built (or loaded from the cache) once."""
     if 'compiled' not in _ENGINES:
         _ENGINES['compiled'] = build()
     return _ENGINES['compiled']
 
 
-#: True: every engine runs the uncompiled definition (set by :func:`use_python`, and by the
-#: tests that spy on the definition).
-PURE_PYTHON = False
+def plain_python() -> Engine:
+    """The same functions uncompiled: the module functions themselves.
 
-
-def use_python(python: bool = True) -> None:
-    """Run the engines on the uncompiled definition from now on (or again compiled).
-
-    For a command that solves one drop: numba's import and first call cost about 0.6 s, the
-    drop itself some 0.1 s uncompiled and 2 ms compiled, so the plain definition is the
+    For the tests that spy on the definition (a spy set on :mod:`.dynamics` sees every call)
+    and for a command that solves one drop: numba's import and first call cost about 0.6 s,
+    the drop itself some 0.1 s uncompiled and 2 ms compiled, so the plain definition is the
     faster way to one answer. Results agree to rounding (the tests hold them to 1e-12).
     """
-    global PURE_PYTHON
-    PURE_PYTHON = bool(python)
-
-
-def current() -> types.SimpleNamespace:
-    """The engine the solver, stepper and batch use now."""
-    return engine(python=PURE_PYTHON)
-
-
-def warm_up_batch() -> None:
-    """Load (or compile) the batch alone: one validation-case drop with a 0.1 s glide."""
-    import numpy as np
-
-    from .batch import PAPER_STUDY_INPUTS, peak_forces
-    from .parameters import OpeningInputs
-
-    inputs = OpeningInputs()
-    row = [[getattr(inputs, name) for name in PAPER_STUDY_INPUTS]]
-    peak_forces(np.array(row, dtype=float), glide_duration_s=0.1)
-
-
-def warm_up() -> float:
-    """Load (or, on the first run after an install, compile and cache) every engine; seconds.
-
-    One short drop through the solver, the stepper and the batch, with the argument types
-    they use, so that a process that must not stall later (the node's first deploy and
-    tick) pays numba's start-up here.
-    """
-    import time
-
-    from .parameters import OpeningInputs
-    from .solver import simulate_drop
-    from .stepper import OpeningStepper
-
-    start = time.perf_counter()
-    inputs = OpeningInputs()
-    simulate_drop(inputs, glide_duration_s=0.1)
-    stepper = OpeningStepper(inputs)
-    stepper.advance_to(0.01)
-    stepper.aero_forces_n()
-    warm_up_batch()
-    return time.perf_counter() - start
+    functions = {name: getattr(dynamics, name) for name in dynamics.COMPILED}
+    functions.update({name: getattr(kernels, name) for name in kernels.COMPILED})
+    return Engine(**functions)

@@ -86,7 +86,7 @@ class Segment:
         """Rows ``(u, w, h, x, dv/dt, F_k)`` at the times ``t_s`` (clipped to the segment)."""
         times = np.atleast_1d(np.asarray(t_s, dtype=float))
         out = np.empty((6, len(times)))
-        compiled.current().segment_series(
+        self.engine.segment_series(
             int(self.stage),
             self.step_start_s,
             self.step_s,
@@ -112,6 +112,8 @@ class Segment:
         return float(force[0]) if np.ndim(t_s) == 0 else force
 
     _constants: DropConstants = field(default=None, repr=False)
+    #: The implementation that made the segment, which also evaluates it.
+    engine: Optional[compiled.Engine] = field(default=None, repr=False, compare=False)
 
 
 @dataclass(frozen=True)
@@ -144,6 +146,7 @@ def simulate_drop(
     inputs: OpeningInputs,
     glide_duration_s: float = DEFAULT_GLIDE_DURATION_S,
     output_step_s: float = DEFAULT_OUTPUT_STEP_S,
+    engine: Optional[compiled.Engine] = None,
 ) -> DropResult:
     """Simulate one drop from line stretch to the end of the glide or touchdown.
 
@@ -155,6 +158,9 @@ def simulate_drop(
         Simulated time after full opening (t_f2) before the drop ends, s.
     output_step_s
         Spacing of the returned time series, s; t_f1, t_f2 and the peak are always in it.
+    engine
+        The implementation that runs: default the compiled one (:func:`.compiled.engine`),
+        :func:`.compiled.plain_python` for the uncompiled definition.
 
     Raises
     ------
@@ -165,9 +171,10 @@ def simulate_drop(
         raise ValueError(f'glide_duration_s = {glide_duration_s} must be finite and >= 0')
     if not (math.isfinite(output_step_s) and output_step_s > 0.0):
         raise ValueError(f'output_step_s = {output_step_s} must be finite and > 0')
+    engine = compiled.engine() if engine is None else engine
     constants = DropConstants.from_inputs(inputs)
-    segments = _integrate_stages(inputs, constants, glide_duration_s)
-    peak_time, peak_force = _locate_peak(segments, constants)
+    segments = _integrate_stages(inputs, constants, glide_duration_s, engine)
+    peak_time, peak_force = _locate_peak(segments, constants, engine)
     end = segments[-1].t_end_s
     grid = np.unique(
         np.concatenate(
@@ -183,14 +190,13 @@ def simulate_drop(
     return DropResult(inputs=inputs, summary=summary, segments=tuple(segments), **columns)
 
 
-def _integrate_stages(inputs, constants, glide_duration_s) -> list:
-    engine = compiled.current()
+def _integrate_stages(inputs, constants, glide_duration_s, engine) -> list:
     ends = (inputs.t_f1_s, inputs.t_f2_s, inputs.t_f2_s + glide_duration_s)
     y = np.array(initial_state(inputs.row()))
     t = 0.0
     segments = []
     if engine.deployed_on_ground(y[2], y[1]):
-        return [_segment(Stage.INITIAL_INFLATION, 0.0, 0.0, y, constants)]
+        return [_segment(Stage.INITIAL_INFLATION, 0.0, 0.0, y, constants, engine)]
     for stage, t_end in zip(Stage, ends, strict=True):
         if t_end <= t:
             continue
@@ -201,7 +207,9 @@ def _integrate_stages(inputs, constants, glide_duration_s) -> list:
             reason = 'too many steps' if n == -1 else 'step size too small'
             raise SolverError(f'integration failed in stage {stage.name.lower()}: {reason}')
         segments.append(
-            Segment(stage, t, float(t_final), t_old[:n], h[:n], y_old[:n], q[:n], constants)
+            Segment(
+                stage, t, float(t_final), t_old[:n], h[:n], y_old[:n], q[:n], constants, engine
+            )
         )
         t, y = float(t_final), y_final
         if touched:
@@ -209,7 +217,7 @@ def _integrate_stages(inputs, constants, glide_duration_s) -> list:
     return segments
 
 
-def _segment(stage, t_s, t_end_s, y, constants) -> Segment:
+def _segment(stage, t_s, t_end_s, y, constants, engine) -> Segment:
     """A segment of zero length holding the state ``y``."""
     return Segment(
         stage,
@@ -220,11 +228,11 @@ def _segment(stage, t_s, t_end_s, y, constants) -> Segment:
         np.asarray(y, dtype=float)[None, :],
         np.zeros((1, 4, 4)),
         constants,
+        engine,
     )
 
 
-def _locate_peak(segments, constants) -> tuple:
-    engine = compiled.current()
+def _locate_peak(segments, constants, engine) -> tuple:
     best_t, best_f = 0.0, -np.inf
     for s in segments:
         if s.t_end_s <= s.t_start_s:

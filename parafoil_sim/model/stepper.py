@@ -10,6 +10,7 @@ on the one definition of the equations, compiled; touchdown is
 
 from dataclasses import dataclass
 import math
+from typing import Optional
 
 from . import compiled
 from .dynamics import DropConstants, initial_state, Stage
@@ -44,17 +45,26 @@ class OpeningStepper:
         Largest internal Runge-Kutta step, s. A public attribute: it may be changed between
         calls of :meth:`advance_to` (the node uses a longer step once the canopy is fully
         open and the coefficients are constant).
+    engine
+        The implementation that runs: default the compiled one (:func:`.compiled.engine`),
+        :func:`.compiled.plain_python` for the uncompiled definition.
     """
 
-    def __init__(self, inputs: OpeningInputs, step_s: float = DEFAULT_STEP_S) -> None:
+    def __init__(
+        self,
+        inputs: OpeningInputs,
+        step_s: float = DEFAULT_STEP_S,
+        engine: Optional[compiled.Engine] = None,
+    ) -> None:
         if not (math.isfinite(step_s) and step_s > 0.0):
             raise ValueError(f'step_s = {step_s} must be finite and > 0')
+        self._engine = compiled.engine() if engine is None else engine
         self.inputs = inputs
         self.step_s = step_s
         self._c = DropConstants.from_inputs(inputs)
         self._t = 0.0
         self._y = initial_state(inputs.row())
-        self._landed = compiled.current().deployed_on_ground(self._y[2], self._y[1])
+        self._landed = self._engine.deployed_on_ground(self._y[2], self._y[1])
         self.steps_taken = 0
 
     @property
@@ -69,14 +79,14 @@ class OpeningStepper:
 
     def stage_for_step(self, t_s: float) -> Stage:
         """Stage whose law governs the step that starts at ``t_s``."""
-        return Stage(compiled.current().step_stage(t_s, self._c))
+        return Stage(self._engine.step_stage(t_s, self._c))
 
     def advance_to(self, t_s: float) -> 'DropSample':
         """Advance the state to simulated time ``t_s`` (not before the current time)."""
         if not math.isfinite(t_s):
             raise ValueError(f'target time {t_s} is not finite')
         if not self._landed and self._t < t_s:
-            t, u, w, h, x, landed, steps = compiled.current().advance(
+            t, u, w, h, x, landed, steps = self._engine.advance(
                 self._t, *self._y, self._landed, float(t_s), float(self.step_s), self._c
             )
             self._t, self._y, self._landed = t, (u, w, h, x), landed
@@ -88,14 +98,14 @@ class OpeningStepper:
 
         Their vector sum over M is the aerodynamic acceleration, sqrt(D^2 + L^2) / M.
         """
-        engine = compiled.current()
+        engine = self._engine
         u, w, h, _ = self._y
         stage = engine.stage_at(self._t, self._c)
         return engine.aero_forces_n(stage, self._t, u, w, h, self._c)
 
     def sample(self) -> 'DropSample':
         """Return the current state with its acceleration and opening force."""
-        engine = compiled.current()
+        engine = self._engine
         t_s, (u, w, h, x) = self._t, self._y
         stage = engine.stage_at(t_s, self._c)
         accel, force = engine.state_force_n(stage, t_s, u, w, h, self._c)

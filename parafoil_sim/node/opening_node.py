@@ -24,7 +24,7 @@ from std_srvs.srv import Trigger
 
 from parafoil_sim import topics
 from parafoil_sim.cli import ExitStatus, UsageError
-from parafoil_sim.model import compiled
+from parafoil_sim.model.warm_up import warm_up
 from parafoil_sim.node.drop_session import (
     DropSession,
     DropSettings,
@@ -346,7 +346,7 @@ def main(args: Optional[list[str]] = None) -> int:
 
     for signum in (signal.SIGINT, signal.SIGTERM):
         signal.signal(signum, on_signal)
-    compiled.warm_up()  # numba's start-up now, not in the first deploy or tick
+    warm_up()  # numba's start-up now, not in the first deploy or tick
     try:
         with ros_context(argv, signal_handler_options=SignalHandlerOptions.NO):
             try:

@@ -97,8 +97,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             refuse_existing_outputs([args.csv, *_group_plot_paths(args.plot, conditions)])
             return _run_table(args, conditions, glide_s)
         refuse_existing_outputs([args.csv, args.plot])
-        compiled.use_python()  # one drop: cheaper uncompiled than numba's start-up
-        result = simulate_drop(inputs, glide_duration_s=glide_s)
+        # one drop: cheaper uncompiled than numba's start-up
+        result = simulate_drop(inputs, glide_duration_s=glide_s, engine=compiled.plain_python())
     except (InputError, UsageError) as error:
         print(f'{PROG}: error: {error}', file=sys.stderr)
         return ExitStatus.BAD_INPUT

@@ -36,8 +36,8 @@ from ..model.batch import (
     PAPER_STUDY_INPUTS,
     peak_forces,
 )
-from ..model.compiled import warm_up_batch
 from ..model.parameters import DEFAULT_GLIDE_DURATION_S, OpeningInputs
+from ..model.warm_up import warm_up_batch
 
 #: How the worker is started: forked (see the module's notes), else spawned.
 START_METHOD = 'fork' if 'fork' in multiprocessing.get_all_start_methods() else 'spawn'

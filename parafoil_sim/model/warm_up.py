@@ -1,0 +1,40 @@
+"""Load (or, once after an install, compile) the engines before a process needs them.
+
+Above the engines: it imports the solver, the stepper and the batch and runs each once on a
+short drop, with the argument types they use, so that the machine code is loaded from the
+cache (or compiled and cached) now. ``make venv`` runs :func:`warm_up` once per install; the
+node runs it before it spins, so that its first deploy and tick do not stall.
+"""
+
+import time
+from typing import Optional
+
+import numpy as np
+
+from .batch import PAPER_STUDY_INPUTS, peak_forces
+from .compiled import Engine
+from .parameters import OpeningInputs
+from .solver import simulate_drop
+from .stepper import OpeningStepper
+
+
+def warm_up_batch(engine: Optional[Engine] = None) -> None:
+    """Load (or compile) the batch alone: one validation-case drop with a 0.1 s glide."""
+    inputs = OpeningInputs()
+    row = [[getattr(inputs, name) for name in PAPER_STUDY_INPUTS]]
+    peak_forces(np.array(row, dtype=float), glide_duration_s=0.1, engine=engine)
+
+
+def warm_up(engine: Optional[Engine] = None) -> float:
+    """Load (or compile and cache) every engine: one short drop through each; seconds taken.
+
+    ``engine``: the implementation to warm up (default the compiled one).
+    """
+    start = time.perf_counter()
+    inputs = OpeningInputs()
+    simulate_drop(inputs, glide_duration_s=0.1, engine=engine)
+    stepper = OpeningStepper(inputs, engine=engine)
+    stepper.advance_to(0.01)
+    stepper.aero_forces_n()
+    warm_up_batch(engine)
+    return time.perf_counter() - start
