@@ -66,22 +66,6 @@ def installed_config_path(name: str) -> Path:
     return Path('config') / name
 
 
-def skip_exit_collection() -> None:
-    """Let the interpreter's exit skip its last garbage collection over what is alive now.
-
-    For a command whose work is done and whose outputs are written and closed: at exit
-    CPython collects every object still tracked, and after SALib's imports (scipy.stats,
-    pandas) that walk takes 0.13 s (measured: 0.155 s from the last print to the exit, 0.024 s
-    with the heap frozen). ``gc.freeze`` moves those objects to the permanent generation,
-    which no collection visits; nothing else changes (no finaliser, no flush, no atexit
-    handler is skipped). Called only when a command runs as the executable (``main()``
-    without arguments), never when a caller runs ``main([...])`` in its own process.
-    """
-    import gc
-
-    gc.freeze()
-
-
 def option_name(input_name: str) -> str:
     """Command-line option of a model input: ``load_mass_kg`` -> ``--load-mass-kg``."""
     return '--' + input_name.replace('_', '-')

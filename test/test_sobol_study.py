@@ -372,15 +372,15 @@ def test_progress_bar_goes_to_a_terminal_stderr_only(tmp_path):
     assert 'sum S1' in stdout and '%|' not in stdout
 
 
-def _children(pid):
-    """Process ids of the children of ``pid`` (Linux /proc)."""
-    found = []
-    for task in Path(f'/proc/{pid}/task').iterdir():
-        found += [int(c) for c in (task / 'children').read_text().split()]
-    return found
+def _computing(pid):
+    """True once process ``pid`` has loaded numba's LLVM (its first batch call; Linux /proc)."""
+    try:
+        return 'llvmlite' in Path(f'/proc/{pid}/maps').read_text()
+    except OSError:
+        return False
 
 
-def test_installed_executable_interrupted_exits_130_and_ends_its_worker(venv_bin, tmp_path):
+def test_installed_executable_interrupted_exits_130_with_nothing_written(venv_bin, tmp_path):
     import signal
     import time
 
@@ -394,34 +394,11 @@ def test_installed_executable_interrupted_exits_130_and_ends_its_worker(venv_bin
         start_new_session=True,  # its own process group, as a shell's foreground job
     )
     deadline = time.monotonic() + 60.0
-    workers = []
-    while not workers and child.poll() is None and time.monotonic() < deadline:
-        workers = _children(child.pid)
-        time.sleep(0.01)  # polling for the condition: the worker has started
-    assert workers, 'the command started no worker process'
+    while not _computing(child.pid) and child.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)  # polling for the condition: the drops are being computed
+    assert _computing(child.pid), 'the command did not start computing'
     os.killpg(child.pid, signal.SIGINT)  # Ctrl-C reaches the whole foreground group
     _, err = child.communicate(timeout=60)
     assert child.returncode == 130, err
     assert 'interrupted; nothing written' in err and 'Traceback' not in err
     assert not out.exists() or not any(out.iterdir())
-    for pid in workers:  # gone, or a zombie waiting for its reaper: not running
-        stat = Path(f'/proc/{pid}/stat')
-        assert not stat.exists() or stat.read_text().rsplit(')', 1)[1].split()[0] == 'Z'
-
-
-def test_the_command_leaves_numba_and_matplotlib_to_its_worker(tmp_path):
-    """The command's own process imports SALib only; the worker loads the model and figures."""
-    import sys
-
-    code = (
-        'import sys; from parafoil_sim.study import sobol_study as s; '
-        f'rc = s.main(["--samples", "32", "--out", {str(tmp_path / "r")!r}]); '
-        'print(sorted(m for m in ("numba", "matplotlib", "SALib") if m in sys.modules)); '
-        'sys.exit(rc)'
-    )
-    done = subprocess.run(
-        [sys.executable, '-c', code], capture_output=True, text=True, timeout=120, cwd=tmp_path
-    )
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.strip().splitlines()[-1] == "['SALib']"
-    assert (tmp_path / 'r' / 'indices.png').stat().st_size > 0

@@ -23,33 +23,14 @@ import types
 
 from . import atmosphere, dynamics, input_specs, kernels
 
-#: Modules numba imports at start only to probe for optional features the model does not use:
-#: scipy's BLAS (for np.dot, 0.15 to 0.25 s of scipy.linalg) and coverage (its line tracing).
-#: They are hidden while numba loads and sets up its CPU target, unless already imported; the
-#: model needs neither (numba's np.dot is then unavailable in the process).
-_PROBES_NOT_USED = ('scipy.linalg', 'coverage')
-
 
 def _import_numba():
-    """Import numba without the start-up cost of the feature probes it would not need."""
-    if 'numba' in sys.modules:
-        return sys.modules['numba']
-    hidden = [name for name in _PROBES_NOT_USED if name not in sys.modules]
-    for name in hidden:
-        sys.modules[name] = None  # an import of it raises ImportError
-    try:
-        import numba
-        from numba.core.registry import cpu_target
+    """numba, imported when the first compiled engine is built (a plain one never needs it)."""
+    import numba
 
-        # The batch's drops are independent and short: numba's own queue of threads, which
-        # does not spin while it waits (OpenMP's does, and steals CPU from a shared machine).
-        numba.config.THREADING_LAYER = 'workqueue'
-
-        # The target loads its registries (numba.np.arraymath probes BLAS) at first use.
-        cpu_target.target_context.refresh()
-    finally:
-        for name in hidden:
-            del sys.modules[name]
+    # The batch's drops are independent and short: numba's own queue of threads, which does
+    # not spin while it waits (OpenMP's does, and steals CPU from a shared machine).
+    numba.config.THREADING_LAYER = 'workqueue'
     return numba
 
 

@@ -21,12 +21,11 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..cli import ExitStatus, progress_bar, skip_exit_collection, UsageError
+from ..cli import ExitStatus, progress_bar, UsageError
 from ..model.batch import peak_forces
 from ..model.parameters import InputError
 from .estimators import convergence, METHODS, sobol_indices, SobolIndices, study_method
 from .study_config import ConfigError, default_config_path, load_config, StudyConfig
-from .worker import StudyWorker, WorkerError
 
 PROG = 'sobol_study'
 DEFAULT_OUT_DIR = 'sobol_results'
@@ -121,7 +120,7 @@ def make_model(config: StudyConfig, progress=None, evaluate=peak_forces):
     """The opening model in SALib's contract: X (M, D) in the inputs' units -> peak force, N.
 
     ``evaluate`` is :func:`~parafoil_sim.model.batch.peak_forces` or a function with its
-    signature (the command's :meth:`.StudyWorker.peak_forces`).
+    signature.
     """
 
     def model(x: np.ndarray) -> np.ndarray:
@@ -170,12 +169,8 @@ def _study_record(config: StudyConfig, result: SobolIndices) -> dict:
     return record
 
 
-def _call(function, *args):
-    return function(*args)
-
-
-def write_results(out: Path, config: StudyConfig, result: SobolIndices, draw=_call) -> None:
-    """Write indices.json, indices.csv and indices.png (drawn by ``draw(function, *args)``)."""
+def write_results(out: Path, config: StudyConfig, result: SobolIndices) -> None:
+    """Write indices.json, indices.csv and indices.png."""
     from .plots import indices_bar_chart
 
     (out / 'indices.json').write_text(
@@ -192,13 +187,11 @@ def write_results(out: Path, config: StudyConfig, result: SobolIndices, draw=_ca
                     for v in (result.S1, result.S1_conf, result.ST, result.ST_conf)
                 ]
             )
-    draw(indices_bar_chart, result, out / 'indices.png')
+    indices_bar_chart(result, out / 'indices.png')
 
 
-def write_convergence(
-    out: Path, config: StudyConfig, results: Sequence[SobolIndices], draw=_call
-) -> None:
-    """Write convergence.json and convergence.png (drawn by ``draw(function, *args)``)."""
+def write_convergence(out: Path, config: StudyConfig, results: Sequence[SobolIndices]) -> None:
+    """Write convergence.json and convergence.png."""
     from .plots import convergence_chart
 
     record = {
@@ -215,27 +208,17 @@ def write_convergence(
     for key in ('S1', 'S1_conf', 'ST', 'ST_conf'):
         record[key] = [[float(v) for v in getattr(r, key)] for r in results]
     (out / 'convergence.json').write_text(json.dumps(record, indent=2) + '\n', encoding='utf-8')
-    draw(convergence_chart, results, out / 'convergence.png')
+    convergence_chart(results, out / 'convergence.png')
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
-    """Run the study; exit status 0 on success, 2 on bad input (see :class:`.ExitStatus`).
-
-    Run as the executable (``argv`` None), its exit skips the final garbage collection
-    (:func:`.cli.skip_exit_collection`).
-    """
+    """Run the study; exit status 0 on success, 2 on bad input (see :class:`.ExitStatus`)."""
     args = build_parser().parse_args(argv)
     try:
-        status = _run(args)
-        if argv is None:
-            skip_exit_collection()
-        return status
+        return _run(args)
     except (UsageError, ConfigError, InputError) as error:
         print(f'{PROG}: error: {error}', file=sys.stderr)
         return ExitStatus.BAD_INPUT
-    except WorkerError as error:
-        print(f'{PROG}: error: {error}; nothing written', file=sys.stderr)
-        return ExitStatus.FAILED
     except KeyboardInterrupt:
         print(f'{PROG}: interrupted; nothing written', file=sys.stderr)
         return ExitStatus.INTERRUPTED
@@ -266,38 +249,33 @@ def _run(args: argparse.Namespace) -> int:
         'conf_level': config.conf_level,
         'method': method,
     }
-    # The worker loads the compiled model and matplotlib on the second core while SALib is
-    # imported on this one; it evaluates the drops and draws the figures.
-    with StudyWorker() as worker:
-        bar = progress_bar(total, PROG, disabled=args.no_progress)
-        model = make_model(
-            config, progress=bar.update if bar is not None else None, evaluate=worker.peak_forces
+    bar = progress_bar(total, PROG, disabled=args.no_progress)
+    model = make_model(config, progress=bar.update if bar is not None else None)
+    started = time.perf_counter()
+    try:
+        result = sobol_indices(
+            model,
+            config.names,
+            config.to_physical,
+            samples=samples,
+            seed=seed,
+            second_order=args.second_order,
+            **common,
         )
-        started = time.perf_counter()
-        try:
-            result = sobol_indices(
-                model,
-                config.names,
-                config.to_physical,
-                samples=samples,
-                seed=seed,
-                second_order=args.second_order,
-                **common,
-            )
-            series = (
-                convergence(model, config.names, config.to_physical, sizes, seed=seed, **common)
-                if sizes
-                else []
-            )
-        finally:
-            if bar is not None:
-                bar.close()
-        elapsed = time.perf_counter() - started
+        series = (
+            convergence(model, config.names, config.to_physical, sizes, seed=seed, **common)
+            if sizes
+            else []
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    elapsed = time.perf_counter() - started
 
-        args.out.mkdir(parents=True, exist_ok=True)
-        write_results(args.out, config, result, draw=worker.call)
-        if series:
-            write_convergence(args.out, config, series, draw=worker.call)
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_results(args.out, config, result)
+    if series:
+        write_convergence(args.out, config, series)
     print(format_table(result))
     if result.S2 is not None:
         print('second order S2 (row i, column j > i):')
