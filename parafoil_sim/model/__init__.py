@@ -1,13 +1,15 @@
 """The opening model: pure Python on numpy, compiled by numba, no ROS.
 
-- :mod:`.parameters`: the inputs, their defaults, bounds and units (one list for all).
+- :mod:`.input_specs`: the inputs, their defaults, bounds, units and columns (one list for all).
+- :mod:`.parameters`: :class:`OpeningInputs`, one drop's inputs as a typed value, from that list.
 - :mod:`.atmosphere`: the 1976 Standard Atmosphere.
 - :mod:`.dynamics`: the one definition: constants, inflation law, equations, Eq. 2, ground.
 - :mod:`.kernels`: the engines' loops around it (RK4, Dormand-Prince, peak searches).
-- :mod:`.compiled`: both compiled by numba (cached), or run as plain Python.
+- :mod:`.compiled`: both compiled by numba (cached), or as plain Python: the ``engine`` to pass.
 - :mod:`.solver`: one drop, adaptive, stage by stage, peak resolved.
 - :mod:`.stepper`: fixed-step stepper for the real-time node.
 - :mod:`.batch`: many drops at once, in parallel, for the Sobol study.
+- :mod:`.warm_up`: loads every engine once, before a process needs them.
 """
 
 from .parameters import INPUT_SPECS, InputError, InputSpec, OpeningInputs, SPECS_BY_NAME
