@@ -7,10 +7,12 @@ Python definition, evaluated by LLVM. ``cache=True`` keeps the machine code next
 sources (or in numba's user cache when that is not writable), so a command pays the
 compilation once per install and afterwards only loads it.
 
-:func:`engine` returns the compiled functions; ``engine(python=True)`` the very same
-functions uncompiled, for the tests that spy on the definition. ``build(overrides)``
-compiles a variant with some module constants replaced (e.g. g = 0 for the closed form),
-without the cache.
+:func:`engine` returns the compiled functions, :func:`plain_python` the very same functions
+uncompiled, for the tests that spy on the definition and for a one-drop command. Which one
+runs is the caller's choice, passed to the engines as their ``engine`` argument (the
+compiled one by default); nothing here is a mode. ``build(overrides)`` compiles a variant
+with some module constants replaced (e.g. g = 0 for the closed form), without the cache.
+Warming the engines up is :mod:`.warm_up`'s, above them.
 """
 
 import hashlib
@@ -19,51 +21,38 @@ from pathlib import Path
 import sys
 import types
 
-from . import atmosphere, dynamics, kernels
-
-#: Modules numba imports at start only to probe for optional features the model does not use:
-#: scipy's BLAS (for np.dot, 0.15 to 0.25 s of scipy.linalg) and coverage (its line tracing).
-#: They are hidden while numba loads and sets up its CPU target, unless already imported; the
-#: model needs neither (numba's np.dot is then unavailable in the process).
-_PROBES_NOT_USED = ('scipy.linalg', 'coverage')
+from . import atmosphere, dynamics, input_specs, kernels
 
 
 def _import_numba():
-    """Import numba without the start-up cost of the feature probes it would not need."""
-    if 'numba' in sys.modules:
-        return sys.modules['numba']
-    hidden = [name for name in _PROBES_NOT_USED if name not in sys.modules]
-    for name in hidden:
-        sys.modules[name] = None  # an import of it raises ImportError
-    try:
-        import numba
-        from numba.core.registry import cpu_target
+    """numba, imported when the first compiled engine is built (a plain one never needs it)."""
+    import numba
 
-        # The batch's drops are independent and short: numba's own queue of threads, which
-        # does not spin while it waits (OpenMP's does, and steals CPU from a shared machine).
-        numba.config.THREADING_LAYER = 'workqueue'
-
-        # The target loads its registries (numba.np.arraymath probes BLAS) at first use.
-        cpu_target.target_context.refresh()
-    finally:
-        for name in hidden:
-            del sys.modules[name]
+    # The batch's drops are independent and short: numba's own queue of threads, which does
+    # not spin while it waits (OpenMP's does, and steals CPU from a shared machine).
+    numba.config.THREADING_LAYER = 'workqueue'
     return numba
 
 
-_ENGINES: dict = {}
+#: An implementation of the model: the functions of ``dynamics.COMPILED`` and
+#: ``kernels.COMPILED`` as attributes (compiled by :func:`engine`, plain by
+#: :func:`plain_python`). The solver, the stepper and the batch take one as ``engine``.
+Engine = types.SimpleNamespace
+
+_ENGINES: dict = {}  # the compiled engine, built once a process
 
 
 def cache_dir() -> Path:
     """Where the compiled model is cached: one folder per content of the model's sources.
 
     numba checks a cached function only against its own source file, so a caller in
-    ``kernels.py`` would keep the code it inlined from an older ``dynamics.py``. Keying the
-    folder by a hash of every compiled source makes any edit compile afresh. The folder is
+    ``kernels.py`` would keep the code it inlined from an older ``dynamics.py`` (or the
+    columns it froze from an older ``input_specs.py``). Keying the folder by a hash of every
+    source the compiled code reads makes any edit compile afresh. The folder is
     ``__pycache__`` beside the sources when writable, else ``$NUMBA_CACHE_DIR`` or
     ``~/.cache/parafoil_sim``.
     """
-    sources = (atmosphere, dynamics, kernels, sys.modules[__name__])
+    sources = (atmosphere, input_specs, dynamics, kernels, sys.modules[__name__])
     digest = hashlib.sha256(b''.join(Path(m.__file__).read_bytes() for m in sources))
     name = f'numba-{digest.hexdigest()[:16]}'
     here = Path(__file__).resolve().parent / '__pycache__'
@@ -88,7 +77,7 @@ def _rebind(function, namespace):
     return clone
 
 
-def build(overrides=None, cache=True, python=False) -> types.SimpleNamespace:
+def build(overrides=None, cache=True, python=False) -> Engine:
     """Compile (or, with ``python=True``, rebind uncompiled) the model and its engines."""
     overrides = dict(overrides or {})
     compiled = {}
@@ -113,7 +102,7 @@ def build(overrides=None, cache=True, python=False) -> types.SimpleNamespace:
     finally:
         if cache and not python:
             numba.config.CACHE_DIR = previous
-    return types.SimpleNamespace(**compiled)
+    return Engine(**compiled)
 
 
 def _compile_all(compiled, overrides, jit, prange) -> None:
@@ -131,69 +120,21 @@ def _compile_all(compiled, overrides, jit, prange) -> None:
             namespace[name] = compiled[name] = jit(clone, parallel=name in parallel)
 
 
-def engine(python: bool = False) -> types.SimpleNamespace:
-    """The model's functions, compiled (default, cached) or as plain Python (``python``)."""
-    if python:
-        # Plain Python: the module functions themselves, so a spy set on dynamics sees calls.
-        functions = {name: getattr(dynamics, name) for name in dynamics.COMPILED}
-        functions.update({name: getattr(kernels, name) for name in kernels.COMPILED})
-        return types.SimpleNamespace(**functions)
+def engine() -> Engine:
+    """The compiled model and its engines' loops: built (or loaded from the cache) once."""
     if 'compiled' not in _ENGINES:
         _ENGINES['compiled'] = build()
     return _ENGINES['compiled']
 
 
-#: True: every engine runs the uncompiled definition (set by :func:`use_python`, and by the
-#: tests that spy on the definition).
-PURE_PYTHON = False
+def plain_python() -> Engine:
+    """The same functions uncompiled: the module functions themselves.
 
-
-def use_python(python: bool = True) -> None:
-    """Run the engines on the uncompiled definition from now on (or again compiled).
-
-    For a command that solves one drop: numba's import and first call cost about 0.6 s, the
-    drop itself some 0.1 s uncompiled and 2 ms compiled, so the plain definition is the
+    For the tests that spy on the definition (a spy set on :mod:`.dynamics` sees every call)
+    and for a command that solves one drop: numba's import and first call cost about 0.6 s,
+    the drop itself some 0.1 s uncompiled and 2 ms compiled, so the plain definition is the
     faster way to one answer. Results agree to rounding (the tests hold them to 1e-12).
     """
-    global PURE_PYTHON
-    PURE_PYTHON = bool(python)
-
-
-def current() -> types.SimpleNamespace:
-    """The engine the solver, stepper and batch use now."""
-    return engine(python=PURE_PYTHON)
-
-
-def warm_up_batch() -> None:
-    """Load (or compile) the batch alone: one validation-case drop with a 0.1 s glide."""
-    import numpy as np
-
-    from .batch import PAPER_STUDY_INPUTS, peak_forces
-    from .parameters import OpeningInputs
-
-    inputs = OpeningInputs()
-    row = [[getattr(inputs, name) for name in PAPER_STUDY_INPUTS]]
-    peak_forces(np.array(row, dtype=float), glide_duration_s=0.1)
-
-
-def warm_up() -> float:
-    """Load (or, on the first run after an install, compile and cache) every engine; seconds.
-
-    One short drop through the solver, the stepper and the batch, with the argument types
-    they use, so that a process that must not stall later (the node's first deploy and
-    tick) pays numba's start-up here.
-    """
-    import time
-
-    from .parameters import OpeningInputs
-    from .solver import simulate_drop
-    from .stepper import OpeningStepper
-
-    start = time.perf_counter()
-    inputs = OpeningInputs()
-    simulate_drop(inputs, glide_duration_s=0.1)
-    stepper = OpeningStepper(inputs)
-    stepper.advance_to(0.01)
-    stepper.aero_forces_n()
-    warm_up_batch()
-    return time.perf_counter() - start
+    functions = {name: getattr(dynamics, name) for name in dynamics.COMPILED}
+    functions.update({name: getattr(kernels, name) for name in kernels.COMPILED})
+    return Engine(**functions)
