@@ -1,6 +1,6 @@
 # design_loads: the paper's validation case (200 kg, 60 m^2, 40 m/s, 530 m, 3 deg) with the
 # scatter an airdrop of that system would plausibly see. Each varied input has one
-# distribution, in the input's own unit:
+# distribution, in the input's own unit (the schema of every study, config/sobol.yaml too):
 #   uniform: [low, high]           normal: [mean, std]
 #   truncnorm: [mean, std, low, high]  (a normal cut at low and high)
 #   lognormal: [mu, sigma]         (of the natural log of the input)

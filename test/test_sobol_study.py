@@ -9,6 +9,7 @@ import subprocess
 import numpy as np
 import pytest
 from SALib.test_functions import Ishigami
+from scipy import stats
 
 from parafoil_sim.study import sobol_study
 from parafoil_sim.study.estimators import paper_design, sobol_indices
@@ -139,7 +140,7 @@ def test_study_indices_are_reproducible_and_sum_sensibly():
 
 def test_a_single_varied_input_carries_all_the_variance():
     config = config_from_mapping(
-        {'inputs': {'deploy_speed_mps': {'lower': 50.0, 'upper': 80.0}}, 'num_resamples': 20}
+        {'inputs': {'deploy_speed_mps': {'uniform': [50.0, 80.0]}}, 'num_resamples': 20}
     )
     result = run_study(config, 128, seed=1)
     assert result.S1[0] == pytest.approx(1.0, abs=0.02)
@@ -149,7 +150,7 @@ def test_a_single_varied_input_carries_all_the_variance():
 def test_held_inputs_come_from_fixed_and_defaults():
     config = config_from_mapping(
         {
-            'inputs': {'load_mass_kg': {'lower': 1000.0, 'upper': 2000.0}},
+            'inputs': {'load_mass_kg': {'uniform': [1000.0, 2000.0]}},
             'fixed': {'canopy_area_m2': 80.0},
         }
     )
@@ -163,32 +164,40 @@ def test_held_inputs_come_from_fixed_and_defaults():
 
 def test_table4_config_holds_the_paper_bounds():
     config = table4()
-    bounds = {item.name: (item.lower, item.upper, item.distribution) for item in config.inputs}
+    bounds = {item.name: (item.kind.key, item.parameters) for item in config.inputs}
     assert bounds == {
-        'load_mass_kg': (1000.0, 4000.0, 'uniform'),
-        'canopy_area_m2': (100.0, 400.0, 'uniform'),
-        'deploy_speed_mps': (50.0, 80.0, 'uniform'),
-        'deploy_altitude_m': (100.0, 7000.0, 'uniform'),
-        'deploy_angle_deg': (30.0, 90.0, 'uniform'),
+        'load_mass_kg': ('uniform', (1000.0, 4000.0)),
+        'canopy_area_m2': ('uniform', (100.0, 400.0)),
+        'deploy_speed_mps': ('uniform', (50.0, 80.0)),
+        'deploy_altitude_m': ('uniform', (100.0, 7000.0)),
+        'deploy_angle_deg': ('uniform', (30.0, 90.0)),
     }
     assert default_config_path().is_file()
+
+
+def test_uniform_inputs_map_by_the_affine_formula_bit_for_bit():
+    """The one schema keeps the first study's map lower + (upper - lower) u, to the bit, so
+    its indices (README, docs/sobol.md) are unchanged."""
+    config = table4()
+    u = np.random.default_rng(2).random((1000, 5))
+    lower = np.array([1000.0, 100.0, 50.0, 100.0, 30.0])
+    upper = np.array([4000.0, 400.0, 80.0, 7000.0, 90.0])
+    np.testing.assert_array_equal(config.to_physical(u), lower + (upper - lower) * u)
 
 
 @pytest.mark.parametrize(
     'inputs, message',
     [
-        ({'wing_span_m': {'lower': 1.0, 'upper': 2.0}}, 'unknown model input'),
-        ({'load_mass_kg': {'lower': 3000.0, 'upper': 3000.0}}, 'is empty'),
-        ({'load_mass_kg': {'lower': 4000.0, 'upper': 1000.0}}, 'is empty'),
-        ({'load_mass_kg': {'lower': 0.0, 'upper': 100.0}}, r'outside the allowed range \[1'),
-        ({'deploy_angle_deg': {'lower': 30.0, 'upper': 120.0}}, 'upper bound 120'),
-        ({'deploy_speed_mps': {'lower': 50.0}}, 'missing `upper`'),
-        ({'deploy_speed_mps': {'lower': 50, 'upper': 'fast'}}, 'not a number'),
-        ({'deploy_speed_mps': {'lower': 50, 'upper': 80, 'distribution': 'beta'}}, 'beta'),
-        (
-            {'deploy_speed_mps': {'lower': 50, 'upper': 80, 'distribution': 'triangular'}},
-            'missing `mode`',
-        ),
+        ({'wing_span_m': {'uniform': [1.0, 2.0]}}, 'unknown model input'),
+        ({'load_mass_kg': {'uniform': [3000.0, 3000.0]}}, 'low must be below high'),
+        ({'load_mass_kg': {'uniform': [4000.0, 1000.0]}}, 'low must be below high'),
+        ({'load_mass_kg': {'uniform': [0.0, 100.0]}}, r'0\.01 of its probability outside'),
+        ({'load_mass_kg': {'uniform': [0.0, 100.0]}}, r'the allowed \[1, 20000\] kg'),
+        ({'deploy_angle_deg': {'uniform': [30.0, 120.0]}}, r'high=120\) deg puts 0\.333'),
+        ({'deploy_speed_mps': {'uniform': [50.0]}}, r'expected 2 finite numbers \[low, high\]'),
+        ({'deploy_speed_mps': {'uniform': [50, 'fast']}}, 'not a list of numbers'),
+        ({'deploy_speed_mps': {'beta': [50, 80]}}, "unknown distribution 'beta'"),
+        ({'deploy_speed_mps': {'triangular': [50, 80]}}, r'\[low, mode, high\]'),
     ],
 )
 def test_bad_bounds_are_refused_with_the_input_named(inputs, message):
@@ -196,22 +205,57 @@ def test_bad_bounds_are_refused_with_the_input_named(inputs, message):
         config_from_mapping({'inputs': inputs})
 
 
+@pytest.mark.parametrize(
+    'entry, written',
+    [
+        ({'distribution': 'uniform', 'lower': 50.0, 'upper': 80.0}, '{uniform: [50, 80]}'),
+        ({'lower': 50, 'upper': 80}, '{uniform: [50, 80]}'),
+        (
+            {'distribution': 'triangular', 'lower': 50, 'mode': 60, 'upper': 80},
+            '{triangular: [50, 60, 80]}',
+        ),
+    ],
+)
+def test_the_old_form_is_refused_with_how_to_write_it_now(tmp_path, capsys, entry, written):
+    config = tmp_path / 'old.yaml'
+    config.write_text(json.dumps({'inputs': {'deploy_speed_mps': entry}}))  # JSON is YAML
+    assert sobol_study.main(['--config', str(config), '--out', str(tmp_path / 'o')]) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1, err
+    assert f'write deploy_speed_mps: {written}' in err, err
+    assert not (tmp_path / 'o').exists()
+
+
 def test_triangular_inputs_map_inside_their_bounds():
-    config = config_from_mapping(
-        {
-            'inputs': {
-                'deploy_speed_mps': {
-                    'distribution': 'triangular',
-                    'lower': 50.0,
-                    'mode': 60.0,
-                    'upper': 80.0,
-                }
-            }
-        }
-    )
+    config = config_from_mapping({'inputs': {'deploy_speed_mps': {'triangular': [50, 60, 80]}}})
     x = config.to_physical(np.linspace(0.0, 1.0, 100001)[:, None])[:, 0]
     assert x.min() == 50.0 and x.max() == 80.0
     assert np.mean(x) == pytest.approx((50.0 + 60.0 + 80.0) / 3.0, abs=0.01)
+    # the inverse of the triangular CDF, written out: F(x) = (x - a)^2 / ((b - a)(c - a)) below
+    # the mode c, 1 - (b - x)^2 / ((b - a)(b - c)) above it
+    u = np.array([0.1, 1.0 / 3.0, 0.5, 0.9])
+    left = 50.0 + np.sqrt(u * 30.0 * 10.0)
+    right = 80.0 - np.sqrt((1.0 - u) * 30.0 * 20.0)
+    expected = np.where(u < 10.0 / 30.0, left, right)
+    np.testing.assert_allclose(config.to_physical(u[:, None])[:, 0], expected, rtol=1e-14)
+
+
+def test_a_normal_input_is_its_inverse_cdf_truncated_to_the_bounds():
+    """A normal input of a Sobol study maps the unit design through the normal's inverse CDF;
+    one with a little probability outside the bound (under 1e-6) is truncated there."""
+    config = config_from_mapping({'inputs': {'deploy_speed_mps': {'normal': [60.0, 5.0]}}})
+    u = np.array([0.025, 0.5, 0.975])
+    np.testing.assert_allclose(
+        config.to_physical(u[:, None])[:, 0], [60.0 - 1.959964 * 5, 60.0, 60 + 1.959964 * 5]
+    )
+    # speed >= 10 m/s: normal(15, 1) puts Phi(-5) = 2.87e-7 below it, so it is accepted
+    near = config_from_mapping({'inputs': {'deploy_speed_mps': {'normal': [15.0, 1.0]}}})
+    x = near.to_physical(np.array([[0.0], [1e-12], [0.5]]))[:, 0]
+    assert x[0] == 10.0 and 10.0 < x[1] < 10.1
+    # the median of the truncated normal: Phi^-1(1/2 + Phi(-5) / 2), to first order
+    assert x[2] == pytest.approx(
+        15.0 + stats.norm.cdf(-5.0) / 2.0 / stats.norm.pdf(0.0), abs=1e-12
+    )
 
 
 # --- the command line, in process ------------------------------------------------------------
@@ -275,7 +319,7 @@ def test_cli_bad_options_exit_2_and_write_nothing(tmp_path, capsys, argv, messag
 
 def test_cli_bad_config_exit_2(tmp_path, capsys):
     config = tmp_path / 'bad.yaml'
-    config.write_text('inputs:\n  deploy_altitude_m: {lower: 100, upper: 25000}\n')
+    config.write_text('inputs:\n  deploy_altitude_m: {uniform: [100, 25000]}\n')
     assert sobol_study.main(['--config', str(config), '--out', str(tmp_path / 'o')]) == 2
     err = capsys.readouterr().err
     assert 'deploy_altitude_m' in err and '25000' in err and '[0, 20000]' in err
