@@ -14,7 +14,7 @@ import pytest
 from scipy import stats
 
 from parafoil_sim.loads import design_loads
-from parafoil_sim.loads.config import config_from_mapping, ConfigError
+from parafoil_sim.loads.config import config_from_mapping, ConfigError, load_config
 from parafoil_sim.loads.statistics import exceedance, percentile, tolerance_rank
 from parafoil_sim.model.batch import peak_forces
 
@@ -237,3 +237,37 @@ def test_installed_bad_config_exit_2(venv_bin, tmp_path):
     done = run(venv_bin, '--config', str(config), '--out', str(tmp_path / 'o'))
     assert done.returncode == 2 and 'load_mass_kg' in done.stderr and '0.159' in done.stderr
     assert 'Traceback' not in done.stderr and not (tmp_path / 'o').exists()
+
+
+# --- the shipped case, as docs/design_loads.md prints it ----------------------------------
+
+
+def _grouped(value: float) -> str:
+    """``10 640.8``: one decimal, thousands grouped by a space from five digits on."""
+    text = f'{value:,.1f}' if abs(value) >= 10_000 else f'{value:.1f}'
+    return text.replace(',', ' ')
+
+
+def test_docs_table_of_the_shipped_case_to_the_printed_digit():
+    docs = (REPO / 'docs' / 'design_loads.md').read_text(encoding='utf-8')
+    config = load_config(REPO / 'config' / 'design_loads.yaml')
+    result = design_loads.run_design_loads(
+        config, config.samples, config.seed, config.limit_load_n
+    )
+    for key, iv in result.percentiles.items():
+        row = (
+            f'| {key} % | {_grouped(iv.value)} N | {_grouped(iv.ci95_low)} to '
+            f'{_grouped(iv.ci95_high)} N |'
+        )
+        assert row in docs, row
+    p = result.exceedance_probability
+    peaks = result.peak_force_n
+    text = ' '.join(docs.split())  # the paragraph, line breaks as spaces
+    for phrase in (
+        f'95/95 upper tolerance bound {_grouped(result.tolerance_bound_95_95_n)} N',
+        f'(order statistic {result.tolerance_rank:,} of {result.samples:,})'.replace(',', ' '),
+        f'P(peak > {result.limit_load_n / 1000:g} kN) = {p.value:.3g}',
+        f'({p.ci95_low:.3g} to {p.ci95_high:.3g}, Clopper-Pearson)',
+        f'mean {np.mean(peaks):.1f} N, std {np.std(peaks, ddof=1):.1f} N',
+    ):
+        assert phrase in text, phrase
