@@ -106,6 +106,75 @@ def test_exceedance_at_the_edges():
     assert exceedance(values, 1000.0).ci95_high == pytest.approx(1 - 0.025 ** (1 / 100))
 
 
+# --- the intervals against their definitions, computed independently ----------------------
+# Exact integer arithmetic (math.comb) or scipy's binomtest root finder, never beta.ppf or
+# binom.sf as statistics.py uses them, so a wrong level (alpha for alpha / 2) or an order
+# statistic one rank off fails at the printed digit.
+
+
+def _binomial_tail_at_least(k, n, j):
+    """P(Binomial(n, j / n) >= k) as an exact fraction, numerator over n^n."""
+    return Fraction(
+        sum(math.comb(n, i) * j**i * (n - j) ** (n - i) for i in range(k, n + 1)), n**n
+    )
+
+
+def _smallest(condition, n):
+    """Smallest j in 1..n with condition(j), condition increasing in j (bisection)."""
+    lo, hi = 1, n
+    while lo < hi:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if condition(mid) else (mid + 1, hi)
+    return lo
+
+
+@pytest.mark.parametrize('n', [60, 100, 257, 1000])
+@pytest.mark.parametrize('key', ['50', '90', '99', '99.9'])
+def test_percentile_and_its_interval_are_their_order_statistic_definitions(n, key):
+    """The value is numpy's inverse empirical CDF; the interval the 2.5 % and 97.5 % points of
+    the bootstrap distribution of x*_(k), P*(x*_(k) <= x_(j)) = P(Bin(N, j / N) >= k), in
+    exact arithmetic."""
+    x = np.sort(np.random.default_rng(n).lognormal(size=n))
+    p = Fraction(key) / 100
+    iv = percentile(x, p)
+    assert iv.value == np.quantile(x, float(p), method='inverted_cdf')
+    k = math.ceil(p * n)
+    low = _smallest(lambda j: _binomial_tail_at_least(k, n, j) >= Fraction(1, 40), n)
+    high = _smallest(lambda j: _binomial_tail_at_least(k, n, j) >= Fraction(39, 40), n)
+    assert (iv.ci95_low, iv.ci95_high) == (x[low - 1], x[high - 1]), (k, low, high)
+
+
+@pytest.mark.parametrize('n', [59, 60, 92, 93, 100, 123, 124, 153, 300, 400, 1000])
+def test_tolerance_rank_is_its_definition_in_exact_arithmetic(n):
+    """k the smallest with P(Bin(N, 0.95) <= k - 1) >= 0.95: sum C(N, i) 19^i / 20^N."""
+
+    def covered(k):
+        return Fraction(sum(math.comb(n, i) * 19**i for i in range(k)), 20**n) >= Fraction(19, 20)
+
+    assert tolerance_rank(n) == _smallest(covered, n)
+
+
+def test_the_95_95_bound_is_the_order_statistic_of_that_rank():
+    result = design_loads.run_design_loads(mass_study(200.0, 4.0), samples=400, seed=2)
+    k = tolerance_rank(400)
+    assert result.tolerance_rank == k == 388  # in exact arithmetic, as the test above
+    assert result.tolerance_bound_95_95_n == np.sort(result.peak_force_n)[k - 1]
+
+
+@pytest.mark.parametrize(
+    'exceeding, n',
+    [(0, 100), (1, 100), (5, 300), (150, 300), (299, 300), (300, 300), (5780, 100_000)],
+)
+def test_exceedance_interval_is_the_exact_clopper_pearson_interval(exceeding, n):
+    """Against scipy's binomtest (roots of the binomial tails by brentq), not beta.ppf."""
+    values = np.where(np.arange(n) < exceeding, 2.0, 0.0)
+    iv = exceedance(values, 1.0)
+    expected = stats.binomtest(exceeding, n).proportion_ci(0.95, method='exact')
+    assert iv.value == exceeding / n
+    assert iv.ci95_low == pytest.approx(expected.low, rel=1e-9, abs=1e-12)
+    assert iv.ci95_high == pytest.approx(expected.high, rel=1e-9, abs=1e-12)
+
+
 def test_same_seed_same_sample():
     config = mass_study(200.0, 4.0)
     a = design_loads.run_design_loads(config, samples=500, seed=3)

@@ -167,6 +167,14 @@ def enu_m(lat0, lon0, h0, lat, lon, h):
     return d @ east, d @ north, d @ up
 
 
+#: The accuracy docs/telemetry.md claims for the local east-north-up fix against the exact
+#: WGS 84 transformation over the validation drop ("8.5 mm at 69 deg N with a 14 m/s wind").
+CLAIMED_FIX_ERROR_M = 8.5e-3
+#: The Earth's Gaussian radius of curvature at 47 deg N (sqrt of the meridian and prime-vertical
+#: radii, 6 367 km to 6 399 km from the equator to 69 deg N); only for the tangent plane's drop.
+EARTH_RADIUS_M = 6.38e6
+
+
 @pytest.mark.parametrize(
     'lat, lon, heading, wind_e, wind_n',
     [
@@ -174,6 +182,18 @@ def enu_m(lat0, lon0, h0, lat, lon, h):
         (47.397742, 8.545594, 30.0, 6.0, -4.0),
         (-33.9, 151.2, 270.0, -12.0, 3.0),
         (69.0, -179.99, 135.0, 0.0, 15.0),
+        pytest.param(
+            69.0,
+            8.5,
+            240.0,
+            14.0 * math.sin(math.radians(240.0)),
+            14.0 * math.cos(math.radians(240.0)),
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason='the claim is not a worst case: 69 deg N, a 14 m/s wind along a 240 deg '
+                'track gives 18.3 mm at the end of the window (11.49 s, 280 m out)',
+            ),
+        ),
     ],
 )
 def test_fix_is_deploy_point_plus_track_and_wind_drift(lat, lon, heading, wind_e, wind_n):
@@ -187,16 +207,20 @@ def test_fix_is_deploy_point_plus_track_and_wind_drift(lat, lon, heading, wind_e
     telemetry = Telemetry(INPUTS, settings)
     h0 = INPUTS.deploy_altitude_m
     psi = math.radians(heading)
-    for state in states((0.0, 0.364, 2.0, 10.0, 11.5)):
+    for state in states((0.0, 0.364, 2.0, 10.0, 11.4858)):
         sample = telemetry.sample(state)
+        assert sample.altitude_m == state.altitude_m  # the model's altitude, no geoid
         east, north, up = enu_m(
             lat, lon, h0, sample.latitude_deg, sample.longitude_deg, sample.altitude_m
         )
         t, x = state.time_s, state.downrange_m
         expected_east = x * math.sin(psi) + wind_e * t
         expected_north = x * math.cos(psi) + wind_n * t
-        assert math.hypot(east - expected_east, north - expected_north) < 0.5, (t, east, north)
-        assert up == pytest.approx(state.altitude_m - h0, abs=0.5)
+        error_m = math.hypot(east - expected_east, north - expected_north)
+        assert error_m < CLAIMED_FIX_ERROR_M, (t, east, north, error_m)
+        # the ellipsoid falls below the tangent plane by d^2 / (2 R): under 6 mm here
+        drop_m = (expected_east**2 + expected_north**2) / (2.0 * EARTH_RADIUS_M)
+        assert up == pytest.approx(state.altitude_m - h0 - drop_m, abs=1e-4)
         # the odometry's map frame: x along the track, y to its left
         map_x = sample.map_x_m
         map_y = sample.map_y_m
