@@ -265,7 +265,8 @@ def test_static_pressure_and_fix_against_the_deploy_point_track_and_wind(recordi
             downrange * math.sin(psi) + DROP_A['wind_east_mps'] * t,
             downrange * math.cos(psi) + DROP_A['wind_north_mps'] * t,
         )
-        assert math.hypot(east - expected[0], north - expected[1]) < 0.5, t
+        # the 8.5 mm docs/telemetry.md claims (test_telemetry.CLAIMED_FIX_ERROR_M)
+        assert math.hypot(east - expected[0], north - expected[1]) < 8.5e-3, t
         assert fix.altitude == odom.pose.pose.position.z
         after_10_s += t >= 10.0
     assert after_10_s > 10
