@@ -11,7 +11,14 @@ import signal
 
 import numpy as np
 import pytest
-from test_node_support import node_in, stamp_ns, start_deploy, watching
+from test_node_support import (
+    node_in,
+    PUBLISHED_ANGLE_REL,
+    PUBLISHED_REL,
+    stamp_ns,
+    start_deploy,
+    watching,
+)
 
 from parafoil_sim.model.parameters import OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
@@ -105,10 +112,13 @@ def test_published_values_equal_the_offline_trajectory(validation_drop, referenc
     altitude = np.array([m.pose.pose.position.z for m in rec.odometry])
     ref_state = np.array([reference.state_at(t) for t in times])
     ref_force = np.array([reference.force_at(t) for t in times])
-    np.testing.assert_allclose(floats['velocity'], ref_state[:, 0], rtol=0.005)
-    np.testing.assert_allclose(floats['trajectory_angle'], ref_state[:, 1], rtol=0.005)
-    np.testing.assert_allclose(floats['opening_force'], ref_force, rtol=0.005)
-    np.testing.assert_allclose(altitude, ref_state[:, 2], rtol=0.005)
+    # as closely as the pure session (test_node_session.PUBLISHED_REL), through real ticks
+    np.testing.assert_allclose(floats['velocity'], ref_state[:, 0], rtol=PUBLISHED_REL)
+    np.testing.assert_allclose(
+        floats['trajectory_angle'], ref_state[:, 1], rtol=PUBLISHED_ANGLE_REL
+    )
+    np.testing.assert_allclose(floats['opening_force'], ref_force, rtol=PUBLISHED_REL)
+    np.testing.assert_allclose(altitude, ref_state[:, 2], rtol=PUBLISHED_REL)
     assert rec.odometry[0].header.frame_id == 'map'
     assert rec.odometry[0].child_frame_id == 'parafoil'
     assert times[0] == 0.0

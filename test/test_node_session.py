@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 from rclpy.parameter import Parameter
+from test_node_support import PUBLISHED_ANGLE_REL, PUBLISHED_REL
 import yaml
 
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError, OpeningInputs
@@ -40,9 +41,13 @@ def test_ticks_follow_the_offline_trajectory_at_irregular_wall_times(reference):
         tick = session.tick(wall)
         t = tick.time_s
         assert t == pytest.approx(min((wall - 100.0) * 5.0, settings.end_time_s), abs=1e-12)
-        v_ref = reference.state_at(t)[0]
-        assert tick.sample.velocity_mps == pytest.approx(v_ref, rel=1e-6)
-        assert tick.sample.opening_force_n == pytest.approx(reference.force_at(t), rel=1e-6)
+        # the offline trajectory to the accuracy docs/node.md claims (PUBLISHED_REL)
+        v_ref, theta_ref, h_ref, _ = reference.state_at(t)
+        sample = tick.sample
+        assert sample.velocity_mps == pytest.approx(v_ref, rel=PUBLISHED_REL)
+        assert sample.path_angle_rad == pytest.approx(theta_ref, rel=PUBLISHED_ANGLE_REL)
+        assert sample.altitude_m == pytest.approx(h_ref, rel=PUBLISHED_REL)
+        assert sample.opening_force_n == pytest.approx(reference.force_at(t), rel=PUBLISHED_REL)
         if tick.finished:
             break
     assert tick.finished and tick.phases == ('idle',)

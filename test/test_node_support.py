@@ -31,6 +31,12 @@ PHASE_QOS = QoSProfile(
     depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
 )
 DATA_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+#: How closely a published tick follows the offline trajectory on the validation case
+#: (docs/node.md): speed, altitude and force within 1e-8 relative, the path angle within 2e-8
+#: (measured over 300 random tick sequences at real_time_factor 5: 1.5e-9, 3e-11, 1.2e-9 and
+#: 9.2e-9): the stepper's own error at the node's steps (5 ms opening, 20 ms glide).
+PUBLISHED_REL = 1e-8
+PUBLISHED_ANGLE_REL = 2e-8
 
 
 class NodeProcess:
