@@ -11,7 +11,10 @@ tests; no mutant can run machine code compiled from the unmutated sources. A mut
 killed when a test fails (``-x``: the first failure ends the run), survives otherwise. An
 unmutated copy runs first as the control: it must pass.
 
-Usage: run_mutants.py [--list] [--tests FILE ...] [NAME ...]
+Usage: run_mutants.py [--list] [--claims] [--tests FILE ...] [NAME ...]
+
+`--claims` runs the rows of :data:`claim_mutants.CLAIM_MUTANTS` instead, each against the
+tests that back its accuracy claim (docs/testing.md, "Tolerances that match the claims").
 
 Exit status: 0 if every mutant is killed or is a listed equivalent, 1 if one survives that is
 not listed, 2 if a snippet is not found exactly once (the code moved: retarget the row) or
@@ -28,6 +31,7 @@ import tempfile
 import time
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from claim_mutants import CLAIM_MUTANTS, CLAIM_TESTS  # noqa: E402
 from mutants import Mutant, MUTANTS  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
@@ -124,9 +128,19 @@ def main(argv=None) -> int:
     parser.add_argument(
         '--tests', nargs='+', default=MODEL_TESTS, metavar='FILE', help='test files to run'
     )
+    parser.add_argument(
+        '--claims',
+        action='store_true',
+        help='the mutants of the accuracy claims (claim_mutants.py), each against its tests',
+    )
     args = parser.parse_args(argv)
-    mutants = [m for m in MUTANTS if not args.names or m.name in args.names]
-    unknown = set(args.names) - {m.name for m in MUTANTS}
+    catalogue = CLAIM_MUTANTS if args.claims else MUTANTS
+    mutants = [m for m in catalogue if not args.names or m.name in args.names]
+    unknown = set(args.names) - {m.name for m in catalogue}
+
+    def tests_of(m: Mutant):
+        return CLAIM_TESTS[m.name] if args.claims else args.tests
+
     if unknown:
         print(f'unknown mutant {sorted(unknown)[0]!r}', file=sys.stderr)
         return 2
@@ -139,14 +153,15 @@ def main(argv=None) -> int:
         print('\n'.join(problems), file=sys.stderr)
         return 2
     started = time.monotonic()
-    outcome, first, seconds = run_tests(None, args.tests)
+    control = sorted({t for m in mutants for t in tests_of(m)}) if args.claims else args.tests
+    outcome, first, seconds = run_tests(None, control)
     print(f'control (no mutation): {outcome}, {seconds:.0f} s', flush=True)
     if outcome != 'survived':
         print(f'the unmutated copy fails its tests ({first}): fix that first', file=sys.stderr)
         return 2
     rows, unexplained = [], []
     for k, m in enumerate(mutants, 1):
-        outcome, first, seconds = run_tests(m, args.tests)
+        outcome, first, seconds = run_tests(m, tests_of(m))
         if outcome == 'survived':
             outcome = 'equivalent' if m.equivalent else 'SURVIVED'
             if not m.equivalent:
