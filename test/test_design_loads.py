@@ -14,7 +14,7 @@ import pytest
 from scipy import stats
 
 from parafoil_sim.loads import design_loads
-from parafoil_sim.loads.config import config_from_mapping, ConfigError
+from parafoil_sim.loads.config import config_from_mapping, ConfigError, load_config
 from parafoil_sim.loads.statistics import exceedance, percentile, tolerance_rank
 from parafoil_sim.model.batch import peak_forces
 
@@ -104,6 +104,75 @@ def test_exceedance_at_the_edges():
     top = exceedance(values, -1.0)
     assert top.value == 1.0 and top.ci95_high == 1.0
     assert exceedance(values, 1000.0).ci95_high == pytest.approx(1 - 0.025 ** (1 / 100))
+
+
+# --- the intervals against their definitions, computed independently ----------------------
+# Exact integer arithmetic (math.comb) or scipy's binomtest root finder, never beta.ppf or
+# binom.sf as statistics.py uses them, so a wrong level (alpha for alpha / 2) or an order
+# statistic one rank off fails at the printed digit.
+
+
+def _binomial_tail_at_least(k, n, j):
+    """P(Binomial(n, j / n) >= k) as an exact fraction, numerator over n^n."""
+    return Fraction(
+        sum(math.comb(n, i) * j**i * (n - j) ** (n - i) for i in range(k, n + 1)), n**n
+    )
+
+
+def _smallest(condition, n):
+    """Smallest j in 1..n with condition(j), condition increasing in j (bisection)."""
+    lo, hi = 1, n
+    while lo < hi:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if condition(mid) else (mid + 1, hi)
+    return lo
+
+
+@pytest.mark.parametrize('n', [60, 100, 257, 1000])
+@pytest.mark.parametrize('key', ['50', '90', '99', '99.9'])
+def test_percentile_and_its_interval_are_their_order_statistic_definitions(n, key):
+    """The value is numpy's inverse empirical CDF; the interval the 2.5 % and 97.5 % points of
+    the bootstrap distribution of x*_(k), P*(x*_(k) <= x_(j)) = P(Bin(N, j / N) >= k), in
+    exact arithmetic."""
+    x = np.sort(np.random.default_rng(n).lognormal(size=n))
+    p = Fraction(key) / 100
+    iv = percentile(x, p)
+    assert iv.value == np.quantile(x, float(p), method='inverted_cdf')
+    k = math.ceil(p * n)
+    low = _smallest(lambda j: _binomial_tail_at_least(k, n, j) >= Fraction(1, 40), n)
+    high = _smallest(lambda j: _binomial_tail_at_least(k, n, j) >= Fraction(39, 40), n)
+    assert (iv.ci95_low, iv.ci95_high) == (x[low - 1], x[high - 1]), (k, low, high)
+
+
+@pytest.mark.parametrize('n', [59, 60, 92, 93, 100, 123, 124, 153, 300, 400, 1000])
+def test_tolerance_rank_is_its_definition_in_exact_arithmetic(n):
+    """k the smallest with P(Bin(N, 0.95) <= k - 1) >= 0.95: sum C(N, i) 19^i / 20^N."""
+
+    def covered(k):
+        return Fraction(sum(math.comb(n, i) * 19**i for i in range(k)), 20**n) >= Fraction(19, 20)
+
+    assert tolerance_rank(n) == _smallest(covered, n)
+
+
+def test_the_95_95_bound_is_the_order_statistic_of_that_rank():
+    result = design_loads.run_design_loads(mass_study(200.0, 4.0), samples=400, seed=2)
+    k = tolerance_rank(400)
+    assert result.tolerance_rank == k == 388  # in exact arithmetic, as the test above
+    assert result.tolerance_bound_95_95_n == np.sort(result.peak_force_n)[k - 1]
+
+
+@pytest.mark.parametrize(
+    'exceeding, n',
+    [(0, 100), (1, 100), (5, 300), (150, 300), (299, 300), (300, 300), (5780, 100_000)],
+)
+def test_exceedance_interval_is_the_exact_clopper_pearson_interval(exceeding, n):
+    """Against scipy's binomtest (roots of the binomial tails by brentq), not beta.ppf."""
+    values = np.where(np.arange(n) < exceeding, 2.0, 0.0)
+    iv = exceedance(values, 1.0)
+    expected = stats.binomtest(exceeding, n).proportion_ci(0.95, method='exact')
+    assert iv.value == exceeding / n
+    assert iv.ci95_low == pytest.approx(expected.low, rel=1e-9, abs=1e-12)
+    assert iv.ci95_high == pytest.approx(expected.high, rel=1e-9, abs=1e-12)
 
 
 def test_same_seed_same_sample():
@@ -237,3 +306,37 @@ def test_installed_bad_config_exit_2(venv_bin, tmp_path):
     done = run(venv_bin, '--config', str(config), '--out', str(tmp_path / 'o'))
     assert done.returncode == 2 and 'load_mass_kg' in done.stderr and '0.159' in done.stderr
     assert 'Traceback' not in done.stderr and not (tmp_path / 'o').exists()
+
+
+# --- the shipped case, as docs/design_loads.md prints it ----------------------------------
+
+
+def _grouped(value: float) -> str:
+    """``10 640.8``: one decimal, thousands grouped by a space from five digits on."""
+    text = f'{value:,.1f}' if abs(value) >= 10_000 else f'{value:.1f}'
+    return text.replace(',', ' ')
+
+
+def test_docs_table_of_the_shipped_case_to_the_printed_digit():
+    docs = (REPO / 'docs' / 'design_loads.md').read_text(encoding='utf-8')
+    config = load_config(REPO / 'config' / 'design_loads.yaml')
+    result = design_loads.run_design_loads(
+        config, config.samples, config.seed, config.limit_load_n
+    )
+    for key, iv in result.percentiles.items():
+        row = (
+            f'| {key} % | {_grouped(iv.value)} N | {_grouped(iv.ci95_low)} to '
+            f'{_grouped(iv.ci95_high)} N |'
+        )
+        assert row in docs, row
+    p = result.exceedance_probability
+    peaks = result.peak_force_n
+    text = ' '.join(docs.split())  # the paragraph, line breaks as spaces
+    for phrase in (
+        f'95/95 upper tolerance bound {_grouped(result.tolerance_bound_95_95_n)} N',
+        f'(order statistic {result.tolerance_rank:,} of {result.samples:,})'.replace(',', ' '),
+        f'P(peak > {result.limit_load_n / 1000:g} kN) = {p.value:.3g}',
+        f'({p.ci95_low:.3g} to {p.ci95_high:.3g}, Clopper-Pearson)',
+        f'mean {np.mean(peaks):.1f} N, std {np.std(peaks, ddof=1):.1f} N',
+    ):
+        assert phrase in text, phrase
