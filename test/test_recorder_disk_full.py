@@ -66,7 +66,9 @@ def velocities(path: Path) -> list[float]:
 
 
 def start(path: Path, limit: int) -> tuple[McapRecording, int]:
-    rec = McapRecording(str(path), compression='none', fsync=False, open_file=full_after(limit))
+    rec = McapRecording(
+        str(path), compression='none', chunk_size=1 << 20, fsync=False, open_file=full_after(limit)
+    )
     cid = add_typed_channel(rec, '/velocity', 'std_msgs/msg/Float64')
     return rec, cid
 
@@ -222,13 +224,17 @@ def test_recorder_refuses_a_full_disk_at_start(procs, small_disk, tmp_path, venv
                 f.write(bytes(DISK_BYTES))
             except OSError as error:
                 assert error.errno == errno.ENOSPC
-    cmd = full_disk_recorder(venv_bin, small_disk, logs, 0)
+    # output_dir and a parent are made by the recorder, and removed again when it is refused
+    made = (small_disk / 'logs' if small_disk else tmp_path) / 'new'
+    # a later -p overrides the output_dir given first
+    cmd = full_disk_recorder(venv_bin, small_disk, logs, 0, f'output_dir:={made / "logs"}')
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=30)
     assert result.returncode == ExitStatus.DISK_FULL, result.stderr
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith('recorder: disk full at start'), lines
     assert 'ready:' not in result.stdout
     assert list((small_disk or tmp_path).rglob('*.mcap')) == []
+    assert not made.exists()
 
 
 def test_recover_onto_a_full_disk_exits_4_and_leaves_nothing(tmp_path, monkeypatch, capsys):

@@ -16,8 +16,9 @@ from rosbags.typesys import get_types_from_msg
 from std_msgs.msg import Float64
 import yaml
 
-from parafoil_sim.recorder import mcap_file, message_definitions
-from parafoil_sim.recorder.mcap_file import McapRecording, qos_dict
+from parafoil_sim.recorder import mcap_file, message_definitions, rosbag2_metadata
+from parafoil_sim.recorder.mcap_file import McapRecording
+from parafoil_sim.recorder.rosbag2_metadata import qos_dict
 
 DELIMITER = '=' * 80
 
@@ -144,7 +145,7 @@ def test_compression_names():
 
 def test_qos_yaml_is_what_rosbags_reads():
     profiles = [qos_dict(durability='transient_local', depth=1)]
-    parsed = parse_qos(mcap_file.dump_yaml(profiles))
+    parsed = parse_qos(rosbag2_metadata.dump_yaml(profiles))
     assert len(parsed) == 1
     assert parsed[0].durability.name == 'TRANSIENT_LOCAL'
     assert parsed[0].reliability.name == 'RELIABLE'
@@ -153,7 +154,7 @@ def test_qos_yaml_is_what_rosbags_reads():
 
 
 def write_sample(path, compression='zstd', count=50):
-    rec = McapRecording(str(path), compression=compression, fsync=False)
+    rec = McapRecording(str(path), compression=compression, chunk_size=1 << 20, fsync=False)
     cid = add_typed_channel(rec, '/velocity', 'std_msgs/msg/Float64')
     oid = add_typed_channel(rec, '/odometry', 'nav_msgs/msg/Odometry')
     for i in range(count):
@@ -216,7 +217,7 @@ def test_existing_file_is_never_overwritten(tmp_path):
     path = tmp_path / 'keep.mcap'
     path.write_bytes(b'precious')
     with pytest.raises(FileExistsError):
-        McapRecording(str(path))
+        McapRecording(str(path), compression='zstd', chunk_size=1 << 20, fsync=False)
     assert path.read_bytes() == b'precious'
 
 
@@ -241,17 +242,20 @@ def test_same_records_as_the_mcap_writer(tmp_path):
 
     ours, theirs = tmp_path / 'ours.mcap', tmp_path / 'theirs.mcap'
     definition = message_definitions.message_definition('nav_msgs/msg/Odometry')
-    rec = McapRecording(str(ours), fsync=False)
+    rec = McapRecording(str(ours), compression='zstd', chunk_size=1 << 20, fsync=False)
     with open(theirs, 'wb') as stream:
         writer = Writer(stream, enable_data_crcs=True)
-        writer.start(mcap_file.PROFILE, mcap_file.LIBRARY)
+        writer.start(rosbag2_metadata.PROFILE, mcap_file.LIBRARY)
         channel = rec.add_channel('/odom', 'nav_msgs/msg/Odometry', definition, [qos_dict()], 'h')
         schema_id = writer.register_schema('nav_msgs/msg/Odometry', 'ros2msg', definition.encode())
         their_channel = writer.register_channel(
             '/odom',
             'cdr',
             schema_id,
-            {'offered_qos_profiles': mcap_file.dump_yaml([qos_dict()]), 'topic_type_hash': 'h'},
+            {
+                'offered_qos_profiles': rosbag2_metadata.dump_yaml([qos_dict()]),
+                'topic_type_hash': 'h',
+            },
         )
         for i in range(700):
             odom = Odometry()

@@ -30,6 +30,7 @@ from rosbags.highlevel import AnyReader
 import yaml
 
 from parafoil_sim import topics
+from parafoil_sim.cli import ExitStatus
 from parafoil_sim.model import OpeningInputs
 from parafoil_sim.recorder import message_definitions
 
@@ -583,6 +584,10 @@ def test_a_deploy_after_ready_is_recorded_from_t0(procs, tmp_path, venv_bin, run
         (['output_dir:={blocker}/sub'], '{blocker}/sub'),
         (['topics:=[velocity, odometry]', 'types:=[std_msgs/msg/Float64]'], 'types'),
         (['flush_period_s:=5.0'], 'flush_period_s'),
+        (['topics:=[]', 'types:=[]'], "parameter 'topics' is empty"),
+        (['topics:=[]'], "parameter 'topics' is empty"),
+        (['file_prefix:=a/b'], "parameter 'file_prefix'"),
+        (['history_depth:=0'], "parameter 'history_depth' = 0 messages is outside"),
     ],
     ids=[
         'unknown-type',
@@ -590,6 +595,10 @@ def test_a_deploy_after_ready_is_recorded_from_t0(procs, tmp_path, venv_bin, run
         'unwritable-output-dir',
         'types-length',
         'flush-period-out-of-range',
+        'empty-topics-and-types',
+        'empty-topics',
+        'prefix-with-a-slash',
+        'history-depth-out-of-range',
     ],
 )
 def test_bad_input_fails_at_start_naming_it(tmp_path, venv_bin, params, named):
@@ -599,7 +608,39 @@ def test_bad_input_fails_at_start_naming_it(tmp_path, venv_bin, params, named):
     # A later -p overrides the default output_dir given first.
     cmd = recorder_cmd(venv_bin, tmp_path / 'logs', *params)
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=20)
-    assert result.returncode == 2, result.stderr
+    assert result.returncode == ExitStatus.BAD_INPUT, result.stderr
     assert named.format(blocker=blocker) in result.stderr
     assert 'Traceback' not in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1, result.stderr
     assert list(tmp_path.rglob('*.mcap')) == []
+    assert not (tmp_path / 'logs').exists()
+
+
+def test_a_refused_start_leaves_no_directory_it_made(tmp_path, venv_bin):
+    # The file name (prefix, time stamp) is longer than a file name may be: the file cannot be
+    # created, after output_dir and its missing parents were.
+    made = tmp_path / 'new'
+    cmd = recorder_cmd(venv_bin, made / 'deeper' / 'logs', f'file_prefix:={"x" * 300}')
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=20)
+    assert result.returncode == ExitStatus.BAD_INPUT, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "'file_prefix'" in lines[0], lines
+    assert not made.exists()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_empty_transient_local_list_subscribes_every_topic_volatile(procs, tmp_path, venv_bin):
+    rec = procs.spawn(
+        'recorder',
+        recorder_cmd(
+            venv_bin,
+            tmp_path / 'logs',
+            'topics:=[phase]',
+            'types:=[std_msgs/msg/String]',
+            'transient_local_topics:=[]',
+        ),
+    )
+    procs.wait_for(rec, 'subscribed to 1 topics', timeout=30)
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait(timeout=20) == ExitStatus.OK, procs.log(rec)
+    assert 'Traceback' not in procs.log(rec)

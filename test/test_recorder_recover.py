@@ -22,7 +22,7 @@ FLUSH_EVERY = 10
 
 
 def start(path, compression='zstd'):
-    rec = McapRecording(str(path), compression=compression, fsync=False)
+    rec = McapRecording(str(path), compression=compression, chunk_size=1 << 20, fsync=False)
     cid = add_typed_channel(rec, '/velocity', 'std_msgs/msg/Float64')
     return rec, cid
 
@@ -207,7 +207,13 @@ def test_the_structural_check_finds_a_flipped_bit(tmp_path):
 
 
 def test_recover_keeps_the_distribution_ids_metadata_and_attachments(tmp_path):
-    rec = McapRecording(str(tmp_path / 'live.mcap'), fsync=False, ros_distro='kilted')
+    rec = McapRecording(
+        str(tmp_path / 'live.mcap'),
+        compression='zstd',
+        chunk_size=1 << 20,
+        fsync=False,
+        ros_distro='kilted',
+    )
     cid = add_typed_channel(rec, '/velocity', 'std_msgs/msg/Float64', channel_id=7)
     rec.add_attachment(5, 6, 'notes.txt', 'text/plain', b'drop 1')
     rec.add_metadata('test_rig', {'site': 'range 3'})

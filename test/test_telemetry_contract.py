@@ -9,8 +9,7 @@ import pytest
 from parafoil_sim import topics
 from parafoil_sim.node.drop_session import DropSession, DropSettings
 from parafoil_sim.node.telemetry_messages import TickMessages
-from parafoil_sim.recorder import message_definitions
-from parafoil_sim.recorder.recorder_node import DEFAULT_LATCHED, DEFAULT_TOPICS
+from parafoil_sim.recorder import message_definitions, settings
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -21,11 +20,11 @@ def installed_msg(package: str, name: str) -> str:
 
 
 def test_the_recorder_records_every_topic_of_the_contract_by_default():
-    names = [t.name for t in DEFAULT_TOPICS]
+    names = list(settings.TOPICS.default)
     assert names == [t.name for t in (*topics.STATE_TOPICS, *topics.TELEMETRY_TOPICS)]
     assert {'imu', 'riser_force', 'static_pressure', 'fix', '/diagnostics'} <= set(names)
     assert '/clock' not in names
-    assert DEFAULT_LATCHED == ['phase']
+    assert settings.TRANSIENT_LOCAL_TOPICS.default == ('phase',)
 
 
 def test_the_contract_names_the_spec_topics_and_types():

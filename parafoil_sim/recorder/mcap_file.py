@@ -1,9 +1,10 @@
-"""An MCAP file written the way rosbag2 writes one.
+"""The chunk writer: an MCAP file written the way rosbag2 writes one.
 
-Header profile ``ros2``, schemas in ``ros2msg`` encoding, channels in ``cdr`` with the
-``offered_qos_profiles`` and ``topic_type_hash`` metadata keys, chunk compression, and at the
-end a ``rosbag2`` metadata record whose ``serialized_metadata`` is the bag's metadata YAML
-(version 9). Nothing here imports rclpy.
+Header profile ``ros2``, schemas in ``ros2msg`` encoding, channels in ``cdr``, chunk
+compression, and at the end a ``rosbag2`` metadata record; the texts of the rosbag2 metadata
+(channel metadata, the bag's metadata YAML) come from :mod:`.rosbag2_metadata`. The writer
+has no defaults of the recorder's settings (:mod:`.settings`): its callers pass them.
+Nothing here imports rclpy.
 
 Records are serialised with the ``mcap`` package's record classes, except the message record,
 the one record written thousands of times a second: :meth:`McapRecording.write` packs it with
@@ -46,24 +47,27 @@ from mcap.records import (
     SummaryOffset,
 )
 from mcap.writer import CompressionType
-import yaml
 import zstandard
+
+from .rosbag2_metadata import (
+    bag_metadata_yaml,
+    channel_metadata,
+    MESSAGE_ENCODING,
+    METADATA_KEY,
+    METADATA_NAME,
+    PROFILE,
+    SCHEMA_ENCODING,
+    TopicRecord,
+)
 
 COMPRESSIONS = {
     'zstd': CompressionType.ZSTD,
     'lz4': CompressionType.LZ4,
     'none': CompressionType.NONE,
 }
-PROFILE = 'ros2'
-SCHEMA_ENCODING = 'ros2msg'
-MESSAGE_ENCODING = 'cdr'
-METADATA_NAME = 'rosbag2'
-METADATA_KEY = 'serialized_metadata'
 # A metadata record right after the header: the distribution, readable from a cut file.
 DISTRO_METADATA_NAME = 'parafoil_sim'
-BAG_METADATA_VERSION = 9
 LIBRARY = 'parafoil_sim recorder'
-INFINITE_NS = 2**63 - 1
 MAGIC = b'\x89MCAP0\r\n'
 # opcode, record length, then the message record: channel id, sequence, log and publish time
 _MESSAGE = struct.Struct('<BQHIQQ')
@@ -87,100 +91,6 @@ def compression_type(name: str) -> CompressionType:
         raise ValueError(
             f"unknown compression '{name}' (choose one of {', '.join(COMPRESSIONS)})"
         ) from None
-
-
-def duration_dict(nanoseconds: int) -> dict[str, int]:
-    """Return rosbag2's ``{sec, nsec}`` form of a duration in ns (infinite stays rmw's value)."""
-    nanoseconds = min(max(int(nanoseconds), 0), INFINITE_NS)
-    return {'sec': nanoseconds // 1_000_000_000, 'nsec': nanoseconds % 1_000_000_000}
-
-
-def qos_dict(
-    history: str = 'keep_last',
-    depth: int = 10,
-    reliability: str = 'reliable',
-    durability: str = 'volatile',
-    deadline_ns: int = INFINITE_NS,
-    lifespan_ns: int = INFINITE_NS,
-    liveliness: str = 'automatic',
-    liveliness_lease_duration_ns: int = INFINITE_NS,
-    avoid_ros_namespace_conventions: bool = False,
-) -> dict[str, Any]:
-    """Return one QoS profile in rosbag2's YAML form (version 9: policies as short names)."""
-    return {
-        'history': history,
-        'depth': int(depth),
-        'reliability': reliability,
-        'durability': durability,
-        'deadline': duration_dict(deadline_ns),
-        'lifespan': duration_dict(lifespan_ns),
-        'liveliness': liveliness,
-        'liveliness_lease_duration': duration_dict(liveliness_lease_duration_ns),
-        'avoid_ros_namespace_conventions': bool(avoid_ros_namespace_conventions),
-    }
-
-
-def dump_yaml(value: Any) -> str:
-    """Dump in yaml-cpp's block style, keys in the given order."""
-    return yaml.safe_dump(value, sort_keys=False, default_flow_style=False)
-
-
-@dataclass
-class TopicRecord:
-    """What the rosbag2 metadata says about one recorded topic."""
-
-    name: str
-    type: str
-    offered_qos_profiles: list[dict[str, Any]]
-    type_hash: str
-    message_count: int = 0
-
-
-def bag_metadata_yaml(
-    file_name: str,
-    topics: list[TopicRecord],
-    start_ns: int | None,
-    end_ns: int,
-    ros_distro: str,
-) -> str:
-    """Return the ``serialized_metadata`` text: rosbag2's BagMetadata YAML for one MCAP file."""
-    count = sum(t.message_count for t in topics)
-    start = start_ns if start_ns is not None else 0
-    duration = max(end_ns - start, 0) if start_ns is not None else 0
-    metadata = {
-        'version': BAG_METADATA_VERSION,
-        'storage_identifier': 'mcap',
-        'duration': {'nanoseconds': duration},
-        'starting_time': {'nanoseconds_since_epoch': start},
-        'message_count': count,
-        'topics_with_message_count': [
-            {
-                'topic_metadata': {
-                    'name': t.name,
-                    'type': t.type,
-                    'serialization_format': MESSAGE_ENCODING,
-                    'offered_qos_profiles': t.offered_qos_profiles,
-                    'type_description_hash': t.type_hash,
-                },
-                'message_count': t.message_count,
-            }
-            for t in topics
-        ],
-        'compression_format': '',
-        'compression_mode': '',
-        'relative_file_paths': [file_name],
-        'files': [
-            {
-                'path': file_name,
-                'starting_time': {'nanoseconds_since_epoch': start},
-                'duration': {'nanoseconds': duration},
-                'message_count': count,
-            }
-        ],
-        'custom_data': {},
-        'ros_distro': ros_distro,
-    }
-    return dump_yaml(metadata)
 
 
 class RecordingWriteError(OSError):
@@ -247,9 +157,10 @@ class McapRecording:
     def __init__(
         self,
         path: str,
-        compression: str = 'zstd',
-        chunk_size: int = 1024 * 1024,
-        fsync: bool = True,
+        *,
+        compression: str,
+        chunk_size: int,
+        fsync: bool,
         library: str = LIBRARY,
         ros_distro: str = '',
         profile: str = PROFILE,
@@ -365,15 +276,13 @@ class McapRecording:
         channel_id: int | None = None,
     ) -> int:
         """Register a ``cdr`` channel with rosbag2's channel metadata and return its id."""
+        record = TopicRecord(topic, type_name, offered_qos_profiles, type_hash)
         return self.add_channel_record(
             topic,
             MESSAGE_ENCODING,
             self.add_schema(type_name, definition),
-            {
-                'offered_qos_profiles': dump_yaml(offered_qos_profiles),
-                'topic_type_hash': type_hash,
-            },
-            TopicRecord(topic, type_name, offered_qos_profiles, type_hash),
+            channel_metadata(record),
+            record,
             channel_id,
         )
 

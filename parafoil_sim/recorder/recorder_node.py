@@ -25,9 +25,9 @@ import threading
 import time
 from typing import Any, Callable
 
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 import rclpy
-from rclpy.exceptions import ParameterException
+from rclpy.exceptions import ParameterException, ParameterUninitializedException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -35,17 +35,13 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 
-from .. import topics
 from ..cli import ExitStatus, UsageError
 from ..ros_compat import ensure_environment, own_arguments, publisher_count, ros_distro
-from . import message_definitions
-from .mcap_file import compression_type, McapRecording, qos_dict, RecordingWriteError
+from . import message_definitions, settings
+from .mcap_file import McapRecording, RecordingWriteError
 from .recover import recover_main
+from .rosbag2_metadata import qos_dict
 
-#: The recorder's defaults: the node's topic contract (parafoil_sim/topics.py), the five state
-#: topics and the GNC telemetry; the latched ones (phase) are subscribed transient local.
-DEFAULT_TOPICS = topics.recorded()
-DEFAULT_LATCHED = [t.name for t in DEFAULT_TOPICS if t.qos.transient_local]
 # Messages taken per callback beyond the one the executor delivered.
 DRAIN_LIMIT = 256
 # Period of the check of matched publishers and their offered QoS, s.
@@ -75,6 +71,105 @@ class _Topic:
     known: int = 0  # publishers in the graph, of any type
     warned: set[str] = field(default_factory=set)
     take_all: Callable[[], None] | None = None  # takes what the subscription has queued
+
+
+def parameter_type(setting: settings.Setting) -> ParameterType:
+    """The ROS parameter type of a setting, from the type of its default."""
+    if setting.is_list:
+        return ParameterType.PARAMETER_STRING_ARRAY
+    if isinstance(setting.default, bool):  # before int: a bool is an int in Python
+        return ParameterType.PARAMETER_BOOL
+    if isinstance(setting.default, int):
+        return ParameterType.PARAMETER_INTEGER
+    if isinstance(setting.default, float):
+        return ParameterType.PARAMETER_DOUBLE
+    return ParameterType.PARAMETER_STRING
+
+
+def ros_default(setting: settings.Setting) -> Any:
+    """A setting's default as rclpy declares it (a list for a string array)."""
+    return list(setting.default) if setting.is_list else setting.default
+
+
+def descriptor(setting: settings.Setting) -> ParameterDescriptor:
+    """The descriptor of one recorder parameter: description with unit, the allowed values.
+
+    Read only (the recorder reads its settings at start). The bound is text, as for the
+    node's parameters (:func:`parafoil_sim.node.parameters.numeric_descriptor`), and checked
+    by :meth:`.settings.Setting.check`, so a refusal has the table's words.
+    """
+    unit = f', {setting.unit}' if setting.unit else ''
+    allowed = setting.bound_text()
+    return ParameterDescriptor(
+        name=setting.name,
+        type=parameter_type(setting),
+        description=f'{setting.description}{unit}',
+        additional_constraints=f'allowed {allowed}' if allowed else '',
+        read_only=True,
+    )
+
+
+def make_output_dir(output_dir: str) -> list[str]:
+    """Create ``output_dir`` (and missing parents); return the directories made, top first.
+
+    Raises
+    ------
+    RecorderConfigError
+        When it cannot be created or written; what was made of it is removed again.
+
+    """
+    missing, path = [], os.path.abspath(output_dir)
+    while not os.path.lexists(path):
+        missing.append(path)
+        parent = os.path.dirname(path)
+        if parent == path:
+            break
+        path = parent
+    missing.reverse()
+    try:
+        os.makedirs(output_dir, exist_ok=True)
+        if not os.access(output_dir, os.W_OK | os.X_OK):
+            raise PermissionError('permission denied')
+    except OSError as error:
+        remove_empty_dirs(missing)
+        raise RecorderConfigError(
+            f"parameter 'output_dir': '{output_dir}' cannot be written: {error.strerror or error}"
+        ) from None
+    return missing
+
+
+def remove_empty_dirs(created: list[str]) -> None:
+    """Remove the directories a refused start made (deepest first), if they are empty."""
+    for path in reversed(created):
+        try:
+            os.rmdir(path)
+        except OSError:
+            return  # not made by us after all, or no longer empty: leave it and its parents
+
+
+def open_recording(
+    path: str, output_dir: str, compression: str, chunk_size: int, fsync: bool
+) -> McapRecording:
+    """Create the recording's file, or raise why not (:class:`DiskFullAtStart`, config)."""
+    try:
+        return McapRecording(
+            path,
+            compression=compression,
+            chunk_size=chunk_size,
+            fsync=fsync,
+            ros_distro=ros_distro(),
+        )
+    except OSError as error:
+        if error.errno in DISK_FULL_ERRNOS:
+            raise DiskFullAtStart(error.errno, error.strerror, path) from None
+        if error.errno == errno.ENAMETOOLONG:
+            raise RecorderConfigError(
+                f"parameters 'output_dir' and 'file_prefix': the file name "
+                f"'{os.path.basename(path)}' is too long for '{output_dir}'"
+            ) from None
+        raise RecorderConfigError(
+            f"parameter 'output_dir': '{output_dir}' cannot be written: {error.strerror or error}"
+        ) from None
 
 
 def new_recording_path(output_dir: str, prefix: str, now: datetime | None = None) -> str:
@@ -170,35 +265,39 @@ class Recorder(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('recorder', **kwargs)
         try:
-            self._declare_parameters()
-        except ParameterException as error:  # a value of the wrong type or out of range
+            for setting in settings.SETTINGS:
+                self.declare_parameter(setting.name, ros_default(setting), descriptor(setting))
+        except ParameterException as error:  # a value of the wrong type
             raise RecorderConfigError(f'bad parameter: {error}') from None
-        p = self.get_parameter
-        names = list(p('topics').value)
-        types = list(p('types').value)
-        latched = list(p('transient_local_topics').value or [])
-        output_dir = str(p('output_dir').value)
-        compression = str(p('compression').value)
-        self._depth = int(p('history_depth').value)
-        chunk_size = int(p('chunk_size_bytes').value)
-        flush_period = float(p('flush_period_s').value)
+        get = self._setting_value
+        names = list(get(settings.TOPICS))
+        types = list(get(settings.TYPES))
+        latched = list(get(settings.TRANSIENT_LOCAL_TOPICS))
+        output_dir = get(settings.OUTPUT_DIR)
+        prefix = get(settings.FILE_PREFIX)
+        compression = get(settings.COMPRESSION)
+        self._depth = get(settings.HISTORY_DEPTH)
+        chunk_size = get(settings.CHUNK_SIZE_BYTES)
+        flush_period = get(settings.FLUSH_PERIOD_S)
+        fsync = get(settings.FSYNC)
 
         if not names:
             raise RecorderConfigError("parameter 'topics' is empty: nothing to record")
+        if os.sep in prefix:
+            raise RecorderConfigError(
+                f"parameter 'file_prefix' = {prefix!r}: a file name, without '{os.sep}'"
+            )
         if len(types) != len(names):
             raise RecorderConfigError(
                 f"parameters 'topics' ({len(names)} entries) and 'types' ({len(types)} entries) "
                 'must have the same length'
             )
         unknown = sorted(set(latched) - set(names))
-        if unknown and latched != DEFAULT_LATCHED:  # the default applies to the topics given
+        if unknown and tuple(latched) != settings.TRANSIENT_LOCAL_TOPICS.default:
+            # the default applies to the topics given
             raise RecorderConfigError(
                 f"parameter 'transient_local_topics': {', '.join(unknown)} not in 'topics'"
             )
-        try:
-            compression_type(compression)
-        except ValueError as error:
-            raise RecorderConfigError(f"parameter 'compression': {error}") from None
         self._topics: dict[str, _Topic] = {}
         for name, type_name in zip(names, types, strict=True):
             try:
@@ -219,32 +318,14 @@ class Recorder(Node):
                 )
             except message_definitions.UnknownMessageType as error:
                 raise RecorderConfigError(f"parameter 'types' (topic '{name}'): {error}") from None
-        try:
-            os.makedirs(output_dir, exist_ok=True)
-            if not os.access(output_dir, os.W_OK | os.X_OK):
-                raise PermissionError('permission denied')
-        except OSError as error:
-            raise RecorderConfigError(
-                f"parameter 'output_dir': '{output_dir}' cannot be written: "
-                f'{error.strerror or error}'
-            ) from None
-        check_free_space(output_dir, chunk_size)
-        path = new_recording_path(output_dir, str(p('file_prefix').value))
-        try:
-            self._recording = McapRecording(
-                path,
-                compression=compression,
-                chunk_size=chunk_size,
-                fsync=bool(p('fsync').value),
-                ros_distro=ros_distro(),
-            )
-        except OSError as error:
-            if error.errno in DISK_FULL_ERRNOS:
-                raise DiskFullAtStart(error.errno, error.strerror, path) from None
-            raise RecorderConfigError(
-                f"parameter 'output_dir': '{output_dir}' cannot be written: "
-                f'{error.strerror or error}'
-            ) from None
+        created = make_output_dir(output_dir)
+        try:  # a refused start leaves no directory it made
+            check_free_space(output_dir, chunk_size)
+            path = new_recording_path(output_dir, prefix)
+            self._recording = open_recording(path, output_dir, compression, chunk_size, fsync)
+        except BaseException:
+            remove_empty_dirs(created)
+            raise
         for topic in self._topics.values():
             self._recording.add_schema(topic.type_name, topic.definition)
             self._subscribe(topic, topic.qos)
@@ -268,67 +349,26 @@ class Recorder(Node):
         """The file's writer."""
         return self._recording
 
-    def _declare_parameters(self) -> None:
-        def describe(text: str, **kwargs: Any) -> ParameterDescriptor:
-            return ParameterDescriptor(description=text, read_only=True, **kwargs)
+    def _setting_value(self, setting: settings.Setting) -> settings.Value:
+        """The value of a setting as given, checked against the table.
 
-        self.declare_parameter(
-            'topics',
-            [t.name for t in DEFAULT_TOPICS],
-            describe('topics to record, resolved in the node namespace'),
-        )
-        self.declare_parameter(
-            'types',
-            [t.type_name for t in DEFAULT_TOPICS],
-            describe("message type of each entry of 'topics', pkg/msg/Type"),
-        )
-        self.declare_parameter(
-            'transient_local_topics',
-            DEFAULT_LATCHED,
-            describe(
-                "entries of 'topics' subscribed transient local (latched: their last message "
-                'published before the recorder started is recorded); the others volatile',
-                type=ParameterType.PARAMETER_STRING_ARRAY,
-            ),
-        )
-        self.declare_parameter(
-            'output_dir', 'logs', describe('directory of the recordings, created if missing')
-        )
-        self.declare_parameter(
-            'file_prefix', 'parafoil', describe('file name prefix, before the UTC time stamp')
-        )
-        self.declare_parameter(
-            'compression', 'zstd', describe('chunk compression: zstd, lz4 or none')
-        )
-        self.declare_parameter(
-            'flush_period_s',
-            0.5,
-            describe(
-                'period of the flush to disk, s: the most data a SIGKILL, power loss or full '
-                'disk costs',
-                floating_point_range=[FloatingPointRange(from_value=0.01, to_value=1.0, step=0.0)],
-            ),
-        )
-        self.declare_parameter(
-            'fsync', True, describe('fsync at every flush, so data survives power loss')
-        )
-        self.declare_parameter(
-            'chunk_size_bytes',
-            1024 * 1024,
-            describe(
-                'uncompressed chunk size, bytes, after which a chunk closes between flushes; '
-                'the free space needed at start',
-                integer_range=[IntegerRange(from_value=1024, to_value=1 << 30, step=0)],
-            ),
-        )
-        self.declare_parameter(
-            'history_depth',
-            1000,
-            describe(
-                'subscription queue depth, messages per topic, between DDS and the executor',
-                integer_range=[IntegerRange(from_value=1, to_value=1_000_000, step=0)],
-            ),
-        )
+        ``-p topics:=[]`` (or ``[]`` in a params file) reaches rclpy as a value with no type,
+        which ``get_parameter`` refuses as uninitialised: for a list, it is the empty list.
+        """
+        try:
+            value = self.get_parameter(setting.name).value
+        except ParameterUninitializedException:
+            value = None
+        if value is None:
+            if not setting.is_list:
+                raise RecorderConfigError(f"parameter '{setting.name}' has no value")
+            value = ()
+        if setting.is_list:
+            value = tuple(value)
+        try:
+            return setting.check(value)
+        except settings.SettingError as error:
+            raise RecorderConfigError(str(error)) from None
 
     def _subscribe(self, topic: _Topic, qos: QoSProfile) -> None:
         holder: list[Subscription] = []

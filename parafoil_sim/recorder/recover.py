@@ -23,19 +23,12 @@ from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.records import Attachment, Channel, Chunk, Header, Message, Metadata, Schema
-import yaml
 import zstandard
 
 from ..cli import ExitStatus
-from .mcap_file import (
-    COMPRESSIONS,
-    DISTRO_METADATA_NAME,
-    MAGIC,
-    McapRecording,
-    METADATA_KEY,
-    METADATA_NAME,
-    TopicRecord,
-)
+from . import settings
+from .mcap_file import COMPRESSIONS, DISTRO_METADATA_NAME, MAGIC, McapRecording
+from .rosbag2_metadata import bag_ros_distro, METADATA_NAME, topic_record_from_channel, TopicRecord
 
 _KNOWN_OPCODES = {int(op) for op in Opcode}
 
@@ -173,7 +166,11 @@ class _Copier:
                     record.message_encoding,
                     schema_id,
                     dict(record.metadata),
-                    _topic_record(record, self.schema_names.get(record.schema_id, '')),
+                    topic_record_from_channel(
+                        record.topic,
+                        self.schema_names.get(record.schema_id, ''),
+                        record.metadata,
+                    ),
                     channel_id=record.id,
                 )
                 self.channels.add(record.id)
@@ -193,25 +190,12 @@ class _Copier:
             self.report.salvaged += int(salvaged)
 
 
-def _topic_record(channel: Channel, type_name: str) -> TopicRecord:
-    try:
-        profiles = yaml.safe_load(channel.metadata.get('offered_qos_profiles', '')) or []
-    except yaml.YAMLError:
-        profiles = []
-    return TopicRecord(
-        channel.topic,
-        type_name,
-        profiles if isinstance(profiles, list) else [],
-        channel.metadata.get('topic_type_hash', ''),
-    )
-
-
 @dataclass
 class _Front:
     """What the front of the input says before its first chunk."""
 
     header: Header
-    compression: str = 'zstd'
+    compression: str = settings.COMPRESSION.default  # no chunk: the recorder's default
     ros_distro: str = ''
 
 
@@ -238,7 +222,7 @@ def _read_front(stream: BinaryIO, size: int, in_path: str) -> _Front:
             if len(raw.content) >= 32:
                 (length,) = struct.unpack_from('<I', raw.content, 28)
                 name = raw.content[32 : 32 + length].decode('utf-8', 'replace') or 'none'
-                front.compression = name if name in COMPRESSIONS else 'zstd'
+                front.compression = name if name in COMPRESSIONS else front.compression
             break
         elif raw.opcode in (Opcode.DATA_END, Opcode.FOOTER):
             break
@@ -275,6 +259,7 @@ def recover(in_path: str, out_path: str) -> RecoveryReport:
         recording = McapRecording(
             out_path,
             compression=front.compression,
+            chunk_size=settings.CHUNK_SIZE_BYTES.default,
             fsync=True,
             library=f'{front.header.library} (recovered)'.strip(),
             ros_distro=front.ros_distro,
@@ -337,7 +322,7 @@ def _copy_record(raw: _Raw, copier: _Copier, recording: McapRecording) -> None:
         metadata = Metadata.read(stream)
         if metadata.name == METADATA_NAME:  # a fresh one is written; keep its distribution
             if not recording.ros_distro:
-                recording.ros_distro = _bag_distro(metadata)
+                recording.ros_distro = bag_ros_distro(metadata.metadata)
         elif metadata.name != DISTRO_METADATA_NAME:  # that one the recording wrote already
             recording.add_metadata(metadata.name, dict(metadata.metadata))
     elif raw.opcode == Opcode.ATTACHMENT:
@@ -349,14 +334,6 @@ def _copy_record(raw: _Raw, copier: _Copier, recording: McapRecording) -> None:
             attachment.media_type,
             attachment.data,
         )
-
-
-def _bag_distro(metadata: Metadata) -> str:
-    try:
-        bag = yaml.safe_load(metadata.metadata.get(METADATA_KEY, '')) or {}
-    except yaml.YAMLError:
-        return ''
-    return str(bag.get('ros_distro', '')) if isinstance(bag, dict) else ''
 
 
 def recover_main(in_path: str, out_path: str) -> int:
