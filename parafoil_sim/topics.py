@@ -207,7 +207,6 @@ TOPICS: tuple[Topic, ...] = (
     DIAGNOSTICS,
     CLOCK,
 )
-BY_NAME: dict[str, Topic] = {topic.name: topic for topic in TOPICS}
 #: The five topics of the first contract (state and phase), in their historical order.
 STATE_TOPICS: tuple[Topic, ...] = (VELOCITY, TRAJECTORY_ANGLE, OPENING_FORCE, ODOMETRY, PHASE)
 #: The GNC telemetry beside them.

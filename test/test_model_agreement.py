@@ -7,9 +7,6 @@ from parafoil_sim.model import OpeningInputs, simulate_drop
 from parafoil_sim.model.batch import peak_forces
 from parafoil_sim.model.stepper import OpeningStepper
 
-TABLE4_LOW = np.array([1000.0, 100.0, 50.0, 100.0, 30.0])
-TABLE4_HIGH = np.array([4000.0, 400.0, 80.0, 7000.0, 90.0])
-
 
 @pytest.mark.parametrize(
     'inputs',
