@@ -1,16 +1,13 @@
 """The installed `deploy` executable against the installed opening_node."""
 
-import signal
-
-import pytest
-from test_node_support import (
+from node_helpers import (
     deploy_while_spinning,
-    node_in,
+    node_and_graph,
     run_deploy,
     stamp_ns,
     start_deploy,
-    watching,
 )
+import pytest
 
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError
 from parafoil_sim.node.parameters import declarations, NUMERIC_SPECS
@@ -20,16 +17,7 @@ NS = '/client'
 NODE = f'{NS}/parafoil_opening'
 
 
-@pytest.fixture(scope='module')
-def node(venv_bin, tmp_path_factory):
-    with node_in(venv_bin, tmp_path_factory.mktemp('client'), NS, signal.SIGINT) as process:
-        yield process
-
-
-@pytest.fixture(scope='module')
-def graph(node):
-    with watching(NS, 'client_test') as graph:
-        yield graph
+node, graph = node_and_graph(NS, 'client')
 
 
 ALL_NAMES = [d.name for d in declarations()]

@@ -11,9 +11,9 @@ import signal
 import threading
 import time
 
+from node_helpers import Graph, NodeProcess
 import pytest
 from std_srvs.srv import Trigger
-from test_node_support import Graph, NodeProcess
 
 from parafoil_sim.node.drop_session import DropSettings
 from parafoil_sim.node.prediction import BudgetedPredictor, PREDICTION_BUDGET_S, PredictionRefused

@@ -7,11 +7,10 @@ plus the simulated time, and the first message of a drop is the state at t = 0, 
 """
 
 import re
-import signal
 
+from node_helpers import node_and_graph, stamp_ns, start_deploy
 import numpy as np
 import pytest
-from test_node_support import node_in, stamp_ns, start_deploy, watching
 
 from parafoil_sim.model.parameters import OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
@@ -21,16 +20,7 @@ NODE = f'{NS}/parafoil_opening'
 RTF = 5.0
 
 
-@pytest.fixture(scope='module')
-def node(venv_bin, tmp_path_factory):
-    with node_in(venv_bin, tmp_path_factory.mktemp('live'), NS, signal.SIGINT) as process:
-        yield process
-
-
-@pytest.fixture(scope='module')
-def graph(node):
-    with watching(NS, 'live_test', clock=True) as graph:
-        yield graph
+node, graph = node_and_graph(NS, 'live', clock=True)
 
 
 @pytest.fixture(scope='module')

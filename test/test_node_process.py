@@ -7,8 +7,8 @@ import signal
 import subprocess
 import sys
 
+from node_helpers import Graph, NodeProcess, run_deploy, watching
 import pytest
-from test_node_support import Graph, NodeProcess, run_deploy, watching
 
 from parafoil_sim import topics as contract
 from parafoil_sim.model.parameters import InputError, SPECS_BY_NAME

@@ -8,11 +8,11 @@ import math
 import re
 import signal
 
+from node_helpers import Graph, node_and_graph, stamp_ns
 import pytest
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import DescribeParameters, GetParameterTypes
 from rclpy.parameter import Parameter
-from test_node_support import Graph, node_in, stamp_ns, watching
 
 from parafoil_sim.model.parameters import InputError, OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
@@ -24,16 +24,7 @@ NS = '/refusals'
 NODE = f'{NS}/parafoil_opening'
 
 
-@pytest.fixture(scope='module')
-def node(venv_bin, tmp_path_factory):
-    with node_in(venv_bin, tmp_path_factory.mktemp('refusals'), NS, signal.SIGTERM) as process:
-        yield process
-
-
-@pytest.fixture(scope='module')
-def graph(node):
-    with watching(NS, 'refusals_test') as graph:
-        yield graph
+node, graph = node_and_graph(NS, 'refusals', signal.SIGTERM)
 
 
 def double(value: float) -> ParameterValue:

@@ -3,8 +3,8 @@
 import os
 import signal
 
+from node_helpers import Graph, NodeProcess
 from std_srvs.srv import Trigger
-from test_node_support import Graph, NodeProcess
 
 
 def test_second_node_in_a_namespace_exits_2_naming_the_first(venv_bin, tmp_path):

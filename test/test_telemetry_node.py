@@ -19,12 +19,12 @@ import subprocess
 
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+from node_helpers import Graph, NodeProcess, PHASE_QOS, stamp_ns
 import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import NavSatFix
 from std_msgs.msg import String
-from test_node_support import Graph, NodeProcess, PHASE_QOS, stamp_ns
 from test_telemetry import drag_lift_over_mass, enu_m
 
 from parafoil_sim import topics

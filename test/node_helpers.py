@@ -1,7 +1,8 @@
 """Helpers for the out-of-process tests of opening_node and deploy (no tests in here).
 
 :class:`NodeProcess` starts the installed ``opening_node`` and always stops it;
-:class:`Graph` is the test's own rclpy context and node, with every wait bounded.
+:class:`Graph` is the test's own rclpy context and node, with every wait bounded;
+:func:`node_and_graph` makes a test module's ``node`` and ``graph`` fixtures from both.
 """
 
 from contextlib import contextmanager
@@ -13,6 +14,7 @@ import time
 from typing import Any, Callable, Iterator, Optional
 
 from nav_msgs.msg import Odometry
+import pytest
 from rcl_interfaces.msg import Parameter, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters, SetParametersAtomically
 import rclpy
@@ -241,3 +243,25 @@ def watching(ns: str, name: str, clock: bool = False) -> Iterator[Graph]:
     graph.wait_matched()
     yield graph
     graph.close()
+
+
+def node_and_graph(ns: str, name: str, stop: int = signal.SIGINT, clock: bool = False):
+    """A test module's fixtures ``node`` and ``graph``, both module-scoped.
+
+    ``node``: the installed opening_node in ``ns`` (logs under a temporary folder ``name``),
+    stopped with ``stop`` at the end of the module, which it must survive cleanly (exit 0, no
+    traceback). ``graph``: a test graph subscribed to its topics (and /clock with ``clock``),
+    matched before use. In a test module: ``node, graph = node_and_graph(NS, 'live')``.
+    """
+
+    @pytest.fixture(scope='module')
+    def node(venv_bin, tmp_path_factory):
+        with node_in(venv_bin, tmp_path_factory.mktemp(name), ns, stop) as process:
+            yield process
+
+    @pytest.fixture(scope='module')
+    def graph(node):
+        with watching(ns, f'{name}_test', clock=clock) as graph:
+            yield graph
+
+    return node, graph
