@@ -18,7 +18,7 @@ from typing import Optional, Sequence
 from ..cli import ExitStatus, refuse_existing_outputs, UsageError
 from ..model.parameters import InputError, OpeningInputs
 from ..model.solver import SolverError
-from ..offline.options import add_input_options, input_overrides, number
+from ..model_options import add_input_options, input_overrides, number
 from .fit import DEFAULT_FIT, DEFAULT_MAX_EVALUATIONS, fit_peak, fit_trace, FitResult
 from .trace import DEFAULT_FORCE_COLUMN, DEFAULT_TIME_COLUMN, read_trace, Trace
 

@@ -9,8 +9,8 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..figures import save_figure  # noqa: E402
 from ..model.solver import simulate_drop  # noqa: E402
-from ..offline.plots import save_figure  # noqa: E402
 from .fit import FitResult  # noqa: E402
 from .trace import Trace  # noqa: E402
 

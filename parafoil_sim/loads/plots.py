@@ -8,7 +8,7 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..offline.plots import save_figure  # noqa: E402
+from ..figures import save_figure  # noqa: E402
 
 
 def loads_figure(result, path: Path) -> Path:

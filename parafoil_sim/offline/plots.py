@@ -8,6 +8,7 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..figures import save_figure  # noqa: E402
 from ..model.solver import DropResult  # noqa: E402
 
 
@@ -122,16 +123,6 @@ def _inputs_title(result: DropResult) -> str:
         f'h_k {i.deploy_altitude_m:g} m, theta_k {i.deploy_angle_deg:g} deg, '
         f'n {i.inflation_exponent:g}'
     )
-
-
-def save_figure(fig, path: Path) -> Path:
-    """Save ``fig`` as PNG through a temporary file renamed when complete, and close it."""
-    path = Path(path)
-    tmp = path.with_name(path.stem + '.tmp' + path.suffix)
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
 
 
 def group_plot_path(path: Path, group: str) -> Path:

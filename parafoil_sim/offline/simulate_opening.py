@@ -19,8 +19,9 @@ from ..model import compiled
 from ..model.parameters import DEFAULT_GLIDE_DURATION_S, InputError, OpeningInputs
 from ..model.solver import simulate_drop, SolverError
 from ..model.telemetry import TELEMETRY_COLUMNS, telemetry_columns
+from ..model_options import add_input_options, input_overrides, number
 from .conditions import load_conditions, run_conditions
-from .options import add_input_options, input_overrides, jsonable, number, write_csv
+from .outputs import jsonable, write_csv
 from .pflanz import pflanz_estimate
 
 PROG = 'simulate_opening'

@@ -1,0 +1,22 @@
+"""What every figure of the package shares: matplotlib's Agg backend, and saving a figure whole.
+
+The tools that draw with pyplot (``simulate_opening``, ``calibrate_opening``,
+``design_loads``) import it, so they draw headless and never leave half a PNG.
+"""
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def save_figure(fig, path: Path) -> Path:
+    """Save ``fig`` as PNG through a temporary file renamed when complete, and close it."""
+    path = Path(path)
+    tmp = path.with_name(path.stem + '.tmp' + path.suffix)
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+    return path
