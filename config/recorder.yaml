@@ -10,8 +10,8 @@
     # topics: [odometry, imu, phase]
     # types: [nav_msgs/msg/Odometry, sensor_msgs/msg/Imu, std_msgs/msg/String]
     # transient_local_topics: [phase]
-    # directory of the recordings, created if missing; a new timestamped file per run, never
-    # overwriting one
+    # directory of the recordings (~ is the home directory), created if missing; a new timestamped
+    # file per run, never overwriting one
     output_dir: logs
     # file name prefix, before the UTC time stamp
     file_prefix: parafoil

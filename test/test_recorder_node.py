@@ -629,6 +629,27 @@ def test_a_refused_start_leaves_no_directory_it_made(tmp_path, venv_bin):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_a_tilde_in_output_dir_is_the_home_directory(procs, tmp_path, venv_bin):
+    # rcl passes a params file's `output_dir: ~/logs` on as it is; no shell expands it
+    home = tmp_path / 'home'
+    home.mkdir()
+    cmd = recorder_cmd(venv_bin, '~/logs', 'topics:=[phase]', 'types:=[std_msgs/msg/String]')
+    with open(tmp_path / 'recorder.log', 'w') as out:
+        rec = subprocess.Popen(
+            cmd,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            cwd=tmp_path,
+            env=dict(os.environ, HOME=str(home)),
+        )
+    procs.started.append((rec, tmp_path / 'recorder.log'))
+    procs.wait_for(rec, 'subscribed to 1 topics', timeout=30)
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait(timeout=20) == ExitStatus.OK, procs.log(rec)
+    assert len(list((home / 'logs').glob('*.mcap'))) == 1
+    assert not (tmp_path / '~').exists()
+
+
 def test_an_empty_transient_local_list_subscribes_every_topic_volatile(procs, tmp_path, venv_bin):
     rec = procs.spawn(
         'recorder',

@@ -273,7 +273,7 @@ class Recorder(Node):
         names = list(get(settings.TOPICS))
         types = list(get(settings.TYPES))
         latched = list(get(settings.TRANSIENT_LOCAL_TOPICS))
-        output_dir = get(settings.OUTPUT_DIR)
+        output_dir = os.path.expanduser(get(settings.OUTPUT_DIR))  # a params file's ~/logs
         prefix = get(settings.FILE_PREFIX)
         compression = get(settings.COMPRESSION)
         self._depth = get(settings.HISTORY_DEPTH)

@@ -106,8 +106,8 @@ OUTPUT_DIR = Setting(
     'output_dir',
     'logs',
     '',
-    'directory of the recordings, created if missing; a new timestamped file per run, never '
-    'overwriting one',
+    'directory of the recordings (~ is the home directory), created if missing; a new '
+    'timestamped file per run, never overwriting one',
 )
 FILE_PREFIX = Setting('file_prefix', 'parafoil', '', 'file name prefix, before the UTC time stamp')
 COMPRESSION = Setting('compression', 'zstd', '', 'chunk compression', choices=tuple(COMPRESSIONS))
