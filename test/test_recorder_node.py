@@ -588,6 +588,7 @@ def test_a_deploy_after_ready_is_recorded_from_t0(procs, tmp_path, venv_bin, run
         (['topics:=[]'], "parameter 'topics' is empty"),
         (['file_prefix:=a/b'], "parameter 'file_prefix'"),
         (['history_depth:=0'], "parameter 'history_depth' = 0 messages is outside"),
+        (['output_dri:=elsewhere'], "unknown parameter 'output_dri'; did you mean 'output_dir'?"),
     ],
     ids=[
         'unknown-type',
@@ -599,6 +600,7 @@ def test_a_deploy_after_ready_is_recorded_from_t0(procs, tmp_path, venv_bin, run
         'empty-topics',
         'prefix-with-a-slash',
         'history-depth-out-of-range',
+        'misspelled-name',
     ],
 )
 def test_bad_input_fails_at_start_naming_it(tmp_path, venv_bin, params, named):
@@ -629,11 +631,16 @@ def test_a_refused_start_leaves_no_directory_it_made(tmp_path, venv_bin):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_a_tilde_in_output_dir_is_the_home_directory(procs, tmp_path, venv_bin):
+def test_a_tilde_in_output_dir_is_the_home_directory_and_an_integer_period_a_float(
+    procs, tmp_path, venv_bin
+):
     # rcl passes a params file's `output_dir: ~/logs` on as it is; no shell expands it
     home = tmp_path / 'home'
     home.mkdir()
-    cmd = recorder_cmd(venv_bin, '~/logs', 'topics:=[phase]', 'types:=[std_msgs/msg/String]')
+    # and an integer for a floating-point setting is that number, as for the node
+    cmd = recorder_cmd(
+        venv_bin, '~/logs', 'topics:=[phase]', 'types:=[std_msgs/msg/String]', 'flush_period_s:=1'
+    )
     with open(tmp_path / 'recorder.log', 'w') as out:
         rec = subprocess.Popen(
             cmd,
@@ -648,6 +655,7 @@ def test_a_tilde_in_output_dir_is_the_home_directory(procs, tmp_path, venv_bin):
     assert rec.wait(timeout=20) == ExitStatus.OK, procs.log(rec)
     assert len(list((home / 'logs').glob('*.mcap'))) == 1
     assert not (tmp_path / '~').exists()
+    assert 'flushed every 1 s' in procs.log(rec)
 
 
 def test_an_empty_transient_local_list_subscribes_every_topic_volatile(procs, tmp_path, venv_bin):

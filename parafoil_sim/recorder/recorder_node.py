@@ -17,6 +17,7 @@ written when there was room); 1 when writing failed otherwise.
 import argparse
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
+import difflib
 import errno
 import os
 import signal
@@ -30,13 +31,20 @@ import rclpy
 from rclpy.exceptions import ParameterException, ParameterUninitializedException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 
 from ..cli import ExitStatus, UsageError
-from ..ros_compat import ensure_environment, own_arguments, publisher_count, ros_distro
+from ..ros_compat import (
+    ensure_environment,
+    own_arguments,
+    publisher_count,
+    rewrite_overrides,
+    ros_distro,
+)
 from . import message_definitions, settings
 from .mcap_file import McapRecording, RecordingWriteError
 from .recover import recover_main
@@ -84,6 +92,28 @@ def parameter_type(setting: settings.Setting) -> ParameterType:
     if isinstance(setting.default, float):
         return ParameterType.PARAMETER_DOUBLE
     return ParameterType.PARAMETER_STRING
+
+
+def floats_from_integers(parameters: list[Parameter]) -> list[Parameter]:
+    """``parameters`` with an integer given for a floating-point setting as that float.
+
+    ``-p flush_period_s:=1`` means 1.0, as for the node's parameters.
+    """
+    floats = {s.name for s in settings.SETTINGS if isinstance(s.default, float)}
+    return [
+        Parameter(p.name, Parameter.Type.DOUBLE, float(p.value))
+        if p.name in floats and p.type_ == Parameter.Type.INTEGER
+        else p
+        for p in parameters
+    ]
+
+
+def unknown_parameter(name: str) -> str:
+    """The refusal of a parameter the recorder does not have, with the nearest known name."""
+    known = [s.name for s in settings.SETTINGS]
+    nearest = difflib.get_close_matches(name, known, n=1, cutoff=0.6)
+    hint = f"; did you mean '{nearest[0]}'?" if nearest else f' (known: {", ".join(known)})'
+    return f"unknown parameter '{name}'{hint}"
 
 
 def ros_default(setting: settings.Setting) -> Any:
@@ -264,11 +294,17 @@ class Recorder(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('recorder', **kwargs)
+        overrides = rewrite_overrides(self, floats_from_integers)  # -p and params files
         try:
             for setting in settings.SETTINGS:
                 self.declare_parameter(setting.name, ros_default(setting), descriptor(setting))
         except ParameterException as error:  # a value of the wrong type
             raise RecorderConfigError(f'bad parameter: {error}') from None
+        for parameter in overrides:  # a misspelled name would be ignored: the default records
+            if not self.has_parameter(parameter.name) and not parameter.name.startswith(
+                'qos_overrides.'
+            ):
+                raise RecorderConfigError(unknown_parameter(parameter.name))
         get = self._setting_value
         names = list(get(settings.TOPICS))
         types = list(get(settings.TYPES))
