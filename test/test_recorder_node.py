@@ -589,6 +589,8 @@ def test_a_deploy_after_ready_is_recorded_from_t0(procs, tmp_path, venv_bin, run
         (['file_prefix:=a/b'], "parameter 'file_prefix'"),
         (['history_depth:=0'], "parameter 'history_depth' = 0 messages is outside"),
         (['output_dri:=elsewhere'], "unknown parameter 'output_dri'; did you mean 'output_dir'?"),
+        (['use_sim_time:=maybe'], "'use_sim_time'"),
+        (['output_dir:={blocker}_dir/' + 'y' * 300], "parameter 'output_dir'"),
     ],
     ids=[
         'unknown-type',
@@ -601,6 +603,8 @@ def test_a_deploy_after_ready_is_recorded_from_t0(procs, tmp_path, venv_bin, run
         'prefix-with-a-slash',
         'history-depth-out-of-range',
         'misspelled-name',
+        'use-sim-time-of-the-wrong-type',
+        'output-dir-name-too-long',
     ],
 )
 def test_bad_input_fails_at_start_naming_it(tmp_path, venv_bin, params, named):
@@ -615,7 +619,7 @@ def test_bad_input_fails_at_start_naming_it(tmp_path, venv_bin, params, named):
     assert 'Traceback' not in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1, result.stderr
     assert list(tmp_path.rglob('*.mcap')) == []
-    assert not (tmp_path / 'logs').exists()
+    assert list(tmp_path.iterdir()) == [blocker]  # no directory left, output_dir's or a parent
 
 
 def test_a_refused_start_leaves_no_directory_it_made(tmp_path, venv_bin):

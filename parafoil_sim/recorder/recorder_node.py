@@ -161,7 +161,7 @@ def make_output_dir(output_dir: str) -> list[str]:
         if not os.access(output_dir, os.W_OK | os.X_OK):
             raise PermissionError('permission denied')
     except OSError as error:
-        remove_empty_dirs(missing)
+        remove_empty_dirs([path for path in missing if os.path.isdir(path)])  # what was made
         raise RecorderConfigError(
             f"parameter 'output_dir': '{output_dir}' cannot be written: {error.strerror or error}"
         ) from None
@@ -293,7 +293,10 @@ class Recorder(Node):
     """
 
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__('recorder', **kwargs)
+        try:  # rclpy declares use_sim_time here: -p use_sim_time:=maybe fails already
+            super().__init__('recorder', **kwargs)
+        except ParameterException as error:
+            raise RecorderConfigError(f'bad parameter: {error}') from None
         overrides = rewrite_overrides(self, floats_from_integers)  # -p and params files
         try:
             for setting in settings.SETTINGS:
