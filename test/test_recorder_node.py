@@ -30,6 +30,7 @@ from rosbags.highlevel import AnyReader
 import yaml
 
 from parafoil_sim import topics
+from parafoil_sim.cli import ExitStatus
 from parafoil_sim.model import OpeningInputs
 from parafoil_sim.recorder import message_definitions
 
@@ -583,6 +584,13 @@ def test_a_deploy_after_ready_is_recorded_from_t0(procs, tmp_path, venv_bin, run
         (['output_dir:={blocker}/sub'], '{blocker}/sub'),
         (['topics:=[velocity, odometry]', 'types:=[std_msgs/msg/Float64]'], 'types'),
         (['flush_period_s:=5.0'], 'flush_period_s'),
+        (['topics:=[]', 'types:=[]'], "parameter 'topics' is empty"),
+        (['topics:=[]'], "parameter 'topics' is empty"),
+        (['file_prefix:=a/b'], "parameter 'file_prefix'"),
+        (['history_depth:=0'], "parameter 'history_depth' = 0 messages is outside"),
+        (['output_dri:=elsewhere'], "unknown parameter 'output_dri'; did you mean 'output_dir'?"),
+        (['use_sim_time:=maybe'], "'use_sim_time'"),
+        (['output_dir:={blocker}_dir/' + 'y' * 300], "parameter 'output_dir'"),
     ],
     ids=[
         'unknown-type',
@@ -590,6 +598,13 @@ def test_a_deploy_after_ready_is_recorded_from_t0(procs, tmp_path, venv_bin, run
         'unwritable-output-dir',
         'types-length',
         'flush-period-out-of-range',
+        'empty-topics-and-types',
+        'empty-topics',
+        'prefix-with-a-slash',
+        'history-depth-out-of-range',
+        'misspelled-name',
+        'use-sim-time-of-the-wrong-type',
+        'output-dir-name-too-long',
     ],
 )
 def test_bad_input_fails_at_start_naming_it(tmp_path, venv_bin, params, named):
@@ -599,7 +614,66 @@ def test_bad_input_fails_at_start_naming_it(tmp_path, venv_bin, params, named):
     # A later -p overrides the default output_dir given first.
     cmd = recorder_cmd(venv_bin, tmp_path / 'logs', *params)
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=20)
-    assert result.returncode == 2, result.stderr
+    assert result.returncode == ExitStatus.BAD_INPUT, result.stderr
     assert named.format(blocker=blocker) in result.stderr
     assert 'Traceback' not in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1, result.stderr
     assert list(tmp_path.rglob('*.mcap')) == []
+    assert list(tmp_path.iterdir()) == [blocker]  # no directory left, output_dir's or a parent
+
+
+def test_a_refused_start_leaves_no_directory_it_made(tmp_path, venv_bin):
+    # The file name (prefix, time stamp) is longer than a file name may be: the file cannot be
+    # created, after output_dir and its missing parents were.
+    made = tmp_path / 'new'
+    cmd = recorder_cmd(venv_bin, made / 'deeper' / 'logs', f'file_prefix:={"x" * 300}')
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=20)
+    assert result.returncode == ExitStatus.BAD_INPUT, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "'file_prefix'" in lines[0], lines
+    assert not made.exists()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_tilde_in_output_dir_is_the_home_directory_and_an_integer_period_a_float(
+    procs, tmp_path, venv_bin
+):
+    # rcl passes a params file's `output_dir: ~/logs` on as it is; no shell expands it
+    home = tmp_path / 'home'
+    home.mkdir()
+    # and an integer for a floating-point setting is that number, as for the node
+    cmd = recorder_cmd(
+        venv_bin, '~/logs', 'topics:=[phase]', 'types:=[std_msgs/msg/String]', 'flush_period_s:=1'
+    )
+    with open(tmp_path / 'recorder.log', 'w') as out:
+        rec = subprocess.Popen(
+            cmd,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            cwd=tmp_path,
+            env=dict(os.environ, HOME=str(home)),
+        )
+    procs.started.append((rec, tmp_path / 'recorder.log'))
+    procs.wait_for(rec, 'subscribed to 1 topics', timeout=30)
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait(timeout=20) == ExitStatus.OK, procs.log(rec)
+    assert len(list((home / 'logs').glob('*.mcap'))) == 1
+    assert not (tmp_path / '~').exists()
+    assert 'flushed every 1 s' in procs.log(rec)
+
+
+def test_an_empty_transient_local_list_subscribes_every_topic_volatile(procs, tmp_path, venv_bin):
+    rec = procs.spawn(
+        'recorder',
+        recorder_cmd(
+            venv_bin,
+            tmp_path / 'logs',
+            'topics:=[phase]',
+            'types:=[std_msgs/msg/String]',
+            'transient_local_topics:=[]',
+        ),
+    )
+    procs.wait_for(rec, 'subscribed to 1 topics', timeout=30)
+    rec.send_signal(signal.SIGINT)
+    assert rec.wait(timeout=20) == ExitStatus.OK, procs.log(rec)
+    assert 'Traceback' not in procs.log(rec)
