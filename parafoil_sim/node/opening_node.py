@@ -6,13 +6,15 @@ the model's stepper. Run ``opening_node --ros-args -r __ns:=/parafoil``, then ca
 ``deploy`` service (or the ``deploy`` executable). See docs/node.md.
 """
 
+import difflib
 import signal
 import sys
 import threading
 import time
-from typing import Any, Optional
+from typing import Any, Mapping, Optional
 
 from rcl_interfaces.msg import SetParametersResult
+from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.exceptions import NameValidationException, ParameterException
@@ -35,6 +37,7 @@ from parafoil_sim.node.drop_session import (
 from parafoil_sim.node.health import drop_status
 from parafoil_sim.node.parameters import as_doubles, declarations, refusal
 from parafoil_sim.node.prediction import BudgetedPredictor
+from parafoil_sim.node.services import ABORT, DEPLOY, DEPLOY_WITH_PARAMETERS, service_qos
 from parafoil_sim.node.telemetry_messages import TickMessages
 from parafoil_sim.ros_compat import (
     add_pre_set_callback,
@@ -62,17 +65,29 @@ DIAGNOSTICS_PERIOD_S = 1.0
 TWIN_DISCOVERY_S = 5.0
 
 
+#: Parameters rclpy declares on every node itself; a -p or params-file value may set them.
+RCLPY_PARAMETER_PREFIXES = ('qos_overrides.',)
+
+
 class DuplicateNodeError(RuntimeError):
     """Another opening_node with the same fully qualified name is live."""
 
 
-def live_twin(node: Node, deadline_s: float) -> Optional[str]:
+class StartInterrupted(RuntimeError):
+    """SIGINT or SIGTERM arrived while the node was starting."""
+
+
+def live_twin(
+    node: Node, deadline_s: float, stop: Optional[threading.Event] = None
+) -> Optional[str]:
     """Return the name of ``node`` if the graph shows a second node of that name, else None.
 
     Polls the graph (discovery runs in the middleware's threads; nothing to spin) until a twin
-    appears or the monotonic clock reaches ``deadline_s``.
+    appears or the monotonic clock reaches ``deadline_s``; raises :class:`StartInterrupted`
+    as soon as ``stop`` is set.
     """
     own = node.get_fully_qualified_name()
+    stop = threading.Event() if stop is None else stop
     while True:
         names = [
             f'{namespace.rstrip("/")}/{name}'
@@ -82,19 +97,43 @@ def live_twin(node: Node, deadline_s: float) -> Optional[str]:
             return own
         if time.monotonic() >= deadline_s:
             return None
-        time.sleep(0.05)  # a poll interval, not a wait for a condition
+        if stop.wait(0.05):  # a poll interval, not a wait for a condition
+            raise StartInterrupted('stopped while starting')
+
+
+def unknown_parameter(names: list[str], known: list[str]) -> Optional[str]:
+    """Why the first of ``names`` that the node does not declare is refused, or None.
+
+    A misspelled name would otherwise be ignored (rclpy keeps an override that is never
+    declared) and the drop would fly the default; the message names the nearest known name.
+    """
+    for name in names:
+        if name in known or name.startswith(RCLPY_PARAMETER_PREFIXES):
+            continue
+        nearest = difflib.get_close_matches(name, known, n=1, cutoff=0.6)
+        hint = f'; did you mean {nearest[0]!r}?' if nearest else ''
+        return f'unknown parameter {name!r}{hint} (see opening_node --help)'
+    return None
 
 
 class OpeningNode(Node):
     """Steps the opening model in real time and publishes its state while a drop runs."""
 
-    def __init__(self, guard: bool = True, **kwargs: Any) -> None:
-        """``guard`` False (for ``--help``): no prediction worker, no watch for a twin."""
+    def __init__(
+        self, guard: bool = True, stop: Optional[threading.Event] = None, **kwargs: Any
+    ) -> None:
+        """``guard`` False (for ``--help``): no prediction worker, no watch for a twin.
+
+        ``stop`` set (SIGINT, SIGTERM) during the start raises :class:`StartInterrupted`.
+        """
         super().__init__(NODE_NAME, **kwargs)
         # Every route that sets a parameter meets the model's bounds here, -p and params file
-        # included (checked before the first declaration, in the model's words).
+        # included (checked before the first declaration, in the model's words), and a name
+        # the node does not declare is refused.
         overrides = rewrite_overrides(self, as_doubles)
-        reason = refusal(overrides)
+        declared = self.list_parameters([], 0).names  # rclpy's own (use_sim_time, ...)
+        known = [*declared, *(d.name for d in declarations())]
+        reason = unknown_parameter([p.name for p in overrides], known) or refusal(overrides)
         if reason is not None:
             raise UsageError(reason)
         add_pre_set_callback(self, as_doubles)
@@ -102,16 +141,23 @@ class OpeningNode(Node):
         self._predict: Optional[BudgetedPredictor] = None
         if guard:
             deadline_s = time.monotonic() + TWIN_DISCOVERY_S
-            # The deploy's prediction, bounded in wall time; the first one imports and caches.
+            # The deploy's prediction, bounded in wall time: its worker process starts now and
+            # imports the model while the graph is watched (warm_up waits for it after).
             self._predict = BudgetedPredictor()
-            self._predict.warm_up()
-            twin = live_twin(self, deadline_s)  # before any service or publisher of ours exists
+            try:
+                twin = live_twin(self, deadline_s, stop)  # before any service of ours exists
+            except StartInterrupted:
+                self._predict.close()
+                self.destroy_node()
+                raise
             if twin is not None:
+                self._predict.close()
                 self.destroy_node()
                 raise DuplicateNodeError(
                     f'a node {twin} is already running; one opening_node per namespace (start'
                     f' this one in another namespace: --ros-args -r __ns:=/other)'
                 )
+            self._predict.warm_up()
         self._names = []
         for declaration in declarations():
             self.declare_parameter(declaration.name, declaration.default, declaration.descriptor)
@@ -122,14 +168,26 @@ class OpeningNode(Node):
         self._diagnostics_pub = self._publisher(topics.DIAGNOSTICS)
         self._clock_pub = None  # created at the first deploy with publish_clock true
         self._drops_completed = 0
-        self.create_service(Trigger, 'deploy', self._on_deploy)
-        self.create_service(Trigger, 'abort', self._on_abort)
+        qos = service_qos()  # deep enough for a burst of requests (node/services.py)
+        self.create_service(Trigger, DEPLOY, self._on_deploy, qos_profile=qos)
+        self.create_service(
+            SetParametersAtomically,
+            DEPLOY_WITH_PARAMETERS,
+            self._on_deploy_with_parameters,
+            qos_profile=qos,
+        )
+        self.create_service(Trigger, ABORT, self._on_abort, qos_profile=qos)
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._session: Optional[DropSession] = None
         self._timer: Optional[Timer] = None
         self._last_stamp_ns = 0
         self._publish_phase(IDLE)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self._publish_diagnostics, clock=self._steady)
+        if stop is not None and stop.is_set():  # a signal during the start: never say ready
+            if self._predict is not None:
+                self._predict.close()
+            self.destroy_node()
+            raise StartInterrupted('stopped while starting')
         self.get_logger().info('ready: call deploy to start a drop')
 
     def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
@@ -153,33 +211,77 @@ class OpeningNode(Node):
         return self._session is not None and not self._session.finished
 
     def _on_deploy(self, request: Trigger.Request, response: Trigger.Response):
-        if self.active:
-            session = self._session
-            response.success = False
-            response.message = (
-                f'refused: a drop is active (phase {session.phase}, t = {session.time_s:.3f} s'
-                f' of {session.settings.end_time_s:.3f} s); call abort first'
-            )
+        response.success, response.message = False, self._busy()
+        if not response.message:
+            values = {name: self.get_parameter(name).value for name in self._names}
+            response.success, response.message = self._deploy(values)
+        return response
+
+    def _on_deploy_with_parameters(
+        self,
+        request: SetParametersAtomically.Request,
+        response: SetParametersAtomically.Response,
+    ):
+        """Set the request's parameters and deploy, in this one callback: all or nothing.
+
+        The executor runs one callback at a time, so no other call (a parameter service, a
+        second deploy) comes between the check, the set and the start of the drop.
+        """
+        result = response.result
+        result.successful, result.reason = False, self._busy()
+        if result.reason:
+            return response
+        try:
+            requested = as_doubles([Parameter.from_parameter_msg(p) for p in request.parameters])
+        except ValueError as error:  # a parameter type that does not exist
+            result.reason = f'refused: {error}'
+            return response
+        reason = unknown_parameter([p.name for p in requested], self._names) or refusal(requested)
+        if reason is not None:
+            result.reason = f'refused: {reason}'
             return response
         values = {name: self.get_parameter(name).value for name in self._names}
+        values.update({p.name: p.value for p in requested})
+        commit = (lambda: self.set_parameters_atomically(requested)) if requested else None
+        result.successful, result.reason = self._deploy(values, commit)
+        return response
+
+    def _busy(self) -> str:
+        """Why a deploy is refused now (a drop is active), or ``''``."""
+        if not self.active:
+            return ''
+        session = self._session
+        return (
+            f'refused: a drop is active (phase {session.phase}, t = {session.time_s:.3f} s'
+            f' of {session.settings.end_time_s:.3f} s); call abort first'
+        )
+
+    def _deploy(self, values: Mapping[str, Any], commit=None) -> tuple[bool, str]:
+        """Start a drop with ``values`` (no drop is active); return (accepted, the reply).
+
+        ``commit`` (if given) is called once the drop is known to be accepted, before it
+        starts; it sets the parameters of an atomic deploy and returns their result.
+        """
         try:
             settings = DropSettings.from_values(values)
             prediction = self._predict(settings)  # at most PREDICTION_BUDGET_S
         except Exception as error:  # bad inputs, a failed prediction or one over its budget
-            response.success = False
-            response.message = f'refused: {error}'
-            self.get_logger().warning(response.message)
-            return response
+            message = f'refused: {error}'
+            self.get_logger().warning(message)
+            return False, message
+        if commit is not None:
+            committed = commit()
+            if not committed.successful:  # rclpy's type check of a bool or string parameter
+                return False, f'refused: {committed.reason}'
         if settings.publish_clock and self._clock_pub is None:
             self._clock_pub = self._publisher(topics.CLOCK)
         epoch_ns = max(time.time_ns(), self._last_stamp_ns + 1)
         self._session = DropSession(settings, time.monotonic(), epoch_ns)
         self._restart_timer(settings.period_s)
         self._run_tick(self._session.wall_start_s)  # the state at t = 0, stamped epoch_ns
-        response.success = True
-        response.message = prediction.reply()
-        self.get_logger().info(response.message)
-        return response
+        message = prediction.reply()
+        self.get_logger().info(message)
+        return True, message
 
     def _on_abort(self, request: Trigger.Request, response: Trigger.Response):
         if not self.active:
@@ -350,11 +452,13 @@ def main(args: Optional[list[str]] = None) -> int:
     try:
         with ros_context(argv, signal_handler_options=SignalHandlerOptions.NO):
             try:
-                node = OpeningNode()
+                node = OpeningNode(stop=stop)
             except (ParameterException, NameValidationException, *START_ERRORS) as error:
                 raise UsageError(_start_message(error)) from None
             except DuplicateNodeError as error:
                 raise UsageError(str(error)) from None
+            except StartInterrupted:
+                return ExitStatus.OK  # stopped before it was ready: nothing to end
             executor = fast_executor()
             executor.add_node(node)
             try:
