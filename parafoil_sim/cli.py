@@ -15,10 +15,12 @@ Exit statuses, one list for every executable (README "Exit statuses"):
 - ``INTERRUPTED`` (130): stopped by SIGINT before it finished (the shell's 128 + 2).
 """
 
+import argparse
 import enum
+import os
 from pathlib import Path
 import sys
-from typing import Any, Iterable, Optional
+from typing import Any, Iterable, NoReturn, Optional
 
 #: A long run shows its progress bar only after this many seconds, s.
 PROGRESS_DELAY_S = 1.0
@@ -41,6 +43,71 @@ class UsageError(ValueError):
 
 class ConfigError(ValueError):
     """A configuration file that cannot be run; the message says which entry and why (exit 2)."""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr, exit status 2.
+
+    argparse's own ``error`` prints the whole usage first (11 lines for simulate_opening).
+    """
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``prog: error: message (see prog --help)`` and exit 2."""
+        self.exit(
+            ExitStatus.BAD_INPUT, f'{self.prog}: error: {message} (see {self.prog} --help)\n'
+        )
+
+
+def read_yaml_file(path: Path, what: str) -> Any:
+    """The parsed YAML document of ``path``, or :class:`ConfigError` in one line.
+
+    The one reader of every YAML input (a conditions table, a study configuration): a file
+    that cannot be read, is not UTF-8 text (a binary file) or is not YAML is refused with
+    the file, ``what`` it should be and the first problem, with its line and column.
+    """
+    import yaml  # here: a command that reads no YAML does not import it
+
+    path = Path(path)
+    try:
+        text = path.read_text(encoding='utf-8')
+    except OSError as error:
+        raise ConfigError(f'cannot read {what} {path}: {error.strerror}') from None
+    except UnicodeDecodeError as error:
+        raise ConfigError(f'{path} is not a {what}: not UTF-8 text (byte {error.start})') from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        raise ConfigError(f'{path} is not valid YAML: {_yaml_problem(error)}') from None
+
+
+def _yaml_problem(error: Exception) -> str:
+    """One line for a PyYAML error: the problem and where (its own text spans 4 to 11 lines)."""
+    problem = getattr(error, 'problem', None)
+    mark = getattr(error, 'problem_mark', None)
+    if problem is None:
+        return ' '.join(str(error).split())
+    context = getattr(error, 'context', None)
+    where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark is not None else ''
+    return f'{problem}{where}' + (f' ({context})' if context else '')
+
+
+def memory_bytes() -> int:
+    """Physical memory of this machine, bytes."""
+    return os.sysconf('SC_PAGE_SIZE') * os.sysconf('SC_PHYS_PAGES')
+
+
+def check_fits_in_memory(option: str, count: int, bytes_each: int) -> None:
+    """Raise :class:`UsageError` if ``count`` items of ``bytes_each`` cannot fit in memory.
+
+    Refused before anything is allocated, naming the largest count that fits (half of the
+    physical memory: the arrays are not the only thing in the process).
+    """
+    limit = memory_bytes() // 2 // max(bytes_each, 1)
+    if count > limit:
+        raise UsageError(
+            f'{option} {count} needs {count * bytes_each / 1e9:.3g} GB for its arrays; at most'
+            f" {limit} fit in half of this machine's {memory_bytes() / 1e9:.3g} GB of memory"
+        )
 
 
 def installed_config_path(name: str) -> Path:

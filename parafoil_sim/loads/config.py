@@ -23,10 +23,9 @@ from typing import Any, Mapping, Optional
 
 import numpy as np
 from scipy import stats
-import yaml
 
-from ..cli import ConfigError, installed_config_path
-from ..model.parameters import InputError, OpeningInputs, SPECS_BY_NAME
+from ..cli import ConfigError, installed_config_path, read_yaml_file
+from ..model.parameters import GLIDE_DURATION_SPEC, InputError, OpeningInputs, SPECS_BY_NAME
 
 #: Largest probability a distribution may put outside its input's allowed range.
 MAX_OUTSIDE_PROBABILITY = 1e-6
@@ -183,10 +182,7 @@ def default_config_path(name: str = 'design_loads.yaml') -> Path:
 
 def load_config(path: Path) -> LoadsConfig:
     """Read and check a design-load configuration, or raise :class:`ConfigError`."""
-    try:
-        document = yaml.safe_load(Path(path).read_text(encoding='utf-8'))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as error:
-        raise ConfigError(f'{path}: cannot read: {error}') from None
+    document = read_yaml_file(Path(path), 'design-load configuration')
     try:
         return config_from_mapping(document, source=str(path))
     except ConfigError as error:
@@ -244,13 +240,13 @@ def config_from_mapping(document: Any, source: str = '') -> LoadsConfig:
     limit = document.get('limit_load_n')
     if limit is not None:
         limit = _positive(limit, 'limit_load_n')
-    glide = document.get('glide_duration_s', 10.0)
+    glide = document.get('glide_duration_s', GLIDE_DURATION_SPEC.default)
+    if isinstance(glide, bool) or not isinstance(glide, (int, float)):
+        raise ConfigError(f'glide_duration_s = {glide!r} is not a number')
     try:
-        glide = float(glide)
-    except (TypeError, ValueError):
-        raise ConfigError(f'glide_duration_s = {glide!r} is not a number') from None
-    if not (math.isfinite(glide) and glide >= 0.0):
-        raise ConfigError(f'glide_duration_s = {glide} must be finite and >= 0 s')
+        glide = GLIDE_DURATION_SPEC.check(glide)  # the node's bound, one spec entry
+    except InputError as error:
+        raise ConfigError(str(error)) from None
     return LoadsConfig(tuple(inputs), base, samples, seed, limit, glide, source)
 
 

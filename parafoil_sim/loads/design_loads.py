@@ -26,7 +26,7 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-from ..cli import ExitStatus, progress_bar, UsageError
+from ..cli import check_fits_in_memory, ExitStatus, OneLineParser, progress_bar, UsageError
 from ..model.batch import peak_forces
 from ..model.parameters import InputError
 from .config import ConfigError, default_config_path, load_config, LoadsConfig
@@ -120,7 +120,7 @@ def run_design_loads(
 
 def build_parser() -> argparse.ArgumentParser:
     """The command line of ``design_loads``."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog=PROG,
         description='Monte Carlo of the maximum opening force over input distributions: '
         'percentiles, the 95/95 tolerance bound, the probability of exceeding a limit load. '
@@ -299,6 +299,9 @@ def _run(args: argparse.Namespace) -> int:
         config.samples if config.samples is not None else DEFAULT_SAMPLES,
         MIN_TOLERANCE_SAMPLES,
     )
+    # Per drop: its inputs, peak force and time, and the sorted copy of the statistics.
+    where = '--samples' if args.samples is not None else f'{config.source}: samples ='
+    check_fits_in_memory(where, samples, 8 * (len(config.names) + 3))
     seed = _int_option(
         args.seed, '--seed', config.seed if config.seed is not None else DEFAULT_SEED, 0
     )

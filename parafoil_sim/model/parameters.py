@@ -23,6 +23,17 @@ class InputError(ValueError):
     """A model input that breaks its bound, or is NaN or infinite."""
 
 
+def shown(value: float, *bounds: Optional[float]) -> str:
+    """``value`` as ``:g``, or with every digit (repr) where ``:g`` would round it to a bound.
+
+    ``50.00000000000001`` outside ``[2, 50]`` reads ``50.00000000000001``, not ``50``.
+    """
+    text = f'{value:g}'
+    if float(text) != value and float(text) in bounds:
+        return repr(float(value))
+    return text
+
+
 @dataclass(frozen=True)
 class InputSpec:
     """Name, default, bound and unit of one model input.
@@ -72,7 +83,7 @@ class InputSpec:
         )
         if below or above:
             raise InputError(
-                f'{self.name} = {self.with_unit(f"{number:g}")} is outside'
+                f'{self.name} = {self.with_unit(shown(number, self.lower, self.upper))} is outside'
                 f' {self.with_unit(self.bound_text())}'
             )
         return number
@@ -181,12 +192,27 @@ def check_wing_loading(total_mass_kg: Any, canopy_area_m2: Any) -> None:
         raise InputError(
             f'{where}wing loading (load_mass_kg + parafoil_mass_kg) / canopy_area_m2 = '
             f'{float(np.broadcast_to(mass, loading.shape)[row]):g} kg / '
-            f'{float(np.broadcast_to(area, loading.shape)[row]):g} m^2 = {loading[row]:g} '
+            f'{float(np.broadcast_to(area, loading.shape)[row]):g} m^2 = '
+            f'{shown(float(loading[row]), lower, upper)} '
             f'kg/m^2 is outside [{lower:g}, {upper:g}] kg/m^2'
         )
 
 
 SPECS_BY_NAME: dict[str, InputSpec] = {spec.name: spec for spec in INPUT_SPECS}
+
+#: How long a drop glides after full opening: one entry for the node's parameter and every
+#: offline tool (simulate_opening, the study and design-load configurations). At least 0.1 s
+#: so that every drop reaches the gliding phase (t_f2 itself belongs to filling; 0 skipped the
+#: phase); at most ten minutes of steady glide, which bounds a drop's time and memory (1e9 s
+#: ran past 615 MB) and the node's deploy prediction (0.15 s from 20 km).
+GLIDE_DURATION_SPEC = InputSpec(
+    'glide_duration_s',
+    DEFAULT_GLIDE_DURATION_S,
+    0.1,
+    600.0,
+    's',
+    'simulated time after full opening (t_f2) before the drop ends',
+)
 
 
 @dataclass(frozen=True)

@@ -1,41 +1,50 @@
 """``deploy``: set the deployment parameters of ``opening_node`` and start a drop.
 
-Sets every option given in one ``set_parameters_atomically`` call (all or none apply), calls
-the ``deploy`` service and prints its reply. Options left out keep the node's current values;
+Sends every option given and the deploy in one call of the node's ``deploy_with_parameters``
+service (:mod:`parafoil_sim.node.services`): the node sets them all and starts the drop in one
+callback, or refuses and changes nothing. Options left out keep the node's current values;
 ``--defaults`` first puts every model input back to its default. With ``--wait`` it follows
 the node's ``phase`` topic to the end of the drop and prints the largest opening force it
 received. ``--abort`` ends the active drop instead.
 
-What a refusal leaves behind: nothing. A value outside its bound is refused here, before the
-node is asked (exit 2, the model's message); a deploy the node refuses (a drop is active) is
-followed by a second atomic call that puts back the values the command had changed.
+What a refusal leaves behind: nothing, even when many commands run at once: a value outside
+its bound is refused here, before the node is asked (exit 2, the model's message), and a
+deploy the node refuses (a drop is active) has set nothing.
 
 Exit status (:class:`parafoil_sim.cli.ExitStatus`): 0 deployed (with ``--wait``: and ended in
 ``idle`` or ``landed``) or aborted; 1 refused by the node (the reason on stderr) or, with
-``--wait``, the drop was aborted; 2 bad command line; 3 no node, or it did not answer within
-``--timeout-s``; 130 interrupted.
+``--wait``, the drop was aborted; 2 bad command line, or ``--node`` names a node that is not
+an opening_node; 3 no node, or it did not answer within ``--timeout-s``; 130 interrupted
+(SIGINT or SIGTERM).
 """
 
 import argparse
 import os
+import signal
 import sys
+import threading
 import time
-from typing import Any, Callable, NoReturn, Optional, Sequence
+from typing import Callable, Optional, Sequence
 
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-from rcl_interfaces.srv import GetParameters, SetParametersAtomically
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rcl_interfaces.srv import SetParametersAtomically
+from rclpy.exceptions import NameValidationException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rclpy.validate_namespace import validate_namespace
+from rclpy.validate_node_name import validate_node_name
 from std_msgs.msg import Float64, String
 from std_srvs.srv import Trigger
 
-from parafoil_sim.cli import ExitStatus, option_name, UsageError
+from parafoil_sim.cli import ExitStatus, OneLineParser, option_name, UsageError
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError, InputSpec
 from parafoil_sim.node.drop_session import FINAL_PHASES, IDLE, LANDED
 from parafoil_sim.node.parameters import NUMERIC_SPECS
+from parafoil_sim.node.services import ABORT, DEPLOY_WITH_PARAMETERS, service_qos
 from parafoil_sim.ros_compat import (
     ensure_environment,
+    fast_executor,
     own_arguments,
     publisher_count,
     ros_context,
@@ -43,24 +52,64 @@ from parafoil_sim.ros_compat import (
 
 DEFAULT_NODE = 'parafoil_opening'
 DEFAULT_TIMEOUT_S = 10.0
+#: Longest ``--timeout-s``, s (a day). rclpy turns a wait into integer nanoseconds, which
+#: overflow past 292 years; a wait longer than a day is a typo, not a plan.
+MAX_TIMEOUT_S = 86400.0
 #: How long to keep spinning for matches and messages still in flight, s.
 DRAIN_S = 0.2
+#: Longest single wait of a spin loop, s: how soon a signal is seen.
+SPIN_S = 0.05
+#: Messages of ``opening_force`` the subscription holds before the oldest is dropped: 10 s of
+#: a drop at 1000 Hz, so a client that falls behind for a moment catches up (the node's writer
+#: keeps 10).
+FORCE_HISTORY_DEPTH = 10000
+#: Signals that end the command with exit status 130.
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 class DeployError(Exception):
-    """The node refused (exit 1) or did not answer (exit 3)."""
+    """The node refused (exit 1), is not an opening_node (2) or did not answer (3)."""
 
     def __init__(self, message: str, status: int) -> None:
         super().__init__(message)
         self.status = status
 
 
-class OneLineParser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line on stderr, exit status 2."""
+class Interrupted(Exception):
+    """SIGINT or SIGTERM arrived while the command waited (exit 130)."""
 
-    def error(self, message: str) -> NoReturn:
-        """Print ``deploy: message`` and exit 2."""
-        self.exit(ExitStatus.BAD_INPUT, f'{self.prog}: {message} (see {self.prog} --help)\n')
+
+def node_name(text: str) -> str:
+    """Argument type of ``--node``: a node name ROS accepts, absolute or relative.
+
+    ``/parafoil/parafoil_opening``, ``parafoil_opening``; anything else (``/para-foil/x``,
+    ``'/a b/c'``, ``''``, ``/``) is refused with ROS's reason.
+    """
+    name = text.rstrip('/') if text != '/' else text
+    head, _, base = name.rpartition('/')
+    namespace = '/' + head.lstrip('/') if head else '/'
+    try:
+        if not base or base == '/':
+            raise argparse.ArgumentTypeError(f'{text!r} is not a node name')
+        validate_node_name(base)
+        validate_namespace(namespace)
+    except NameValidationException as error:
+        reason = str(error).splitlines()[0].split(': ', 1)[-1].rstrip(':')
+        raise argparse.ArgumentTypeError(f'{text!r} is not a valid node name: {reason}') from None
+    return name
+
+
+def timeout(text: str) -> float:
+    """Argument type of ``--timeout-s``: a finite number of seconds in (0, a day]."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a number') from None
+    if not (0.0 < value <= MAX_TIMEOUT_S):  # also refuses NaN
+        raise argparse.ArgumentTypeError(
+            f'{text} s is outside (0, {MAX_TIMEOUT_S:g}] s (at most a day)'
+        )
+    return value
 
 
 def checked(spec: InputSpec) -> Callable[[str], float]:
@@ -114,6 +163,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         '--node',
         default=DEFAULT_NODE,
+        type=node_name,
         help='name of the opening node, e.g. /parafoil/parafoil_opening (default: %(default)s)',
     )
     parser.add_argument(
@@ -121,10 +171,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         '--timeout-s',
-        type=float,
+        type=timeout,
         default=DEFAULT_TIMEOUT_S,
         metavar='X',
-        help='longest wait for any answer from the node, s (default: %(default)s)',
+        help='longest wait for any answer from the node, s, (0, 86400] (default: %(default)s)',
     )
     return parser
 
@@ -142,31 +192,55 @@ def node_namespace_of(node_name: str) -> str:
 
 
 class DeployClient(Node):
-    """Talks to one opening node: parameters, deploy service, phase and force topics."""
+    """Talks to one opening node: the deploy and abort services, phase and force topics.
 
-    def __init__(self, target: str, timeout_s: float) -> None:
+    Every wait is a loop of short spins that ends at a deadline or when ``stop`` is set
+    (SIGINT, SIGTERM), which raises :class:`Interrupted`.
+    """
+
+    def __init__(self, target: str, timeout_s: float, stop: threading.Event) -> None:
         super().__init__(f'deploy_client_{os.getpid()}')
         self.target = target.rstrip('/')
         self.timeout_s = timeout_s
-        self._executor = SingleThreadedExecutor()
+        self._stop = stop
+        # The EventsExecutor where there is one: it keeps up with opening_force at 1000 Hz.
+        self._executor = fast_executor()
         self._executor.add_node(self)
         self.phases: list[str] = []
         self.forces: list[float] = []
 
+    def close(self) -> None:
+        """Shut the executor down and destroy the node."""
+        self._executor.shutdown()
+        self.destroy_node()
+
+    def _spin(self, timeout_s: float = SPIN_S) -> None:
+        if self._stop.is_set():
+            raise Interrupted()
+        self._executor.spin_once(timeout_sec=timeout_s)
+
+    def _wait_for(self, done: Callable[[], bool], timeout_s: float) -> bool:
+        """Spin until ``done()`` or ``timeout_s`` passes; return ``done()``."""
+        deadline = time.monotonic() + timeout_s
+        while not done():
+            if time.monotonic() >= deadline:
+                return False
+            self._spin()
+        return True
+
     def _call(self, srv_type, name: str, request):
-        client = self.create_client(srv_type, name)
-        if not client.wait_for_service(timeout_sec=self.timeout_s):
-            raise DeployError(self._unreachable(client.srv_name), ExitStatus.UNREACHABLE)
+        client = self.create_client(srv_type, name, qos_profile=service_qos())
+        if not self._wait_for(client.service_is_ready, self.timeout_s):
+            raise self._unreachable(client.srv_name)
         future = client.call_async(request)
-        self._executor.spin_until_future_complete(future, timeout_sec=self.timeout_s)
-        if not future.done():
+        if not self._wait_for(future.done, self.timeout_s):
             raise DeployError(
                 f'unreachable: {client.srv_name} did not reply within {self.timeout_s:g} s',
                 ExitStatus.UNREACHABLE,
             )
         return future.result()
 
-    def _unreachable(self, what: str) -> str:
+    def _unreachable(self, what: str) -> DeployError:
         """Why ``what`` was not found: no node of that name at all, or the node lacks it."""
         wanted = self.resolved_target()
         present = {
@@ -175,43 +249,22 @@ class DeployClient(Node):
         }
         domain = os.environ.get('ROS_DOMAIN_ID', '0')
         if wanted not in present:
-            return (
+            return DeployError(
                 f'unreachable: no node {wanted} on the graph (ROS_DOMAIN_ID {domain}) within'
-                f' {self.timeout_s:g} s; is opening_node running? (no {what})'
+                f' {self.timeout_s:g} s; is opening_node running? (no {what})',
+                ExitStatus.UNREACHABLE,
             )
-        return f'unreachable: node {wanted} has no {what} within {self.timeout_s:g} s'
+        return DeployError(
+            f'node {wanted} is not an opening_node: it has no {what} (waited'
+            f' {self.timeout_s:g} s)',
+            ExitStatus.BAD_INPUT,
+        )
 
     def resolved_target(self) -> str:
         """The fully qualified name of the target node (a relative name is in our namespace)."""
         if self.target.startswith('/'):
             return self.target
         return self.get_namespace().rstrip('/') + '/' + self.target
-
-    def get_parameters(self, names: Sequence[str]) -> dict[str, Any]:
-        """Current values of the node's parameters ``names``."""
-        request = GetParameters.Request(names=list(names))
-        values = self._call(GetParameters, f'{self.target}/get_parameters', request).values
-        return {
-            name: value.double_value
-            for name, value in zip(names, values, strict=True)
-            if value.type == ParameterType.PARAMETER_DOUBLE
-        }
-
-    def set_parameters(self, values: dict[str, float]) -> None:
-        """Set ``values`` in one atomic call; raise :class:`DeployError` if refused."""
-        request = SetParametersAtomically.Request(
-            parameters=[
-                Parameter(
-                    name=name,
-                    value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value),
-                )
-                for name, value in values.items()
-            ]
-        )
-        name = f'{self.target}/set_parameters_atomically'
-        result = self._call(SetParametersAtomically, name, request).result
-        if not result.successful:
-            raise DeployError(f'refused: {result.reason}', ExitStatus.FAILED)
 
     def subscribe(self) -> None:
         """Follow ``phase`` and ``opening_force``; wait for the node's current (latched) phase."""
@@ -223,21 +276,41 @@ class DeployClient(Node):
         )
         self.create_subscription(String, prefix + 'phase', self._on_phase, phase_qos)
         force = self.create_subscription(
-            Float64, prefix + 'opening_force', self._on_force, QoSProfile(depth=100)
+            Float64,
+            prefix + 'opening_force',
+            self._on_force,
+            QoSProfile(depth=FORCE_HISTORY_DEPTH),
         )
-        deadline = time.monotonic() + self.timeout_s
-        while not self.phases or publisher_count(self, force) == 0:
-            if time.monotonic() > deadline:
-                raise DeployError(
-                    self._unreachable(f'topic {prefix}phase'), ExitStatus.UNREACHABLE
-                )
-            self._executor.spin_once(timeout_sec=0.05)
+        if not self._wait_for(
+            lambda: bool(self.phases) and publisher_count(self, force) > 0, self.timeout_s
+        ):
+            raise self._unreachable(f'topic {prefix}phase')
         self._drain()  # the node's side of the force subscription may match a moment later
         self.phases.clear()
 
-    def trigger(self, service: str) -> str:
-        """Call ``deploy`` or ``abort``; return the reply or raise :class:`DeployError`."""
-        name = node_namespace_of(self.target) + service  # relative to the node's namespace
+    def deploy(self, values: dict[str, float]) -> str:
+        """Set ``values`` and deploy in one call; return the reply or raise :class:`DeployError`.
+
+        The node sets every value and starts the drop, or refuses and changes nothing.
+        """
+        request = SetParametersAtomically.Request(
+            parameters=[
+                Parameter(
+                    name=name,
+                    value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value),
+                )
+                for name, value in values.items()
+            ]
+        )
+        name = node_namespace_of(self.target) + DEPLOY_WITH_PARAMETERS
+        result = self._call(SetParametersAtomically, name, request).result
+        if not result.successful:
+            raise DeployError(f'{result.reason}; parameters left as they were', ExitStatus.FAILED)
+        return result.reason
+
+    def abort(self) -> str:
+        """Call ``abort``; return the reply or raise :class:`DeployError`."""
+        name = node_namespace_of(self.target) + ABORT  # relative to the node's namespace
         response = self._call(Trigger, name, Trigger.Request())
         if not response.success:
             raise DeployError(response.message, ExitStatus.FAILED)
@@ -256,7 +329,7 @@ class DeployClient(Node):
                 if phase in FINAL_PHASES:
                     self._drain()
                     return phase
-            self._executor.spin_once(timeout_sec=0.05)
+            self._spin()
             now = time.monotonic()
             if (len(self.phases), len(self.forces)) != counts:
                 counts, last_message = (len(self.phases), len(self.forces)), now
@@ -269,7 +342,7 @@ class DeployClient(Node):
     def _drain(self) -> None:
         end = time.monotonic() + DRAIN_S
         while time.monotonic() < end:
-            self._executor.spin_once(timeout_sec=0.02)
+            self._spin(0.02)
 
     def _on_phase(self, msg: String) -> None:
         self.phases.append(msg.data)
@@ -288,27 +361,16 @@ def requested_values(options: argparse.Namespace) -> dict[str, float]:
     return values
 
 
-def run(options: argparse.Namespace) -> int:
-    """Set parameters, deploy, and with ``--wait`` follow the drop; return the exit status."""
-    values = requested_values(options)
-    client = DeployClient(options.node, options.timeout_s)
+def run(options: argparse.Namespace, stop: threading.Event) -> int:
+    """Deploy with the options (or abort), with ``--wait`` follow the drop; the exit status."""
+    client = DeployClient(options.node, options.timeout_s, stop)
     try:
         if options.abort:
-            print(client.trigger('abort'), flush=True)
+            print(client.abort(), flush=True)
             return ExitStatus.OK
         if options.wait:
             client.subscribe()
-        before = client.get_parameters(list(values)) if values else {}
-        if values:
-            client.set_parameters(values)
-        try:
-            print(client.trigger('deploy'), flush=True)
-        except DeployError as refused:
-            changed = {k: v for k, v in before.items() if v != values[k]}
-            if changed:  # a refused deploy leaves the parameters as they were
-                client.set_parameters(changed)
-                refused = DeployError(f'{refused}; parameters left as they were', refused.status)
-            raise refused from None
+        print(client.deploy(requested_values(options)), flush=True)
         if not options.wait:
             return ExitStatus.OK
         phase = client.follow()
@@ -323,7 +385,7 @@ def run(options: argparse.Namespace) -> int:
         print(f'deploy: {error}', file=sys.stderr, flush=True)
         return error.status
     finally:
-        client.destroy_node()
+        client.close()
 
 
 def main(args: Optional[Sequence[str]] = None) -> int:
@@ -334,15 +396,21 @@ def main(args: Optional[Sequence[str]] = None) -> int:
         options = parser.parse_args(own_arguments(argv))
     except UsageError as error:
         parser.error(str(error))
-    if not (options.timeout_s > 0.0):
-        parser.error(f'--timeout-s must be > 0, got {options.timeout_s}')
     if options.abort and (options.wait or options.defaults or requested_values(options)):
         parser.error('--abort takes no parameter option, --defaults or --wait')
+    # SIGINT and SIGTERM only set a flag that every wait checks (rclpy's own handlers would
+    # shut the context down under a wait, with an RCLError traceback).
+    stop = threading.Event()
+    previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in STOP_SIGNALS}
     try:
         ensure_environment()
-        with ros_context(argv):
-            return run(options)
+        with ros_context(argv, signal_handler_options=SignalHandlerOptions.NO):
+            return run(options, stop)
     except UsageError as error:
         parser.error(str(error))
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except (Interrupted, KeyboardInterrupt):
+        print('deploy: interrupted', file=sys.stderr, flush=True)
         return ExitStatus.INTERRUPTED
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)

@@ -32,7 +32,7 @@ from typing import Any, Mapping, Optional
 
 from parafoil_sim.model.dynamics import Stage
 from parafoil_sim.model.parameters import (
-    DEFAULT_GLIDE_DURATION_S,
+    GLIDE_DURATION_SPEC,
     InputError,
     InputSpec,
     OpeningInputs,
@@ -98,17 +98,7 @@ SETTING_SPECS: tuple[InputSpec, ...] = (
     # 0.01: a slow motion of 100 that keeps the wall duration of a drop bounded (5e-324 never
     # advanced); 100: faster than that the ticks at 1000 Hz skip the opening.
     InputSpec('real_time_factor', 1.0, 0.01, 100.0, '1', 'simulated seconds per wall second'),
-    # At least 0.1 s so that every drop reaches the gliding phase (t_f2 itself belongs to
-    # filling; 0 skipped the phase); at most ten minutes of steady glide, which also bounds
-    # the deploy prediction (0.15 s from 20 km).
-    InputSpec(
-        'glide_duration_s',
-        DEFAULT_GLIDE_DURATION_S,
-        0.1,
-        600.0,
-        's',
-        'simulated time after full opening (t_f2) before the drop ends',
-    ),
+    GLIDE_DURATION_SPEC,  # the model's entry, shared with the offline tools
 )
 SETTINGS_BY_NAME: dict[str, InputSpec] = {spec.name: spec for spec in SETTING_SPECS}
 PUBLISH_CLOCK_DEFAULT = False

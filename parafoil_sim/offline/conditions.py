@@ -4,8 +4,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Optional
 
-import yaml
-
+from ..cli import read_yaml_file
 from ..model.parameters import DEFAULT_GLIDE_DURATION_S, InputError, OpeningInputs
 from ..model.solver import DropResult, simulate_drop
 
@@ -27,15 +26,14 @@ def load_conditions(path: Path, base: Optional[OpeningInputs] = None) -> list:
 
     Raises
     ------
+    ConfigError
+        If the file cannot be read, is not UTF-8 text or not YAML (one line).
     InputError
-        If the file cannot be read or a row names an unknown input or a bad value; the
-        message names the file, the row and the input.
+        If a row names an unknown input or a bad value; the message names the file, the row
+        and the input.
     """
     base = OpeningInputs() if base is None else base
-    try:
-        document = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as error:
-        raise InputError(f'{path}: cannot read conditions: {error}') from None
+    document = read_yaml_file(Path(path), 'conditions table (YAML)')
     rows = document.get('conditions') if isinstance(document, dict) else None
     if not isinstance(rows, list) or not rows:
         raise InputError(f'{path}: expected a non-empty list under "conditions"')

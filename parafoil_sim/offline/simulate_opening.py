@@ -9,14 +9,13 @@ Beside the model's peak it prints Pflanz's hand estimate for the same inputs
 
 import argparse
 import json
-import math
 from pathlib import Path
 import sys
 from typing import Any, Optional, Sequence
 
-from ..cli import ExitStatus, refuse_existing_outputs, UsageError
+from ..cli import ConfigError, ExitStatus, OneLineParser, refuse_existing_outputs, UsageError
 from ..model import compiled
-from ..model.parameters import DEFAULT_GLIDE_DURATION_S, InputError, OpeningInputs
+from ..model.parameters import GLIDE_DURATION_SPEC, InputError, OpeningInputs
 from ..model.solver import simulate_drop, SolverError
 from ..model.telemetry import TELEMETRY_COLUMNS, telemetry_columns
 from .conditions import load_conditions, run_conditions
@@ -50,7 +49,7 @@ TABLE_COLUMNS = (
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser; its options come from the model's input list."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog=PROG,
         description='Simulate the opening of a ram-air parafoil offline. Defaults are the '
         "paper's validation case. Existing output files are never overwritten.",
@@ -59,9 +58,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         '--glide-duration-s',
         type=str,
-        default=str(DEFAULT_GLIDE_DURATION_S),
+        default=str(GLIDE_DURATION_SPEC.default),
         metavar='X',
-        help='simulated time after full opening, s (default %(default)s)',
+        help=f'simulated time after full opening, s, {GLIDE_DURATION_SPEC.bound_text()}'
+        ' (default %(default)s)',
     )
     parser.add_argument('--json', action='store_true', help='print the summary as JSON')
     parser.add_argument(
@@ -99,7 +99,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         refuse_existing_outputs([args.csv, args.plot])
         compiled.use_python()  # one drop: cheaper uncompiled than numba's start-up
         result = simulate_drop(inputs, glide_duration_s=glide_s)
-    except (InputError, UsageError) as error:
+    except (InputError, UsageError, ConfigError) as error:
         print(f'{PROG}: error: {error}', file=sys.stderr)
         return ExitStatus.BAD_INPUT
     except SolverError as error:
@@ -191,10 +191,7 @@ def _run_table(args, conditions: list, glide_s: float) -> int:
 
 
 def _glide_duration(text: str) -> float:
-    value = number('glide_duration_s', text)
-    if not (math.isfinite(value) and value >= 0.0):
-        raise InputError(f'glide_duration_s = {value} must be finite and >= 0 s')
-    return value
+    return GLIDE_DURATION_SPEC.check(number('glide_duration_s', text))
 
 
 def _text(value: Any) -> str:

@@ -21,7 +21,14 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..cli import ExitStatus, progress_bar, skip_exit_collection, UsageError
+from ..cli import (
+    check_fits_in_memory,
+    ExitStatus,
+    OneLineParser,
+    progress_bar,
+    skip_exit_collection,
+    UsageError,
+)
 from ..model.batch import peak_forces
 from ..model.parameters import InputError
 from .estimators import convergence, METHODS, sobol_indices, SobolIndices, study_method
@@ -36,7 +43,7 @@ CONVERGENCE_FILES = ('convergence.json', 'convergence.png')
 
 def build_parser() -> argparse.ArgumentParser:
     """The command line of ``sobol_study``."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog=PROG,
         description=(
             'Sobol global sensitivity study of the maximum opening force (paper Section 3). '
@@ -258,6 +265,14 @@ def _run(args: argparse.Namespace) -> int:
     check_output_dir(args.out)
 
     dims = len(config.names)
+    # Per base sample: the design's rows (D inputs and the output each), before SALib runs.
+    where = '--samples' if args.samples is not None else f'{config.source}: samples ='
+    row_bytes = 8 * (dims + 1)
+    check_fits_in_memory(
+        where, samples, row_bytes * method.evaluations(1, dims, args.second_order)
+    )
+    for n in sizes:
+        check_fits_in_memory('--convergence', n, row_bytes * method.evaluations(1, dims))
     total = method.evaluations(samples, dims, args.second_order) + sum(
         method.evaluations(n, dims) for n in sizes
     )

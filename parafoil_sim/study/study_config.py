@@ -17,10 +17,15 @@ from pathlib import Path
 from typing import Any, Mapping, Optional
 
 import numpy as np
-import yaml
 
-from ..cli import ConfigError, installed_config_path
-from ..model.parameters import DEFAULT_GLIDE_DURATION_S, InputError, OpeningInputs, SPECS_BY_NAME
+from ..cli import ConfigError, installed_config_path, read_yaml_file
+from ..model.parameters import (
+    DEFAULT_GLIDE_DURATION_S,
+    GLIDE_DURATION_SPEC,
+    InputError,
+    OpeningInputs,
+    SPECS_BY_NAME,
+)
 
 #: Distributions a study input may have; both are bounded, so bounds can be checked exactly.
 DISTRIBUTIONS = ('uniform', 'triangular')
@@ -108,14 +113,7 @@ def load_config(path: str | Path) -> StudyConfig:
         If the file cannot be read or parsed, or any entry is invalid.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding='utf-8')
-    except OSError as error:
-        raise ConfigError(f'cannot read study configuration {path}: {error.strerror}') from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        raise ConfigError(f'{path} is not valid YAML: {error}') from None
+    data = read_yaml_file(path, 'study configuration')
     try:
         return config_from_mapping(data, source=str(path))
     except ConfigError as error:
@@ -231,10 +229,12 @@ def _conf_level(value: Any) -> float:
 
 
 def _glide(value: Any) -> float:
-    ok = not isinstance(value, bool) and isinstance(value, int | float)
-    if not ok or not math.isfinite(value) or value < 0.0:
-        raise ConfigError(f'glide_duration_s = {value!r} must be a finite number >= 0 s')
-    return float(value)
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(f'glide_duration_s = {value!r} is not a number')
+    try:
+        return GLIDE_DURATION_SPEC.check(value)  # the node's bound, one spec entry
+    except InputError as error:
+        raise ConfigError(str(error)) from None
 
 
 def default_config_path() -> Path:
