@@ -230,7 +230,8 @@ class DeployClient(Node):
 
     def _call(self, srv_type, name: str, request):
         client = self.create_client(srv_type, name, qos_profile=service_qos())
-        if not self._wait_for(client.service_is_ready, self.timeout_s):
+        ready = lambda: client.service_is_ready() and self._offers(client.srv_name)  # noqa: E731
+        if not self._wait_for(ready, self.timeout_s):
             raise self._unreachable(client.srv_name)
         future = client.call_async(request)
         if not self._wait_for(future.done, self.timeout_s):
@@ -239,6 +240,19 @@ class DeployClient(Node):
                 ExitStatus.UNREACHABLE,
             )
         return future.result()
+
+    def _offers(self, service: str) -> bool:
+        """True when the graph shows ``service`` as one of the target node's own.
+
+        The services are named in the node's namespace, so another node of that namespace
+        (``--node /parafoil/recorder``) must not pass for the opening node.
+        """
+        namespace, _, name = self.resolved_target().rpartition('/')
+        try:
+            offered = self.get_service_names_and_types_by_node(name, namespace or '/')
+        except Exception:  # the node is not (yet) on the graph; rclpy's error differs by distro
+            return False
+        return any(found == service for found, _ in offered)
 
     def _unreachable(self, what: str) -> DeployError:
         """Why ``what`` was not found: no node of that name at all, or the node lacks it."""
