@@ -23,6 +23,7 @@ NODE = f'{NS}/parafoil_opening'
 @pytest.fixture(scope='module')
 def node(venv_bin, tmp_path_factory):
     with node_in(venv_bin, tmp_path_factory.mktemp('client'), NS, signal.SIGINT) as process:
+        process.wait_ready()
         yield process
 
 

@@ -36,19 +36,10 @@ NODE = f'{NS}/parafoil_opening'
 LONG_DROP = {'glide_duration_s': 10.0, 'real_time_factor': 0.05, 'update_rate_hz': 10.0}
 
 
-def wait_ready(node: NodeProcess, timeout_s: float = 90.0) -> None:
-    """Wait until the node logs ``ready:`` (its start takes seconds on a loaded machine)."""
-    deadline = time.monotonic() + timeout_s
-    while 'ready:' not in node.output():
-        assert node.alive(), node.output()
-        assert time.monotonic() < deadline, node.output()
-        time.sleep(0.05)  # a poll of the log file, not a wait for a condition
-
-
 @pytest.fixture(scope='module')
 def node(venv_bin, tmp_path_factory):
     with node_in(venv_bin, tmp_path_factory.mktemp('hardening'), NS, signal.SIGINT) as process:
-        wait_ready(process)
+        process.wait_ready()
         yield process
 
 
@@ -223,7 +214,7 @@ def test_a_misspelled_parameter_in_a_params_file_is_refused(venv_bin, tmp_path):
 def test_a_known_rclpy_parameter_is_still_accepted(venv_bin, tmp_path):
     node = NodeProcess(venv_bin, tmp_path, '-r', '__ns:=/simtime', '-p', 'use_sim_time:=false')
     try:
-        wait_ready(node)
+        node.wait_ready()
     finally:
         assert node.stop(signal.SIGINT) == 0
 

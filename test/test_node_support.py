@@ -54,6 +54,14 @@ class NodeProcess:
     def alive(self) -> bool:
         return self.process.poll() is None
 
+    def wait_ready(self, timeout_s: float = 90.0) -> None:
+        """Wait until the node logs ``ready:``: its start takes over 10 s on a loaded machine."""
+        deadline = time.monotonic() + timeout_s
+        while 'ready:' not in self.output():
+            assert self.alive(), self.output()
+            assert time.monotonic() < deadline, self.output()
+            time.sleep(0.05)  # a poll of the log file, not a wait for a condition
+
     def stop(self, sig: int = signal.SIGINT, timeout_s: float = 10.0) -> Optional[int]:
         """Send ``sig`` and wait; kill if it does not exit. Return the exit status."""
         if self.process.poll() is None:

@@ -230,13 +230,14 @@ class DeployClient(Node):
 
     def _call(self, srv_type, name: str, request):
         client = self.create_client(srv_type, name, qos_profile=service_qos())
-        ready = lambda: client.service_is_ready() and self._offers(client.srv_name)  # noqa: E731
+        full_name = self.resolve_service_name(name)  # srv_name is the name as given
+        ready = lambda: client.service_is_ready() and self._offers(full_name)  # noqa: E731
         if not self._wait_for(ready, self.timeout_s):
-            raise self._unreachable(client.srv_name)
+            raise self._unreachable(full_name)
         future = client.call_async(request)
         if not self._wait_for(future.done, self.timeout_s):
             raise DeployError(
-                f'unreachable: {client.srv_name} did not reply within {self.timeout_s:g} s',
+                f'unreachable: {full_name} did not reply within {self.timeout_s:g} s',
                 ExitStatus.UNREACHABLE,
             )
         return future.result()
