@@ -71,8 +71,8 @@ def main() -> int:
 
 
 def run_bursts(namespace, sizes, repeats, client_qos, timeout_s):
-    import rclpy
     from rcl_interfaces.srv import SetParametersAtomically
+    import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import qos_profile_services_default
     from std_srvs.srv import Trigger
@@ -108,10 +108,7 @@ def run_bursts(namespace, sizes, repeats, client_qos, timeout_s):
                         'service': name,
                         'size': size,
                         'client_qos': client_qos,
-                        **{
-                            key: statistics.median(run[key] for run in runs)
-                            for key in runs[0]
-                        },
+                        **{key: statistics.median(run[key] for run in runs) for key in runs[0]},
                     }
                 )
     finally:
