@@ -175,6 +175,21 @@ def test_a_node_that_is_not_an_opening_node_is_refused_with_exit_2(graph, venv_b
     assert graph.get_parameters(NODE, 'load_mass_kg')['load_mass_kg'] != 150.0
 
 
+def test_a_node_that_serves_no_deploy_is_unreachable_not_refused(graph, venv_bin):
+    """Alone in its namespace it may be an opening_node still in its start: exit 3."""
+    lonely = rclpy.create_node('lonely', namespace='/lonely', context=graph.context)
+    try:
+        assert graph.spin_until(
+            lambda: ('lonely', '/lonely') in graph.node.get_node_names_and_namespaces(), 10.0
+        )
+        result = run_deploy(venv_bin, '--node', '/lonely/lonely', '--timeout-s', '1')
+    finally:
+        lonely.destroy_node()
+    assert result.returncode == 3, result.stderr
+    assert one_line(result)
+    assert 'not an opening_node, or one still starting' in result.stderr
+
+
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_a_signal_while_deploy_waits_exits_130_in_one_line(graph, venv_bin, sig):
     """On main: an RCLError traceback and exit 1."""

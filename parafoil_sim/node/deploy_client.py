@@ -13,9 +13,9 @@ deploy the node refuses (a drop is active) has set nothing.
 
 Exit status (:class:`parafoil_sim.cli.ExitStatus`): 0 deployed (with ``--wait``: and ended in
 ``idle`` or ``landed``) or aborted; 1 refused by the node (the reason on stderr) or, with
-``--wait``, the drop was aborted; 2 bad command line, or ``--node`` names a node that is not
-an opening_node; 3 no node, or it did not answer within ``--timeout-s``; 130 interrupted
-(SIGINT or SIGTERM).
+``--wait``, the drop was aborted; 2 bad command line, or ``--node`` names another node of the
+namespace than the one serving its deploy; 3 no node, or it did not answer within
+``--timeout-s``; 130 interrupted (SIGINT or SIGTERM).
 """
 
 import argparse
@@ -138,8 +138,9 @@ def build_parser() -> argparse.ArgumentParser:
         ' or parameter set), not the defaults: use --defaults for those. A refused command'
         ' leaves every parameter as it was.',
         epilog='Exit status: 0 deployed (with --wait: and ended idle or landed) or aborted;'
-        ' 1 refused by the node or, with --wait, the drop was aborted; 2 bad option;'
-        ' 3 no node, or no answer within --timeout-s; 130 interrupted.',
+        ' 1 refused by the node or, with --wait, the drop was aborted; 2 bad option, or'
+        ' --node names another node than the one serving the deploy; 3 no node, or no answer'
+        ' within --timeout-s; 130 interrupted (SIGINT, SIGTERM).',
     )
     for spec in NUMERIC_SPECS:
         parser.add_argument(
@@ -231,8 +232,7 @@ class DeployClient(Node):
     def _call(self, srv_type, name: str, request):
         client = self.create_client(srv_type, name, qos_profile=service_qos())
         full_name = self.resolve_service_name(name)  # srv_name is the name as given
-        ready = lambda: client.service_is_ready() and self._offers(full_name)  # noqa: E731
-        if not self._wait_for(ready, self.timeout_s):
+        if not self._wait_for(lambda: self._served(client, full_name), self.timeout_s):
             raise self._unreachable(full_name)
         future = client.call_async(request)
         if not self._wait_for(future.done, self.timeout_s):
@@ -242,18 +242,39 @@ class DeployClient(Node):
             )
         return future.result()
 
-    def _offers(self, service: str) -> bool:
-        """True when the graph shows ``service`` as one of the target node's own.
+    def _served(self, client, service: str) -> bool:
+        """True when the target node itself serves ``service``.
 
         The services are named in the node's namespace, so another node of that namespace
-        (``--node /parafoil/recorder``) must not pass for the opening node.
+        (``--node /parafoil/recorder`` beside ``/parafoil/parafoil_opening``) must not pass
+        for the opening node: once the graph shows the service offered by a node that is
+        not the target, the command is refused (exit 2).
         """
-        namespace, _, name = self.resolved_target().rpartition('/')
-        try:
-            offered = self.get_service_names_and_types_by_node(name, namespace or '/')
-        except Exception:  # the node is not (yet) on the graph; rclpy's error differs by distro
+        if not client.service_is_ready():
             return False
-        return any(found == service for found, _ in offered)
+        wanted = self.resolved_target()
+        offering = self._offering(service)
+        if wanted in offering:
+            return True
+        if offering:
+            raise DeployError(
+                f'node {wanted} is not an opening_node: {service} is served by'
+                f' {sorted(offering)[0]} (--node {sorted(offering)[0]}?)',
+                ExitStatus.BAD_INPUT,
+            )
+        return False  # the server matched before the graph shows whose it is
+
+    def _offering(self, service: str) -> set[str]:
+        """Fully qualified names of the nodes the graph shows serving ``service``."""
+        found = set()
+        for name, namespace in self.get_node_names_and_namespaces():
+            try:
+                offered = self.get_service_names_and_types_by_node(name, namespace)
+            except Exception:  # the node left meanwhile; rclpy's error differs by distro
+                continue
+            if any(s == service for s, _ in offered):
+                found.add(namespace.rstrip('/') + '/' + name)
+        return found
 
     def _unreachable(self, what: str) -> DeployError:
         """Why ``what`` was not found: no node of that name at all, or the node lacks it."""
@@ -270,9 +291,9 @@ class DeployClient(Node):
                 ExitStatus.UNREACHABLE,
             )
         return DeployError(
-            f'node {wanted} is not an opening_node: it has no {what} (waited'
-            f' {self.timeout_s:g} s)',
-            ExitStatus.BAD_INPUT,
+            f'unreachable: node {wanted} has no {what} within {self.timeout_s:g} s (not an'
+            ' opening_node, or one still starting)',
+            ExitStatus.UNREACHABLE,
         )
 
     def resolved_target(self) -> str:
