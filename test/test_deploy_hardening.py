@@ -182,7 +182,7 @@ def test_a_node_that_serves_no_deploy_is_unreachable_not_refused(graph, venv_bin
         assert graph.spin_until(
             lambda: ('lonely', '/lonely') in graph.node.get_node_names_and_namespaces(), 10.0
         )
-        result = run_deploy(venv_bin, '--node', '/lonely/lonely', '--timeout-s', '1')
+        result = run_deploy(venv_bin, '--node', '/lonely/lonely', '--timeout-s', '8')
     finally:
         lonely.destroy_node()
     assert result.returncode == 3, result.stderr
