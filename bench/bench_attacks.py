@@ -143,9 +143,14 @@ def command_attacks(f: dict) -> list:
 
 
 def attack(bin_dir, program, argv, expected, work, what=None) -> dict:
-    done = subprocess.run(
-        [f'{bin_dir}/{program}', *argv], capture_output=True, text=True, timeout=180, cwd=work
-    )
+    """Run one command; one that has not ended after 60 s is killed and counts as not clean."""
+    try:
+        done = subprocess.run(
+            [f'{bin_dir}/{program}', *argv], capture_output=True, text=True, timeout=60, cwd=work
+        )
+    except subprocess.TimeoutExpired as hung:
+        stderr = hung.stderr.decode(errors='replace') if hung.stderr else ''
+        return verdict(what or f'{program} {argv}', 'hung 60 s', stderr, expected)
     return verdict(what or f'{program} {argv}', done.returncode, done.stderr, expected)
 
 
