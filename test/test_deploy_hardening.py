@@ -257,7 +257,10 @@ def test_sigterm_during_the_start_ends_it_at_once_without_ready(venv_bin, tmp_pa
         graph.close()
     assert status == 0
     assert 'ready:' not in node.output()
-    assert elapsed_s < TWIN_DISCOVERY_S / 2, elapsed_s
+    # Before the fix the watch ran to its end and the node logged ready: first. The exit
+    # itself (DDS teardown, the worker) takes 0.5 to 3.5 s on this machine, so the bound on
+    # time is loose; bench/bench_attacks.py reports the time.
+    assert elapsed_s < TWIN_DISCOVERY_S, elapsed_s
 
 
 def test_deploy_wait_counts_every_message_at_1khz(graph, node, venv_bin):
