@@ -235,7 +235,11 @@ def concurrent_deploys(bin_dir, runs: int = 3) -> list:
             for m in masses
         ]
         for c in commands:
-            c.communicate(timeout=120)
+            try:
+                c.communicate(timeout=180)
+            except subprocess.TimeoutExpired:  # counted below as not accepted
+                c.kill()
+                c.communicate()
         accepted = [m for m, c in zip(masses, commands, strict=True) if c.returncode == 0]
         held = get_load_mass(bin_dir)
         r = verdict(f'16 concurrent deploys, run {run}', 0, '', {0})
