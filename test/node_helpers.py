@@ -62,6 +62,14 @@ class NodeProcess:
     def alive(self) -> bool:
         return self.process.poll() is None
 
+    def wait_ready(self, timeout_s: float = 90.0) -> None:
+        """Wait until the node logs ``ready:``: its start takes over 10 s on a loaded machine."""
+        deadline = time.monotonic() + timeout_s
+        while 'ready:' not in self.output():
+            assert self.alive(), self.output()
+            assert time.monotonic() < deadline, self.output()
+            time.sleep(0.05)  # a poll of the log file, not a wait for a condition
+
     def stop(self, sig: int = signal.SIGINT, timeout_s: float = 10.0) -> Optional[int]:
         """Send ``sig`` and wait; kill if it does not exit. Return the exit status."""
         if self.process.poll() is None:
@@ -263,6 +271,7 @@ def node_and_graph(ns: str, name: str, stop: int = signal.SIGINT, clock: bool = 
     @pytest.fixture(scope='module')
     def node(venv_bin, tmp_path_factory):
         with node_in(venv_bin, tmp_path_factory.mktemp(name), ns, stop) as process:
+            process.wait_ready()  # its services are there from its ready line on
             yield process
 
     @pytest.fixture(scope='module')

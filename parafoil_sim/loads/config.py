@@ -21,11 +21,10 @@ from pathlib import Path
 from typing import Any, Mapping, Optional
 
 import numpy as np
-import yaml
 
-from ..cli import ConfigError, installed_config_path
+from ..cli import ConfigError, installed_config_path, read_yaml_file
 from ..distributions import InputDistribution, parse_scatter, Scatter
-from ..model.parameters import OpeningInputs
+from ..model.parameters import GLIDE_DURATION_SPEC, InputError, OpeningInputs
 
 _TOP_LEVEL_KEYS = {'inputs', 'fixed', 'samples', 'seed', 'limit_load_n', 'glide_duration_s'}
 
@@ -68,10 +67,7 @@ def default_config_path(name: str = 'design_loads.yaml') -> Path:
 
 def load_config(path: Path) -> LoadsConfig:
     """Read and check a design-load configuration, or raise :class:`ConfigError`."""
-    try:
-        document = yaml.safe_load(Path(path).read_text(encoding='utf-8'))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as error:
-        raise ConfigError(f'{path}: cannot read: {error}') from None
+    document = read_yaml_file(Path(path), 'design-load configuration')
     try:
         return config_from_mapping(document, source=str(path))
     except ConfigError as error:
@@ -93,13 +89,13 @@ def config_from_mapping(document: Any, source: str = '') -> LoadsConfig:
     limit = document.get('limit_load_n')
     if limit is not None:
         limit = _positive(limit, 'limit_load_n')
-    glide = document.get('glide_duration_s', 10.0)
+    glide = document.get('glide_duration_s', GLIDE_DURATION_SPEC.default)
+    if isinstance(glide, bool) or not isinstance(glide, (int, float)):
+        raise ConfigError(f'glide_duration_s = {glide!r} is not a number')
     try:
-        glide = float(glide)
-    except (TypeError, ValueError):
-        raise ConfigError(f'glide_duration_s = {glide!r} is not a number') from None
-    if not (math.isfinite(glide) and glide >= 0.0):
-        raise ConfigError(f'glide_duration_s = {glide} must be finite and >= 0 s')
+        glide = GLIDE_DURATION_SPEC.check(glide)  # the node's bound, one spec entry
+    except InputError as error:
+        raise ConfigError(str(error)) from None
     return LoadsConfig(scatter, samples, seed, limit, glide, source)
 
 

@@ -13,16 +13,19 @@ cumulative distribution of each input, so both estimators see the same mapping.
 """
 
 from dataclasses import dataclass
-import math
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-import yaml
 
-from ..cli import ConfigError, installed_config_path
+from ..cli import ConfigError, installed_config_path, read_yaml_file
 from ..distributions import InputDistribution, parse_scatter, Scatter
-from ..model.parameters import DEFAULT_GLIDE_DURATION_S, OpeningInputs
+from ..model.parameters import (
+    DEFAULT_GLIDE_DURATION_S,
+    GLIDE_DURATION_SPEC,
+    InputError,
+    OpeningInputs,
+)
 
 _TOP_LEVEL_KEYS = {
     'inputs',
@@ -76,14 +79,7 @@ def load_config(path: str | Path) -> StudyConfig:
         If the file cannot be read or parsed, or any entry is invalid.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding='utf-8')
-    except OSError as error:
-        raise ConfigError(f'cannot read study configuration {path}: {error.strerror}') from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        raise ConfigError(f'{path} is not valid YAML: {error}') from None
+    data = read_yaml_file(path, 'study configuration')
     try:
         return config_from_mapping(data, source=str(path))
     except ConfigError as error:
@@ -124,10 +120,12 @@ def _conf_level(value: Any) -> float:
 
 
 def _glide(value: Any) -> float:
-    ok = not isinstance(value, bool) and isinstance(value, int | float)
-    if not ok or not math.isfinite(value) or value < 0.0:
-        raise ConfigError(f'glide_duration_s = {value!r} must be a finite number >= 0 s')
-    return float(value)
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(f'glide_duration_s = {value!r} is not a number')
+    try:
+        return GLIDE_DURATION_SPEC.check(value)  # the node's bound, one spec entry
+    except InputError as error:
+        raise ConfigError(str(error)) from None
 
 
 def default_config_path() -> Path:
