@@ -5,11 +5,11 @@
 //   node client.js URL [--stall]
 //
 // Prints one JSON line per event on stdout: {"event":"subscribed","channels":[...]} once every
-// advertised channel is subscribed, then, on SIGTERM or a line "stop" on stdin,
-// {"event":"summary", ...}: messages and decode failures per topic, the first decoded message
-// of each topic, every phase received, the largest opening force. With --stall it subscribes
-// and then never reads its socket again (a stuck client): the summary then says what little
-// it read before.
+// advertised channel is subscribed; {"event":"phase","data":...} for each phase message; then,
+// on a line "report" on stdin, {"event":"summary", ...}: messages and decode failures
+// per topic, the first decoded message of each topic, every phase received, the largest
+// opening force; a line "stop" (or SIGTERM) prints it once more and exits. With --stall it subscribes and then never reads its socket again (a stuck
+// client): the summary then says what little it read before.
 "use strict";
 
 const { FoxgloveClient } = require("@foxglove/ws-protocol");
@@ -76,6 +76,7 @@ client.on("message", ({ subscriptionId, data }) => {
   }
   if (sub.topic.endsWith("/phase")) {
     phases.push(message.data);
+    emit({ event: "phase", data: message.data });
   } else if (sub.topic.endsWith("/opening_force")) {
     largestForce = largestForce === null ? message.data : Math.max(largestForce, message.data);
   }
@@ -87,14 +88,21 @@ client.on("close", () => {
 });
 client.on("error", (error) => emit({ event: "error", message: String(error) }));
 
-function finish() {
+function report() {
   emit({ event: "summary", counts, failures, first, phases, largestForce, closed });
+}
+
+function finish() {
+  report();
   process.exit(0);
 }
 
 process.on("SIGTERM", finish);
 process.stdin.on("data", (chunk) => {
-  if (chunk.toString().includes("stop")) {
+  const text = chunk.toString();
+  if (text.includes("stop")) {
     finish();
+  } else if (text.includes("report")) {
+    report();
   }
 });
