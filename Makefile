@@ -24,7 +24,7 @@ export RMW_IMPLEMENTATION ?= rmw_fastrtps_cpp
 export MPLBACKEND ?= Agg
 export PATH := $(BIN):$(PATH)
 
-.PHONY: demo test test-cross lint bench mutate venv clean
+.PHONY: demo test test-cross lint bench mutate venv clean live-clients chromium
 
 venv: $(STAMP)
 
@@ -50,8 +50,32 @@ $(STAMP): $(REQS_STAMP) $(SOURCES)
 demo: $(STAMP)
 	$(BIN)/python -m parafoil_sim.demo
 
+# The live view's test clients (test/test_live_view.py, bench/bench_live_view.py): Foxglove's
+# protocol client and ROS 2 decoder from npm at the versions of package-lock.json (`npm ci`), the
+# browser page bundled offline by esbuild, and Debian's chromium. Each step runs only when its
+# output is missing or older than its inputs, so a second `make test` costs nothing here.
+LIVE_CLIENT := test/live_client
+LIVE_MODULES := $(LIVE_CLIENT)/node_modules/.package-lock.json
+LIVE_BUNDLE := $(LIVE_CLIENT)/dist/page.bundle.js
+
+$(LIVE_MODULES): $(LIVE_CLIENT)/package.json $(LIVE_CLIENT)/package-lock.json
+	cd $(LIVE_CLIENT) && npm ci --no-audit --no-fund --loglevel=error
+	touch $@
+
+$(LIVE_BUNDLE): $(LIVE_MODULES) $(LIVE_CLIENT)/page.js $(LIVE_CLIENT)/decode.js
+	cd $(LIVE_CLIENT) && npm run --silent bundle -- --log-level=warning
+
+# Debian's chromium for the browser test, installed when missing (CI runs as root on a fresh
+# machine); no downloaded browser builds.
+chromium:
+	@command -v chromium >/dev/null || { \
+		echo 'installing chromium (Debian package) for test/test_live_view.py'; \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; }
+
+live-clients: $(LIVE_BUNDLE) chromium
+
 # test/cross_distro needs both venvs: `make test-cross`, not collected here.
-test: $(STAMP)
+test: $(STAMP) live-clients
 	$(BIN)/python -m pytest -q test --ignore=test/cross_distro
 
 # A Kilted node driven by the Jazzy client, a Jazzy node recorded by the Kilted recorder
@@ -66,7 +90,7 @@ lint: $(STAMP)
 	$(BIN)/ruff check parafoil_sim test bench
 	$(BIN)/ruff format --check parafoil_sim test bench
 
-bench: $(STAMP)
+bench: $(STAMP) live-clients
 	@for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 # Mutation run over a copy of the model (test/mutation/mutants.py); not part of `make test`.

@@ -98,6 +98,7 @@ LAUNCH_ARGUMENTS = {
     'namespace': '/parafoil',
     'params_file': '$(find-pkg-share parafoil_sim)/config/opening_node.yaml',
     'record': 'true',
+    'live': 'false',
 }
 SUBSTITUTION = re.compile(r'\$\((\S+) ([^)]*)\)')
 
@@ -136,7 +137,7 @@ def test_everything_the_launch_file_names_exists_in_the_install(colcon_install):
     root = launch_tree(colcon_install)
     arguments = {arg.get('name'): arg.get('default') for arg in root.iter('arg')}
     nodes = list(root.iter('node'))
-    assert [node.get('exec') for node in nodes] == ['opening_node', 'recorder']
+    assert [node.get('exec') for node in nodes] == ['opening_node', 'recorder', 'live_view']
     for node in nodes:
         assert node.get('pkg') == 'parafoil_sim'
         exe = prefix / 'lib' / 'parafoil_sim' / node.get('exec')
@@ -144,8 +145,9 @@ def test_everything_the_launch_file_names_exists_in_the_install(colcon_install):
         assert resolve(node.get('namespace'), share, arguments) == '/parafoil'
         for param in node.iter('param'):
             assert Path(resolve(param.get('from'), share, arguments)).is_file(), param.attrib
-    recorder = nodes[1]
+    recorder, live_view = nodes[1], nodes[2]
     assert recorder.get('if') == '$(var record)' and nodes[0].get('if') is None
+    assert live_view.get('if') == '$(var live)'
     for element in root.iter():  # no other substitution hides a name that is not installed
         for value in element.attrib.values():
             resolve(value, share, arguments)
