@@ -58,13 +58,15 @@ CHROMIUM_FLAGS = [
 ]
 
 
-def wait_until(done: Callable[[], Any], timeout_s: float, what: str) -> Any:
+def wait_until(done: Callable[[], Any], timeout_s: float, what: str | Callable[[], str]) -> Any:
     end = time.monotonic() + timeout_s
     while True:
         value = done()
         if value:
             return value
-        assert time.monotonic() < end, f'timed out waiting for {what}'
+        assert time.monotonic() < end, (
+            f'timed out waiting for {what() if callable(what) else what}'
+        )
         time.sleep(0.02)
 
 
@@ -273,8 +275,28 @@ def work(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope='module')
 def node(venv_bin, work):
-    with node_in(venv_bin, work, NS, signal.SIGINT) as process:
-        yield process
+    """The installed opening_node, publishing synchronously.
+
+    In Fast DDS's default asynchronous mode a sender thread starved of CPU on a loaded machine
+    lets the node's keep-last-10 writers overwrite samples before they leave the node, a loss
+    upstream of every subscriber that would make the counts differ by what each subscriber
+    was sent, not by what live_view forwarded (as test_recorder_node.py's publisher).
+    """
+    previous = os.environ.get('RMW_FASTRTPS_PUBLICATION_MODE')
+    os.environ['RMW_FASTRTPS_PUBLICATION_MODE'] = 'SYNCHRONOUS'
+    try:
+        with node_in(venv_bin, work, NS, signal.SIGINT) as process:
+            restore_env('RMW_FASTRTPS_PUBLICATION_MODE', previous)
+            yield process
+    finally:
+        restore_env('RMW_FASTRTPS_PUBLICATION_MODE', previous)
+
+
+def restore_env(name: str, value: str | None) -> None:
+    if value is None:
+        os.environ.pop(name, None)
+    else:
+        os.environ[name] = value
 
 
 @pytest.fixture(scope='module')
@@ -326,7 +348,11 @@ def drop(venv_bin, live, work):
         during = browser.readings()
         # The end of the drop has reached A and the page (reliable delivery may repair late).
         total = len(odometry)
-        wait_until(lambda: (browser.last() or {}).get('count') == total, 20.0, 'the page')
+        wait_until(
+            lambda: (browser.last() or {}).get('count') == total,
+            20.0,
+            lambda: f'the page to show {total} messages (it shows {browser.last()})',
+        )
         clients['D'] = JsClient('client_d', url, work)  # connects after the drop
         subscribed['D'] = clients['D'].wait_subscribed()
         wait_until(lambda: clients['D'].events('phase'), 20.0, 'the latched phase at D')

@@ -13,7 +13,7 @@ import threading
 import time
 
 import foxglove
-from foxglove.websocket import ChannelView, Client
+from foxglove.websocket import ChannelView, Client, ServerListener
 
 from .channels import LiveTopic, MESSAGE_ENCODING, SCHEMA_ENCODING
 
@@ -55,8 +55,11 @@ class _Channel:
         self.last: tuple[bytes, int] | None = None  # latched: CDR bytes, log time (ns)
 
 
-class LiveServer:
+class LiveServer(ServerListener):
     """A Foxglove WebSocket server serving ``topics`` (names already resolved).
+
+    It is its own server listener: :meth:`on_subscribe` replays the latched messages; the
+    other callbacks keep the SDK's defaults (:class:`foxglove.websocket.ServerListener`).
 
     Raises
     ------

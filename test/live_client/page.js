@@ -47,10 +47,16 @@ function showForce(force, timestamp) {
   $("peak").dataset.value = String(peak);
   $("count").textContent = String(count);
   points.push([Number(timestamp) / 1e9, force]);
-  draw();
+  if (!drawPending) {
+    drawPending = true;
+    window.requestAnimationFrame(draw); // once a frame, not once a message
+  }
 }
 
+let drawPending = false;
+
 function draw() {
+  drawPending = false;
   const canvas = $("plot");
   const g = canvas.getContext("2d");
   const w = canvas.width;
