@@ -4,7 +4,7 @@ One installed ``opening_node`` runs throughout; each trial starts the installed 
 (and, for ``with``, the installed ``live_view`` and two clients: test/live_client/client.js,
 Foxglove's protocol client decoding every message, and the same client stuck: it subscribes
 and never reads its socket again), deploys the validation case at ``--rate`` Hz and real time
-(``deploy --wait``), stops everything and reads the recording. The two kinds alternate, each
+(``deploy --wait``), stops everything and reads the recording. The kinds alternate, each
 ``--repeats`` times, at each rate. Printed per trial and as medians:
 
 - ticks: odometry messages in the recording; rate: ticks / wall time of the drop (its
@@ -13,9 +13,17 @@ and never reads its socket again), deploys the validation case at ``--rate`` Hz 
 - recorded: whether the recording holds one message of every tick topic per tick;
 - for ``with``: what the reading client decoded (all ticks?), what the stuck one read, the
   peak resident memory of live_view (VmHWM: bounded, since the SDK queues at most
-  ``client_backlog_messages`` per client) and its CPU seconds.
+  ``client_backlog_messages`` per client) and its CPU seconds;
+- ``idle``, between the two: live_view with no client, which tells the cost of its DDS
+  subscriptions (the floor of any rclpy subscriber) from that of the clients.
 
-``python bench/bench_live_view.py [--rates 100,1000] [--repeats 3] [--glide-s 5]``
+Then the SDK's bound on its own (``--flood`` messages, no ROS): a :class:`LiveServer` in this
+process with one std_msgs/String channel, a stuck client subscribed, and ``--flood`` messages
+of 1 kB logged as fast as this process can: the time per ``forward`` call (median, largest)
+and this process's resident memory before and after, with no client and with the stuck one.
+
+``python bench/bench_live_view.py [--rates 100,1000] [--repeats 3] [--glide-s 5]
+[--flood 200000]``
 (``make bench`` installs the Node.js clients first.)
 """
 
@@ -48,6 +56,8 @@ TICK_TOPICS = [
     'fix',
 ]
 TICKS = os.sysconf('SC_CLK_TCK')
+#: without: node and recorder; idle: and live_view, no client; with: and its two clients.
+KINDS = ('without', 'idle', 'with')
 
 
 def wait_for(condition, timeout_s: float, what: str):
@@ -125,7 +135,7 @@ def trial(kind: str, rate_hz: float, glide_s: float, bin_dir: Path, work: Path) 
     result: dict = {'kind': kind, 'rate_hz': rate_hz}
     try:
         wait_for(lambda: 'ready:' in (out / 'recorder.log').read_text(), 30, 'the recorder')
-        if kind == 'with':
+        if kind in ('idle', 'with'):
             live = spawn([str(bin_dir / 'live_view'), *ros, '-p', 'port:=0'], out / 'live.log')
             others.append(live)
             text = wait_for(
@@ -136,11 +146,12 @@ def trial(kind: str, rate_hz: float, glide_s: float, bin_dir: Path, work: Path) 
                 'live_view',
             )
             url = re.search(r'ws://[0-9.]+:[0-9]+', text).group(0)
-            reader = spawn(['node', str(CLIENT), url], out / 'reader.log')
-            stuck = spawn(['node', str(CLIENT), url, '--stall'], out / 'stuck.log')
-            others += [reader, stuck]
-            for log in ('reader.log', 'stuck.log'):
-                wait_for(lambda log=log: events(out / log, 'subscribed'), 20, log)
+            if kind == 'with':
+                reader = spawn(['node', str(CLIENT), url], out / 'reader.log')
+                stuck = spawn(['node', str(CLIENT), url, '--stall'], out / 'stuck.log')
+                others += [reader, stuck]
+                for log in ('reader.log', 'stuck.log'):
+                    wait_for(lambda log=log: events(out / log, 'subscribed'), 20, log)
             cpu_before = cpu_s(live.pid)
         done = subprocess.run(
             [
@@ -163,9 +174,10 @@ def trial(kind: str, rate_hz: float, glide_s: float, bin_dir: Path, work: Path) 
         )
         if done.returncode != 0:
             raise RuntimeError(f'deploy failed: {done.stderr}')
-        if kind == 'with':
+        if kind in ('idle', 'with'):
             result['live_cpu_s'] = cpu_s(live.pid) - cpu_before
             result['live_peak_rss_mb'] = peak_rss_mb(live.pid)
+        if kind == 'with':
             summaries = {}
             for name, client in (('reader', reader), ('stuck', stuck)):
                 client.stdin.write(b'stop\n')
@@ -187,6 +199,47 @@ def trial(kind: str, rate_hz: float, glide_s: float, bin_dir: Path, work: Path) 
     return result
 
 
+def rss_mb() -> float:
+    for text in Path('/proc/self/status').read_text().splitlines():
+        if text.startswith('VmRSS:'):
+            return int(text.split()[1]) / 1024
+    return float('nan')
+
+
+def flood(count: int, stuck: bool, work: Path) -> dict:
+    """``count`` messages of 1 kB through a LiveServer, with a stuck client or none."""
+    from parafoil_sim.live.channels import live_topics
+    from parafoil_sim.live.server import LiveServer
+
+    (topic,) = live_topics(['/flood'], ['std_msgs/msg/String'], [])
+    server = LiveServer([topic], port=0)
+    client = None
+    try:
+        if stuck:
+            log = work / f'flood_{time.monotonic_ns()}.log'
+            client = spawn(['node', str(CLIENT), server.url, '--stall'], log)
+            wait_for(lambda: events(log, 'subscribed'), 20, 'the stuck client')
+        data = b'\x00\x01\x00\x00' + (1000).to_bytes(4, 'little') + b'x' * 999 + b'\x00'
+        before = rss_mb()
+        times = []
+        for _ in range(count):
+            start = time.perf_counter()
+            server.forward('/flood', data)
+            times.append(time.perf_counter() - start)
+        after = rss_mb()
+    finally:
+        server.stop()  # first: a client killed first makes the SDK log every failed send
+        if client is not None:
+            stop(client, signal.SIGKILL)
+    times.sort()
+    return {
+        'median_us': times[len(times) // 2] * 1e6,
+        'max_ms': times[-1] * 1e3,
+        'rss_before_mb': before,
+        'rss_after_mb': after,
+    }
+
+
 def line(r: dict) -> str:
     text = (
         f'{r["kind"]:>7} {r["rate_hz"]:6g} Hz: {r["ticks"]:6d} ticks, rate {r["rate"]:7.1f} Hz '
@@ -194,10 +247,9 @@ def line(r: dict) -> str:
         f'recording {"complete" if r["recorded"] else "INCOMPLETE"}'
     )
     if r['kind'] == 'with':
-        text += (
-            f'; reader {r["reader"]}/{r["ticks"]} odometry, stuck {r["stuck"]}; live_view '
-            f'{r["live_cpu_s"]:.2f} CPU s, peak RSS {r["live_peak_rss_mb"]:.0f} MB'
-        )
+        text += f'; reader {r["reader"]}/{r["ticks"]} odometry, stuck {r["stuck"]}'
+    if r['kind'] in ('idle', 'with'):
+        text += f'; live_view {r["live_cpu_s"]:.2f} CPU s, peak RSS {r["live_peak_rss_mb"]:.0f} MB'
     return text
 
 
@@ -206,12 +258,14 @@ def main() -> int:
     parser.add_argument('--rates', default='100,1000')
     parser.add_argument('--repeats', type=int, default=3)
     parser.add_argument('--glide-s', type=float, default=5.0)
+    parser.add_argument('--flood', type=int, default=200_000)
     options = parser.parse_args()
     if not (ROOT / 'test' / 'live_client' / 'node_modules').is_dir():
         print('test/live_client/node_modules is missing: run `make bench` (npm ci)')
         return 1
     os.environ.setdefault('ROS_DOMAIN_ID', str(random.SystemRandom().randint(1, 232)))
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)  # the wheels' ament index
     bin_dir = Path(sys.executable).parent
     rates = [float(r) for r in options.rates.split(',')]
     results: list[dict] = []
@@ -224,7 +278,7 @@ def main() -> int:
             wait_for(lambda: 'ready' in (work / 'node.log').read_text().lower(), 60, 'the node')
             for rate in rates:
                 for _ in range(options.repeats):
-                    for kind in ('without', 'with'):
+                    for kind in KINDS:
                         result = trial(kind, rate, options.glide_s, bin_dir, work)
                         results.append(result)
                         print(line(result), flush=True)
@@ -232,7 +286,7 @@ def main() -> int:
             stop(node)
     print('medians:')
     for rate in rates:
-        for kind in ('without', 'with'):
+        for kind in KINDS:
             runs = [r for r in results if r['kind'] == kind and r['rate_hz'] == rate]
             rate_med = statistics.median(r['rate'] for r in runs)
             achieved = statistics.median(r['achieved'] for r in runs)
@@ -245,18 +299,37 @@ def main() -> int:
                 every = all(r['reader'] == r['ticks'] for r in runs)
                 text += (
                     f', reader got every tick: {every}, stuck read (median) '
-                    f'{statistics.median(r["stuck"] for r in runs):g}, live_view peak RSS '
+                    f'{statistics.median(r["stuck"] for r in runs):g}'
+                )
+            if kind in ('idle', 'with'):
+                text += (
+                    f', live_view peak RSS '
                     f'{statistics.median(r["live_peak_rss_mb"] for r in runs):.0f} MB, CPU '
                     f'{statistics.median(r["live_cpu_s"] for r in runs):.2f} s'
                 )
             print(text)
-        without = statistics.median(
-            r['rate'] for r in results if r['kind'] == 'without' and r['rate_hz'] == rate
+        median = {
+            kind: statistics.median(
+                r['rate'] for r in results if r['kind'] == kind and r['rate_hz'] == rate
+            )
+            for kind in KINDS
+        }
+        print(
+            f'   ratios {rate:6g} Hz: rate with live_view and two clients / without = '
+            f'{median["with"] / median["without"]:.3f}; live_view without clients / without = '
+            f'{median["idle"] / median["without"]:.3f}'
         )
-        with_ = statistics.median(
-            r['rate'] for r in results if r['kind'] == 'with' and r['rate_hz'] == rate
-        )
-        print(f'   ratio {rate:6g} Hz: rate with / without live_view = {with_ / without:.3f}')
+    if options.flood:
+        with tempfile.TemporaryDirectory(prefix='bench_live_view_') as tmp:
+            for stuck in (False, True, False, True):
+                r = flood(options.flood, stuck, Path(tmp))
+                print(
+                    f'flood of {options.flood} x 1 kB, '
+                    f'{"a stuck client" if stuck else "no client"}:'
+                    f' forward {r["median_us"]:.1f} us median, {r["max_ms"]:.2f} ms largest; '
+                    f'RSS {r["rss_before_mb"]:.0f} -> {r["rss_after_mb"]:.0f} MB',
+                    flush=True,
+                )
     return 0
 
 
