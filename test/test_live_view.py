@@ -192,7 +192,7 @@ class Browser:
             *CHROMIUM_FLAGS,
             f'--user-data-dir={profile}',
             '--remote-debugging-port=0',
-            '--window-size=820,640',
+            '--window-size=820,720',
             page_url,
         ]
         self.chromium = Process('chromium', command, directory)
@@ -345,8 +345,7 @@ def drop(venv_bin, live, work):
             "the last tick at the test's subscriber",
         )
         deploy.communicate(timeout=10)
-        during = browser.readings()
-        # The end of the drop has reached A and the page (reliable delivery may repair late).
+        # The end of the drop has reached the page (reliable delivery may repair a sample late).
         total = len(odometry)
         wait_until(
             lambda: (browser.last() or {}).get('count') == total,
@@ -365,7 +364,7 @@ def drop(venv_bin, live, work):
             'counter': counter,
             'subscribed': subscribed,
             'summaries': summaries,
-            'readings': during + browser.readings(),
+            'readings': browser.readings(),
             'last_reading': browser.last(),
             'screenshot': screenshot,
             'deploy_status': deploy.returncode,
