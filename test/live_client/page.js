@@ -1,6 +1,7 @@
 // The browser page's script (bundled offline by esbuild into dist/page.bundle.js): Foxglove's
 // protocol client over the browser's WebSocket, the opening force and phase decoded from CDR
-// with Foxglove's ROS 2 decoder, shown as numbers and a live plot. The live_view address is
+// with Foxglove's ROS 2 decoder, shown as numbers and a live plot against the simulated time
+// (the odometry stamp of the tick). The live_view address is
 // the page's ?url= query parameter.
 "use strict";
 
@@ -9,7 +10,8 @@ const { decoderFor, SUBPROTOCOLS } = require("./decode");
 
 const url = new URLSearchParams(window.location.search).get("url") || "ws://127.0.0.1:8765";
 const $ = (id) => document.getElementById(id);
-const points = []; // [receive time s, force N]
+const points = []; // [simulated time s, force N]
+let stampS = null; // the stamp of the tick's odometry, published before its force
 let peak = null;
 let count = 0;
 
@@ -24,7 +26,12 @@ client.on("advertise", (channels) => {
   for (const channel of channels) {
     const decode = decoderFor(channel);
     if (channel.topic.endsWith("/opening_force")) {
-      handlers.set(client.subscribe(channel.id), (data, timestamp) => showForce(decode(data).data, timestamp));
+      handlers.set(client.subscribe(channel.id), (data) => showForce(decode(data).data));
+    } else if (channel.topic.endsWith("/odometry")) {
+      handlers.set(client.subscribe(channel.id), (data) => {
+        const stamp = decode(data).header.stamp;
+        stampS = stamp.sec + stamp.nanosec * 1e-9;
+      });
     } else if (channel.topic.endsWith("/phase")) {
       handlers.set(client.subscribe(channel.id), (data) => ($("phase").textContent = decode(data).data));
     }
@@ -38,7 +45,7 @@ client.on("message", ({ subscriptionId, timestamp, data }) => {
   }
 });
 
-function showForce(force, timestamp) {
+function showForce(force) {
   count += 1;
   peak = peak === null ? force : Math.max(peak, force);
   $("force").textContent = force.toFixed(1);
@@ -46,7 +53,9 @@ function showForce(force, timestamp) {
   $("peak").textContent = peak.toFixed(1);
   $("peak").dataset.value = String(peak);
   $("count").textContent = String(count);
-  points.push([Number(timestamp) / 1e9, force]);
+  if (stampS !== null) {
+    points.push([stampS, force]);
+  }
   if (!drawPending) {
     drawPending = true;
     window.requestAnimationFrame(draw); // once a frame, not once a message
@@ -79,7 +88,7 @@ function draw() {
     g.stroke();
     g.fillText(((top * k) / 4).toFixed(0), 4, y + 4);
   }
-  g.fillText(`receive time, s (0 to ${span.toFixed(2)})`, w / 2 - 60, h - 4);
+  g.fillText(`simulated time since line stretch, s (0 to ${span.toFixed(2)})`, w / 2 - 120, h - 4);
   g.strokeStyle = "#e15759";
   g.lineWidth = 2;
   g.beginPath();
