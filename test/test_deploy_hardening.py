@@ -8,13 +8,7 @@ import time
 
 from hypothesis import given, HealthCheck, settings
 from hypothesis import strategies as st
-import pytest
-from rcl_interfaces.srv import SetParametersAtomically
-import rclpy
-from rclpy.qos import QoSProfile
-from std_msgs.msg import Float64
-from std_srvs.srv import Trigger
-from test_node_support import (
+from node_helpers import (
     deploy_while_spinning,
     Graph,
     node_in,
@@ -23,6 +17,12 @@ from test_node_support import (
     start_deploy,
     watching,
 )
+import pytest
+from rcl_interfaces.srv import SetParametersAtomically
+import rclpy
+from rclpy.qos import QoSProfile
+from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
 
 from parafoil_sim.node.deploy_client import MAX_TIMEOUT_S
 from parafoil_sim.node.opening_node import TWIN_DISCOVERY_S

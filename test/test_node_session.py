@@ -4,9 +4,9 @@ import dataclasses
 import math
 from pathlib import Path
 
+from node_helpers import PUBLISHED_ANGLE_REL, PUBLISHED_REL
 import pytest
 from rclpy.parameter import Parameter
-from test_node_support import PUBLISHED_ANGLE_REL, PUBLISHED_REL
 import yaml
 
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError, OpeningInputs
