@@ -143,7 +143,7 @@ def test_simulate_opening_refuses_a_glide_outside_the_node_bound(venv_bin, tmp_p
 @pytest.mark.parametrize(
     ('program', 'text'),
     [
-        ('sobol_study', 'inputs:\n  load_mass_kg: {lower: 150.0, upper: 250.0}\n'),
+        ('sobol_study', 'inputs:\n  load_mass_kg: {uniform: [150.0, 250.0]}\n'),
         ('design_loads', 'inputs:\n  load_mass_kg: {uniform: [150.0, 250.0]}\n'),
     ],
 )
