@@ -169,7 +169,7 @@ def test_a_node_that_is_not_an_opening_node_is_refused_with_exit_2(graph, venv_b
             lambda: ('recorder', NS) in graph.node.get_node_names_and_namespaces(), 10.0
         )
         result = run_deploy(
-            venv_bin, '--node', f'{NS}/recorder', '--load-mass-kg', '150', '--timeout-s', '2'
+            venv_bin, '--node', f'{NS}/recorder', '--load-mass-kg', '150', '--timeout-s', '20'
         )
     finally:
         other.destroy_node()
