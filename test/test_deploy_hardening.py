@@ -348,4 +348,7 @@ def test_no_deploy_command_line_ends_in_a_traceback(venv_bin, pairs):
     result = run_deploy(venv_bin, *args, timeout_s=60)
     assert 'Traceback' not in result.stderr, (args, result.stderr)
     assert result.returncode in (0, 1, 2, 3), (args, result.returncode, result.stderr)
-    assert len(result.stderr.splitlines()) <= 2, result.stderr
+    # rcl warns (twice) of a stray legacy remap rule (`__ns:=/x` outside --ros-args): its
+    # lines, not ours.
+    ours = [line for line in result.stderr.splitlines() if not line.startswith('[WARN]')]
+    assert len(ours) <= 2, result.stderr
