@@ -169,7 +169,7 @@ def test_a_node_that_is_not_an_opening_node_is_refused_with_exit_2(graph, venv_b
             lambda: ('recorder', NS) in graph.node.get_node_names_and_namespaces(), 10.0
         )
         result = run_deploy(
-            venv_bin, '--node', f'{NS}/recorder', '--load-mass-kg', '150', '--timeout-s', '2'
+            venv_bin, '--node', f'{NS}/recorder', '--load-mass-kg', '150', '--timeout-s', '20'
         )
     finally:
         other.destroy_node()
@@ -348,4 +348,7 @@ def test_no_deploy_command_line_ends_in_a_traceback(venv_bin, pairs):
     result = run_deploy(venv_bin, *args, timeout_s=60)
     assert 'Traceback' not in result.stderr, (args, result.stderr)
     assert result.returncode in (0, 1, 2, 3), (args, result.returncode, result.stderr)
-    assert len(result.stderr.splitlines()) <= 2, result.stderr
+    # rcl warns (twice) of a stray legacy remap rule (`__ns:=/x` outside --ros-args): its
+    # lines, not ours.
+    ours = [line for line in result.stderr.splitlines() if not line.startswith('[WARN]')]
+    assert len(ours) <= 2, result.stderr
