@@ -16,6 +16,7 @@ from typing import Any, Optional, Sequence
 
 from ..cli import ExitStatus, refuse_existing_outputs, UsageError
 from ..model import compiled
+from ..model.outputs import solver_outputs
 from ..model.parameters import DEFAULT_GLIDE_DURATION_S, InputError, OpeningInputs
 from ..model.solver import simulate_drop, SolverError
 from ..model.telemetry import TELEMETRY_COLUMNS, telemetry_columns
@@ -99,13 +100,19 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         refuse_existing_outputs([args.csv, args.plot])
         compiled.use_python()  # one drop: cheaper uncompiled than numba's start-up
         result = simulate_drop(inputs, glide_duration_s=glide_s)
+        outputs = solver_outputs(result, glide_duration_s=glide_s)
     except (InputError, UsageError) as error:
         print(f'{PROG}: error: {error}', file=sys.stderr)
         return ExitStatus.BAD_INPUT
     except SolverError as error:
         print(f'{PROG}: solver failed: {error}', file=sys.stderr)
         return ExitStatus.FAILED
-    summary = {**result.summary.as_dict(), **pflanz_estimate(inputs).as_dict()}
+    # the summary, then every drop output (docs/outputs.md; the shared keys are equal)
+    summary = {
+        **result.summary.as_dict(),
+        **outputs.as_dict(),
+        **pflanz_estimate(inputs).as_dict(),
+    }
     if args.json:
         print(json.dumps(jsonable({'inputs': inputs.as_dict(), **summary}), indent=2))
     else:
