@@ -116,7 +116,8 @@ def test_opening_shock_factor_is_the_closed_form_without_gravity(no_gravity, n):
     inputs = closed_form_inputs(n)
     expected = closed_form_x1(inputs)
     q_k = oracle.density(inputs.deploy_altitude_m) * inputs.deploy_speed_mps**2 / 2.0
-    outputs = solver_outputs(simulate_drop(inputs, glide_duration_s=0.0), glide_duration_s=0.0)
+    drop = simulate_drop(inputs, glide_duration_s=0.0, engine=no_gravity)
+    outputs = solver_outputs(drop, glide_duration_s=0.0)
     assert outputs.opening_shock_factor == pytest.approx(expected, rel=1e-3)
     assert outputs.dynamic_pressure_at_line_stretch_pa == pytest.approx(q_k, rel=1e-12)
     assert outputs.opening_shock_factor == pytest.approx(pflanz_estimate(inputs).x1, rel=1e-3)

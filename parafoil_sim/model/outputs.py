@@ -23,7 +23,6 @@ from typing import Optional, Sequence
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import compiled
 from .atmosphere import density_at_kgpm3
 from .dynamics import DropConstants, glide_path_angle_rad, Stage
 from .parameters import DEFAULT_GLIDE_DURATION_S, OpeningInputs
@@ -139,6 +138,7 @@ def solver_outputs(result, glide_duration_s: float = DEFAULT_GLIDE_DURATION_S) -
     """The outputs of one drop solved by :func:`~parafoil_sim.model.solver.simulate_drop`.
 
     ``glide_duration_s`` must be the one the drop was solved with: it ends the glide window.
+    The outputs are evaluated by the engine that solved the drop (compiled or plain).
     Peaks come from the dense output (a grid, then a golden section to 1e-9 s); the glide
     time is the root, on the dense output, of the last entry into the band. A drop that
     landed before the end of the window is continued below the ground (scipy's DOP853 on the
@@ -170,8 +170,8 @@ def solver_outputs(result, glide_duration_s: float = DEFAULT_GLIDE_DURATION_S) -
     )
 
 
-def _riser_force_n(stage: int, t_s: float, state: Sequence[float], c: DropConstants) -> float:
-    drag_n, lift_n = compiled.current().aero_forces_n(stage, t_s, state[0], state[1], state[2], c)
+def _riser_force_n(engine, stage: int, t_s: float, state: Sequence[float], c) -> float:
+    drag_n, lift_n = engine.aero_forces_n(stage, t_s, state[0], state[1], state[2], c)
     return c.load_mass_kg * math.hypot(drag_n, lift_n) / c.total_mass_kg
 
 
@@ -180,15 +180,17 @@ def _peak_riser_force(segments, c: DropConstants) -> float:
     for s in segments:
         if s.t_end_s <= s.t_start_s:
             rows = s.evaluate(s.t_start_s, c)
-            best = max(best, _riser_force_n(int(s.stage), s.t_start_s, rows[:, 0], c))
+            best = max(best, _riser_force_n(s.engine, int(s.stage), s.t_start_s, rows[:, 0], c))
             continue
         times = np.linspace(s.t_start_s, s.t_end_s, _PEAK_GRID_POINTS)
         rows = s.evaluate(times, c)
-        forces = [_riser_force_n(int(s.stage), t, rows[:, k], c) for k, t in enumerate(times)]
+        forces = [
+            _riser_force_n(s.engine, int(s.stage), t, rows[:, k], c) for k, t in enumerate(times)
+        ]
         i = int(np.argmax(forces))
 
         def riser(t, s=s):
-            return _riser_force_n(int(s.stage), t, s.evaluate(t, c)[:, 0], c)
+            return _riser_force_n(s.engine, int(s.stage), t, s.evaluate(t, c)[:, 0], c)
 
         lo, hi = times[max(i - 1, 0)], times[min(i + 1, len(times) - 1)]
         best = max(best, forces[i], _golden_max(riser, lo, hi, 1e-9 * max(1.0, s.t_end_s)))
@@ -260,8 +262,8 @@ def _stays_in_band_below_ground(inputs, c, segments, window_end_s) -> bool:
     """
     from .solver import SolverError
 
-    engine = compiled.current()
     last = segments[-1]
+    engine = last.engine
     t = last.t_end_s
     y = last.evaluate(t, c)[:4, 0]
     if _band_excess_rad(inputs, math.atan2(y[1], y[0])) > 0.0:
