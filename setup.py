@@ -30,6 +30,7 @@ setup(
             'sobol_study = parafoil_sim.study.sobol_study:main',
             'design_loads = parafoil_sim.loads.design_loads:main',
             'calibrate_opening = parafoil_sim.calibration.calibrate_opening:main',
+            'deploy_envelope = parafoil_sim.envelope.deploy_envelope:main',
         ],
     },
 )

@@ -20,10 +20,10 @@ from parafoil_sim.model.outputs import (
     OUTPUT_NAMES,
     OUTPUT_SPECS,
     parse_output_names,
-    solver_outputs,
 )
 from parafoil_sim.model.parameters import OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
+from parafoil_sim.model.solver_outputs import solver_outputs
 from parafoil_sim.offline.pflanz import pflanz_estimate
 
 #: The steady glide angle of the validation case from its areas, tan = 12.6 / 34.8.

@@ -23,11 +23,14 @@ The loop is :func:`.kernels.batch_peaks` over the one definition of the equation
 """
 
 from dataclasses import dataclass
+import math
 from typing import Callable, Optional, Sequence
 
 import numpy as np
 
 from . import compiled
+from .atmosphere import density_at_kgpm3, G0_MPS2
+from .outputs import GLIDE_BAND_DEG, OUTPUT_NAMES, OUTPUTS_BY_NAME
 from .parameters import (
     check_wing_loading,
     DEFAULT_GLIDE_DURATION_S,
@@ -176,3 +179,79 @@ def peak_forces(
         if progress is not None:
             progress(stop - start)
     return BatchPeaks(peak_force_n=out[0].copy(), peak_time_s=out[1].copy())
+
+
+@dataclass(frozen=True)
+class BatchOutputs:
+    """Every drop output (:data:`~.outputs.OUTPUT_SPECS`) of N drops: NaN where undefined."""
+
+    values: np.ndarray  # (len(OUTPUT_NAMES), N), rows in the order of OUTPUT_NAMES
+
+    def column(self, name: str) -> np.ndarray:
+        """The N values of the output ``name``; NaN for a drop that lands before it."""
+        return self.values[OUTPUT_NAMES.index(OUTPUTS_BY_NAME[name].name)]
+
+    def undefined(self, name: str) -> np.ndarray:
+        """True for the drops without a value of ``name``."""
+        return np.isnan(self.column(name))
+
+
+def drop_outputs(
+    samples: np.ndarray,
+    names: Sequence[str] = PAPER_STUDY_INPUTS,
+    base: Optional[OpeningInputs] = None,
+    glide_duration_s: float = DEFAULT_GLIDE_DURATION_S,
+    chunk_size: int = DEFAULT_CHUNK_SIZE,
+    progress: Optional[Callable[[int], None]] = None,
+    engine: Optional[compiled.Engine] = None,
+) -> BatchOutputs:
+    """Every output of every row of ``samples``, in one pass (arguments as :func:`peak_forces`).
+
+    ``peak_force_n`` and ``peak_time_s`` equal those of :func:`peak_forces` to the bit (the
+    same grids and refinement, :func:`.kernels.drop_outputs`).
+    """
+    base = OpeningInputs() if base is None else base
+    x = checked_samples(samples, names, base)
+    names = list(names)
+    raw = np.empty((6, len(x)))
+    engine = compiled.engine() if engine is None else engine
+    rows = np.empty((len(x), len(INPUT_ORDER)))  # every input, in the specs' order
+    for k, name in enumerate(INPUT_ORDER):
+        rows[:, k] = x[:, names.index(name)] if name in names else getattr(base, name)
+    step = max(int(chunk_size), 1)
+    for start in range(0, len(x), step):
+        stop = min(start + step, len(x))
+        engine.batch_outputs(
+            rows[start:stop],
+            float(glide_duration_s),
+            STEPS_INITIAL_INFLATION,
+            STEPS_FILLING,
+            MIN_STEPS_GLIDE,
+            GLIDE_RATE_STEP_PRODUCT,
+            MAX_STEPS_GLIDE,
+            PEAK_ERROR_SHARE * CONTRACT_TIME_S,
+            PEAK_ERROR_SHARE * CONTRACT_FORCE_REL,
+            MAX_STEPS_STAGE,
+            math.radians(GLIDE_BAND_DEG),
+            chunk := np.empty((6, stop - start)),
+        )
+        raw[:, start:stop] = chunk
+        if progress is not None:
+            progress(stop - start)
+    column = {name: rows[:, k] for k, name in enumerate(INPUT_ORDER)}
+    altitude = column['deploy_altitude_m']
+    rho = np.array([density_at_kgpm3(h) for h in altitude])
+    q_k = 0.5 * rho * column['deploy_speed_mps'] ** 2
+    spread_m2 = column['drag_area_spread_ratio'] * column['canopy_area_m2']
+    values = {
+        'peak_force_n': raw[0],
+        'peak_time_s': raw[1],
+        'peak_load_factor': raw[0] / (column['load_mass_kg'] * G0_MPS2),
+        'peak_riser_force_n': raw[2],
+        'altitude_loss_opening_m': altitude - raw[3],
+        'altitude_loss_to_glide_m': altitude - raw[5],
+        'time_to_glide_s': raw[4],
+        'opening_shock_factor': raw[0] / (q_k * spread_m2),
+        'dynamic_pressure_at_line_stretch_pa': q_k,
+    }
+    return BatchOutputs(np.array([values[name] for name in OUTPUT_NAMES]))

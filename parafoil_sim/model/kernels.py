@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from .atmosphere import G0_MPS2
 from .dynamics import (
     deployed_on_ground,
     drop_constants,
@@ -21,7 +22,9 @@ from .dynamics import (
     glide_rate_per_s,
     INITIAL_INFLATION,
     initial_state,
+    path_rates,
     reaches_ground,
+    rk4_step,
     rk4_step_to_ground,
     slopes,
     state_force_n,
@@ -226,6 +229,212 @@ def batch_peaks(
         )  # fmt: skip
         out[0, i] = f
         out[1, i] = t
+
+
+# ---------------------------------------------------------------------------------------
+# Batch outputs: the peak search of drop_peak, on the same grids with the same arithmetic,
+# plus the riser force, the altitude at full opening and the glide criterion, in one pass.
+
+
+def riser_force_from_slopes(k, c):
+    """Riser force m_w |D + L| / M (N) from the slopes: the aerodynamic part of (du, dw)."""
+    return c.load_mass_kg * math.sqrt(k[0] * k[0] + (k[1] - G0_MPS2) * (k[1] - G0_MPS2))
+
+
+def hermite_root(y0, d0, y1, d1, dt):
+    """A root in [0, 1] of a cubic Hermite over a step: its fraction of the step.
+
+    Values y0, y1 (of opposite signs, or y1 = 0) and slopes d0, d1 over a step of length
+    ``dt``. Bisection on the cubic, 45 halvings (3e-14 of the step).
+    """
+    lo, hi = 0.0, 1.0
+    sign = 1.0 if y0 > 0.0 else -1.0
+    for _ in range(45):
+        s = 0.5 * (lo + hi)
+        if sign * hermite_value(y0, d0, y1, d1, dt, s) > 0.0:
+            lo = s
+        else:
+            hi = s
+    return hi
+
+
+def hermite_value(y0, d0, y1, d1, dt, s):
+    """The cubic Hermite interpolant at fraction ``s`` of a step of length ``dt``."""
+    s2 = s * s
+    s3 = s2 * s
+    return (
+        (2.0 * s3 - 3.0 * s2 + 1.0) * y0
+        + (s3 - 2.0 * s2 + s) * dt * d0
+        + (-2.0 * s3 + 3.0 * s2) * y1
+        + (s3 - s2) * dt * d1
+    )
+
+
+def stage_run_outputs(stage, c, u, w, h, x, t0, duration, steps, power, landed, theta_s, band):
+    """:func:`stage_run` that also follows the riser force and the glide band.
+
+    The opening forces, the touchdown and the touchdown's time and force are those of
+    :func:`stage_run`, to the bit; after touchdown (``landed`` on entry, or in this stage)
+    the drop is continued below the ground on the same grid, for the glide criterion only.
+    Returns ``(forces, risers, u, w, h, x, landed_here, t_land, f_land, r_land, entry,
+    t_entry, h_entry)``: ``risers`` like ``forces`` (-inf after touchdown); ``entry`` 1 if
+    the path angle enters the band |theta - theta_s| <= band in the stage and stays in it to
+    the stage's end (``t_entry``, ``h_entry``: the time and altitude of the last entry, roots
+    of the cubic Hermite of theta and h over its step), 0 if it never leaves the band, -1 if
+    it ends outside.
+    """
+    forces = np.full(steps + 1, -np.inf)
+    risers = np.full(steps + 1, -np.inf)
+    landed_here = False
+    t_land, f_land, r_land = 0.0, -np.inf, -np.inf
+    entry, t_entry, h_entry = 0.0, 0.0, 0.0
+    theta_prev, rate_prev, h_prev, w_prev, t_prev = 0.0, 0.0, 0.0, 0.0, t0
+    t = t0
+    for k in range(steps + 1):
+        k1, rho = step_start(stage, t, u, w, h, c)
+        if not landed:
+            forces[k] = force_from_slopes(u, w, k1, c)[1]
+            risers[k] = riser_force_from_slopes(k1, c)
+        theta = math.atan2(w, u)
+        rate = path_rates(u, w, k1[0], k1[1])[2]
+        inside = abs(theta - theta_s) <= band
+        if k > 0 and inside and abs(theta_prev - theta_s) > band:
+            edge = theta_s + band if theta_prev > theta_s else theta_s - band
+            dt = t - t_prev
+            s = hermite_root(theta_prev - edge, rate_prev, theta - edge, rate, dt)
+            entry, t_entry = 1.0, t_prev + s * dt
+            h_entry = hermite_value(h_prev, -w_prev, h, -w, dt, s)
+        theta_prev, rate_prev, h_prev, w_prev, t_prev = theta, rate, h, w, t
+        if k == steps:
+            if not inside:
+                entry = -1.0
+            break
+        t_next = grid_time(t0, duration, power, k + 1.0, steps)
+        if k + 1 == steps:
+            t_next = t0 + duration  # the stage ends exactly on its kink
+        if landed:
+            u, w, h, x = rk4_step(stage, t, u, w, h, x, t_next - t, c, k1, rho)
+        else:
+            u1, w1, h1, x1, dt_used, touched = rk4_step_to_ground(
+                stage, t, u, w, h, x, t_next - t, c, k1, rho
+            )
+            if touched:  # the force at touchdown counts: the window ends there
+                t_land = t + dt_used
+                f_land = state_force_n(stage, t_land, u1, w1, h1, c)[1]
+                r_land = riser_force_from_slopes(slopes(stage, t_land, u1, w1, h1, c), c)
+                landed, landed_here = True, True
+                u, w, h, x = rk4_step(stage, t, u, w, h, x, t_next - t, c, k1, rho)
+            else:
+                u, w, h, x = u1, w1, h1, x1
+        t = t_next
+    return (
+        forces, risers, u, w, h, x, landed_here, t_land, f_land, r_land, entry, t_entry,
+        h_entry,
+    )  # fmt: skip
+
+
+def drop_outputs(
+    c, u, w, h, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide,
+    peak_time_tol_s, peak_force_rel_tol, max_steps, theta_s, band, out, i,
+):  # fmt: skip
+    """Outputs of one drop by fixed-step RK4 into column ``i`` of ``out`` (6, N).
+
+    Rows: peak force (N), its time (s), the largest riser force (N), the altitude at t_f2
+    (m; NaN if the drop lands first), the glide time (s) and the altitude there (m; both NaN
+    if the glide is not reached above the ground within the window). The peak force and time
+    are those of :func:`drop_peak` to the bit: the same grids, the same refinement.
+    """
+    best_f = state_force_n(INITIAL_INFLATION, 0.0, u, w, h, c)[1]
+    best_r = riser_force_from_slopes(slopes(INITIAL_INFLATION, 0.0, u, w, h, c), c)
+    best_t = 0.0
+    out[3, i] = math.nan
+    out[4, i] = math.nan
+    out[5, i] = math.nan
+    if deployed_on_ground(h, w):
+        out[0, i], out[1, i], out[2, i] = best_f, best_t, best_r
+        return
+    x = 0.0
+    landed = False
+    glide_t, glide_h, glide_state = 0.0, 0.0, -1.0
+    for stage in range(3):
+        if stage == INITIAL_INFLATION:
+            t0, duration, steps = 0.0, c.t_f1_s, steps_initial
+        elif stage == FILLING:
+            t0, duration, steps = c.t_f1_s, c.t_f2_s - c.t_f1_s, steps_filling
+        else:
+            if glide_s <= 0.0:
+                break
+            needed = glide_s * glide_rate_per_s(u, w, h, c) / rate_step
+            t0, duration = c.t_f2_s, glide_s
+            steps = min(max(min_glide, int(math.ceil(needed))), max_glide)
+        power = stage_grid_power(stage, c)
+        start = (u, w, h, x)
+        f_peak, position = -np.inf, 0.0
+        while True:
+            u, w, h, x = start
+            (
+                forces, risers, u, w, h, x, landed_here, t_land, f_land, r_land,
+                entry_found, entry_t, entry_h,
+            ) = stage_run_outputs(
+                stage, c, u, w, h, x, t0, duration, steps, power, landed, theta_s, band
+            )  # fmt: skip
+            if landed:
+                break  # after touchdown only the glide is followed: no peak to refine
+            f_peak, position, index_error, force_error = refine_peak(forces, steps)
+            if f_peak < best_f or steps >= max_steps:
+                break
+            if landed_here and not math.isfinite(index_error):
+                break
+            local_dt = duration * power * (max(position, 0.5) / steps) ** (power - 1.0) / steps
+            time_factor = math.sqrt(index_error * local_dt / peak_time_tol_s)
+            force_factor = (force_error / (peak_force_rel_tol * f_peak)) ** (1.0 / 3.0)
+            factor = max(time_factor, force_factor)
+            if factor <= 1.0:
+                break
+            steps = min(int(math.ceil(1.1 * factor * steps)) if math.isfinite(factor)
+                        else 4 * steps, max_steps)  # fmt: skip
+        if not landed:
+            if f_peak > best_f:
+                best_f, best_t = f_peak, grid_time(t0, duration, power, position, steps)
+            r_peak = refine_peak(risers, steps)[0]
+            if r_peak > best_r:
+                best_r = r_peak
+            if landed_here:
+                if f_land > best_f:
+                    best_f, best_t = f_land, t_land
+                if r_land > best_r:
+                    best_r = r_land
+                landed = True
+        if stage == FILLING and not landed:
+            out[3, i] = h
+        if stage == FULLY_OPEN:
+            glide_state, glide_t, glide_h = entry_found, entry_t, entry_h
+    out[0, i], out[1, i], out[2, i] = best_f, best_t, best_r
+    if glide_state == 0.0:  # in the band from full opening on
+        glide_t, glide_h = c.t_f2_s, out[3, i]
+    if glide_state >= 0.0 and glide_h > 0.0:
+        out[4, i] = glide_t
+        out[5, i] = glide_h
+
+
+def batch_outputs(
+    samples, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide,
+    peak_time_tol_s, peak_force_rel_tol, max_steps, band, out,
+):  # fmt: skip
+    """Outputs of every row of ``samples`` (N, D) into ``out`` (6, N); drops in parallel.
+
+    Rows as in :func:`batch_peaks`; the rows of ``out`` as in :func:`drop_outputs`. ``band``
+    is the half-width of the glide band, rad.
+    """
+    for i in prange(samples.shape[0]):
+        values = samples[i]
+        c = drop_constants(values)
+        u, w, h, _ = initial_state(values)
+        theta_s = math.atan2(c.drag_area_full_m2, c.lift_area_full_m2)
+        drop_outputs(
+            c, u, w, h, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide,
+            peak_time_tol_s, peak_force_rel_tol, max_steps, theta_s, band, out, i,
+        )  # fmt: skip
 
 
 # ---------------------------------------------------------------------------------------
@@ -495,6 +704,12 @@ COMPILED = (
     'stage_run',
     'drop_peak',
     'batch_peaks',
+    'riser_force_from_slopes',
+    'hermite_value',
+    'hermite_root',
+    'stage_run_outputs',
+    'drop_outputs',
+    'batch_outputs',
     'advance',
     '_rhs',
     'dense_state',
@@ -505,5 +720,5 @@ COMPILED = (
     'segment_series',
     'segment_peak',
 )
-PARALLEL = ('batch_peaks',)
+PARALLEL = ('batch_peaks', 'batch_outputs')
 _ = FULLY_OPEN

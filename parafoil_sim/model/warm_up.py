@@ -11,7 +11,7 @@ from typing import Optional
 
 import numpy as np
 
-from .batch import PAPER_STUDY_INPUTS, peak_forces
+from .batch import drop_outputs, PAPER_STUDY_INPUTS, peak_forces
 from .compiled import Engine
 from .parameters import OpeningInputs
 from .solver import simulate_drop
@@ -37,4 +37,6 @@ def warm_up(engine: Optional[Engine] = None) -> float:
     stepper.advance_to(0.01)
     stepper.aero_forces_n()
     warm_up_batch(engine)
+    row = [[getattr(inputs, name) for name in PAPER_STUDY_INPUTS]]
+    drop_outputs(np.array(row, dtype=float), glide_duration_s=0.1, engine=engine)  # every output
     return time.perf_counter() - start

@@ -16,9 +16,9 @@ from typing import Any, Optional, Sequence
 
 from ..cli import ExitStatus, refuse_existing_outputs, UsageError
 from ..model import compiled
-from ..model.outputs import solver_outputs
 from ..model.parameters import DEFAULT_GLIDE_DURATION_S, InputError, OpeningInputs
 from ..model.solver import simulate_drop, SolverError
+from ..model.solver_outputs import solver_outputs
 from ..model.telemetry import TELEMETRY_COLUMNS, telemetry_columns
 from .conditions import load_conditions, run_conditions
 from .options import add_input_options, input_overrides, jsonable, number, write_csv

@@ -1,0 +1,185 @@
+"""The outputs of one drop (:class:`.outputs.DropOutputs`) from the adaptive solver.
+
+The peaks come from the dense output of each stage (a grid, then a golden section to 1e-9 s),
+the glide time is the root, on the dense output, of the last entry into the glide band. A
+drop that landed before the end of its window is continued below the ground (scipy's DOP853
+on the same equations, rtol 1e-10) only to see whether its path angle stays in the band: the
+glide criterion is a property of the flight (docs/outputs.md).
+"""
+
+import math
+from typing import Optional, Sequence
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .atmosphere import density_at_kgpm3
+from .dynamics import DropConstants, glide_path_angle_rad, Stage
+from .outputs import DropOutputs, GLIDE_BAND_DEG
+from .parameters import DEFAULT_GLIDE_DURATION_S, OpeningInputs
+from .solver import DropResult, SolverError
+
+#: Spacing of the grid on which the glide band is searched before the entry is refined, s.
+_SEARCH_STEP_S = 0.002
+#: Points per stage on which the riser force's peak is searched before a golden section.
+_PEAK_GRID_POINTS = 512
+
+
+def line_stretch_dynamic_pressure_pa(inputs: OpeningInputs) -> float:
+    """q_k = rho(h_k) v_k^2 / 2, Pa."""
+    return 0.5 * float(density_at_kgpm3(inputs.deploy_altitude_m)) * inputs.deploy_speed_mps**2
+
+
+def solver_outputs(
+    result: DropResult, glide_duration_s: float = DEFAULT_GLIDE_DURATION_S
+) -> DropOutputs:
+    """The outputs of one drop solved by :func:`~parafoil_sim.model.solver.simulate_drop`.
+
+    ``glide_duration_s`` must be the one the drop was solved with: it ends the glide window.
+    The outputs are evaluated by the engine that solved the drop (compiled or plain).
+    Peaks come from the dense output (a grid, then a golden section to 1e-9 s); the glide
+    time is the root, on the dense output, of the last entry into the band. A drop that
+    landed before the end of the window is continued below the ground (scipy's DOP853 on the
+    same equations, rtol 1e-10) only to see whether its path angle stays in the band.
+    """
+    inputs = result.inputs
+    summary = result.summary
+    constants = DropConstants.from_inputs(inputs)
+    segments = result.segments
+    q_k = line_stretch_dynamic_pressure_pa(inputs)
+    end = segments[-1].t_end_s
+    open_loss = summary.altitude_loss_opening_m
+    glide_time = None
+    if open_loss is not None:
+        glide_time = _glide_time(inputs, constants, segments, end, glide_duration_s)
+    glide_loss = None
+    if glide_time is not None:
+        glide_loss = inputs.deploy_altitude_m - float(result.state_at(glide_time)[2])
+    return DropOutputs(
+        peak_force_n=summary.peak_force_n,
+        peak_time_s=summary.peak_time_s,
+        peak_load_factor=summary.peak_load_factor,
+        peak_riser_force_n=_peak_riser_force(segments, constants),
+        altitude_loss_opening_m=open_loss,
+        altitude_loss_to_glide_m=glide_loss,
+        time_to_glide_s=glide_time,
+        opening_shock_factor=summary.peak_force_n / (q_k * inputs.drag_area_spread_m2),
+        dynamic_pressure_at_line_stretch_pa=q_k,
+    )
+
+
+def _riser_force_n(engine, stage: int, t_s: float, state: Sequence[float], c) -> float:
+    drag_n, lift_n = engine.aero_forces_n(stage, t_s, state[0], state[1], state[2], c)
+    return c.load_mass_kg * math.hypot(drag_n, lift_n) / c.total_mass_kg
+
+
+def _peak_riser_force(segments, c: DropConstants) -> float:
+    best = -math.inf
+    for s in segments:
+        if s.t_end_s <= s.t_start_s:
+            rows = s.evaluate(s.t_start_s, c)
+            best = max(best, _riser_force_n(s.engine, int(s.stage), s.t_start_s, rows[:, 0], c))
+            continue
+        times = np.linspace(s.t_start_s, s.t_end_s, _PEAK_GRID_POINTS)
+        rows = s.evaluate(times, c)
+        forces = [
+            _riser_force_n(s.engine, int(s.stage), t, rows[:, k], c) for k, t in enumerate(times)
+        ]
+        i = int(np.argmax(forces))
+
+        def riser(t, s=s):
+            return _riser_force_n(s.engine, int(s.stage), t, s.evaluate(t, c)[:, 0], c)
+
+        lo, hi = times[max(i - 1, 0)], times[min(i + 1, len(times) - 1)]
+        best = max(best, forces[i], _golden_max(riser, lo, hi, 1e-9 * max(1.0, s.t_end_s)))
+    return best
+
+
+def _golden_max(function, lo: float, hi: float, xtol: float) -> float:
+    ratio = 0.5 * (math.sqrt(5.0) - 1.0)
+    a, b = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
+    fa, fb = function(a), function(b)
+    while hi - lo > xtol:
+        if fa >= fb:
+            hi, b, fb = b, a, fa
+            a = hi - ratio * (hi - lo)
+            fa = function(a)
+        else:
+            lo, a, fa = a, b, fb
+            b = lo + ratio * (hi - lo)
+            fb = function(b)
+    return max(fa, fb)
+
+
+def _band_excess_rad(inputs: OpeningInputs, path_angle_rad):
+    """|theta - theta_s| - band: <= 0 inside the glide band."""
+    return np.abs(path_angle_rad - glide_path_angle_rad(inputs)) - math.radians(GLIDE_BAND_DEG)
+
+
+def _glide_time(inputs, c, segments, end_s, glide_duration_s) -> Optional[float]:
+    t_f2 = inputs.t_f2_s
+    window_end = t_f2 + glide_duration_s
+    if end_s < window_end and not _stays_in_band_below_ground(inputs, c, segments, window_end):
+        return None  # out of the band after touchdown: the glide comes, if ever, underground
+    glide = [s for s in segments if s.stage == Stage.FULLY_OPEN and s.t_end_s > s.t_start_s]
+    if not glide:
+        at_open = segments[-1].state(min(t_f2, end_s))
+        return t_f2 if _band_excess_rad(inputs, at_open[1]) <= 0.0 else None
+    segment = glide[0]
+    count = max(int(math.ceil((segment.t_end_s - t_f2) / _SEARCH_STEP_S)), 1)
+    times = np.linspace(t_f2, segment.t_end_s, count + 1)
+    excess = _band_excess_rad(inputs, segment.state(times)[1])
+    if excess[-1] > 0.0:
+        return None  # out of the band at the end of the window: no glide in it
+    outside = np.flatnonzero(excess > 0.0)
+    if outside.size == 0:
+        return t_f2
+    k = int(outside[-1])
+
+    def band(t):
+        return float(_band_excess_rad(inputs, segment.state(t)[1]))
+
+    return float(_bisect_root(band, float(times[k]), float(times[k + 1])))
+
+
+def _bisect_root(function, lo: float, hi: float) -> float:
+    """Root of ``function`` between ``lo`` (> 0) and ``hi`` (<= 0), to 1e-9 s."""
+    while hi - lo > 1e-9 * max(1.0, hi):
+        mid = 0.5 * (lo + hi)
+        if function(mid) > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
+def _stays_in_band_below_ground(inputs, c, segments, window_end_s) -> bool:
+    """Whether a landed drop, continued below the ground to the end of its window, stays in band.
+
+    Stage by stage on the same equations (:func:`~.dynamics.slopes`), DOP853 at rtol 1e-10.
+    """
+    last = segments[-1]
+    engine = last.engine
+    t = last.t_end_s
+    y = last.evaluate(t, c)[:4, 0]
+    if _band_excess_rad(inputs, math.atan2(y[1], y[0])) > 0.0:
+        return False
+    for stage in Stage:
+        stage_end = (inputs.t_f1_s, inputs.t_f2_s, window_end_s)[stage]
+        if stage_end <= t:
+            continue
+
+        def rhs(t_s, state, stage=int(stage)):
+            return engine.slopes(stage, t_s, state[0], state[1], state[2], c)
+
+        solution = solve_ivp(
+            rhs, (t, stage_end), y, method='DOP853', rtol=1e-10, atol=1e-8, dense_output=True
+        )
+        if not solution.success:
+            raise SolverError(f'continuation below the ground failed: {solution.message}')
+        count = max(int(math.ceil((stage_end - t) / _SEARCH_STEP_S)), 1)
+        u, w = solution.sol(np.linspace(t, stage_end, count + 1))[:2]
+        if np.any(_band_excess_rad(inputs, np.arctan2(w, u)) > 0.0):
+            return False
+        t, y = stage_end, solution.y[:, -1]
+    return True

@@ -1,0 +1,74 @@
+"""The batch's outputs of many drops in one pass: against the closed form, the solver, and
+its peak to the bit against ``peak_forces``.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from test_outputs import closed_form_inputs, closed_form_x1
+
+from parafoil_sim.model import batch
+from parafoil_sim.model.outputs import OUTPUT_NAMES
+from parafoil_sim.model.parameters import OpeningInputs
+from parafoil_sim.model.solver import simulate_drop
+from parafoil_sim.model.solver_outputs import solver_outputs
+
+
+@pytest.mark.parametrize('n', [1.0, 2.0])
+def test_opening_shock_factor_is_the_closed_form_without_gravity(no_gravity, monkeypatch, n):
+    """As test_outputs' check; the initial stage lasts 8.7 s, so ten times the 80 steps."""
+    inputs = closed_form_inputs(n)
+    monkeypatch.setattr(batch, 'STEPS_INITIAL_INFLATION', 10 * batch.STEPS_INITIAL_INFLATION)
+    row = [[getattr(inputs, name) for name in batch.PAPER_STUDY_INPUTS]]
+    many = batch.drop_outputs(np.array(row), base=inputs, glide_duration_s=0.0, engine=no_gravity)
+    assert many.column('opening_shock_factor')[0] == pytest.approx(
+        closed_form_x1(inputs), rel=1e-3
+    )
+
+
+def _table4_box(count, seed):
+    low = np.array([1000.0, 100.0, 50.0, 100.0, 30.0])
+    high = np.array([4000.0, 400.0, 80.0, 7000.0, 90.0])
+    return low + (high - low) * np.random.default_rng(seed).random((count, 5))
+
+
+def test_batch_peak_is_peak_forces_to_the_bit():
+    x = _table4_box(512, 21)
+    x[:64, 3] = np.linspace(10.0, 300.0, 64)  # some land before full opening or the glide
+    peaks = batch.peak_forces(x)
+    many = batch.drop_outputs(x)
+    assert np.array_equal(many.column('peak_force_n'), peaks.peak_force_n)
+    assert np.array_equal(many.column('peak_time_s'), peaks.peak_time_s)
+    assert many.undefined('altitude_loss_opening_m').any()
+    assert (
+        many.undefined('time_to_glide_s').sum() > many.undefined('altitude_loss_opening_m').sum()
+    )
+
+
+def test_batch_outputs_agree_with_the_solver():
+    """Over the Table 4 box, some drops landing first: same defined set, values close."""
+    x = _table4_box(24, 5)
+    x[:8, 3] = np.linspace(40.0, 400.0, 8)
+    many = batch.drop_outputs(x)
+    tolerance = {
+        'peak_force_n': (1e-3, 0.0),
+        'peak_time_s': (0.0, 1e-3),
+        'peak_load_factor': (1e-3, 0.0),
+        'peak_riser_force_n': (1e-3, 0.0),
+        'altitude_loss_opening_m': (0.0, 0.01),
+        'altitude_loss_to_glide_m': (0.0, 0.05),
+        'time_to_glide_s': (0.0, 5e-3),
+        'opening_shock_factor': (1e-3, 0.0),
+        'dynamic_pressure_at_line_stretch_pa': (1e-12, 0.0),
+    }
+    for i, row in enumerate(x):
+        inputs = OpeningInputs(**dict(zip(batch.PAPER_STUDY_INPUTS, row, strict=True)))
+        one = solver_outputs(simulate_drop(inputs)).as_dict()
+        for name in OUTPUT_NAMES:
+            value = many.column(name)[i]
+            if one[name] is None:
+                assert math.isnan(value), (i, name)
+                continue
+            rel, abs_ = tolerance[name]
+            assert value == pytest.approx(one[name], rel=rel, abs=abs_), (i, name)
