@@ -72,3 +72,14 @@ def test_batch_outputs_agree_with_the_solver():
                 continue
             rel, abs_ = tolerance[name]
             assert value == pytest.approx(one[name], rel=rel, abs=abs_), (i, name)
+
+
+def test_undefined_glide_says_why():
+    """Landed before the glide (settled in the window) or not settled in a short window."""
+    x = np.array([[200.0, 60.0, 40.0, 15.0, 3.0], [200.0, 60.0, 40.0, 530.0, 3.0]])
+    many = batch.drop_outputs(x)
+    assert many.undefined('time_to_glide_s').tolist() == [True, False]
+    assert many.settled_in_window.tolist() == [True, True]
+    short = batch.drop_outputs(x, glide_duration_s=2.0)
+    assert short.undefined('time_to_glide_s').tolist() == [True, True]
+    assert short.settled_in_window.tolist() == [False, False]

@@ -186,6 +186,10 @@ class BatchOutputs:
     """Every drop output (:data:`~.outputs.OUTPUT_SPECS`) of N drops: NaN where undefined."""
 
     values: np.ndarray  # (len(OUTPUT_NAMES), N), rows in the order of OUTPUT_NAMES
+    #: (N,) True where the path angle is in the glide band at the end of the window, above
+    #: the ground or not: a drop without a glide time and with this False needs a longer
+    #: glide window, one with it True lands before its glide.
+    settled_in_window: np.ndarray
 
     def column(self, name: str) -> np.ndarray:
         """The N values of the output ``name``; NaN for a drop that lands before it."""
@@ -213,7 +217,7 @@ def drop_outputs(
     base = OpeningInputs() if base is None else base
     x = checked_samples(samples, names, base)
     names = list(names)
-    raw = np.empty((6, len(x)))
+    raw = np.empty((7, len(x)))
     engine = compiled.engine() if engine is None else engine
     rows = np.empty((len(x), len(INPUT_ORDER)))  # every input, in the specs' order
     for k, name in enumerate(INPUT_ORDER):
@@ -233,7 +237,7 @@ def drop_outputs(
             PEAK_ERROR_SHARE * CONTRACT_FORCE_REL,
             MAX_STEPS_STAGE,
             math.radians(GLIDE_BAND_DEG),
-            chunk := np.empty((6, stop - start)),
+            chunk := np.empty((7, stop - start)),
         )
         raw[:, start:stop] = chunk
         if progress is not None:
@@ -254,4 +258,4 @@ def drop_outputs(
         'opening_shock_factor': raw[0] / (q_k * spread_m2),
         'dynamic_pressure_at_line_stretch_pa': q_k,
     }
-    return BatchOutputs(np.array([values[name] for name in OUTPUT_NAMES]))
+    return BatchOutputs(np.array([values[name] for name in OUTPUT_NAMES]), raw[6] == 1.0)

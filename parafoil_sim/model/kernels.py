@@ -337,12 +337,14 @@ def drop_outputs(
     c, u, w, h, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide,
     peak_time_tol_s, peak_force_rel_tol, max_steps, theta_s, band, out, i,
 ):  # fmt: skip
-    """Outputs of one drop by fixed-step RK4 into column ``i`` of ``out`` (6, N).
+    """Outputs of one drop by fixed-step RK4 into column ``i`` of ``out`` (7, N).
 
     Rows: peak force (N), its time (s), the largest riser force (N), the altitude at t_f2
     (m; NaN if the drop lands first), the glide time (s) and the altitude there (m; both NaN
-    if the glide is not reached above the ground within the window). The peak force and time
-    are those of :func:`drop_peak` to the bit: the same grids, the same refinement.
+    if the glide is not reached above the ground within the window), and 1 if the path angle
+    is in the glide band at the end of the window (whether or not above the ground), else 0.
+    The peak force and time are those of :func:`drop_peak` to the bit: the same grids, the
+    same refinement.
     """
     best_f = state_force_n(INITIAL_INFLATION, 0.0, u, w, h, c)[1]
     best_r = riser_force_from_slopes(slopes(INITIAL_INFLATION, 0.0, u, w, h, c), c)
@@ -350,6 +352,7 @@ def drop_outputs(
     out[3, i] = math.nan
     out[4, i] = math.nan
     out[5, i] = math.nan
+    out[6, i] = 0.0
     if deployed_on_ground(h, w):
         out[0, i], out[1, i], out[2, i] = best_f, best_t, best_r
         return
@@ -410,6 +413,7 @@ def drop_outputs(
         if stage == FULLY_OPEN:
             glide_state, glide_t, glide_h = entry_found, entry_t, entry_h
     out[0, i], out[1, i], out[2, i] = best_f, best_t, best_r
+    out[6, i] = 1.0 if glide_state >= 0.0 else 0.0
     if glide_state == 0.0:  # in the band from full opening on
         glide_t, glide_h = c.t_f2_s, out[3, i]
     if glide_state >= 0.0 and glide_h > 0.0:
@@ -421,7 +425,7 @@ def batch_outputs(
     samples, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide,
     peak_time_tol_s, peak_force_rel_tol, max_steps, band, out,
 ):  # fmt: skip
-    """Outputs of every row of ``samples`` (N, D) into ``out`` (6, N); drops in parallel.
+    """Outputs of every row of ``samples`` (N, D) into ``out`` (7, N); drops in parallel.
 
     Rows as in :func:`batch_peaks`; the rows of ``out`` as in :func:`drop_outputs`. ``band``
     is the half-width of the glide band, rad.

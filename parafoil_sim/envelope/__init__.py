@@ -1,0 +1,1 @@
+"""The deploy envelope: the lowest safe deploy altitude over a grid of deployment conditions."""

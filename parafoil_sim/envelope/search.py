@@ -1,0 +1,166 @@
+"""The lowest deploy altitude at which a drop is open and gliding before the ground.
+
+For each cell of a grid (deploy speed, path angle, load mass; every other input held), the
+lowest deploy altitude above the ground at which the drop is fully open and has reached its
+steady glide (the glide criterion of docs/outputs.md) above the ground: the altitude at which
+``time_to_glide_s`` becomes defined. Found on the batch (:func:`.batch.drop_outputs`) for
+every cell at once: a ladder of altitudes 25, 50, 100, ... m up to the input's bound brackets
+each cell (the first altitude that reaches the glide, and the one below it that does not),
+then bisection halves every bracket until it is at most :data:`TOLERANCE_M` wide. The result
+is the top of the bracket, an altitude at which the drop was seen to reach its glide: at
+most TOLERANCE_M above the true one, never below. A cell with no altitude on the ladder that
+reaches the glide has none (None): its path angle does not settle within the glide window.
+
+The search assumes that reaching the glide does not come and go with the altitude: above the
+lowest altitude, the altitude lost to the glide changes only through the air density, a few
+per cent per kilometre. Pure: numpy and the model, no command-line or plotting code.
+"""
+
+from dataclasses import dataclass
+import itertools
+import time
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+
+from ..model.batch import drop_outputs
+from ..model.parameters import DEFAULT_GLIDE_DURATION_S, OpeningInputs, SPECS_BY_NAME
+
+#: Width to which each altitude bracket is bisected, m.
+TOLERANCE_M = 0.5
+#: First rung of the bracketing ladder, m; each next one doubles, up to the input's bound.
+FIRST_ALTITUDE_M = 25.0
+#: The batch's columns: the grid's three inputs and the altitude searched.
+COLUMNS = ('load_mass_kg', 'deploy_speed_mps', 'deploy_angle_deg', 'deploy_altitude_m')
+
+
+@dataclass(frozen=True)
+class EnvelopeCell:
+    """One cell of the envelope; ``min_altitude_m`` None where no altitude reaches the glide."""
+
+    deploy_speed_mps: float
+    deploy_angle_deg: float
+    load_mass_kg: float
+    min_altitude_m: Optional[float]
+
+    def as_dict(self) -> dict:
+        """The cell as ``envelope.json`` writes it."""
+        return {
+            'deploy_speed_mps': self.deploy_speed_mps,
+            'deploy_angle_deg': self.deploy_angle_deg,
+            'load_mass_kg': self.load_mass_kg,
+            'min_altitude_m': self.min_altitude_m,
+        }
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """The envelope over a grid, and what it was computed with."""
+
+    speeds_mps: tuple[float, ...]
+    angles_deg: tuple[float, ...]
+    masses_kg: tuple[float, ...]
+    cells: tuple[EnvelopeCell, ...]  # masses outermost, then speeds, then angles
+    base: OpeningInputs
+    margin_m: float
+    glide_duration_s: float
+    evaluations: int
+    seconds: float
+
+    def altitude_grid(self, mass_kg: float) -> np.ndarray:
+        """Minimum altitudes of one load mass as (angles, speeds), NaN where there is none."""
+        grid = np.full((len(self.angles_deg), len(self.speeds_mps)), np.nan)
+        for cell in self.cells:
+            if cell.load_mass_kg == mass_kg and cell.min_altitude_m is not None:
+                i = self.angles_deg.index(cell.deploy_angle_deg)
+                j = self.speeds_mps.index(cell.deploy_speed_mps)
+                grid[i, j] = cell.min_altitude_m
+        return grid
+
+
+def altitude_ladder_m() -> tuple[float, ...]:
+    """The bracketing altitudes: 25 m doubling up to the deploy altitude's upper bound."""
+    top = SPECS_BY_NAME['deploy_altitude_m'].upper
+    rungs = []
+    altitude = FIRST_ALTITUDE_M
+    while altitude < top:
+        rungs.append(altitude)
+        altitude *= 2.0
+    return (*rungs, top)
+
+
+def glide_reached(
+    rows: np.ndarray, altitudes_m: np.ndarray, base: OpeningInputs, glide_duration_s: float
+) -> np.ndarray:
+    """True for each drop (row: mass, speed, angle) that reaches its glide above the ground."""
+    x = np.column_stack([rows, altitudes_m])
+    outputs = drop_outputs(x, names=COLUMNS, base=base, glide_duration_s=glide_duration_s)
+    return ~outputs.undefined('time_to_glide_s')
+
+
+def find_envelope(
+    speeds_mps: Sequence[float],
+    angles_deg: Sequence[float],
+    masses_kg: Sequence[float],
+    base: OpeningInputs,
+    margin_m: float = 0.0,
+    glide_duration_s: float = DEFAULT_GLIDE_DURATION_S,
+    progress: Optional[Callable[[int], None]] = None,
+) -> Envelope:
+    """The lowest deploy altitude of every cell, plus ``margin_m``.
+
+    The cells' inputs are checked first (:class:`.InputError` names the input and the cell).
+    ``progress`` is called with the number of drops of each batch run.
+    """
+    started = time.perf_counter()
+    grid = list(itertools.product(masses_kg, speeds_mps, angles_deg))
+    for mass, speed, angle in grid:  # every cell a valid drop (bounds, wing loading)
+        base.replace(load_mass_kg=mass, deploy_speed_mps=speed, deploy_angle_deg=angle)
+    rows = np.array(grid, dtype=float).reshape(len(grid), 3)
+    low = np.zeros(len(rows))  # an altitude that does not reach the glide (0: the ground)
+    high = np.full(len(rows), np.nan)  # the lowest seen that does
+    evaluations = 0
+
+    def run(index, altitudes):
+        nonlocal evaluations
+        reached = glide_reached(rows[index], altitudes, base, glide_duration_s)
+        evaluations += len(index)
+        if progress is not None:
+            progress(len(index))
+        return reached
+
+    for altitude in altitude_ladder_m():
+        open_cells = np.flatnonzero(np.isnan(high))
+        if open_cells.size == 0:
+            break
+        reached = run(open_cells, np.full(open_cells.size, altitude))
+        high[open_cells[reached]] = altitude
+        low[open_cells[~reached]] = altitude
+    while True:
+        bracketed = np.flatnonzero(~np.isnan(high) & (high - low > TOLERANCE_M))
+        if bracketed.size == 0:
+            break
+        middle = 0.5 * (low[bracketed] + high[bracketed])
+        reached = run(bracketed, middle)
+        high[bracketed[reached]] = middle[reached]
+        low[bracketed[~reached]] = middle[~reached]
+    cells = tuple(
+        EnvelopeCell(
+            deploy_speed_mps=float(speed),
+            deploy_angle_deg=float(angle),
+            load_mass_kg=float(mass),
+            min_altitude_m=None if np.isnan(h) else float(h) + float(margin_m),
+        )
+        for (mass, speed, angle), h in zip(grid, high, strict=True)
+    )
+    return Envelope(
+        speeds_mps=tuple(float(v) for v in speeds_mps),
+        angles_deg=tuple(float(v) for v in angles_deg),
+        masses_kg=tuple(float(v) for v in masses_kg),
+        cells=cells,
+        base=base,
+        margin_m=float(margin_m),
+        glide_duration_s=float(glide_duration_s),
+        evaluations=evaluations,
+        seconds=time.perf_counter() - started,
+    )
