@@ -261,6 +261,42 @@ def sobol_indices(
     num_resamples, conf_level
         Bootstrap resamples and level of the confidence intervals.
     """
+
+    def one_column(x: np.ndarray) -> np.ndarray:
+        return np.asarray(model(x), dtype=float).reshape(-1, 1)
+
+    return sobol_indices_by_output(
+        one_column,
+        ('output',),
+        names,
+        to_physical,
+        samples,
+        seed,
+        method=method,
+        second_order=second_order,
+        num_resamples=num_resamples,
+        conf_level=conf_level,
+    )['output']
+
+
+def sobol_indices_by_output(
+    model: Model,
+    outputs: Sequence[str],
+    names: Sequence[str],
+    to_physical: UnitMap,
+    samples: int,
+    seed: int,
+    method: Union[str, StudyMethod] = 'saltelli',
+    second_order: bool = False,
+    num_resamples: int = 100,
+    conf_level: float = 0.95,
+) -> dict[str, SobolIndices]:
+    """Sobol indices of several outputs of one model on one design, one run of the model.
+
+    ``model(X)`` returns an ``(M, K)`` array, column k the output ``outputs[k]``; the other
+    arguments as :func:`sobol_indices`. Each output is analysed on its own with the same
+    seeds, so each one's indices are those a study of that output alone gives, to the bit.
+    """
     method = study_method(method)
     method.check_samples(samples)
     if second_order and not method.second_order:
@@ -269,39 +305,46 @@ def sobol_indices(
     start = time.perf_counter()
     unit = method.design(samples, dims, seed, second_order)
     sampled = time.perf_counter()
-    y = np.asarray(model(to_physical(unit)), dtype=float).reshape(-1)
-    if y.shape[0] != unit.shape[0]:
-        raise ValueError(f'model returned {y.shape[0]} values for {unit.shape[0]} samples')
-    if not np.all(np.isfinite(y)):
+    values = np.asarray(model(to_physical(unit)), dtype=float)
+    if values.shape != (unit.shape[0], len(outputs)):
+        raise ValueError(
+            f'model returned shape {values.shape} for {unit.shape[0]} samples and '
+            f'{len(outputs)} outputs'
+        )
+    if not np.all(np.isfinite(values)):
         raise ValueError('model returned NaN or infinite values')
     evaluated = time.perf_counter()
-    est = method.analyse(y, samples, dims, second_order, num_resamples, conf_level, seed)
-    s1, s1c, st, stc, s2, s2c = est.S1, est.S1_conf, est.ST, est.ST_conf, est.S2, est.S2_conf
-    base_y = est.base_outputs
-    done = time.perf_counter()
-    return SobolIndices(
-        method=method.name,
-        names=list(names),
-        S1=s1,
-        S1_conf=s1c,
-        ST=st,
-        ST_conf=stc,
-        S2=s2,
-        S2_conf=s2c,
-        samples=samples,
-        evaluations=int(y.shape[0]),
-        seconds=done - start,
-        seed=seed,
-        conf_level=conf_level,
-        num_resamples=num_resamples,
-        output_mean=float(np.mean(base_y)),
-        output_std=float(np.std(base_y, ddof=1)) if samples > 1 else 0.0,
-        timings_s={
-            'sampling': sampled - start,
-            'model': evaluated - sampled,
-            'analysis': done - evaluated,
-        },
-    )
+    results = {}
+    for k, output in enumerate(outputs):
+        analysis_start = time.perf_counter()
+        y = np.ascontiguousarray(values[:, k])
+        est = method.analyse(y, samples, dims, second_order, num_resamples, conf_level, seed)
+        base_y = est.base_outputs
+        done = time.perf_counter()
+        results[output] = SobolIndices(
+            method=method.name,
+            names=list(names),
+            S1=est.S1,
+            S1_conf=est.S1_conf,
+            ST=est.ST,
+            ST_conf=est.ST_conf,
+            S2=est.S2,
+            S2_conf=est.S2_conf,
+            samples=samples,
+            evaluations=int(y.shape[0]),
+            seconds=(evaluated - start) + (done - analysis_start),
+            seed=seed,
+            conf_level=conf_level,
+            num_resamples=num_resamples,
+            output_mean=float(np.mean(base_y)),
+            output_std=float(np.std(base_y, ddof=1)) if samples > 1 else 0.0,
+            timings_s={
+                'sampling': sampled - start,
+                'model': evaluated - sampled,
+                'analysis': done - analysis_start,
+            },
+        )
+    return results
 
 
 def paper_design(samples: int, dims: int, seed: int) -> np.ndarray:

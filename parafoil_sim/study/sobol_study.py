@@ -1,10 +1,18 @@
-"""``sobol_study``: global sensitivity of the maximum opening force (the paper's Section 3).
+"""``sobol_study``: global sensitivity of the maximum opening force, or of any drop output.
 
-A thin shell: it reads the study's bounds (``config/sobol.yaml``, the paper's Table 4),
-evaluates the opening model through its vectorised batch
-(:func:`parafoil_sim.model.batch.peak_forces`, the same model module as the node), runs the
-chosen estimator and writes ``indices.json``, ``indices.csv``, ``indices.png`` and, with
-``--convergence``, ``convergence.json`` and ``convergence.png`` under ``--out``.
+The paper's Section 3 studies the peak force; ``--output`` takes any output of
+docs/outputs.md. A thin shell: it reads the study's bounds (``config/sobol.yaml``, the
+paper's Table 4), evaluates the opening model through its vectorised batch
+(:func:`parafoil_sim.model.batch.drop_outputs`, every output in one pass, the same model
+module as the node), runs the chosen estimator on each output and writes ``indices.json``,
+``indices.csv``, ``indices.png`` and, with ``--convergence``, ``convergence.json`` and
+``convergence.png`` under ``--out``. Several outputs share one design and one batch run:
+``indices.json`` then holds one record per output under its name, and each output has its
+``indices_<NAME>.csv`` and ``indices_<NAME>.png``.
+
+Sobol indices need a value for every drop: when some drops of the design have none (they land
+before the output is defined, or their glide does not settle within the window), the study
+stops with exit status 2, saying how many and which bound to raise, and writes nothing.
 
 Bad input (configuration, options, an output directory that already holds results) gives a
 message and exit status 2 before anything is computed or written.
@@ -22,15 +30,25 @@ from typing import Optional, Sequence
 import numpy as np
 
 from ..cli import ExitStatus, progress_bar, UsageError
-from ..model.batch import peak_forces
+from ..model.batch import BatchOutputs, drop_outputs, peak_forces
+from ..model.outputs import OUTPUTS_BY_NAME, parse_output_names
 from ..model.parameters import InputError
-from .estimators import convergence, METHODS, sobol_indices, SobolIndices, study_method
+from .estimators import (
+    convergence,
+    METHODS,
+    sobol_indices_by_output,
+    SobolIndices,
+    study_method,
+)
 from .study_config import ConfigError, default_config_path, load_config, StudyConfig
 
 PROG = 'sobol_study'
 DEFAULT_OUT_DIR = 'sobol_results'
 RESULT_FILES = ('indices.json', 'indices.csv', 'indices.png')
 CONVERGENCE_FILES = ('convergence.json', 'convergence.png')
+DEFAULT_OUTPUT = 'peak_force_n'
+#: The outputs that need the drop to stay in the air until they are defined.
+_GLIDE_OUTPUTS = ('altitude_loss_to_glide_m', 'time_to_glide_s')
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -65,6 +83,13 @@ def build_parser() -> argparse.ArgumentParser:
         default='saltelli',
         help='saltelli: SALib Sobol sampling and analysis; paper: Eqs. 18-21 on two Latin '
         'hypercubes',
+    )
+    parser.add_argument(
+        '--output',
+        default=DEFAULT_OUTPUT,
+        metavar='NAME[,NAME...]',
+        help='the drop outputs to study (docs/outputs.md), one design and one batch run for '
+        'all; default %(default)s',
     )
     parser.add_argument(
         '--convergence',
@@ -109,6 +134,7 @@ def check_output_dir(out: Path) -> None:
     if out.is_dir():
         names = RESULT_FILES + CONVERGENCE_FILES
         present = [name for name in names if (out / name).exists()]
+        present += sorted(p.name for p in out.glob('indices_*.*'))
         if present:
             raise UsageError(
                 f'--out {out} already holds results ({", ".join(present)}); '
@@ -135,7 +161,63 @@ def make_model(config: StudyConfig, progress=None, evaluate=peak_forces):
     return model
 
 
-def format_table(result: SobolIndices) -> str:
+def make_outputs_model(config: StudyConfig, outputs: Sequence[str], progress=None):
+    """The opening model in SALib's contract for several outputs: X (M, D) -> Y (M, K).
+
+    One batch run gives every output (:func:`~parafoil_sim.model.batch.drop_outputs`);
+    column k is ``outputs[k]``. A drop with no value for an output raises
+    :class:`~parafoil_sim.cli.UsageError` saying how many and which bound to raise.
+    """
+
+    def model(x: np.ndarray) -> np.ndarray:
+        values = drop_outputs(
+            x,
+            names=config.names,
+            base=config.base,
+            glide_duration_s=config.glide_duration_s,
+            progress=progress,
+        )
+        for name in outputs:
+            check_defined(config, x, values, name)
+        return np.column_stack([values.column(name) for name in outputs])
+
+    return model
+
+
+def check_defined(config: StudyConfig, x: np.ndarray, values: BatchOutputs, name: str) -> None:
+    """Raise :class:`UsageError` if some drops have no value of ``name``: how many and why."""
+    undefined = values.undefined(name)
+    count = int(undefined.sum())
+    if count == 0:
+        return
+    if name in _GLIDE_OUTPUTS:
+        unsettled = undefined & ~values.settled_in_window
+        landed = undefined & values.settled_in_window
+    else:
+        unsettled = np.zeros_like(undefined)
+        landed = undefined
+    reasons = []
+    if landed.any():
+        if 'deploy_altitude_m' in config.names:
+            lowest = x[landed, config.names.index('deploy_altitude_m')].min()
+            where = f'the lowest drawn {lowest:.1f} m'
+        else:
+            where = f'held at {config.base.deploy_altitude_m:g} m'
+        reasons.append(
+            f'{int(landed.sum())} land before it is defined (raise deploy_altitude_m, {where})'
+        )
+    if unsettled.any():
+        reasons.append(
+            f'{int(unsettled.sum())} have not settled within 1 deg of the glide angle by the end '
+            f'of the window (raise glide_duration_s, now {config.glide_duration_s:g} s)'
+        )
+    raise UsageError(
+        f'--output {name}: no value for {count} of {len(undefined)} drops: '
+        f'{"; ".join(reasons)}; Sobol indices need every drop; nothing written'
+    )
+
+
+def format_table(result: SobolIndices, output: str = DEFAULT_OUTPUT) -> str:
     """The indices as a plain-text table, one row per input."""
     width = max(len('input'), *(len(name) for name in result.names))
     level = f'{100 * result.conf_level:g}%'
@@ -150,16 +232,30 @@ def format_table(result: SobolIndices) -> str:
     lines.append(
         f'sum S1 = {np.sum(result.S1):.4f}, sum ST = {np.sum(result.ST):.4f}; '
         f'{result.method}, N = {result.samples}, {result.evaluations} evaluations, '
-        f'{result.seconds:.2f} s, seed {result.seed}; '
-        f'peak force mean {result.output_mean:.1f} N, std {result.output_std:.1f} N'
+        f'{result.seconds:.2f} s, seed {result.seed}; {_output_moments(result, output)}'
     )
     return '\n'.join(lines)
 
 
-def _study_record(config: StudyConfig, result: SobolIndices) -> dict:
+def _output_moments(result: SobolIndices, output: str) -> str:
+    if output == DEFAULT_OUTPUT:
+        return f'peak force mean {result.output_mean:.1f} N, std {result.output_std:.1f} N'
+    unit = OUTPUTS_BY_NAME[output].unit
+    unit = '' if unit == '1' else f' {unit}'
+    return f'{output} mean {result.output_mean:.6g}{unit}, std {result.output_std:.6g}{unit}'
+
+
+def output_title(output: str) -> str:
+    """``name (unit): definition``, the heading of one output's results."""
+    spec = OUTPUTS_BY_NAME[output]
+    unit = 'dimensionless' if spec.unit == '1' else spec.unit
+    return f'{output} ({unit}): {spec.definition}'
+
+
+def _study_record(config: StudyConfig, result: SobolIndices, output: str) -> dict:
     record = result.as_dict()
-    record['output'] = 'peak_force_n'
-    record['model'] = 'parafoil_sim.model.batch.peak_forces'
+    record['output'] = output
+    record['model'] = 'parafoil_sim.model.batch.drop_outputs'
     record['inputs'] = {item.name: item.as_dict() for item in config.inputs}
     record['held'] = {
         name: value for name, value in config.base.as_dict().items() if name not in config.names
@@ -169,14 +265,37 @@ def _study_record(config: StudyConfig, result: SobolIndices) -> dict:
     return record
 
 
-def write_results(out: Path, config: StudyConfig, result: SobolIndices) -> None:
-    """Write indices.json, indices.csv and indices.png."""
+def write_results(out: Path, config: StudyConfig, results: dict[str, SobolIndices]) -> None:
+    """Write indices.json and, per output, its CSV and PNG.
+
+    One output: ``indices.json`` (its record), ``indices.csv``, ``indices.png``. Several:
+    ``indices.json`` holds one record per output under its name, and each output has
+    ``indices_<NAME>.csv`` and ``indices_<NAME>.png``.
+    """
     from .plots import indices_bar_chart
 
-    (out / 'indices.json').write_text(
-        json.dumps(_study_record(config, result), indent=2) + '\n', encoding='utf-8'
-    )
-    with open(out / 'indices.csv', 'w', newline='', encoding='utf-8') as stream:
+    if len(results) == 1:
+        ((output, result),) = results.items()
+        record = _study_record(config, result, output)
+        suffixes = {output: ''}
+    else:
+        record = {name: _study_record(config, r, name) for name, r in results.items()}
+        suffixes = {name: f'_{name}' for name in results}
+    (out / 'indices.json').write_text(json.dumps(record, indent=2) + '\n', encoding='utf-8')
+    for output, result in results.items():
+        suffix = suffixes[output]
+        _write_indices_csv(out / f'indices{suffix}.csv', result)
+        title = None
+        if output != DEFAULT_OUTPUT or suffix:
+            title = (
+                f'{output}: {result.method}, N = {result.samples}, '
+                f'{result.evaluations} evaluations, {100 * result.conf_level:g} % intervals'
+            )
+        indices_bar_chart(result, out / f'indices{suffix}.png', title=title)
+
+
+def _write_indices_csv(path: Path, result: SobolIndices) -> None:
+    with open(path, 'w', newline='', encoding='utf-8') as stream:
         writer = csv.writer(stream)
         writer.writerow(['name', 'S1', 'S1_conf', 'ST', 'ST_conf'])
         for j, name in enumerate(result.names):
@@ -187,11 +306,12 @@ def write_results(out: Path, config: StudyConfig, result: SobolIndices) -> None:
                     for v in (result.S1, result.S1_conf, result.ST, result.ST_conf)
                 ]
             )
-    indices_bar_chart(result, out / 'indices.png')
 
 
-def write_convergence(out: Path, config: StudyConfig, results: Sequence[SobolIndices]) -> None:
-    """Write convergence.json and convergence.png."""
+def write_convergence(
+    out: Path, config: StudyConfig, results: Sequence[SobolIndices], output: str
+) -> None:
+    """Write convergence.json and convergence.png (of one output)."""
     from .plots import convergence_chart
 
     record = {
@@ -202,7 +322,7 @@ def write_convergence(out: Path, config: StudyConfig, results: Sequence[SobolInd
         'seconds': [r.seconds for r in results],
         'seed': results[0].seed,
         'conf_level': results[0].conf_level,
-        'output': 'peak_force_n',
+        'output': output,
         'config': config.source,
     }
     for key in ('S1', 'S1_conf', 'ST', 'ST_conf'):
@@ -238,6 +358,12 @@ def _run(args: argparse.Namespace) -> int:
     if args.second_order and not method.second_order:
         raise UsageError('--second-order needs --method saltelli (SALib)')
     sizes = parse_sizes(args.convergence, method) if args.convergence else []
+    try:
+        outputs = parse_output_names(args.output)
+    except ValueError as error:
+        raise UsageError(f'--output {error}') from None
+    if sizes and len(outputs) > 1:
+        raise UsageError('--convergence takes one --output; run it once per output')
     check_output_dir(args.out)
 
     dims = len(config.names)
@@ -250,11 +376,12 @@ def _run(args: argparse.Namespace) -> int:
         'method': method,
     }
     bar = progress_bar(total, PROG, disabled=args.no_progress)
-    model = make_model(config, progress=bar.update if bar is not None else None)
+    model = make_outputs_model(config, outputs, progress=bar.update if bar is not None else None)
     started = time.perf_counter()
     try:
-        result = sobol_indices(
+        results = sobol_indices_by_output(
             model,
+            outputs,
             config.names,
             config.to_physical,
             samples=samples,
@@ -263,7 +390,14 @@ def _run(args: argparse.Namespace) -> int:
             **common,
         )
         series = (
-            convergence(model, config.names, config.to_physical, sizes, seed=seed, **common)
+            convergence(
+                lambda x: model(x)[:, 0],
+                config.names,
+                config.to_physical,
+                sizes,
+                seed=seed,
+                **common,
+            )
             if sizes
             else []
         )
@@ -273,18 +407,23 @@ def _run(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - started
 
     args.out.mkdir(parents=True, exist_ok=True)
-    write_results(args.out, config, result)
+    write_results(args.out, config, results)
     if series:
-        write_convergence(args.out, config, series)
-    print(format_table(result))
-    if result.S2 is not None:
-        print('second order S2 (row i, column j > i):')
-        for i, name in enumerate(result.names):
-            cells = [
-                f'{result.S2[i, j]:8.4f}' if j > i and math.isfinite(result.S2[i, j]) else ' ' * 8
-                for j in range(dims)
-            ]
-            print(f'  {name:<20}' + '  '.join(cells))
+        write_convergence(args.out, config, series, outputs[0])
+    for output, result in results.items():
+        if len(results) > 1 or output != DEFAULT_OUTPUT:
+            print(output_title(output))
+        print(format_table(result, output))
+        if result.S2 is not None:
+            print('second order S2 (row i, column j > i):')
+            for i, name in enumerate(result.names):
+                cells = [
+                    f'{result.S2[i, j]:8.4f}'
+                    if j > i and math.isfinite(result.S2[i, j])
+                    else ' ' * 8
+                    for j in range(dims)
+                ]
+                print(f'  {name:<20}' + '  '.join(cells))
     if series:
         print(
             f'convergence: N = {", ".join(str(r.samples) for r in series)} '
