@@ -1,11 +1,16 @@
-"""``design_loads``: the distribution of the maximum opening force when the inputs scatter.
+"""``design_loads``: the distribution of a drop output when the inputs scatter.
 
 A thin shell: it reads the input distributions (``config/design_loads.yaml``), draws the
 samples chunk by chunk from one seeded generator, evaluates every drop through the
-vectorised batch (:func:`parafoil_sim.model.batch.peak_forces`) and reports the percentiles
-with exact-bootstrap intervals, the one-sided 95/95 tolerance bound by order statistics and,
-with a limit load, the probability of exceeding it (Clopper-Pearson), see :mod:`.statistics`.
-It writes ``loads.json``, ``loads.csv`` (every sample's inputs and peak) and ``loads.png``
+vectorised batch (:func:`parafoil_sim.model.batch.drop_outputs`, every output in one pass)
+and reports, for each output asked (``--output``, default the maximum opening force), the
+percentiles with exact-bootstrap intervals, the one-sided 95/95 tolerance bound by order
+statistics and, with a limit (``--limit NAME=VALUE``, ``--limit-load-n``), the probability
+of exceeding it (Clopper-Pearson), see :mod:`.statistics`. A drop with no value for an output
+(it lands before the output is defined) is counted as its own fraction, with its
+Clopper-Pearson interval; the percentiles, the bound and the exceedance are those of the
+drops that have one. It writes ``loads.json``, ``loads.csv`` (every sample's inputs and
+outputs) and ``loads.png`` (one ``loads_<NAME>.png`` per output when there are several)
 under ``--out`` and prints a table.
 
 Memory: the batch integrates :data:`CHUNK_SIZE` drops at a time (a few MB); what grows with
@@ -17,8 +22,9 @@ one-line message and exit status 2 before anything is computed or written.
 """
 
 import argparse
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import json
+import math
 from pathlib import Path
 import sys
 import time
@@ -27,7 +33,8 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from ..cli import ExitStatus, progress_bar, UsageError
-from ..model.batch import peak_forces
+from ..model.batch import drop_outputs
+from ..model.outputs import OUTPUTS_BY_NAME, parse_output_names
 from ..model.parameters import InputError
 from .config import ConfigError, default_config_path, load_config, LoadsConfig
 from .statistics import (
@@ -43,6 +50,7 @@ from .statistics import (
 PROG = 'design_loads'
 DEFAULT_OUT_DIR = 'design_loads_results'
 RESULT_FILES = ('loads.json', 'loads.csv', 'loads.png')
+DEFAULT_OUTPUT = 'peak_force_n'
 DEFAULT_SAMPLES = 100_000
 DEFAULT_SEED = 0
 #: Drops drawn and evaluated together; the batch integrates them in its own smaller chunks.
@@ -50,8 +58,28 @@ CHUNK_SIZE = 65_536
 
 
 @dataclass(frozen=True)
+class OutputStatistics:
+    """The statistics of one output over the drops that have a value of it."""
+
+    name: str
+    values: np.ndarray  # (N,), NaN where a drop has none
+    percentiles: dict[str, Interval]
+    tolerance_rank: Optional[int]  # None: fewer defined drops than the 95/95 bound needs
+    tolerance_bound_95_95: Optional[float]
+    limit: Optional[float]
+    exceedance_probability: Optional[Interval]
+    undefined: int
+    undefined_fraction: Interval
+
+    @property
+    def defined(self) -> np.ndarray:
+        """The values of the drops that have one."""
+        return self.values[~np.isnan(self.values)]
+
+
+@dataclass(frozen=True)
 class DesignLoads:
-    """The Monte Carlo sample and its statistics."""
+    """The Monte Carlo sample and its statistics (the peak force's, and each output's)."""
 
     names: tuple[str, ...]
     inputs: np.ndarray  # (N, D) varied inputs, their units
@@ -64,6 +92,7 @@ class DesignLoads:
     limit_load_n: Optional[float]
     exceedance_probability: Optional[Interval]
     seconds: float
+    outputs: dict[str, OutputStatistics] = field(default_factory=dict)
 
     @property
     def samples(self) -> int:
@@ -77,44 +106,82 @@ def run_design_loads(
     seed: int,
     limit_load_n: Optional[float] = None,
     progress: Optional[Callable[[int], None]] = None,
+    outputs: Sequence[str] = (DEFAULT_OUTPUT,),
+    limits: Optional[dict[str, float]] = None,
 ) -> DesignLoads:
-    """Draw ``samples`` drops from ``config`` with ``seed`` and compute the statistics."""
+    """Draw ``samples`` drops from ``config`` with ``seed`` and compute the statistics.
+
+    ``outputs``: the drop outputs studied; ``limits``: a limit per output (``limit_load_n``
+    is the one of ``peak_force_n``).
+    """
     if samples < MIN_TOLERANCE_SAMPLES:
         raise UsageError(
             f'--samples {samples}: at least {MIN_TOLERANCE_SAMPLES} are needed for the '
             'one-sided 95/95 tolerance bound'
         )
+    limits = dict(limits or {})
+    if limit_load_n is not None:
+        limits[DEFAULT_OUTPUT] = limit_load_n
     started = time.perf_counter()
     rng = np.random.default_rng(seed)
     x = np.empty((samples, len(config.names)))
-    force = np.empty(samples)
-    when = np.empty(samples)
+    columns = {name: np.empty(samples) for name in dict.fromkeys((*outputs, 'peak_time_s'))}
+    columns.setdefault(DEFAULT_OUTPUT, np.empty(samples))
     for start in range(0, samples, CHUNK_SIZE):
         stop = min(start + CHUNK_SIZE, samples)
         x[start:stop] = config.sample(rng, stop - start)
-        peaks = peak_forces(
+        values = drop_outputs(
             x[start:stop],
             names=config.names,
             base=config.base,
             glide_duration_s=config.glide_duration_s,
             progress=progress,
         )
-        force[start:stop] = peaks.peak_force_n
-        when[start:stop] = peaks.peak_time_s
-    ordered = np.sort(force)
-    rank = tolerance_rank(samples)
+        for name, column in columns.items():
+            column[start:stop] = values.column(name)
+    force = columns[DEFAULT_OUTPUT]
+    statistics = {
+        name: output_statistics(name, columns[name], limits.get(name)) for name in outputs
+    }
+    peak = statistics.get(DEFAULT_OUTPUT) or output_statistics(
+        DEFAULT_OUTPUT, force, limits.get(DEFAULT_OUTPUT)
+    )
     return DesignLoads(
         names=config.names,
         inputs=x,
         peak_force_n=force,
-        peak_time_s=when,
+        peak_time_s=columns['peak_time_s'],
         seed=seed,
-        percentiles={key: percentile(ordered, percentile_fraction(key)) for key in PERCENTILES},
-        tolerance_rank=rank,
-        tolerance_bound_95_95_n=float(ordered[rank - 1]),
-        limit_load_n=limit_load_n,
-        exceedance_probability=(None if limit_load_n is None else exceedance(force, limit_load_n)),
+        percentiles=peak.percentiles,
+        tolerance_rank=peak.tolerance_rank,
+        tolerance_bound_95_95_n=peak.tolerance_bound_95_95,
+        limit_load_n=peak.limit,
+        exceedance_probability=peak.exceedance_probability,
         seconds=time.perf_counter() - started,
+        outputs=statistics,
+    )
+
+
+def output_statistics(name: str, values: np.ndarray, limit: Optional[float]) -> OutputStatistics:
+    """Percentiles, 95/95 bound and exceedance of the defined values; the undefined fraction."""
+    undefined = np.isnan(values)
+    ordered = np.sort(values[~undefined])
+    n = len(ordered)
+    rank = tolerance_rank(n) if n >= MIN_TOLERANCE_SAMPLES else None
+    return OutputStatistics(
+        name=name,
+        values=values,
+        percentiles=(
+            {key: percentile(ordered, percentile_fraction(key)) for key in PERCENTILES}
+            if n
+            else {}
+        ),
+        tolerance_rank=rank,
+        tolerance_bound_95_95=None if rank is None else float(ordered[rank - 1]),
+        limit=limit,
+        exceedance_probability=None if limit is None or not n else exceedance(ordered, limit),
+        undefined=int(undefined.sum()),
+        undefined_fraction=exceedance(undefined.astype(float), 0.5),
     )
 
 
@@ -152,6 +219,19 @@ def build_parser() -> argparse.ArgumentParser:
         help='limit load, N (default: config)',
     )
     parser.add_argument(
+        '--output',
+        default=DEFAULT_OUTPUT,
+        metavar='NAME[,NAME...]',
+        help='the drop outputs (docs/outputs.md), all from one batch run; default %(default)s',
+    )
+    parser.add_argument(
+        '--limit',
+        action='append',
+        default=[],
+        metavar='NAME=VALUE',
+        help='a limit of an output in its unit, for its exceedance probability (repeatable)',
+    )
+    parser.add_argument(
         '--out',
         type=Path,
         default=Path(DEFAULT_OUT_DIR),
@@ -172,6 +252,7 @@ def check_output_dir(out: Path) -> None:
         raise UsageError(f'--out {out}: the folder {out.resolve().parent} does not exist')
     if out.is_dir():
         present = [name for name in RESULT_FILES if (out / name).exists()]
+        present += sorted(p.name for p in out.glob('loads_*.png'))
         if present:
             raise UsageError(
                 f'--out {out} already holds results ({", ".join(present)}); '
@@ -179,43 +260,72 @@ def check_output_dir(out: Path) -> None:
             )
 
 
+def unit_suffix(output: str) -> str:
+    """The suffix of a key in the output's unit: ``_n`` for N, ``_m`` for m, none for 1."""
+    unit = OUTPUTS_BY_NAME[output].unit
+    return '' if unit == '1' else '_' + unit.lower()
+
+
 def record(config: LoadsConfig, result: DesignLoads) -> dict:
-    """The contents of ``loads.json``."""
+    """The contents of ``loads.json``: one output's record, or one per output under its name."""
+    if len(result.outputs) == 1:
+        return output_record(config, result, next(iter(result.outputs)))
+    return {name: output_record(config, result, name) for name in result.outputs}
+
+
+def output_record(config: LoadsConfig, result: DesignLoads, output: str) -> dict:
+    """The record of one output; for ``peak_force_n`` the keys of the first loads.json."""
+    stats = result.outputs[output]
+    u = unit_suffix(output)
+    defined = stats.defined
     out = {
         'samples': result.samples,
         'seed': result.seed,
-        'mean_n': float(np.mean(result.peak_force_n)),
-        'std_n': float(np.std(result.peak_force_n, ddof=1)),
+        f'mean{u}': _mean(defined),
+        f'std{u}': float(np.std(defined, ddof=1)) if len(defined) > 1 else None,
         'percentiles': {
             key: {
-                'value_n': iv.value,
-                'ci95_low_n': iv.ci95_low,
-                'ci95_high_n': iv.ci95_high,
+                f'value{u}': iv.value,
+                f'ci95_low{u}': iv.ci95_low,
+                f'ci95_high{u}': iv.ci95_high,
             }
-            for key, iv in result.percentiles.items()
+            for key, iv in stats.percentiles.items()
         },
-        'tolerance_bound_95_95_n': result.tolerance_bound_95_95_n,
-        'tolerance_bound_order_statistic': result.tolerance_rank,
+        f'tolerance_bound_95_95{u}': stats.tolerance_bound_95_95,
+        'tolerance_bound_order_statistic': stats.tolerance_rank,
     }
-    if result.limit_load_n is not None:
-        p = result.exceedance_probability
-        out['limit_load_n'] = result.limit_load_n
-        out['exceedance_probability'] = {
-            'value': p.value,
-            'ci95_low': p.ci95_low,
-            'ci95_high': p.ci95_high,
+    if OUTPUTS_BY_NAME[output].optional:
+        f = stats.undefined_fraction
+        out['undefined'] = stats.undefined
+        out['undefined_fraction'] = {
+            'value': f.value,
+            'ci95_low': f.ci95_low,
+            'ci95_high': f.ci95_high,
         }
+    if stats.limit is not None:
+        p = stats.exceedance_probability
+        out['limit_load_n' if output == DEFAULT_OUTPUT else f'limit{u}'] = stats.limit
+        out['exceedance_probability'] = (
+            None
+            if p is None
+            else {'value': p.value, 'ci95_low': p.ci95_low, 'ci95_high': p.ci95_high}
+        )
     out['evaluations'] = result.samples
     out['seconds'] = result.seconds
     out['methods'] = {
         'percentile': 'order statistic x_(ceil(p N))',
         'percentile_ci95': 'exact bootstrap (percentile interval, infinitely many resamples)',
         'tolerance_bound_95_95': 'one-sided distribution-free (Wilks), order statistic '
-        f'{result.tolerance_rank} of {result.samples}',
+        f'{stats.tolerance_rank} of {len(defined)}',
         'exceedance_ci95': 'Clopper-Pearson',
     }
-    out['output'] = 'peak_force_n'
-    out['model'] = 'parafoil_sim.model.batch.peak_forces'
+    if OUTPUTS_BY_NAME[output].optional:
+        out['methods']['undefined'] = (
+            'drops that land before the output is defined, a fraction of all with its '
+            'Clopper-Pearson interval; every other figure is over the drops that have a value'
+        )
+    out['output'] = output
+    out['model'] = 'parafoil_sim.model.batch.drop_outputs'
     out['inputs'] = {item.name: item.as_dict() for item in config.inputs}
     out['held'] = {k: v for k, v in config.base.as_dict().items() if k not in config.names}
     out['glide_duration_s'] = config.glide_duration_s
@@ -223,47 +333,106 @@ def record(config: LoadsConfig, result: DesignLoads) -> dict:
     return out
 
 
+def _mean(values: np.ndarray) -> Optional[float]:
+    return float(np.mean(values)) if len(values) else None
+
+
+#: How each unit's values are printed in the table.
+_FORMATS = {'N': '.1f', 'm': '.2f', 's': '.3f', 'Pa': '.1f', '1': '.4f'}
+
+
 def format_table(result: DesignLoads) -> str:
-    """The statistics as a plain-text table."""
-    lines = [f'{"percentile":>12}  {"peak force N":>14}  {"95% interval N":>27}']
-    for key, iv in result.percentiles.items():
+    """The statistics as a plain-text table, one block per output."""
+    blocks = []
+    for output in result.outputs:
+        if len(result.outputs) > 1 or output != DEFAULT_OUTPUT:
+            spec = OUTPUTS_BY_NAME[output]
+            blocks.append(f'{output} ({spec.unit_label}): {spec.definition}')
+        blocks.append(_output_table(result, output))
+    return '\n'.join(blocks)
+
+
+def _output_table(result: DesignLoads, output: str) -> str:
+    stats = result.outputs[output]
+    unit = OUTPUTS_BY_NAME[output].unit
+    shown = '' if unit == '1' else f' {unit}'
+    fmt = _FORMATS[unit]
+    label = 'peak force N' if output == DEFAULT_OUTPUT else f'value{shown}'
+    lines = [f'{"percentile":>12}  {label:>14}  {"95% interval" + shown:>27}']
+    for key, iv in stats.percentiles.items():
         lines.append(
-            f'{key + " %":>12}  {iv.value:14.1f}  [{iv.ci95_low:12.1f}, {iv.ci95_high:12.1f}]'
+            f'{key + " %":>12}  {iv.value:14{fmt}}  '
+            f'[{iv.ci95_low:12{fmt}}, {iv.ci95_high:12{fmt}}]'
         )
-    n, k = result.samples, result.tolerance_rank
-    lines.append(
-        f'95/95 upper tolerance bound: {result.tolerance_bound_95_95_n:.1f} N '
-        f'(order statistic {k} of {n}, distribution-free)'
-    )
-    if result.limit_load_n is not None:
-        p = result.exceedance_probability
+    n, k, defined = result.samples, stats.tolerance_rank, stats.defined
+    if stats.tolerance_bound_95_95 is not None:
         lines.append(
-            f'P(peak > {result.limit_load_n:g} N) = {p.value:.3g}, 95% interval '
+            f'95/95 upper tolerance bound: {stats.tolerance_bound_95_95:{fmt}}{shown} '
+            f'(order statistic {k} of {len(defined)}, distribution-free)'
+        )
+    else:
+        lines.append(
+            f'95/95 upper tolerance bound: none ({len(defined)} drops have a value, at least '
+            f'{MIN_TOLERANCE_SAMPLES} are needed)'
+        )
+    if stats.limit is not None and stats.exceedance_probability is not None:
+        p = stats.exceedance_probability
+        what = 'peak' if output == DEFAULT_OUTPUT else output
+        lines.append(
+            f'P({what} > {stats.limit:g}{shown}) = {p.value:.3g}, 95% interval '
             f'[{p.ci95_low:.3g}, {p.ci95_high:.3g}] (Clopper-Pearson)'
         )
+    if OUTPUTS_BY_NAME[output].optional:
+        f = stats.undefined_fraction
+        lines.append(
+            f'no value: {stats.undefined} of {n} drops ({f.value:.3g}, 95% interval '
+            f'[{f.ci95_low:.3g}, {f.ci95_high:.3g}]) land before it is defined or do not '
+            'settle in the glide window; the figures above are of the others'
+        )
+    moments = 'no drop has a value'
+    if len(defined) > 1:
+        moments = (
+            f'mean {np.mean(defined):{fmt}}{shown}, std {np.std(defined, ddof=1):{fmt}}{shown}'
+        )
     lines.append(
-        f'mean {np.mean(result.peak_force_n):.1f} N, std {np.std(result.peak_force_n, ddof=1):.1f}'
-        f' N; N = {n}, seed {result.seed}, {result.seconds:.2f} s '
+        f'{moments}; N = {n}, seed {result.seed}, {result.seconds:.2f} s '
         f'({n / result.seconds:,.0f} drops/s)'
     )
     return '\n'.join(lines)
 
 
 def write_results(out: Path, config: LoadsConfig, result: DesignLoads) -> None:
-    """Write loads.json, loads.csv and loads.png into ``out`` (created if needed)."""
+    """Write loads.json, loads.csv and the figures into ``out`` (created if needed).
+
+    ``loads.csv``: every drop's varied inputs, then ``peak_force_n, peak_time_s`` (the
+    default output) or the outputs asked, a blank cell where a drop has no value.
+    """
     from .plots import loads_figure
 
     out.mkdir(parents=True, exist_ok=True)
     (out / 'loads.json').write_text(
         json.dumps(record(config, result), indent=2) + '\n', encoding='utf-8'
     )
-    header = ','.join([*result.names, 'peak_force_n', 'peak_time_s'])
-    table = np.column_stack([result.inputs, result.peak_force_n, result.peak_time_s])
+    outputs = list(result.outputs)
+    if outputs == [DEFAULT_OUTPUT]:
+        columns = {'peak_force_n': result.peak_force_n, 'peak_time_s': result.peak_time_s}
+    else:
+        columns = {name: result.outputs[name].values for name in outputs}
+    header = ','.join([*result.names, *columns])
+    table = np.column_stack([result.inputs, *columns.values()])
     with open(out / 'loads.csv', 'w', encoding='utf-8', newline='') as stream:
         stream.write(header + '\n')
         for start in range(0, len(table), CHUNK_SIZE):
-            np.savetxt(stream, table[start : start + CHUNK_SIZE], fmt='%.9g', delimiter=',')
-    loads_figure(result, out / 'loads.png')
+            chunk = table[start : start + CHUNK_SIZE]
+            if not np.isnan(chunk).any():
+                np.savetxt(stream, chunk, fmt='%.9g', delimiter=',')
+                continue
+            cells = np.char.mod('%.9g', chunk)
+            cells[np.isnan(chunk)] = ''
+            stream.writelines(','.join(row) + '\n' for row in cells)
+    for output in outputs:
+        name = 'loads.png' if len(outputs) == 1 else f'loads_{output}.png'
+        loads_figure(result, out / name, output)
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
@@ -277,6 +446,30 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except KeyboardInterrupt:
         print(f'{PROG}: interrupted; nothing written', file=sys.stderr)
         return ExitStatus.INTERRUPTED
+
+
+def parse_limits(texts: Sequence[str], outputs: Sequence[str]) -> dict[str, float]:
+    """``--limit NAME=VALUE`` options as ``{name: value}``; each an output studied here."""
+    limits = {}
+    for text in texts:
+        name, sep, value_text = text.partition('=')
+        name = name.strip()
+        if not sep:
+            raise UsageError(f'--limit {text!r}: expected NAME=VALUE')
+        if name not in OUTPUTS_BY_NAME:
+            raise UsageError(f'--limit {text!r}: unknown output {name!r}')
+        if name not in outputs:
+            raise UsageError(f'--limit {text!r}: {name} is not among --output {",".join(outputs)}')
+        if name in limits:
+            raise UsageError(f'--limit {text!r}: {name} has a limit already')
+        try:
+            value = float(value_text)
+        except ValueError:
+            raise UsageError(f'--limit {text!r}: {value_text!r} is not a number') from None
+        if not math.isfinite(value):
+            raise UsageError(f'--limit {text!r}: the limit must be finite')
+        limits[name] = value
+    return limits
 
 
 def _int_option(text: Optional[str], option: str, default: int, minimum: int) -> int:
@@ -310,11 +503,27 @@ def _run(args: argparse.Namespace) -> int:
             raise UsageError(f'--limit-load-n {args.limit_load_n!r} is not a number') from None
         if not (np.isfinite(limit) and limit > 0.0):
             raise UsageError(f'--limit-load-n {limit} must be finite and > 0 N')
+    try:
+        outputs = parse_output_names(args.output)
+    except ValueError as error:
+        raise UsageError(f'--output {error}') from None
+    limits = parse_limits(args.limit, outputs)
+    if args.limit_load_n is not None and DEFAULT_OUTPUT not in outputs:
+        raise UsageError(f'--limit-load-n is the limit of {DEFAULT_OUTPUT}, not among --output')
+    if limit is not None and DEFAULT_OUTPUT in outputs:
+        if DEFAULT_OUTPUT in limits and args.limit_load_n is not None:
+            raise UsageError('give the peak force limit once: --limit-load-n or --limit')
+        limits.setdefault(DEFAULT_OUTPUT, limit)
     check_output_dir(args.out)
     bar = progress_bar(samples, PROG, disabled=args.no_progress)
     try:
         result = run_design_loads(
-            config, samples, seed, limit, progress=bar.update if bar is not None else None
+            config,
+            samples,
+            seed,
+            progress=bar.update if bar is not None else None,
+            outputs=outputs,
+            limits=limits,
         )
     finally:
         if bar is not None:

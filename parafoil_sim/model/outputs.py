@@ -43,6 +43,11 @@ class OutputSpec:
     #: True where a drop can leave it undefined (it lands first).
     optional: bool
 
+    @property
+    def unit_label(self) -> str:
+        """The unit for a description: ``N``, or ``dimensionless`` for unit ``1``."""
+        return 'dimensionless' if self.unit == '1' else self.unit
+
 
 def _output(unit: str, definition: str):
     return field(metadata={'unit': unit, 'definition': definition})

@@ -248,8 +248,7 @@ def _output_moments(result: SobolIndices, output: str) -> str:
 def output_title(output: str) -> str:
     """``name (unit): definition``, the heading of one output's results."""
     spec = OUTPUTS_BY_NAME[output]
-    unit = 'dimensionless' if spec.unit == '1' else spec.unit
-    return f'{output} ({unit}): {spec.definition}'
+    return f'{output} ({spec.unit_label}): {spec.definition}'
 
 
 def _study_record(config: StudyConfig, result: SobolIndices, output: str) -> dict:
