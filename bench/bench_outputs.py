@@ -1,8 +1,8 @@
 """Benchmark of the drop outputs (``make bench``; not a test).
 
 1. The batch on the Sobol study's design (Table 4, N = 4096, 28 672 drops): drops/s of
-   ``drop_outputs`` (every output, one pass) beside ``peak_forces`` (the peak alone), runs
-   interleaved, median of repeats.
+   ``drop_outputs`` (the peak alone, the three outputs of 2., every output; one pass each)
+   beside ``peak_forces``, runs interleaved, median of repeats.
 2. ``sobol_study`` at N = 4096 with three outputs against one, the same config (Table 4
    with the altitudes raised to 500-7000 m, so every drop opens in the air), in process,
    runs interleaved, median wall time of the command (design, batch, analyses, files).
@@ -45,21 +45,29 @@ def study_design(samples: int) -> tuple:
 
 def bench_batch(samples: int, repeats: int) -> None:
     config, x = study_design(samples)
-    drop_outputs(x[:64], names=config.names)  # load the compiled code
-    peak_forces(x[:64], names=config.names)
-    times = {'peak_forces': [], 'drop_outputs': []}
+    runs = {
+        'peak_forces': lambda: peak_forces(x, names=config.names),
+        'drop_outputs, peak only': lambda: drop_outputs(
+            x, names=config.names, outputs=('peak_force_n',)
+        ),
+        'drop_outputs, the three': lambda: drop_outputs(
+            x, names=config.names, outputs=tuple(THREE.split(','))
+        ),
+        'drop_outputs, every output': lambda: drop_outputs(x, names=config.names),
+    }
+    for run in runs.values():  # load the compiled code
+        run()
+    times = {name: [] for name in runs}
     for _ in range(repeats):
-        for name, function in (('peak_forces', peak_forces), ('drop_outputs', drop_outputs)):
+        for name, run in runs.items():
             start = time.perf_counter()
-            function(x, names=config.names)
+            run()
             times[name].append(time.perf_counter() - start)
-    peak = statistics.median(times['peak_forces'])
-    every = statistics.median(times['drop_outputs'])
-    print(
-        f'batch on the study design ({len(x)} drops, median of {repeats}): peak_forces '
-        f'{len(x) / peak:,.0f} drops/s, drop_outputs (every output) {len(x) / every:,.0f} '
-        f'drops/s; ratio {every / peak:.3f}'
-    )
+    base = statistics.median(times['peak_forces'])
+    print(f'batch on the study design ({len(x)} drops, median of {repeats}, interleaved):')
+    for name, values in times.items():
+        wall = statistics.median(values)
+        print(f'  {name:<28} {len(x) / wall:9,.0f} drops/s  ({wall / base:.3f} x peak_forces)')
 
 
 def bench_study(samples: int, repeats: int) -> None:

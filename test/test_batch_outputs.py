@@ -83,3 +83,21 @@ def test_undefined_glide_says_why():
     short = batch.drop_outputs(x, glide_duration_s=2.0)
     assert short.undefined('time_to_glide_s').tolist() == [True, True]
     assert short.settled_in_window.tolist() == [False, False]
+
+
+def test_only_what_is_asked_is_followed_and_the_peak_never_changes():
+    x = _table4_box(64, 8)
+    x[:16, 3] = np.linspace(10.0, 200.0, 16)
+    every = batch.drop_outputs(x)
+    for asked in (('peak_force_n',), ('peak_riser_force_n',), ('time_to_glide_s',)):
+        some = batch.drop_outputs(x, outputs=asked)
+        assert np.array_equal(some.column('peak_force_n'), every.column('peak_force_n'))
+        assert np.array_equal(
+            some.column('altitude_loss_opening_m'),
+            every.column('altitude_loss_opening_m'),
+            equal_nan=True,
+        )
+        for name in asked:
+            assert np.array_equal(some.column(name), every.column(name), equal_nan=True)
+    with pytest.raises(ValueError, match='was not computed'):
+        batch.drop_outputs(x, outputs=('peak_force_n',)).column('time_to_glide_s')

@@ -94,7 +94,13 @@ def glide_reached(
 ) -> np.ndarray:
     """True for each drop (row: mass, speed, angle) that reaches its glide above the ground."""
     x = np.column_stack([rows, altitudes_m])
-    outputs = drop_outputs(x, names=COLUMNS, base=base, glide_duration_s=glide_duration_s)
+    outputs = drop_outputs(
+        x,
+        names=COLUMNS,
+        base=base,
+        glide_duration_s=glide_duration_s,
+        outputs=('time_to_glide_s',),
+    )
     return ~outputs.undefined('time_to_glide_s')
 
 

@@ -136,6 +136,7 @@ def run_design_loads(
             base=config.base,
             glide_duration_s=config.glide_duration_s,
             progress=progress,
+            outputs=tuple(columns),
         )
         for name, column in columns.items():
             column[start:stop] = values.column(name)

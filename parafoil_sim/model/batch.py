@@ -30,7 +30,7 @@ import numpy as np
 
 from . import compiled
 from .atmosphere import density_at_kgpm3, G0_MPS2
-from .outputs import GLIDE_BAND_DEG, OUTPUT_NAMES, OUTPUTS_BY_NAME
+from .outputs import GLIDE_BAND_DEG, GLIDE_OUTPUTS, OUTPUT_NAMES, OUTPUTS_BY_NAME
 from .parameters import (
     check_wing_loading,
     DEFAULT_GLIDE_DURATION_S,
@@ -188,11 +188,15 @@ class BatchOutputs:
     values: np.ndarray  # (len(OUTPUT_NAMES), N), rows in the order of OUTPUT_NAMES
     #: (N,) True where the path angle is in the glide band at the end of the window, above
     #: the ground or not: a drop without a glide time and with this False needs a longer
-    #: glide window, one with it True lands before its glide.
+    #: glide window, one with it True lands before its glide (False where not followed).
     settled_in_window: np.ndarray
+    #: The outputs computed; the others' rows are NaN.
+    computed: tuple[str, ...] = OUTPUT_NAMES
 
     def column(self, name: str) -> np.ndarray:
         """The N values of the output ``name``; NaN for a drop that lands before it."""
+        if name not in self.computed:
+            raise ValueError(f'{name} was not computed; computed: {", ".join(self.computed)}')
         return self.values[OUTPUT_NAMES.index(OUTPUTS_BY_NAME[name].name)]
 
     def undefined(self, name: str) -> np.ndarray:
@@ -208,12 +212,20 @@ def drop_outputs(
     chunk_size: int = DEFAULT_CHUNK_SIZE,
     progress: Optional[Callable[[int], None]] = None,
     engine: Optional[compiled.Engine] = None,
+    outputs: Sequence[str] = OUTPUT_NAMES,
 ) -> BatchOutputs:
-    """Every output of every row of ``samples``, in one pass (arguments as :func:`peak_forces`).
+    """The outputs of every row of ``samples``, in one pass (arguments as :func:`peak_forces`).
 
-    ``peak_force_n`` and ``peak_time_s`` equal those of :func:`peak_forces` to the bit (the
-    same grids and refinement, :func:`.kernels.drop_outputs`).
+    ``outputs``: those needed (default all). The riser force and the glide criterion cost
+    extra work per step and are followed only when asked; the other outputs come with the
+    peak. ``peak_force_n`` and ``peak_time_s`` equal those of :func:`peak_forces` to the bit
+    (the same grids and refinement, :func:`.kernels.drop_outputs`), whatever is asked.
     """
+    for name in outputs:
+        if name not in OUTPUTS_BY_NAME:
+            raise ValueError(f'unknown output {name!r}; known: {", ".join(OUTPUT_NAMES)}')
+    riser = 'peak_riser_force_n' in outputs
+    glide = any(name in GLIDE_OUTPUTS for name in outputs)
     base = OpeningInputs() if base is None else base
     x = checked_samples(samples, names, base)
     names = list(names)
@@ -237,6 +249,8 @@ def drop_outputs(
             PEAK_ERROR_SHARE * CONTRACT_FORCE_REL,
             MAX_STEPS_STAGE,
             math.radians(GLIDE_BAND_DEG),
+            riser,
+            glide,
             chunk := np.empty((7, stop - start)),
         )
         raw[:, start:stop] = chunk
@@ -258,4 +272,9 @@ def drop_outputs(
         'opening_shock_factor': raw[0] / (q_k * spread_m2),
         'dynamic_pressure_at_line_stretch_pa': q_k,
     }
-    return BatchOutputs(np.array([values[name] for name in OUTPUT_NAMES]), raw[6] == 1.0)
+    computed = tuple(
+        name
+        for name in OUTPUT_NAMES
+        if (riser or name != 'peak_riser_force_n') and (glide or name not in GLIDE_OUTPUTS)
+    )
+    return BatchOutputs(np.array([values[name] for name in OUTPUT_NAMES]), raw[6] == 1.0, computed)

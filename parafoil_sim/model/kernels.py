@@ -270,12 +270,16 @@ def hermite_value(y0, d0, y1, d1, dt, s):
     )
 
 
-def stage_run_outputs(stage, c, u, w, h, x, t0, duration, steps, power, landed, theta_s, band):
+def stage_run_outputs(
+    stage, c, u, w, h, x, t0, duration, steps, power, landed, theta_s, band, riser, glide
+):  # fmt: skip
     """:func:`stage_run` that also follows the riser force and the glide band.
 
     The opening forces, the touchdown and the touchdown's time and force are those of
-    :func:`stage_run`, to the bit; after touchdown (``landed`` on entry, or in this stage)
-    the drop is continued below the ground on the same grid, for the glide criterion only.
+    :func:`stage_run`, to the bit. ``riser`` and ``glide`` say what else to follow: the
+    riser force, and the glide band (with ``glide`` the drop is continued below the ground
+    after touchdown, ``landed`` on entry or in this stage, for the glide criterion only;
+    without, the stage ends at touchdown as in :func:`stage_run`).
     Returns ``(forces, risers, u, w, h, x, landed_here, t_land, f_land, r_land, entry,
     t_entry, h_entry)``: ``risers`` like ``forces`` (-inf after touchdown); ``entry`` 1 if
     the path angle enters the band |theta - theta_s| <= band in the stage and stays in it to
@@ -284,7 +288,7 @@ def stage_run_outputs(stage, c, u, w, h, x, t0, duration, steps, power, landed, 
     it ends outside.
     """
     forces = np.full(steps + 1, -np.inf)
-    risers = np.full(steps + 1, -np.inf)
+    risers = np.full(steps + 1 if riser else 1, -np.inf)
     landed_here = False
     t_land, f_land, r_land = 0.0, -np.inf, -np.inf
     entry, t_entry, h_entry = 0.0, 0.0, 0.0
@@ -294,20 +298,22 @@ def stage_run_outputs(stage, c, u, w, h, x, t0, duration, steps, power, landed, 
         k1, rho = step_start(stage, t, u, w, h, c)
         if not landed:
             forces[k] = force_from_slopes(u, w, k1, c)[1]
-            risers[k] = riser_force_from_slopes(k1, c)
-        theta = math.atan2(w, u)
-        rate = path_rates(u, w, k1[0], k1[1])[2]
-        inside = abs(theta - theta_s) <= band
-        if k > 0 and inside and abs(theta_prev - theta_s) > band:
-            edge = theta_s + band if theta_prev > theta_s else theta_s - band
-            dt = t - t_prev
-            s = hermite_root(theta_prev - edge, rate_prev, theta - edge, rate, dt)
-            entry, t_entry = 1.0, t_prev + s * dt
-            h_entry = hermite_value(h_prev, -w_prev, h, -w, dt, s)
-        theta_prev, rate_prev, h_prev, w_prev, t_prev = theta, rate, h, w, t
-        if k == steps:
-            if not inside:
+            if riser:
+                risers[k] = riser_force_from_slopes(k1, c)
+        if glide:
+            theta = math.atan2(w, u)
+            rate = path_rates(u, w, k1[0], k1[1])[2]
+            inside = abs(theta - theta_s) <= band
+            if k > 0 and inside and abs(theta_prev - theta_s) > band:
+                edge = theta_s + band if theta_prev > theta_s else theta_s - band
+                dt = t - t_prev
+                s = hermite_root(theta_prev - edge, rate_prev, theta - edge, rate, dt)
+                entry, t_entry = 1.0, t_prev + s * dt
+                h_entry = hermite_value(h_prev, -w_prev, h, -w, dt, s)
+            if k == steps and not inside:
                 entry = -1.0
+            theta_prev, rate_prev, h_prev, w_prev, t_prev = theta, rate, h, w, t
+        if k == steps:
             break
         t_next = grid_time(t0, duration, power, k + 1.0, steps)
         if k + 1 == steps:
@@ -321,8 +327,12 @@ def stage_run_outputs(stage, c, u, w, h, x, t0, duration, steps, power, landed, 
             if touched:  # the force at touchdown counts: the window ends there
                 t_land = t + dt_used
                 f_land = state_force_n(stage, t_land, u1, w1, h1, c)[1]
-                r_land = riser_force_from_slopes(slopes(stage, t_land, u1, w1, h1, c), c)
+                if riser:
+                    r_land = riser_force_from_slopes(slopes(stage, t_land, u1, w1, h1, c), c)
                 landed, landed_here = True, True
+                if not glide:
+                    u, w, h, x = u1, w1, h1, x1
+                    break
                 u, w, h, x = rk4_step(stage, t, u, w, h, x, t_next - t, c, k1, rho)
             else:
                 u, w, h, x = u1, w1, h1, x1
@@ -335,7 +345,7 @@ def stage_run_outputs(stage, c, u, w, h, x, t0, duration, steps, power, landed, 
 
 def drop_outputs(
     c, u, w, h, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide,
-    peak_time_tol_s, peak_force_rel_tol, max_steps, theta_s, band, out, i,
+    peak_time_tol_s, peak_force_rel_tol, max_steps, theta_s, band, riser, glide, out, i,
 ):  # fmt: skip
     """Outputs of one drop by fixed-step RK4 into column ``i`` of ``out`` (7, N).
 
@@ -344,22 +354,31 @@ def drop_outputs(
     if the glide is not reached above the ground within the window), and 1 if the path angle
     is in the glide band at the end of the window (whether or not above the ground), else 0.
     The peak force and time are those of :func:`drop_peak` to the bit: the same grids, the
-    same refinement.
+    same refinement. Only what ``riser`` (the riser force) and ``glide`` (the glide band,
+    followed in the full-open stage, through the ground) ask for is followed; the rows of
+    the others are left as NaN.
     """
     best_f = state_force_n(INITIAL_INFLATION, 0.0, u, w, h, c)[1]
     best_r = riser_force_from_slopes(slopes(INITIAL_INFLATION, 0.0, u, w, h, c), c)
     best_t = 0.0
+    out[2, i] = math.nan
     out[3, i] = math.nan
     out[4, i] = math.nan
     out[5, i] = math.nan
-    out[6, i] = 0.0
+    out[6, i] = math.nan
     if deployed_on_ground(h, w):
-        out[0, i], out[1, i], out[2, i] = best_f, best_t, best_r
+        out[0, i], out[1, i] = best_f, best_t
+        if riser:
+            out[2, i] = best_r
+        if glide:
+            out[6, i] = 0.0
         return
     x = 0.0
     landed = False
     glide_t, glide_h, glide_state = 0.0, 0.0, -1.0
     for stage in range(3):
+        if landed and not glide:
+            break  # the window ended at touchdown and nothing follows the drop below it
         if stage == INITIAL_INFLATION:
             t0, duration, steps = 0.0, c.t_f1_s, steps_initial
         elif stage == FILLING:
@@ -373,13 +392,15 @@ def drop_outputs(
         power = stage_grid_power(stage, c)
         start = (u, w, h, x)
         f_peak, position = -np.inf, 0.0
+        follow_glide = glide and stage == FULLY_OPEN
         while True:
             u, w, h, x = start
             (
                 forces, risers, u, w, h, x, landed_here, t_land, f_land, r_land,
                 entry_found, entry_t, entry_h,
             ) = stage_run_outputs(
-                stage, c, u, w, h, x, t0, duration, steps, power, landed, theta_s, band
+                stage, c, u, w, h, x, t0, duration, steps, power, landed, theta_s, band,
+                riser, follow_glide,
             )  # fmt: skip
             if landed:
                 break  # after touchdown only the glide is followed: no peak to refine
@@ -399,9 +420,10 @@ def drop_outputs(
         if not landed:
             if f_peak > best_f:
                 best_f, best_t = f_peak, grid_time(t0, duration, power, position, steps)
-            r_peak = refine_peak(risers, steps)[0]
-            if r_peak > best_r:
-                best_r = r_peak
+            if riser:
+                r_peak = refine_peak(risers, steps)[0]
+                if r_peak > best_r:
+                    best_r = r_peak
             if landed_here:
                 if f_land > best_f:
                     best_f, best_t = f_land, t_land
@@ -412,7 +434,11 @@ def drop_outputs(
             out[3, i] = h
         if stage == FULLY_OPEN:
             glide_state, glide_t, glide_h = entry_found, entry_t, entry_h
-    out[0, i], out[1, i], out[2, i] = best_f, best_t, best_r
+    out[0, i], out[1, i] = best_f, best_t
+    if riser:
+        out[2, i] = best_r
+    if not glide:
+        return
     out[6, i] = 1.0 if glide_state >= 0.0 else 0.0
     if glide_state == 0.0:  # in the band from full opening on
         glide_t, glide_h = c.t_f2_s, out[3, i]
@@ -423,12 +449,12 @@ def drop_outputs(
 
 def batch_outputs(
     samples, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide,
-    peak_time_tol_s, peak_force_rel_tol, max_steps, band, out,
+    peak_time_tol_s, peak_force_rel_tol, max_steps, band, riser, glide, out,
 ):  # fmt: skip
     """Outputs of every row of ``samples`` (N, D) into ``out`` (7, N); drops in parallel.
 
-    Rows as in :func:`batch_peaks`; the rows of ``out`` as in :func:`drop_outputs`. ``band``
-    is the half-width of the glide band, rad.
+    Rows as in :func:`batch_peaks`; the rows of ``out``, ``riser`` and ``glide`` as in
+    :func:`drop_outputs`. ``band`` is the half-width of the glide band, rad.
     """
     for i in prange(samples.shape[0]):
         values = samples[i]
@@ -437,7 +463,7 @@ def batch_outputs(
         theta_s = math.atan2(c.drag_area_full_m2, c.lift_area_full_m2)
         drop_outputs(
             c, u, w, h, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide,
-            peak_time_tol_s, peak_force_rel_tol, max_steps, theta_s, band, out, i,
+            peak_time_tol_s, peak_force_rel_tol, max_steps, theta_s, band, riser, glide, out, i,
         )  # fmt: skip
 
 

@@ -22,6 +22,7 @@ from typing import Optional
 __all__ = [
     'DropOutputs',
     'GLIDE_BAND_DEG',
+    'GLIDE_OUTPUTS',
     'OUTPUT_NAMES',
     'OUTPUT_SPECS',
     'OUTPUTS_BY_NAME',
@@ -106,6 +107,8 @@ OUTPUT_SPECS: tuple[OutputSpec, ...] = tuple(
 )
 OUTPUTS_BY_NAME: dict[str, OutputSpec] = {spec.name: spec for spec in OUTPUT_SPECS}
 OUTPUT_NAMES: tuple[str, ...] = tuple(OUTPUTS_BY_NAME)
+#: The outputs of the glide criterion (docs/outputs.md).
+GLIDE_OUTPUTS: tuple[str, ...] = ('altitude_loss_to_glide_m', 'time_to_glide_s')
 
 
 def parse_output_names(text: str) -> tuple[str, ...]:

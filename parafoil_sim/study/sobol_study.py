@@ -31,7 +31,7 @@ import numpy as np
 
 from ..cli import ExitStatus, progress_bar, UsageError
 from ..model.batch import BatchOutputs, drop_outputs, peak_forces
-from ..model.outputs import OUTPUTS_BY_NAME, parse_output_names
+from ..model.outputs import GLIDE_OUTPUTS, OUTPUTS_BY_NAME, parse_output_names
 from ..model.parameters import InputError
 from .estimators import (
     convergence,
@@ -47,8 +47,6 @@ DEFAULT_OUT_DIR = 'sobol_results'
 RESULT_FILES = ('indices.json', 'indices.csv', 'indices.png')
 CONVERGENCE_FILES = ('convergence.json', 'convergence.png')
 DEFAULT_OUTPUT = 'peak_force_n'
-#: The outputs that need the drop to stay in the air until they are defined.
-_GLIDE_OUTPUTS = ('altitude_loss_to_glide_m', 'time_to_glide_s')
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -176,6 +174,7 @@ def make_outputs_model(config: StudyConfig, outputs: Sequence[str], progress=Non
             base=config.base,
             glide_duration_s=config.glide_duration_s,
             progress=progress,
+            outputs=outputs,
         )
         for name in outputs:
             check_defined(config, x, values, name)
@@ -190,7 +189,7 @@ def check_defined(config: StudyConfig, x: np.ndarray, values: BatchOutputs, name
     count = int(undefined.sum())
     if count == 0:
         return
-    if name in _GLIDE_OUTPUTS:
+    if name in GLIDE_OUTPUTS:
         unsettled = undefined & ~values.settled_in_window
         landed = undefined & values.settled_in_window
     else:
