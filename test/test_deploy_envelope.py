@@ -135,3 +135,14 @@ def test_bad_input_is_refused_with_nothing_written(venv_bin, tmp_path, args, mes
     assert done.returncode == 2
     assert message in done.stderr
     assert not out.exists()
+
+
+def test_docs_table_of_the_validation_case_to_the_printed_digit():
+    """docs/envelope.md prints the command's table: the batch gives it again, digit for digit."""
+    from parafoil_sim.envelope.deploy_envelope import format_table
+
+    docs = (REPO / 'docs' / 'envelope.md').read_text(encoding='utf-8')
+    table = format_table(find_envelope((30.0, 40.0, 50.0), (0.0, 15.0, 30.0), (200.0, 400.0),
+                                       OpeningInputs()))  # fmt: skip
+    for line in table.splitlines()[:-1]:  # the last line holds the run's time
+        assert line in docs, line

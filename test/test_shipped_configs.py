@@ -55,6 +55,7 @@ LOADERS = {
     'paper_conditions.yaml': _conditions,
     'recorder.yaml': _ros_params_file,
     'sobol.yaml': _study,
+    'sobol_altitude_loss.yaml': _study,
 }
 
 
