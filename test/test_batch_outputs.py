@@ -92,12 +92,19 @@ def test_only_what_is_asked_is_followed_and_the_peak_never_changes():
     for asked in (('peak_force_n',), ('peak_riser_force_n',), ('time_to_glide_s',)):
         some = batch.drop_outputs(x, outputs=asked)
         assert np.array_equal(some.column('peak_force_n'), every.column('peak_force_n'))
-        assert np.array_equal(
-            some.column('altitude_loss_opening_m'),
-            every.column('altitude_loss_opening_m'),
-            equal_nan=True,
-        )
+        assert np.array_equal(some.column('peak_time_s'), every.column('peak_time_s'))
+        if asked != ('peak_force_n',):  # the peak alone comes from the peak's own kernel
+            assert np.array_equal(
+                some.column('altitude_loss_opening_m'),
+                every.column('altitude_loss_opening_m'),
+                equal_nan=True,
+            )
         for name in asked:
             assert np.array_equal(some.column(name), every.column(name), equal_nan=True)
-    with pytest.raises(ValueError, match='was not computed'):
-        batch.drop_outputs(x, outputs=('peak_force_n',)).column('time_to_glide_s')
+    peak = batch.drop_outputs(x, outputs=('peak_force_n', 'opening_shock_factor'))
+    assert np.array_equal(
+        peak.column('opening_shock_factor'), every.column('opening_shock_factor')
+    )
+    for missing in ('time_to_glide_s', 'altitude_loss_opening_m', 'peak_riser_force_n'):
+        with pytest.raises(ValueError, match='was not computed'):
+            peak.column(missing)

@@ -162,23 +162,39 @@ def peak_forces(
         rows = np.empty((stop - start, len(INPUT_ORDER)))  # every input, in the specs' order
         for k, name in enumerate(INPUT_ORDER):
             rows[:, k] = x[start:stop, names.index(name)] if name in names else getattr(base, name)
-        engine.batch_peaks(
-            rows,
-            float(glide_duration_s),
-            STEPS_INITIAL_INFLATION,
-            STEPS_FILLING,
-            MIN_STEPS_GLIDE,
-            GLIDE_RATE_STEP_PRODUCT,
-            MAX_STEPS_GLIDE,
-            PEAK_ERROR_SHARE * CONTRACT_TIME_S,
-            PEAK_ERROR_SHARE * CONTRACT_FORCE_REL,
-            MAX_STEPS_STAGE,
-            chunk := np.empty((2, stop - start)),
-        )
-        out[:, start:stop] = chunk
+        out[:, start:stop] = _peaks(engine, rows, glide_duration_s)
         if progress is not None:
             progress(stop - start)
     return BatchPeaks(peak_force_n=out[0].copy(), peak_time_s=out[1].copy())
+
+
+def _peaks(engine, rows: np.ndarray, glide_duration_s: float) -> np.ndarray:
+    """Peak force and time (2, n) of the drops of ``rows`` by :func:`.kernels.batch_peaks`."""
+    out = np.empty((2, len(rows)))
+    engine.batch_peaks(
+        rows,
+        float(glide_duration_s),
+        STEPS_INITIAL_INFLATION,
+        STEPS_FILLING,
+        MIN_STEPS_GLIDE,
+        GLIDE_RATE_STEP_PRODUCT,
+        MAX_STEPS_GLIDE,
+        PEAK_ERROR_SHARE * CONTRACT_TIME_S,
+        PEAK_ERROR_SHARE * CONTRACT_FORCE_REL,
+        MAX_STEPS_STAGE,
+        out,
+    )
+    return out
+
+
+#: The outputs that follow from the peak force and time and the inputs alone.
+PEAK_OUTPUTS = (
+    'peak_force_n',
+    'peak_time_s',
+    'peak_load_factor',
+    'opening_shock_factor',
+    'dynamic_pressure_at_line_stretch_pa',
+)
 
 
 @dataclass(frozen=True)
@@ -218,8 +234,11 @@ def drop_outputs(
 
     ``outputs``: those needed (default all). The riser force and the glide criterion cost
     extra work per step and are followed only when asked; the other outputs come with the
-    peak. ``peak_force_n`` and ``peak_time_s`` equal those of :func:`peak_forces` to the bit
-    (the same grids and refinement, :func:`.kernels.drop_outputs`), whatever is asked.
+    peak. Outputs of the peak alone (:data:`PEAK_OUTPUTS`) are computed by the peak's own
+    kernel (:func:`.kernels.batch_peaks`, 12 % faster on the study's design than the
+    outputs' loop asked for nothing else: ``bench/bench_outputs.py``), the others by
+    :func:`.kernels.batch_outputs`. ``peak_force_n`` and ``peak_time_s`` equal those of
+    :func:`peak_forces` to the bit (the same grids and refinement), whatever is asked.
     """
     for name in outputs:
         if name not in OUTPUTS_BY_NAME:
@@ -235,8 +254,16 @@ def drop_outputs(
     for k, name in enumerate(INPUT_ORDER):
         rows[:, k] = x[:, names.index(name)] if name in names else getattr(base, name)
     step = max(int(chunk_size), 1)
+    peak_only = set(outputs) <= set(PEAK_OUTPUTS)
+    if peak_only:
+        raw[2:] = math.nan
     for start in range(0, len(x), step):
         stop = min(start + step, len(x))
+        if peak_only:
+            raw[:2, start:stop] = _peaks(engine, rows[start:stop], glide_duration_s)
+            if progress is not None:
+                progress(stop - start)
+            continue
         engine.batch_outputs(
             rows[start:stop],
             float(glide_duration_s),
@@ -275,6 +302,8 @@ def drop_outputs(
     computed = tuple(
         name
         for name in OUTPUT_NAMES
-        if (riser or name != 'peak_riser_force_n') and (glide or name not in GLIDE_OUTPUTS)
+        if (riser or name != 'peak_riser_force_n')
+        and (glide or name not in GLIDE_OUTPUTS)
+        and (not peak_only or name in PEAK_OUTPUTS)
     )
     return BatchOutputs(np.array([values[name] for name in OUTPUT_NAMES]), raw[6] == 1.0, computed)
