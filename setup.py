@@ -31,6 +31,7 @@ setup(
             'design_loads = parafoil_sim.loads.design_loads:main',
             'calibrate_opening = parafoil_sim.calibration.calibrate_opening:main',
             'live_view = parafoil_sim.live.live_view:main',
+            'deploy_envelope = parafoil_sim.envelope.deploy_envelope:main',
         ],
     },
 )

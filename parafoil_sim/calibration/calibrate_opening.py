@@ -15,7 +15,7 @@ from pathlib import Path
 import sys
 from typing import Optional, Sequence
 
-from ..cli import ExitStatus, refuse_existing_outputs, UsageError
+from ..cli import ExitStatus, OneLineParser, refuse_existing_outputs, UsageError
 from ..model.parameters import InputError, OpeningInputs
 from ..model.solver import SolverError
 from ..model_options import add_input_options, input_overrides, number
@@ -27,7 +27,7 @@ PROG = 'calibrate_opening'
 
 def build_parser() -> argparse.ArgumentParser:
     """The command line of ``calibrate_opening``."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog=PROG,
         description='Fit model inputs to a measured opening: a force trace (least squares '
         'over its times, with standard errors) or one measured peak force and time.',

@@ -23,11 +23,14 @@ The loop is :func:`.kernels.batch_peaks` over the one definition of the equation
 """
 
 from dataclasses import dataclass
+import math
 from typing import Callable, Optional, Sequence
 
 import numpy as np
 
 from . import compiled
+from .atmosphere import density_at_kgpm3, G0_MPS2
+from .outputs import GLIDE_BAND_DEG, GLIDE_OUTPUTS, OUTPUT_NAMES, OUTPUTS_BY_NAME
 from .parameters import (
     check_wing_loading,
     DEFAULT_GLIDE_DURATION_S,
@@ -159,8 +162,110 @@ def peak_forces(
         rows = np.empty((stop - start, len(INPUT_ORDER)))  # every input, in the specs' order
         for k, name in enumerate(INPUT_ORDER):
             rows[:, k] = x[start:stop, names.index(name)] if name in names else getattr(base, name)
-        engine.batch_peaks(
-            rows,
+        out[:, start:stop] = _peaks(engine, rows, glide_duration_s)
+        if progress is not None:
+            progress(stop - start)
+    return BatchPeaks(peak_force_n=out[0].copy(), peak_time_s=out[1].copy())
+
+
+def _peaks(engine, rows: np.ndarray, glide_duration_s: float) -> np.ndarray:
+    """Peak force and time (2, n) of the drops of ``rows`` by :func:`.kernels.batch_peaks`."""
+    out = np.empty((2, len(rows)))
+    engine.batch_peaks(
+        rows,
+        float(glide_duration_s),
+        STEPS_INITIAL_INFLATION,
+        STEPS_FILLING,
+        MIN_STEPS_GLIDE,
+        GLIDE_RATE_STEP_PRODUCT,
+        MAX_STEPS_GLIDE,
+        PEAK_ERROR_SHARE * CONTRACT_TIME_S,
+        PEAK_ERROR_SHARE * CONTRACT_FORCE_REL,
+        MAX_STEPS_STAGE,
+        out,
+    )
+    return out
+
+
+#: The outputs that follow from the peak force and time and the inputs alone.
+PEAK_OUTPUTS = (
+    'peak_force_n',
+    'peak_time_s',
+    'peak_load_factor',
+    'opening_shock_factor',
+    'dynamic_pressure_at_line_stretch_pa',
+)
+
+
+@dataclass(frozen=True)
+class BatchOutputs:
+    """Every drop output (:data:`~.outputs.OUTPUT_SPECS`) of N drops: NaN where undefined."""
+
+    values: np.ndarray  # (len(OUTPUT_NAMES), N), rows in the order of OUTPUT_NAMES
+    #: (N,) True where the path angle is in the glide band at the end of the window, above
+    #: the ground or not: a drop without a glide time and with this False needs a longer
+    #: glide window, one with it True lands before its glide (False where not followed).
+    settled_in_window: np.ndarray
+    #: The outputs computed; the others' rows are NaN.
+    computed: tuple[str, ...] = OUTPUT_NAMES
+
+    def column(self, name: str) -> np.ndarray:
+        """The N values of the output ``name``; NaN for a drop that lands before it."""
+        if name not in self.computed:
+            raise ValueError(f'{name} was not computed; computed: {", ".join(self.computed)}')
+        return self.values[OUTPUT_NAMES.index(OUTPUTS_BY_NAME[name].name)]
+
+    def undefined(self, name: str) -> np.ndarray:
+        """True for the drops without a value of ``name``."""
+        return np.isnan(self.column(name))
+
+
+def drop_outputs(
+    samples: np.ndarray,
+    names: Sequence[str] = PAPER_STUDY_INPUTS,
+    base: Optional[OpeningInputs] = None,
+    glide_duration_s: float = DEFAULT_GLIDE_DURATION_S,
+    chunk_size: int = DEFAULT_CHUNK_SIZE,
+    progress: Optional[Callable[[int], None]] = None,
+    engine: Optional[compiled.Engine] = None,
+    outputs: Sequence[str] = OUTPUT_NAMES,
+) -> BatchOutputs:
+    """The outputs of every row of ``samples``, in one pass (arguments as :func:`peak_forces`).
+
+    ``outputs``: those needed (default all). The riser force and the glide criterion cost
+    extra work per step and are followed only when asked; the other outputs come with the
+    peak. Outputs of the peak alone (:data:`PEAK_OUTPUTS`) are computed by the peak's own
+    kernel (:func:`.kernels.batch_peaks`, 12 % faster on the study's design than the
+    outputs' loop asked for nothing else: ``bench/bench_outputs.py``), the others by
+    :func:`.kernels.batch_outputs`. ``peak_force_n`` and ``peak_time_s`` equal those of
+    :func:`peak_forces` to the bit (the same grids and refinement), whatever is asked.
+    """
+    for name in outputs:
+        if name not in OUTPUTS_BY_NAME:
+            raise ValueError(f'unknown output {name!r}; known: {", ".join(OUTPUT_NAMES)}')
+    riser = 'peak_riser_force_n' in outputs
+    glide = any(name in GLIDE_OUTPUTS for name in outputs)
+    base = OpeningInputs() if base is None else base
+    x = checked_samples(samples, names, base)
+    names = list(names)
+    raw = np.empty((7, len(x)))
+    engine = compiled.engine() if engine is None else engine
+    rows = np.empty((len(x), len(INPUT_ORDER)))  # every input, in the specs' order
+    for k, name in enumerate(INPUT_ORDER):
+        rows[:, k] = x[:, names.index(name)] if name in names else getattr(base, name)
+    step = max(int(chunk_size), 1)
+    peak_only = set(outputs) <= set(PEAK_OUTPUTS)
+    if peak_only:
+        raw[2:] = math.nan
+    for start in range(0, len(x), step):
+        stop = min(start + step, len(x))
+        if peak_only:
+            raw[:2, start:stop] = _peaks(engine, rows[start:stop], glide_duration_s)
+            if progress is not None:
+                progress(stop - start)
+            continue
+        engine.batch_outputs(
+            rows[start:stop],
             float(glide_duration_s),
             STEPS_INITIAL_INFLATION,
             STEPS_FILLING,
@@ -170,9 +275,35 @@ def peak_forces(
             PEAK_ERROR_SHARE * CONTRACT_TIME_S,
             PEAK_ERROR_SHARE * CONTRACT_FORCE_REL,
             MAX_STEPS_STAGE,
-            chunk := np.empty((2, stop - start)),
+            math.radians(GLIDE_BAND_DEG),
+            riser,
+            glide,
+            chunk := np.empty((7, stop - start)),
         )
-        out[:, start:stop] = chunk
+        raw[:, start:stop] = chunk
         if progress is not None:
             progress(stop - start)
-    return BatchPeaks(peak_force_n=out[0].copy(), peak_time_s=out[1].copy())
+    column = {name: rows[:, k] for k, name in enumerate(INPUT_ORDER)}
+    altitude = column['deploy_altitude_m']
+    rho = np.array([density_at_kgpm3(h) for h in altitude])
+    q_k = 0.5 * rho * column['deploy_speed_mps'] ** 2
+    spread_m2 = column['drag_area_spread_ratio'] * column['canopy_area_m2']
+    values = {
+        'peak_force_n': raw[0],
+        'peak_time_s': raw[1],
+        'peak_load_factor': raw[0] / (column['load_mass_kg'] * G0_MPS2),
+        'peak_riser_force_n': raw[2],
+        'altitude_loss_opening_m': altitude - raw[3],
+        'altitude_loss_to_glide_m': altitude - raw[5],
+        'time_to_glide_s': raw[4],
+        'opening_shock_factor': raw[0] / (q_k * spread_m2),
+        'dynamic_pressure_at_line_stretch_pa': q_k,
+    }
+    computed = tuple(
+        name
+        for name in OUTPUT_NAMES
+        if (riser or name != 'peak_riser_force_n')
+        and (glide or name not in GLIDE_OUTPUTS)
+        and (not peak_only or name in PEAK_OUTPUTS)
+    )
+    return BatchOutputs(np.array([values[name] for name in OUTPUT_NAMES]), raw[6] == 1.0, computed)

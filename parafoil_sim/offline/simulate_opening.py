@@ -17,6 +17,7 @@ from ..cli import ConfigError, ExitStatus, OneLineParser, refuse_existing_output
 from ..model import compiled
 from ..model.parameters import GLIDE_DURATION_SPEC, InputError, OpeningInputs
 from ..model.solver import simulate_drop, SolverError
+from ..model.solver_outputs import solver_outputs
 from ..model.telemetry import TELEMETRY_COLUMNS, telemetry_columns
 from ..model_options import add_input_options, input_overrides, number
 from .conditions import load_conditions, run_conditions
@@ -100,13 +101,19 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         refuse_existing_outputs([args.csv, args.plot])
         # one drop: cheaper uncompiled than numba's start-up
         result = simulate_drop(inputs, glide_duration_s=glide_s, engine=compiled.plain_python())
+        outputs = solver_outputs(result, glide_duration_s=glide_s)
     except (InputError, UsageError, ConfigError) as error:
         print(f'{PROG}: error: {error}', file=sys.stderr)
         return ExitStatus.BAD_INPUT
     except SolverError as error:
         print(f'{PROG}: solver failed: {error}', file=sys.stderr)
         return ExitStatus.FAILED
-    summary = {**result.summary.as_dict(), **pflanz_estimate(inputs).as_dict()}
+    # the summary, then every drop output (docs/outputs.md; the shared keys are equal)
+    summary = {
+        **result.summary.as_dict(),
+        **outputs.as_dict(),
+        **pflanz_estimate(inputs).as_dict(),
+    }
     if args.json:
         print(json.dumps(jsonable({'inputs': inputs.as_dict(), **summary}), indent=2))
     else:
