@@ -122,6 +122,49 @@ def stage_grid_power(stage, c):
     return 1.0
 
 
+def stage_span(stage, c, u, w, h, glide_s, steps_initial, steps_filling, min_glide, rate_step,
+               max_glide):  # fmt: skip
+    """Start, length and base step count of a stage's grid: ``(t0, duration, steps)``.
+
+    The glide's count follows its fastest rate (:func:`~.dynamics.glide_rate_per_s`) at its
+    start ``(u, w, h)``, between ``min_glide`` and ``max_glide``.
+    """
+    if stage == INITIAL_INFLATION:
+        return 0.0, c.t_f1_s, steps_initial
+    if stage == FILLING:
+        return c.t_f1_s, c.t_f2_s - c.t_f1_s, steps_filling
+    needed = glide_s * glide_rate_per_s(u, w, h, c) / rate_step
+    return c.t_f2_s, glide_s, min(max(min_glide, int(math.ceil(needed))), max_glide)
+
+
+def stage_peak(
+    forces, steps, duration, power, best_f, landed, peak_time_tol_s, peak_force_rel_tol, max_steps
+):  # fmt: skip
+    """The stage's largest force and the step count its error bound asks for.
+
+    Returns ``(f_peak, position, next_steps)``: ``next_steps`` is 0 when the grid stands,
+    else the count to run the stage again with. A stage is refined only if it holds the
+    largest force so far at a parabola vertex whose error bound (:func:`peak_error_bounds`)
+    exceeds ``peak_time_tol_s`` or ``peak_force_rel_tol`` of the force (the time bound scales
+    as h^2, the force bound as h^3), up to ``max_steps``; a stage that ended at touchdown
+    (``landed``) too, unless its largest value is the last before the touchdown.
+    """
+    f_peak, position, index_error, force_error = refine_peak(forces, steps)
+    if f_peak < best_f or steps >= max_steps:
+        return f_peak, position, 0
+    if landed and not math.isfinite(index_error):
+        return f_peak, position, 0  # a peak against the touchdown: the grid value stands
+    # the local step at the peak, s: duration d(s^power)/ds / steps
+    local_dt = duration * power * (max(position, 0.5) / steps) ** (power - 1.0) / steps
+    time_factor = math.sqrt(index_error * local_dt / peak_time_tol_s)
+    force_factor = (force_error / (peak_force_rel_tol * f_peak)) ** (1.0 / 3.0)
+    factor = max(time_factor, force_factor)
+    if factor <= 1.0:
+        return f_peak, position, 0
+    more = int(math.ceil(1.1 * factor * steps)) if math.isfinite(factor) else 4 * steps
+    return f_peak, position, min(more, max_steps)
+
+
 def stage_run(stage, c, u, w, h, x, t0, duration, steps, power):
     """RK4 over one stage on its grid: ``(forces, u, w, h, x, landed, t_land, f_land)``."""
     forces = np.full(steps + 1, -np.inf)
@@ -167,41 +210,28 @@ def drop_peak(
         return best_f, best_t
     x = 0.0
     for stage in range(3):
-        if stage == INITIAL_INFLATION:
-            t0, duration, steps = 0.0, c.t_f1_s, steps_initial
-        elif stage == FILLING:
-            t0, duration, steps = c.t_f1_s, c.t_f2_s - c.t_f1_s, steps_filling
-        else:
-            if glide_s <= 0.0:
-                break
-            needed = glide_s * glide_rate_per_s(u, w, h, c) / rate_step
-            t0, duration = c.t_f2_s, glide_s
-            steps = min(max(min_glide, int(math.ceil(needed))), max_glide)
+        if stage == FULLY_OPEN and glide_s <= 0.0:
+            break
+        t0, duration, steps = stage_span(
+            stage, c, u, w, h, glide_s, steps_initial, steps_filling, min_glide, rate_step,
+            max_glide,
+        )  # fmt: skip
         power = stage_grid_power(stage, c)
         start = (u, w, h, x)
-        f_peak, position, landed, t_land, f_land = -np.inf, 0.0, False, 0.0, -np.inf
         while True:
             u, w, h, x = start
             forces, u, w, h, x, landed, t_land, f_land = stage_run(
                 stage, c, u, w, h, x, t0, duration, steps, power
             )
-            f_peak, position, index_error, force_error = refine_peak(forces, steps)
-            if f_peak < best_f or steps >= max_steps:
+            f_peak, position, steps_next = stage_peak(
+                forces, steps, duration, power, best_f, landed, peak_time_tol_s,
+                peak_force_rel_tol, max_steps,
+            )  # fmt: skip
+            if steps_next == 0:
                 break
-            if landed and not math.isfinite(index_error):
-                break  # a peak against the touchdown: the grid value stands (f_land is checked)
-            # the local step at the peak, s: duration d(s^power)/ds / steps
-            local_dt = duration * power * (max(position, 0.5) / steps) ** (power - 1.0) / steps
-            time_factor = math.sqrt(index_error * local_dt / peak_time_tol_s)
-            force_factor = (force_error / (peak_force_rel_tol * f_peak)) ** (1.0 / 3.0)
-            factor = max(time_factor, force_factor)
-            if factor <= 1.0:
-                break
-            steps = min(int(math.ceil(1.1 * factor * steps)) if math.isfinite(factor)
-                        else 4 * steps, max_steps)  # fmt: skip
-        t_peak = grid_time(t0, duration, power, position, steps)
+            steps = steps_next
         if f_peak > best_f:
-            best_f, best_t = f_peak, t_peak
+            best_f, best_t = f_peak, grid_time(t0, duration, power, position, steps)
         if landed:
             if f_land > best_f:
                 best_f, best_t = f_land, t_land
@@ -379,16 +409,12 @@ def drop_outputs(
     for stage in range(3):
         if landed and not glide:
             break  # the window ended at touchdown and nothing follows the drop below it
-        if stage == INITIAL_INFLATION:
-            t0, duration, steps = 0.0, c.t_f1_s, steps_initial
-        elif stage == FILLING:
-            t0, duration, steps = c.t_f1_s, c.t_f2_s - c.t_f1_s, steps_filling
-        else:
-            if glide_s <= 0.0:
-                break
-            needed = glide_s * glide_rate_per_s(u, w, h, c) / rate_step
-            t0, duration = c.t_f2_s, glide_s
-            steps = min(max(min_glide, int(math.ceil(needed))), max_glide)
+        if stage == FULLY_OPEN and glide_s <= 0.0:
+            break
+        t0, duration, steps = stage_span(
+            stage, c, u, w, h, glide_s, steps_initial, steps_filling, min_glide, rate_step,
+            max_glide,
+        )  # fmt: skip
         power = stage_grid_power(stage, c)
         start = (u, w, h, x)
         f_peak, position = -np.inf, 0.0
@@ -404,19 +430,13 @@ def drop_outputs(
             )  # fmt: skip
             if landed:
                 break  # after touchdown only the glide is followed: no peak to refine
-            f_peak, position, index_error, force_error = refine_peak(forces, steps)
-            if f_peak < best_f or steps >= max_steps:
+            f_peak, position, steps_next = stage_peak(
+                forces, steps, duration, power, best_f, landed_here, peak_time_tol_s,
+                peak_force_rel_tol, max_steps,
+            )  # fmt: skip
+            if steps_next == 0:
                 break
-            if landed_here and not math.isfinite(index_error):
-                break
-            local_dt = duration * power * (max(position, 0.5) / steps) ** (power - 1.0) / steps
-            time_factor = math.sqrt(index_error * local_dt / peak_time_tol_s)
-            force_factor = (force_error / (peak_force_rel_tol * f_peak)) ** (1.0 / 3.0)
-            factor = max(time_factor, force_factor)
-            if factor <= 1.0:
-                break
-            steps = min(int(math.ceil(1.1 * factor * steps)) if math.isfinite(factor)
-                        else 4 * steps, max_steps)  # fmt: skip
+            steps = steps_next
         if not landed:
             if f_peak > best_f:
                 best_f, best_t = f_peak, grid_time(t0, duration, power, position, steps)
@@ -731,6 +751,8 @@ COMPILED = (
     'refine_peak',
     'grid_time',
     'stage_grid_power',
+    'stage_span',
+    'stage_peak',
     'stage_run',
     'drop_peak',
     'batch_peaks',

@@ -589,8 +589,8 @@ MUTANTS = (
     _m(
         'batch-touchdown-not-counted',
         KER,
-        'if f_land > best_f:',
-        'if False:',
+        '        if landed:\n            if f_land > best_f:',
+        '        if landed:\n            if False:',
         'batch: the force at touchdown never counts',
     ),
     _m(
@@ -603,8 +603,8 @@ MUTANTS = (
     _m(
         'batch-peak-never-refined',
         KER,
-        '            if factor <= 1.0:\n                break',
-        '            break',
+        '    if factor <= 1.0:\n',
+        '    if True:\n',
         "batch: the stage's step never follows the peak's error bound (80 steps whatever t_f1)",
     ),
     _m(
@@ -624,8 +624,8 @@ MUTANTS = (
     _m(
         'batch-landed-stage-not-refined',
         KER,
-        '            if f_peak < best_f or steps >= max_steps:\n',
-        '            if landed or f_peak < best_f or steps >= max_steps:\n',
+        '    if f_peak < best_f or steps >= max_steps:\n',
+        '    if landed or f_peak < best_f or steps >= max_steps:\n',
         'batch: a stage that ends at touchdown is never refined (the 600 s glide peak 23 ms late)',
     ),
     _m(
@@ -645,8 +645,8 @@ MUTANTS = (
     _m(
         'batch-start-from-the-first-row',
         KER,
-        'u, w, h, _ = initial_state(values)',
-        'u, w, h, _ = initial_state(samples[0])',
+        'u, w, h, _ = initial_state(values)\n        f, t = drop_peak(',
+        'u, w, h, _ = initial_state(samples[0])\n        f, t = drop_peak(',
         "batch: every drop starts from the first row's speed, altitude and angle",
     ),
 )
