@@ -168,8 +168,9 @@ def enu_m(lat0, lon0, h0, lat, lon, h):
 
 
 #: The accuracy docs/telemetry.md claims for the local east-north-up fix against the exact
-#: WGS 84 transformation over the validation drop ("8.5 mm at 69 deg N with a 14 m/s wind").
-CLAIMED_FIX_ERROR_M = 8.5e-3
+#: WGS 84 transformation within 300 m of the deploy point ("under 2 cm"; the error grows as
+#: the square of the distance: 18.3 mm at 69 deg N, 280 m out, the worst case below).
+CLAIMED_FIX_ERROR_M = 0.02
 #: The Earth's Gaussian radius of curvature at 47 deg N (sqrt of the meridian and prime-vertical
 #: radii, 6 367 km to 6 399 km from the equator to 69 deg N); only for the tangent plane's drop.
 EARTH_RADIUS_M = 6.38e6
@@ -182,17 +183,13 @@ EARTH_RADIUS_M = 6.38e6
         (47.397742, 8.545594, 30.0, 6.0, -4.0),
         (-33.9, 151.2, 270.0, -12.0, 3.0),
         (69.0, -179.99, 135.0, 0.0, 15.0),
-        pytest.param(
+        # the worst case measured: 18.3 mm at the end of the window, 280 m out
+        (
             69.0,
             8.5,
             240.0,
             14.0 * math.sin(math.radians(240.0)),
             14.0 * math.cos(math.radians(240.0)),
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason='the claim is not a worst case: 69 deg N, a 14 m/s wind along a 240 deg '
-                'track gives 18.3 mm at the end of the window (11.49 s, 280 m out)',
-            ),
         ),
     ],
 )

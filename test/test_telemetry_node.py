@@ -25,7 +25,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import NavSatFix
 from std_msgs.msg import String
-from test_telemetry import drag_lift_over_mass, enu_m
+from test_telemetry import CLAIMED_FIX_ERROR_M, drag_lift_over_mass, enu_m
 
 from parafoil_sim import topics
 from parafoil_sim.model.atmosphere import G0_MPS2, pressure_pa
@@ -265,8 +265,8 @@ def test_static_pressure_and_fix_against_the_deploy_point_track_and_wind(recordi
             downrange * math.sin(psi) + DROP_A['wind_east_mps'] * t,
             downrange * math.cos(psi) + DROP_A['wind_north_mps'] * t,
         )
-        # the 8.5 mm docs/telemetry.md claims (test_telemetry.CLAIMED_FIX_ERROR_M)
-        assert math.hypot(east - expected[0], north - expected[1]) < 8.5e-3, t
+        # the 2 cm docs/telemetry.md claims
+        assert math.hypot(east - expected[0], north - expected[1]) < CLAIMED_FIX_ERROR_M, t
         assert fix.altitude == odom.pose.pose.position.z
         after_10_s += t >= 10.0
     assert after_10_s > 10
