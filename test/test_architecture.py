@@ -105,6 +105,25 @@ def test_the_cycle_finder_finds_a_circle():
     assert find_cycle(graph) == ['p.a', 'p.b', 'p.a']
 
 
+#: The packages of the offline command-line tools: each is a thin shell over the model and the
+#: shared modules (model_options, result_files, figures, distributions, cli), never over another.
+OFFLINE_TOOLS = ('offline', 'study', 'loads', 'calibration', 'envelope')
+
+
+def test_no_offline_tool_imports_another():
+    """A tool that imports another's module breaks when that tool moves its code."""
+    modules = _modules()
+    graph = import_graph(modules)
+    assert 'parafoil_sim.model_options' in graph['parafoil_sim.envelope.deploy_envelope']
+    wrong = []
+    for tool in OFFLINE_TOOLS:
+        others = tuple(f'parafoil_sim.{t}' for t in OFFLINE_TOOLS if t != tool)
+        for name, imported in sorted(graph.items()):
+            if name == f'parafoil_sim.{tool}' or name.startswith(f'parafoil_sim.{tool}.'):
+                wrong += [f'{name} -> {m}' for m in sorted(imported) if m.startswith(others)]
+    assert wrong == []
+
+
 # --- batch columns -----------------------------------------------------------------------------
 
 #: The names the batch and the definition give a drop's row of inputs or the sample array.

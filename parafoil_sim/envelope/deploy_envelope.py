@@ -24,7 +24,8 @@ from typing import Optional, Sequence
 from ..cli import ExitStatus, OneLineParser, option_name, progress_bar, UsageError
 from ..model.outputs import GLIDE_BAND_DEG
 from ..model.parameters import DEFAULT_GLIDE_DURATION_S, InputError, OpeningInputs, SPECS_BY_NAME
-from ..offline.options import add_input_options, input_overrides, number, write_csv
+from ..model_options import add_input_options, input_overrides, number
+from ..result_files import write_csv
 from .search import altitude_ladder_m, Envelope, find_envelope, TOLERANCE_M
 
 PROG = 'deploy_envelope'

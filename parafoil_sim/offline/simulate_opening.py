@@ -20,8 +20,8 @@ from ..model.solver import simulate_drop, SolverError
 from ..model.solver_outputs import solver_outputs
 from ..model.telemetry import TELEMETRY_COLUMNS, telemetry_columns
 from ..model_options import add_input_options, input_overrides, number
+from ..result_files import jsonable, write_csv
 from .conditions import load_conditions, run_conditions
-from .outputs import jsonable, write_csv
 from .pflanz import pflanz_estimate
 
 PROG = 'simulate_opening'

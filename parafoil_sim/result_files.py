@@ -1,4 +1,4 @@
-"""What simulate_opening writes: CSV cells, a CSV written whole, values ready for JSON."""
+"""What the command-line tools write: CSV cells, a CSV written whole, values ready for JSON."""
 
 import csv
 from pathlib import Path
