@@ -15,6 +15,7 @@ to end at ``h = 0``, which ends the drop.
 
 import bisect
 from dataclasses import dataclass
+import itertools
 import math
 
 # --- Atmosphere: the 1976 U.S. Standard Atmosphere, two layers, by the spec's formulas ---
@@ -242,3 +243,259 @@ def simulate_pair(values, dt, glide_s=10.0):
     error: for a method of order p >= 1 it is at least (2^p - 1) times that error.
     """
     return simulate(values, dt, glide_s), simulate(values, dt, glide_s, refine=2)
+
+
+# --- The guided descent (the spec's guided_descent.md), solved by scipy's solve_ivp ---
+#
+# A second, independent reference for the three-dimensional flight: heading, bank with its
+# first-order lag, brakes on the glide areas, the shear term of a wind profile, touchdown at
+# ground_altitude_m and the ENU ground position. It shares nothing with the package (nor
+# with the RK4 oracle above, except the atmosphere and the inflation law of this file) and
+# integrates each smooth piece with Dormand-Prince 8(5,3) at rtol 1e-12: the pieces are cut
+# at t_f1, t_f2, every brake change after t_f2, and every altitude row of a wind profile
+# (where the shear jumps), and the drop ends at touchdown, found as a root on the dense output.
+
+#: The inputs of the guided descent beside those of :data:`DEFAULTS`, with the spec's defaults.
+GUIDED_DEFAULTS = {
+    'max_bank_deg': 20.0,
+    'bank_time_constant_s': 1.0,
+    'brake_drag_gain': 1.0,
+    'brake_lift_gain': 0.4,
+    'ground_altitude_m': 0.0,
+    'track_heading_deg': 0.0,
+    'wind_east_mps': 0.0,
+    'wind_north_mps': 0.0,
+}
+GUIDED_RTOL = 1e-12
+#: Absolute tolerances of (v, theta, psi, h, E, N, phi): m/s, rad, rad, m, m, m, rad.
+GUIDED_ATOL = (1e-10, 1e-13, 1e-13, 1e-9, 1e-9, 1e-9, 1e-13)
+V, THETA, PSI, H, EAST, NORTH, PHI = range(7)
+
+
+class WindProfile:
+    """The horizontal wind by altitude: linear between rows, constant beyond the ends."""
+
+    def __init__(self, altitudes_m, east_mps, north_mps):
+        if not (len(altitudes_m) == len(east_mps) == len(north_mps) >= 1):
+            raise ValueError('a profile needs three arrays of one length, at least one row')
+        if any(b <= a for a, b in itertools.pairwise(altitudes_m)):
+            raise ValueError('profile altitudes must increase strictly')
+        self.h = [float(x) for x in altitudes_m]
+        self.e = [float(x) for x in east_mps]
+        self.n = [float(x) for x in north_mps]
+
+    @classmethod
+    def constant(cls, east_mps, north_mps):
+        """A one-row profile: the constant wind."""
+        return cls([0.0], [east_mps], [north_mps])
+
+    def at(self, h):
+        """(w_E, w_N, dw_E/dh, dw_N/dh) at altitude h (the gradient of the row above a row)."""
+        hs = self.h
+        if h <= hs[0] or len(hs) == 1:
+            return self.e[0], self.n[0], 0.0, 0.0
+        if h >= hs[-1]:
+            return self.e[-1], self.n[-1], 0.0, 0.0
+        j = bisect.bisect_right(hs, h) - 1
+        span = hs[j + 1] - hs[j]
+        de = (self.e[j + 1] - self.e[j]) / span
+        dn = (self.n[j + 1] - self.n[j]) / span
+        return self.e[j] + de * (h - hs[j]), self.n[j] + dn * (h - hs[j]), de, dn
+
+
+class BrakeSchedule:
+    """Commanded brakes ``(left, right)`` by time: each row holds until the next; 0 before."""
+
+    def __init__(self, rows=()):
+        self.rows = sorted((float(t), float(left), float(right)) for t, left, right in rows)
+
+    def command(self, t):
+        """(left, right) commanded at time t."""
+        j = bisect.bisect_right([r[0] for r in self.rows], t) - 1
+        return (0.0, 0.0) if j < 0 else self.rows[j][1:]
+
+
+class GuidedDrop:
+    """The constants of one guided drop: the opening's :class:`Drop` plus brakes and wind."""
+
+    def __init__(self, values, brakes=(), profile=None):
+        guided = {k: float(v) for k, v in values.items() if k in GUIDED_DEFAULTS}
+        self.g = {**GUIDED_DEFAULTS, **guided}
+        self.drop = Drop({k: v for k, v in values.items() if k not in GUIDED_DEFAULTS})
+        self.brakes = brakes if isinstance(brakes, BrakeSchedule) else BrakeSchedule(brakes)
+        self.wind = profile or WindProfile.constant(
+            self.g['wind_east_mps'], self.g['wind_north_mps']
+        )
+        d = self.drop
+        v_k, theta_k, h_k, _ = d.y0
+        self.y0 = [v_k, theta_k, math.radians(self.g['track_heading_deg']), h_k, 0.0, 0.0, 0.0]
+
+    def command(self, t):
+        """(phi_cmd in rad, delta_s) in effect at t: zero before full opening (t_f2)."""
+        if t < self.drop.t_f2:
+            return 0.0, 0.0
+        left, right = self.brakes.command(t)
+        return math.radians(self.g['max_bank_deg']) * (right - left), 0.5 * (left + right)
+
+    def areas(self, stage, t):
+        """Drag and lift areas, m^2: the opening's law, the glide's scaled by the brakes."""
+        cd, cl = self.drop.areas(stage, t)
+        if stage != OPEN:
+            return cd, cl
+        _, delta_s = self.command(t)
+        return (
+            cd * (1.0 + self.g['brake_drag_gain'] * delta_s),
+            cl * (1.0 + self.g['brake_lift_gain'] * delta_s),
+        )
+
+    def rates(self, stage, t, y):
+        """The spec's right-hand side for y = (v, theta, psi, h, E, N, phi)."""
+        v, theta, psi, h, _, _, phi = y
+        cd, cl = self.areas(stage, t)
+        q = 0.5 * density(h) * v * v
+        drag, lift = q * cd / self.drop.m, q * cl / self.drop.m
+        w_e, w_n, dwe_dh, dwn_dh = self.wind.at(h)
+        dh = -v * math.sin(theta)
+        s_e, s_n = -dwe_dh * dh, -dwn_dh * dh  # the shear term
+        along = s_e * math.sin(psi) + s_n * math.cos(psi)
+        dv = G * math.sin(theta) - drag + math.cos(theta) * along
+        dtheta = (G * math.cos(theta) - lift * math.cos(phi) - math.sin(theta) * along) / v
+        cos_theta = math.cos(theta)
+        if abs(cos_theta) < 1e-12:  # a vertical dive: the heading is held
+            dpsi = 0.0
+        else:
+            dpsi = (lift * math.sin(phi) + s_e * math.cos(psi) - s_n * math.sin(psi)) / (
+                v * cos_theta
+            )
+        de = v * cos_theta * math.sin(psi) + w_e
+        dn = v * cos_theta * math.cos(psi) + w_n
+        if stage == OPEN:
+            phi_cmd, _ = self.command(t)
+            dphi = (phi_cmd - phi) / self.g['bank_time_constant_s']
+        else:
+            dphi = 0.0
+        return [dv, dtheta, dpsi, dh, de, dn, dphi]
+
+    def accelerations(self, stage, t, y):
+        """Aerodynamic force over mass, (drag/M, lift/M), m/s^2, at a state."""
+        cd, cl = self.areas(stage, t)
+        q = 0.5 * density(y[H]) * y[V] ** 2
+        return q * cd / self.drop.m, q * cl / self.drop.m
+
+
+@dataclass
+class GuidedPiece:
+    """One smooth piece of the solution: a stage, its span and solve_ivp's dense output."""
+
+    stage: int
+    t0: float
+    t1: float
+    sol: object
+
+
+@dataclass
+class GuidedTrajectory:
+    """The guided oracle's solution: dense pieces, in time order, and how it ended."""
+
+    drop: GuidedDrop
+    pieces: list
+    landed: bool
+
+    @property
+    def end_s(self):
+        """Time the drop ended (touchdown or the end of the glide), s."""
+        return self.pieces[-1].t1
+
+    def _piece(self, t):
+        for piece in self.pieces:
+            if t <= piece.t1:
+                return piece
+        return self.pieces[-1]
+
+    def state(self, t):
+        """State (v, theta, psi, h, E, N, phi) at time t (a kink belongs to the earlier piece)."""
+        piece = self._piece(t)
+        if piece.sol is None:
+            return list(self.drop.y0)
+        return [float(x) for x in piece.sol(min(max(t, piece.t0), piece.t1))]
+
+    def rates(self, t):
+        """The right-hand side at time t (of the piece that holds t)."""
+        piece = self._piece(t)
+        return self.drop.rates(piece.stage, t, self.state(t))
+
+    def stage(self, t):
+        """Stage of the piece that holds t."""
+        return self._piece(t).stage
+
+    def final(self):
+        """State at the end of the drop."""
+        return self.state(self.end_s)
+
+
+def simulate_guided(values, brakes=(), profile=None, glide_s=10.0, rtol=GUIDED_RTOL):
+    """Solve one guided drop from line stretch to touchdown or ``t_f2 + glide_s``.
+
+    ``values``: input overrides (the opening's and :data:`GUIDED_DEFAULTS`' names);
+    ``brakes``: rows ``(time_s, left, right)``; ``profile``: a :class:`WindProfile` or None
+    (then the constant wind of ``wind_east_mps``, ``wind_north_mps``).
+    """
+    from scipy.integrate import solve_ivp
+
+    gd = GuidedDrop(values, brakes, profile)
+    d = gd.drop
+    ground = gd.g['ground_altitude_m']
+    y = list(gd.y0)
+    end = d.t_f2 + glide_s
+    if y[H] <= ground and math.sin(y[THETA]) > 0.0:
+        return GuidedTrajectory(gd, [GuidedPiece(INITIAL, 0.0, 0.0, None)], True)
+    cuts = sorted({t for t, _, _ in gd.brakes.rows if d.t_f2 < t < end})
+    spans = [(INITIAL, 0.0, d.t_f1), (FILLING, d.t_f1, d.t_f2)]
+    edges = [d.t_f2, *cuts, end]
+    spans += [(OPEN, a, b) for a, b in itertools.pairwise(edges)]
+    rows = gd.wind.h if len(gd.wind.h) > 1 else []
+    pieces = []
+    for stage, t0, t1 in spans:
+        skip = None  # the profile row the last piece ended on (its event is zero at the start)
+        while t0 < t1:
+
+            def ground_event(t, yy):
+                return yy[H] - ground
+
+            ground_event.terminal = True
+            ground_event.direction = -1
+            events = [ground_event]
+            for k, row in enumerate(rows):
+                if k == skip:
+                    continue
+
+                def row_event(t, yy, row=row):
+                    return yy[H] - row
+
+                row_event.terminal = True
+                events.append(row_event)
+            sol = solve_ivp(
+                lambda t, yy, stage=stage: gd.rates(stage, t, yy),
+                (t0, t1),
+                y,
+                method='DOP853',
+                rtol=rtol,
+                atol=GUIDED_ATOL,
+                dense_output=True,
+                events=events,
+            )
+            if not sol.success:
+                raise RuntimeError(f'oracle: solve_ivp failed: {sol.message}')
+            t_end = float(sol.t[-1])
+            pieces.append(GuidedPiece(stage, t0, t_end, sol.sol))
+            y = [float(x) for x in sol.y[:, -1]]
+            if sol.status == 1:  # an event ended the piece
+                if len(sol.t_events[0]):
+                    y[H] = ground
+                    return GuidedTrajectory(gd, pieces, True)
+                fired = next(i for i in range(1, len(events)) if len(sol.t_events[i]))
+                active = [k for k in range(len(rows)) if k != skip]
+                skip = active[fired - 1]
+                y[H] = rows[skip]
+            t0 = t_end
+    return GuidedTrajectory(gd, pieces, False)
