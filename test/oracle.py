@@ -289,14 +289,22 @@ class WindProfile:
         """A one-row profile: the constant wind."""
         return cls([0.0], [east_mps], [north_mps])
 
-    def at(self, h):
-        """(w_E, w_N, dw_E/dh, dw_N/dh) at altitude h (the gradient of the row above a row)."""
+    def layer(self, h, climbing):
+        """Index of the layer at h: -1 below the first row, j between rows j and j + 1; at a
+        row, the layer the load moves into."""
+        if climbing:
+            return bisect.bisect_right(self.h, h) - 1
+        return bisect.bisect_left(self.h, h) - 1
+
+    def at(self, h, layer=None):
+        """(w_E, w_N, dw_E/dh, dw_N/dh) at altitude h, by the law of ``layer`` (extended past
+        its rows; by default the layer that holds h)."""
         hs = self.h
-        if h <= hs[0] or len(hs) == 1:
+        j = bisect.bisect_right(hs, h) - 1 if layer is None else layer
+        if j < 0 or len(hs) == 1:
             return self.e[0], self.n[0], 0.0, 0.0
-        if h >= hs[-1]:
+        if j >= len(hs) - 1:
             return self.e[-1], self.n[-1], 0.0, 0.0
-        j = bisect.bisect_right(hs, h) - 1
         span = hs[j + 1] - hs[j]
         de = (self.e[j + 1] - self.e[j]) / span
         dn = (self.n[j + 1] - self.n[j]) / span
@@ -348,13 +356,14 @@ class GuidedDrop:
             cl * (1.0 + self.g['brake_lift_gain'] * delta_s),
         )
 
-    def rates(self, stage, t, y):
-        """The spec's right-hand side for y = (v, theta, psi, h, E, N, phi)."""
+    def rates(self, stage, t, y, layer=None):
+        """The spec's right-hand side for y = (v, theta, psi, h, E, N, phi); ``layer``: the
+        wind profile's layer that holds over the piece (default: the one at h)."""
         v, theta, psi, h, _, _, phi = y
         cd, cl = self.areas(stage, t)
         q = 0.5 * density(h) * v * v
         drag, lift = q * cd / self.drop.m, q * cl / self.drop.m
-        w_e, w_n, dwe_dh, dwn_dh = self.wind.at(h)
+        w_e, w_n, dwe_dh, dwn_dh = self.wind.at(h, layer)
         dh = -v * math.sin(theta)
         s_e, s_n = -dwe_dh * dh, -dwn_dh * dh  # the shear term
         along = s_e * math.sin(psi) + s_n * math.cos(psi)
@@ -474,8 +483,9 @@ def simulate_guided(values, brakes=(), profile=None, glide_s=10.0, rtol=GUIDED_R
 
                 row_event.terminal = True
                 events.append(row_event)
+            layer = gd.wind.layer(y[H], math.sin(y[THETA]) < 0.0)
             sol = solve_ivp(
-                lambda t, yy, stage=stage: gd.rates(stage, t, yy),
+                lambda t, yy, stage=stage, layer=layer: gd.rates(stage, t, yy, layer),
                 (t0, t1),
                 y,
                 method='DOP853',

@@ -8,6 +8,7 @@ They run on every engine in :data:`ENGINES` that flies the guided descent: the o
 learn the three-dimensional flight.
 """
 
+import bisect
 import itertools
 import math
 
@@ -15,6 +16,8 @@ import numpy as np
 import oracle
 import pytest
 from scipy.integrate import quad
+
+from parafoil_sim.model import guided, OpeningInputs
 
 G = 9.80665  # m/s^2, standard gravity (3rd CGPM, 1901)
 
@@ -24,8 +27,66 @@ def fly_oracle(values, brakes=(), profile=None, glide_s=10.0):
     return oracle.simulate_guided(values, brakes, profile, glide_s)
 
 
+class SteppedFlight:
+    """The model's stepper flown over a fine grid, read between grid points by cubic Hermite
+    interpolation of its states and slopes (error ~ (10 ms)^4 y'''' / 384, far below the
+    checks' bounds); each grid cell keeps the stage and brakes of its steps, so no
+    interpolation reaches across a kink or a change of command."""
+
+    GRID_S = 0.01
+
+    def __init__(self, values, brakes=(), profile=None, glide_s=10.0):
+        opening = {k: v for k, v in values.items() if k in oracle.DEFAULTS}
+        extra = {k: v for k, v in values.items() if k not in oracle.DEFAULTS}
+        wind = guided.WindProfile()
+        if profile is not None:
+            wind = guided.WindProfile(profile.h, profile.e, profile.n)
+        inputs = OpeningInputs(**opening)
+        stepper = guided.GuidedStepper(inputs, guided.GuidedInputs(**extra, wind_profile=wind))
+        c, g = stepper._c, stepper._g
+        end = inputs.t_f2_s + glide_s
+        rows = {float(t): (left, right) for t, left, right in brakes}
+        times = set(np.arange(0.0, end, self.GRID_S).tolist()) | {end, *rows}
+        times |= {inputs.t_f1_s, inputs.t_f2_s}
+        self.cells = []
+        t_prev, y_prev = 0.0, stepper.state
+        if 0.0 in rows:
+            stepper.set_command(*rows[0.0])
+        for t in sorted(x for x in times if 0.0 < x <= end):
+            if stepper.time_s >= inputs.t_f2_s:
+                stepper.step_s = 0.02
+            stage = guided.step_stage(t_prev, c)
+            brakes_now = stepper.command if stage == 2 else (0.0, 0.0)
+            stepper.advance_to(t)
+            t1, y1 = stepper.time_s, stepper.state
+            layer = guided.wind_layer(y_prev[3], -y_prev[0] * math.sin(y_prev[1]), g)
+            k0 = guided.guided_slopes(stage, layer, t_prev, y_prev, c, g, *brakes_now)
+            k1 = guided.guided_slopes(stage, layer, t1, y1, c, g, *brakes_now)
+            self.cells.append((t_prev, t1, np.array(y_prev), np.array(y1), np.array(k0),
+                               np.array(k1)))  # fmt: skip
+            if t in rows:
+                stepper.set_command(*rows[t])
+            t_prev, y_prev = t1, y1
+            if stepper.landed:
+                break
+        self.landed = stepper.landed
+        self.end_s = stepper.time_s
+
+    def state(self, t):
+        """State (v, theta, psi, h, E, N, phi) at time t (a kink belongs to the earlier cell)."""
+        ends = [cell[1] for cell in self.cells]
+        j = min(bisect.bisect_left(ends, t), len(self.cells) - 1)
+        t0, t1, y0, y1, k0, k1 = self.cells[j]
+        h = t1 - t0
+        s = min(max((t - t0) / h, 0.0), 1.0) if h > 0 else 0.0
+        h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+        h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+        y = h00 * y0 + h10 * h * k0 + h01 * y1 + h11 * h * k1
+        return [float(x) for x in y[:7]]
+
+
 #: (name, fly) of every engine that flies the guided descent.
-ENGINES = [('oracle', fly_oracle)]
+ENGINES = [('oracle', fly_oracle), ('stepper', SteppedFlight)]
 ENGINE_IDS = [name for name, _ in ENGINES]
 FLY = [fly for _, fly in ENGINES]
 

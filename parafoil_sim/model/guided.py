@@ -1,0 +1,532 @@
+"""The guided descent, written once: heading, bank, brakes, a wind profile, touchdown.
+
+The flight of ``docs/steering.md``: the opening model of :mod:`.dynamics` in three
+dimensions, steered by two brake lines once the canopy is fully open. State
+``(v, theta, psi, h, E, N, phi, s)``: speed through the air, path angle below the horizon,
+heading of the air velocity (clockwise from north), altitude, ground position east and
+north of the deploy point (m), bank (positive right wing down) and the horizontal distance
+flown through the air ``s`` (m, the opening model's downrange ``x``). With
+``D = q (CA)_D``, ``L = q (CA)_L``, ``q = rho(h) v^2 / 2``, ``M = m_w + m_s`` and the wind
+``w(h) = (w_E(h), w_N(h))``::
+
+    dv/dt     = g sin(theta) - D/M             + cos(theta) (s_E sin(psi) + s_N cos(psi))
+    dtheta/dt = (g cos(theta) - (L/M) cos(phi) - sin(theta) (s_E sin(psi) + s_N cos(psi))) / v
+    dpsi/dt   = ((L/M) sin(phi) + s_E cos(psi) - s_N sin(psi)) / (v cos(theta))
+    dh/dt     = -v sin(theta)
+    dE/dt     = v cos(theta) sin(psi) + w_E(h),   dN/dt = v cos(theta) cos(psi) + w_N(h)
+    dphi/dt   = (phi_cmd - phi) / bank_time_constant_s          (fully open; phi = 0 before)
+
+with the shear term ``s = -(dw/dh) dh/dt`` (the air mass accelerating past a load that
+sinks through a wind gradient). The brakes ``delta_left, delta_right`` in [0, 1] act only
+once the canopy is fully open: ``phi_cmd = max_bank_deg (delta_right - delta_left)`` and the
+glide's areas grow with the symmetric brake ``delta_s = (delta_left + delta_right) / 2``:
+``(CA)_D,s (1 + brake_drag_gain delta_s)``, ``(CA)_L,s (1 + brake_lift_gain delta_s)``. At
+zero brakes, zero bank and no shear these are the opening model's equations in the path
+form (the areas are :func:`.dynamics.aero_areas_m2`, the force is Eq. 2 of
+:func:`.dynamics.opening_force_n`).
+
+Like :mod:`.dynamics`, the functions here take and return plain floats (``math`` only).
+"""
+
+from dataclasses import dataclass, field
+import math
+from typing import NamedTuple, Optional, Sequence
+
+import numpy as np
+
+from .atmosphere import density_at_kgpm3, G0_MPS2
+from .dynamics import (
+    aero_areas_m2,
+    DropConstants,
+    FULLY_OPEN,
+    opening_force_n,
+    Stage,
+    stage_at,
+    step_stage,
+)
+from .parameters import InputError, InputSpec, OpeningInputs
+
+#: The inputs of the guided descent (guided_descent.md), checked like the opening's. They
+#: join the one input list of :mod:`.parameters` when that list is restructured; until then
+#: they are stated here, once.
+GUIDED_SPECS: tuple[InputSpec, ...] = (
+    # Cargo ram-air canopies bank 15 to 30 deg at full toggle; past 45 deg a point mass with
+    # a lag is no longer a fair model of the spiral.
+    InputSpec('max_bank_deg', 20.0, 0.0, 45.0, 'deg', 'steady bank at full asymmetric brake'),
+    # 0.05 s: a small canopy on short lines; 10 s: the largest, with long lines.
+    InputSpec(
+        'bank_time_constant_s', 1.0, 0.05, 10.0, 's', 'first-order lag from brake command to bank'
+    ),
+    # Relative increase of the glide's drag and lift areas at full symmetric brake.
+    InputSpec('brake_drag_gain', 1.0, 0.0, 5.0, '1', 'relative drag area increase at full brake'),
+    InputSpec('brake_lift_gain', 0.4, 0.0, 3.0, '1', 'relative lift area increase at full brake'),
+    # The highest airfields are below 4.5 km; 9 km leaves room for a mountain drop zone.
+    InputSpec('ground_altitude_m', 0.0, 0.0, 9000.0, 'm', 'elevation of the ground'),
+)
+GUIDED_SPECS_BY_NAME: dict[str, InputSpec] = {s.name: s for s in GUIDED_SPECS}
+
+#: Components of the state (v, theta, psi, h, E, N, phi, s).
+STATE_SIZE = 8
+
+
+class GuidedConstants(NamedTuple):
+    """The constants of the guided descent of one drop (floats and tuples)."""
+
+    max_bank_rad: float
+    bank_time_constant_s: float
+    brake_drag_gain: float
+    brake_lift_gain: float
+    ground_altitude_m: float
+    wind_east_mps: float
+    wind_north_mps: float
+    profile_altitudes_m: tuple
+    profile_east_mps: tuple
+    profile_north_mps: tuple
+
+
+@dataclass(frozen=True)
+class WindProfile:
+    """A horizontal wind by altitude: linear between rows, constant beyond the first and last.
+
+    An empty profile (the default) means the constant wind of the drop.
+    """
+
+    altitudes_m: tuple = ()
+    east_mps: tuple = ()
+    north_mps: tuple = ()
+
+    def __post_init__(self) -> None:
+        columns = {'altitudes_m': self.altitudes_m, 'east_mps': self.east_mps}
+        columns['north_mps'] = self.north_mps
+        for name, column in columns.items():
+            values = tuple(float(x) for x in column)
+            if not all(math.isfinite(x) for x in values):
+                raise InputError(f'wind profile {name} has a value that is not finite')
+            object.__setattr__(self, name, values)
+        if not len(self.altitudes_m) == len(self.east_mps) == len(self.north_mps):
+            raise InputError(
+                'wind profile: altitudes, east and north must have one length, not'
+                f' {len(self.altitudes_m)}, {len(self.east_mps)}, {len(self.north_mps)}'
+            )
+        for k in range(1, len(self.altitudes_m)):
+            if self.altitudes_m[k] <= self.altitudes_m[k - 1]:
+                raise InputError(
+                    f'wind profile altitudes must increase strictly: row {k} has'
+                    f' {self.altitudes_m[k]:g} m after {self.altitudes_m[k - 1]:g} m'
+                )
+
+    def __len__(self) -> int:
+        return len(self.altitudes_m)
+
+
+@dataclass(frozen=True)
+class GuidedInputs:
+    """The guided descent's inputs of one drop, validated: brakes, heading, wind, ground."""
+
+    max_bank_deg: float = GUIDED_SPECS_BY_NAME['max_bank_deg'].default
+    bank_time_constant_s: float = GUIDED_SPECS_BY_NAME['bank_time_constant_s'].default
+    brake_drag_gain: float = GUIDED_SPECS_BY_NAME['brake_drag_gain'].default
+    brake_lift_gain: float = GUIDED_SPECS_BY_NAME['brake_lift_gain'].default
+    ground_altitude_m: float = GUIDED_SPECS_BY_NAME['ground_altitude_m'].default
+    track_heading_deg: float = 0.0
+    wind_east_mps: float = 0.0
+    wind_north_mps: float = 0.0
+    wind_profile: WindProfile = field(default_factory=WindProfile)
+
+    def __post_init__(self) -> None:
+        for spec in GUIDED_SPECS:
+            object.__setattr__(self, spec.name, spec.check(getattr(self, spec.name)))
+        for name in ('track_heading_deg', 'wind_east_mps', 'wind_north_mps'):
+            value = float(getattr(self, name))
+            if not math.isfinite(value):
+                raise InputError(f'{name} = {value} is not finite')
+            object.__setattr__(self, name, value)
+
+    def check_against(self, inputs: OpeningInputs) -> None:
+        """Refuse a ground above the deploy altitude (the one bound across the two lists)."""
+        if self.ground_altitude_m > inputs.deploy_altitude_m:
+            raise InputError(
+                f'ground_altitude_m = {self.ground_altitude_m:g} m is above deploy_altitude_m'
+                f' = {inputs.deploy_altitude_m:g} m'
+            )
+
+    def constants(self) -> GuidedConstants:
+        """The constants the equations take."""
+        p = self.wind_profile
+        return GuidedConstants(
+            math.radians(self.max_bank_deg),
+            self.bank_time_constant_s,
+            self.brake_drag_gain,
+            self.brake_lift_gain,
+            self.ground_altitude_m,
+            self.wind_east_mps,
+            self.wind_north_mps,
+            p.altitudes_m,
+            p.east_mps,
+            p.north_mps,
+        )
+
+
+# --- The equations ----------------------------------------------------------------------
+
+
+def wind_layer(h_m, dh_dt, g):
+    """The layer of the wind profile a step (or a piece) starting at ``h_m`` flies in.
+
+    ``-1`` below the first row, ``k`` between rows k and k + 1, ``n - 1`` above the last
+    row (``n`` rows); at a row exactly, the layer the load is moving into (by the sign of
+    ``dh_dt``). The gradient of the wind jumps at a row, so an integrator holds one layer's
+    law over a step and ends the step at the row (:func:`crossed_row`), as it holds one
+    stage's law between kinks.
+    """
+    hs = g.profile_altitudes_m
+    n = len(hs)
+    layer = -1
+    for k in range(n):
+        if hs[k] < h_m or (hs[k] == h_m and dh_dt >= 0.0):
+            layer = k
+    return layer
+
+
+def wind_at(h_m, layer, g):
+    """Wind and its gradient in ``layer`` (:func:`wind_layer`): ``(w_E, w_N, dw_E/dh, dw_N/dh)``.
+
+    The constant wind without a profile; with one, linear between rows (extended past them
+    within a step), constant below the first and above the last row.
+    """
+    hs = g.profile_altitudes_m
+    n = len(hs)
+    if n == 0:
+        return g.wind_east_mps, g.wind_north_mps, 0.0, 0.0
+    if layer < 0:
+        return g.profile_east_mps[0], g.profile_north_mps[0], 0.0, 0.0
+    if layer >= n - 1:
+        return g.profile_east_mps[n - 1], g.profile_north_mps[n - 1], 0.0, 0.0
+    span = hs[layer + 1] - hs[layer]
+    de = (g.profile_east_mps[layer + 1] - g.profile_east_mps[layer]) / span
+    dn = (g.profile_north_mps[layer + 1] - g.profile_north_mps[layer]) / span
+    above = h_m - hs[layer]
+    return g.profile_east_mps[layer] + de * above, g.profile_north_mps[layer] + dn * above, de, dn
+
+
+def brake_effect(stage, left, right, g):
+    """What the brakes do in ``stage``: ``(phi_cmd rad, drag factor, lift factor)``.
+
+    Nothing before full opening; then the bank command and the symmetric brake's factors.
+    """
+    if stage != FULLY_OPEN:
+        return 0.0, 1.0, 1.0
+    symmetric = 0.5 * (left + right)
+    return (
+        g.max_bank_rad * (right - left),
+        1.0 + g.brake_drag_gain * symmetric,
+        1.0 + g.brake_lift_gain * symmetric,
+    )
+
+
+def guided_forces(stage, t_s, v, h, c, drag_factor, lift_factor):
+    """Drag and lift over the mass, ``(D/M, L/M)`` in m/s^2, with the brakes' factors."""
+    drag_m2, lift_m2 = aero_areas_m2(stage, t_s, c)
+    q_over_m = 0.5 * density_at_kgpm3(h) * v * v / c.total_mass_kg
+    return q_over_m * drag_m2 * drag_factor, q_over_m * lift_m2 * lift_factor
+
+
+def guided_slopes(stage, layer, t_s, y, c, g, left, right):
+    """The right-hand side: the time derivative of ``y = (v, theta, psi, h, E, N, phi, s)``.
+
+    ``stage`` is the inflation law's stage and ``layer`` the wind profile's
+    (:func:`wind_layer`) that hold over the step.
+    """
+    v, theta, psi, h, _, _, phi, _ = y
+    phi_cmd, drag_factor, lift_factor = brake_effect(stage, left, right, g)
+    drag, lift = guided_forces(stage, t_s, v, h, c, drag_factor, lift_factor)
+    w_e, w_n, dwe_dh, dwn_dh = wind_at(h, layer, g)
+    sin_t, cos_t = math.sin(theta), math.cos(theta)
+    sin_p, cos_p = math.sin(psi), math.cos(psi)
+    dh = -v * sin_t
+    s_e, s_n = -dwe_dh * dh, -dwn_dh * dh
+    along = s_e * sin_p + s_n * cos_p
+    dv = G0_MPS2 * sin_t - drag + cos_t * along
+    dtheta = (G0_MPS2 * cos_t - lift * math.cos(phi) - sin_t * along) / v
+    horizontal = v * cos_t
+    if abs(cos_t) < 1e-12:  # a vertical dive (only at a vertical deploy): the heading is held
+        dpsi = 0.0
+    else:
+        dpsi = (lift * math.sin(phi) + s_e * cos_p - s_n * sin_p) / horizontal
+    dphi = (phi_cmd - phi) / g.bank_time_constant_s if stage == FULLY_OPEN else 0.0
+    return (dv, dtheta, dpsi, dh, horizontal * sin_p + w_e, horizontal * cos_p + w_n, dphi,
+            horizontal)  # fmt: skip
+
+
+def guided_force(stage, t_s, y, c, g, left, right):
+    """Path acceleration dv/dt (m/s^2) and opening force F_k (Eq. 2, N) at a state."""
+    layer = wind_layer(y[3], -y[0] * math.sin(y[1]), g)
+    accel = guided_slopes(stage, layer, t_s, y, c, g, left, right)[0]
+    return accel, opening_force_n(accel, math.cos(y[1]), math.sin(y[1]), c.load_mass_kg)
+
+
+def _axpy(y, a, k):
+    return tuple(y[i] + a * k[i] for i in range(STATE_SIZE))
+
+
+def guided_rk4_step(stage, t_s, y, dt_s, c, g, left, right):
+    """One classical Runge-Kutta step of :func:`guided_slopes` from ``(t, y)``.
+
+    The wind profile's law is the one of the layer the step starts in.
+    """
+    half = 0.5 * dt_s
+    layer = wind_layer(y[3], -y[0] * math.sin(y[1]), g)
+    k1 = guided_slopes(stage, layer, t_s, y, c, g, left, right)
+    k2 = guided_slopes(stage, layer, t_s + half, _axpy(y, half, k1), c, g, left, right)
+    k3 = guided_slopes(stage, layer, t_s + half, _axpy(y, half, k2), c, g, left, right)
+    k4 = guided_slopes(stage, layer, t_s + dt_s, _axpy(y, dt_s, k3), c, g, left, right)
+    sixth = dt_s / 6.0
+    return tuple(y[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]) for i in range(STATE_SIZE))
+
+
+def crossed_row(h0, h1, g):
+    """Index of the first wind-profile row a step from ``h0`` to ``h1`` crosses, or -1.
+
+    The gradient of the wind jumps at every row of a profile of two rows or more, so a step
+    must end there, as at t_f1 and t_f2.
+    """
+    hs = g.profile_altitudes_m
+    best, best_gap = -1, math.inf
+    if len(hs) < 2:
+        return -1
+    for k in range(len(hs)):
+        row = hs[k]
+        if (h1 < row < h0) or (h0 < row < h1):
+            gap = abs(h0 - row)
+            if gap < best_gap:
+                best, best_gap = k, gap
+    return best
+
+
+def guided_step_to_ground(stage, t_s, y, dt_s, c, g, left, right):
+    """One RK4 step, ended at touchdown or at a wind-profile row: ``(y, dt, landed)``.
+
+    As :func:`.dynamics.rk4_step_to_ground`: where h, taken as linear over the step, reaches
+    ``ground_altitude_m`` the step is taken again to there and h set to the ground; a step
+    that crosses a row of the wind profile (where the shear jumps) is cut at the row the
+    same way, so no step integrates across the jump.
+    """
+    ground = g.ground_altitude_m
+    y1 = guided_rk4_step(stage, t_s, y, dt_s, c, g, left, right)
+    h0, h1 = y[3] - ground, y1[3] - ground
+    if h1 <= 0.0 <= h0 and h1 < h0:
+        dt_s = dt_s * h0 / (h0 - h1)
+        y1 = guided_rk4_step(stage, t_s, y, dt_s, c, g, left, right)
+        y1 = (*y1[:3], ground, *y1[4:])
+        return y1, dt_s, True
+    row = crossed_row(y[3], y1[3], g)
+    if row >= 0:
+        level = g.profile_altitudes_m[row]
+        dt_s = dt_s * (y[3] - level) / (y[3] - y1[3])
+        y1 = guided_rk4_step(stage, t_s, y, dt_s, c, g, left, right)
+    return y1, dt_s, False
+
+
+def initial_state(inputs: OpeningInputs, guided: GuidedInputs) -> tuple:
+    """The state at line stretch: deploy speed and angle, heading, altitude, the origin."""
+    return (
+        inputs.deploy_speed_mps,
+        inputs.deploy_angle_rad,
+        math.radians(guided.track_heading_deg),
+        inputs.deploy_altitude_m,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+    )
+
+
+# --- The stepper ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class GuidedSample:
+    """The state of a guided drop at one simulated time, with the brakes in effect."""
+
+    time_s: float
+    velocity_mps: float
+    path_angle_rad: float
+    heading_rad: float
+    altitude_m: float
+    east_m: float
+    north_m: float
+    bank_rad: float
+    downrange_m: float
+    acceleration_mps2: float
+    opening_force_n: float
+    stage: Stage
+    landed: bool
+    left_brake: float
+    right_brake: float
+
+
+class GuidedStepper:
+    """Step one guided drop forward in simulated time with fixed RK4 steps.
+
+    Steps never cross t_f1 or t_f2 and end exactly on the requested time; the brake command
+    is held between calls of :meth:`advance_to` (so a change of command is a step boundary)
+    and acts from full opening on. ``step_s`` may change between calls, as in
+    :class:`.stepper.OpeningStepper`.
+    """
+
+    def __init__(
+        self,
+        inputs: OpeningInputs,
+        guided: Optional[GuidedInputs] = None,
+        step_s: float = 1e-3,
+    ) -> None:
+        if not (math.isfinite(step_s) and step_s > 0.0):
+            raise ValueError(f'step_s = {step_s} must be finite and > 0')
+        self.inputs = inputs
+        self.guided = guided or GuidedInputs()
+        self.guided.check_against(inputs)
+        self.step_s = step_s
+        self._c = DropConstants.from_inputs(inputs)
+        self._g = self.guided.constants()
+        self._t = 0.0
+        self._y = initial_state(inputs, self.guided)
+        ground = self._g.ground_altitude_m
+        self._landed = self._y[3] <= ground and math.sin(self._y[1]) > 0.0
+        self.command = (0.0, 0.0)
+        self.steps_taken = 0
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time of the current state, s."""
+        return self._t
+
+    @property
+    def landed(self) -> bool:
+        """True once the load reached the ground; the state then stays at touchdown."""
+        return self._landed
+
+    @property
+    def state(self) -> tuple:
+        """The state ``(v, theta, psi, h, E, N, phi, s)``."""
+        return self._y
+
+    def set_command(self, left: float, right: float) -> None:
+        """Hold the brake command ``(left, right)``, each in [0, 1], from the current time."""
+        for name, value in (('left', left), ('right', right)):
+            if not (math.isfinite(value) and 0.0 <= value <= 1.0):
+                raise InputError(f'{name} brake = {value!r} is outside [0, 1]')
+        self.command = (float(left), float(right))
+
+    def advance_to(self, t_s: float) -> GuidedSample:
+        """Advance the state to simulated time ``t_s`` (not before the current time)."""
+        if not math.isfinite(t_s):
+            raise ValueError(f'target time {t_s} is not finite')
+        c, g = self._c, self._g
+        left, right = self.command
+        while not self._landed and self._t < t_s:
+            stage = step_stage(self._t, c)
+            end = t_s
+            if stage < FULLY_OPEN:
+                end = min(end, c.stage_start_s(stage + 1))
+            reach = end - self._t <= self.step_s
+            dt = end - self._t if reach else self.step_s
+            self._y, taken, self._landed = guided_step_to_ground(
+                stage, self._t, self._y, dt, c, g, left, right
+            )
+            whole = taken == dt and not self._landed
+            self._t = end if reach and whole else self._t + taken
+            self.steps_taken += 1
+        return self.sample()
+
+    def brakes_in_effect(self) -> tuple[float, float]:
+        """The brakes acting now: zero before full opening, the command after."""
+        return self.command if stage_at(self._t, self._c) == FULLY_OPEN else (0.0, 0.0)
+
+    def sample(self) -> GuidedSample:
+        """The current state with its acceleration, opening force and brakes."""
+        c, g, t, y = self._c, self._g, self._t, self._y
+        stage = stage_at(t, c)
+        left, right = self.brakes_in_effect()
+        accel, force = guided_force(stage, t, y, c, g, left, right)
+        return GuidedSample(
+            time_s=t,
+            velocity_mps=y[0],
+            path_angle_rad=y[1],
+            heading_rad=y[2],
+            altitude_m=y[3],
+            east_m=y[4],
+            north_m=y[5],
+            bank_rad=y[6],
+            downrange_m=y[7],
+            acceleration_mps2=accel,
+            opening_force_n=force,
+            stage=Stage(stage),
+            landed=self._landed,
+            left_brake=left,
+            right_brake=right,
+        )
+
+
+@dataclass(frozen=True)
+class BrakeSchedule:
+    """A step schedule of brake commands, each row holding until the next.
+
+    Rows ``(time_s, left, right)``; zero before the first row. Times increase strictly,
+    brakes lie in [0, 1].
+    """
+
+    time_s: tuple = ()
+    left: tuple = ()
+    right: tuple = ()
+
+    def __post_init__(self) -> None:
+        for name in ('time_s', 'left', 'right'):
+            object.__setattr__(self, name, tuple(float(x) for x in getattr(self, name)))
+        if not len(self.time_s) == len(self.left) == len(self.right):
+            raise InputError('brake schedule: time_s, left and right must have one length')
+        for k, (t, left, right) in enumerate(zip(self.time_s, self.left, self.right, strict=True)):
+            if not (math.isfinite(t) and t >= 0.0):
+                raise InputError(f'brake schedule row {k}: time_s = {t!r} must be >= 0')
+            if k and t <= self.time_s[k - 1]:
+                raise InputError(f'brake schedule row {k}: time_s = {t:g} s does not increase')
+            for side, value in (('left', left), ('right', right)):
+                if not (math.isfinite(value) and 0.0 <= value <= 1.0):
+                    raise InputError(f'brake schedule row {k}: {side} = {value!r} outside [0, 1]')
+
+
+def fly(
+    inputs: OpeningInputs,
+    guided: Optional[GuidedInputs] = None,
+    brakes: Optional[BrakeSchedule] = None,
+    glide_duration_s: float = 10.0,
+    output_step_s: float = 0.05,
+    step_s: float = 1e-3,
+    glide_step_s: float = 2e-2,
+) -> list[GuidedSample]:
+    """One guided drop with the stepper, open loop: samples every ``output_step_s``.
+
+    Runs from line stretch to touchdown or ``t_f2 + glide_duration_s``; the brake schedule's
+    row times are step boundaries. Returns the samples, the last one at the end of the drop.
+    """
+    brakes = brakes or BrakeSchedule()
+    stepper = GuidedStepper(inputs, guided, step_s)
+    end = inputs.t_f2_s + glide_duration_s
+    times = set(np.arange(0.0, end, output_step_s).tolist()) | {end, *brakes.time_s}
+    times |= {inputs.t_f1_s, inputs.t_f2_s}
+    rows = dict(zip(brakes.time_s, zip(brakes.left, brakes.right, strict=True), strict=True))
+    samples = []
+    for t in sorted(x for x in times if x <= end):
+        if stepper.time_s >= inputs.t_f2_s:
+            stepper.step_s = glide_step_s
+        sample = stepper.advance_to(t)
+        if t in rows:
+            stepper.set_command(*rows[t])
+        samples.append(sample if t not in rows else stepper.sample())
+        if stepper.landed:
+            break
+    return samples
+
+
+def schedule_rows(brakes: BrakeSchedule) -> Sequence[tuple[float, float, float]]:
+    """The schedule as rows ``(time_s, left, right)``."""
+    return list(zip(brakes.time_s, brakes.left, brakes.right, strict=True))

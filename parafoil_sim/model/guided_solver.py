@@ -1,0 +1,172 @@
+"""One guided drop solved accurately: :func:`.guided.guided_slopes` by scipy's solve_ivp.
+
+The flight is cut into smooth pieces, each its own initial value problem: the stages of the
+inflation law (kinks at t_f1 and t_f2), every change of the brake schedule after full
+opening, and every altitude row of a wind profile (where the shear jumps; found as an event
+and restarted from). Each piece is integrated by Dormand-Prince 8(5,3) at rtol 1e-10 with
+dense output, and touchdown at ``ground_altitude_m`` is a terminal event.
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Callable, Optional
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .dynamics import DropConstants, FILLING, FULLY_OPEN, INITIAL_INFLATION
+from .guided import (
+    BrakeSchedule,
+    guided_force,
+    guided_slopes,
+    GuidedInputs,
+    initial_state,
+    STATE_SIZE,
+    wind_layer,
+)
+from .parameters import DEFAULT_GLIDE_DURATION_S, OpeningInputs
+from .solver import SolverError
+
+_RTOL = 1e-10
+#: v (m/s), theta, psi (rad), h, E, N (m), phi (rad), s (m).
+_ATOL = np.array([1e-9, 1e-12, 1e-12, 1e-8, 1e-8, 1e-8, 1e-12, 1e-8])
+
+
+@dataclass(frozen=True)
+class GuidedPiece:
+    """One smooth piece: its stage, span, brakes and dense output (``None``: zero length)."""
+
+    stage: int
+    t_start_s: float
+    t_end_s: float
+    brakes: tuple
+    dense: Optional[Callable]
+    y_start: tuple
+
+
+@dataclass(frozen=True)
+class GuidedFlight:
+    """A solved guided drop: dense state at any time, how it ended."""
+
+    inputs: OpeningInputs
+    guided: GuidedInputs
+    pieces: tuple
+    landed: bool
+
+    @property
+    def end_s(self) -> float:
+        """End of the drop (touchdown or the end of the glide), s."""
+        return self.pieces[-1].t_end_s
+
+    def _piece(self, t_s: float) -> GuidedPiece:
+        for piece in self.pieces:
+            if t_s <= piece.t_end_s:
+                return piece
+        return self.pieces[-1]
+
+    def state(self, t_s: float) -> np.ndarray:
+        """State ``(v, theta, psi, h, E, N, phi, s)`` at ``t_s`` (a kink: the earlier piece)."""
+        piece = self._piece(t_s)
+        if piece.dense is None:
+            return np.array(piece.y_start)
+        return piece.dense(min(max(t_s, piece.t_start_s), piece.t_end_s))
+
+    def force(self, t_s: float) -> tuple[float, float]:
+        """Path acceleration and opening force at ``t_s``: ``(dv/dt, F_k)``."""
+        piece = self._piece(t_s)
+        c = DropConstants.from_inputs(self.inputs)
+        y = tuple(float(x) for x in self.state(t_s))
+        return guided_force(piece.stage, t_s, y, c, self.guided.constants(), *piece.brakes)
+
+
+def solve_guided(
+    inputs: OpeningInputs,
+    guided: Optional[GuidedInputs] = None,
+    brakes: Optional[BrakeSchedule] = None,
+    glide_duration_s: float = DEFAULT_GLIDE_DURATION_S,
+) -> GuidedFlight:
+    """Solve one guided drop from line stretch to touchdown or ``t_f2 + glide_duration_s``.
+
+    Raises
+    ------
+    SolverError
+        If solve_ivp does not succeed on a piece.
+    """
+    if not (math.isfinite(glide_duration_s) and glide_duration_s >= 0.0):
+        raise ValueError(f'glide_duration_s = {glide_duration_s} must be finite and >= 0')
+    guided = guided or GuidedInputs()
+    brakes = brakes or BrakeSchedule()
+    guided.check_against(inputs)
+    c = DropConstants.from_inputs(inputs)
+    g = guided.constants()
+    y = np.array(initial_state(inputs, guided))
+    ground = g.ground_altitude_m
+    if y[3] <= ground and math.sin(y[1]) > 0.0:
+        piece = GuidedPiece(INITIAL_INFLATION, 0.0, 0.0, (0.0, 0.0), None, tuple(y))
+        return GuidedFlight(inputs, guided, (piece,), True)
+    end = c.t_f2_s + glide_duration_s
+    rows = list(zip(brakes.time_s, brakes.left, brakes.right, strict=True))
+
+    def command(t_s):
+        held = (0.0, 0.0)
+        for t_row, left, right in rows:
+            if t_row <= t_s:
+                held = (left, right)
+        return held
+
+    cuts = [t for t in brakes.time_s if c.t_f2_s < t < end]
+    edges = [c.t_f2_s, *cuts, end]
+    spans = [(INITIAL_INFLATION, 0.0, c.t_f1_s), (FILLING, c.t_f1_s, c.t_f2_s)]
+    spans += [(FULLY_OPEN, a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+    altitudes = g.profile_altitudes_m if len(g.profile_altitudes_m) > 1 else ()
+    pieces = []
+    for stage, t0, t1 in spans:
+        skip = -1  # the profile row the previous piece ended on
+        brakes_now = command(t0) if stage == FULLY_OPEN else (0.0, 0.0)
+        while t0 < t1:
+            events = [_crossing(ground, terminal=True, direction=-1)]
+            rows_watched = [k for k in range(len(altitudes)) if k != skip]
+            events += [_crossing(altitudes[k], terminal=True) for k in rows_watched]
+            layer = wind_layer(y[3], -y[0] * math.sin(y[1]), g)
+            solution = solve_ivp(
+                _rhs(stage, layer, c, g, brakes_now),
+                (t0, t1),
+                y,
+                method='DOP853',
+                rtol=_RTOL,
+                atol=_ATOL,
+                dense_output=True,
+                events=events,
+            )
+            if not solution.success:
+                raise SolverError(f'integration failed at t = {t0:.6f} s: {solution.message}')
+            t_end = float(solution.t[-1])
+            y = solution.y[:, -1].copy()
+            pieces.append(GuidedPiece(stage, t0, t_end, brakes_now, solution.sol, tuple(y)))
+            if solution.status == 1:
+                if len(solution.t_events[0]):
+                    return GuidedFlight(inputs, guided, tuple(pieces), True)
+                fired = next(i for i in range(1, len(events)) if len(solution.t_events[i]))
+                skip = rows_watched[fired - 1]
+                y[3] = altitudes[skip]
+            t0 = t_end
+    return GuidedFlight(inputs, guided, tuple(pieces), False)
+
+
+def _rhs(stage, layer, c, g, brakes):
+    def rhs(t_s, y):
+        return guided_slopes(stage, layer, t_s, tuple(y.tolist()), c, g, *brakes)
+
+    return rhs
+
+
+def _crossing(level_m, terminal, direction=0):
+    def event(t_s, y):
+        return y[3] - level_m
+
+    event.terminal = terminal
+    event.direction = direction
+    return event
+
+
+__all__ = ['GuidedFlight', 'GuidedPiece', 'solve_guided', 'STATE_SIZE']
