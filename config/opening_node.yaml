@@ -19,6 +19,13 @@
     lambda_initial: 5.0  # 1, [0.5, 50]
     lambda_filling: 1.8  # 1, [0.1, 50]
     inflation_exponent: 1.0  # 1, [0.25, 8]
+    # The guided descent (docs/steering.md): typical of a cargo ram-air canopy, not of a
+    # given one; fit them from one flight.
+    max_bank_deg: 20.0  # deg, [0, 45]
+    bank_time_constant_s: 1.0  # s, [0.05, 10]
+    brake_drag_gain: 1.0  # 1, [0, 5]
+    brake_lift_gain: 0.4  # 1, [0, 3]
+    ground_altitude_m: 0.0  # m, [0, 9000], not above deploy_altitude_m
     update_rate_hz: 100.0  # Hz, [1, 1000]
     real_time_factor: 1.0  # 1, [0.01, 100]
     glide_duration_s: 10.0  # s, [0.1, 600]

@@ -45,6 +45,8 @@ class Source(enum.Enum):
     SENSOR = 'sensor'
     #: The node's own state (phase, health, clock).
     STATUS = 'status'
+    #: What a GNC stack sends the node (subscribed, not published).
+    COMMAND = 'command'
 
 
 @dataclass(frozen=True)
@@ -123,8 +125,9 @@ ODOMETRY = Topic(
     Source.TRUTH,
     ODOMETRY_FRAME,
     'm, m/s',
-    'position over ground (x along the track at deploy, y left, z altitude, with wind drift),'
-    ' orientation of `parafoil`, airspeed along child x',
+    'position over ground (ENU: x east, y north of the deploy point, z altitude, with wind'
+    ' drift), orientation of `parafoil` (heading, path angle, bank); twist over ground and'
+    ' body rates in `parafoil`',
 )
 PHASE = Topic(
     'phase',
@@ -142,7 +145,7 @@ IMU = Topic(
     Source.SENSOR,
     BODY_FRAME,
     'm/s^2, rad/s',
-    'specific force (aerodynamic force / M), body rate (path-angle rate about y),'
+    'specific force (aerodynamic force / M) and three-axis body rate in the banked body frame,'
     ' orientation of the odometry',
 )
 RISER_FORCE = Topic(
@@ -171,6 +174,27 @@ FIX = Topic(
     BODY_FRAME,
     'deg, m',
     'latitude, longitude, altitude (above the ellipsoid) of the load',
+)
+BRAKE_STATE = Topic(
+    'brake_state',
+    'sensor_msgs/msg/JointState',
+    QosKind.DATA,
+    Source.TRUTH,
+    '',
+    '1',
+    'brakes in effect: names left_brake, right_brake; positions in [0, 1] (zero before full open)',
+)
+BRAKE_COMMAND = Topic(
+    'brake_command',
+    'std_msgs/msg/Float64MultiArray',
+    QosKind.DATA,
+    Source.COMMAND,
+    '',
+    '1',
+    'subscribed: data = [left, right] in [0, 1], the last valid one holds (acts from full'
+    ' open); other lengths, NaN or values outside [0, 1] are ignored and counted; not recorded'
+    ' by default (brake_state is)',
+    recorded=False,
 )
 DIAGNOSTICS = Topic(
     '/diagnostics',
@@ -203,16 +227,26 @@ TOPICS: tuple[Topic, ...] = (
     RISER_FORCE,
     STATIC_PRESSURE,
     FIX,
+    BRAKE_STATE,
     PHASE,
     DIAGNOSTICS,
     CLOCK,
 )
 BY_NAME: dict[str, Topic] = {topic.name: topic for topic in TOPICS}
+#: The topics the node subscribes.
+SUBSCRIBED: tuple[Topic, ...] = (BRAKE_COMMAND,)
 #: The five topics of the first contract (state and phase), in their historical order.
 STATE_TOPICS: tuple[Topic, ...] = (VELOCITY, TRAJECTORY_ANGLE, OPENING_FORCE, ODOMETRY, PHASE)
 #: The GNC telemetry beside them.
-TELEMETRY_TOPICS: tuple[Topic, ...] = (IMU, RISER_FORCE, STATIC_PRESSURE, FIX, DIAGNOSTICS)
-#: Published at every tick of a drop: eight messages, nine with ``publish_clock`` (/clock).
+TELEMETRY_TOPICS: tuple[Topic, ...] = (
+    IMU,
+    RISER_FORCE,
+    STATIC_PRESSURE,
+    FIX,
+    DIAGNOSTICS,
+    BRAKE_STATE,
+)
+#: Published at every tick of a drop: nine messages, ten with ``publish_clock`` (/clock).
 TICK_TOPICS: tuple[Topic, ...] = tuple(
     t for t in TOPICS if t.qos is QosKind.DATA and t is not CLOCK
 )
@@ -251,7 +285,7 @@ def markdown_table() -> str:
         '| topic | type | source | frame | units | content | QoS |',
         '| --- | --- | --- | --- | --- | --- | --- |',
     ]
-    for t in TOPICS:
+    for t in (*TOPICS, *SUBSCRIBED):
         frame = f'`{t.frame}`' if t.frame else '-'
         lines.append(
             f'| `{t.name}` | {t.type_name} | {t.source.value} | {frame} | {t.units or "-"} |'

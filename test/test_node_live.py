@@ -101,7 +101,8 @@ def test_published_values_equal_the_offline_trajectory(validation_drop, referenc
     rec = validation_drop[3]
     times, floats = paired(rec)
     odometry_speed = np.array([m.twist.twist.linear.x for m in rec.odometry])
-    np.testing.assert_array_equal(odometry_speed, floats['velocity'])  # the pairing is right
+    # the pairing is right: in still air the ground velocity along body x is the airspeed
+    np.testing.assert_allclose(odometry_speed, floats['velocity'], rtol=1e-14)
     altitude = np.array([m.pose.pose.position.z for m in rec.odometry])
     ref_state = np.array([reference.state_at(t) for t in times])
     ref_force = np.array([reference.force_at(t) for t in times])

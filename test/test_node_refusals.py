@@ -14,9 +14,9 @@ from rcl_interfaces.srv import DescribeParameters, GetParameterTypes
 from rclpy.parameter import Parameter
 from test_node_support import Graph, node_in, stamp_ns, watching
 
+from parafoil_sim.model.guided import GuidedStepper
 from parafoil_sim.model.parameters import InputError, OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
-from parafoil_sim.model.stepper import OpeningStepper
 from parafoil_sim.node.opening_node import OpeningNode
 from parafoil_sim.node.parameters import declarations, NUMERIC_SPECS
 
@@ -219,14 +219,14 @@ def test_fifty_deploy_abort_cycles_leave_it_working(node, graph):
 
 
 def test_a_failed_tick_aborts_the_drop_and_not_the_node(monkeypatch):
-    real = OpeningStepper.advance_to
+    real = GuidedStepper.advance_to
 
     def failing(self, t_s):
         if t_s > 0.2:
             raise ZeroDivisionError('injected failure')
         return real(self, t_s)
 
-    monkeypatch.setattr(OpeningStepper, 'advance_to', failing)
+    monkeypatch.setattr(GuidedStepper, 'advance_to', failing)
     graph = Graph('failed_tick_test')
     ns = '/failed_tick'
     opening = OpeningNode(context=graph.context, namespace=ns)
@@ -239,7 +239,7 @@ def test_a_failed_tick_aborts_the_drop_and_not_the_node(monkeypatch):
         assert graph.trigger(f'{ns}/deploy').success
         assert graph.spin_until(lambda: rec.phases[-1:] == ['aborted'], 5.0), rec.phases
         assert not opening.active
-        monkeypatch.setattr(OpeningStepper, 'advance_to', real)
+        monkeypatch.setattr(GuidedStepper, 'advance_to', real)
         rec.clear()
         opening.set_parameters([Parameter('glide_duration_s', value=0.2)])
         assert graph.trigger(f'{ns}/deploy').success

@@ -4,20 +4,21 @@ import dataclasses
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 from rclpy.parameter import Parameter
 import yaml
 
+from parafoil_sim.model.guided import GuidedStepper
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError, OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
-from parafoil_sim.model.stepper import OpeningStepper
+from parafoil_sim.model.telemetry import orientation_xyzw
 from parafoil_sim.node import drop_session
 from parafoil_sim.node.deploy_client import build_parser, node_namespace_of, option_name
 from parafoil_sim.node.drop_session import (
     DropSession,
     DropSettings,
     opening_step_s,
-    orientation_xyzw,
     predict,
 )
 from parafoil_sim.node.parameters import as_doubles, declarations, NUMERIC_SPECS, refusal
@@ -124,12 +125,12 @@ def test_abort_ends_the_drop():
 
 def test_a_non_finite_state_raises(monkeypatch):
     session = DropSession(DropSettings(), 0.0, 0)
-    real = OpeningStepper.advance_to
+    real = GuidedStepper.advance_to
 
     def broken(self, t_s):
         return dataclasses.replace(real(self, t_s), velocity_mps=math.nan)
 
-    monkeypatch.setattr(OpeningStepper, 'advance_to', broken)
+    monkeypatch.setattr(GuidedStepper, 'advance_to', broken)
     with pytest.raises(FloatingPointError, match='not finite'):
         session.tick(0.0)
 
@@ -189,11 +190,29 @@ def test_short_stages_still_follow_the_offline_model():
         wall += 0.0037
 
 
-def test_orientation_pitches_the_path_down():
-    x, y, z, w = orientation_xyzw(math.radians(30.0))
-    assert x == 0.0 and z == 0.0
-    assert x * x + y * y + z * z + w * w == pytest.approx(1.0)
-    assert 2.0 * math.atan2(y, w) == pytest.approx(math.radians(30.0))
+def _rotate(q, v):
+    """v rotated by the unit quaternion q = (x, y, z, w): q v q* (Hamilton product)."""
+    x, y, z, w = q
+    u = np.array([x, y, z])
+    v = np.asarray(v, dtype=float)
+    return v + 2.0 * np.cross(u, np.cross(u, v) + w * v)
+
+
+@pytest.mark.parametrize('heading_deg', [0.0, 90.0, 235.0])
+@pytest.mark.parametrize('bank_deg', [0.0, 25.0, -40.0])
+def test_orientation_is_heading_path_angle_bank_in_enu(heading_deg, bank_deg):
+    """parafoil x along the air velocity, z along the lift, y to the left, in ENU map."""
+    psi, theta, phi = math.radians(heading_deg), math.radians(30.0), math.radians(bank_deg)
+    q = orientation_xyzw(psi, theta, phi)
+    assert sum(c * c for c in q) == pytest.approx(1.0)
+    along = [math.cos(theta) * math.sin(psi), math.cos(theta) * math.cos(psi), -math.sin(theta)]
+    assert _rotate(q, [1, 0, 0]) == pytest.approx(along, abs=1e-12)
+    right = np.array([math.cos(psi), -math.sin(psi), 0.0])  # horizontal, right of the heading
+    up_normal = np.cross(right, along)
+    lift = math.cos(phi) * up_normal + math.sin(phi) * right  # tilted right by the bank
+    assert _rotate(q, [0, 0, 1]) == pytest.approx(lift, abs=1e-12)
+    # a positive bank puts the right wing down: the body's left (+y) axis goes up
+    assert np.sign(_rotate(q, [0, 1, 0])[2]) == np.sign(round(bank_deg))
 
 
 def test_descriptors_come_from_the_model_list():

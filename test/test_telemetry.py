@@ -197,11 +197,9 @@ def test_fix_is_deploy_point_plus_track_and_wind_drift(lat, lon, heading, wind_e
         expected_north = x * math.cos(psi) + wind_n * t
         assert math.hypot(east - expected_east, north - expected_north) < 0.5, (t, east, north)
         assert up == pytest.approx(state.altitude_m - h0, abs=0.5)
-        # the odometry's map frame: x along the track, y to its left
-        map_x = sample.map_x_m
-        map_y = sample.map_y_m
-        assert map_x == pytest.approx(x + wind_e * math.sin(psi) * t + wind_n * math.cos(psi) * t)
-        assert map_y == pytest.approx(-wind_e * math.cos(psi) * t + wind_n * math.sin(psi) * t)
+        # the odometry's map frame is ENU (REP 103): x east, y north of the deploy point
+        assert sample.map_x_m == pytest.approx(expected_east, abs=1e-9)
+        assert sample.map_y_m == pytest.approx(expected_north, abs=1e-9)
 
 
 def test_due_north_track_moves_latitude_only():

@@ -39,6 +39,7 @@ def test_the_contract_names_the_spec_topics_and_types():
         'riser_force': 'geometry_msgs/msg/WrenchStamped',
         'static_pressure': 'sensor_msgs/msg/FluidPressure',
         'fix': 'sensor_msgs/msg/NavSatFix',
+        'brake_state': 'sensor_msgs/msg/JointState',
         '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
         '/clock': 'rosgraph_msgs/msg/Clock',
     }
@@ -122,6 +123,6 @@ def test_covariances_follow_the_settings():
     assert noisy.riser_force.header.frame_id == noisy.imu.header.frame_id == 'parafoil'
 
 
-def test_readme_topic_table_is_the_contract():
-    readme = (ROOT / 'README.md').read_text()
-    assert topics.markdown_table() in readme
+def test_the_documented_topic_table_is_the_contract():
+    reference = (ROOT / 'docs' / 'telemetry.md').read_text()
+    assert topics.markdown_table() in reference

@@ -30,9 +30,10 @@ from test_telemetry import drag_lift_over_mass, enu_m
 from parafoil_sim import topics
 from parafoil_sim.model.atmosphere import G0_MPS2, pressure_pa
 from parafoil_sim.model.dynamics import DropConstants
+from parafoil_sim.model.guided import GuidedStepper
 from parafoil_sim.model.parameters import OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
-from parafoil_sim.model.stepper import DropSample, OpeningStepper
+from parafoil_sim.model.stepper import DropSample
 from parafoil_sim.model.telemetry import Telemetry, TelemetrySettings
 
 NS = '/telemetry'
@@ -91,7 +92,7 @@ class Drops:
         follow drop A's directly: at 2x real time drop A's stamps ran ahead of the wall clock,
         and stamps never run backwards.)
         """
-        first = OpeningStepper(INPUTS).sample()
+        first = GuidedStepper(INPUTS).sample()
         at_zero = {
             topics.VELOCITY: lambda m: m.data == first.velocity_mps,
             topics.TRAJECTORY_ANGLE: lambda m: m.data == first.path_angle_rad,
@@ -192,6 +193,12 @@ def test_every_message_of_a_tick_carries_the_odometry_stamp(recording):
                 assert own == stamps if index == 0 else set(own) <= set(stamps), name
 
 
+def path_angle_of(q) -> float:
+    """Path angle below the horizon of the body x axis of an ENU quaternion, rad."""
+    up = 2.0 * (q.x * q.z - q.y * q.w)  # z component of the rotated x axis
+    return -math.asin(max(-1.0, min(1.0, up)))
+
+
 def states_of(drop: dict[str, list]) -> list[DropSample]:
     """The model state of each tick, read from odometry and the float topics."""
     c = DropConstants.from_inputs(INPUTS)
@@ -205,8 +212,7 @@ def states_of(drop: dict[str, list]) -> list[DropSample]:
         strict=True,
     ):
         t = (stamp_ns(odom.header.stamp) - epoch) * 1e-9
-        q = odom.pose.pose.orientation
-        assert 2.0 * math.atan2(q.y, q.w) == pytest.approx(theta.data, abs=1e-12)
+        assert path_angle_of(odom.pose.pose.orientation) == pytest.approx(theta.data, abs=1e-12)
         result.append(
             DropSample(
                 t,
@@ -295,7 +301,7 @@ def test_noise_on_the_sensors_only_with_matching_covariances(recording):
         state = DropSample(
             t,
             odom.twist.twist.linear.x,
-            2.0 * math.atan2(q.y, q.w),
+            path_angle_of(q),
             odom.pose.pose.position.z,
             math.nan,
             math.nan,

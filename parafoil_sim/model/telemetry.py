@@ -5,22 +5,28 @@ Pure (math and numpy, no rclpy): :class:`Telemetry` turns one state of the model
 only copies its fields into messages and ``simulate_opening --csv`` writes them as columns.
 
 Frames
-    ``map``: x along the track through the air mass at deploy (heading ``track_heading_deg``,
-    clockwise from north), y to its left, z up. ``parafoil``: x along the velocity through the
-    air, z up-normal to it in the vertical plane, y completing a right-handed frame (so y is
-    the map's y). With the path angle theta positive below the horizon, the path direction is
-    ``(cos theta, 0, -sin theta)`` and the up-normal ``(sin theta, 0, cos theta)`` in ``map``.
+    ``map``: east-north-up (REP 103) about the deploy point, z the altitude. ``parafoil``:
+    the body frame, FLU: x along the velocity through the air, y to the left, z up; it is
+    ``map`` rotated by the heading (yaw ``pi/2 - psi`` about z, psi clockwise from north),
+    then the path angle theta about y (positive turns x downwards), then the bank phi about x
+    (positive: right wing down). Lift lies along ``parafoil`` z at any bank.
 
 Specific force
     What an accelerometer on the point mass reads: the non-gravitational force over the mass,
     the aerodynamic force ``(-D, 0, L) / M`` in ``parafoil`` (drag against the air-relative
-    velocity, lift up-normal to it), ``|f| = sqrt(D^2 + L^2) / M``. D and L are
-    ``q (CA)_D`` and ``q (CA)_L`` from the 1976 density and the inflation law at the state.
+    velocity, lift along body z), ``|f| = sqrt(D^2 + L^2) / M``. D and L are ``q (CA)_D``
+    and ``q (CA)_L`` from the 1976 density, the inflation law and the brakes at the state.
 
 Body rate
-    The ``parafoil`` frame turns with the path: its rate is ``dtheta/dt`` about y. From Newton
-    (acceleration = f + g) the normal component gives ``v dtheta/dt = g cos theta - L / M``;
-    that is kinematics of the point mass, not a second copy of the model.
+    The ``parafoil`` frame turns with the heading, the path and the bank. From the Euler
+    rates of the yaw-pitch-roll sequence above (``dpsi/dt``, ``dtheta/dt``, ``dphi/dt`` of
+    the model at the state)::
+
+        p = dphi/dt + dpsi/dt sin(theta)
+        q = dtheta/dt cos(phi) - dpsi/dt cos(theta) sin(phi)
+        r = -dtheta/dt sin(phi) - dpsi/dt cos(theta) cos(phi)
+
+    At zero bank and a constant heading this is today's path-angle rate about y.
 
 Wind
     The opening is computed in the air mass. A constant wind is a Galilean change of frame:
@@ -45,8 +51,17 @@ from typing import Any, Mapping, Optional
 
 import numpy as np
 
-from .atmosphere import density_kgpm3, G0_MPS2, pressure_pa
+from .atmosphere import pressure_pa
 from .dynamics import aero_areas_m2, DropConstants, Stage
+from .guided import (
+    brake_effect,
+    guided_forces,
+    guided_slopes,
+    GuidedInputs,
+    GuidedSample,
+    wind_at,
+    wind_layer,
+)
 from .parameters import InputError, InputSpec, OpeningInputs
 from .stepper import DropSample
 
@@ -150,10 +165,12 @@ TELEMETRY_NAMES: tuple[str, ...] = tuple(f.name for f in fields(TelemetrySetting
 class TelemetrySample:
     """The instruments' truth at one state (no noise). Vectors are in ``parafoil``.
 
-    ``specific_force_*`` and ``riser_force_*`` have no y component (the motion is planar);
-    ``east_m``, ``north_m`` are the ground position from the deploy point (with wind drift),
-    ``map_x_m``, ``map_y_m`` the same in ``map``; ``ground_velocity_*`` is the velocity over
-    ground (air velocity plus wind) in ``parafoil``, the odometry's twist.
+    ``specific_force_*`` and ``riser_force_*`` have no y component (drag along -x, lift
+    along z of the banked body); ``east_m``, ``north_m`` are the ground position from the
+    deploy point (with wind drift), ``map_x_m``, ``map_y_m`` the same in ``map`` (ENU: the
+    same numbers); ``ground_velocity_x/y/z`` is the velocity over ground (air velocity plus
+    wind) in ``parafoil``, the odometry's twist, and ``ground_velocity_east/north/up`` the
+    same in ``map``; ``orientation_xyzw`` is ``parafoil`` in ``map``.
     """
 
     time_s: float
@@ -175,6 +192,16 @@ class TelemetrySample:
     latitude_deg: float
     longitude_deg: float
     altitude_m: float
+    body_rate_x_radps: float = 0.0
+    body_rate_z_radps: float = 0.0
+    heading_deg: float = 0.0
+    bank_deg: float = 0.0
+    ground_velocity_east_mps: float = 0.0
+    ground_velocity_north_mps: float = 0.0
+    ground_velocity_up_mps: float = 0.0
+    orientation_xyzw: tuple = (0.0, 0.0, 0.0, 1.0)
+    left_brake: float = 0.0
+    right_brake: float = 0.0
 
     @property
     def specific_force_mps2(self) -> float:
@@ -222,10 +249,21 @@ class Telemetry:
         Deploy point, heading, wind and noise.
     """
 
-    def __init__(self, inputs: OpeningInputs, settings: Optional[TelemetrySettings] = None):
+    def __init__(
+        self,
+        inputs: OpeningInputs,
+        settings: Optional[TelemetrySettings] = None,
+        guided: Optional[GuidedInputs] = None,
+    ):
         self.inputs = inputs
         self.settings = settings or TelemetrySettings()
         s = self.settings
+        self.guided = guided or GuidedInputs(
+            track_heading_deg=s.track_heading_deg,
+            wind_east_mps=s.wind_east_mps,
+            wind_north_mps=s.wind_north_mps,
+        )
+        self._g = self.guided.constants()
         self._constants = DropConstants.from_inputs(inputs)
         self._mass_kg = inputs.total_mass_kg
         self._load_kg = inputs.load_mass_kg
@@ -258,38 +296,93 @@ class Telemetry:
         """True when the sensor topics carry noise."""
         return self._noise is not None
 
-    def sample(self, state: DropSample) -> TelemetrySample:
-        """The telemetry truth at one state of the model."""
+    def guided_sample(self, state: DropSample) -> GuidedSample:
+        """A vertical-plane state (today's solver and stepper) as a guided one.
+
+        Heading ``track_heading_deg``, no bank, no brakes, the ground position the air track
+        plus the constant wind's drift.
+        """
+        east, north = self.ground_en_m(state.time_s, state.downrange_m)
+        return GuidedSample(
+            time_s=state.time_s,
+            velocity_mps=state.velocity_mps,
+            path_angle_rad=state.path_angle_rad,
+            heading_rad=math.atan2(self._sin_psi, self._cos_psi),
+            altitude_m=state.altitude_m,
+            east_m=east,
+            north_m=north,
+            bank_rad=0.0,
+            downrange_m=state.downrange_m,
+            acceleration_mps2=state.acceleration_mps2,
+            opening_force_n=state.opening_force_n,
+            stage=state.stage,
+            landed=state.landed,
+            left_brake=0.0,
+            right_brake=0.0,
+        )
+
+    def sample(self, state) -> TelemetrySample:
+        """The telemetry truth at one state of the model.
+
+        A :class:`GuidedSample`, or a vertical-plane :class:`DropSample` (see
+        :meth:`guided_sample`).
+        """
+        if not isinstance(state, GuidedSample):
+            state = self.guided_sample(state)
+        c, g = self._constants, self._g
         t, v, theta, h = state.time_s, state.velocity_mps, state.path_angle_rad, state.altitude_m
-        drag_m2, lift_m2 = aero_areas_at_m2(state.stage, t, self._constants)
-        q_pa = 0.5 * density_kgpm3(float(h)) * v * v
-        drag_n, lift_n = q_pa * drag_m2, q_pa * lift_m2
-        fx, fz = -drag_n / self._mass_kg, lift_n / self._mass_kg
-        body_rate = (G0_MPS2 * math.cos(theta) - fz) / v
-        wind_x, wind_y = self._wind_map_mps
-        east, north = self.ground_en_m(t, state.downrange_m)
-        lat, lon = self.geodetic_deg(east, north, h)
+        psi, phi = state.heading_rad, state.bank_rad
+        left, right = state.left_brake, state.right_brake
+        stage = int(state.stage)
+        _, drag_factor, lift_factor = brake_effect(stage, left, right, g)
+        drag, lift = guided_forces(stage, t, v, float(h), c, drag_factor, lift_factor)
+        drag_n, lift_n = drag * self._mass_kg, lift * self._mass_kg
+        fx, fz = -drag, lift
+        y = (v, theta, psi, float(h), state.east_m, state.north_m, phi, state.downrange_m)
+        layer = wind_layer(float(h), -v * math.sin(theta), g)
+        _, dtheta, dpsi, _, _, _, dphi, _ = guided_slopes(stage, layer, t, y, c, g, left, right)
         sin_t, cos_t = math.sin(theta), math.cos(theta)
+        sin_f, cos_f = math.sin(phi), math.cos(phi)
+        sin_p, cos_p = math.sin(psi), math.cos(psi)
+        rate_x = dphi + dpsi * sin_t
+        rate_y = dtheta * cos_f - dpsi * cos_t * sin_f
+        rate_z = -dtheta * sin_f - dpsi * cos_t * cos_f
+        w_e, w_n, _, _ = wind_at(float(h), layer, g)
+        ground = (v * cos_t * sin_p + w_e, v * cos_t * cos_p + w_n, -v * sin_t)
+        body = body_axes(psi, theta, phi)
+        wind = (w_e, w_n, 0.0)  # in parafoil: the airspeed along x plus the wind's components
+        east, north = state.east_m, state.north_m
+        lat, lon = self.geodetic_deg(east, north, h)
         return TelemetrySample(
             time_s=t,
             drag_n=drag_n,
             lift_n=lift_n,
             specific_force_x_mps2=fx,
             specific_force_z_mps2=fz,
-            body_rate_y_radps=body_rate,
+            body_rate_y_radps=rate_y,
             riser_force_x_n=self._load_kg * fx,
             riser_force_z_n=self._load_kg * fz,
             static_pressure_pa=float(pressure_pa(float(h))),
             east_m=east,
             north_m=north,
-            map_x_m=self._sin_psi * east + self._cos_psi * north,
-            map_y_m=-self._cos_psi * east + self._sin_psi * north,
-            ground_velocity_x_mps=v + wind_x * cos_t,
-            ground_velocity_y_mps=wind_y,
-            ground_velocity_z_mps=wind_x * sin_t,
+            map_x_m=east,
+            map_y_m=north,
+            ground_velocity_x_mps=v + _dot(body[0], wind),
+            ground_velocity_y_mps=_dot(body[1], wind),
+            ground_velocity_z_mps=_dot(body[2], wind),
             latitude_deg=lat,
             longitude_deg=lon,
             altitude_m=h,
+            body_rate_x_radps=rate_x,
+            body_rate_z_radps=rate_z,
+            heading_deg=math.degrees(psi) % 360.0,
+            bank_deg=math.degrees(phi),
+            ground_velocity_east_mps=ground[0],
+            ground_velocity_north_mps=ground[1],
+            ground_velocity_up_mps=ground[2],
+            orientation_xyzw=orientation_xyzw(psi, theta, phi),
+            left_brake=left,
+            right_brake=right,
         )
 
     def ground_en_m(self, time_s: float, downrange_m: float) -> tuple[float, float]:
@@ -326,12 +419,12 @@ class Telemetry:
     def readings(self, truth: TelemetrySample, tick_index: int) -> 'SensorReadings':
         """What the sensors report at tick ``tick_index``: the truth, plus noise when on."""
         fx, fz = truth.specific_force_x_mps2, truth.specific_force_z_mps2
-        rate = truth.body_rate_y_radps
+        rates = (truth.body_rate_x_radps, truth.body_rate_y_radps, truth.body_rate_z_radps)
         noise = self.noise(tick_index)
         if noise is None:
             return SensorReadings(
                 (fx, 0.0, fz),
-                (0.0, rate, 0.0),
+                rates,
                 truth.static_pressure_pa,
                 truth.latitude_deg,
                 truth.longitude_deg,
@@ -343,12 +436,53 @@ class Telemetry:
         )
         return SensorReadings(
             (fx + a[0], a[1], fz + a[2]),
-            (g[0], rate + g[1], g[2]),
+            (rates[0] + g[0], rates[1] + g[1], rates[2] + g[2]),
             truth.static_pressure_pa + noise.pressure_pa,
             lat,
             lon,
             truth.altitude_m + noise.up_m,
         )
+
+
+def orientation_xyzw(heading_rad: float, path_angle_rad: float, bank_rad: float) -> tuple:
+    """Quaternion ``(x, y, z, w)`` of ``parafoil`` in ``map`` (ENU).
+
+    ``q = q_z(pi/2 - psi) q_y(theta) q_x(phi)``: yaw from east to the heading, then the path
+    angle about the new y (positive turns x downwards), then the bank about x.
+    """
+    yaw = 0.5 * (0.5 * math.pi - heading_rad)
+    pitch, roll = 0.5 * path_angle_rad, 0.5 * bank_rad
+    cz, sz = math.cos(yaw), math.sin(yaw)
+    cy, sy = math.cos(pitch), math.sin(pitch)
+    cx, sx = math.cos(roll), math.sin(roll)
+    return (
+        cz * cy * sx - sz * sy * cx,
+        cz * sy * cx + sz * cy * sx,
+        sz * cy * cx - cz * sy * sx,
+        cz * cy * cx + sz * sy * sx,
+    )
+
+
+def body_axes(heading_rad: float, path_angle_rad: float, bank_rad: float) -> tuple:
+    """The ``parafoil`` axes x, y, z as ENU unit vectors.
+
+    x along the air velocity, z the lift's direction (the up-normal tilted right by the
+    bank), y = z cross x (to the left); the rows of the rotation's transpose.
+    """
+    sin_t, cos_t = math.sin(path_angle_rad), math.cos(path_angle_rad)
+    sin_p, cos_p = math.sin(heading_rad), math.cos(heading_rad)
+    sin_f, cos_f = math.sin(bank_rad), math.cos(bank_rad)
+    x = (cos_t * sin_p, cos_t * cos_p, -sin_t)
+    up_normal = (sin_t * sin_p, sin_t * cos_p, cos_t)
+    right = (cos_p, -sin_p, 0.0)
+    z = tuple(cos_f * up_normal[i] + sin_f * right[i] for i in range(3))
+    right_wing = tuple(-sin_f * up_normal[i] + cos_f * right[i] for i in range(3))
+    y = tuple(-component for component in right_wing)
+    return x, y, z
+
+
+def _dot(a, b) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 @dataclass(frozen=True)

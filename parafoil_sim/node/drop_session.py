@@ -31,6 +31,12 @@ import math
 from typing import Any, Mapping, Optional
 
 from parafoil_sim.model.dynamics import Stage
+from parafoil_sim.model.guided import (
+    GUIDED_SPECS_BY_NAME,
+    GuidedInputs,
+    GuidedSample,
+    GuidedStepper,
+)
 from parafoil_sim.model.parameters import (
     DEFAULT_GLIDE_DURATION_S,
     InputError,
@@ -39,7 +45,6 @@ from parafoil_sim.model.parameters import (
     SPECS_BY_NAME,
 )
 from parafoil_sim.model.solver import simulate_drop
-from parafoil_sim.model.stepper import DropSample, OpeningStepper
 from parafoil_sim.model.telemetry import (
     SensorReadings,
     Telemetry,
@@ -127,8 +132,22 @@ class DropSettings:
     publish_clock: bool = PUBLISH_CLOCK_DEFAULT
     frame_id: str = FRAME_ID_DEFAULT
     telemetry: TelemetrySettings = field(default_factory=TelemetrySettings)
+    #: Brakes, ground and wind of the guided descent; heading and constant wind are the
+    #: telemetry settings' (one parameter each).
+    guided: Optional[GuidedInputs] = None
 
     def __post_init__(self) -> None:
+        t = self.telemetry
+        guided = self.guided or GuidedInputs()
+        guided = GuidedInputs(
+            **{name: getattr(guided, name) for name in GUIDED_SPECS_BY_NAME},
+            track_heading_deg=t.track_heading_deg,
+            wind_east_mps=t.wind_east_mps,
+            wind_north_mps=t.wind_north_mps,
+            wind_profile=guided.wind_profile,
+        )
+        guided.check_against(self.inputs)
+        object.__setattr__(self, 'guided', guided)
         for spec in SETTING_SPECS:
             object.__setattr__(self, spec.name, spec.check(getattr(self, spec.name)))
         if not isinstance(self.publish_clock, bool):
@@ -152,7 +171,10 @@ class DropSettings:
             if name in values
         }
         telemetry = TelemetrySettings.from_values(values)
-        return cls(inputs=OpeningInputs.from_mapping(model), telemetry=telemetry, **own)
+        guided = GuidedInputs(**{k: values[k] for k in GUIDED_SPECS_BY_NAME if k in values})
+        return cls(
+            inputs=OpeningInputs.from_mapping(model), telemetry=telemetry, guided=guided, **own
+        )
 
     @property
     def end_time_s(self) -> float:
@@ -203,16 +225,6 @@ def opening_step_s(inputs: OpeningInputs) -> float:
     return min(MAX_STEP_S, max(MIN_STEP_S, shortest / STEPS_PER_STAGE))
 
 
-def orientation_xyzw(path_angle_rad: float) -> tuple[float, float, float, float]:
-    """Quaternion of the ``parafoil`` frame: x along the path, pitched down by the path angle.
-
-    In the odometry frame (x downrange, z up) a positive rotation about y turns x downwards,
-    so a path angle theta below the horizon is a rotation of theta about y.
-    """
-    half = 0.5 * path_angle_rad
-    return (0.0, math.sin(half), 0.0, math.cos(half))
-
-
 #: A tick is late when it comes more than this many periods after the previous one.
 LATE_TICK_PERIODS = 1.5
 #: Window of the achieved tick rate, s.
@@ -227,7 +239,7 @@ class Tick:
     (the truth plus this tick's noise when sensor_noise is on).
     """
 
-    sample: DropSample
+    sample: GuidedSample
     stamp_ns: int
     phases: tuple[Phase, ...]
     finished: bool
@@ -257,8 +269,10 @@ class DropSession:
         self.settings = settings
         self.wall_start_s = wall_start_s
         self.epoch_ns = int(epoch_ns)
-        self._stepper = OpeningStepper(settings.inputs, step_s=opening_step_s(settings.inputs))
-        self._telemetry = Telemetry(settings.inputs, settings.telemetry)
+        self._stepper = GuidedStepper(
+            settings.inputs, settings.guided, step_s=opening_step_s(settings.inputs)
+        )
+        self._telemetry = Telemetry(settings.inputs, settings.telemetry, settings.guided)
         self._recent_wall_s: deque[float] = deque()
         self.late_ticks = 0
         self._last_time_s: Optional[float] = None
@@ -276,6 +290,14 @@ class DropSession:
         """Simulated time that belongs to the wall clock ``wall_now_s``, s, within the drop."""
         elapsed = max(0.0, wall_now_s - self.wall_start_s)
         return min(elapsed * self.settings.real_time_factor, self.settings.end_time_s)
+
+    def set_brake_command(self, left: float, right: float) -> None:
+        """Hold the brake command ``(left, right)`` (each in [0, 1]) from the next tick on.
+
+        Before full opening it is held and acts from t_f2 (the model's rule); the brakes in
+        effect are in each tick's sample (``left_brake``, ``right_brake``).
+        """
+        self._stepper.set_command(left, right)
 
     def stamp_ns(self, time_s: float) -> int:
         """Stamp of the simulated time ``time_s``, ns since the Unix epoch."""
@@ -337,7 +359,7 @@ class DropSession:
         self.phase = ABORTED
         return ABORTED
 
-    def _new_phases(self, time_s: float, sample: DropSample) -> tuple[Phase, ...]:
+    def _new_phases(self, time_s: float, sample: GuidedSample) -> tuple[Phase, ...]:
         # The stage of the model at this time (t_f1 and t_f2 belong to filling), and every
         # stage passed since the last tick, in order.
         reached = OPENING_PHASES.index(PHASE_OF_STAGE[sample.stage])

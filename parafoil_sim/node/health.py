@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import enum
 from typing import Optional
 
+from parafoil_sim.node.brake_commands import BrakeCommands
 from parafoil_sim.node.drop_session import DropSession, IDLE
 
 STATUS_NAME = 'parafoil_opening: drop'
@@ -36,9 +37,16 @@ class DropStatus:
 
 
 def drop_status(
-    session: Optional[DropSession], wall_now_s: float, drops_completed: int
+    session: Optional[DropSession],
+    wall_now_s: float,
+    drops_completed: int,
+    brakes: Optional[BrakeCommands] = None,
 ) -> DropStatus:
-    """The status of the node's current (or last) drop at monotonic wall time ``wall_now_s``."""
+    """The status of the node's current (or last) drop at monotonic wall time ``wall_now_s``.
+
+    With ``brakes``, its values follow: the held command and the counts of accepted and
+    ignored brake commands.
+    """
     active = session is not None and not session.finished
     phase = IDLE if session is None else session.phase
     sim_time_s = 0.0 if session is None else session.time_s
@@ -60,4 +68,6 @@ def drop_status(
         ('late_ticks', str(late)),
         ('drops_completed', str(drops_completed)),
     )
+    if brakes is not None:
+        values += brakes.diagnostic_values()
     return DropStatus(level, message, values)

@@ -25,6 +25,7 @@ from std_srvs.srv import Trigger
 from parafoil_sim import topics
 from parafoil_sim.cli import ExitStatus, UsageError
 from parafoil_sim.model import compiled
+from parafoil_sim.node.brake_commands import BrakeCommands, WARN_THROTTLE_S
 from parafoil_sim.node.drop_session import (
     DropSession,
     DropSettings,
@@ -121,6 +122,14 @@ class OpeningNode(Node):
         self._phase_pub = self._publisher(topics.PHASE)
         self._diagnostics_pub = self._publisher(topics.DIAGNOSTICS)
         self._clock_pub = None  # created at the first deploy with publish_clock true
+        self._brakes = BrakeCommands()
+        command = topics.BRAKE_COMMAND
+        self.create_subscription(
+            command.message_class(),
+            command.name,
+            self._on_brake_command,
+            topics.qos_profile(command.qos),
+        )
         self._drops_completed = 0
         self.create_service(Trigger, 'deploy', self._on_deploy)
         self.create_service(Trigger, 'abort', self._on_abort)
@@ -174,6 +183,7 @@ class OpeningNode(Node):
             self._clock_pub = self._publisher(topics.CLOCK)
         epoch_ns = max(time.time_ns(), self._last_stamp_ns + 1)
         self._session = DropSession(settings, time.monotonic(), epoch_ns)
+        self._session.set_brake_command(self._brakes.command.left, self._brakes.command.right)
         self._restart_timer(settings.period_s)
         self._run_tick(self._session.wall_start_s)  # the state at t = 0, stamped epoch_ns
         response.success = True
@@ -193,6 +203,16 @@ class OpeningNode(Node):
         response.message = f'aborted at t = {time_s:.3f} s'
         self.get_logger().info(response.message)
         return response
+
+    def _on_brake_command(self, message: Any) -> None:
+        why = self._brakes.offer(message.data)
+        if why is not None:
+            self.get_logger().warning(
+                f'ignored: {why} ({self._brakes.ignored} so far)',
+                throttle_duration_sec=WARN_THROTTLE_S,
+            )
+        elif self.active:
+            self._session.set_brake_command(self._brakes.command.left, self._brakes.command.right)
 
     def _on_timer(self) -> None:
         if not self.active:
@@ -250,7 +270,7 @@ class OpeningNode(Node):
             self._publish_phase(phase)
 
     def _publish_diagnostics(self) -> None:
-        status = drop_status(self._session, time.monotonic(), self._drops_completed)
+        status = drop_status(self._session, time.monotonic(), self._drops_completed, self._brakes)
         message = self._messages.diagnostics(status, self.get_clock().now().to_msg())
         self._diagnostics_pub.publish(message)
 

@@ -21,12 +21,15 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import FluidPressure, Imu, NavSatFix, NavSatStatus
+from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix, NavSatStatus
 from std_msgs.msg import Float64, String
 
 from parafoil_sim import topics
-from parafoil_sim.node.drop_session import CHILD_FRAME_ID, DropSettings, orientation_xyzw, Tick
+from parafoil_sim.node.drop_session import CHILD_FRAME_ID, DropSettings, Tick
 from parafoil_sim.node.health import DropStatus, STATUS_NAME
+
+#: The joint names of ``brake_state``, in the order of ``brake_command``'s data.
+BRAKE_NAMES = ('left_brake', 'right_brake')
 
 
 def diagonal(variances: tuple[float, float, float]) -> list[float]:
@@ -48,8 +51,16 @@ class TickMessages:
         self.fix = NavSatFix(
             status=NavSatStatus(status=NavSatStatus.STATUS_FIX, service=NavSatStatus.SERVICE_GPS)
         )
+        self.brake_state = JointState(name=list(BRAKE_NAMES), position=[0.0, 0.0])
         self.clock = Clock(clock=self.stamp)
-        stamped = (self.odometry, self.imu, self.riser_force, self.static_pressure, self.fix)
+        stamped = (
+            self.odometry,
+            self.imu,
+            self.riser_force,
+            self.static_pressure,
+            self.fix,
+            self.brake_state,
+        )
         for message in stamped:
             message.header.stamp = self.stamp  # one Time object: one stamp per tick
         self._stamped = stamped
@@ -62,6 +73,7 @@ class TickMessages:
             topics.RISER_FORCE: self.riser_force,
             topics.STATIC_PRESSURE: self.static_pressure,
             topics.FIX: self.fix,
+            topics.BRAKE_STATE: self.brake_state,
         }
         #: The messages in the order of topics.TICK_TOPICS.
         self.ordered = tuple(by_topic[t] for t in topics.TICK_TOPICS)
@@ -82,14 +94,19 @@ class TickMessages:
             sample.altitude_m,
         )
         q = pose.orientation
-        q.x, q.y, q.z, q.w = orientation_xyzw(sample.path_angle_rad)
+        q.x, q.y, q.z, q.w = truth.orientation_xyzw
         linear = odometry.twist.twist.linear  # over ground, in the child frame
         linear.x, linear.y, linear.z = (
             truth.ground_velocity_x_mps,
             truth.ground_velocity_y_mps,
             truth.ground_velocity_z_mps,
         )
-        odometry.twist.twist.angular.y = truth.body_rate_y_radps
+        angular = odometry.twist.twist.angular  # body rates, in the child frame
+        angular.x, angular.y, angular.z = (
+            truth.body_rate_x_radps,
+            truth.body_rate_y_radps,
+            truth.body_rate_z_radps,
+        )
         self.velocity.data = sample.velocity_mps
         self.trajectory_angle.data = sample.path_angle_rad
         self.opening_force.data = sample.opening_force_n
@@ -107,13 +124,15 @@ class TickMessages:
             sensors.longitude_deg,
             sensors.altitude_m,
         )
+        position = self.brake_state.position
+        position[0], position[1] = sample.left_brake, sample.right_brake
         return self.ordered
 
     def _configure(self, settings: DropSettings) -> None:
         # Frames and covariances: constant through a drop.
         self._settings = settings
         self.odometry.header.frame_id = settings.frame_id
-        for message in self._stamped[1:]:
+        for message in self._stamped[1:-1]:
             message.header.frame_id = CHILD_FRAME_ID
         t = settings.telemetry
         noisy = t.sensor_noise
