@@ -14,12 +14,13 @@ from typing import Callable, Optional
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .dynamics import DropConstants, FILLING, FULLY_OPEN, INITIAL_INFLATION
+from .dynamics import DropConstants, FILLING, FULLY_OPEN, INITIAL_INFLATION, Stage
 from .guided import (
     BrakeSchedule,
     guided_force,
     guided_slopes,
     GuidedInputs,
+    GuidedSample,
     initial_state,
     STATE_SIZE,
     wind_layer,
@@ -70,6 +71,29 @@ class GuidedFlight:
         if piece.dense is None:
             return np.array(piece.y_start)
         return piece.dense(min(max(t_s, piece.t_start_s), piece.t_end_s))
+
+    def sample(self, t_s: float) -> GuidedSample:
+        """The state at ``t_s`` with its acceleration, opening force and brakes in effect."""
+        piece = self._piece(t_s)
+        y = tuple(float(x) for x in self.state(t_s))
+        accel, force = self.force(t_s)
+        return GuidedSample(
+            time_s=t_s,
+            velocity_mps=y[0],
+            path_angle_rad=y[1],
+            heading_rad=y[2],
+            altitude_m=y[3],
+            east_m=y[4],
+            north_m=y[5],
+            bank_rad=y[6],
+            downrange_m=y[7],
+            acceleration_mps2=accel,
+            opening_force_n=force,
+            stage=Stage(piece.stage),
+            landed=self.landed and t_s >= self.end_s,
+            left_brake=piece.brakes[0],
+            right_brake=piece.brakes[1],
+        )
 
     def force(self, t_s: float) -> tuple[float, float]:
         """Path acceleration and opening force at ``t_s``: ``(dv/dt, F_k)``."""

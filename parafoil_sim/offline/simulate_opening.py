@@ -14,12 +14,18 @@ from pathlib import Path
 import sys
 from typing import Any, Optional, Sequence
 
+import numpy as np
+
 from ..cli import ExitStatus, refuse_existing_outputs, UsageError
 from ..model import compiled
+from ..model.dynamics import Stage
+from ..model.guided_solver import solve_guided
 from ..model.parameters import DEFAULT_GLIDE_DURATION_S, InputError, OpeningInputs
 from ..model.solver import simulate_drop, SolverError
-from ..model.telemetry import TELEMETRY_COLUMNS, telemetry_columns
+from ..model.stepper import DropSample
+from ..model.telemetry import Telemetry, TELEMETRY_COLUMNS
 from .conditions import load_conditions, run_conditions
+from .guided_options import add_guided_options, final_figures, guided_setup, landing_keys
 from .options import add_input_options, input_overrides, jsonable, number, write_csv
 from .pflanz import pflanz_estimate
 
@@ -56,6 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
         "paper's validation case. Existing output files are never overwritten.",
     )
     add_input_options(parser, 'model inputs (defaults: the validation case)')
+    add_guided_options(parser)
     parser.add_argument(
         '--glide-duration-s',
         type=str,
@@ -96,31 +103,29 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             conditions = load_conditions(args.conditions, inputs)
             refuse_existing_outputs([args.csv, *_group_plot_paths(args.plot, conditions)])
             return _run_table(args, conditions, glide_s)
+        guided, brakes, position, target = guided_setup(args)
+        guided.check_against(inputs)
         refuse_existing_outputs([args.csv, args.plot])
         # one drop: cheaper uncompiled than numba's start-up
         result = simulate_drop(inputs, glide_duration_s=glide_s, engine=compiled.plain_python())
+        flight = solve_guided(inputs, guided, brakes, glide_s)
     except (InputError, UsageError) as error:
         print(f'{PROG}: error: {error}', file=sys.stderr)
         return ExitStatus.BAD_INPUT
     except SolverError as error:
         print(f'{PROG}: solver failed: {error}', file=sys.stderr)
         return ExitStatus.FAILED
+    telemetry = Telemetry(inputs, position, guided)
     summary = {**result.summary.as_dict(), **pflanz_estimate(inputs).as_dict()}
+    if not _vertical_plane(brakes, guided):
+        summary.update(final_figures(flight))
+    summary.update(landing_keys(flight, telemetry, target))
     if args.json:
         print(json.dumps(jsonable({'inputs': inputs.as_dict(), **summary}), indent=2))
     else:
         print(summary_text(summary))
     if args.csv is not None:
-        telemetry = telemetry_columns(result)  # truth at the default deploy point, no wind
-        write_csv(
-            args.csv,
-            SERIES_COLUMNS + TELEMETRY_COLUMNS,
-            zip(
-                *(getattr(result, c) for c in SERIES_COLUMNS),
-                *(telemetry[c] for c in TELEMETRY_COLUMNS),
-                strict=True,
-            ),
-        )
+        write_csv(args.csv, *_series_rows(result, flight, telemetry, brakes, guided))
         print(f'CSV written to {args.csv}', file=sys.stderr)
     if args.plot is not None:
         from .plots import plot_drop
@@ -128,6 +133,60 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         plot_drop(result, args.plot)
         print(f'plot written to {args.plot}', file=sys.stderr)
     return ExitStatus.OK
+
+
+#: The guided descent's columns of ``--csv``.
+GUIDED_COLUMNS = ('heading_deg', 'bank_deg', 'left_brake', 'right_brake')
+
+
+def _state(result, k: int) -> DropSample:
+    """Row ``k`` of the solver's series as a stepper-like state."""
+    return DropSample(
+        float(result.time_s[k]),
+        float(result.velocity_mps[k]),
+        float(result.path_angle_rad[k]),
+        float(result.altitude_m[k]),
+        float(result.downrange_m[k]),
+        float(result.acceleration_mps2[k]),
+        float(result.opening_force_n[k]),
+        Stage(int(result.stage[k])),
+        False,
+    )
+
+
+def _vertical_plane(brakes, guided) -> bool:
+    """True without a brake schedule or a wind profile: the flight of today's solver."""
+    return not brakes.time_s and not len(guided.wind_profile)
+
+
+def _series_rows(result, flight, telemetry, brakes, guided):
+    """Header and rows of ``--csv``: the drop's series, its telemetry and the guided columns.
+
+    In the vertical plane (no brake schedule, no wind profile) the series are the solver's,
+    as before; otherwise every column comes from the guided flight at the same times (up to
+    its end), so speed, angles, force and position belong to one flight.
+    """
+    vertical_plane = _vertical_plane(brakes, guided)
+    times = result.time_s
+    if not vertical_plane:  # the guided flight's own window, on the solver's output step
+        step = float(result.time_s[1] - result.time_s[0]) if len(result.time_s) > 1 else 0.005
+        times = sorted({*np.arange(0.0, flight.end_s, step).tolist(), flight.end_s})
+    header = SERIES_COLUMNS + TELEMETRY_COLUMNS + GUIDED_COLUMNS
+    rows = []
+    for k, t in enumerate(times):
+        sample = flight.sample(float(t))
+        truth = telemetry.sample(sample if not vertical_plane else _state(result, k))
+        if vertical_plane:
+            series = [getattr(result, c)[k] for c in SERIES_COLUMNS]
+        else:
+            series = [t, sample.velocity_mps, sample.path_angle_rad, sample.altitude_m,
+                      sample.downrange_m, sample.acceleration_mps2, sample.opening_force_n,
+                      int(sample.stage)]  # fmt: skip
+        rows.append(
+            [*series, *(getattr(truth, c) for c in TELEMETRY_COLUMNS), truth.heading_deg,
+             truth.bank_deg, truth.left_brake, truth.right_brake]
+        )  # fmt: skip
+    return header, rows
 
 
 def table_row(result: Any) -> dict[str, Any]:

@@ -1,0 +1,199 @@
+"""The guided descent on the offline command lines: options, the two CSV inputs, the landing.
+
+``simulate_opening`` takes every input of the guided descent as an option named like its
+parameter (``--max-bank-deg``, ``--ground-altitude-m``, ``--track-heading-deg``,
+``--wind-east-mps``, ...), a brake schedule ``--brakes FILE.csv`` (columns ``time_s``,
+``left``, ``right``; each row holds until the next) and a wind profile ``--wind-profile
+FILE.csv`` (columns ``altitude_m``, ``east_mps``, ``north_mps``). A file with a missing
+column, a cell that is not a number or a row that breaks a rule is refused with a message
+that names the file, the row and the rule (exit 2, as for any bad input).
+"""
+
+import argparse
+import csv
+import math
+from pathlib import Path
+from typing import Any, Optional
+
+from ..cli import option_name
+from ..model.guided import BrakeSchedule, GUIDED_SPECS, GuidedInputs, WindProfile
+from ..model.guided_solver import GuidedFlight
+from ..model.parameters import InputError
+from ..model.telemetry import Telemetry, TELEMETRY_SPECS_BY_NAME, TelemetrySettings
+from .options import number
+
+#: The telemetry settings that shape the flight or its position, as options.
+POSITION_NAMES = (
+    'track_heading_deg',
+    'wind_east_mps',
+    'wind_north_mps',
+    'deploy_latitude_deg',
+    'deploy_longitude_deg',
+)
+TARGET_NAMES = ('target_latitude_deg', 'target_longitude_deg')
+
+
+def add_guided_options(parser: argparse.ArgumentParser) -> None:
+    """Add the guided descent's options in their own group."""
+    group = parser.add_argument_group('guided descent (docs/steering.md)')
+    specs = [*GUIDED_SPECS, *(TELEMETRY_SPECS_BY_NAME[n] for n in POSITION_NAMES)]
+    for spec in specs:
+        group.add_argument(
+            option_name(spec.name),
+            dest=spec.name,
+            type=str,
+            default=None,
+            metavar='X',
+            help=f'{spec.description}, {spec.unit_label}, {spec.bound_text()} '
+            f'(default {spec.default:g})',
+        )
+    for name in TARGET_NAMES:
+        group.add_argument(
+            option_name(name),
+            dest=name,
+            type=str,
+            default=None,
+            metavar='X',
+            help='landing target, deg; with both, --json gives miss_m and miss_bearing_deg',
+        )
+    group.add_argument(
+        '--brakes',
+        type=Path,
+        metavar='FILE.csv',
+        help='brake schedule: columns time_s, left, right (each row holds until the next)',
+    )
+    group.add_argument(
+        '--wind-profile',
+        type=Path,
+        metavar='FILE.csv',
+        help='wind by altitude: columns altitude_m, east_mps, north_mps (replaces the '
+        'constant wind)',
+    )
+
+
+def _given(args: argparse.Namespace, names) -> dict[str, float]:
+    return {n: number(n, getattr(args, n)) for n in names if getattr(args, n) is not None}
+
+
+def read_columns(path: Path, columns: tuple[str, ...]) -> list[tuple[float, ...]]:
+    """The rows of a CSV with a header holding ``columns``, as floats; refused by name."""
+    try:
+        with Path(path).open(newline='') as stream:
+            reader = csv.DictReader(stream)
+            missing = [c for c in columns if c not in (reader.fieldnames or ())]
+            if missing:
+                raise InputError(f'{path}: no column {missing[0]!r} (needs {", ".join(columns)})')
+            rows = []
+            for k, row in enumerate(reader, start=2):
+                values = []
+                for c in columns:
+                    try:
+                        value = float(row[c])
+                    except (TypeError, ValueError):
+                        message = f'{path}, line {k}: {c} = {row[c]!r} is not a number'
+                        raise InputError(message) from None
+                    if not math.isfinite(value):
+                        raise InputError(f'{path}, line {k}: {c} = {value} is not finite')
+                    values.append(value)
+                rows.append(tuple(values))
+    except (OSError, UnicodeDecodeError) as error:
+        raise InputError(f'{path}: cannot be read ({error})') from None
+    if not rows:
+        raise InputError(f'{path}: no rows')
+    return rows
+
+
+def read_brakes(path: Path) -> BrakeSchedule:
+    """The brake schedule of ``--brakes``."""
+    rows = read_columns(path, ('time_s', 'left', 'right'))
+    try:
+        return BrakeSchedule(*zip(*rows, strict=True))
+    except InputError as error:
+        raise InputError(f'{path}: {error}') from None
+
+
+def read_wind_profile(path: Path) -> WindProfile:
+    """The wind profile of ``--wind-profile``."""
+    rows = read_columns(path, ('altitude_m', 'east_mps', 'north_mps'))
+    try:
+        return WindProfile(*zip(*rows, strict=True))
+    except InputError as error:
+        raise InputError(f'{path}: {error}') from None
+
+
+def guided_setup(args: argparse.Namespace):
+    """``(GuidedInputs, BrakeSchedule, TelemetrySettings, target or None)`` from the options."""
+    position = TelemetrySettings(**_given(args, POSITION_NAMES))
+    profile = read_wind_profile(args.wind_profile) if args.wind_profile else WindProfile()
+    guided = GuidedInputs(
+        **_given(args, [s.name for s in GUIDED_SPECS]),
+        track_heading_deg=position.track_heading_deg,
+        wind_east_mps=position.wind_east_mps,
+        wind_north_mps=position.wind_north_mps,
+        wind_profile=profile,
+    )
+    brakes = read_brakes(args.brakes) if args.brakes else BrakeSchedule()
+    target = _given(args, TARGET_NAMES)
+    if len(target) == 1:
+        raise InputError('a target needs both --target-latitude-deg and --target-longitude-deg')
+    if target:
+        TELEMETRY_SPECS_BY_NAME['deploy_latitude_deg'].check(target['target_latitude_deg'])
+        TELEMETRY_SPECS_BY_NAME['deploy_longitude_deg'].check(target['target_longitude_deg'])
+    pair = (target['target_latitude_deg'], target['target_longitude_deg']) if target else None
+    return guided, brakes, position, pair
+
+
+def landing_keys(
+    flight: GuidedFlight, telemetry: Telemetry, target: Optional[tuple[float, float]]
+) -> dict[str, Any]:
+    """The ``landing`` object of ``--json`` and the final heading and ground position.
+
+    ``landing`` is None for a drop that did not land; ``miss_m`` and ``miss_bearing_deg``
+    (from the target to the landing point, clockwise from north) only with a target.
+    """
+    end = flight.end_s
+    v, theta, psi, h, east, north, _, _ = (float(x) for x in flight.state(end))
+    truth = telemetry.sample(flight.sample(end))
+    final = {
+        'final_heading_deg': math.degrees(psi) % 360.0,
+        'final_east_m': east,
+        'final_north_m': north,
+    }
+    if not flight.landed:
+        return {'landing': None, **final}
+    lat, lon = telemetry.geodetic_deg(east, north, h)
+    landing = {
+        'time_s': end,
+        'east_m': east,
+        'north_m': north,
+        'latitude_deg': lat,
+        'longitude_deg': lon,
+        'ground_speed_mps': math.hypot(
+            truth.ground_velocity_east_mps, truth.ground_velocity_north_mps
+        ),
+        'vertical_speed_mps': truth.ground_velocity_up_mps,
+        'heading_deg': math.degrees(psi) % 360.0,
+    }
+    if target is not None:
+        t_east, t_north = telemetry.local_en_m(target[0], target[1], h)
+        landing['miss_m'] = math.hypot(east - t_east, north - t_north)
+        landing['miss_bearing_deg'] = (
+            math.degrees(math.atan2(east - t_east, north - t_north)) % 360.0
+        )
+    return {'landing': landing, **final}
+
+
+def final_figures(flight: GuidedFlight) -> dict[str, Any]:
+    """The summary's end-of-drop figures from the guided flight.
+
+    For a braked or sheared drop, whose end differs from the vertical-plane solver's.
+    """
+    end = flight.end_s
+    v, theta, _, h, _, _, _, _ = (float(x) for x in flight.state(end))
+    return {
+        'final_time_s': end,
+        'final_speed_mps': v,
+        'final_path_angle_deg': math.degrees(theta),
+        'final_altitude_m': h,
+        'landed': flight.landed,
+    }
