@@ -11,14 +11,33 @@ import numpy as np  # noqa: E402
 from ..model.solver import DropResult  # noqa: E402
 
 
-def plot_drop(result: DropResult, path: Path, title: str = '') -> Path:
+def plot_drop(result: DropResult, path: Path, title: str = '', flight=None) -> Path:
     """Write a PNG of velocity, path angle and opening force against time.
 
     The left column shows the opening (up to 1.5 t_f2), the right column the whole window.
-    t_f1, t_f2 and the peak are marked.
+    t_f1, t_f2 and the peak are marked. With ``flight`` (a guided flight,
+    :func:`~parafoil_sim.model.guided_solver.solve_guided`), a third column is its plan view:
+    the ground track east and north of the deploy point, the landing point marked.
     """
     s = result.summary
-    fig, axes = plt.subplots(3, 2, figsize=(12, 8.5), sharex='col')
+    columns = 2 if flight is None else 3
+    fig = plt.figure(figsize=(12 if flight is None else 17, 8.5))
+    grid = fig.add_gridspec(3, columns)
+    axes = np.empty((3, 2), dtype=object)
+    for col in range(2):
+        for row in range(3):
+            shared = axes[0, col] if row else None
+            axes[row, col] = fig.add_subplot(grid[row, col], sharex=shared)
+    if flight is not None:
+        from .steering_plots import plan_view
+
+        plan = fig.add_subplot(grid[:, 2])
+        plan_view(plan, flight, 'ground track')
+        plan.set_xlabel('east of the deploy point (m)')
+        plan.set_ylabel('north (m)')
+        plan.set_aspect('equal', adjustable='datalim')
+        plan.grid(alpha=0.3)
+        plan.set_title('plan view')
     series = (
         (result.velocity_mps, 'speed along path (m/s)'),
         (np.degrees(result.path_angle_rad), 'path angle below horizon (deg)'),

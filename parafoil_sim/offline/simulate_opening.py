@@ -130,7 +130,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if args.plot is not None:
         from .plots import plot_drop
 
-        plot_drop(result, args.plot)
+        plot_drop(result, args.plot, flight=flight)
         print(f'plot written to {args.plot}', file=sys.stderr)
     return ExitStatus.OK
 
