@@ -41,68 +41,74 @@ def heading_of(q) -> float:
 
 
 @pytest.fixture(scope='module')
-def steered(venv_bin, tmp_path_factory):
-    with node_in(venv_bin, tmp_path_factory.mktemp('steer'), NS, signal.SIGINT) as node:
-        with watching(NS, 'steer_test') as graph:
-            rec = graph.recording
-            brake_states: list = []
-            diagnostics: list = []
-            graph.node.create_subscription(
-                JointState, f'{NS}/brake_state', brake_states.append, DATA_QOS
-            )
-            graph.node.create_subscription(
-                topics.DIAGNOSTICS.message_class(),
-                '/diagnostics',
-                diagnostics.append,
-                topics.qos_profile(topics.DIAGNOSTICS.qos),
-            )
-            publisher = graph.node.create_publisher(
-                Float64MultiArray,
-                f'{NS}/brake_command',
-                topics.qos_profile(topics.BRAKE_COMMAND.qos),
-            )
-            assert graph.spin_until(lambda: publisher.get_subscription_count() > 0, 10.0)
-            result = graph.set_parameters(
-                NODE, real_time_factor=RTF, glide_duration_s=GLIDE_S, deploy_altitude_m=2000.0
-            )
-            assert result.result.successful, result.result.reason
-            publisher.publish(Float64MultiArray(data=list(COMMAND)))
-            # the idle node holds it (reliable: acknowledged by its reader) for the deploy
-            assert publisher.wait_for_all_acked(Duration(seconds=5.0))
-            rec.clear()
-            reply = graph.trigger(f'{NS}/deploy')
-            assert reply.success, reply.message
-            assert graph.spin_until(lambda: 'gliding' in rec.phases, 10.0), rec.phases
-            for data in BAD:
-                publisher.publish(Float64MultiArray(data=data))
-                assert publisher.wait_for_all_acked(Duration(seconds=5.0))  # one by one
-            sent, start = 0, time.monotonic()
-            while time.monotonic() - start < FLOOD_S:
-                publisher.publish(Float64MultiArray(data=[0.2, 0.3, 0.4]))
-                sent += 1
-                if sent % 100 == 0:
-                    graph.executor.spin_once(timeout_sec=0.0)
-                target = start + sent / FLOOD_HZ
-                while time.monotonic() < target:
-                    pass
-            assert graph.spin_until(lambda: rec.phases[-1:] == ['idle'], 20.0), rec.phases
-            graph.spin_until(lambda: len(brake_states) == len(rec.odometry), 5.0)
+def node(venv_bin, tmp_path_factory):
+    """The installed node, in its own fixture: stopped even if the drop's setup fails."""
+    with node_in(venv_bin, tmp_path_factory.mktemp('steer'), NS, signal.SIGINT) as process:
+        yield process
 
-            def ignored():
-                counts = [
-                    int(
-                        dict((kv.key, kv.value) for kv in m.status[0].values).get(
-                            'brake_commands_ignored', -1
-                        )
+
+@pytest.fixture(scope='module')
+def steered(node):
+    with watching(NS, 'steer_test') as graph:
+        rec = graph.recording
+        brake_states: list = []
+        diagnostics: list = []
+        graph.node.create_subscription(
+            JointState, f'{NS}/brake_state', brake_states.append, DATA_QOS
+        )
+        graph.node.create_subscription(
+            topics.DIAGNOSTICS.message_class(),
+            '/diagnostics',
+            diagnostics.append,
+            topics.qos_profile(topics.DIAGNOSTICS.qos),
+        )
+        publisher = graph.node.create_publisher(
+            Float64MultiArray,
+            f'{NS}/brake_command',
+            topics.qos_profile(topics.BRAKE_COMMAND.qos),
+        )
+        assert graph.spin_until(lambda: publisher.get_subscription_count() > 0, 10.0)
+        result = graph.set_parameters(
+            NODE, real_time_factor=RTF, glide_duration_s=GLIDE_S, deploy_altitude_m=2000.0
+        )
+        assert result.result.successful, result.result.reason
+        publisher.publish(Float64MultiArray(data=list(COMMAND)))
+        # the idle node holds it (reliable: acknowledged by its reader) for the deploy
+        assert publisher.wait_for_all_acked(Duration(seconds=5.0))
+        rec.clear()
+        reply = graph.trigger(f'{NS}/deploy')
+        assert reply.success, reply.message
+        assert graph.spin_until(lambda: 'gliding' in rec.phases, 10.0), rec.phases
+        for data in BAD:
+            publisher.publish(Float64MultiArray(data=data))
+            assert publisher.wait_for_all_acked(Duration(seconds=5.0))  # one by one
+        sent, start = 0, time.monotonic()
+        while time.monotonic() - start < FLOOD_S:
+            publisher.publish(Float64MultiArray(data=[0.2, 0.3, 0.4]))
+            sent += 1
+            if sent % 100 == 0:
+                graph.executor.spin_once(timeout_sec=0.0)
+            target = start + sent / FLOOD_HZ
+            while time.monotonic() < target:
+                pass
+        assert graph.spin_until(lambda: rec.phases[-1:] == ['idle'], 20.0), rec.phases
+        graph.spin_until(lambda: len(brake_states) == len(rec.odometry), 5.0)
+
+        def ignored():
+            counts = [
+                int(
+                    dict((kv.key, kv.value) for kv in m.status[0].values).get(
+                        'brake_commands_ignored', -1
                     )
-                    for m in diagnostics
-                    if m.status and m.status[0].hardware_id == 'parafoil_opening'
-                ]
-                return counts[-1] if counts else -1
+                )
+                for m in diagnostics
+                if m.status and m.status[0].hardware_id == 'parafoil_opening'
+            ]
+            return counts[-1] if counts else -1
 
-            seen = len(diagnostics)
-            graph.spin_until(lambda: len(diagnostics) >= seen + 2, 5.0)  # 1 Hz, after the flood
-            yield rec, brake_states, ignored(), sent, node
+        seen = len(diagnostics)
+        graph.spin_until(lambda: len(diagnostics) >= seen + 2, 5.0)  # 1 Hz, after the flood
+        yield rec, brake_states, ignored(), sent, node
 
 
 def test_bad_commands_and_a_flood_leave_the_drop_running_and_are_counted(steered):
