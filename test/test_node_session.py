@@ -275,3 +275,26 @@ def test_deploy_client_options_and_names():
     assert node_namespace_of('/parafoil_opening') == '/'
     assert node_namespace_of('parafoil_opening') == ''
     assert node_namespace_of('/a/b/parafoil_opening') == '/a/b/'
+
+
+def test_a_landing_is_summarised_for_the_log_and_diagnostics():
+    """A drop from 60 m lands: the summary is the last tick's touchdown, in /diagnostics too."""
+    from parafoil_sim.node.health import drop_status
+
+    settings = DropSettings.from_values(
+        {'deploy_altitude_m': 60.0, 'glide_duration_s': 100.0, 'update_rate_hz': 100.0}
+    )
+    session = DropSession(settings, 0.0, 0)
+    wall = 0.0
+    while not session.finished:
+        tick = session.tick(wall)
+        wall += 0.01
+    assert session.phase == 'landed' and tick.sample.altitude_m == 0.0
+    landing = session.landing
+    assert landing.time_s == tick.time_s < settings.end_time_s
+    assert landing.north_m == pytest.approx(tick.sample.north_m) and landing.east_m == 0.0
+    assert landing.vertical_speed_mps < 0.0 and landing.ground_speed_mps > 0.0
+    assert landing.heading_deg == 0.0 and landing.miss_m is None
+    values = dict(drop_status(session, wall, 1).values)
+    assert float(values['landing_north_m']) == pytest.approx(landing.north_m, abs=1e-6)
+    assert 'landed at t = ' in landing.text()

@@ -46,6 +46,8 @@ from parafoil_sim.model.parameters import (
 )
 from parafoil_sim.model.solver import simulate_drop
 from parafoil_sim.model.telemetry import (
+    landing_summary,
+    LandingSummary,
     SensorReadings,
     Telemetry,
     TelemetrySample,
@@ -280,6 +282,8 @@ class DropSession:
         self.finished = False
         self.ticks = 0
         self.largest_force_n = 0.0
+        #: Where and how the drop touched down (None until it lands).
+        self.landing: Optional[LandingSummary] = None
 
     @property
     def time_s(self) -> float:
@@ -331,6 +335,8 @@ class DropSession:
         self.largest_force_n = max(self.largest_force_n, sample.opening_force_n)
         if phases:
             self.phase = phases[-1]
+        if sample.landed and self.landing is None:
+            self.landing = landing_summary(self._telemetry, sample)
         self.finished = self.phase in FINAL_PHASES
         return Tick(sample, self.stamp_ns(time_s), phases, self.finished, telemetry, sensors)
 

@@ -70,4 +70,7 @@ def drop_status(
     )
     if brakes is not None:
         values += brakes.diagnostic_values()
+    landing = None if session is None else session.landing
+    if landing is not None:
+        values += tuple((f'landing_{k}', f'{v:.6f}') for k, v in landing.as_dict().items())
     return DropStatus(level, message, values)

@@ -235,9 +235,10 @@ class OpeningNode(Node):
             return
         if tick.finished:
             self._end_drop(None)
+            landing = '' if session.landing is None else f'; {session.landing.text()}'
             self.get_logger().info(
                 f'drop ended ({session.phase}) at t = {tick.time_s:.3f} s; largest opening force'
-                f' {session.largest_force_n:.1f} N'
+                f' {session.largest_force_n:.1f} N{landing}'
             )
 
     def _restart_timer(self, period_s: float) -> None:

@@ -19,7 +19,12 @@ from ..cli import option_name
 from ..model.guided import BrakeSchedule, GUIDED_SPECS, GuidedInputs, WindProfile
 from ..model.guided_solver import GuidedFlight
 from ..model.parameters import InputError
-from ..model.telemetry import Telemetry, TELEMETRY_SPECS_BY_NAME, TelemetrySettings
+from ..model.telemetry import (
+    landing_summary,
+    Telemetry,
+    TELEMETRY_SPECS_BY_NAME,
+    TelemetrySettings,
+)
 from .options import number
 
 #: The telemetry settings that shape the flight or its position, as options.
@@ -152,8 +157,7 @@ def landing_keys(
     (from the target to the landing point, clockwise from north) only with a target.
     """
     end = flight.end_s
-    v, theta, psi, h, east, north, _, _ = (float(x) for x in flight.state(end))
-    truth = telemetry.sample(flight.sample(end))
+    _, _, psi, _, east, north, _, _ = (float(x) for x in flight.state(end))
     final = {
         'final_heading_deg': math.degrees(psi) % 360.0,
         'final_east_m': east,
@@ -161,25 +165,7 @@ def landing_keys(
     }
     if not flight.landed:
         return {'landing': None, **final}
-    lat, lon = telemetry.geodetic_deg(east, north, h)
-    landing = {
-        'time_s': end,
-        'east_m': east,
-        'north_m': north,
-        'latitude_deg': lat,
-        'longitude_deg': lon,
-        'ground_speed_mps': math.hypot(
-            truth.ground_velocity_east_mps, truth.ground_velocity_north_mps
-        ),
-        'vertical_speed_mps': truth.ground_velocity_up_mps,
-        'heading_deg': math.degrees(psi) % 360.0,
-    }
-    if target is not None:
-        t_east, t_north = telemetry.local_en_m(target[0], target[1], h)
-        landing['miss_m'] = math.hypot(east - t_east, north - t_north)
-        landing['miss_bearing_deg'] = (
-            math.degrees(math.atan2(east - t_east, north - t_north)) % 360.0
-        )
+    landing = landing_summary(telemetry, flight.sample(end), target).as_dict()
     return {'landing': landing, **final}
 
 
