@@ -5,20 +5,21 @@ import math
 from pathlib import Path
 
 from node_helpers import PUBLISHED_ANGLE_REL, PUBLISHED_REL
+import numpy as np
 import pytest
 from rclpy.parameter import Parameter
 import yaml
 
+from parafoil_sim.model.guided import GuidedStepper
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError, OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
-from parafoil_sim.model.stepper import OpeningStepper
+from parafoil_sim.model.telemetry import orientation_xyzw
 from parafoil_sim.node import drop_session
 from parafoil_sim.node.deploy_client import build_parser, node_namespace_of, option_name
 from parafoil_sim.node.drop_session import (
     DropSession,
     DropSettings,
     opening_step_s,
-    orientation_xyzw,
     predict,
 )
 from parafoil_sim.node.parameters import as_doubles, declarations, NUMERIC_SPECS, refusal
@@ -129,12 +130,12 @@ def test_abort_ends_the_drop():
 
 def test_a_non_finite_state_raises(monkeypatch):
     session = DropSession(DropSettings(), 0.0, 0)
-    real = OpeningStepper.advance_to
+    real = GuidedStepper.advance_to
 
     def broken(self, t_s):
         return dataclasses.replace(real(self, t_s), velocity_mps=math.nan)
 
-    monkeypatch.setattr(OpeningStepper, 'advance_to', broken)
+    monkeypatch.setattr(GuidedStepper, 'advance_to', broken)
     with pytest.raises(FloatingPointError, match='not finite'):
         session.tick(0.0)
 
@@ -194,11 +195,29 @@ def test_short_stages_still_follow_the_offline_model():
         wall += 0.0037
 
 
-def test_orientation_pitches_the_path_down():
-    x, y, z, w = orientation_xyzw(math.radians(30.0))
-    assert x == 0.0 and z == 0.0
-    assert x * x + y * y + z * z + w * w == pytest.approx(1.0)
-    assert 2.0 * math.atan2(y, w) == pytest.approx(math.radians(30.0))
+def _rotate(q, v):
+    """v rotated by the unit quaternion q = (x, y, z, w): q v q* (Hamilton product)."""
+    x, y, z, w = q
+    u = np.array([x, y, z])
+    v = np.asarray(v, dtype=float)
+    return v + 2.0 * np.cross(u, np.cross(u, v) + w * v)
+
+
+@pytest.mark.parametrize('heading_deg', [0.0, 90.0, 235.0])
+@pytest.mark.parametrize('bank_deg', [0.0, 25.0, -40.0])
+def test_orientation_is_heading_path_angle_bank_in_enu(heading_deg, bank_deg):
+    """parafoil x along the air velocity, z along the lift, y to the left, in ENU map."""
+    psi, theta, phi = math.radians(heading_deg), math.radians(30.0), math.radians(bank_deg)
+    q = orientation_xyzw(psi, theta, phi)
+    assert sum(c * c for c in q) == pytest.approx(1.0)
+    along = [math.cos(theta) * math.sin(psi), math.cos(theta) * math.cos(psi), -math.sin(theta)]
+    assert _rotate(q, [1, 0, 0]) == pytest.approx(along, abs=1e-12)
+    right = np.array([math.cos(psi), -math.sin(psi), 0.0])  # horizontal, right of the heading
+    up_normal = np.cross(right, along)
+    lift = math.cos(phi) * up_normal + math.sin(phi) * right  # tilted right by the bank
+    assert _rotate(q, [0, 0, 1]) == pytest.approx(lift, abs=1e-12)
+    # a positive bank puts the right wing down: the body's left (+y) axis goes up
+    assert np.sign(_rotate(q, [0, 1, 0])[2]) == np.sign(round(bank_deg))
 
 
 def test_descriptors_come_from_the_model_list():
@@ -261,3 +280,26 @@ def test_deploy_client_options_and_names():
     assert node_namespace_of('/parafoil_opening') == '/'
     assert node_namespace_of('parafoil_opening') == ''
     assert node_namespace_of('/a/b/parafoil_opening') == '/a/b/'
+
+
+def test_a_landing_is_summarised_for_the_log_and_diagnostics():
+    """A drop from 60 m lands: the summary is the last tick's touchdown, in /diagnostics too."""
+    from parafoil_sim.node.health import drop_status
+
+    settings = DropSettings.from_values(
+        {'deploy_altitude_m': 60.0, 'glide_duration_s': 100.0, 'update_rate_hz': 100.0}
+    )
+    session = DropSession(settings, 0.0, 0)
+    wall = 0.0
+    while not session.finished:
+        tick = session.tick(wall)
+        wall += 0.01
+    assert session.phase == 'landed' and tick.sample.altitude_m == 0.0
+    landing = session.landing
+    assert landing.time_s == tick.time_s < settings.end_time_s
+    assert landing.north_m == pytest.approx(tick.sample.north_m) and landing.east_m == 0.0
+    assert landing.vertical_speed_mps < 0.0 and landing.ground_speed_mps > 0.0
+    assert landing.heading_deg == 0.0 and landing.miss_m is None
+    values = dict(drop_status(session, wall, 1).values)
+    assert float(values['landing_north_m']) == pytest.approx(landing.north_m, abs=1e-6)
+    assert 'landed at t = ' in landing.text()

@@ -218,11 +218,9 @@ def test_fix_is_deploy_point_plus_track_and_wind_drift(lat, lon, heading, wind_e
         # the ellipsoid falls below the tangent plane by d^2 / (2 R): under 6 mm here
         drop_m = (expected_east**2 + expected_north**2) / (2.0 * EARTH_RADIUS_M)
         assert up == pytest.approx(state.altitude_m - h0 - drop_m, abs=1e-4)
-        # the odometry's map frame: x along the track, y to its left
-        map_x = sample.map_x_m
-        map_y = sample.map_y_m
-        assert map_x == pytest.approx(x + wind_e * math.sin(psi) * t + wind_n * math.cos(psi) * t)
-        assert map_y == pytest.approx(-wind_e * math.cos(psi) * t + wind_n * math.sin(psi) * t)
+        # the odometry's map frame is ENU (REP 103): x east, y north of the deploy point
+        assert sample.map_x_m == pytest.approx(expected_east, abs=1e-9)
+        assert sample.map_y_m == pytest.approx(expected_north, abs=1e-9)
 
 
 def test_due_north_track_moves_latitude_only():

@@ -38,6 +38,7 @@ def test_the_contract_names_the_spec_topics_and_types():
         'riser_force': 'geometry_msgs/msg/WrenchStamped',
         'static_pressure': 'sensor_msgs/msg/FluidPressure',
         'fix': 'sensor_msgs/msg/NavSatFix',
+        'brake_state': 'sensor_msgs/msg/JointState',
         '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
         '/clock': 'rosgraph_msgs/msg/Clock',
     }

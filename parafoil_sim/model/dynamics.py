@@ -163,12 +163,44 @@ def slopes(stage, t_s, u_mps, w_mps, h_m, c):
     return step_start(stage, t_s, u_mps, w_mps, h_m, c)[0]
 
 
-def slopes_with_areas(drag_m2, lift_m2, u_mps, w_mps, rho_kgpm3, c):
-    """:func:`slopes` from the drag and lift areas (m^2) and the air density (kg/m^3) there."""
+def air_accelerations(
+    drag_m2, lift_m2, u_mps, w_mps, rho_kgpm3, c, cos_bank, sin_bank, shear_along, shear_across
+):  # fmt: skip
+    """The law of motion through the air: ``(du/dt, dw/dt, dpsi/dt)``, written once.
+
+    ``u`` is the horizontal speed through the air along the heading psi, ``w`` the downward
+    speed (m/s). Drag acts against the velocity; lift normal to it, tilted out of the
+    vertical plane by the bank (``cos_bank``, ``sin_bank``), turns the heading; the shear of a
+    wind profile (``s = -(dw/dh) dh/dt``, m/s^2) along and across the heading
+    (``s_E sin(psi) + s_N cos(psi)``, ``s_E cos(psi) - s_N sin(psi)``) accelerates the air
+    past the load::
+
+        du/dt   = q ((CA)_L cos(phi) w - (CA)_D u) / (M v) + s_along
+        dw/dt   = g - q ((CA)_D w + (CA)_L cos(phi) u) / (M v)
+        dpsi/dt = (q (CA)_L sin(phi) / M + s_across) / u
+
+    In the vertical plane (``cos_bank`` 1, the rest 0) these are the opening model's
+    equations, to the bit; with bank and shear they are docs/steering.md's path-form
+    equations written in the components (u, w). With no horizontal speed (a vertical dive,
+    met only at a vertical deploy) the heading is held.
+    """
     v_mps = math.sqrt(u_mps * u_mps + w_mps * w_mps)
     q_over_mv = rho_kgpm3 * v_mps * c.half_inverse_mass_per_kg  # q / (M v)
-    du = q_over_mv * (lift_m2 * w_mps - drag_m2 * u_mps)
-    dw = G0_MPS2 - q_over_mv * (drag_m2 * w_mps + lift_m2 * u_mps)
+    lift_in_plane_m2 = lift_m2 * cos_bank
+    du = q_over_mv * (lift_in_plane_m2 * w_mps - drag_m2 * u_mps) + shear_along
+    dw = G0_MPS2 - q_over_mv * (drag_m2 * w_mps + lift_in_plane_m2 * u_mps)
+    dpsi = 0.0
+    if abs(u_mps) > 1e-12 * v_mps:
+        dpsi = (q_over_mv * v_mps * lift_m2 * sin_bank + shear_across) / u_mps
+    return du, dw, dpsi
+
+
+def slopes_with_areas(drag_m2, lift_m2, u_mps, w_mps, rho_kgpm3, c):
+    """:func:`slopes` from the drag and lift areas (m^2) and the air density (kg/m^3) there.
+
+    The vertical-plane case of :func:`air_accelerations`: no bank, no shear.
+    """
+    du, dw, _ = air_accelerations(drag_m2, lift_m2, u_mps, w_mps, rho_kgpm3, c, 1.0, 0.0, 0.0, 0.0)
     return du, dw, -w_mps, u_mps
 
 
@@ -318,6 +350,7 @@ COMPILED = (
     'stage_at',
     'clip_unit',
     'aero_areas_m2',
+    'air_accelerations',
     'slopes_with_areas',
     'step_start',
     'slopes',

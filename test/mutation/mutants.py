@@ -253,33 +253,33 @@ MUTANTS = (
     _m(
         'path-angle-paper-sign',
         DYN,
-        'du = q_over_mv * (lift_m2 * w_mps - drag_m2 * u_mps)\n'
-        '    dw = G0_MPS2 - q_over_mv * (drag_m2 * w_mps + lift_m2 * u_mps)',
-        'du = q_over_mv * (-lift_m2 * w_mps - drag_m2 * u_mps)\n'
-        '    dw = G0_MPS2 - q_over_mv * (drag_m2 * w_mps - lift_m2 * u_mps)',
+        'du = q_over_mv * (lift_in_plane_m2 * w_mps - drag_m2 * u_mps) + shear_along\n'
+        '    dw = G0_MPS2 - q_over_mv * (drag_m2 * w_mps + lift_in_plane_m2 * u_mps)',
+        'du = q_over_mv * (-lift_in_plane_m2 * w_mps - drag_m2 * u_mps) + shear_along\n'
+        '    dw = G0_MPS2 - q_over_mv * (drag_m2 * w_mps - lift_in_plane_m2 * u_mps)',
         "lift the other way: the paper's printed sign of the path-angle equation",
     ),
     _m(
         'lift-sign-downrange',
         DYN,
-        'du = q_over_mv * (lift_m2 * w_mps - drag_m2 * u_mps)',
-        'du = q_over_mv * (-lift_m2 * w_mps - drag_m2 * u_mps)',
+        'du = q_over_mv * (lift_in_plane_m2 * w_mps - drag_m2 * u_mps)',
+        'du = q_over_mv * (-lift_in_plane_m2 * w_mps - drag_m2 * u_mps)',
         'lift pushes the downrange speed the wrong way (du only)',
     ),
     _m(
         'drag-sign',
         DYN,
-        'du = q_over_mv * (lift_m2 * w_mps - drag_m2 * u_mps)\n'
-        '    dw = G0_MPS2 - q_over_mv * (drag_m2 * w_mps + lift_m2 * u_mps)',
-        'du = q_over_mv * (lift_m2 * w_mps + drag_m2 * u_mps)\n'
-        '    dw = G0_MPS2 - q_over_mv * (-drag_m2 * w_mps + lift_m2 * u_mps)',
+        'du = q_over_mv * (lift_in_plane_m2 * w_mps - drag_m2 * u_mps) + shear_along\n'
+        '    dw = G0_MPS2 - q_over_mv * (drag_m2 * w_mps + lift_in_plane_m2 * u_mps)',
+        'du = q_over_mv * (lift_in_plane_m2 * w_mps + drag_m2 * u_mps) + shear_along\n'
+        '    dw = G0_MPS2 - q_over_mv * (-drag_m2 * w_mps + lift_in_plane_m2 * u_mps)',
         'drag accelerates',
     ),
     _m(
         'gravity-downrange',
         DYN,
-        'du = q_over_mv * (lift_m2 * w_mps - drag_m2 * u_mps)\n    dw = G0_MPS2 - q_over_mv',
-        'du = G0_MPS2 + q_over_mv * (lift_m2 * w_mps - drag_m2 * u_mps)\n    dw = 0.0 - q_over_mv',
+        'du = q_over_mv * (lift_in_plane_m2 * w_mps - drag_m2 * u_mps) + shear_along\n    dw = G0_MPS2 - q_over_mv',
+        'du = G0_MPS2 + q_over_mv * (lift_in_plane_m2 * w_mps - drag_m2 * u_mps) + shear_along\n    dw = 0.0 - q_over_mv',
         'gravity along the downrange axis instead of down',
     ),
     _m(
