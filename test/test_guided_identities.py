@@ -18,6 +18,7 @@ import pytest
 from scipy.integrate import quad
 
 from parafoil_sim.model import guided, OpeningInputs
+from parafoil_sim.model.parameters import SPECS_BY_NAME
 
 G = 9.80665  # m/s^2, standard gravity (3rd CGPM, 1901)
 
@@ -36,8 +37,8 @@ class SteppedFlight:
     GRID_S = 0.01
 
     def __init__(self, values, brakes=(), profile=None, glide_s=10.0):
-        opening = {k: v for k, v in values.items() if k in oracle.DEFAULTS}
-        extra = {k: v for k, v in values.items() if k not in oracle.DEFAULTS}
+        opening = {k: v for k, v in values.items() if k in SPECS_BY_NAME}
+        extra = {k: v for k, v in values.items() if k not in SPECS_BY_NAME}
         wind = guided.WindProfile()
         if profile is not None:
             wind = guided.WindProfile(profile.h, profile.e, profile.n)

@@ -17,6 +17,7 @@ import pytest
 
 from parafoil_sim.model import guided, OpeningInputs, simulate_drop
 from parafoil_sim.model.guided_solver import solve_guided
+from parafoil_sim.model.parameters import SPECS_BY_NAME
 from parafoil_sim.model.stepper import OpeningStepper
 
 LANDING_M = 0.5
@@ -43,8 +44,8 @@ CASES = {
 
 
 def _split(values):
-    opening = {k: v for k, v in values.items() if k in oracle.DEFAULTS}
-    extra = {k: v for k, v in values.items() if k not in oracle.DEFAULTS}
+    opening = {k: v for k, v in values.items() if k in SPECS_BY_NAME}
+    extra = {k: v for k, v in values.items() if k not in SPECS_BY_NAME}
     return opening, extra
 
 
@@ -187,12 +188,12 @@ def test_brakes_act_only_once_fully_open():
 )
 def test_bad_guided_inputs_are_refused_by_name(values, message):
     with pytest.raises(guided.InputError, match=re.escape(message)):
-        guided.GuidedInputs(**values)
+        OpeningInputs(**values)
 
 
 def test_ground_above_the_deploy_altitude_is_refused():
     with pytest.raises(guided.InputError, match='above deploy_altitude_m'):
-        guided.GuidedStepper(OpeningInputs(), guided.GuidedInputs(ground_altitude_m=600.0))
+        OpeningInputs(ground_altitude_m=600.0)
 
 
 @pytest.mark.parametrize(

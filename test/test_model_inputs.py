@@ -50,7 +50,15 @@ def _wing_loading_companion(name, value):
         return {'canopy_area_m2': min(max(value / 10.0, 0.5), 2000.0)}
     if name == 'canopy_area_m2':
         return {'load_mass_kg': min(max(value * 10.0, 1.0), 20000.0)}
+    if name == 'ground_altitude_m':  # a ground at its bound, deployed 500 m above it
+        return {'deploy_altitude_m': value + 500.0}
     return {}
+
+
+def test_a_ground_above_the_deploy_altitude_is_refused_naming_both():
+    assert OpeningInputs(ground_altitude_m=530.0).ground_altitude_m == 530.0  # on the ground
+    with pytest.raises(InputError, match='ground_altitude_m = 531 m is above deploy_altitude_m'):
+        OpeningInputs(ground_altitude_m=531.0)
 
 
 def test_wing_loading_is_refused_naming_the_inputs():

@@ -141,7 +141,7 @@ def record(envelope: Envelope) -> dict:
         'criterion': 'lowest deploy altitude (plus margin_m) at which time_to_glide_s is '
         'defined: fully open and within glide_band_deg of atan((CA)_D,s / (CA)_L,s) from then '
         'to the end of the glide window, above the ground (docs/outputs.md); null: no altitude '
-        f'up to {altitude_ladder_m()[-1]:g} m does',
+        f'up to {altitude_ladder_m(envelope.base.ground_altitude_m)[-1]:g} m does',
         'evaluations': envelope.evaluations,
         'seconds': envelope.seconds,
     }
@@ -162,7 +162,8 @@ def format_table(envelope: Envelope) -> str:
     missing = sum(cell.min_altitude_m is None for cell in envelope.cells)
     if missing:
         lines.append(
-            f'-: {missing} cell(s) reach no steady glide up to {altitude_ladder_m()[-1]:g} m '
+            f'-: {missing} cell(s) reach no steady glide up to '
+            f'{altitude_ladder_m(envelope.base.ground_altitude_m)[-1]:g} m above the ground '
             f'within the glide window; raise --glide-duration-s'
         )
     lines.append(
@@ -215,7 +216,10 @@ def _run(args: argparse.Namespace) -> int:
         raise UsageError('give --load-mass-kg or --load-masses-kg, not both')
     speeds = parse_grid('deploy_speed_mps', '--deploy-speeds-mps', args.deploy_speeds_mps)
     angles = parse_grid('deploy_angle_deg', '--deploy-angles-deg', args.deploy_angles_deg)
-    base = OpeningInputs.from_mapping(held)
+    # the deploy altitude is what the envelope finds: any altitude over the ground stands in
+    base = OpeningInputs.from_mapping(
+        {'deploy_altitude_m': SPECS_BY_NAME['deploy_altitude_m'].upper, **held}
+    )
     masses = (
         (base.load_mass_kg,)
         if args.load_masses_kg is None
@@ -226,7 +230,7 @@ def _run(args: argparse.Namespace) -> int:
     check_output_dir(args.out)
     cells = len(speeds) * len(angles) * len(masses)
     # a bound on the drops: every rung of the ladder, then a bisection of the widest bracket
-    rungs = altitude_ladder_m()
+    rungs = altitude_ladder_m(base.ground_altitude_m)
     widest = max(b - a for a, b in zip((0.0, *rungs), rungs, strict=False))
     bar = progress_bar(
         cells * (len(rungs) + math.ceil(math.log2(widest / TOLERANCE_M))),

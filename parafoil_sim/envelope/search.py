@@ -78,9 +78,12 @@ class Envelope:
         return grid
 
 
-def altitude_ladder_m() -> tuple[float, ...]:
-    """The bracketing altitudes: 25 m doubling up to the deploy altitude's upper bound."""
-    top = SPECS_BY_NAME['deploy_altitude_m'].upper
+def altitude_ladder_m(ground_altitude_m: float = 0.0) -> tuple[float, ...]:
+    """The bracketing altitudes above the ground: 25 m doubling up to the top.
+
+    The top is the deploy altitude's upper bound less the ground's elevation.
+    """
+    top = SPECS_BY_NAME['deploy_altitude_m'].upper - ground_altitude_m
     rungs = []
     altitude = FIRST_ALTITUDE_M
     while altitude < top:
@@ -92,8 +95,11 @@ def altitude_ladder_m() -> tuple[float, ...]:
 def glide_reached(
     rows: np.ndarray, altitudes_m: np.ndarray, base: OpeningInputs, glide_duration_s: float
 ) -> np.ndarray:
-    """True for each drop (row: mass, speed, angle) that reaches its glide above the ground."""
-    x = np.column_stack([rows, altitudes_m])
+    """True for each drop (row: mass, speed, angle) that reaches its glide above the ground.
+
+    ``altitudes_m`` are above the ground (``base.ground_altitude_m``).
+    """
+    x = np.column_stack([rows, base.ground_altitude_m + altitudes_m])
     outputs = drop_outputs(
         x,
         names=COLUMNS,
@@ -135,7 +141,7 @@ def find_envelope(
             progress(len(index))
         return reached
 
-    for altitude in altitude_ladder_m():
+    for altitude in altitude_ladder_m(base.ground_altitude_m):
         open_cells = np.flatnonzero(np.isnan(high))
         if open_cells.size == 0:
             break

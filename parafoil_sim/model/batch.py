@@ -32,6 +32,7 @@ from . import compiled
 from .atmosphere import density_at_kgpm3, G0_MPS2
 from .outputs import GLIDE_BAND_DEG, GLIDE_OUTPUTS, OUTPUT_NAMES, OUTPUTS_BY_NAME
 from .parameters import (
+    check_ground_below_deploy,
     check_wing_loading,
     DEFAULT_GLIDE_DURATION_S,
     INPUT_ORDER,
@@ -107,7 +108,8 @@ def checked_samples(samples: np.ndarray, names: Sequence[str], base: OpeningInpu
     """``samples`` as a float (N, D) array of valid drops, or raise :class:`InputError`.
 
     Each column within its input's bounds (:func:`validate_columns`), no input twice, and the
-    wing loading of every row (columns, else ``base``) within its bounds.
+    wing loading of every row (columns, else ``base``) within its bounds, and no ground above
+    its deploy altitude.
     """
     x = validate_columns(samples, names)
     names = list(names)
@@ -118,6 +120,10 @@ def checked_samples(samples: np.ndarray, names: Sequence[str], base: OpeningInpu
         column.get('load_mass_kg', base.load_mass_kg)
         + column.get('parafoil_mass_kg', base.parafoil_mass_kg),
         column.get('canopy_area_m2', base.canopy_area_m2),
+    )
+    check_ground_below_deploy(
+        column.get('ground_altitude_m', base.ground_altitude_m),
+        column.get('deploy_altitude_m', base.deploy_altitude_m),
     )
     return x
 

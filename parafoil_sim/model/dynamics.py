@@ -61,6 +61,7 @@ class DropConstants(NamedTuple):
     t_f1_s: float
     t_f2_s: float
     half_inverse_mass_per_kg: float  # 1 / (2 M), for q / (M v) = rho v / (2 M)
+    ground_altitude_m: float  # touchdown where h reaches it
 
     @classmethod
     def from_inputs(cls, inputs) -> 'DropConstants':
@@ -117,6 +118,7 @@ def drop_constants(values):
         t_f1,
         t_f2,
         0.5 / total_mass_kg,
+        values[COLUMN.ground_altitude_m],
     )
 
 
@@ -254,23 +256,23 @@ def step_stage(t_s, c):
     return FULLY_OPEN
 
 
-def deployed_on_ground(h_m, w_mps):
+def deployed_on_ground(h_m, w_mps, c):
     """True for a drop that starts at or below the ground heading down: it ends at t = 0."""
-    return h_m <= 0.0 and w_mps > 0.0
+    return h_m <= c.ground_altitude_m and w_mps > 0.0
 
 
-def reaches_ground(h_start_m, h_end_m):
-    """True for a step that goes down to or through h = 0 from at or above the ground.
+def reaches_ground(h_start_m, h_end_m, ground_m):
+    """True for a step that goes down to or through the ground from at or above it.
 
-    A drop deployed on the ground level or climbing starts at h = 0: its first step down is
-    its touchdown (at t = 0), not a flight below the ground.
+    A drop deployed on the ground level or climbing starts on the ground: its first step down
+    is its touchdown (at t = 0), not a flight below the ground.
     """
-    return h_end_m <= 0.0 <= h_start_m and h_end_m < h_start_m
+    return h_end_m <= ground_m <= h_start_m and h_end_m < h_start_m
 
 
-def touchdown_fraction(h_start_m, h_end_m):
-    """Fraction of a step that ends below the ground at which h = 0 (h linear in the step)."""
-    return h_start_m / (h_start_m - h_end_m)
+def touchdown_fraction(h_start_m, h_end_m, ground_m):
+    """Fraction of a step that ends below the ground at which h reaches it (h linear)."""
+    return (h_start_m - ground_m) / (h_start_m - h_end_m)
 
 
 def step_start(stage, t_s, u_mps, w_mps, h_m, c):
@@ -319,10 +321,10 @@ def rk4_step_to_ground(stage, t_s, u, w, h, x, dt_s, c, k1, rho):
     both end a drop this way.
     """
     u1, w1, h1, x1 = rk4_step(stage, t_s, u, w, h, x, dt_s, c, k1, rho)
-    if reaches_ground(h, h1):
-        dt_s = dt_s * touchdown_fraction(h, h1)
+    if reaches_ground(h, h1, c.ground_altitude_m):
+        dt_s = dt_s * touchdown_fraction(h, h1, c.ground_altitude_m)
         u1, w1, _, x1 = rk4_step(stage, t_s, u, w, h, x, dt_s, c, k1, rho)
-        return u1, w1, 0.0, x1, dt_s, True
+        return u1, w1, c.ground_altitude_m, x1, dt_s, True
     return u1, w1, h1, x1, dt_s, False
 
 

@@ -40,34 +40,18 @@ from .atmosphere import density_at_kgpm3
 from .dynamics import (
     aero_areas_m2,
     air_accelerations,
+    deployed_on_ground,
     DropConstants,
     FULLY_OPEN,
     opening_force_n,
     path_rates,
+    reaches_ground,
     Stage,
     stage_at,
     step_stage,
+    touchdown_fraction,
 )
-from .parameters import InputError, InputSpec, OpeningInputs
-
-#: The inputs of the guided descent (guided_descent.md), checked like the opening's. They
-#: join the one input list of :mod:`.parameters` when that list is restructured; until then
-#: they are stated here, once.
-GUIDED_SPECS: tuple[InputSpec, ...] = (
-    # Cargo ram-air canopies bank 15 to 30 deg at full toggle; past 45 deg a point mass with
-    # a lag is no longer a fair model of the spiral.
-    InputSpec('max_bank_deg', 20.0, 0.0, 45.0, 'deg', 'steady bank at full asymmetric brake'),
-    # 0.05 s: a small canopy on short lines; 10 s: the largest, with long lines.
-    InputSpec(
-        'bank_time_constant_s', 1.0, 0.05, 10.0, 's', 'first-order lag from brake command to bank'
-    ),
-    # Relative increase of the glide's drag and lift areas at full symmetric brake.
-    InputSpec('brake_drag_gain', 1.0, 0.0, 5.0, '1', 'relative drag area increase at full brake'),
-    InputSpec('brake_lift_gain', 0.4, 0.0, 3.0, '1', 'relative lift area increase at full brake'),
-    # The highest airfields are below 4.5 km; 9 km leaves room for a mountain drop zone.
-    InputSpec('ground_altitude_m', 0.0, 0.0, 9000.0, 'm', 'elevation of the ground'),
-)
-GUIDED_SPECS_BY_NAME: dict[str, InputSpec] = {s.name: s for s in GUIDED_SPECS}
+from .parameters import InputError, OpeningInputs
 
 #: Components of the state (v, theta, psi, h, E, N, phi, s).
 STATE_SIZE = 8
@@ -80,7 +64,6 @@ class GuidedConstants(NamedTuple):
     bank_time_constant_s: float
     brake_drag_gain: float
     brake_lift_gain: float
-    ground_altitude_m: float
     wind_east_mps: float
     wind_north_mps: float
     profile_altitudes_m: tuple
@@ -125,44 +108,33 @@ class WindProfile:
 
 @dataclass(frozen=True)
 class GuidedInputs:
-    """The guided descent's inputs of one drop, validated: brakes, heading, wind, ground."""
+    """Where and in what air a guided drop flies: heading at line stretch, wind, wind profile.
 
-    max_bank_deg: float = GUIDED_SPECS_BY_NAME['max_bank_deg'].default
-    bank_time_constant_s: float = GUIDED_SPECS_BY_NAME['bank_time_constant_s'].default
-    brake_drag_gain: float = GUIDED_SPECS_BY_NAME['brake_drag_gain'].default
-    brake_lift_gain: float = GUIDED_SPECS_BY_NAME['brake_lift_gain'].default
-    ground_altitude_m: float = GUIDED_SPECS_BY_NAME['ground_altitude_m'].default
+    The canopy's steering inputs and the ground (``max_bank_deg``, ``bank_time_constant_s``,
+    ``brake_drag_gain``, ``brake_lift_gain``, ``ground_altitude_m``) are model inputs, in the
+    one list of :mod:`.input_specs` and on :class:`~.parameters.OpeningInputs`.
+    """
+
     track_heading_deg: float = 0.0
     wind_east_mps: float = 0.0
     wind_north_mps: float = 0.0
     wind_profile: WindProfile = field(default_factory=WindProfile)
 
     def __post_init__(self) -> None:
-        for spec in GUIDED_SPECS:
-            object.__setattr__(self, spec.name, spec.check(getattr(self, spec.name)))
         for name in ('track_heading_deg', 'wind_east_mps', 'wind_north_mps'):
             value = float(getattr(self, name))
             if not math.isfinite(value):
                 raise InputError(f'{name} = {value} is not finite')
             object.__setattr__(self, name, value)
 
-    def check_against(self, inputs: OpeningInputs) -> None:
-        """Refuse a ground above the deploy altitude (the one bound across the two lists)."""
-        if self.ground_altitude_m > inputs.deploy_altitude_m:
-            raise InputError(
-                f'ground_altitude_m = {self.ground_altitude_m:g} m is above deploy_altitude_m'
-                f' = {inputs.deploy_altitude_m:g} m'
-            )
-
-    def constants(self) -> GuidedConstants:
-        """The constants the equations take."""
+    def constants(self, inputs: OpeningInputs) -> GuidedConstants:
+        """The constants the equations take, for the drop of ``inputs``."""
         p = self.wind_profile
         return GuidedConstants(
-            math.radians(self.max_bank_deg),
-            self.bank_time_constant_s,
-            self.brake_drag_gain,
-            self.brake_lift_gain,
-            self.ground_altitude_m,
+            math.radians(inputs.max_bank_deg),
+            inputs.bank_time_constant_s,
+            inputs.brake_drag_gain,
+            inputs.brake_lift_gain,
             self.wind_east_mps,
             self.wind_north_mps,
             p.altitudes_m,
@@ -315,11 +287,10 @@ def guided_step_to_ground(stage, t_s, y, dt_s, c, g, left, right):
     that crosses a row of the wind profile (where the shear jumps) is cut at the row the
     same way, so no step integrates across the jump.
     """
-    ground = g.ground_altitude_m
+    ground = c.ground_altitude_m
     y1 = guided_rk4_step(stage, t_s, y, dt_s, c, g, left, right)
-    h0, h1 = y[3] - ground, y1[3] - ground
-    if h1 <= 0.0 <= h0 and h1 < h0:
-        dt_s = dt_s * h0 / (h0 - h1)
+    if reaches_ground(y[3], y1[3], ground):
+        dt_s = dt_s * touchdown_fraction(y[3], y1[3], ground)
         y1 = guided_rk4_step(stage, t_s, y, dt_s, c, g, left, right)
         y1 = (*y1[:3], ground, *y1[4:])
         return y1, dt_s, True
@@ -388,14 +359,12 @@ class GuidedStepper:
             raise ValueError(f'step_s = {step_s} must be finite and > 0')
         self.inputs = inputs
         self.guided = guided or GuidedInputs()
-        self.guided.check_against(inputs)
         self.step_s = step_s
         self._c = DropConstants.from_inputs(inputs)
-        self._g = self.guided.constants()
+        self._g = self.guided.constants(inputs)
         self._t = 0.0
         self._y = initial_state(inputs, self.guided)
-        ground = self._g.ground_altitude_m
-        self._landed = self._y[3] <= ground and math.sin(self._y[1]) > 0.0
+        self._landed = deployed_on_ground(self._y[3], math.sin(self._y[1]), self._c)
         self.command = (0.0, 0.0)
         self.steps_taken = 0
 

@@ -14,7 +14,14 @@ from typing import Callable, Optional
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .dynamics import DropConstants, FILLING, FULLY_OPEN, INITIAL_INFLATION, Stage
+from .dynamics import (
+    deployed_on_ground,
+    DropConstants,
+    FILLING,
+    FULLY_OPEN,
+    INITIAL_INFLATION,
+    Stage,
+)
 from .guided import (
     BrakeSchedule,
     guided_force,
@@ -100,7 +107,8 @@ class GuidedFlight:
         piece = self._piece(t_s)
         c = DropConstants.from_inputs(self.inputs)
         y = tuple(float(x) for x in self.state(t_s))
-        return guided_force(piece.stage, t_s, y, c, self.guided.constants(), *piece.brakes)
+        g = self.guided.constants(self.inputs)
+        return guided_force(piece.stage, t_s, y, c, g, *piece.brakes)
 
 
 def solve_guided(
@@ -120,12 +128,11 @@ def solve_guided(
         raise ValueError(f'glide_duration_s = {glide_duration_s} must be finite and >= 0')
     guided = guided or GuidedInputs()
     brakes = brakes or BrakeSchedule()
-    guided.check_against(inputs)
     c = DropConstants.from_inputs(inputs)
-    g = guided.constants()
+    g = guided.constants(inputs)
     y = np.array(initial_state(inputs, guided))
-    ground = g.ground_altitude_m
-    if y[3] <= ground and math.sin(y[1]) > 0.0:
+    ground = c.ground_altitude_m
+    if deployed_on_ground(y[3], math.sin(y[1]), c):
         piece = GuidedPiece(INITIAL_INFLATION, 0.0, 0.0, (0.0, 0.0), None, tuple(y))
         return GuidedFlight(inputs, guided, (piece,), True)
     end = c.t_f2_s + glide_duration_s

@@ -170,6 +170,21 @@ INPUT_SPECS: tuple[InputSpec, ...] = (
     _spec('lambda_filling', 1.8, 0.1, 50.0, '1', 'filling time factor lambda_2'),
     # Shape of the initial inflation law: from a fast start (n = 1/4) to a late one (n = 8).
     _spec('inflation_exponent', 1.0, 0.25, 8.0, '1', 'exponent n of the initial inflation law'),
+    # --- the guided descent (docs/steering.md): typical of a cargo ram-air canopy, not of a
+    # given one; docs/steering.md says how to fit them from one flight.
+    # Cargo ram-air canopies bank 15 to 30 deg at full toggle; past 45 deg a point mass with
+    # a lag is no longer a fair model of the spiral.
+    _spec('max_bank_deg', 20.0, 0.0, 45.0, 'deg', 'steady bank at full asymmetric brake'),
+    # 0.05 s: a small canopy on short lines; 10 s: the largest, with long lines.
+    _spec(
+        'bank_time_constant_s', 1.0, 0.05, 10.0, 's', 'first-order lag from brake command to bank'
+    ),
+    # Relative increase of the glide's drag and lift areas at full symmetric brake.
+    _spec('brake_drag_gain', 1.0, 0.0, 5.0, '1', 'relative drag area increase at full brake'),
+    _spec('brake_lift_gain', 0.4, 0.0, 3.0, '1', 'relative lift area increase at full brake'),
+    # The highest airfields are below 4.5 km; 9 km leaves room for a mountain drop zone. Not
+    # above deploy_altitude_m (check_ground_below_deploy).
+    _spec('ground_altitude_m', 0.0, 0.0, 9000.0, 'm', 'elevation of the ground (touchdown)'),
 )
 
 #: Wing loading (load_mass_kg + parafoil_mass_kg) / canopy_area_m2, kg/m^2: ram-air systems
@@ -198,6 +213,23 @@ def check_wing_loading(total_mass_kg: Any, canopy_area_m2: Any) -> None:
             f'{float(np.broadcast_to(area, loading.shape)[row]):g} m^2 = '
             f'{shown(float(loading[row]), lower, upper)} '
             f'kg/m^2 is outside [{lower:g}, {upper:g}] kg/m^2'
+        )
+
+
+def check_ground_below_deploy(ground_altitude_m: Any, deploy_altitude_m: Any) -> None:
+    """Raise :class:`InputError` if a ground lies above its deploy altitude.
+
+    Takes floats or arrays (one element per drop; the message names the first bad row).
+    """
+    ground = np.atleast_1d(np.asarray(ground_altitude_m, dtype=float))
+    deploy = np.atleast_1d(np.asarray(deploy_altitude_m, dtype=float))
+    bad = ~(ground <= deploy)
+    if bad.any():
+        row = int(np.argmax(bad))
+        where = f'row {row}: ' if bad.size > 1 else ''
+        raise InputError(
+            f'{where}ground_altitude_m = {float(np.broadcast_to(ground, bad.shape)[row]):g} m'
+            f' is above deploy_altitude_m = {float(np.broadcast_to(deploy, bad.shape)[row]):g} m'
         )
 
 

@@ -206,7 +206,7 @@ def drop_peak(
     """
     best_f = state_force_n(INITIAL_INFLATION, 0.0, u, w, h, c)[1]
     best_t = 0.0
-    if deployed_on_ground(h, w):
+    if deployed_on_ground(h, w, c):
         return best_f, best_t
     x = 0.0
     for stage in range(3):
@@ -396,7 +396,7 @@ def drop_outputs(
     out[4, i] = math.nan
     out[5, i] = math.nan
     out[6, i] = math.nan
-    if deployed_on_ground(h, w):
+    if deployed_on_ground(h, w, c):
         out[0, i], out[1, i] = best_f, best_t
         if riser:
             out[2, i] = best_r
@@ -462,7 +462,7 @@ def drop_outputs(
     out[6, i] = 1.0 if glide_state >= 0.0 else 0.0
     if glide_state == 0.0:  # in the band from full opening on
         glide_t, glide_h = c.t_f2_s, out[3, i]
-    if glide_state >= 0.0 and glide_h > 0.0:
+    if glide_state >= 0.0 and glide_h > c.ground_altitude_m:
         out[4, i] = glide_t
         out[5, i] = glide_h
 
@@ -636,14 +636,14 @@ def integrate_stage(stage, t0, t_end, y0, c, rtol, atol, max_steps):
                 for j in range(7):
                     acc += k[j, i] * RK_P[j, m]
                 qs[n, i, m] = acc
-        if reaches_ground(y[2], y_new[2]):  # touchdown in this step: root on the dense output
+        if reaches_ground(y[2], y_new[2], c.ground_altitude_m):  # touchdown: root, dense output
             lo, hi = 0.0, 1.0
             for _ in range(200):
                 mid = 0.5 * (lo + hi)
                 if mid <= lo or mid >= hi:
                     break
                 dense_state(t, h, y, qs[n], mid, y_stage)
-                if y_stage[2] > 0.0:
+                if y_stage[2] > c.ground_altitude_m:
                     lo = mid
                 else:
                     hi = mid

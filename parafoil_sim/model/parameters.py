@@ -13,6 +13,7 @@ from typing import Any, Mapping
 
 from .dynamics import DropConstants, nominal_diameter_m
 from .input_specs import (
+    check_ground_below_deploy,
     check_wing_loading,
     COLUMN,
     DEFAULT_GLIDE_DURATION_S,
@@ -40,6 +41,7 @@ __all__ = [
     'OpeningInputs',
     'SPECS_BY_NAME',
     'WING_LOADING_BOUNDS_KGPM2',
+    'check_ground_below_deploy',
     'check_wing_loading',
 ]
 
@@ -67,6 +69,7 @@ class OpeningInputs:
                 self, field.name, SPECS_BY_NAME[field.name].check(getattr(self, field.name))
             )
         check_wing_loading(self.total_mass_kg, self.canopy_area_m2)
+        check_ground_below_deploy(self.ground_altitude_m, self.deploy_altitude_m)
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any]) -> 'OpeningInputs':

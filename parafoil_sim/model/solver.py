@@ -195,7 +195,7 @@ def _integrate_stages(inputs, constants, glide_duration_s, engine) -> list:
     y = np.array(initial_state(inputs.row()))
     t = 0.0
     segments = []
-    if engine.deployed_on_ground(y[2], y[1]):
+    if engine.deployed_on_ground(y[2], y[1], constants):
         return [_segment(Stage.INITIAL_INFLATION, 0.0, 0.0, y, constants, engine)]
     for stage, t_end in zip(Stage, ends, strict=True):
         if t_end <= t:
@@ -310,5 +310,5 @@ def _summary(inputs, segments, peak_time, peak_force) -> DropSummary:
         final_speed_mps=float(final[0]),
         final_path_angle_deg=math.degrees(float(final[1])),
         final_altitude_m=float(final[2]),
-        landed=bool(final[2] <= 1e-6),
+        landed=bool(final[2] <= inputs.ground_altitude_m + 1e-6),
     )

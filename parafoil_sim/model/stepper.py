@@ -64,7 +64,7 @@ class OpeningStepper:
         self._c = DropConstants.from_inputs(inputs)
         self._t = 0.0
         self._y = initial_state(inputs.row())
-        self._landed = self._engine.deployed_on_ground(self._y[2], self._y[1])
+        self._landed = self._engine.deployed_on_ground(self._y[2], self._y[1], self._c)
         self.steps_taken = 0
 
     @property

@@ -263,7 +263,7 @@ class Telemetry:
             wind_east_mps=s.wind_east_mps,
             wind_north_mps=s.wind_north_mps,
         )
-        self._g = self.guided.constants()
+        self._g = self.guided.constants(inputs)
         self._constants = DropConstants.from_inputs(inputs)
         self._mass_kg = inputs.total_mass_kg
         self._load_kg = inputs.load_mass_kg

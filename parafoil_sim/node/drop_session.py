@@ -32,7 +32,6 @@ from typing import Any, Mapping, Optional
 
 from parafoil_sim.model.dynamics import Stage
 from parafoil_sim.model.guided import (
-    GUIDED_SPECS_BY_NAME,
     GuidedInputs,
     GuidedSample,
     GuidedStepper,
@@ -123,21 +122,19 @@ class DropSettings:
     publish_clock: bool = PUBLISH_CLOCK_DEFAULT
     frame_id: str = FRAME_ID_DEFAULT
     telemetry: TelemetrySettings = field(default_factory=TelemetrySettings)
-    #: Brakes, ground and wind of the guided descent; heading and constant wind are the
-    #: telemetry settings' (one parameter each).
+    #: The wind profile of the guided descent; heading and constant wind are the telemetry
+    #: settings' (one parameter each), brakes and ground model inputs.
     guided: Optional[GuidedInputs] = None
 
     def __post_init__(self) -> None:
         t = self.telemetry
         guided = self.guided or GuidedInputs()
         guided = GuidedInputs(
-            **{name: getattr(guided, name) for name in GUIDED_SPECS_BY_NAME},
             track_heading_deg=t.track_heading_deg,
             wind_east_mps=t.wind_east_mps,
             wind_north_mps=t.wind_north_mps,
             wind_profile=guided.wind_profile,
         )
-        guided.check_against(self.inputs)
         object.__setattr__(self, 'guided', guided)
         for spec in SETTING_SPECS:
             object.__setattr__(self, spec.name, spec.check(getattr(self, spec.name)))
@@ -162,10 +159,7 @@ class DropSettings:
             if name in values
         }
         telemetry = TelemetrySettings.from_values(values)
-        guided = GuidedInputs(**{k: values[k] for k in GUIDED_SPECS_BY_NAME if k in values})
-        return cls(
-            inputs=OpeningInputs.from_mapping(model), telemetry=telemetry, guided=guided, **own
-        )
+        return cls(inputs=OpeningInputs.from_mapping(model), telemetry=telemetry, **own)
 
     @property
     def end_time_s(self) -> float:

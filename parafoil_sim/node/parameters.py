@@ -23,7 +23,6 @@ from typing import Any, Iterable, NamedTuple, Optional
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.parameter import Parameter
 
-from parafoil_sim.model.guided import GUIDED_SPECS
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError, InputSpec
 from parafoil_sim.model.telemetry import (
     NOISE_SEED_DEFAULT,
@@ -38,7 +37,7 @@ from parafoil_sim.node.drop_session import (
     SETTING_SPECS,
 )
 
-NUMERIC_SPECS: tuple[InputSpec, ...] = INPUT_SPECS + GUIDED_SPECS + SETTING_SPECS + TELEMETRY_SPECS
+NUMERIC_SPECS: tuple[InputSpec, ...] = INPUT_SPECS + SETTING_SPECS + TELEMETRY_SPECS
 NUMERIC_BY_NAME: dict[str, InputSpec] = {spec.name: spec for spec in NUMERIC_SPECS}
 
 

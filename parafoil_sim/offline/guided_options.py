@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any, Optional
 
 from ..cli import option_name
-from ..model.guided import BrakeSchedule, GUIDED_SPECS, GuidedInputs, WindProfile
+from ..model.guided import BrakeSchedule, GuidedInputs, WindProfile
 from ..model.guided_solver import GuidedFlight
 from ..model.parameters import InputError
 from ..model.telemetry import (
@@ -41,7 +41,7 @@ TARGET_NAMES = ('target_latitude_deg', 'target_longitude_deg')
 def add_guided_options(parser: argparse.ArgumentParser) -> None:
     """Add the guided descent's options in their own group."""
     group = parser.add_argument_group('guided descent (docs/steering.md)')
-    specs = [*GUIDED_SPECS, *(TELEMETRY_SPECS_BY_NAME[n] for n in POSITION_NAMES)]
+    specs = [TELEMETRY_SPECS_BY_NAME[n] for n in POSITION_NAMES]
     for spec in specs:
         group.add_argument(
             option_name(spec.name),
@@ -131,7 +131,6 @@ def guided_setup(args: argparse.Namespace):
     position = TelemetrySettings(**_given(args, POSITION_NAMES))
     profile = read_wind_profile(args.wind_profile) if args.wind_profile else WindProfile()
     guided = GuidedInputs(
-        **_given(args, [s.name for s in GUIDED_SPECS]),
         track_heading_deg=position.track_heading_deg,
         wind_east_mps=position.wind_east_mps,
         wind_north_mps=position.wind_north_mps,

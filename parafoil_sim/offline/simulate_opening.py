@@ -106,7 +106,6 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             refuse_existing_outputs([args.csv, *_group_plot_paths(args.plot, conditions)])
             return _run_table(args, conditions, glide_s)
         guided, brakes, position, target = guided_setup(args)
-        guided.check_against(inputs)
         refuse_existing_outputs([args.csv, args.plot])
         # one drop: cheaper uncompiled than numba's start-up
         result = simulate_drop(inputs, glide_duration_s=glide_s, engine=compiled.plain_python())

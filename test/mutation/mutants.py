@@ -480,22 +480,22 @@ MUTANTS = (
     _m(
         'touchdown-at-step-end',
         DYN,
-        'return h_start_m / (h_start_m - h_end_m)',
+        'return (h_start_m - ground_m) / (h_start_m - h_end_m)',
         'return 1.0',
         'touchdown placed at the end of the step that crosses h = 0',
     ),
     _m(
         'touchdown-altitude-not-zeroed',
         DYN,
-        'return u1, w1, 0.0, x1, dt_s, True',
+        'return u1, w1, c.ground_altitude_m, x1, dt_s, True',
         'return u1, w1, h1, x1, dt_s, True',
         'the landed state keeps the full step altitude (below ground)',
     ),
     _m(
         'deployed-at-ground-flies',
         DYN,
-        'return h_m <= 0.0 and w_mps > 0.0',
-        'return h_m < 0.0 and w_mps > 0.0',
+        'return h_m <= c.ground_altitude_m and w_mps > 0.0',
+        'return h_m < c.ground_altitude_m and w_mps > 0.0',
         'a drop deployed at h = 0 heading down is integrated (underground)',
     ),
     # --- the stepper's loop (kernels.advance) -------------------------------------------------
@@ -567,7 +567,7 @@ MUTANTS = (
     _m(
         'solver-touchdown-missed',
         KER,
-        'if reaches_ground(y[2], y_new[2]):',
+        'if reaches_ground(y[2], y_new[2], c.ground_altitude_m):',
         'if False:',
         'the solver never detects touchdown',
     ),
