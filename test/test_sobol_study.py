@@ -436,6 +436,10 @@ def test_installed_executable_interrupted_exits_130_with_nothing_written(venv_bi
         text=True,
         cwd=tmp_path,
         start_new_session=True,  # its own process group, as a shell's foreground job
+        # and Ctrl-C as a terminal delivers it: a test run started in the background (`make
+        # test &`) passes SIGINT ignored to its children, and Python then never raises
+        # KeyboardInterrupt
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 60.0
     while not _computing(child.pid) and child.poll() is None and time.monotonic() < deadline:
