@@ -14,8 +14,9 @@ import argparse
 import statistics
 import time
 
-from parafoil_sim.model.guided import BrakeSchedule, GuidedInputs, GuidedStepper, WindProfile
+from parafoil_sim.model.guided import BrakeSchedule, GuidedInputs, WindProfile
 from parafoil_sim.model.guided_solver import solve_guided
+from parafoil_sim.model.guided_stepper import GuidedStepper
 from parafoil_sim.model.parameters import OpeningInputs
 from parafoil_sim.node.drop_session import GLIDE_STEP_S, opening_step_s
 

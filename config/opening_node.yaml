@@ -28,7 +28,7 @@
     ground_altitude_m: 0.0  # m, [0, 9000], not above deploy_altitude_m
     update_rate_hz: 100.0  # Hz, [1, 1000]
     real_time_factor: 1.0  # 1, [0.01, 100]
-    glide_duration_s: 10.0  # s, [0.1, 600]
+    glide_duration_s: 10.0  # s, [0.1, 3600]
     publish_clock: false
     frame_id: map
     # Telemetry for a GNC stack (imu, riser_force, static_pressure, fix): deploy point (PX4

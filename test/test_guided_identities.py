@@ -17,7 +17,7 @@ import oracle
 import pytest
 from scipy.integrate import quad
 
-from parafoil_sim.model import guided, OpeningInputs
+from parafoil_sim.model import dynamics, guided, guided_stepper, OpeningInputs
 from parafoil_sim.model.parameters import SPECS_BY_NAME
 
 G = 9.80665  # m/s^2, standard gravity (3rd CGPM, 1901)
@@ -43,7 +43,8 @@ class SteppedFlight:
         if profile is not None:
             wind = guided.WindProfile(profile.h, profile.e, profile.n)
         inputs = OpeningInputs(**opening)
-        stepper = guided.GuidedStepper(inputs, guided.GuidedInputs(**extra, wind_profile=wind))
+        where = guided.GuidedInputs(**extra, wind_profile=wind)
+        stepper = guided_stepper.GuidedStepper(inputs, where)
         c, g = stepper._c, stepper._g
         end = inputs.t_f2_s + glide_s
         rows = {float(t): (left, right) for t, left, right in brakes}
@@ -56,7 +57,7 @@ class SteppedFlight:
         for t in sorted(x for x in times if 0.0 < x <= end):
             if stepper.time_s >= inputs.t_f2_s:
                 stepper.step_s = 0.02
-            stage = guided.step_stage(t_prev, c)
+            stage = dynamics.step_stage(t_prev, c)
             brakes_now = stepper.command if stage == 2 else (0.0, 0.0)
             stepper.advance_to(t)
             t1, y1 = stepper.time_s, stepper.state

@@ -15,7 +15,7 @@ import numpy as np
 import oracle
 import pytest
 
-from parafoil_sim.model import guided, OpeningInputs, simulate_drop
+from parafoil_sim.model import guided, guided_stepper, OpeningInputs, simulate_drop
 from parafoil_sim.model.guided_solver import solve_guided
 from parafoil_sim.model.parameters import SPECS_BY_NAME
 from parafoil_sim.model.stepper import OpeningStepper
@@ -105,10 +105,10 @@ def test_solver_flies_the_oracles_flight(case):
 def test_stepper_flies_the_oracles_flight(case):
     values, profile, reference = case
     inputs, extra = _package_inputs(values, profile)
-    samples = guided.fly(inputs, extra, _schedule(), 600.0, output_step_s=0.05)
+    samples = guided_stepper.fly(inputs, extra, _schedule(), 600.0, output_step_s=0.05)
     assert samples[-1].landed
     by_time = {}
-    stepper = guided.GuidedStepper(inputs, extra)
+    stepper = guided_stepper.GuidedStepper(inputs, extra)
     rows = {t: (left, right) for t, left, right in SCHEDULE}
     grid = sorted({*np.linspace(0.0, reference.end_s, 41)[:-1].tolist(), *rows})
     for t in grid:
@@ -142,7 +142,7 @@ def test_zero_brakes_and_a_constant_wind_are_todays_model():
     extra = guided.GuidedInputs(track_heading_deg=30.0, wind_east_mps=4.0, wind_north_mps=1.0)
     today = simulate_drop(inputs)
     flight = solve_guided(inputs, extra, None, 10.0)
-    stepper = guided.GuidedStepper(inputs, extra, step_s=5e-3)
+    stepper = guided_stepper.GuidedStepper(inputs, extra, step_s=5e-3)
     old = OpeningStepper(inputs, step_s=5e-3)
     assert flight.end_s == pytest.approx(today.summary.final_time_s, abs=1e-9)
     heading = math.radians(30.0)
@@ -165,8 +165,8 @@ def test_zero_brakes_and_a_constant_wind_are_todays_model():
 def test_brakes_act_only_once_fully_open():
     """A command from t = 0 changes nothing before t_f2; then the bank starts from zero."""
     inputs = OpeningInputs()
-    free = guided.GuidedStepper(inputs)
-    pulled = guided.GuidedStepper(inputs)
+    free = guided_stepper.GuidedStepper(inputs)
+    pulled = guided_stepper.GuidedStepper(inputs)
     pulled.set_command(0.2, 1.0)
     a, b = free.advance_to(inputs.t_f2_s), pulled.advance_to(inputs.t_f2_s)
     assert a == b  # also brakes in effect: (0, 0) at t_f2, which belongs to filling

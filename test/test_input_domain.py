@@ -216,7 +216,7 @@ def test_node_drop_passes_every_phase_and_ends(values, glide_s):
 
 def test_a_glide_of_zero_is_refused_naming_it():
     # 0 skipped the gliding phase; the bound now keeps every drop's phase sequence complete.
-    with pytest.raises(InputError, match=r'glide_duration_s = 0 s is outside \[0.1, 600\] s'):
+    with pytest.raises(InputError, match=r'glide_duration_s = 0 s is outside \[0.1, 3600\] s'):
         DropSettings(glide_duration_s=0.0)
 
 

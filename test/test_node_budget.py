@@ -31,14 +31,14 @@ WEDGING = (
     ('real_time_factor', 5e-324),
     ('deploy_speed_mps', 5e-324),
 )
-#: Among the slowest predictions inside the box: a glide ratio of 30 from 20 km, 600 s of
-#: glide (0.3 to 0.7 s to solve on this shared machine: often over the budget).
+#: Among the slowest predictions inside the box: a glide ratio of 30 from 20 km, 3600 s of
+#: glide (78 to 95 ms compiled; 0.3 to 0.7 s for 600 s before the model was compiled).
 SLOW_BUT_VALID = {
     'deploy_altitude_m': 20000.0,
     'drag_area_full_ratio': 0.05,
     'lift_area_full_ratio': 1.5,
     'load_mass_kg': 120.0,
-    'glide_duration_s': 600.0,
+    'glide_duration_s': 3600.0,
 }
 
 

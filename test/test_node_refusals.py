@@ -14,7 +14,7 @@ from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import DescribeParameters, GetParameterTypes
 from rclpy.parameter import Parameter
 
-from parafoil_sim.model.guided import GuidedStepper
+from parafoil_sim.model.guided_stepper import GuidedStepper
 from parafoil_sim.model.parameters import InputError, OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
 from parafoil_sim.node.opening_node import OpeningNode

@@ -10,7 +10,7 @@ import pytest
 from rclpy.parameter import Parameter
 import yaml
 
-from parafoil_sim.model.guided import GuidedStepper
+from parafoil_sim.model.guided_stepper import GuidedStepper
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError, OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
 from parafoil_sim.model.telemetry import orientation_xyzw

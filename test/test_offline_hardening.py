@@ -127,7 +127,7 @@ def test_the_memory_limit_is_half_the_machine(venv_bin, tmp_path):
 
 def test_the_node_and_the_offline_tools_share_one_glide_bound():
     assert SETTINGS_BY_NAME['glide_duration_s'] is GLIDE_DURATION_SPEC
-    assert (GLIDE_DURATION_SPEC.lower, GLIDE_DURATION_SPEC.upper) == (0.1, 600.0)
+    assert (GLIDE_DURATION_SPEC.lower, GLIDE_DURATION_SPEC.upper) == (0.1, 3600.0)
 
 
 @pytest.mark.parametrize('value', ['0', '0.05', '1e9', '-1', 'inf', 'nan'])
@@ -137,7 +137,7 @@ def test_simulate_opening_refuses_a_glide_outside_the_node_bound(venv_bin, tmp_p
     assert refused_in_one_line(result), result.stderr
     assert 'glide_duration_s' in result.stderr
     if value in ('0', '1e9'):
-        assert '[0.1, 600] s' in result.stderr
+        assert '[0.1, 3600] s' in result.stderr
 
 
 @pytest.mark.parametrize(
@@ -155,7 +155,7 @@ def test_study_configs_refuse_a_glide_outside_the_node_bound(
     path.write_text(text + f'glide_duration_s: {glide}\n')
     result = run(venv_bin, program, '--config', str(path), cwd=tmp_path)
     assert refused_in_one_line(result), result.stderr
-    assert 'glide_duration_s' in result.stderr and '[0.1, 600] s' in result.stderr
+    assert 'glide_duration_s' in result.stderr and '[0.1, 3600] s' in result.stderr
 
 
 def test_the_glide_bounds_themselves_are_accepted(venv_bin, tmp_path):

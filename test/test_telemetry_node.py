@@ -30,7 +30,7 @@ from test_telemetry import CLAIMED_FIX_ERROR_M, drag_lift_over_mass, enu_m
 from parafoil_sim import topics
 from parafoil_sim.model.atmosphere import G0_MPS2, pressure_pa
 from parafoil_sim.model.dynamics import DropConstants
-from parafoil_sim.model.guided import GuidedStepper
+from parafoil_sim.model.guided_stepper import GuidedStepper
 from parafoil_sim.model.parameters import OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
 from parafoil_sim.model.stepper import DropSample

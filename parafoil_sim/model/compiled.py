@@ -1,11 +1,11 @@
 """The one definition compiled: numba over :mod:`.dynamics` and the engines' loops.
 
-Nothing is rewritten for speed. Each function named in ``dynamics.COMPILED`` and
-``kernels.COMPILED`` is compiled from its own code object, in a namespace where the functions
-it calls are their compiled selves (and ``prange`` is numba's), so the compiled model is the
-Python definition, evaluated by LLVM. ``cache=True`` keeps the machine code next to the
-sources (or in numba's user cache when that is not writable), so a command pays the
-compilation once per install and afterwards only loads it.
+Nothing is rewritten for speed. Each function named in ``dynamics.COMPILED``,
+``guided.COMPILED`` and ``kernels.COMPILED`` is compiled from its own code object, in a
+namespace where the functions it calls are their compiled selves (and ``prange`` is
+numba's), so the compiled model is the Python definition, evaluated by LLVM. ``cache=True``
+keeps the machine code next to the sources (or in numba's user cache when that is not
+writable), so a command pays the compilation once per install and afterwards only loads it.
 
 :func:`engine` returns the compiled functions, :func:`plain_python` the very same functions
 uncompiled, for the tests that spy on the definition and for a one-drop command. Which one
@@ -21,7 +21,7 @@ from pathlib import Path
 import sys
 import types
 
-from . import atmosphere, dynamics, input_specs, kernels
+from . import atmosphere, dynamics, guided, input_specs, kernels
 
 
 def _import_numba():
@@ -52,7 +52,7 @@ def cache_dir() -> Path:
     ``__pycache__`` beside the sources when writable, else ``$NUMBA_CACHE_DIR`` or
     ``~/.cache/parafoil_sim``.
     """
-    sources = (atmosphere, input_specs, dynamics, kernels, sys.modules[__name__])
+    sources = (atmosphere, input_specs, dynamics, guided, kernels, sys.modules[__name__])
     digest = hashlib.sha256(b''.join(Path(m.__file__).read_bytes() for m in sources))
     name = f'numba-{digest.hexdigest()[:16]}'
     here = Path(__file__).resolve().parent / '__pycache__'
@@ -109,6 +109,7 @@ def _compile_all(compiled, overrides, jit, prange) -> None:
     for module, names, parallel in (
         (atmosphere, ('density_at_kgpm3', 'density_near_kgpm3'), ()),
         (dynamics, dynamics.COMPILED, ()),
+        (guided, guided.COMPILED, ()),
         (kernels, kernels.COMPILED, kernels.PARALLEL),
     ):
         namespace = dict(vars(module))
@@ -136,5 +137,6 @@ def plain_python() -> Engine:
     faster way to one answer. Results agree to rounding (the tests hold them to 1e-12).
     """
     functions = {name: getattr(dynamics, name) for name in dynamics.COMPILED}
+    functions.update({name: getattr(guided, name) for name in guided.COMPILED})
     functions.update({name: getattr(kernels, name) for name in kernels.COMPILED})
     return Engine(**functions)

@@ -32,7 +32,7 @@ Like :mod:`.dynamics`, the functions here take and return plain floats (``math``
 
 from dataclasses import dataclass, field
 import math
-from typing import NamedTuple, Optional, Sequence
+from typing import NamedTuple, Sequence
 
 import numpy as np
 
@@ -40,15 +40,11 @@ from .atmosphere import density_at_kgpm3
 from .dynamics import (
     aero_areas_m2,
     air_accelerations,
-    deployed_on_ground,
-    DropConstants,
     FULLY_OPEN,
     opening_force_n,
     path_rates,
     reaches_ground,
     Stage,
-    stage_at,
-    step_stage,
     touchdown_fraction,
 )
 from .parameters import InputError, OpeningInputs
@@ -66,9 +62,9 @@ class GuidedConstants(NamedTuple):
     brake_lift_gain: float
     wind_east_mps: float
     wind_north_mps: float
-    profile_altitudes_m: tuple
-    profile_east_mps: tuple
-    profile_north_mps: tuple
+    profile_altitudes_m: np.ndarray  # the wind profile's rows (empty: the constant wind)
+    profile_east_mps: np.ndarray
+    profile_north_mps: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -137,9 +133,9 @@ class GuidedInputs:
             inputs.brake_lift_gain,
             self.wind_east_mps,
             self.wind_north_mps,
-            p.altitudes_m,
-            p.east_mps,
-            p.north_mps,
+            np.array(p.altitudes_m, dtype=float),
+            np.array(p.east_mps, dtype=float),
+            np.array(p.north_mps, dtype=float),
         )
 
 
@@ -242,7 +238,11 @@ def guided_force(stage, t_s, y, c, g, left, right):
 
 
 def _axpy(y, a, k):
-    return tuple(y[i] + a * k[i] for i in range(STATE_SIZE))
+    """``y + a k`` for a state and its slopes."""
+    return (
+        y[0] + a * k[0], y[1] + a * k[1], y[2] + a * k[2], y[3] + a * k[3],
+        y[4] + a * k[4], y[5] + a * k[5], y[6] + a * k[6], y[7] + a * k[7],
+    )  # fmt: skip
 
 
 def guided_rk4_step(stage, t_s, y, dt_s, c, g, left, right):
@@ -257,7 +257,16 @@ def guided_rk4_step(stage, t_s, y, dt_s, c, g, left, right):
     k3 = guided_slopes(stage, layer, t_s + half, _axpy(y, half, k2), c, g, left, right)
     k4 = guided_slopes(stage, layer, t_s + dt_s, _axpy(y, dt_s, k3), c, g, left, right)
     sixth = dt_s / 6.0
-    return tuple(y[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]) for i in range(STATE_SIZE))
+    return (
+        y[0] + sixth * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
+        y[1] + sixth * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
+        y[2] + sixth * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]),
+        y[3] + sixth * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]),
+        y[4] + sixth * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4]),
+        y[5] + sixth * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5]),
+        y[6] + sixth * (k1[6] + 2.0 * (k2[6] + k3[6]) + k4[6]),
+        y[7] + sixth * (k1[7] + 2.0 * (k2[7] + k3[7]) + k4[7]),
+    )
 
 
 def crossed_row(h0, h1, g):
@@ -292,7 +301,7 @@ def guided_step_to_ground(stage, t_s, y, dt_s, c, g, left, right):
     if reaches_ground(y[3], y1[3], ground):
         dt_s = dt_s * touchdown_fraction(y[3], y1[3], ground)
         y1 = guided_rk4_step(stage, t_s, y, dt_s, c, g, left, right)
-        y1 = (*y1[:3], ground, *y1[4:])
+        y1 = (y1[0], y1[1], y1[2], ground, y1[4], y1[5], y1[6], y1[7])
         return y1, dt_s, True
     row = crossed_row(y[3], y1[3], g)
     if row >= 0:
@@ -316,9 +325,6 @@ def initial_state(inputs: OpeningInputs, guided: GuidedInputs) -> tuple:
     )
 
 
-# --- The stepper ---------------------------------------------------------------------------
-
-
 @dataclass(frozen=True)
 class GuidedSample:
     """The state of a guided drop at one simulated time, with the brakes in effect."""
@@ -338,106 +344,6 @@ class GuidedSample:
     landed: bool
     left_brake: float
     right_brake: float
-
-
-class GuidedStepper:
-    """Step one guided drop forward in simulated time with fixed RK4 steps.
-
-    Steps never cross t_f1 or t_f2 and end exactly on the requested time; the brake command
-    is held between calls of :meth:`advance_to` (so a change of command is a step boundary)
-    and acts from full opening on. ``step_s`` may change between calls, as in
-    :class:`.stepper.OpeningStepper`.
-    """
-
-    def __init__(
-        self,
-        inputs: OpeningInputs,
-        guided: Optional[GuidedInputs] = None,
-        step_s: float = 1e-3,
-    ) -> None:
-        if not (math.isfinite(step_s) and step_s > 0.0):
-            raise ValueError(f'step_s = {step_s} must be finite and > 0')
-        self.inputs = inputs
-        self.guided = guided or GuidedInputs()
-        self.step_s = step_s
-        self._c = DropConstants.from_inputs(inputs)
-        self._g = self.guided.constants(inputs)
-        self._t = 0.0
-        self._y = initial_state(inputs, self.guided)
-        self._landed = deployed_on_ground(self._y[3], math.sin(self._y[1]), self._c)
-        self.command = (0.0, 0.0)
-        self.steps_taken = 0
-
-    @property
-    def time_s(self) -> float:
-        """Simulated time of the current state, s."""
-        return self._t
-
-    @property
-    def landed(self) -> bool:
-        """True once the load reached the ground; the state then stays at touchdown."""
-        return self._landed
-
-    @property
-    def state(self) -> tuple:
-        """The state ``(v, theta, psi, h, E, N, phi, s)``."""
-        return self._y
-
-    def set_command(self, left: float, right: float) -> None:
-        """Hold the brake command ``(left, right)``, each in [0, 1], from the current time."""
-        for name, value in (('left', left), ('right', right)):
-            if not (math.isfinite(value) and 0.0 <= value <= 1.0):
-                raise InputError(f'{name} brake = {value!r} is outside [0, 1]')
-        self.command = (float(left), float(right))
-
-    def advance_to(self, t_s: float) -> GuidedSample:
-        """Advance the state to simulated time ``t_s`` (not before the current time)."""
-        if not math.isfinite(t_s):
-            raise ValueError(f'target time {t_s} is not finite')
-        c, g = self._c, self._g
-        left, right = self.command
-        while not self._landed and self._t < t_s:
-            stage = step_stage(self._t, c)
-            end = t_s
-            if stage < FULLY_OPEN:
-                end = min(end, c.stage_start_s(stage + 1))
-            reach = end - self._t <= self.step_s
-            dt = end - self._t if reach else self.step_s
-            self._y, taken, self._landed = guided_step_to_ground(
-                stage, self._t, self._y, dt, c, g, left, right
-            )
-            whole = taken == dt and not self._landed
-            self._t = end if reach and whole else self._t + taken
-            self.steps_taken += 1
-        return self.sample()
-
-    def brakes_in_effect(self) -> tuple[float, float]:
-        """The brakes acting now: zero before full opening, the command after."""
-        return self.command if stage_at(self._t, self._c) == FULLY_OPEN else (0.0, 0.0)
-
-    def sample(self) -> GuidedSample:
-        """The current state with its acceleration, opening force and brakes."""
-        c, g, t, y = self._c, self._g, self._t, self._y
-        stage = stage_at(t, c)
-        left, right = self.brakes_in_effect()
-        accel, force = guided_force(stage, t, y, c, g, left, right)
-        return GuidedSample(
-            time_s=t,
-            velocity_mps=y[0],
-            path_angle_rad=y[1],
-            heading_rad=y[2],
-            altitude_m=y[3],
-            east_m=y[4],
-            north_m=y[5],
-            bank_rad=y[6],
-            downrange_m=y[7],
-            acceleration_mps2=accel,
-            opening_force_n=force,
-            stage=Stage(stage),
-            landed=self._landed,
-            left_brake=left,
-            right_brake=right,
-        )
 
 
 @dataclass(frozen=True)
@@ -467,39 +373,21 @@ class BrakeSchedule:
                     raise InputError(f'brake schedule row {k}: {side} = {value!r} outside [0, 1]')
 
 
-def fly(
-    inputs: OpeningInputs,
-    guided: Optional[GuidedInputs] = None,
-    brakes: Optional[BrakeSchedule] = None,
-    glide_duration_s: float = 10.0,
-    output_step_s: float = 0.05,
-    step_s: float = 1e-3,
-    glide_step_s: float = 2e-2,
-) -> list[GuidedSample]:
-    """One guided drop with the stepper, open loop: samples every ``output_step_s``.
-
-    Runs from line stretch to touchdown or ``t_f2 + glide_duration_s``; the brake schedule's
-    row times are step boundaries. Returns the samples, the last one at the end of the drop.
-    """
-    brakes = brakes or BrakeSchedule()
-    stepper = GuidedStepper(inputs, guided, step_s)
-    end = inputs.t_f2_s + glide_duration_s
-    times = set(np.arange(0.0, end, output_step_s).tolist()) | {end, *brakes.time_s}
-    times |= {inputs.t_f1_s, inputs.t_f2_s}
-    rows = dict(zip(brakes.time_s, zip(brakes.left, brakes.right, strict=True), strict=True))
-    samples = []
-    for t in sorted(x for x in times if x <= end):
-        if stepper.time_s >= inputs.t_f2_s:
-            stepper.step_s = glide_step_s
-        sample = stepper.advance_to(t)
-        if t in rows:
-            stepper.set_command(*rows[t])
-        samples.append(sample if t not in rows else stepper.sample())
-        if stepper.landed:
-            break
-    return samples
-
-
 def schedule_rows(brakes: BrakeSchedule) -> Sequence[tuple[float, float, float]]:
     """The schedule as rows ``(time_s, left, right)``."""
     return list(zip(brakes.time_s, brakes.left, brakes.right, strict=True))
+
+
+#: The functions :mod:`.compiled` compiles (after :mod:`.dynamics`'), in calling order.
+COMPILED = (
+    'wind_layer',
+    'wind_at',
+    'brake_effect',
+    'guided_forces',
+    'guided_slopes',
+    'guided_force',
+    '_axpy',
+    'guided_rk4_step',
+    'crossed_row',
+    'guided_step_to_ground',
+)

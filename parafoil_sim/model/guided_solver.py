@@ -14,6 +14,7 @@ from typing import Callable, Optional
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from . import compiled
 from .dynamics import (
     deployed_on_ground,
     DropConstants,
@@ -25,7 +26,6 @@ from .dynamics import (
 from .guided import (
     BrakeSchedule,
     guided_force,
-    guided_slopes,
     GuidedInputs,
     GuidedSample,
     initial_state,
@@ -116,8 +116,12 @@ def solve_guided(
     guided: Optional[GuidedInputs] = None,
     brakes: Optional[BrakeSchedule] = None,
     glide_duration_s: float = DEFAULT_GLIDE_DURATION_S,
+    engine: Optional[compiled.Engine] = None,
 ) -> GuidedFlight:
     """Solve one guided drop from line stretch to touchdown or ``t_f2 + glide_duration_s``.
+
+    The right-hand side is ``engine``'s :func:`.guided.guided_slopes`: the compiled one by
+    default, :func:`.compiled.plain_python` for the definition as written.
 
     Raises
     ------
@@ -128,6 +132,7 @@ def solve_guided(
         raise ValueError(f'glide_duration_s = {glide_duration_s} must be finite and >= 0')
     guided = guided or GuidedInputs()
     brakes = brakes or BrakeSchedule()
+    engine = compiled.engine() if engine is None else engine
     c = DropConstants.from_inputs(inputs)
     g = guided.constants(inputs)
     y = np.array(initial_state(inputs, guided))
@@ -160,7 +165,7 @@ def solve_guided(
             events += [_crossing(altitudes[k], terminal=True) for k in rows_watched]
             layer = wind_layer(y[3], -y[0] * math.sin(y[1]), g)
             solution = solve_ivp(
-                _rhs(stage, layer, c, g, brakes_now),
+                _rhs(engine, stage, layer, c, g, brakes_now),
                 (t0, t1),
                 y,
                 method='DOP853',
@@ -184,9 +189,11 @@ def solve_guided(
     return GuidedFlight(inputs, guided, tuple(pieces), False)
 
 
-def _rhs(stage, layer, c, g, brakes):
+def _rhs(engine, stage, layer, c, g, brakes):
+    slopes = engine.guided_slopes
+
     def rhs(t_s, y):
-        return guided_slopes(stage, layer, t_s, tuple(y.tolist()), c, g, *brakes)
+        return slopes(stage, layer, t_s, tuple(y.tolist()), c, g, *brakes)
 
     return rhs
 

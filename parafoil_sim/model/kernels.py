@@ -31,6 +31,7 @@ from .dynamics import (
     step_stage,
     step_start,
 )
+from .guided import guided_step_to_ground
 
 prange = range  # numba.prange once compiled
 
@@ -550,6 +551,30 @@ RK_P = np.array(
 )
 
 
+def guided_advance(t, y, landed, t_target, step_s, c, g, left, right):
+    """Advance one guided drop to ``t_target``: ``(t, y, landed, steps)``.
+
+    RK4 steps of at most ``step_s`` (:func:`~.guided.guided_step_to_ground`), cut at t_f1 and
+    t_f2, at a row of the wind profile and at touchdown, ending exactly on ``t_target``; the
+    brakes ``(left, right)`` are held over the call.
+    """
+    steps = 0
+    while not landed and t < t_target:
+        stage = step_stage(t, c)
+        end = t_target
+        if stage == INITIAL_INFLATION:
+            end = min(end, c.t_f1_s)
+        elif stage == FILLING:
+            end = min(end, c.t_f2_s)
+        reach = end - t <= step_s
+        dt = end - t if reach else step_s
+        y, taken, landed = guided_step_to_ground(stage, t, y, dt, c, g, left, right)
+        whole = taken == dt and not landed
+        t = end if reach and whole else t + taken
+        steps += 1
+    return t, y, landed, steps
+
+
 def _rhs(stage, t, y, c, out):
     k = slopes(stage, t, y[0], y[1], y[2], c)
     out[0], out[1], out[2], out[3] = k[0], k[1], k[2], k[3]
@@ -763,6 +788,7 @@ COMPILED = (
     'drop_outputs',
     'batch_outputs',
     'advance',
+    'guided_advance',
     '_rhs',
     'dense_state',
     '_grow1',

@@ -31,11 +31,8 @@ import math
 from typing import Any, Mapping, Optional
 
 from parafoil_sim.model.dynamics import Stage
-from parafoil_sim.model.guided import (
-    GuidedInputs,
-    GuidedSample,
-    GuidedStepper,
-)
+from parafoil_sim.model.guided import GuidedInputs, GuidedSample
+from parafoil_sim.model.guided_stepper import GuidedStepper
 from parafoil_sim.model.parameters import (
     GLIDE_DURATION_SPEC,
     InputError,

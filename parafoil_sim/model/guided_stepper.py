@@ -1,0 +1,144 @@
+"""One guided drop stepped in simulated time: the node's engine and the open-loop flights.
+
+:class:`GuidedStepper` is to :mod:`.guided` what :class:`.stepper.OpeningStepper` is to
+:mod:`.dynamics`: fixed RK4 steps (:func:`.guided.guided_step_to_ground`, looped by
+:func:`.kernels.guided_advance`), never across t_f1, t_f2, a row of the wind profile or a
+change of command, ending exactly on the requested time or at touchdown. The engine is the
+compiled one by default (:func:`.compiled.engine`), the plain definition on request.
+"""
+
+import math
+from typing import Optional
+
+import numpy as np
+
+from . import compiled
+from .dynamics import deployed_on_ground, DropConstants, FULLY_OPEN, Stage, stage_at
+from .guided import BrakeSchedule, GuidedInputs, GuidedSample, initial_state
+from .parameters import InputError, OpeningInputs
+
+
+class GuidedStepper:
+    """Step one guided drop forward in simulated time with fixed RK4 steps.
+
+    Steps never cross t_f1 or t_f2 and end exactly on the requested time; the brake command
+    is held between calls of :meth:`advance_to` (so a change of command is a step boundary)
+    and acts from full opening on. ``step_s`` may change between calls, as in
+    :class:`.stepper.OpeningStepper`.
+    """
+
+    def __init__(
+        self,
+        inputs: OpeningInputs,
+        guided: Optional[GuidedInputs] = None,
+        step_s: float = 1e-3,
+        engine: Optional[compiled.Engine] = None,
+    ) -> None:
+        if not (math.isfinite(step_s) and step_s > 0.0):
+            raise ValueError(f'step_s = {step_s} must be finite and > 0')
+        self.inputs = inputs
+        self.guided = guided or GuidedInputs()
+        self.step_s = step_s
+        self._engine = compiled.engine() if engine is None else engine
+        self._c = DropConstants.from_inputs(inputs)
+        self._g = self.guided.constants(inputs)
+        self._t = 0.0
+        self._y = initial_state(inputs, self.guided)
+        self._landed = deployed_on_ground(self._y[3], math.sin(self._y[1]), self._c)
+        self.command = (0.0, 0.0)
+        self.steps_taken = 0
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time of the current state, s."""
+        return self._t
+
+    @property
+    def landed(self) -> bool:
+        """True once the load reached the ground; the state then stays at touchdown."""
+        return self._landed
+
+    @property
+    def state(self) -> tuple:
+        """The state ``(v, theta, psi, h, E, N, phi, s)``."""
+        return self._y
+
+    def set_command(self, left: float, right: float) -> None:
+        """Hold the brake command ``(left, right)``, each in [0, 1], from the current time."""
+        for name, value in (('left', left), ('right', right)):
+            if not (math.isfinite(value) and 0.0 <= value <= 1.0):
+                raise InputError(f'{name} brake = {value!r} is outside [0, 1]')
+        self.command = (float(left), float(right))
+
+    def advance_to(self, t_s: float) -> GuidedSample:
+        """Advance the state to simulated time ``t_s`` (not before the current time)."""
+        if not math.isfinite(t_s):
+            raise ValueError(f'target time {t_s} is not finite')
+        left, right = self.command
+        self._t, self._y, self._landed, steps = self._engine.guided_advance(
+            self._t, self._y, self._landed, float(t_s), float(self.step_s), self._c, self._g,
+            left, right,
+        )  # fmt: skip
+        self.steps_taken += steps
+        return self.sample()
+
+    def brakes_in_effect(self) -> tuple[float, float]:
+        """The brakes acting now: zero before full opening, the command after."""
+        return self.command if stage_at(self._t, self._c) == FULLY_OPEN else (0.0, 0.0)
+
+    def sample(self) -> GuidedSample:
+        """The current state with its acceleration, opening force and brakes."""
+        c, g, t, y = self._c, self._g, self._t, self._y
+        stage = stage_at(t, c)
+        left, right = self.brakes_in_effect()
+        accel, force = self._engine.guided_force(stage, t, y, c, g, left, right)
+        return GuidedSample(
+            time_s=t,
+            velocity_mps=y[0],
+            path_angle_rad=y[1],
+            heading_rad=y[2],
+            altitude_m=y[3],
+            east_m=y[4],
+            north_m=y[5],
+            bank_rad=y[6],
+            downrange_m=y[7],
+            acceleration_mps2=accel,
+            opening_force_n=force,
+            stage=Stage(stage),
+            landed=self._landed,
+            left_brake=left,
+            right_brake=right,
+        )
+
+
+def fly(
+    inputs: OpeningInputs,
+    guided: Optional[GuidedInputs] = None,
+    brakes: Optional[BrakeSchedule] = None,
+    glide_duration_s: float = 10.0,
+    output_step_s: float = 0.05,
+    step_s: float = 1e-3,
+    glide_step_s: float = 2e-2,
+) -> list[GuidedSample]:
+    """One guided drop with the stepper, open loop: samples every ``output_step_s``.
+
+    Runs from line stretch to touchdown or ``t_f2 + glide_duration_s``; the brake schedule's
+    row times are step boundaries. Returns the samples, the last one at the end of the drop.
+    """
+    brakes = brakes or BrakeSchedule()
+    stepper = GuidedStepper(inputs, guided, step_s)
+    end = inputs.t_f2_s + glide_duration_s
+    times = set(np.arange(0.0, end, output_step_s).tolist()) | {end, *brakes.time_s}
+    times |= {inputs.t_f1_s, inputs.t_f2_s}
+    rows = dict(zip(brakes.time_s, zip(brakes.left, brakes.right, strict=True), strict=True))
+    samples = []
+    for t in sorted(x for x in times if x <= end):
+        if stepper.time_s >= inputs.t_f2_s:
+            stepper.step_s = glide_step_s
+        sample = stepper.advance_to(t)
+        if t in rows:
+            stepper.set_command(*rows[t])
+        samples.append(sample if t not in rows else stepper.sample())
+        if stepper.landed:
+            break
+    return samples
