@@ -4,10 +4,13 @@
 - :mod:`.parameters`: :class:`OpeningInputs`, one drop's inputs as a typed value, from that list.
 - :mod:`.atmosphere`: the 1976 Standard Atmosphere.
 - :mod:`.dynamics`: the one definition: constants, inflation law, equations, Eq. 2, ground.
+- :mod:`.guided`: the guided descent on the same law: brakes, bank, wind profile.
 - :mod:`.kernels`: the engines' loops around it (RK4, Dormand-Prince, peak searches).
 - :mod:`.compiled`: both compiled by numba (cached), or as plain Python: the ``engine`` to pass.
 - :mod:`.solver`: one drop, adaptive, stage by stage, peak resolved.
-- :mod:`.stepper`: fixed-step stepper for the real-time node.
+- :mod:`.stepper`: fixed-step stepper of the opening in the vertical plane.
+- :mod:`.guided_stepper`, :mod:`.guided_solver`: the guided flight stepped (the real-time
+  node's engine) and solved accurately.
 - :mod:`.batch`: many drops at once, in parallel, for the Sobol study.
 - :mod:`.warm_up`: loads every engine once, before a process needs them.
 """
