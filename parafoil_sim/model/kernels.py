@@ -773,4 +773,3 @@ COMPILED = (
     'segment_peak',
 )
 PARALLEL = ('batch_peaks', 'batch_outputs')
-_ = FULLY_OPEN

@@ -143,9 +143,6 @@ class TelemetrySettings:
         return cls(**{k: v for k, v in values.items() if k in names})
 
 
-TELEMETRY_NAMES: tuple[str, ...] = tuple(f.name for f in fields(TelemetrySettings))
-
-
 @dataclass(frozen=True)
 class TelemetrySample:
     """The instruments' truth at one state (no noise). Vectors are in ``parafoil``.
