@@ -32,7 +32,7 @@ WEDGING = (
     ('deploy_speed_mps', 5e-324),
 )
 #: Among the slowest predictions inside the box: a glide ratio of 30 from 20 km, 3600 s of
-#: glide (78 to 95 ms compiled; 0.3 to 0.7 s for 600 s before the model was compiled).
+#: glide (predicted over 600 s of it: 40 to 65 ms compiled).
 SLOW_BUT_VALID = {
     'deploy_altitude_m': 20000.0,
     'drag_area_full_ratio': 0.05,

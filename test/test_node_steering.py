@@ -11,12 +11,12 @@ import math
 import signal
 import time
 
+from node_helpers import DATA_QOS, node_in, stamp_ns, watching
 import numpy as np
 import pytest
 from rclpy.duration import Duration
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
-from test_node_support import DATA_QOS, node_in, stamp_ns, watching
 
 from parafoil_sim import topics
 from parafoil_sim.model.guided import BrakeSchedule, GuidedInputs
@@ -26,7 +26,7 @@ from parafoil_sim.model.parameters import OpeningInputs
 NS = '/steer'
 NODE = f'{NS}/parafoil_opening'
 RTF = 10.0
-GLIDE_S = 30.0
+GLIDE_S = 60.0  # 6 s of wall time: the bad commands, their count, the flood
 COMMAND = (0.1, 0.9)
 BAD = ([0.5], [0.1, 0.2, 0.3], [math.nan, 0.0], [-0.1, 0.0], [0.0, 1.5])
 FLOOD_HZ, FLOOD_S = 10_000.0, 0.5
@@ -67,6 +67,19 @@ def steered(node):
             f'{NS}/brake_command',
             topics.qos_profile(topics.BRAKE_COMMAND.qos),
         )
+
+        def ignored():
+            counts = [
+                int(
+                    dict((kv.key, kv.value) for kv in m.status[0].values).get(
+                        'brake_commands_ignored', -1
+                    )
+                )
+                for m in diagnostics
+                if m.status and m.status[0].hardware_id == 'parafoil_opening'
+            ]
+            return counts[-1] if counts else -1
+
         assert graph.spin_until(lambda: publisher.get_subscription_count() > 0, 10.0)
         result = graph.set_parameters(
             NODE, real_time_factor=RTF, glide_duration_s=GLIDE_S, deploy_altitude_m=2000.0
@@ -82,6 +95,9 @@ def steered(node):
         for data in BAD:
             publisher.publish(Float64MultiArray(data=data))
             assert publisher.wait_for_all_acked(Duration(seconds=5.0))  # one by one
+        # each taken by the node before the flood (its keep-last-10 queue would drop them
+        # unread on a loaded machine): /diagnostics counts them, at 1 Hz
+        assert graph.spin_until(lambda: ignored() >= len(BAD), 10.0), ignored()
         sent, start = 0, time.monotonic()
         while time.monotonic() - start < FLOOD_S:
             publisher.publish(Float64MultiArray(data=[0.2, 0.3, 0.4]))
@@ -92,23 +108,21 @@ def steered(node):
             while time.monotonic() < target:
                 pass
         assert graph.spin_until(lambda: rec.phases[-1:] == ['idle'], 20.0), rec.phases
-        graph.spin_until(lambda: len(brake_states) == len(rec.odometry), 5.0)
-
-        def ignored():
-            counts = [
-                int(
-                    dict((kv.key, kv.value) for kv in m.status[0].values).get(
-                        'brake_commands_ignored', -1
-                    )
-                )
-                for m in diagnostics
-                if m.status and m.status[0].hardware_id == 'parafoil_opening'
-            ]
-            return counts[-1] if counts else -1
+        # the phase may come before the last ticks' messages: wait for the end of the window
+        end_s = OpeningInputs().t_f2_s + GLIDE_S
+        assert graph.spin_until(lambda: _span_s(rec.odometry) >= end_s - 1e-6, 20.0)
+        assert graph.spin_until(lambda: len(brake_states) == len(rec.odometry), 5.0)
 
         seen = len(diagnostics)
         graph.spin_until(lambda: len(diagnostics) >= seen + 2, 5.0)  # 1 Hz, after the flood
         yield rec, brake_states, ignored(), sent, node
+
+
+def _span_s(messages) -> float:
+    """Simulated time from the first to the last message's stamp, s."""
+    if not messages:
+        return 0.0
+    return 1e-9 * (stamp_ns(messages[-1].header.stamp) - stamp_ns(messages[0].header.stamp))
 
 
 def test_bad_commands_and_a_flood_leave_the_drop_running_and_are_counted(steered):

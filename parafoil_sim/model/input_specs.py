@@ -239,8 +239,7 @@ SPECS_BY_NAME: dict[str, InputSpec] = {spec.name: spec for spec in INPUT_SPECS}
 #: offline tool (simulate_opening, the study and design-load configurations). At least 0.1 s
 #: so that every drop reaches the gliding phase (t_f2 itself belongs to filling; 0 skipped the
 #: phase); at most an hour (guided_descent.md: a guided flight from high altitude lands within
-#: it), which bounds a drop's time and memory (1e9 s ran past 615 MB) and the node's deploy
-#: prediction (78 to 95 ms for 3600 s from 20 km with a glide ratio of 30).
+#: it), which bounds a drop's time and memory (1e9 s ran past 615 MB).
 GLIDE_DURATION_SPEC = InputSpec(
     'glide_duration_s',
     DEFAULT_GLIDE_DURATION_S,

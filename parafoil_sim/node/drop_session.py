@@ -188,9 +188,20 @@ class Prediction:
         )
 
 
+#: Glide window of the deploy prediction, s: the reply quotes the peak opening force, which
+#: comes in the opening or, for a climbing deploy, within seconds of full open; an hour of
+#: glide (glide_duration_s's bound) would take the prediction past its budget on a loaded
+#: machine (140 to 320 ms at load 3, from 20 km with a glide ratio of 30), ten minutes 65 ms.
+PREDICTION_GLIDE_S = 600.0
+
+
 def predict(settings: DropSettings) -> Prediction:
-    """Solve the drop offline (``simulate_drop``, some 30 ms) for the deploy reply."""
-    summary = simulate_drop(settings.inputs, glide_duration_s=settings.glide_duration_s).summary
+    """Solve the drop offline (``simulate_drop``, some 30 ms) for the deploy reply.
+
+    Over the opening and at most :data:`PREDICTION_GLIDE_S` of its glide.
+    """
+    glide_s = min(settings.glide_duration_s, PREDICTION_GLIDE_S)
+    summary = simulate_drop(settings.inputs, glide_duration_s=glide_s).summary
     return Prediction(
         peak_force_n=float(summary.peak_force_n),
         peak_time_s=float(summary.peak_time_s),
