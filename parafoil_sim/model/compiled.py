@@ -83,15 +83,20 @@ def build(overrides=None, cache=True, python=False) -> Engine:
     compiled = {}
     if python:
 
-        def jit(function, parallel=False):
+        def jit(function, parallel=False, inline=False):
             return function
 
         prange = range
     else:
         numba = _import_numba()
 
-        def jit(function, parallel=False):
-            return numba.njit(cache=cache, parallel=parallel, error_model='numpy')(function)
+        def jit(function, parallel=False, inline=False):
+            return numba.njit(
+                cache=cache,
+                parallel=parallel,
+                error_model='numpy',
+                inline='always' if inline else 'never',
+            )(function)
 
         prange = numba.prange
     if cache and not python:
@@ -106,11 +111,12 @@ def build(overrides=None, cache=True, python=False) -> Engine:
 
 
 def _compile_all(compiled, overrides, jit, prange) -> None:
-    for module, names, parallel in (
-        (atmosphere, ('density_at_kgpm3', 'density_near_kgpm3'), ()),
-        (dynamics, dynamics.COMPILED, ()),
-        (guided, guided.COMPILED, ()),
-        (kernels, kernels.COMPILED, kernels.PARALLEL),
+    # module, the functions it compiles, those run in parallel, those inlined into callers
+    for module, names, parallel, inlined in (
+        (atmosphere, ('density_at_kgpm3', 'density_near_kgpm3'), (), ()),
+        (dynamics, dynamics.COMPILED, (), dynamics.INLINED),
+        (guided, guided.COMPILED, (), ()),
+        (kernels, kernels.COMPILED, kernels.PARALLEL, ()),
     ):
         namespace = dict(vars(module))
         namespace.update(compiled)
@@ -118,7 +124,9 @@ def _compile_all(compiled, overrides, jit, prange) -> None:
         namespace['prange'] = prange
         for name in names:
             clone = _rebind(getattr(module, name), namespace)
-            namespace[name] = compiled[name] = jit(clone, parallel=name in parallel)
+            namespace[name] = compiled[name] = jit(
+                clone, parallel=name in parallel, inline=name in inlined
+            )
 
 
 def engine() -> Engine:

@@ -344,6 +344,11 @@ def glide_path_angle_rad(inputs) -> float:
 
 
 #: The functions :mod:`.compiled` compiles, callees before callers.
+#: Functions numba inlines into their callers (numba's ``inline='always'``): the one law of
+#: motion, whose heading rate and bank terms the vertical-plane engines then drop as dead code
+#: (called, it cost the batch 13 % of its drops/s; bench/bench_model.py).
+INLINED = ('air_accelerations',)
+
 COMPILED = (
     'nominal_diameter_m',
     'opening_times_s',
