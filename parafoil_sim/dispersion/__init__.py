@@ -1,0 +1,1 @@
+"""Landing dispersion: Monte Carlo of landings, guided and unguided, and their statistics."""
