@@ -1,0 +1,1 @@
+"""Guidance: the reference law a stack can start from (pure, no ROS)."""
