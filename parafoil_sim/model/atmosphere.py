@@ -44,6 +44,17 @@ def pressure_pa(altitude_m):
     return np.where(h < TROPOPAUSE_M, troposphere, stratosphere)
 
 
+def pressure_altitude_m(pressure_pa_: float) -> float:
+    """The altitude, m, at which the standard atmosphere has static pressure ``pressure_pa_``.
+
+    :func:`pressure_pa` inverted layer by layer: what a barometric altimeter set to the
+    standard sea-level pressure reads.
+    """
+    if pressure_pa_ >= P_TROPOPAUSE_PA:
+        return (T0_K / LAPSE_KPM) * (1.0 - (pressure_pa_ / P0_PA) ** (1.0 / _EXPONENT))
+    return TROPOPAUSE_M + _SCALE_HEIGHT_M * math.log(P_TROPOPAUSE_PA / pressure_pa_)
+
+
 RHO0_KGPM3 = P0_PA / (R_AIR_JPKGK * T0_K)
 RHO_TROPOPAUSE_KGPM3 = P_TROPOPAUSE_PA / (R_AIR_JPKGK * T_TROPOPAUSE_K)
 #: The troposphere is rho = RHO0 (1 - h / TROPOSPHERE_TOP_M)^TROPOSPHERE_DENSITY_EXPONENT.

@@ -1,0 +1,56 @@
+"""What a controller in the loop is: sensor readings in, brakes out.
+
+Anything with ``update(readings) -> BrakeCommand`` can fly the canopy, offline
+(:func:`parafoil_sim.guidance.flight.fly_guided`) and through ROS (``homing_guidance``); a
+user's own class is named ``module:Class`` and built with the stack's
+:class:`~.navigation.NavigationSettings`. :class:`HomingController` is the reference: the
+navigation filter and the homing law, one tick at a time.
+"""
+
+import importlib
+from typing import Optional, Protocol
+
+from .homing import BrakeCommand, HomingGains, HomingGuidance
+from .navigation import NavigationFilter, NavigationSettings, SensorReadings
+
+
+class Controller(Protocol):
+    """A guidance and control law in the loop."""
+
+    def update(self, readings: SensorReadings) -> BrakeCommand:
+        """The brakes for this control tick."""
+
+
+class HomingController:
+    """The reference controller: :class:`NavigationFilter` then :class:`HomingGuidance`."""
+
+    def __init__(self, settings: NavigationSettings, gains: Optional[HomingGains] = None):
+        self.navigation = NavigationFilter(settings)
+        self.law = HomingGuidance(gains)
+
+    def update(self, readings: SensorReadings) -> BrakeCommand:
+        """Navigate, then steer; the law's air estimate feeds the next tick's compass."""
+        command = self.law.update(self.navigation.update(readings))
+        wind = self.law.wind
+        if wind is not None:
+            self.navigation.set_air_estimate(wind.airspeed_mps, wind.east_mps, wind.north_mps)
+        return command
+
+    def take_notices(self) -> list:
+        """The law's messages since the last call (each said once)."""
+        return self.law.take_notices()
+
+
+def load_controller_class(spec: str) -> type:
+    """The class named ``module:Class``; ValueError naming what is missing."""
+    module_name, _, class_name = spec.partition(':')
+    if not module_name or not class_name:
+        raise ValueError(f'controller {spec!r}: give it as module:Class')
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as error:
+        raise ValueError(f'controller {spec!r}: cannot import {module_name}: {error}') from None
+    cls = getattr(module, class_name, None)
+    if not isinstance(cls, type) or not callable(getattr(cls, 'update', None)):
+        raise ValueError(f'controller {spec!r}: no class {class_name} with update() there')
+    return cls
