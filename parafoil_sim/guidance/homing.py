@@ -32,7 +32,7 @@ The law, in the air mass (docs/guidance.md gives the reasoning):
    heading away arrives late by the turn). A constant bank circles a point fixed in the
    air mass, which is where the aim point is, so the spiral drifts with it.
 6. **Out of reach**: when the distance through the air exceeds what it can fly (by more than
-   ``cross_track_lookahead_m``, so that the last seconds of a homing do not count), it flies
+   ``OUT_OF_REACH_MARGIN_M``, so that the last seconds of a homing do not count), it flies
    straight at the aim point (the best it can do) and says so once.
 
 The heading is held by a proportional law on the heading error, ``delta_a = k e`` clipped to
@@ -40,13 +40,18 @@ The heading is held by a proportional law on the heading error, ``delta_a = k e`
 """
 
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 import enum
 import math
 from typing import Optional
 
-#: Below this ground-speed-derived wind (m/s) the air is taken as calm: no final leg.
+from ..model.parameters import InputSpec
+
+#: Below this estimated wind (m/s) the air is taken as calm: no final leg.
 CALM_WIND_MPS = 0.5
+#: A target is out of reach when the air track to it exceeds what the height can fly by more
+#: than this, m (so that the last seconds of a homing, where both tend to 0, do not count).
+OUT_OF_REACH_MARGIN_M = 50.0
 
 
 class GuidanceMode(enum.Enum):
@@ -86,28 +91,46 @@ class BrakeCommand:
     right: float
 
 
+#: The law's settings: name, default, bound, unit, meaning (the node's parameters too). The
+#: defaults suit a cargo canopy of 5 to 15 m/s airspeed; docs/guidance.md gives the reasons.
+GAIN_SPECS: tuple[InputSpec, ...] = (
+    InputSpec('heading_gain_per_rad', 1.0, 0.0, 20.0, '1/rad',
+              'asymmetric brake per radian of heading error', lower_open=True),
+    InputSpec('final_leg_time_s', 20.0, 0.0, 120.0, 's', 'time flown into the wind at the end'),
+    InputSpec('loiter_radius_m', 150.0, 0.0, 5000.0, 'm',
+              'the spiral starts within this of the aim point', lower_open=True),
+    InputSpec('loiter_excess_m', 150.0, 0.0, 5000.0, 'm',
+              'air track to spare for a spiral to start'),
+    InputSpec('loiter_brake', 0.6, 0.0, 1.0, '1', 'asymmetric brake in the spiral',
+              lower_open=True),
+    InputSpec('commit_margin_m', 10.0, 0.0, 5000.0, 'm',
+              'air track to spare when the spiral is left'),
+    InputSpec('turn_radius_m', 25.0, 0.0, 5000.0, 'm', 'turn radius at full brake'),
+    InputSpec('wind_window_s', 30.0, 1.0, 600.0, 's', 'window of the wind estimate'),
+    InputSpec('min_sink_mps', 0.5, 0.0, 20.0, 'm/s', 'floor of the sink rate in the time to go',
+              lower_open=True),
+)  # fmt: skip
+GAIN_SPECS_BY_NAME: dict[str, InputSpec] = {s.name: s for s in GAIN_SPECS}
+
+
 @dataclass(frozen=True)
 class HomingGains:
-    """The law's settings; the defaults suit a cargo canopy of 5 to 15 m/s airspeed."""
+    """The law's settings (:data:`GAIN_SPECS`), each checked against its bound."""
 
-    heading_gain_per_rad: float = 1.0
-    final_leg_time_s: float = 20.0
-    loiter_radius_m: float = 150.0
-    loiter_excess_m: float = 150.0
-    loiter_brake: float = 0.6
-    commit_margin_m: float = 10.0
-    turn_radius_m: float = 25.0
-    wind_window_s: float = 30.0
-    cross_track_lookahead_m: float = 50.0
-    min_sink_mps: float = 0.5
+    heading_gain_per_rad: float = GAIN_SPECS_BY_NAME['heading_gain_per_rad'].default
+    final_leg_time_s: float = GAIN_SPECS_BY_NAME['final_leg_time_s'].default
+    loiter_radius_m: float = GAIN_SPECS_BY_NAME['loiter_radius_m'].default
+    loiter_excess_m: float = GAIN_SPECS_BY_NAME['loiter_excess_m'].default
+    loiter_brake: float = GAIN_SPECS_BY_NAME['loiter_brake'].default
+    commit_margin_m: float = GAIN_SPECS_BY_NAME['commit_margin_m'].default
+    turn_radius_m: float = GAIN_SPECS_BY_NAME['turn_radius_m'].default
+    wind_window_s: float = GAIN_SPECS_BY_NAME['wind_window_s'].default
+    min_sink_mps: float = GAIN_SPECS_BY_NAME['min_sink_mps'].default
 
     def __post_init__(self) -> None:
-        for name in self.__dataclass_fields__:
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f'{name} = {value!r} must be a positive finite number')
-        if self.loiter_brake > 1.0:
-            raise ValueError(f'loiter_brake = {self.loiter_brake!r} is outside (0, 1]')
+        for field in fields(self):
+            spec = GAIN_SPECS_BY_NAME[field.name]
+            object.__setattr__(self, field.name, spec.check(getattr(self, field.name)))
 
 
 @dataclass(frozen=True)
@@ -227,7 +250,7 @@ class HomingGuidance:
         aim_n = start * downwind[1] - wind.north_mps * time_to_final - nav.north_m
         distance = math.hypot(aim_e, aim_n)
         reach = wind.airspeed_mps * time_to_final
-        if distance - reach > g.cross_track_lookahead_m and not self._said_out_of_reach:
+        if distance - reach > OUT_OF_REACH_MARGIN_M and not self._said_out_of_reach:
             self._said_out_of_reach = True
             self._notices.append(
                 f'target out of reach: {distance:.0f} m to fly through the air, '
