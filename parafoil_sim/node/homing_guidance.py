@@ -1,0 +1,215 @@
+"""``homing_guidance``: the reference guidance node, sensors in, ``brake_command`` out.
+
+A thin shell around :class:`parafoil_sim.guidance.controller.HomingController` (the pure law
+of docs/guidance.md). It reads only what a real stack reads, ``fix``, ``fix_velocity``,
+``mag``, ``static_pressure`` and ``phase`` (never the truth topics), and publishes
+``brake_command`` (``[left, right]``) at ``control_rate_hz``. Run it in the simulator's
+namespace: ``homing_guidance --ros-args -r __ns:=/parafoil -p target_latitude_deg:=...``.
+Each new drop (a phase that is not ``gliding`` after one that was, or the first) starts a
+fresh controller.
+"""
+
+import signal
+import sys
+import threading
+from typing import Any, Optional
+
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.exceptions import NameValidationException, ParameterException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
+
+from parafoil_sim import topics
+from parafoil_sim.cli import ExitStatus, UsageError
+from parafoil_sim.guidance.controller import HomingController
+from parafoil_sim.guidance.homing import GAIN_SPECS, HomingGains
+from parafoil_sim.guidance.navigation import GLIDING, NavigationSettings, SensorReadings
+from parafoil_sim.model.parameters import InputError, InputSpec
+from parafoil_sim.node.parameters import numeric_descriptor
+from parafoil_sim.ros_compat import (
+    ensure_environment,
+    fast_executor,
+    own_arguments,
+    ros_context,
+    start_error,
+    START_ERRORS,
+)
+
+NODE_NAME = 'homing_guidance'
+SPIN_TIMEOUT_S = 0.1
+
+#: The target, the local magnetic field and the control rate; with the law's gains, every
+#: parameter of the node.
+SETTING_SPECS: tuple[InputSpec, ...] = (
+    InputSpec('target_latitude_deg', 47.397742, -90.0, 90.0, 'deg', 'latitude of the target',
+              lower_open=True, upper_open=True),
+    InputSpec('target_longitude_deg', 8.545594, -180.0, 180.0, 'deg', 'longitude of the target'),
+    InputSpec('target_altitude_m', 0.0, -500.0, 9000.0, 'm', 'elevation of the target'),
+    InputSpec('magnetic_declination_deg', 3.0, -180.0, 180.0, 'deg',
+              'declination of the local field, east of true north'),
+    InputSpec('magnetic_inclination_deg', 63.5, -90.0, 90.0, 'deg',
+              'inclination of the local field, below the horizon'),
+    InputSpec('control_rate_hz', 10.0, 1.0, 100.0, 'Hz', 'rate of brake_command'),
+)  # fmt: skip
+PARAMETER_SPECS: tuple[InputSpec, ...] = SETTING_SPECS + GAIN_SPECS
+PARAMETERS_BY_NAME: dict[str, InputSpec] = {s.name: s for s in PARAMETER_SPECS}
+
+
+def _seconds(stamp: Any) -> float:
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+class HomingGuidanceNode(Node):
+    """Subscribes the sensors, runs the controller on a timer, publishes the brakes."""
+
+    def __init__(self) -> None:
+        super().__init__(NODE_NAME)
+        for spec in PARAMETER_SPECS:
+            self.declare_parameter(spec.name, float(spec.default), numeric_descriptor(spec))
+        self.add_on_set_parameters_callback(self._on_set)
+        self._check_start_values()
+        self._latest: dict = {}
+        self._phase: Optional[str] = None
+        self._controller = self._new_controller()
+        data, latched = (
+            topics.qos_profile(topics.QosKind.DATA),
+            topics.qos_profile(topics.QosKind.LATCHED),
+        )
+        for topic in (topics.FIX, topics.FIX_VELOCITY, topics.MAG, topics.STATIC_PRESSURE):
+            self.create_subscription(
+                topic.message_class(), topic.name, self._keeper(topic.name), data
+            )
+        self.create_subscription(
+            topics.PHASE.message_class(), topics.PHASE.name, self._on_phase, latched
+        )
+        self._publisher = self.create_publisher(
+            topics.BRAKE_COMMAND.message_class(), topics.BRAKE_COMMAND.name, data
+        )
+        rate = self.get_parameter('control_rate_hz').value
+        self.create_timer(1.0 / rate, self._on_tick)
+
+    def _value(self, name: str) -> float:
+        return float(self.get_parameter(name).value)
+
+    def _check_start_values(self) -> None:
+        for spec in PARAMETER_SPECS:
+            try:
+                spec.check(self._value(spec.name))
+            except InputError as error:
+                raise UsageError(str(error)) from None
+
+    def _on_set(self, parameters: list[Parameter]) -> SetParametersResult:
+        for parameter in parameters:
+            spec = PARAMETERS_BY_NAME.get(parameter.name)
+            if spec is not None:
+                try:
+                    spec.check(parameter.value)
+                except InputError as error:
+                    return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    def _new_controller(self) -> HomingController:
+        settings = NavigationSettings(
+            target_latitude_deg=self._value('target_latitude_deg'),
+            target_longitude_deg=self._value('target_longitude_deg'),
+            target_altitude_m=self._value('target_altitude_m'),
+            magnetic_declination_deg=self._value('magnetic_declination_deg'),
+            magnetic_inclination_deg=self._value('magnetic_inclination_deg'),
+        )
+        gains = HomingGains(**{spec.name: self._value(spec.name) for spec in GAIN_SPECS})
+        return HomingController(settings, gains)
+
+    def _keeper(self, name: str):
+        def keep(message: Any) -> None:
+            self._latest[name] = message
+
+        return keep
+
+    def _on_phase(self, message: Any) -> None:
+        if message.data != GLIDING and self._phase == GLIDING or self._phase is None:
+            self._controller = self._new_controller()  # a new drop, or the first
+        self._phase = message.data
+
+    def _on_tick(self) -> None:
+        readings = self._readings()
+        if readings is None:
+            return
+        command = self._controller.update(readings)
+        for notice in self._controller.take_notices():
+            self.get_logger().info(notice)
+        message = topics.BRAKE_COMMAND.message_class()()
+        message.data = [float(command.left), float(command.right)]
+        self._publisher.publish(message)
+
+    def _readings(self) -> Optional[SensorReadings]:
+        names = (topics.FIX.name, topics.FIX_VELOCITY.name, topics.MAG.name)
+        if self._phase is None or any(n not in self._latest for n in names):
+            return None
+        if topics.STATIC_PRESSURE.name not in self._latest:
+            return None
+        fix = self._latest[topics.FIX.name]
+        velocity = self._latest[topics.FIX_VELOCITY.name].twist.twist.linear
+        field = self._latest[topics.MAG.name].magnetic_field
+        pressure = self._latest[topics.STATIC_PRESSURE.name]
+        return SensorReadings(
+            time_s=_seconds(fix.header.stamp),
+            latitude_deg=fix.latitude,
+            longitude_deg=fix.longitude,
+            altitude_m=fix.altitude,
+            velocity_east_mps=velocity.x,
+            velocity_north_mps=velocity.y,
+            velocity_up_mps=velocity.z,
+            magnetic_field_t=(field.x, field.y, field.z),
+            static_pressure_pa=pressure.fluid_pressure,
+            phase=self._phase,
+        )
+
+
+def main(args: Optional[list[str]] = None) -> int:
+    """Run the node until SIGINT or SIGTERM; exit 0 (2 for bad input at start)."""
+    argv = list(sys.argv if args is None else args)
+    ensure_environment()
+    try:
+        own = own_arguments(argv)
+    except UsageError as error:
+        print(f'homing_guidance: {error}', file=sys.stderr)
+        return ExitStatus.BAD_INPUT
+    if own in (['-h'], ['--help']):
+        print(__doc__.strip())
+        print('\nparameters:')
+        for spec in PARAMETER_SPECS:
+            print(f'  {spec.name} = {spec.default:g}: {spec.description}, '
+                  f'{spec.with_unit(spec.bound_text())}')  # fmt: skip
+        return ExitStatus.OK
+    if own:
+        print(f'homing_guidance: unknown argument {own[0]!r}', file=sys.stderr)
+        return ExitStatus.BAD_INPUT
+    stop = threading.Event()
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
+    try:
+        with ros_context(argv, signal_handler_options=SignalHandlerOptions.NO):
+            try:
+                node = HomingGuidanceNode()
+            except (ParameterException, NameValidationException, *START_ERRORS) as error:
+                raise UsageError(start_error(error)) from None
+            executor = fast_executor()
+            executor.add_node(node)
+            try:
+                while not stop.is_set():
+                    executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+            finally:
+                executor.shutdown()
+                node.destroy_node()
+    except UsageError as error:
+        print(f'homing_guidance: {error}', file=sys.stderr)
+        return ExitStatus.BAD_INPUT
+    finally:
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, signal.SIG_IGN)
+    return ExitStatus.OK
+
+
+if __name__ == '__main__':
+    sys.exit(main())
