@@ -19,6 +19,9 @@ NS = '/cross'
 NODE = f'{NS}/parafoil_opening'
 REPLY = 'deployed: peak opening force 8655.0 N at 0.364 s; t_f1 1.093 s; t_f2 1.486 s'
 ENDED = re.compile(r'drop ended: idle; largest opening force seen ([0-9.]+) N in (\d+) messages')
+NODE_ENDED = re.compile(
+    r'drop ended \(idle\) at t = [0-9.]+ s; largest opening force ([0-9.]+) N'
+)
 
 
 class Process:
@@ -97,7 +100,13 @@ def test_kilted_node_driven_by_jazzy_deploy_wait(
     assert lines[0] == REPLY
     match = ENDED.search(lines[-1])
     assert match, done.stdout
-    assert float(match.group(1)) == pytest.approx(8655.0, rel=0.01)
+    # the client saw the largest force the node published (the node logs it at the end); the
+    # ticks sample the force, so that is at most the model's peak, and near it only when a
+    # tick falls near 0.364 s (a loaded machine shifts the ticks: 8355 N was seen)
+    assert kilted.wait_for(lambda log: NODE_ENDED.search(log) is not None, 10.0), kilted.log()
+    published = float(NODE_ENDED.search(kilted.log()).group(1))
+    assert float(match.group(1)) == published
+    assert 0.9 * 8655.0 < published <= 8655.05
     assert kilted.stop() == 0, kilted.log()
     assert 'Traceback' not in kilted.log()
 
