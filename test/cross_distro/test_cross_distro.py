@@ -19,9 +19,7 @@ NS = '/cross'
 NODE = f'{NS}/parafoil_opening'
 REPLY = 'deployed: peak opening force 8655.0 N at 0.364 s; t_f1 1.093 s; t_f2 1.486 s'
 ENDED = re.compile(r'drop ended: idle; largest opening force seen ([0-9.]+) N in (\d+) messages')
-NODE_ENDED = re.compile(
-    r'drop ended \(idle\) at t = [0-9.]+ s; largest opening force ([0-9.]+) N'
-)
+NODE_ENDED = re.compile(r'drop ended \(idle\) at t = [0-9.]+ s; largest opening force ([0-9.]+) N')
 
 
 class Process:
