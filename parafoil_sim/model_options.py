@@ -7,15 +7,20 @@ message (``load_mass_kg = 'two' is not a number``). Used by ``simulate_opening``
 """
 
 import argparse
+from typing import Any, Iterable
 
 from .cli import option_name
-from .model.parameters import INPUT_SPECS, InputError
+from .model.parameters import INPUT_SPECS, InputError, InputSpec
 
 
 def add_input_options(parser: argparse.ArgumentParser, title: str, help_suffix: str = '') -> None:
     """Add one ``--name X`` option per model input, in a group called ``title``."""
-    group = parser.add_argument_group(title)
-    for spec in INPUT_SPECS:
+    add_spec_options(parser.add_argument_group(title), INPUT_SPECS, help_suffix)
+
+
+def add_spec_options(group: Any, specs: Iterable[InputSpec], help_suffix: str = '') -> None:
+    """Add one ``--name X`` option (a string, checked later) per spec to an argument group."""
+    for spec in specs:
         group.add_argument(
             option_name(spec.name),
             dest=spec.name,

@@ -345,6 +345,30 @@ class GuidedSample:
     left_brake: float
     right_brake: float
 
+    @classmethod
+    def from_state(
+        cls, t_s: float, y, accel_mps2: float, force_n: float, stage: int, landed: bool,
+        brakes: tuple[float, float],
+    ) -> 'GuidedSample':  # fmt: skip
+        """The sample of state ``y = (v, theta, psi, h, E, N, phi, s)`` at ``t_s``."""
+        return cls(
+            time_s=t_s,
+            velocity_mps=y[0],
+            path_angle_rad=y[1],
+            heading_rad=y[2],
+            altitude_m=y[3],
+            east_m=y[4],
+            north_m=y[5],
+            bank_rad=y[6],
+            downrange_m=y[7],
+            acceleration_mps2=accel_mps2,
+            opening_force_n=force_n,
+            stage=Stage(stage),
+            landed=landed,
+            left_brake=brakes[0],
+            right_brake=brakes[1],
+        )
+
 
 @dataclass(frozen=True)
 class BrakeSchedule:

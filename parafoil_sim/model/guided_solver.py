@@ -21,7 +21,6 @@ from .dynamics import (
     FILLING,
     FULLY_OPEN,
     INITIAL_INFLATION,
-    Stage,
 )
 from .guided import (
     BrakeSchedule,
@@ -84,22 +83,8 @@ class GuidedFlight:
         piece = self._piece(t_s)
         y = tuple(float(x) for x in self.state(t_s))
         accel, force = self.force(t_s)
-        return GuidedSample(
-            time_s=t_s,
-            velocity_mps=y[0],
-            path_angle_rad=y[1],
-            heading_rad=y[2],
-            altitude_m=y[3],
-            east_m=y[4],
-            north_m=y[5],
-            bank_rad=y[6],
-            downrange_m=y[7],
-            acceleration_mps2=accel,
-            opening_force_n=force,
-            stage=Stage(piece.stage),
-            landed=self.landed and t_s >= self.end_s,
-            left_brake=piece.brakes[0],
-            right_brake=piece.brakes[1],
+        return GuidedSample.from_state(
+            t_s, y, accel, force, piece.stage, self.landed and t_s >= self.end_s, piece.brakes
         )
 
     def force(self, t_s: float) -> tuple[float, float]:

@@ -13,7 +13,7 @@ from typing import Optional
 import numpy as np
 
 from . import compiled
-from .dynamics import deployed_on_ground, DropConstants, FULLY_OPEN, Stage, stage_at
+from .dynamics import deployed_on_ground, DropConstants, FULLY_OPEN, stage_at
 from .guided import BrakeSchedule, GuidedInputs, GuidedSample, initial_state
 from .parameters import InputError, OpeningInputs
 
@@ -92,23 +92,7 @@ class GuidedStepper:
         stage = stage_at(t, c)
         left, right = self.brakes_in_effect()
         accel, force = self._engine.guided_force(stage, t, y, c, g, left, right)
-        return GuidedSample(
-            time_s=t,
-            velocity_mps=y[0],
-            path_angle_rad=y[1],
-            heading_rad=y[2],
-            altitude_m=y[3],
-            east_m=y[4],
-            north_m=y[5],
-            bank_rad=y[6],
-            downrange_m=y[7],
-            acceleration_mps2=accel,
-            opening_force_n=force,
-            stage=Stage(stage),
-            landed=self._landed,
-            left_brake=left,
-            right_brake=right,
-        )
+        return GuidedSample.from_state(t, y, accel, force, stage, self._landed, (left, right))
 
 
 def fly(

@@ -25,7 +25,7 @@ from ..model.telemetry import (
     TELEMETRY_SPECS_BY_NAME,
     TelemetrySettings,
 )
-from ..model_options import number
+from ..model_options import add_spec_options, number
 
 #: The telemetry settings that shape the flight or its position, as options.
 POSITION_NAMES = (
@@ -41,17 +41,7 @@ TARGET_NAMES = ('target_latitude_deg', 'target_longitude_deg')
 def add_guided_options(parser: argparse.ArgumentParser) -> None:
     """Add the guided descent's options in their own group."""
     group = parser.add_argument_group('guided descent (docs/steering.md)')
-    specs = [TELEMETRY_SPECS_BY_NAME[n] for n in POSITION_NAMES]
-    for spec in specs:
-        group.add_argument(
-            option_name(spec.name),
-            dest=spec.name,
-            type=str,
-            default=None,
-            metavar='X',
-            help=f'{spec.description}, {spec.unit_label}, {spec.bound_text()} '
-            f'(default {spec.default:g})',
-        )
+    add_spec_options(group, [TELEMETRY_SPECS_BY_NAME[n] for n in POSITION_NAMES])
     for name in TARGET_NAMES:
         group.add_argument(
             option_name(name),
