@@ -13,6 +13,9 @@ import numpy as np
 
 from .batch import drop_outputs, PAPER_STUDY_INPUTS, peak_forces
 from .compiled import Engine
+from .guided import BrakeSchedule, GuidedInputs, WindProfile
+from .guided_solver import solve_guided
+from .guided_stepper import GuidedStepper
 from .parameters import OpeningInputs
 from .solver import simulate_drop
 from .stepper import OpeningStepper
@@ -39,4 +42,20 @@ def warm_up(engine: Optional[Engine] = None) -> float:
     warm_up_batch(engine)
     row = [[getattr(inputs, name) for name in PAPER_STUDY_INPUTS]]
     drop_outputs(np.array(row, dtype=float), glide_duration_s=0.1, engine=engine)  # every output
+    warm_up_guided(engine)
     return time.perf_counter() - start
+
+
+def warm_up_guided(engine: Optional[Engine] = None) -> None:
+    """Load (or compile) the guided engines: a short steered flight through a wind profile.
+
+    The node's stepper compiles on its first tick otherwise: seconds in which the drop's
+    opening would pass unpublished.
+    """
+    inputs = OpeningInputs()
+    where = GuidedInputs(wind_profile=WindProfile((0.0, 600.0), (1.0, 2.0), (0.0, 1.0)))
+    stepper = GuidedStepper(inputs, where, engine=engine)
+    stepper.set_command(0.2, 0.4)
+    stepper.advance_to(inputs.t_f2_s + 0.1)
+    stepper.sample()
+    solve_guided(inputs, where, BrakeSchedule((0.0,), (0.2,), (0.4,)), 0.1, engine=engine)
