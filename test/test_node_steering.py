@@ -11,12 +11,12 @@ import math
 import signal
 import time
 
+from node_helpers import DATA_QOS, node_in, stamp_ns, watching
 import numpy as np
 import pytest
 from rclpy.duration import Duration
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
-from node_helpers import DATA_QOS, node_in, stamp_ns, watching
 
 from parafoil_sim import topics
 from parafoil_sim.model.guided import BrakeSchedule, GuidedInputs
