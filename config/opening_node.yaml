@@ -44,5 +44,21 @@
     pressure_noise_pa: 10.0  # Pa, [0, inf)
     gnss_horizontal_noise_m: 2.5  # m, [0, inf)
     gnss_vertical_noise_m: 5.0  # m, [0, inf)
+    gnss_velocity_noise_mps: 0.1  # m/s, [0, inf), fix_velocity east, north, up each
+    # The local magnetic field of `mag`: WMM2025 at PX4 SITL home, epoch 2026.0 (docs/node.md).
+    magnetic_declination_deg: 3.5  # deg, east of true north, (-180, 180]
+    magnetic_inclination_deg: 63.5  # deg, below the horizon, [-90, 90]
+    magnetic_field_ut: 48.4  # uT, [20, 70]
+    mag_noise_ut: 0.4  # uT, [0, inf)
     sensor_noise: false
     noise_seed: 0
+    # A wind profile by altitude instead of the constant wind (three double arrays of one
+    # length, altitudes strictly increasing). Empty by default; a ROS params file cannot hold
+    # an empty list, so the default is this comment:
+    # wind_profile_altitudes_m: [0.0, 300.0, 600.0]  # m
+    # wind_profile_east_mps: [2.0, 5.0, 8.0]  # m/s, towards east
+    # wind_profile_north_mps: [0.0, -1.0, -3.0]  # m/s, towards north
+    # The landing target: NaN (.nan) for none; with both set the landing summary has the miss
+    # distance and its bearing from the target.
+    target_latitude_deg: .nan  # deg, (-90, 90), or .nan
+    target_longitude_deg: .nan  # deg, [-180, 180], or .nan

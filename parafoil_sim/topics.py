@@ -54,7 +54,8 @@ class Topic:
     """One topic of the contract.
 
     ``type_name`` is spelled ``pkg/msg/Type``; ``frame`` is the header's frame_id (empty for a
-    message without a header); ``recorded`` says whether the recorder records it by default.
+    message without a header); ``recorded`` says whether the recorder records it by default;
+    ``every_tick`` whether each tick of a drop publishes it (:data:`TICK_TOPICS`).
     """
 
     name: str
@@ -65,6 +66,7 @@ class Topic:
     units: str
     content: str
     recorded: bool = True
+    every_tick: bool = True
 
     def __post_init__(self) -> None:
         parts = self.type_name.split('/')
@@ -175,6 +177,26 @@ FIX = Topic(
     'deg, m',
     'latitude, longitude, altitude (above the ellipsoid) of the load',
 )
+FIX_VELOCITY = Topic(
+    'fix_velocity',
+    'geometry_msgs/msg/TwistWithCovarianceStamped',
+    QosKind.DATA,
+    Source.SENSOR,
+    ODOMETRY_FRAME,
+    'm/s',
+    'GNSS velocity over ground in ENU (east, north, up; the time derivative of the fix),'
+    ' covariance of the linear part; angular part not measured (covariance element 21 = -1)',
+)
+MAG = Topic(
+    'mag',
+    'sensor_msgs/msg/MagneticField',
+    QosKind.DATA,
+    Source.SENSOR,
+    BODY_FRAME,
+    'T',
+    'the local magnetic field (declination, inclination, intensity parameters) in the banked'
+    ' body frame, tesla',
+)
 BRAKE_STATE = Topic(
     'brake_state',
     'sensor_msgs/msg/JointState',
@@ -183,6 +205,29 @@ BRAKE_STATE = Topic(
     '',
     '1',
     'brakes in effect: names left_brake, right_brake; positions in [0, 1] (zero before full open)',
+)
+PATH = Topic(
+    'path',
+    'nav_msgs/msg/Path',
+    QosKind.DATA,
+    Source.TRUTH,
+    ODOMETRY_FRAME,
+    'm',
+    'ground track of the drop so far (odometry poses every 0.5 s simulated, and the last one:'
+    ' the landing point), at most 2 Hz of wall time and once at the end of the drop',
+    every_tick=False,
+)
+LANDING = Topic(
+    'landing',
+    'diagnostic_msgs/msg/DiagnosticArray',
+    QosKind.DATA,
+    Source.TRUTH,
+    '',
+    's, m, deg, m/s',
+    'once when a drop lands: status `parafoil_opening: landing`, values time_s, east_m,'
+    ' north_m, latitude_deg, longitude_deg, ground_speed_mps, vertical_speed_mps, heading_deg'
+    ' (and miss_m, miss_bearing_deg with a target), exact decimal reprs; stamp of the landing',
+    every_tick=False,
 )
 BRAKE_COMMAND = Topic(
     'brake_command',
@@ -214,6 +259,7 @@ CLOCK = Topic(
     'ns',
     'simulation clock, only with publish_clock true; not recorded by default',
     recorded=False,
+    every_tick=False,
 )
 
 #: Every topic of the node, in the order a tick publishes them (odometry first: its stamp is
@@ -227,7 +273,11 @@ TOPICS: tuple[Topic, ...] = (
     RISER_FORCE,
     STATIC_PRESSURE,
     FIX,
+    FIX_VELOCITY,
+    MAG,
     BRAKE_STATE,
+    PATH,
+    LANDING,
     PHASE,
     DIAGNOSTICS,
     CLOCK,
@@ -244,11 +294,14 @@ TELEMETRY_TOPICS: tuple[Topic, ...] = (
     FIX,
     DIAGNOSTICS,
     BRAKE_STATE,
+    FIX_VELOCITY,
+    MAG,
+    PATH,
+    LANDING,
 )
-#: Published at every tick of a drop: nine messages, ten with ``publish_clock`` (/clock).
-TICK_TOPICS: tuple[Topic, ...] = tuple(
-    t for t in TOPICS if t.qos is QosKind.DATA and t is not CLOCK
-)
+#: Published at every tick of a drop: eleven messages (and /clock with ``publish_clock``,
+#: ``path`` at most 2 Hz, ``landing`` once).
+TICK_TOPICS: tuple[Topic, ...] = tuple(t for t in TOPICS if t.qos is QosKind.DATA and t.every_tick)
 
 
 def recorded() -> tuple[Topic, ...]:

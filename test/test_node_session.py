@@ -21,6 +21,7 @@ from parafoil_sim.node.drop_session import (
     DropSettings,
     opening_step_s,
     predict,
+    WIND_PROFILE_NAMES,
 )
 from parafoil_sim.node.parameters import as_doubles, declarations, NUMERIC_SPECS, refusal
 
@@ -263,9 +264,19 @@ def test_yaml_defaults_equal_the_declarations():
     document = yaml.safe_load((ROOT / 'config' / 'opening_node.yaml').read_text())
     assert list(document) == ['/**/parafoil_opening']
     values = document['/**/parafoil_opening']['ros__parameters']
-    expected = {d.name: d.default for d in declarations()}
+    expected = {d.name: d.default for d in declarations() if d.name not in WIND_PROFILE_NAMES}
+    # NaN (no target) is not equal to itself: compared as NaN
+    nan = [name for name, value in expected.items() if value != value]
+    assert sorted(nan) == ['target_latitude_deg', 'target_longitude_deg']
+    for name in nan:
+        assert math.isnan(values.pop(name)), name
+        del expected[name]
     assert values == expected
     assert all(isinstance(values[s.name], float) for s in NUMERIC_SPECS)
+    # the empty wind profile (a params file cannot hold []) is a commented example
+    text = (ROOT / 'config' / 'opening_node.yaml').read_text()
+    assert all(f'    # {name}: [' in text for name in WIND_PROFILE_NAMES)
+    assert all(d.default == [] for d in declarations() if d.name in WIND_PROFILE_NAMES)
 
 
 def test_deploy_client_options_and_names():

@@ -325,7 +325,10 @@ def test_same_seed_same_ticks_same_noise_whatever_the_timing():
     assert forward == backward
     for i in (0, 19, 2**40):
         fresh = np.random.Generator(np.random.Philox(key=3, counter=i << 128))
-        np.testing.assert_array_equal(noise.standard_normals(i), fresh.standard_normal(10))
+        np.testing.assert_array_equal(noise.standard_normals(i), fresh.standard_normal(16))
+        # the ten of the first telemetry come first: their noise is what it was
+        first = np.random.Generator(np.random.Philox(key=3, counter=i << 128))
+        np.testing.assert_array_equal(noise.standard_normals(i)[:10], first.standard_normal(10))
 
 
 @pytest.mark.parametrize(

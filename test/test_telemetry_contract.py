@@ -38,12 +38,19 @@ def test_the_contract_names_the_spec_topics_and_types():
         'riser_force': 'geometry_msgs/msg/WrenchStamped',
         'static_pressure': 'sensor_msgs/msg/FluidPressure',
         'fix': 'sensor_msgs/msg/NavSatFix',
+        'fix_velocity': 'geometry_msgs/msg/TwistWithCovarianceStamped',
+        'mag': 'sensor_msgs/msg/MagneticField',
         'brake_state': 'sensor_msgs/msg/JointState',
+        'path': 'nav_msgs/msg/Path',
+        'landing': 'diagnostic_msgs/msg/DiagnosticArray',
         '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
         '/clock': 'rosgraph_msgs/msg/Clock',
     }
     sensors = {t.name for t in topics.TOPICS if t.source is topics.Source.SENSOR}
-    assert sensors == {'imu', 'static_pressure', 'fix'}  # the only ones that carry noise
+    # the only ones that carry noise
+    assert sensors == {'imu', 'static_pressure', 'fix', 'fix_velocity', 'mag'}
+    # path at most 2 Hz, landing once, /clock only on request: not every tick
+    assert {t.name for t in topics.TOPICS if not t.every_tick} == {'path', 'landing', '/clock'}
     assert topics.PHASE.qos.transient_local and topics.PHASE.qos.depth == 1
     assert all(t.qos.depth == 10 for t in topics.TICK_TOPICS)
     assert topics.TICK_TOPICS[0] is topics.ODOMETRY

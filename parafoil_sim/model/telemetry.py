@@ -1,4 +1,4 @@
-"""What the instruments on the load read: specific force, body rate, static pressure, fix.
+"""What the instruments on the load read: specific force, body rate, pressure, fix, compass.
 
 Pure (math and numpy, no rclpy): :class:`Telemetry` turns one state of the model
 (:class:`~parafoil_sim.model.stepper.DropSample`) into one :class:`TelemetrySample`; the node
@@ -38,16 +38,31 @@ Position
     east / ((N + h) cos lat0) radians, with M and N the meridian and prime-vertical radii at
     the deploy latitude. Over a drop (a few km) this is good to well under a metre.
 
+GNSS velocity
+    The velocity over ground in ``map`` (ENU): the air velocity ``v`` along the heading and
+    the path angle plus the wind at the altitude, ``(v cos(theta) sin(psi) + w_E,
+    v cos(theta) cos(psi) + w_N, -v sin(theta))``; the time derivative of the ground
+    position, so of the fix.
+
+Magnetometer
+    A constant local field (no crustal anomaly, no change over the drop): declination D
+    (clockwise from true north, east positive), inclination I (below the horizon, positive
+    in the northern hemisphere) and total intensity F give, in ENU,
+    ``(F cos(I) sin(D), F cos(I) cos(D), -F sin(I))``; the magnetometer reads that vector in
+    the banked ``parafoil`` frame (the rows of :func:`body_axes` dotted into it). The
+    defaults are the field at PX4 SITL's home (the default deploy point).
+
 Noise
     Off by default. When on, white Gaussian noise of the given standard deviations on the
-    accelerometer, gyro, pressure and GNSS position, drawn from a counter-based generator
-    (Philox) keyed by ``noise_seed`` with the tick index as counter: the same seed and the
-    same tick give the same numbers, whatever the timing. Truth (riser force) never has noise.
+    accelerometer, gyro, pressure, GNSS position and velocity and the magnetometer, drawn
+    from a counter-based generator (Philox) keyed by ``noise_seed`` with the tick index as
+    counter: the same seed and the same tick give the same numbers, whatever the timing.
+    Truth (riser force) never has noise.
 """
 
 from dataclasses import dataclass, fields
 import math
-from typing import Any, Mapping, Optional
+from typing import Any, Iterable, Mapping, Optional
 
 import numpy as np
 
@@ -72,6 +87,14 @@ WGS84_E2 = 6.69437999014e-3
 #: PX4 SITL's default home (Zurich), the point many GNC engineers' tools already show.
 DEPLOY_LATITUDE_DEFAULT_DEG = 47.397742
 DEPLOY_LONGITUDE_DEFAULT_DEG = 8.545594
+
+#: The local magnetic field at the default deploy point (PX4 SITL's home, 0.5 km above the
+#: ellipsoid) at epoch 2026.0: WMM2025 gives declination 3.55 deg E, inclination 63.52 deg,
+#: 48.36 uT (pygeomag 1.1.0) and IGRF-14 3.54 deg, 63.50 deg, 48.35 uT (ppigrf 2.1.0). The
+#: declination grows by about 0.12 deg a year there.
+MAGNETIC_DECLINATION_DEFAULT_DEG = 3.5
+MAGNETIC_INCLINATION_DEFAULT_DEG = 63.5
+MAGNETIC_FIELD_DEFAULT_UT = 48.4
 
 #: The numeric telemetry settings, checked like the model inputs (InputSpec).
 TELEMETRY_SPECS: tuple[InputSpec, ...] = (
@@ -113,7 +136,105 @@ TELEMETRY_SPECS: tuple[InputSpec, ...] = (
         'gnss_horizontal_noise_m', 2.5, 0.0, None, 'm', 'GNSS noise std, east and north each'
     ),
     InputSpec('gnss_vertical_noise_m', 5.0, 0.0, None, 'm', 'GNSS altitude noise std'),
+    # A u-blox M8 or M9 receiver states 0.05 m/s velocity accuracy (50 %); 0.1 m/s per axis is
+    # of that order with margin for a swinging load.
+    InputSpec(
+        'gnss_velocity_noise_mps',
+        0.1,
+        0.0,
+        None,
+        'm/s',
+        'GNSS velocity noise std, east, north and up each',
+    ),
+    # Declination is an angle of the compass: (-180, 180] names each direction once.
+    InputSpec(
+        'magnetic_declination_deg',
+        MAGNETIC_DECLINATION_DEFAULT_DEG,
+        -180.0,
+        180.0,
+        'deg',
+        'magnetic declination, east of true north positive (default: WMM2025 at PX4 SITL home)',
+        lower_open=True,
+    ),
+    # Inclination (dip) is -90 deg at the south magnetic pole, +90 deg at the north one.
+    InputSpec(
+        'magnetic_inclination_deg',
+        MAGNETIC_INCLINATION_DEFAULT_DEG,
+        -90.0,
+        90.0,
+        'deg',
+        'magnetic inclination below the horizon, north positive (default: WMM2025 at PX4 SITL'
+        ' home)',
+    ),
+    # The main field at the Earth's surface spans about 22 uT (South Atlantic) to 67 uT (near
+    # the south magnetic pole) in WMM2025; a drop is within a few km of the surface.
+    InputSpec(
+        'magnetic_field_ut',
+        MAGNETIC_FIELD_DEFAULT_UT,
+        20.0,
+        70.0,
+        'uT',
+        'total intensity of the magnetic field (default: WMM2025 at PX4 SITL home)',
+    ),
+    # A MEMS magnetometer (LIS3MDL: 3.2 to 4.1 mgauss RMS, 0.3 to 0.4 uT, at +-4 gauss).
+    InputSpec('mag_noise_ut', 0.4, 0.0, None, 'uT', 'magnetometer noise std per axis'),
 )
+#: The landing target: latitude and longitude, NaN (the default) for none. Not in
+#: TELEMETRY_SPECS: NaN is a value here, and the bounds hold only for a set target.
+TARGET_SPECS: tuple[InputSpec, ...] = (
+    InputSpec(
+        'target_latitude_deg',
+        math.nan,
+        -90.0,
+        90.0,
+        'deg',
+        'latitude of the landing target (NaN: no target)',
+        lower_open=True,
+        upper_open=True,
+    ),
+    InputSpec(
+        'target_longitude_deg',
+        math.nan,
+        -180.0,
+        180.0,
+        'deg',
+        'longitude of the landing target (NaN: no target)',
+    ),
+)
+TARGET_SPECS_BY_NAME: dict[str, InputSpec] = {s.name: s for s in TARGET_SPECS}
+
+
+def check_target_value(spec: InputSpec, value: float) -> float:
+    """A target coordinate: NaN (no target) or a number within the spec's bound."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isnan(value):
+        return math.nan
+    return spec.check(value)
+
+
+def landing_target(
+    latitude_deg: float = math.nan, longitude_deg: float = math.nan
+) -> Optional[tuple[float, float]]:
+    """``(latitude, longitude)`` of the target, or None when both are NaN (no target).
+
+    Raises
+    ------
+    InputError
+        One coordinate set and the other NaN, or a coordinate outside its bound.
+    """
+    lat_spec, lon_spec = TARGET_SPECS
+    lat = check_target_value(lat_spec, latitude_deg)
+    lon = check_target_value(lon_spec, longitude_deg)
+    if math.isnan(lat) and math.isnan(lon):
+        return None
+    if math.isnan(lat) or math.isnan(lon):
+        unset = lat_spec.name if math.isnan(lat) else lon_spec.name
+        raise InputError(
+            f'a landing target needs both target_latitude_deg and target_longitude_deg;'
+            f' {unset} is NaN (unset)'
+        )
+    return lat, lon
+
+
 TELEMETRY_SPECS_BY_NAME: dict[str, InputSpec] = {s.name: s for s in TELEMETRY_SPECS}
 SENSOR_NOISE_DEFAULT = False
 NOISE_SEED_DEFAULT = 0
@@ -139,12 +260,24 @@ class TelemetrySettings:
     pressure_noise_pa: float = _default('pressure_noise_pa')
     gnss_horizontal_noise_m: float = _default('gnss_horizontal_noise_m')
     gnss_vertical_noise_m: float = _default('gnss_vertical_noise_m')
+    gnss_velocity_noise_mps: float = _default('gnss_velocity_noise_mps')
+    magnetic_declination_deg: float = _default('magnetic_declination_deg')
+    magnetic_inclination_deg: float = _default('magnetic_inclination_deg')
+    magnetic_field_ut: float = _default('magnetic_field_ut')
+    mag_noise_ut: float = _default('mag_noise_ut')
     sensor_noise: bool = SENSOR_NOISE_DEFAULT
     noise_seed: int = NOISE_SEED_DEFAULT
+    #: The landing target (NaN, NaN: none); see :attr:`target`.
+    target_latitude_deg: float = math.nan
+    target_longitude_deg: float = math.nan
 
     def __post_init__(self) -> None:
         for spec in TELEMETRY_SPECS:
             object.__setattr__(self, spec.name, spec.check(getattr(self, spec.name)))
+        target = landing_target(self.target_latitude_deg, self.target_longitude_deg)
+        lat, lon = target if target is not None else (math.nan, math.nan)
+        object.__setattr__(self, 'target_latitude_deg', lat)
+        object.__setattr__(self, 'target_longitude_deg', lon)
         if not isinstance(self.sensor_noise, bool):
             raise InputError(f'sensor_noise = {self.sensor_noise!r} is not a bool')
         seed = self.noise_seed
@@ -156,6 +289,19 @@ class TelemetrySettings:
         """Build from ``{parameter name: value}``; names that are not settings are ignored."""
         names = {f.name for f in fields(cls)}
         return cls(**{k: v for k, v in values.items() if k in names})
+
+    @property
+    def target(self) -> Optional[tuple[float, float]]:
+        """``(latitude, longitude)`` of the landing target, deg, or None."""
+        if math.isnan(self.target_latitude_deg):
+            return None
+        return self.target_latitude_deg, self.target_longitude_deg
+
+    def magnetic_field_enu_ut(self) -> tuple[float, float, float]:
+        """The local magnetic field in ``map`` (ENU), uT (:func:`magnetic_field_enu_ut`)."""
+        return magnetic_field_enu_ut(
+            self.magnetic_declination_deg, self.magnetic_inclination_deg, self.magnetic_field_ut
+        )
 
 
 TELEMETRY_NAMES: tuple[str, ...] = tuple(f.name for f in fields(TelemetrySettings))
@@ -202,6 +348,17 @@ class TelemetrySample:
     orientation_xyzw: tuple = (0.0, 0.0, 0.0, 1.0)
     left_brake: float = 0.0
     right_brake: float = 0.0
+    #: What a magnetometer on the load reads, in ``parafoil``, uT.
+    magnetic_field_ut: tuple = (0.0, 0.0, 0.0)
+
+    @property
+    def ground_velocity_enu_mps(self) -> tuple[float, float, float]:
+        """The velocity over ground in ``map`` (east, north, up), m/s."""
+        return (
+            self.ground_velocity_east_mps,
+            self.ground_velocity_north_mps,
+            self.ground_velocity_up_mps,
+        )
 
     @property
     def specific_force_mps2(self) -> float:
@@ -279,6 +436,7 @@ class Telemetry:
         self._prime_m = WGS84_A_M / math.sqrt(w)
         self._cos_lat0 = math.cos(lat0)
         self._noise = SensorNoise(s.noise_seed, self.sigmas()) if s.sensor_noise else None
+        self._field_enu_ut = s.magnetic_field_enu_ut()
 
     def sigmas(self) -> 'NoiseSigmas':
         """Standard deviations of the settings (used only when sensor_noise is true)."""
@@ -289,6 +447,8 @@ class Telemetry:
             s.pressure_noise_pa,
             s.gnss_horizontal_noise_m,
             s.gnss_vertical_noise_m,
+            s.gnss_velocity_noise_mps,
+            s.mag_noise_ut,
         )
 
     @property
@@ -383,6 +543,7 @@ class Telemetry:
             orientation_xyzw=orientation_xyzw(psi, theta, phi),
             left_brake=left,
             right_brake=right,
+            magnetic_field_ut=in_body(body, self._field_enu_ut),
         )
 
     def ground_en_m(self, time_s: float, downrange_m: float) -> tuple[float, float]:
@@ -429,6 +590,8 @@ class Telemetry:
                 truth.latitude_deg,
                 truth.longitude_deg,
                 truth.altitude_m,
+                truth.ground_velocity_enu_mps,
+                truth.magnetic_field_ut,
             )
         a, g = noise.accel_mps2, noise.gyro_radps
         lat, lon = self.geodetic_deg(
@@ -441,6 +604,8 @@ class Telemetry:
             lat,
             lon,
             truth.altitude_m + noise.up_m,
+            _add(truth.ground_velocity_enu_mps, noise.velocity_mps),
+            _add(truth.magnetic_field_ut, noise.magnetic_field_ut),
         )
 
 
@@ -485,6 +650,28 @@ def _dot(a, b) -> float:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
+def _add(a, b) -> tuple[float, float, float]:
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def magnetic_field_enu_ut(
+    declination_deg: float, inclination_deg: float, field_ut: float
+) -> tuple[float, float, float]:
+    """The magnetic field vector in ENU from its declination, inclination and intensity, uT.
+
+    North component ``F cos(I) cos(D)``, east ``F cos(I) sin(D)``, up ``-F sin(I)`` (a
+    positive inclination points the field down, as in the northern hemisphere).
+    """
+    d, i = math.radians(declination_deg), math.radians(inclination_deg)
+    horizontal = field_ut * math.cos(i)
+    return (horizontal * math.sin(d), horizontal * math.cos(d), -field_ut * math.sin(i))
+
+
+def in_body(axes: tuple, vector_enu: tuple) -> tuple[float, float, float]:
+    """An ENU vector's components along the ``parafoil`` axes (:func:`body_axes`)."""
+    return (_dot(axes[0], vector_enu), _dot(axes[1], vector_enu), _dot(axes[2], vector_enu))
+
+
 @dataclass(frozen=True)
 class LandingSummary:
     """Where and how a drop touched down (guided_descent.md, "End of a drop").
@@ -511,6 +698,26 @@ class LandingSummary:
         if self.miss_m is None:
             del values['miss_m'], values['miss_bearing_deg']
         return values
+
+    def key_values(self) -> tuple[tuple[str, str], ...]:
+        """The keys of :meth:`as_dict`, each value its exact ``repr`` (the ``landing`` topic)."""
+        return tuple((key, repr(float(value))) for key, value in self.as_dict().items())
+
+    @classmethod
+    def from_key_values(cls, pairs: Iterable[tuple[str, str]]) -> 'LandingSummary':
+        """The summary of :meth:`key_values` (keys of other fields are ignored).
+
+        Raises
+        ------
+        ValueError
+            A field other than ``miss_*`` is missing or a value is not a number.
+        """
+        values = dict(pairs)
+        names = [f.name for f in fields(cls)]
+        missing = [n for n in names if n not in values and not n.startswith('miss_')]
+        if missing:
+            raise ValueError(f'landing summary without {", ".join(missing)}')
+        return cls(**{n: float(values[n]) for n in names if n in values})
 
     def text(self) -> str:
         """One line for a log."""
@@ -561,6 +768,10 @@ class SensorReadings:
     latitude_deg: float
     longitude_deg: float
     altitude_m: float
+    #: GNSS velocity over ground in ``map`` (east, north, up), m/s.
+    velocity_enu_mps: tuple[float, float, float]
+    #: Magnetometer reading in ``parafoil``, uT.
+    magnetic_field_ut: tuple[float, float, float]
 
 
 @dataclass(frozen=True)
@@ -572,6 +783,8 @@ class NoiseSigmas:
     pressure_pa: float
     horizontal_m: float
     vertical_m: float
+    velocity_mps: float = 0.0
+    magnetic_ut: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -584,17 +797,21 @@ class NoiseDraw:
     east_m: float
     north_m: float
     up_m: float
+    velocity_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    magnetic_field_ut: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 class SensorNoise:
     """White Gaussian noise keyed by (seed, tick index), independent of timing.
 
-    Each tick draws ten standard normals from a Philox generator with key ``seed`` and
+    Each tick draws sixteen standard normals from a Philox generator with key ``seed`` and
     counter ``tick_index << 128`` (the third 64-bit word): ticks are 2^128 counter steps
-    apart, far more than ten normals use, so no two ticks share a number.
+    apart, far more than sixteen normals use, so no two ticks share a number. The first ten
+    are those of the first telemetry (accelerometer, gyro, pressure, GNSS position), so their
+    noise is what it was; GNSS velocity (east, north, up) and magnetometer (x, y, z) follow.
     """
 
-    COUNT = 10
+    COUNT = 16
 
     def __init__(self, seed: int, sigmas: NoiseSigmas) -> None:
         self.seed = int(seed)
@@ -603,6 +820,8 @@ class SensorNoise:
             [sigmas.accel_mps2] * 3
             + [sigmas.gyro_radps] * 3
             + [sigmas.pressure_pa, sigmas.horizontal_m, sigmas.horizontal_m, sigmas.vertical_m]
+            + [sigmas.velocity_mps] * 3
+            + [sigmas.magnetic_ut] * 3
         )
         self._bits = np.random.Philox(key=self.seed)
         self._generator = np.random.Generator(self._bits)
@@ -612,7 +831,7 @@ class SensorNoise:
         self._state['state'] = dict(state['state'])
 
     def standard_normals(self, tick_index: int) -> np.ndarray:
-        """The ten unscaled standard normals of one tick.
+        """The sixteen unscaled standard normals of one tick.
 
         The same numbers as ``Generator(Philox(key=seed, counter=tick_index << 128))``; the
         one generator is moved to that counter instead (12 us, not 46 us, per tick).
@@ -633,4 +852,6 @@ class SensorNoise:
             east_m=n[7],
             north_m=n[8],
             up_m=n[9],
+            velocity_mps=(n[10], n[11], n[12]),
+            magnetic_field_ut=(n[13], n[14], n[15]),
         )

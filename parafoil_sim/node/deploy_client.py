@@ -5,7 +5,9 @@ service (:mod:`parafoil_sim.node.services`): the node sets them all and starts t
 callback, or refuses and changes nothing. Options left out keep the node's current values;
 ``--defaults`` first puts every model input back to its default. With ``--wait`` it follows
 the node's ``phase`` topic to the end of the drop and prints the largest opening force it
-received. ``--abort`` ends the active drop instead.
+received and, when the drop landed, the landing summary the node sent on ``landing`` (time,
+position, speeds, heading and, with a target, the miss distance and its bearing).
+``--abort`` ends the active drop instead.
 
 What a refusal leaves behind: nothing, even when many commands run at once: a value outside
 its bound is refused here, before the node is asked (exit 2, the model's message), and a
@@ -26,6 +28,7 @@ import threading
 import time
 from typing import Callable, Optional, Sequence
 
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.exceptions import NameValidationException
@@ -37,8 +40,10 @@ from rclpy.validate_node_name import validate_node_name
 from std_msgs.msg import Float64, String
 from std_srvs.srv import Trigger
 
+from parafoil_sim import topics
 from parafoil_sim.cli import ExitStatus, OneLineParser, option_name, UsageError
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError, InputSpec
+from parafoil_sim.model.telemetry import check_target_value, LandingSummary, TARGET_SPECS
 from parafoil_sim.node.drop_session import FINAL_PHASES, IDLE, LANDED
 from parafoil_sim.node.parameters import NUMERIC_SPECS
 from parafoil_sim.node.services import ABORT, DEPLOY_WITH_PARAMETERS, service_qos
@@ -129,6 +134,20 @@ def checked(spec: InputSpec) -> Callable[[str], float]:
     return parse
 
 
+def target_coordinate(spec: InputSpec) -> Callable[[str], float]:
+    """Argument type of a target option: ``nan`` (no target) or a number within its bound."""
+
+    def parse(text: str) -> float:
+        try:
+            return check_target_value(spec, float(text))
+        except ValueError as error:  # InputError is one
+            message = str(error) if isinstance(error, InputError) else f'{text!r} is not a number'
+            raise argparse.ArgumentTypeError(message) from None
+
+    parse.__name__ = spec.name
+    return parse
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the parser: one option per numeric node parameter, plus the client's own."""
     parser = OneLineParser(
@@ -151,6 +170,15 @@ def build_parser() -> argparse.ArgumentParser:
             help=f'{spec.description}, {spec.unit_label}, allowed'
             f' {spec.with_unit(spec.bound_text())}',
         )
+    for spec in TARGET_SPECS:
+        parser.add_argument(
+            option_name(spec.name),
+            dest=spec.name,
+            type=target_coordinate(spec),
+            metavar='X',
+            help=f'{spec.description}, {spec.unit_label}, allowed'
+            f' {spec.with_unit(spec.bound_text())} or nan; set both',
+        )
     parser.add_argument(
         '--defaults',
         action='store_true',
@@ -168,7 +196,9 @@ def build_parser() -> argparse.ArgumentParser:
         help='name of the opening node, e.g. /parafoil/parafoil_opening (default: %(default)s)',
     )
     parser.add_argument(
-        '--wait', action='store_true', help='follow the drop to its end, print the largest force'
+        '--wait',
+        action='store_true',
+        help='follow the drop to its end, print the largest force and the landing summary',
     )
     parser.add_argument(
         '--timeout-s',
@@ -209,6 +239,7 @@ class DeployClient(Node):
         self._executor.add_node(self)
         self.phases: list[str] = []
         self.forces: list[float] = []
+        self.landings: list[LandingSummary] = []
 
     def close(self) -> None:
         """Shut the executor down and destroy the node."""
@@ -311,6 +342,14 @@ class DeployClient(Node):
             durability=DurabilityPolicy.TRANSIENT_LOCAL,
         )
         self.create_subscription(String, prefix + 'phase', self._on_phase, phase_qos)
+        # volatile: only a landing published after this subscription matched, this drop's
+        landing = topics.LANDING
+        self.create_subscription(
+            DiagnosticArray,
+            prefix + landing.name,
+            self._on_landing,
+            topics.qos_profile(landing.qos),
+        )
         force = self.create_subscription(
             Float64,
             prefix + 'opening_force',
@@ -323,6 +362,7 @@ class DeployClient(Node):
             raise self._unreachable(f'topic {prefix}phase')
         self._drain()  # the node's side of the force subscription may match a moment later
         self.phases.clear()
+        self.landings.clear()
 
     def deploy(self, values: dict[str, float]) -> str:
         """Set ``values`` and deploy in one call; return the reply or raise :class:`DeployError`.
@@ -375,6 +415,15 @@ class DeployClient(Node):
                     ExitStatus.UNREACHABLE,
                 )
 
+    def landing(self) -> Optional[LandingSummary]:
+        """The landing summary of a drop that ended ``landed``, waited for up to the timeout.
+
+        The node sends it just before the phase, on another topic: it may arrive a little
+        later. None if it does not come.
+        """
+        self._wait_for(lambda: bool(self.landings), self.timeout_s)
+        return self.landings[-1] if self.landings else None
+
     def _drain(self) -> None:
         end = time.monotonic() + DRAIN_S
         while time.monotonic() < end:
@@ -386,11 +435,21 @@ class DeployClient(Node):
     def _on_force(self, msg: Float64) -> None:
         self.forces.append(msg.data)
 
+    def _on_landing(self, msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            try:
+                summary = LandingSummary.from_key_values(
+                    (kv.key, kv.value) for kv in status.values
+                )
+            except ValueError:
+                continue  # not a landing summary
+            self.landings.append(summary)
+
 
 def requested_values(options: argparse.Namespace) -> dict[str, float]:
     """The parameters the command sets: the defaults with ``--defaults``, then the options."""
     values = {s.name: float(s.default) for s in INPUT_SPECS} if options.defaults else {}
-    for spec in NUMERIC_SPECS:
+    for spec in (*NUMERIC_SPECS, *TARGET_SPECS):
         value = getattr(options, spec.name)
         if value is not None:
             values[spec.name] = value
@@ -416,6 +475,10 @@ def run(options: argparse.Namespace, stop: threading.Event) -> int:
             f' in {len(client.forces)} messages',
             flush=True,
         )
+        if phase == LANDED:
+            summary = client.landing()
+            text = summary.text() if summary is not None else 'no landing summary received'
+            print(f'landing: {text}', flush=True)
         return ExitStatus.OK if phase in (IDLE, LANDED) else ExitStatus.FAILED
     except DeployError as error:
         print(f'deploy: {error}', file=sys.stderr, flush=True)

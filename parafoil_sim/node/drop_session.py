@@ -16,6 +16,11 @@ Time
     So the first message of a drop, published at deploy, is the state at t = 0 and carries
     ``epoch``; every later stamp minus that one is the simulated time of the message.
 
+Ground track
+    The ``path`` topic's poses: one every :data:`PATH_SPACING_S` of simulated time, and the
+    last state of the drop (the landing point when it lands); a tick is ``path_due`` at most
+    every :data:`PATH_PERIOD_S` of wall time (2 Hz), and at the end of the drop.
+
 Phases
     ``idle`` (node started, or a drop reached the end of its glide), ``initial_inflation``
     (from deploy), ``filling`` (from t_f1), ``gliding`` (from t_f2), ``landed`` (touchdown) and
@@ -36,6 +41,7 @@ from parafoil_sim.model.guided import (
     GuidedInputs,
     GuidedSample,
     GuidedStepper,
+    WindProfile,
 )
 from parafoil_sim.model.parameters import (
     GLIDE_DURATION_SPEC,
@@ -110,6 +116,31 @@ SETTINGS_BY_NAME: dict[str, InputSpec] = {spec.name: spec for spec in SETTING_SP
 PUBLISH_CLOCK_DEFAULT = False
 FRAME_ID_DEFAULT = 'map'
 CHILD_FRAME_ID = 'parafoil'
+#: The node parameters of the wind profile (double arrays, empty by default: the constant
+#: wind), in the order of :class:`WindProfile`'s columns.
+WIND_PROFILE_NAMES = (
+    'wind_profile_altitudes_m',
+    'wind_profile_east_mps',
+    'wind_profile_north_mps',
+)
+#: Simulated time between two poses of the ground track (``path``), s.
+PATH_SPACING_S = 0.5
+#: Shortest wall time between two ``path`` messages, s (at most 2 Hz; the end of a drop also
+#: sends one).
+PATH_PERIOD_S = 0.5
+
+
+def wind_profile_of(values: Mapping[str, Any]) -> WindProfile:
+    """The wind profile of the node parameters in ``values`` (missing ones empty).
+
+    Raises
+    ------
+    InputError
+        The model's refusal (:class:`WindProfile`): lengths differ, an altitude does not
+        increase strictly, a value is not finite.
+    """
+    columns = [tuple(values.get(name) or ()) for name in WIND_PROFILE_NAMES]
+    return WindProfile(*columns)
 
 
 @dataclass(frozen=True)
@@ -162,7 +193,10 @@ class DropSettings:
             if name in values
         }
         telemetry = TelemetrySettings.from_values(values)
-        guided = GuidedInputs(**{k: values[k] for k in GUIDED_SPECS_BY_NAME if k in values})
+        guided = GuidedInputs(
+            **{k: values[k] for k in GUIDED_SPECS_BY_NAME if k in values},
+            wind_profile=wind_profile_of(values),
+        )
         return cls(
             inputs=OpeningInputs.from_mapping(model), telemetry=telemetry, guided=guided, **own
         )
@@ -223,6 +257,38 @@ RATE_WINDOW_S = 1.0
 
 
 @dataclass(frozen=True)
+class TrackPoint:
+    """One pose of the ground track: simulated time, stamp, ``map`` position, orientation."""
+
+    time_s: float
+    stamp_ns: int
+    position_m: tuple[float, float, float]
+    orientation_xyzw: tuple[float, float, float, float]
+
+
+class GroundTrack:
+    """The poses of the ``path`` topic, sampled from the ticks, and when to send it."""
+
+    def __init__(self) -> None:
+        self.points: list[TrackPoint] = []
+        self._last_sent_wall_s: Optional[float] = None
+
+    def offer(self, point: TrackPoint, last: bool) -> None:
+        """Keep ``point`` if it is the first, the last, or PATH_SPACING_S after the kept one."""
+        points = self.points
+        if not points or last or point.time_s - points[-1].time_s >= PATH_SPACING_S:
+            points.append(point)
+
+    def due(self, wall_now_s: float, last: bool) -> bool:
+        """True when ``path`` is sent at this tick: PATH_PERIOD_S after the last one, or last."""
+        sent = self._last_sent_wall_s
+        if not (last or sent is None or wall_now_s - sent >= PATH_PERIOD_S):
+            return False
+        self._last_sent_wall_s = wall_now_s
+        return True
+
+
+@dataclass(frozen=True)
 class Tick:
     """What one tick publishes: the state, its stamp, new phases, and whether the drop ended.
 
@@ -236,6 +302,8 @@ class Tick:
     finished: bool
     telemetry: TelemetrySample
     sensors: SensorReadings
+    #: True when this tick sends the ground track (``path``).
+    path_due: bool = False
 
     @property
     def time_s(self) -> float:
@@ -273,6 +341,8 @@ class DropSession:
         self.largest_force_n = 0.0
         #: Where and how the drop touched down (None until it lands).
         self.landing: Optional[LandingSummary] = None
+        #: The ground track sent on ``path``.
+        self.track = GroundTrack()
 
     @property
     def time_s(self) -> float:
@@ -325,9 +395,15 @@ class DropSession:
         if phases:
             self.phase = phases[-1]
         if sample.landed and self.landing is None:
-            self.landing = landing_summary(self._telemetry, sample)
+            target = self.settings.telemetry.target
+            self.landing = landing_summary(self._telemetry, sample, target)
         self.finished = self.phase in FINAL_PHASES
-        return Tick(sample, self.stamp_ns(time_s), phases, self.finished, telemetry, sensors)
+        stamp_ns = self.stamp_ns(time_s)
+        position = (telemetry.map_x_m, telemetry.map_y_m, float(sample.altitude_m))
+        point = TrackPoint(time_s, stamp_ns, position, tuple(telemetry.orientation_xyzw))
+        self.track.offer(point, self.finished)
+        path_due = self.track.due(wall_now_s, self.finished)
+        return Tick(sample, stamp_ns, phases, self.finished, telemetry, sensors, path_due=path_due)
 
     def achieved_rate_hz(self, wall_now_s: float) -> float:
         """Ticks per second over the last second of wall time (since deploy if shorter), Hz.

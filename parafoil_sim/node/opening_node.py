@@ -13,7 +13,7 @@ import threading
 import time
 from typing import Any, Mapping, Optional
 
-from rcl_interfaces.msg import SetParametersResult
+from rcl_interfaces.msg import ParameterType, SetParametersResult
 from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
@@ -32,11 +32,18 @@ from parafoil_sim.node.drop_session import (
     DropSession,
     DropSettings,
     IDLE,
+    LANDED,
     Phase,
     Tick,
 )
 from parafoil_sim.node.health import drop_status
-from parafoil_sim.node.parameters import as_doubles, declarations, refusal
+from parafoil_sim.node.parameters import (
+    as_doubles,
+    Declaration,
+    declarations,
+    profile_refusal,
+    refusal,
+)
 from parafoil_sim.node.prediction import BudgetedPredictor
 from parafoil_sim.node.services import ABORT, DEPLOY, DEPLOY_WITH_PARAMETERS, service_qos
 from parafoil_sim.node.telemetry_messages import TickMessages
@@ -134,7 +141,11 @@ class OpeningNode(Node):
         overrides = rewrite_overrides(self, as_doubles)
         declared = self.list_parameters([], 0).names  # rclpy's own (use_sim_time, ...)
         known = [*declared, *(d.name for d in declarations())]
-        reason = unknown_parameter([p.name for p in overrides], known) or refusal(overrides)
+        reason = (
+            unknown_parameter([p.name for p in overrides], known)
+            or refusal(overrides)
+            or profile_refusal({p.name: p.value for p in overrides})
+        )
         if reason is not None:
             raise UsageError(reason)
         add_pre_set_callback(self, as_doubles)
@@ -161,10 +172,12 @@ class OpeningNode(Node):
             self._predict.warm_up()
         self._names = []
         for declaration in declarations():
-            self.declare_parameter(declaration.name, declaration.default, declaration.descriptor)
+            self._declare(declaration)
             self._names.append(declaration.name)
         self._messages = TickMessages(NODE_NAME)
         self._tick_pubs = [self._publisher(t) for t in topics.TICK_TOPICS]  # in TICK_TOPICS order
+        self._path_pub = self._publisher(topics.PATH)
+        self._landing_pub = self._publisher(topics.LANDING)
         self._phase_pub = self._publisher(topics.PHASE)
         self._diagnostics_pub = self._publisher(topics.DIAGNOSTICS)
         self._clock_pub = None  # created at the first deploy with publish_clock true
@@ -198,6 +211,24 @@ class OpeningNode(Node):
             self.destroy_node()
             raise StartInterrupted('stopped while starting')
         self.get_logger().info('ready: call deploy to start a drop')
+
+    def _declare(self, declaration: Declaration) -> None:
+        """Declare one parameter; an array is declared by its type, then set to its default.
+
+        rclpy takes an empty list for a byte array, so the wind profile's empty default is
+        set after a declaration by type (which takes a -p or params-file value as it is).
+        """
+        name, default, descriptor = declaration
+        if descriptor.type != ParameterType.PARAMETER_DOUBLE_ARRAY:
+            self.declare_parameter(name, default, descriptor)
+            return
+        parameter = self.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY, descriptor)
+        if parameter.type_ == Parameter.Type.NOT_SET:
+            (result,) = self.set_parameters(
+                [Parameter(name, Parameter.Type.DOUBLE_ARRAY, default)]
+            )
+            if not result.successful:
+                raise RuntimeError(f'{name}: default {default!r} refused: {result.reason}')
 
     def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
         reason = refusal(parameters)
@@ -369,6 +400,11 @@ class OpeningNode(Node):
             self._clock_pub.publish(self._messages.clock)
         for publisher, message in zip(self._tick_pubs, messages, strict=True):
             publisher.publish(message)
+        session = self._session
+        if tick.path_due:
+            self._path_pub.publish(self._messages.fill_path(session.track))
+        if LANDED in tick.phases and session.landing is not None:  # before the phase itself
+            self._landing_pub.publish(self._messages.landing(session.landing))
         for phase in tick.phases:
             self._publish_phase(phase)
 

@@ -16,9 +16,13 @@ not as a ``FloatingPointRange``: rclpy (7.1 Jazzy, 9.1 Kilted) checks a range in
 with rclpy's ``out of range Min: ... Max: ...`` instead of the model's message, and a
 pre-set callback can only change the list, not refuse it. A closed ROS range could not say
 ``(0, 300]`` anyway. docs/node.md ("Parameters") explains the choice.
+
+Two kinds beside the numbers: the wind profile (three double arrays, empty by default; each
+is checked on its own when set, the three together by the model's :class:`WindProfile` at
+start and at deploy) and the landing target (two doubles, NaN by default: no target).
 """
 
-from typing import Any, Iterable, NamedTuple, Optional
+from typing import Any, Iterable, Mapping, NamedTuple, Optional
 
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.parameter import Parameter
@@ -26,9 +30,12 @@ from rclpy.parameter import Parameter
 from parafoil_sim.model.guided import GUIDED_SPECS
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError, InputSpec
 from parafoil_sim.model.telemetry import (
+    check_target_value,
     NOISE_SEED_DEFAULT,
     NOISE_SEED_MAX,
     SENSOR_NOISE_DEFAULT,
+    TARGET_SPECS,
+    TARGET_SPECS_BY_NAME,
     TELEMETRY_SPECS,
 )
 from parafoil_sim.node.drop_session import (
@@ -36,10 +43,18 @@ from parafoil_sim.node.drop_session import (
     FRAME_ID_DEFAULT,
     PUBLISH_CLOCK_DEFAULT,
     SETTING_SPECS,
+    WIND_PROFILE_NAMES,
+    wind_profile_of,
 )
 
 NUMERIC_SPECS: tuple[InputSpec, ...] = INPUT_SPECS + GUIDED_SPECS + SETTING_SPECS + TELEMETRY_SPECS
 NUMERIC_BY_NAME: dict[str, InputSpec] = {spec.name: spec for spec in NUMERIC_SPECS}
+#: What each wind-profile array holds: description and unit.
+WIND_PROFILE_DESCRIPTIONS = {
+    'wind_profile_altitudes_m': ('altitudes of the wind profile rows, strictly increasing', 'm'),
+    'wind_profile_east_mps': ('wind towards east at each row', 'm/s'),
+    'wind_profile_north_mps': ('wind towards north at each row', 'm/s'),
+}
 
 
 class Declaration(NamedTuple):
@@ -63,6 +78,36 @@ def numeric_descriptor(spec: InputSpec) -> ParameterDescriptor:
 def declarations() -> list[Declaration]:
     """Return every parameter of the node in declaration order (model inputs first)."""
     result = [Declaration(s.name, float(s.default), numeric_descriptor(s)) for s in NUMERIC_SPECS]
+    for name in WIND_PROFILE_NAMES:
+        description, unit = WIND_PROFILE_DESCRIPTIONS[name]
+        result.append(
+            Declaration(
+                name,
+                [],
+                ParameterDescriptor(
+                    name=name,
+                    type=ParameterType.PARAMETER_DOUBLE_ARRAY,
+                    description=f'{description}, {unit}; empty (default): the constant wind',
+                    additional_constraints='the three wind_profile_* arrays of one length,'
+                    ' altitudes strictly increasing, finite values; linear between rows,'
+                    ' constant beyond the first and the last',
+                ),
+            )
+        )
+    for spec in TARGET_SPECS:
+        result.append(
+            Declaration(
+                spec.name,
+                spec.default,
+                ParameterDescriptor(
+                    name=spec.name,
+                    type=ParameterType.PARAMETER_DOUBLE,
+                    description=f'{spec.description}, {spec.unit_label}',
+                    additional_constraints=f'NaN (no target) or'
+                    f' {spec.with_unit(spec.bound_text())}; both set or both NaN',
+                ),
+            )
+        )
     result.append(
         Declaration(
             'publish_clock',
@@ -117,11 +162,25 @@ def as_doubles(parameters: Iterable[Parameter]) -> list[Parameter]:
 
     ``-p load_mass_kg:=250`` and a service call with an integer both mean 250.0. A bool is
     not an integer here (its type is BOOL), so ``true`` stays a wrong type.
+    An integer array (or an empty list, which ROS reads as no value or as a byte array) for a
+    wind-profile array is that double array.
     """
     result = []
     for parameter in parameters:
-        if parameter.name in NUMERIC_BY_NAME and parameter.type_ == Parameter.Type.INTEGER:
-            parameter = Parameter(parameter.name, Parameter.Type.DOUBLE, float(parameter.value))
+        name, kind = parameter.name, parameter.type_
+        numeric = name in NUMERIC_BY_NAME or name in TARGET_SPECS_BY_NAME
+        if numeric and kind == Parameter.Type.INTEGER:
+            parameter = Parameter(name, Parameter.Type.DOUBLE, float(parameter.value))
+        elif name in WIND_PROFILE_NAMES:
+            if kind == Parameter.Type.INTEGER_ARRAY:
+                values = [float(x) for x in parameter.value]
+                parameter = Parameter(name, Parameter.Type.DOUBLE_ARRAY, values)
+            elif kind == Parameter.Type.NOT_SET or (
+                kind != Parameter.Type.DOUBLE_ARRAY
+                and isinstance(parameter.value, (list, tuple))
+                and len(parameter.value) == 0
+            ):
+                parameter = Parameter(name, Parameter.Type.DOUBLE_ARRAY, [])
         result.append(parameter)
     return result
 
@@ -142,6 +201,47 @@ def refusal(parameters: Iterable[Parameter]) -> Optional[str]:
                 spec.check(value)
             except InputError as error:
                 return str(error)
+        elif parameter.name in TARGET_SPECS_BY_NAME:
+            if parameter.type_ != Parameter.Type.DOUBLE:
+                return f'{parameter.name} = {value!r} is not a number'
+            try:
+                check_target_value(TARGET_SPECS_BY_NAME[parameter.name], value)
+            except InputError as error:
+                return f'{error} (or NaN: no target)'
+        elif parameter.name in WIND_PROFILE_NAMES:
+            reason = wind_profile_refusal(parameter)
+            if reason is not None:
+                return reason
         elif parameter.name == 'frame_id' and not (isinstance(value, str) and value.strip()):
             return f'frame_id = {value!r} must be a non-empty string'
+    return None
+
+
+def wind_profile_refusal(parameter: Parameter) -> Optional[str]:
+    """Why one wind-profile array may not be set (the model's words), or None.
+
+    On its own an array must hold finite numbers, and the altitudes must increase strictly;
+    the lengths of the three are compared where they are set together (start, deploy).
+    """
+    if parameter.type_ == Parameter.Type.NOT_SET:
+        return None  # declared by type, before its default is set (OpeningNode._declare)
+    if parameter.type_ != Parameter.Type.DOUBLE_ARRAY:
+        return f'{parameter.name} = {parameter.value!r} is not an array of numbers'
+    values = list(parameter.value)
+    rows = [float(k) for k in range(len(values))]
+    columns = {name: rows for name in WIND_PROFILE_NAMES}
+    columns[parameter.name] = values
+    try:
+        wind_profile_of(columns)  # the model's check (WindProfile)
+    except InputError as error:
+        return f'{parameter.name}: {error}'
+    return None
+
+
+def profile_refusal(values: Mapping[str, Any]) -> Optional[str]:
+    """Why the three wind-profile arrays of ``values`` do not make a profile, or None."""
+    try:
+        wind_profile_of(values)  # the model's check (WindProfile)
+    except InputError as error:
+        return str(error)
     return None

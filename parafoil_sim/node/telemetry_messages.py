@@ -12,24 +12,46 @@ stamp by construction. Covariances follow the message definitions (REP 145):
 - ``static_pressure``: variance sigma^2 with noise, 0 ("variance unknown") without.
 - ``fix``: with noise COVARIANCE_TYPE_DIAGONAL_KNOWN, east, north, up variances on the
   diagonal (ENU, row major); without, COVARIANCE_TYPE_UNKNOWN and zeros.
+- ``fix_velocity`` (frame ``map``, ENU): with noise sigma^2 on the diagonal of the linear
+  part of the 6x6 covariance, zeros without; the angular part is not measured (rates zero,
+  element 21, the first angular variance, -1, as the ublox driver's ``fix_velocity``).
+- ``mag``: tesla (MagneticField.msg), with noise sigma^2 on the diagonal, zeros ("unknown")
+  without.
+- ``path`` (frame ``map``): the ground track's poses, each stamped with its own tick; the
+  message is kept and only new poses are appended. ``landing``: one status, the summary's
+  exact values.
 
 Imports message packages only, no rclpy.
 """
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import WrenchStamped
-from nav_msgs.msg import Odometry
+from geometry_msgs.msg import PoseStamped, TwistWithCovarianceStamped, WrenchStamped
+from nav_msgs.msg import Odometry, Path
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import FluidPressure, Imu, JointState, NavSatFix, NavSatStatus
+from sensor_msgs.msg import (
+    FluidPressure,
+    Imu,
+    JointState,
+    MagneticField,
+    NavSatFix,
+    NavSatStatus,
+)
 from std_msgs.msg import Float64, String
 
 from parafoil_sim import topics
-from parafoil_sim.node.drop_session import CHILD_FRAME_ID, DropSettings, Tick
+from parafoil_sim.model.telemetry import LandingSummary
+from parafoil_sim.node.drop_session import CHILD_FRAME_ID, DropSettings, GroundTrack, Tick
 from parafoil_sim.node.health import DropStatus, STATUS_NAME
 
 #: The joint names of ``brake_state``, in the order of ``brake_command``'s data.
 BRAKE_NAMES = ('left_brake', 'right_brake')
+#: Name of the status on ``landing``.
+LANDING_STATUS_NAME = 'parafoil_opening: landing'
+#: Tesla per microtesla (MagneticField.msg is in tesla; the parameters in uT).
+TESLA_PER_UT = 1e-6
+#: Index of the first angular variance in a 6x6 twist covariance (row 3, column 3).
+ANGULAR_UNKNOWN_INDEX = 21
 
 
 def diagonal(variances: tuple[float, float, float]) -> list[float]:
@@ -51,7 +73,11 @@ class TickMessages:
         self.fix = NavSatFix(
             status=NavSatStatus(status=NavSatStatus.STATUS_FIX, service=NavSatStatus.SERVICE_GPS)
         )
+        self.fix_velocity = TwistWithCovarianceStamped()
+        self.mag = MagneticField()
         self.brake_state = JointState(name=list(BRAKE_NAMES), position=[0.0, 0.0])
+        self.path = Path()
+        self._path_track: GroundTrack | None = None
         self.clock = Clock(clock=self.stamp)
         stamped = (
             self.odometry,
@@ -59,11 +85,17 @@ class TickMessages:
             self.riser_force,
             self.static_pressure,
             self.fix,
+            self.fix_velocity,
+            self.mag,
             self.brake_state,
+            self.path,
         )
         for message in stamped:
             message.header.stamp = self.stamp  # one Time object: one stamp per tick
-        self._stamped = stamped
+        #: The messages whose frame is the body frame.
+        self._in_body = (self.imu, self.riser_force, self.static_pressure, self.fix, self.mag)
+        #: The messages whose frame is the odometry's (``frame_id``).
+        self._in_map = (self.odometry, self.fix_velocity, self.path)
         by_topic = {
             topics.ODOMETRY: self.odometry,
             topics.VELOCITY: self.velocity,
@@ -73,6 +105,8 @@ class TickMessages:
             topics.RISER_FORCE: self.riser_force,
             topics.STATIC_PRESSURE: self.static_pressure,
             topics.FIX: self.fix,
+            topics.FIX_VELOCITY: self.fix_velocity,
+            topics.MAG: self.mag,
             topics.BRAKE_STATE: self.brake_state,
         }
         #: The messages in the order of topics.TICK_TOPICS.
@@ -124,15 +158,57 @@ class TickMessages:
             sensors.longitude_deg,
             sensors.altitude_m,
         )
+        velocity = self.fix_velocity.twist.twist.linear
+        velocity.x, velocity.y, velocity.z = sensors.velocity_enu_mps
+        field = self.mag.magnetic_field
+        field.x, field.y, field.z = (TESLA_PER_UT * b for b in sensors.magnetic_field_ut)
         position = self.brake_state.position
         position[0], position[1] = sample.left_brake, sample.right_brake
         return self.ordered
 
+    def fill_path(self, track: GroundTrack) -> Path:
+        """The ``path`` message of ``track``: the poses added since the last call appended.
+
+        Call after :meth:`fill` of the same tick (its stamp and frame).
+        """
+        poses = self.path.poses
+        if track is not self._path_track:  # a new drop: a new track
+            self._path_track = track
+            poses.clear()
+        frame_id = self.path.header.frame_id
+        for point in track.points[len(poses) :]:
+            pose = PoseStamped()
+            pose.header.frame_id = frame_id
+            pose.header.stamp.sec, pose.header.stamp.nanosec = divmod(
+                point.stamp_ns, 1_000_000_000
+            )
+            position, q = pose.pose.position, pose.pose.orientation
+            position.x, position.y, position.z = point.position_m
+            q.x, q.y, q.z, q.w = point.orientation_xyzw
+            poses.append(pose)
+        return self.path
+
+    def landing(self, summary: LandingSummary) -> DiagnosticArray:
+        """The ``landing`` message of a summary, stamped as the tick (after :meth:`fill`)."""
+        array = DiagnosticArray()
+        array.header.stamp.sec, array.header.stamp.nanosec = self.stamp.sec, self.stamp.nanosec
+        array.status = [
+            DiagnosticStatus(
+                level=DiagnosticStatus.OK,
+                name=LANDING_STATUS_NAME,
+                message=summary.text(),
+                hardware_id=self._hardware_id,
+                values=[KeyValue(key=k, value=v) for k, v in summary.key_values()],
+            )
+        ]
+        return array
+
     def _configure(self, settings: DropSettings) -> None:
         # Frames and covariances: constant through a drop.
         self._settings = settings
-        self.odometry.header.frame_id = settings.frame_id
-        for message in self._stamped[1:-1]:
+        for message in self._in_map:
+            message.header.frame_id = settings.frame_id
+        for message in self._in_body:
             message.header.frame_id = CHILD_FRAME_ID
         t = settings.telemetry
         noisy = t.sensor_noise
@@ -150,6 +226,14 @@ class TickMessages:
             if noisy
             else NavSatFix.COVARIANCE_TYPE_UNKNOWN
         )
+        velocity = t.gnss_velocity_noise_mps**2 if noisy else 0.0
+        covariance = [0.0] * 36
+        for i in range(3):
+            covariance[7 * i] = velocity
+        covariance[ANGULAR_UNKNOWN_INDEX] = -1.0
+        self.fix_velocity.twist.covariance = covariance
+        mag = (TESLA_PER_UT * t.mag_noise_ut) ** 2 if noisy else 0.0
+        self.mag.magnetic_field_covariance = diagonal((mag, mag, mag))
 
     def phase(self, phase: str) -> String:
         """A phase message."""
