@@ -5,8 +5,8 @@
   ros__parameters:
     # topics, types, transient_local_topics: by default the node's topic contract
     # (parafoil_sim/topics.py): velocity, trajectory_angle, opening_force, odometry, phase, imu,
-    # riser_force, static_pressure, fix, /diagnostics; phase latched. To record fewer, list them,
-    # e.g.:
+    # riser_force, static_pressure, fix, /diagnostics, brake_state, fix_velocity, mag, path,
+    # landing; phase latched. To record fewer, list them, e.g.:
     # topics: [odometry, imu, phase]
     # types: [nav_msgs/msg/Odometry, sensor_msgs/msg/Imu, std_msgs/msg/String]
     # transient_local_topics: [phase]

@@ -6,6 +6,7 @@
 """
 
 from contextlib import contextmanager
+import math
 import os
 from pathlib import Path
 import signal
@@ -203,9 +204,14 @@ class Graph:
     def get_parameters(self, node: str, *names: str) -> dict[str, Any]:
         request = GetParameters.Request(names=list(names))
         values = self.call(GetParameters, f'{node}/get_parameters', request).values
-        return {
+        result = {
             name: RclpyParameter.from_parameter_msg(Parameter(name=name, value=value)).value
             for name, value in zip(names, values, strict=True)
+        }
+        # A NaN (the landing target's "none") is math.nan itself, so that two readings of an
+        # unchanged node compare equal (containers compare identical objects as equal).
+        return {
+            k: math.nan if isinstance(v, float) and math.isnan(v) else v for k, v in result.items()
         }
 
     def subscribe(self, namespace: str, clock: bool = False) -> Recording:

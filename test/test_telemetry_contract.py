@@ -1,5 +1,6 @@
 """The topic contract (parafoil_sim/topics.py) and the messages of a tick, without a ROS graph."""
 
+import json
 from pathlib import Path
 import re
 
@@ -7,7 +8,7 @@ from ament_index_python.packages import get_package_share_directory
 import pytest
 
 from parafoil_sim import topics
-from parafoil_sim.node.drop_session import DropSession, DropSettings
+from parafoil_sim.node.drop_session import DropSession, DropSettings, FRAME_ID_DEFAULT
 from parafoil_sim.node.telemetry_messages import TickMessages
 from parafoil_sim.recorder import message_definitions, settings
 
@@ -127,6 +128,34 @@ def test_covariances_follow_the_settings():
     assert noisy.fix.position_covariance_type == noisy.fix.COVARIANCE_TYPE_DIAGONAL_KNOWN
     assert list(noisy.fix.position_covariance)[::4] == pytest.approx([6.25, 6.25, 16.0])
     assert noisy.riser_force.header.frame_id == noisy.imu.header.frame_id == 'parafoil'
+
+
+def test_foxglove_layout_has_a_3d_panel_of_the_path_and_the_odometry_in_map():
+    layout = json.loads((ROOT / 'config' / 'foxglove_layout.json').read_text())
+    panels = [c for k, c in layout['configById'].items() if k.startswith('3D!')]
+    assert len(panels) == 1
+    (panel,) = panels
+    assert panel['followTf'] == FRAME_ID_DEFAULT == 'map'
+    assert {t for t, c in panel['topics'].items() if c['visible']} == {
+        f'/parafoil/{topics.PATH.name}',
+        f'/parafoil/{topics.ODOMETRY.name}',
+    }
+    assert panel['layers']['grid']['frameId'] == 'map'
+    assert topics.PATH.frame == topics.ODOMETRY.frame  # both in the odometry's frame, map
+    recorded = topics.recorded_names()
+    assert topics.PATH.name in recorded and topics.ODOMETRY.name in recorded  # live_view too
+    # every panel of the layout is placed
+    placed = []
+
+    def walk(node):
+        if isinstance(node, str):
+            placed.append(node)
+        else:
+            walk(node['first'])
+            walk(node['second'])
+
+    walk(layout['layout'])
+    assert sorted(placed) == sorted(layout['configById'])
 
 
 def test_docs_topic_table_is_the_contract():

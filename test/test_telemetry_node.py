@@ -174,7 +174,9 @@ def recording(venv_bin, tmp_path_factory) -> Drops:
 
 
 def test_every_topic_is_recorded_with_its_contract_type(recording):
-    assert recording.schemas == {relative(t): t.type_name for t in topics.recorded()}
+    # landing is sent only when a drop lands, and these end in the air (test_node_gnc_topics)
+    expected = {relative(t): t.type_name for t in topics.recorded() if t is not topics.LANDING}
+    assert recording.schemas == expected
 
 
 def test_every_message_of_a_tick_carries_the_odometry_stamp(recording):
