@@ -1,15 +1,16 @@
-"""Benchmark of the node's nine messages a tick, and of recording them. Not a test.
+"""Benchmark of the node's messages of a tick, and of recording them. Not a test.
 
-Part 1, node vs floor. ``opening_node`` with ``publish_clock`` true publishes nine messages a
-tick (odometry, velocity, trajectory_angle, opening_force, imu, riser_force,
-static_pressure, fix, /clock). The floor is this file in ``--role bare``: an rclpy node on the
-same EventsExecutor and spin loop whose steady-clock timer publishes the same nine message
-types (built once, stamp refreshed) and nothing else, behind the same ``deploy`` service and
+Part 1, node vs floor. ``opening_node`` with ``publish_clock`` true publishes the messages of a
+tick (``topics.TICK_TOPICS``: odometry, velocity, trajectory_angle, opening_force, imu,
+riser_force, static_pressure, fix, fix_velocity, mag, brake_state; and /clock). The floor
+is this file in ``--role bare``: an rclpy node on the same EventsExecutor and spin loop
+whose steady-clock timer publishes the same message types (built once, stamp refreshed) and
+nothing else, behind the same ``deploy`` service and
 latched ``phase``. Each is timed by bench_node.py's subscriber process (odometry arrivals,
 achieved rate, gap median and p99) and its CPU seconds per drop are read from /proc, for the
 validation drop at real time, node and floor alternating in one run.
 
-Part 2, recorder at 1 kHz. One node drop at 1000 Hz (eight tick topics, phase and
+Part 2, recorder at 1 kHz. One node drop at 1000 Hz (the tick topics, phase and
 /diagnostics) recorded by the installed ``recorder`` (its defaults, the whole contract) while
 a bare raw subscriber (``--role raw``: the same topics, QoS depth, SingleThreadedExecutor loop,
 raw callbacks and queue taking as the recorder, counting only) receives the same messages side
@@ -49,7 +50,7 @@ CAPACITY_TARGET = 0.8
 
 
 def run_bare(namespace: str, rate_hz: float, duration_s: float) -> int:
-    """The floor: a timer publishing the nine message types of a tick, nothing else."""
+    """The floor: a timer publishing the message types of a tick, nothing else."""
     import rclpy
     from rclpy.clock import Clock, ClockType
     from rclpy.experimental import EventsExecutor
@@ -303,7 +304,7 @@ def orchestrate(options: argparse.Namespace) -> int:
                     flush=True,
                 )
     print(
-        f'\nnine messages a tick, node vs bare publisher, {duration_s:.2f} s drop at real time,'
+        f'\nthe messages of a tick, node vs bare publisher, {duration_s:.2f} s drop at real time,'
         f' medians of {options.repeats} ({os.cpu_count()} cores, load'
         f' {os.getloadavg()[0]:.2f}, machine shared with other sessions)'
     )

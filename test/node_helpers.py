@@ -5,6 +5,7 @@
 :func:`node_and_graph` makes a test module's ``node`` and ``graph`` fixtures from both.
 """
 
+import array
 from contextlib import contextmanager
 import math
 import os
@@ -148,6 +149,20 @@ def stamp_ns(stamp: Any) -> int:
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
+def comparable(value: Any) -> Any:
+    """A parameter value that compares as the declared default does.
+
+    A NaN (the landing target's "none") becomes ``math.nan`` itself, the object of the
+    declarations, so that equal readings compare equal (a dict compares identical objects as
+    equal); a double array (rclpy's ``array('d')``) becomes a list.
+    """
+    if isinstance(value, float) and math.isnan(value):
+        return math.nan
+    if isinstance(value, array.array):
+        return list(value)
+    return value
+
+
 class Graph:
     """The test's own ROS context: one node, one executor, bounded waits."""
 
@@ -208,11 +223,7 @@ class Graph:
             name: RclpyParameter.from_parameter_msg(Parameter(name=name, value=value)).value
             for name, value in zip(names, values, strict=True)
         }
-        # A NaN (the landing target's "none") is math.nan itself, so that two readings of an
-        # unchanged node compare equal (containers compare identical objects as equal).
-        return {
-            k: math.nan if isinstance(v, float) and math.isnan(v) else v for k, v in result.items()
-        }
+        return {name: comparable(value) for name, value in result.items()}
 
     def subscribe(self, namespace: str, clock: bool = False) -> Recording:
         """Subscribe to the five topics of the node in ``namespace`` (and /clock).
