@@ -344,7 +344,7 @@ class DeployClient(Node):
         self.create_subscription(String, prefix + 'phase', self._on_phase, phase_qos)
         # volatile: only a landing published after this subscription matched, this drop's
         landing = topics.LANDING
-        self.create_subscription(
+        landings = self.create_subscription(
             DiagnosticArray,
             prefix + landing.name,
             self._on_landing,
@@ -357,7 +357,12 @@ class DeployClient(Node):
             QoSProfile(depth=FORCE_HISTORY_DEPTH),
         )
         if not self._wait_for(
-            lambda: bool(self.phases) and publisher_count(self, force) > 0, self.timeout_s
+            lambda: (
+                bool(self.phases)
+                and publisher_count(self, force) > 0
+                and publisher_count(self, landings) > 0
+            ),
+            self.timeout_s,
         ):
             raise self._unreachable(f'topic {prefix}phase')
         self._drain()  # the node's side of the force subscription may match a moment later
