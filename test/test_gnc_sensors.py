@@ -29,7 +29,7 @@ from parafoil_sim.node.drop_session import (
     PATH_PERIOD_S,
     PATH_SPACING_S,
 )
-from parafoil_sim.node.parameters import as_doubles, refusal
+from parafoil_sim.node.parameters import as_doubles, refusal, start_overrides
 from parafoil_sim.node.telemetry_messages import TickMessages
 
 INPUTS = OpeningInputs(deploy_altitude_m=800.0)
@@ -371,3 +371,19 @@ def test_profile_arrays_of_integers_or_empty_become_double_arrays():
         (converted,) = as_doubles([empty])
         assert converted.type_ == Parameter.Type.DOUBLE_ARRAY and list(converted.value) == []
         assert refusal([converted]) is None
+
+
+def test_an_empty_profile_array_at_start_leaves_the_declared_default():
+    """``-p wind_profile_altitudes_m:=[]`` reaches rclpy as no value (NOT_SET); declared from
+    the override's Python value it would be a byte array, so it is left to the default."""
+    overrides = start_overrides(
+        [
+            Parameter('wind_profile_altitudes_m', Parameter.Type.NOT_SET),
+            Parameter('wind_profile_east_mps', value=[1, 2]),
+            Parameter('load_mass_kg', value=250),
+        ]
+    )
+    assert [(p.name, p.type_, p.value) for p in overrides] == [
+        ('wind_profile_east_mps', Parameter.Type.DOUBLE_ARRAY, [1.0, 2.0]),
+        ('load_mass_kg', Parameter.Type.DOUBLE, 250.0),
+    ]

@@ -43,6 +43,7 @@ from parafoil_sim.node.parameters import (
     declarations,
     profile_refusal,
     refusal,
+    start_overrides,
 )
 from parafoil_sim.node.prediction import BudgetedPredictor
 from parafoil_sim.node.services import ABORT, DEPLOY, DEPLOY_WITH_PARAMETERS, service_qos
@@ -138,7 +139,7 @@ class OpeningNode(Node):
         # Every route that sets a parameter meets the model's bounds here, -p and params file
         # included (checked before the first declaration, in the model's words), and a name
         # the node does not declare is refused.
-        overrides = rewrite_overrides(self, as_doubles)
+        overrides = rewrite_overrides(self, start_overrides)
         declared = self.list_parameters([], 0).names  # rclpy's own (use_sim_time, ...)
         known = [*declared, *(d.name for d in declarations())]
         reason = (

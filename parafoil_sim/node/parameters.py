@@ -157,6 +157,15 @@ def declarations() -> list[Declaration]:
     return result
 
 
+#: Array types an empty list may arrive as (rclpy reads ``[]`` as a byte array).
+EMPTY_ARRAY_KINDS = (
+    Parameter.Type.BYTE_ARRAY,
+    Parameter.Type.BOOL_ARRAY,
+    Parameter.Type.INTEGER_ARRAY,
+    Parameter.Type.STRING_ARRAY,
+)
+
+
 def as_doubles(parameters: Iterable[Parameter]) -> list[Parameter]:
     """Return ``parameters`` with each integer value of a floating-point parameter as a float.
 
@@ -176,13 +185,27 @@ def as_doubles(parameters: Iterable[Parameter]) -> list[Parameter]:
                 values = [float(x) for x in parameter.value]
                 parameter = Parameter(name, Parameter.Type.DOUBLE_ARRAY, values)
             elif kind == Parameter.Type.NOT_SET or (
-                kind != Parameter.Type.DOUBLE_ARRAY
-                and isinstance(parameter.value, (list, tuple))
-                and len(parameter.value) == 0
+                kind in EMPTY_ARRAY_KINDS and not parameter.value
             ):
                 parameter = Parameter(name, Parameter.Type.DOUBLE_ARRAY, [])
         result.append(parameter)
     return result
+
+
+def start_overrides(parameters: Iterable[Parameter]) -> list[Parameter]:
+    """The start values (``-p``, params file) as :func:`as_doubles` takes them, for declaring.
+
+    An empty wind-profile array is left out: rclpy declares an override by the Python type of
+    its value, and ``[]`` would be a byte array; the declaration's default is that empty
+    array (``OpeningNode._declare``).
+    """
+    return [
+        p
+        for p in as_doubles(parameters)
+        if not (
+            p.name in WIND_PROFILE_NAMES and p.type_ == Parameter.Type.DOUBLE_ARRAY and not p.value
+        )
+    ]
 
 
 def refusal(parameters: Iterable[Parameter]) -> Optional[str]:
