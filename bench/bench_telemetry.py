@@ -212,13 +212,15 @@ def record_drop(bin_dir: Path, workdir: Path, depth: int) -> dict:
     )
     try:
         assert raw.stdout.readline().strip() == 'ready'
-        from parafoil_sim.topics import recorded
-
+        # the recorder says ready: once every topic it records has a matched publisher (it
+        # logs one 'subscribed to N topics' line, which the count of such lines here missed)
         deadline = time.monotonic() + 30.0
-        while (out / 'recorder.log').read_text().count('subscribed to') < len(recorded()):
+        while not any(
+            line.startswith('ready:') for line in (out / 'recorder.log').read_text().splitlines()
+        ):
             if time.monotonic() > deadline:
                 raise RuntimeError('the recorder did not subscribe to every topic')
-            time.sleep(0.1)
+            time.sleep(0.1)  # a poll of the log file
         time.sleep(1.0)  # the raw floor's subscriptions matched too
         cpu = {'recorder': cpu_seconds(recorder.pid), 'raw': cpu_seconds(raw.pid)}
         deploy = subprocess.run(
