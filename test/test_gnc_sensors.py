@@ -15,7 +15,8 @@ from rclpy.parameter import Parameter
 from scipy.spatial.transform import Rotation
 from test_telemetry import CLAIMED_FIX_ERROR_M, enu_m
 
-from parafoil_sim.model.guided import GuidedInputs, GuidedStepper, WindProfile
+from parafoil_sim.model.guided import GuidedInputs, WindProfile
+from parafoil_sim.model.guided_stepper import GuidedStepper
 from parafoil_sim.model.parameters import InputError, OpeningInputs
 from parafoil_sim.model.telemetry import (
     landing_target,
@@ -209,7 +210,7 @@ def test_the_ground_track_is_at_most_2_hz_and_ends_at_the_landing_point():
     assert points[-1].position_m == (
         last.telemetry.map_x_m,
         last.telemetry.map_y_m,
-        settings.guided.ground_altitude_m,
+        settings.inputs.ground_altitude_m,
     )
     assert points[-1].stamp_ns == last.stamp_ns
     assert (points[-1].position_m[0], points[-1].position_m[1]) == (

@@ -14,11 +14,18 @@ from typing import Callable, Optional
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .dynamics import DropConstants, FILLING, FULLY_OPEN, INITIAL_INFLATION, Stage
+from . import compiled
+from .dynamics import (
+    deployed_on_ground,
+    DropConstants,
+    FILLING,
+    FULLY_OPEN,
+    INITIAL_INFLATION,
+    Stage,
+)
 from .guided import (
     BrakeSchedule,
     guided_force,
-    guided_slopes,
     GuidedInputs,
     GuidedSample,
     initial_state,
@@ -100,7 +107,8 @@ class GuidedFlight:
         piece = self._piece(t_s)
         c = DropConstants.from_inputs(self.inputs)
         y = tuple(float(x) for x in self.state(t_s))
-        return guided_force(piece.stage, t_s, y, c, self.guided.constants(), *piece.brakes)
+        g = self.guided.constants(self.inputs)
+        return guided_force(piece.stage, t_s, y, c, g, *piece.brakes)
 
 
 def solve_guided(
@@ -108,8 +116,12 @@ def solve_guided(
     guided: Optional[GuidedInputs] = None,
     brakes: Optional[BrakeSchedule] = None,
     glide_duration_s: float = DEFAULT_GLIDE_DURATION_S,
+    engine: Optional[compiled.Engine] = None,
 ) -> GuidedFlight:
     """Solve one guided drop from line stretch to touchdown or ``t_f2 + glide_duration_s``.
+
+    The right-hand side is ``engine``'s :func:`.guided.guided_slopes`: the compiled one by
+    default, :func:`.compiled.plain_python` for the definition as written.
 
     Raises
     ------
@@ -120,12 +132,12 @@ def solve_guided(
         raise ValueError(f'glide_duration_s = {glide_duration_s} must be finite and >= 0')
     guided = guided or GuidedInputs()
     brakes = brakes or BrakeSchedule()
-    guided.check_against(inputs)
+    engine = compiled.engine() if engine is None else engine
     c = DropConstants.from_inputs(inputs)
-    g = guided.constants()
+    g = guided.constants(inputs)
     y = np.array(initial_state(inputs, guided))
-    ground = g.ground_altitude_m
-    if y[3] <= ground and math.sin(y[1]) > 0.0:
+    ground = c.ground_altitude_m
+    if deployed_on_ground(y[3], math.sin(y[1]), c):
         piece = GuidedPiece(INITIAL_INFLATION, 0.0, 0.0, (0.0, 0.0), None, tuple(y))
         return GuidedFlight(inputs, guided, (piece,), True)
     end = c.t_f2_s + glide_duration_s
@@ -153,7 +165,7 @@ def solve_guided(
             events += [_crossing(altitudes[k], terminal=True) for k in rows_watched]
             layer = wind_layer(y[3], -y[0] * math.sin(y[1]), g)
             solution = solve_ivp(
-                _rhs(stage, layer, c, g, brakes_now),
+                _rhs(engine, stage, layer, c, g, brakes_now),
                 (t0, t1),
                 y,
                 method='DOP853',
@@ -177,9 +189,11 @@ def solve_guided(
     return GuidedFlight(inputs, guided, tuple(pieces), False)
 
 
-def _rhs(stage, layer, c, g, brakes):
+def _rhs(engine, stage, layer, c, g, brakes):
+    slopes = engine.guided_slopes
+
     def rhs(t_s, y):
-        return guided_slopes(stage, layer, t_s, tuple(y.tolist()), c, g, *brakes)
+        return slopes(stage, layer, t_s, tuple(y.tolist()), c, g, *brakes)
 
     return rhs
 

@@ -31,6 +31,7 @@ from .dynamics import (
     step_stage,
     step_start,
 )
+from .guided import guided_step_to_ground
 
 prange = range  # numba.prange once compiled
 
@@ -206,7 +207,7 @@ def drop_peak(
     """
     best_f = state_force_n(INITIAL_INFLATION, 0.0, u, w, h, c)[1]
     best_t = 0.0
-    if deployed_on_ground(h, w):
+    if deployed_on_ground(h, w, c):
         return best_f, best_t
     x = 0.0
     for stage in range(3):
@@ -396,7 +397,7 @@ def drop_outputs(
     out[4, i] = math.nan
     out[5, i] = math.nan
     out[6, i] = math.nan
-    if deployed_on_ground(h, w):
+    if deployed_on_ground(h, w, c):
         out[0, i], out[1, i] = best_f, best_t
         if riser:
             out[2, i] = best_r
@@ -462,7 +463,7 @@ def drop_outputs(
     out[6, i] = 1.0 if glide_state >= 0.0 else 0.0
     if glide_state == 0.0:  # in the band from full opening on
         glide_t, glide_h = c.t_f2_s, out[3, i]
-    if glide_state >= 0.0 and glide_h > 0.0:
+    if glide_state >= 0.0 and glide_h > c.ground_altitude_m:
         out[4, i] = glide_t
         out[5, i] = glide_h
 
@@ -548,6 +549,30 @@ RK_P = np.array(
         [0.0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
     ]
 )
+
+
+def guided_advance(t, y, landed, t_target, step_s, c, g, left, right):
+    """Advance one guided drop to ``t_target``: ``(t, y, landed, steps)``.
+
+    RK4 steps of at most ``step_s`` (:func:`~.guided.guided_step_to_ground`), cut at t_f1 and
+    t_f2, at a row of the wind profile and at touchdown, ending exactly on ``t_target``; the
+    brakes ``(left, right)`` are held over the call.
+    """
+    steps = 0
+    while not landed and t < t_target:
+        stage = step_stage(t, c)
+        end = t_target
+        if stage == INITIAL_INFLATION:
+            end = min(end, c.t_f1_s)
+        elif stage == FILLING:
+            end = min(end, c.t_f2_s)
+        reach = end - t <= step_s
+        dt = end - t if reach else step_s
+        y, taken, landed = guided_step_to_ground(stage, t, y, dt, c, g, left, right)
+        whole = taken == dt and not landed
+        t = end if reach and whole else t + taken
+        steps += 1
+    return t, y, landed, steps
 
 
 def _rhs(stage, t, y, c, out):
@@ -636,14 +661,14 @@ def integrate_stage(stage, t0, t_end, y0, c, rtol, atol, max_steps):
                 for j in range(7):
                     acc += k[j, i] * RK_P[j, m]
                 qs[n, i, m] = acc
-        if reaches_ground(y[2], y_new[2]):  # touchdown in this step: root on the dense output
+        if reaches_ground(y[2], y_new[2], c.ground_altitude_m):  # touchdown: root, dense output
             lo, hi = 0.0, 1.0
             for _ in range(200):
                 mid = 0.5 * (lo + hi)
                 if mid <= lo or mid >= hi:
                     break
                 dense_state(t, h, y, qs[n], mid, y_stage)
-                if y_stage[2] > 0.0:
+                if y_stage[2] > c.ground_altitude_m:
                     lo = mid
                 else:
                     hi = mid
@@ -763,6 +788,7 @@ COMPILED = (
     'drop_outputs',
     'batch_outputs',
     'advance',
+    'guided_advance',
     '_rhs',
     'dense_state',
     '_grow1',
@@ -773,4 +799,3 @@ COMPILED = (
     'segment_peak',
 )
 PARALLEL = ('batch_peaks', 'batch_outputs')
-_ = FULLY_OPEN

@@ -36,13 +36,8 @@ import math
 from typing import Any, Mapping, Optional
 
 from parafoil_sim.model.dynamics import Stage
-from parafoil_sim.model.guided import (
-    GUIDED_SPECS_BY_NAME,
-    GuidedInputs,
-    GuidedSample,
-    GuidedStepper,
-    WindProfile,
-)
+from parafoil_sim.model.guided import GuidedInputs, GuidedSample, WindProfile
+from parafoil_sim.model.guided_stepper import GuidedStepper
 from parafoil_sim.model.parameters import (
     GLIDE_DURATION_SPEC,
     InputError,
@@ -154,21 +149,19 @@ class DropSettings:
     publish_clock: bool = PUBLISH_CLOCK_DEFAULT
     frame_id: str = FRAME_ID_DEFAULT
     telemetry: TelemetrySettings = field(default_factory=TelemetrySettings)
-    #: Brakes, ground and wind of the guided descent; heading and constant wind are the
-    #: telemetry settings' (one parameter each).
+    #: The wind profile of the guided descent; heading and constant wind are the telemetry
+    #: settings' (one parameter each), brakes and ground model inputs.
     guided: Optional[GuidedInputs] = None
 
     def __post_init__(self) -> None:
         t = self.telemetry
         guided = self.guided or GuidedInputs()
         guided = GuidedInputs(
-            **{name: getattr(guided, name) for name in GUIDED_SPECS_BY_NAME},
             track_heading_deg=t.track_heading_deg,
             wind_east_mps=t.wind_east_mps,
             wind_north_mps=t.wind_north_mps,
             wind_profile=guided.wind_profile,
         )
-        guided.check_against(self.inputs)
         object.__setattr__(self, 'guided', guided)
         for spec in SETTING_SPECS:
             object.__setattr__(self, spec.name, spec.check(getattr(self, spec.name)))
@@ -193,10 +186,7 @@ class DropSettings:
             if name in values
         }
         telemetry = TelemetrySettings.from_values(values)
-        guided = GuidedInputs(
-            **{k: values[k] for k in GUIDED_SPECS_BY_NAME if k in values},
-            wind_profile=wind_profile_of(values),
-        )
+        guided = GuidedInputs(wind_profile=wind_profile_of(values))
         return cls(
             inputs=OpeningInputs.from_mapping(model), telemetry=telemetry, guided=guided, **own
         )
@@ -231,9 +221,20 @@ class Prediction:
         )
 
 
+#: Glide window of the deploy prediction, s: the reply quotes the peak opening force, which
+#: comes in the opening or, for a climbing deploy, within seconds of full open; an hour of
+#: glide (glide_duration_s's bound) would take the prediction past its budget on a loaded
+#: machine (140 to 320 ms at load 3, from 20 km with a glide ratio of 30), ten minutes 65 ms.
+PREDICTION_GLIDE_S = 600.0
+
+
 def predict(settings: DropSettings) -> Prediction:
-    """Solve the drop offline (``simulate_drop``, some 30 ms) for the deploy reply."""
-    summary = simulate_drop(settings.inputs, glide_duration_s=settings.glide_duration_s).summary
+    """Solve the drop offline (``simulate_drop``, some 30 ms) for the deploy reply.
+
+    Over the opening and at most :data:`PREDICTION_GLIDE_S` of its glide.
+    """
+    glide_s = min(settings.glide_duration_s, PREDICTION_GLIDE_S)
+    summary = simulate_drop(settings.inputs, glide_duration_s=glide_s).summary
     return Prediction(
         peak_force_n=float(summary.peak_force_n),
         peak_time_s=float(summary.peak_time_s),
