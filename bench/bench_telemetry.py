@@ -1,15 +1,16 @@
-"""Benchmark of the node's nine messages a tick, and of recording them. Not a test.
+"""Benchmark of the node's messages of a tick, and of recording them. Not a test.
 
-Part 1, node vs floor. ``opening_node`` with ``publish_clock`` true publishes nine messages a
-tick (odometry, velocity, trajectory_angle, opening_force, imu, riser_force,
-static_pressure, fix, /clock). The floor is this file in ``--role bare``: an rclpy node on the
-same EventsExecutor and spin loop whose steady-clock timer publishes the same nine message
-types (built once, stamp refreshed) and nothing else, behind the same ``deploy`` service and
+Part 1, node vs floor. ``opening_node`` with ``publish_clock`` true publishes the messages of a
+tick (``topics.TICK_TOPICS``: odometry, velocity, trajectory_angle, opening_force, imu,
+riser_force, static_pressure, fix, fix_velocity, mag, brake_state; and /clock). The floor
+is this file in ``--role bare``: an rclpy node on the same EventsExecutor and spin loop
+whose steady-clock timer publishes the same message types (built once, stamp refreshed) and
+nothing else, behind the same ``deploy`` service and
 latched ``phase``. Each is timed by bench_node.py's subscriber process (odometry arrivals,
 achieved rate, gap median and p99) and its CPU seconds per drop are read from /proc, for the
 validation drop at real time, node and floor alternating in one run.
 
-Part 2, recorder at 1 kHz. One node drop at 1000 Hz (eight tick topics, phase and
+Part 2, recorder at 1 kHz. One node drop at 1000 Hz (the tick topics, phase and
 /diagnostics) recorded by the installed ``recorder`` (its defaults, the whole contract) while
 a bare raw subscriber (``--role raw``: the same topics, QoS depth, SingleThreadedExecutor loop,
 raw callbacks and queue taking as the recorder, counting only) receives the same messages side
@@ -49,7 +50,7 @@ CAPACITY_TARGET = 0.8
 
 
 def run_bare(namespace: str, rate_hz: float, duration_s: float) -> int:
-    """The floor: a timer publishing the nine message types of a tick, nothing else."""
+    """The floor: a timer publishing the message types of a tick, nothing else."""
     import rclpy
     from rclpy.clock import Clock, ClockType
     from rclpy.experimental import EventsExecutor
@@ -211,13 +212,15 @@ def record_drop(bin_dir: Path, workdir: Path, depth: int) -> dict:
     )
     try:
         assert raw.stdout.readline().strip() == 'ready'
-        from parafoil_sim.topics import recorded
-
+        # the recorder says ready: once every topic it records has a matched publisher (it
+        # logs one 'subscribed to N topics' line, which the count of such lines here missed)
         deadline = time.monotonic() + 30.0
-        while (out / 'recorder.log').read_text().count('subscribed to') < len(recorded()):
+        while not any(
+            line.startswith('ready:') for line in (out / 'recorder.log').read_text().splitlines()
+        ):
             if time.monotonic() > deadline:
                 raise RuntimeError('the recorder did not subscribe to every topic')
-            time.sleep(0.1)
+            time.sleep(0.1)  # a poll of the log file
         time.sleep(1.0)  # the raw floor's subscriptions matched too
         cpu = {'recorder': cpu_seconds(recorder.pid), 'raw': cpu_seconds(raw.pid)}
         deploy = subprocess.run(
@@ -303,7 +306,7 @@ def orchestrate(options: argparse.Namespace) -> int:
                     flush=True,
                 )
     print(
-        f'\nnine messages a tick, node vs bare publisher, {duration_s:.2f} s drop at real time,'
+        f'\nthe messages of a tick, node vs bare publisher, {duration_s:.2f} s drop at real time,'
         f' medians of {options.repeats} ({os.cpu_count()} cores, load'
         f' {os.getloadavg()[0]:.2f}, machine shared with other sessions)'
     )

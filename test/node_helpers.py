@@ -5,7 +5,9 @@
 :func:`node_and_graph` makes a test module's ``node`` and ``graph`` fixtures from both.
 """
 
+import array
 from contextlib import contextmanager
+import math
 import os
 from pathlib import Path
 import signal
@@ -147,6 +149,20 @@ def stamp_ns(stamp: Any) -> int:
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
+def comparable(value: Any) -> Any:
+    """A parameter value that compares as the declared default does.
+
+    A NaN (the landing target's "none") becomes ``math.nan`` itself, the object of the
+    declarations, so that equal readings compare equal (a dict compares identical objects as
+    equal); a double array (rclpy's ``array('d')``) becomes a list.
+    """
+    if isinstance(value, float) and math.isnan(value):
+        return math.nan
+    if isinstance(value, array.array):
+        return list(value)
+    return value
+
+
 class Graph:
     """The test's own ROS context: one node, one executor, bounded waits."""
 
@@ -203,10 +219,11 @@ class Graph:
     def get_parameters(self, node: str, *names: str) -> dict[str, Any]:
         request = GetParameters.Request(names=list(names))
         values = self.call(GetParameters, f'{node}/get_parameters', request).values
-        return {
+        result = {
             name: RclpyParameter.from_parameter_msg(Parameter(name=name, value=value)).value
             for name, value in zip(names, values, strict=True)
         }
+        return {name: comparable(value) for name, value in result.items()}
 
     def subscribe(self, namespace: str, clock: bool = False) -> Recording:
         """Subscribe to the five topics of the node in ``namespace`` (and /clock).
