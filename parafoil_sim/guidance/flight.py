@@ -1,0 +1,100 @@
+"""A guided drop offline: any controller in the loop, on the model's sensors, at a fixed rate.
+
+The same loop the node and ``homing_guidance`` close through ROS, without ROS: the guided
+stepper (:class:`~parafoil_sim.model.guided_stepper.GuidedStepper`) flies the drop; at every
+control tick the telemetry (:class:`~parafoil_sim.model.telemetry.Telemetry`) gives what the
+sensors report, with their seeded noise when ``sensor_noise`` is on; the controller turns
+those readings into brakes, which hold until the next tick (and act from full open, as on the
+node). The flight ends at touchdown or ``glide_duration_s`` after full open.
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Optional
+
+from ..model.dynamics import Stage
+from ..model.guided import GuidedInputs, GuidedSample
+from ..model.guided_stepper import GuidedStepper
+from ..model.parameters import OpeningInputs
+from ..model.telemetry import landing_summary, LandingSummary, Telemetry, TelemetrySettings
+from .controller import Controller
+from .navigation import GLIDING, SensorReadings
+
+#: RK4 steps of the offline flight, s: 1 ms through the opening, 20 ms in the glide (the
+#: glide's coefficients are constant; the node's stepper uses the same glide step).
+OPENING_STEP_S = 1e-3
+GLIDE_STEP_S = 2e-2
+#: The phase the readings carry, by stage of the model.
+PHASE_OF_STAGE = {
+    Stage.INITIAL_INFLATION: 'initial_inflation',
+    Stage.FILLING: 'filling',
+    Stage.FULLY_OPEN: GLIDING,
+}
+MICROTESLA_T = 1e-6
+
+
+@dataclass(frozen=True)
+class GuidedFlightResult:
+    """How a guided drop ended: its last state and, if it landed, the landing summary."""
+
+    final: GuidedSample
+    landing: Optional[LandingSummary]
+    control_ticks: int
+
+
+def readings_at(telemetry: Telemetry, sample: GuidedSample, tick: int) -> SensorReadings:
+    """What a stack reads at control tick ``tick``: the topics' values, in SI units."""
+    reported = telemetry.readings(telemetry.sample(sample), tick)
+    east, north, up = reported.velocity_enu_mps
+    phase = 'landed' if sample.landed else PHASE_OF_STAGE[Stage(sample.stage)]
+    return SensorReadings(
+        time_s=sample.time_s,
+        latitude_deg=reported.latitude_deg,
+        longitude_deg=reported.longitude_deg,
+        altitude_m=reported.altitude_m,
+        velocity_east_mps=east,
+        velocity_north_mps=north,
+        velocity_up_mps=up,
+        magnetic_field_t=tuple(MICROTESLA_T * b for b in reported.magnetic_field_ut),
+        static_pressure_pa=reported.static_pressure_pa,
+        phase=phase,
+    )
+
+
+def fly_guided(
+    inputs: OpeningInputs,
+    controller: Controller,
+    where: Optional[GuidedInputs] = None,
+    settings: Optional[TelemetrySettings] = None,
+    control_rate_hz: float = 10.0,
+    glide_duration_s: float = 600.0,
+) -> GuidedFlightResult:
+    """Fly one drop with ``controller`` in the loop at ``control_rate_hz``.
+
+    ``where``: heading and air (the telemetry's heading and constant wind are taken from
+    ``settings`` when ``where`` is None); ``settings``: deploy point, sensor noise and its seed,
+    the magnetic field, the target for the landing summary.
+    """
+    if not (math.isfinite(control_rate_hz) and control_rate_hz > 0.0):
+        raise ValueError(f'control_rate_hz = {control_rate_hz} must be finite and > 0')
+    settings = settings or TelemetrySettings()
+    where = where or GuidedInputs(
+        track_heading_deg=settings.track_heading_deg,
+        wind_east_mps=settings.wind_east_mps,
+        wind_north_mps=settings.wind_north_mps,
+    )
+    telemetry = Telemetry(inputs, settings, where)
+    stepper = GuidedStepper(inputs, where, step_s=OPENING_STEP_S)
+    end_s = inputs.t_f2_s + glide_duration_s
+    period_s = 1.0 / control_rate_hz
+    tick = 0
+    sample = stepper.sample()
+    while not stepper.landed and sample.time_s < end_s:
+        sample = stepper.advance_to(min(tick * period_s, end_s))
+        command = controller.update(readings_at(telemetry, sample, tick))
+        stepper.set_command(command.left, command.right)
+        if stepper.time_s >= inputs.t_f2_s:
+            stepper.step_s = GLIDE_STEP_S
+        tick += 1
+    landing = landing_summary(telemetry, sample, settings.target) if sample.landed else None
+    return GuidedFlightResult(final=sample, landing=landing, control_ticks=tick)
