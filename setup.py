@@ -32,6 +32,7 @@ setup(
             'calibrate_opening = parafoil_sim.calibration.calibrate_opening:main',
             'live_view = parafoil_sim.live.live_view:main',
             'deploy_envelope = parafoil_sim.envelope.deploy_envelope:main',
+            'homing_guidance = parafoil_sim.node.homing_guidance:main',
         ],
     },
 )

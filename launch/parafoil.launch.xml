@@ -5,6 +5,8 @@
     ros2 launch parafoil_sim parafoil.launch.xml
     ros2 launch parafoil_sim parafoil.launch.xml namespace:=/drop2 record:=false
     ros2 launch parafoil_sim parafoil.launch.xml live:=true
+    ros2 launch parafoil_sim parafoil.launch.xml guidance:=true target_latitude_deg:=47.399 \
+        target_longitude_deg:=8.548
     ros2 launch parafoil_sim parafoil.launch.xml params_file:=/path/to/my_case.yaml
   Then start a drop with the deploy executable (README, "Launch file").
   Needs ros2launch (a ROS 2 install); it is checked against a colcon build by
@@ -19,6 +21,12 @@
        description="also start the recorder (MCAP files under logs/ of the working directory)"/>
   <arg name="live" default="false"
        description="also start live_view (Foxglove WebSocket at ws://127.0.0.1:8765, localhost)"/>
+  <arg name="guidance" default="false"
+       description="also start homing_guidance, the reference guidance node (brake_command)"/>
+  <arg name="target_latitude_deg" default="47.397742"
+       description="homing_guidance's target latitude, deg"/>
+  <arg name="target_longitude_deg" default="8.545594"
+       description="homing_guidance's target longitude, deg"/>
 
   <node pkg="parafoil_sim" exec="opening_node" namespace="$(var namespace)" output="screen">
     <param from="$(var params_file)"/>
@@ -29,4 +37,9 @@
   </node>
   <node pkg="parafoil_sim" exec="live_view" namespace="$(var namespace)" output="screen"
         if="$(var live)"/>
+  <node pkg="parafoil_sim" exec="homing_guidance" namespace="$(var namespace)" output="screen"
+        if="$(var guidance)">
+    <param name="target_latitude_deg" value="$(var target_latitude_deg)"/>
+    <param name="target_longitude_deg" value="$(var target_longitude_deg)"/>
+  </node>
 </launch>

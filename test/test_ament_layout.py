@@ -99,6 +99,9 @@ LAUNCH_ARGUMENTS = {
     'params_file': '$(find-pkg-share parafoil_sim)/config/opening_node.yaml',
     'record': 'true',
     'live': 'false',
+    'guidance': 'false',
+    'target_latitude_deg': '47.397742',
+    'target_longitude_deg': '8.545594',
 }
 SUBSTITUTION = re.compile(r'\$\((\S+) ([^)]*)\)')
 
@@ -137,17 +140,26 @@ def test_everything_the_launch_file_names_exists_in_the_install(colcon_install):
     root = launch_tree(colcon_install)
     arguments = {arg.get('name'): arg.get('default') for arg in root.iter('arg')}
     nodes = list(root.iter('node'))
-    assert [node.get('exec') for node in nodes] == ['opening_node', 'recorder', 'live_view']
+    names = [node.get('exec') for node in nodes]
+    assert names == ['opening_node', 'recorder', 'live_view', 'homing_guidance']
     for node in nodes:
         assert node.get('pkg') == 'parafoil_sim'
         exe = prefix / 'lib' / 'parafoil_sim' / node.get('exec')
         assert exe.is_file() and os.access(exe, os.X_OK), exe
         assert resolve(node.get('namespace'), share, arguments) == '/parafoil'
         for param in node.iter('param'):
-            assert Path(resolve(param.get('from'), share, arguments)).is_file(), param.attrib
-    recorder, live_view = nodes[1], nodes[2]
+            if 'from' in param.attrib:
+                assert Path(resolve(param.get('from'), share, arguments)).is_file(), param.attrib
+            else:  # a number the node's parameter of that name takes
+                float(resolve(param.get('value'), share, arguments))
+    recorder, live_view, guidance = nodes[1], nodes[2], nodes[3]
     assert recorder.get('if') == '$(var record)' and nodes[0].get('if') is None
     assert live_view.get('if') == '$(var live)'
+    assert guidance.get('if') == '$(var guidance)'
+    assert {p.get('name') for p in guidance.iter('param')} == {
+        'target_latitude_deg',
+        'target_longitude_deg',
+    }
     for element in root.iter():  # no other substitution hides a name that is not installed
         for value in element.attrib.values():
             resolve(value, share, arguments)

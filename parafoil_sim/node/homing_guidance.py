@@ -26,6 +26,7 @@ from parafoil_sim.guidance.controller import HomingController
 from parafoil_sim.guidance.homing import GAIN_SPECS, HomingGains
 from parafoil_sim.guidance.navigation import GLIDING, NavigationSettings, SensorReadings
 from parafoil_sim.model.parameters import InputError, InputSpec
+from parafoil_sim.model.telemetry import TELEMETRY_SPECS_BY_NAME
 from parafoil_sim.node.parameters import numeric_descriptor
 from parafoil_sim.ros_compat import (
     ensure_environment,
@@ -46,10 +47,10 @@ SETTING_SPECS: tuple[InputSpec, ...] = (
               lower_open=True, upper_open=True),
     InputSpec('target_longitude_deg', 8.545594, -180.0, 180.0, 'deg', 'longitude of the target'),
     InputSpec('target_altitude_m', 0.0, -500.0, 9000.0, 'm', 'elevation of the target'),
-    InputSpec('magnetic_declination_deg', 3.0, -180.0, 180.0, 'deg',
-              'declination of the local field, east of true north'),
-    InputSpec('magnetic_inclination_deg', 63.5, -90.0, 90.0, 'deg',
-              'inclination of the local field, below the horizon'),
+    # the local field as the simulator's (one spec each: the stack is told the field the
+    # simulated magnetometer reads, as a real one takes it from a magnetic model)
+    TELEMETRY_SPECS_BY_NAME['magnetic_declination_deg'],
+    TELEMETRY_SPECS_BY_NAME['magnetic_inclination_deg'],
     InputSpec('control_rate_hz', 10.0, 1.0, 100.0, 'Hz', 'rate of brake_command'),
 )  # fmt: skip
 PARAMETER_SPECS: tuple[InputSpec, ...] = SETTING_SPECS + GAIN_SPECS
@@ -166,6 +167,14 @@ class HomingGuidanceNode(Node):
         )
 
 
+USAGE = """usage: homing_guidance [-h] [--ros-args [-r __ns:=/parafoil] [-p NAME:=VALUE] ...]
+
+The reference guidance node (docs/guidance.md): reads fix, fix_velocity, mag, static_pressure
+and phase in its namespace, publishes brake_command at control_rate_hz to bring the load to
+the target (target_latitude_deg, target_longitude_deg). SIGINT or SIGTERM stop it. Exit
+status 0, or 2 for a bad parameter."""
+
+
 def main(args: Optional[list[str]] = None) -> int:
     """Run the node until SIGINT or SIGTERM; exit 0 (2 for bad input at start)."""
     argv = list(sys.argv if args is None else args)
@@ -176,7 +185,7 @@ def main(args: Optional[list[str]] = None) -> int:
         print(f'homing_guidance: {error}', file=sys.stderr)
         return ExitStatus.BAD_INPUT
     if own in (['-h'], ['--help']):
-        print(__doc__.strip())
+        print(USAGE)
         print('\nparameters:')
         for spec in PARAMETER_SPECS:
             print(f'  {spec.name} = {spec.default:g}: {spec.description}, '
