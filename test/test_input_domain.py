@@ -157,7 +157,10 @@ def test_solver_refuses_or_ends(values, glide_s):
     assert finite(result.velocity_mps, result.path_angle_rad, result.altitude_m)
     assert finite(result.opening_force_n) and np.max(result.opening_force_n) > 0.0
     # It ends at the end of the window or on the ground, never before for no reason.
-    assert math.isclose(result.time_s[-1], end_s, rel_tol=1e-9) or result.altitude_m[-1] < 1e-6
+    assert (
+        math.isclose(result.time_s[-1], end_s, rel_tol=1e-9)
+        or result.altitude_m[-1] < inputs.ground_altitude_m + 1e-6
+    )
 
 
 @engine_settings(50)
