@@ -13,7 +13,7 @@ import math
 from typing import Optional
 
 from ..model.dynamics import Stage
-from ..model.guided import GuidedInputs, GuidedSample
+from ..model.guided import BrakeSchedule, GuidedInputs, GuidedSample
 from ..model.guided_stepper import GuidedStepper
 from ..model.parameters import OpeningInputs
 from ..model.telemetry import landing_summary, LandingSummary, Telemetry, TelemetrySettings
@@ -40,6 +40,9 @@ class GuidedFlightResult:
     final: GuidedSample
     landing: Optional[LandingSummary]
     control_ticks: int
+    #: The controller's commands as an open-loop schedule: a row at each tick whose command
+    #: changed (the solver flies it again: ``guided_solver.solve_guided``).
+    commands: BrakeSchedule
 
 
 def readings_at(telemetry: Telemetry, sample: GuidedSample, tick: int) -> SensorReadings:
@@ -89,12 +92,16 @@ def fly_guided(
     period_s = 1.0 / control_rate_hz
     tick = 0
     sample = stepper.sample()
+    rows: list[tuple[float, float, float]] = []
     while not stepper.landed and sample.time_s < end_s:
         sample = stepper.advance_to(min(tick * period_s, end_s))
         command = controller.update(readings_at(telemetry, sample, tick))
         stepper.set_command(command.left, command.right)
+        if not rows or rows[-1][1:] != (stepper.command[0], stepper.command[1]):
+            rows.append((sample.time_s, *stepper.command))
         if stepper.time_s >= inputs.t_f2_s:
             stepper.step_s = GLIDE_STEP_S
         tick += 1
     landing = landing_summary(telemetry, sample, settings.target) if sample.landed else None
-    return GuidedFlightResult(final=sample, landing=landing, control_ticks=tick)
+    schedule = BrakeSchedule(*zip(*rows, strict=True)) if rows else BrakeSchedule()
+    return GuidedFlightResult(sample, landing, tick, schedule)

@@ -11,14 +11,18 @@ that names the file, the row and the rule (exit 2, as for any bad input).
 
 import argparse
 import csv
+import dataclasses
 import math
 from pathlib import Path
 from typing import Any, Optional
 
 from ..cli import option_name
+from ..guidance.controller import HomingController
+from ..guidance.flight import fly_guided
+from ..guidance.navigation import NavigationSettings
 from ..model.guided import BrakeSchedule, GuidedInputs, WindProfile
 from ..model.guided_solver import GuidedFlight
-from ..model.parameters import InputError
+from ..model.parameters import InputError, OpeningInputs
 from ..model.telemetry import (
     landing_summary,
     Telemetry,
@@ -56,6 +60,12 @@ def add_guided_options(parser: argparse.ArgumentParser) -> None:
         type=Path,
         metavar='FILE.csv',
         help='brake schedule: columns time_s, left, right (each row holds until the next)',
+    )
+    group.add_argument(
+        '--guided',
+        action='store_true',
+        help='fly the reference guidance law (docs/guidance.md) to the target, 10 Hz, with '
+        "the node's sensor noise (seed 0); needs the target, excludes --brakes",
     )
     group.add_argument(
         '--wind-profile',
@@ -134,7 +144,35 @@ def guided_setup(args: argparse.Namespace):
         TELEMETRY_SPECS_BY_NAME['deploy_latitude_deg'].check(target['target_latitude_deg'])
         TELEMETRY_SPECS_BY_NAME['deploy_longitude_deg'].check(target['target_longitude_deg'])
     pair = (target['target_latitude_deg'], target['target_longitude_deg']) if target else None
+    if args.guided:
+        if pair is None:
+            raise InputError('--guided needs --target-latitude-deg and --target-longitude-deg')
+        if args.brakes:
+            raise InputError('--guided flies its own brakes: give it or --brakes, not both')
     return guided, brakes, position, pair
+
+
+def guided_brakes(
+    inputs: OpeningInputs,
+    where: GuidedInputs,
+    position: TelemetrySettings,
+    target: tuple[float, float],
+    glide_duration_s: float,
+) -> BrakeSchedule:
+    """The brakes the reference law commands on this drop, as a schedule (``--guided``)."""
+    settings = dataclasses.replace(
+        position, sensor_noise=True, target_latitude_deg=target[0], target_longitude_deg=target[1]
+    )
+    navigation = NavigationSettings(
+        target_latitude_deg=target[0],
+        target_longitude_deg=target[1],
+        magnetic_declination_deg=settings.magnetic_declination_deg,
+        magnetic_inclination_deg=settings.magnetic_inclination_deg,
+    )
+    flight = fly_guided(
+        inputs, HomingController(navigation), where, settings, glide_duration_s=glide_duration_s
+    )
+    return flight.commands
 
 
 def landing_keys(

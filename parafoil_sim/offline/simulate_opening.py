@@ -27,7 +27,13 @@ from ..model.telemetry import Telemetry, TELEMETRY_COLUMNS
 from ..model_options import add_input_options, input_overrides, number
 from ..result_files import jsonable, write_csv
 from .conditions import load_conditions, run_conditions
-from .guided_options import add_guided_options, final_figures, guided_setup, landing_keys
+from .guided_options import (
+    add_guided_options,
+    final_figures,
+    guided_brakes,
+    guided_setup,
+    landing_keys,
+)
 from .pflanz import pflanz_estimate
 
 PROG = 'simulate_opening'
@@ -106,6 +112,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             refuse_existing_outputs([args.csv, *_group_plot_paths(args.plot, conditions)])
             return _run_table(args, conditions, glide_s)
         guided, brakes, position, target = guided_setup(args)
+        if args.guided:  # the reference law's commands, flown again by the solver below
+            brakes = guided_brakes(inputs, guided, position, target, glide_s)
         refuse_existing_outputs([args.csv, args.plot])
         # one drop: cheaper uncompiled than numba's start-up (the validation drop's guided
         # flight: 55 ms plain, against 0.6 s or more to load the compiled model)
