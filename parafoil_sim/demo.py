@@ -10,6 +10,11 @@
    The GNC telemetry read back too: peak specific force (imu) and riser force beside the
    opening force, static pressure, the fix track and the last /diagnostics status; plotted in
    ``out/demo_telemetry.png``.
+3. The loop closed through ROS: ``opening_node`` (sensor noise on), ``homing_guidance`` with a
+   target 600 m from the release point and the ``recorder``; a drop from 1000 m at
+   ``real_time_factor`` 15 deployed with the target, the landing and the miss printed by
+   ``deploy --wait``, and the ground track read back from the recording plotted with the
+   target (``out/demo_guided.png``).
 """
 
 import os
@@ -33,7 +38,8 @@ def main() -> int:
     out = Path('out')
     out.mkdir(exist_ok=True)
     offline_validation(out)
-    return ros_drop(out, Path('logs'))
+    status = ros_drop(out, Path('logs'))
+    return status if status != 0 else guided_ros_drop(out, Path('logs'))
 
 
 def offline_validation(out: Path) -> None:
@@ -111,6 +117,104 @@ def ros_drop(out: Path, logs: Path) -> int:
         print('demo: the recorder left no finished recording', file=sys.stderr)
         return 1
     return _report(new[-1], out, time.monotonic() - started)
+
+
+#: The guided drop: its release, its target east and north of the release point, its speed.
+GUIDED_ALTITUDE_M = 1000.0
+GUIDED_TARGET_EN_M = (420.0, -430.0)
+GUIDED_RTF = 15.0
+
+
+def guided_ros_drop(out: Path, logs: Path) -> int:
+    """Node, homing_guidance and recorder; a drop to a target; the track plotted."""
+    from .model import OpeningInputs
+    from .model.telemetry import Telemetry, TelemetrySettings
+
+    env = dict(os.environ)
+    bin_dir = Path(sys.executable).parent
+    ns = ['--ros-args', '-r', f'__ns:={NAMESPACE}']
+    inputs = OpeningInputs(deploy_altitude_m=GUIDED_ALTITUDE_M)
+    lat, lon = Telemetry(inputs, TelemetrySettings()).geodetic_deg(*GUIDED_TARGET_EN_M, 0.0)
+    target = ['-p', f'target_latitude_deg:={lat!r}', '-p', f'target_longitude_deg:={lon!r}']
+    before = set(logs.glob('*.mcap'))
+    east_m, north_m = GUIDED_TARGET_EN_M
+    print(f'== the loop closed: homing_guidance steers a drop from {GUIDED_ALTITUDE_M:.0f} m to'
+          f' a target {east_m:.0f} m east, {-north_m:.0f} m south')  # fmt: skip
+    started = time.monotonic()
+    node = subprocess.Popen(
+        [str(bin_dir / 'opening_node'), *ns, '-p', 'sensor_noise:=true'], env=env
+    )
+    guidance = subprocess.Popen([str(bin_dir / 'homing_guidance'), *ns, *target], env=env)
+    recorder = subprocess.Popen(
+        [str(bin_dir / 'recorder'), *ns, '-p', f'output_dir:={logs}'],
+        env=env,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    ready = _watch_for_ready(recorder)
+    try:
+        if not _wait_for_ready(recorder, ready, timeout_s=30.0):
+            print('demo: the recorder did not say ready: in time', file=sys.stderr)
+            return 1
+        deploy = subprocess.run(
+            [str(bin_dir / 'deploy'), '--node', NODE, '--deploy-altitude-m',
+             str(GUIDED_ALTITUDE_M), '--real-time-factor', str(GUIDED_RTF),
+             '--glide-duration-s', '600', '--target-latitude-deg', repr(lat),
+             '--target-longitude-deg', repr(lon), '--wait', '--timeout-s', '30'],
+            env=env, capture_output=True, text=True, timeout=180,
+        )  # fmt: skip
+        print('   deploy: ' + deploy.stdout.strip().replace('\n', '\n   deploy: '))
+        if deploy.returncode != 0:
+            print(f'demo: deploy failed: {deploy.stderr.strip()}', file=sys.stderr)
+            return 1
+        time.sleep(0.5)  # the last messages on their way to the recorder
+        recorder.send_signal(signal.SIGINT)
+        recorder.wait(timeout=20)
+    finally:
+        for process in (recorder, guidance, node):
+            if process.poll() is None:
+                process.send_signal(signal.SIGINT)
+                try:
+                    process.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    process.kill()
+    new = sorted(set(logs.glob('*.mcap')) - before)
+    if recorder.returncode != 0 or not new:
+        print('demo: the recorder left no finished recording', file=sys.stderr)
+        return 1
+    plot = _plot_track(new[-1], out / 'demo_guided.png')
+    print(f'   recording: {new[-1]}')
+    print(f'   plan view of the recording: {plot}')
+    print(f'   guided drop took {time.monotonic() - started:.1f} s')
+    return 0
+
+
+def _plot_track(path: Path, plot_path: Path) -> Path:
+    """The odometry's ground track (ENU, m from the release point), the target, the landing."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from .figures import plt, save_figure
+
+    east, north = [], []
+    with path.open('rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _, _, _, ros_msg in reader.iter_decoded_messages(topics=[f'{NAMESPACE}/odometry']):
+            east.append(ros_msg.pose.pose.position.x)
+            north.append(ros_msg.pose.pose.position.y)
+    figure, ax = plt.subplots(figsize=(6.5, 6.0))
+    ax.plot(east, north, lw=1.0, label='ground track (recorded odometry)')
+    ax.plot([east[0]], [north[0]], 'o', color='0.4', label='line stretch')
+    ax.plot([east[-1]], [north[-1]], 'x', color='C3', ms=9, label='touchdown')
+    ax.plot(
+        [GUIDED_TARGET_EN_M[0]], [GUIDED_TARGET_EN_M[1]], '+', color='k', ms=14, label='target'
+    )
+    ax.set_xlabel('east of the release point (m)')
+    ax.set_ylabel('north of the release point (m)')
+    ax.set_aspect('equal', adjustable='datalim')
+    ax.legend(loc='best', fontsize=8)
+    ax.set_title(f'homing_guidance from {GUIDED_ALTITUDE_M:.0f} m: {path.name}', fontsize=9)
+    return save_figure(figure, plot_path)
 
 
 def _watch_for_ready(recorder: subprocess.Popen) -> threading.Event:
