@@ -196,7 +196,7 @@ class WindEstimator:
         wind_e = (sum_e - sum_s * airspeed) / a
         wind_n = (sum_n - sum_c * airspeed) / a
         estimate = WindEstimate(wind_e, wind_n, airspeed, sink)
-        if airspeed <= 0.0:  # no canopy flies backwards: the fit is not to be believed
+        if airspeed <= sink:  # a glide ratio under 1 is no ram-air canopy: not believed
             return self._observed or WindEstimate(0.0, 0.0, math.hypot(sum_e, sum_n) / n, sink)
         if spread >= self.MIN_HEADING_SPREAD:
             self._observed = estimate
