@@ -25,6 +25,7 @@ import subprocess
 import sys
 import threading
 import time
+from typing import Optional
 
 NAMESPACE = '/parafoil'
 NODE = f'{NAMESPACE}/parafoil_opening'
@@ -71,14 +72,32 @@ def ros_drop(out: Path, logs: Path) -> int:
     os.environ.setdefault('ROS_DOMAIN_ID', str(random.SystemRandom().randint(1, 100)))
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
+    print(
+        f'== real-time drop through ROS 2 (ROS_DOMAIN_ID {os.environ["ROS_DOMAIN_ID"]}, localhost)'
+    )
+    started = time.monotonic()
+    recording = recorded_drop(logs, node_args=[], deploy_args=[], others=[])
+    if recording is None:
+        return 1
+    return _report(recording, out, time.monotonic() - started)
+
+
+def recorded_drop(
+    logs: Path, node_args: list[str], deploy_args: list[str], others: list[list[str]]
+) -> Optional[Path]:
+    """One drop recorded; the new MCAP file, or None (said on stderr).
+
+    The node (with ``node_args``), the recorder and ``others`` (executable and arguments)
+    started in the namespace, ``deploy --wait`` with ``deploy_args``, the recorder stopped.
+    """
     env = dict(os.environ)
     bin_dir = Path(sys.executable).parent
     ns = ['--ros-args', '-r', f'__ns:={NAMESPACE}']
     logs.mkdir(exist_ok=True)
     before = set(logs.glob('*.mcap'))
-    print(f'== real-time drop through ROS 2 (ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}, localhost)')
-    started = time.monotonic()
-    node = subprocess.Popen([str(bin_dir / 'opening_node'), *ns], env=env)
+    processes = [subprocess.Popen([str(bin_dir / 'opening_node'), *ns, *node_args], env=env)]
+    for name, *args in others:
+        processes.append(subprocess.Popen([str(bin_dir / name), *ns, *args], env=env))
     recorder = subprocess.Popen(
         [str(bin_dir / 'recorder'), *ns, '-p', f'output_dir:={logs}'],
         env=env,
@@ -89,23 +108,23 @@ def ros_drop(out: Path, logs: Path) -> int:
     try:
         if not _wait_for_ready(recorder, ready, timeout_s=30.0):
             print('demo: the recorder did not say ready: in time', file=sys.stderr)
-            return 1
+            return None
         deploy = subprocess.run(
-            [str(bin_dir / 'deploy'), '--node', NODE, '--wait', '--timeout-s', '30'],
+            [str(bin_dir / 'deploy'), '--node', NODE, *deploy_args, '--wait', '--timeout-s', '30'],
             env=env,
             capture_output=True,
             text=True,
-            timeout=120,
+            timeout=180,
         )
         print('   deploy: ' + deploy.stdout.strip().replace('\n', '\n   deploy: '))
         if deploy.returncode != 0:
             print(f'demo: deploy failed: {deploy.stderr.strip()}', file=sys.stderr)
-            return 1
+            return None
         time.sleep(0.5)  # the last messages on their way to the recorder
         recorder.send_signal(signal.SIGINT)
         recorder.wait(timeout=20)
     finally:
-        for process in (recorder, node):
+        for process in (recorder, *reversed(processes)):
             if process.poll() is None:
                 process.send_signal(signal.SIGINT)
                 try:
@@ -115,8 +134,8 @@ def ros_drop(out: Path, logs: Path) -> int:
     new = sorted(set(logs.glob('*.mcap')) - before)
     if recorder.returncode != 0 or not new:
         print('demo: the recorder left no finished recording', file=sys.stderr)
-        return 1
-    return _report(new[-1], out, time.monotonic() - started)
+        return None
+    return new[-1]
 
 
 #: The guided drop: its release, its target east and north of the release point, its speed.
@@ -130,60 +149,22 @@ def guided_ros_drop(out: Path, logs: Path) -> int:
     from .model import OpeningInputs
     from .model.telemetry import Telemetry, TelemetrySettings
 
-    env = dict(os.environ)
-    bin_dir = Path(sys.executable).parent
-    ns = ['--ros-args', '-r', f'__ns:={NAMESPACE}']
     inputs = OpeningInputs(deploy_altitude_m=GUIDED_ALTITUDE_M)
     lat, lon = Telemetry(inputs, TelemetrySettings()).geodetic_deg(*GUIDED_TARGET_EN_M, 0.0)
-    target = ['-p', f'target_latitude_deg:={lat!r}', '-p', f'target_longitude_deg:={lon!r}']
-    before = set(logs.glob('*.mcap'))
     east_m, north_m = GUIDED_TARGET_EN_M
     print(f'== the loop closed: homing_guidance steers a drop from {GUIDED_ALTITUDE_M:.0f} m to'
           f' a target {east_m:.0f} m east, {-north_m:.0f} m south')  # fmt: skip
     started = time.monotonic()
-    node = subprocess.Popen(
-        [str(bin_dir / 'opening_node'), *ns, '-p', 'sensor_noise:=true'], env=env
-    )
-    guidance = subprocess.Popen([str(bin_dir / 'homing_guidance'), *ns, *target], env=env)
-    recorder = subprocess.Popen(
-        [str(bin_dir / 'recorder'), *ns, '-p', f'output_dir:={logs}'],
-        env=env,
-        stdout=subprocess.PIPE,
-        text=True,
-    )
-    ready = _watch_for_ready(recorder)
-    try:
-        if not _wait_for_ready(recorder, ready, timeout_s=30.0):
-            print('demo: the recorder did not say ready: in time', file=sys.stderr)
-            return 1
-        deploy = subprocess.run(
-            [str(bin_dir / 'deploy'), '--node', NODE, '--deploy-altitude-m',
-             str(GUIDED_ALTITUDE_M), '--real-time-factor', str(GUIDED_RTF),
-             '--glide-duration-s', '600', '--target-latitude-deg', repr(lat),
-             '--target-longitude-deg', repr(lon), '--wait', '--timeout-s', '30'],
-            env=env, capture_output=True, text=True, timeout=180,
-        )  # fmt: skip
-        print('   deploy: ' + deploy.stdout.strip().replace('\n', '\n   deploy: '))
-        if deploy.returncode != 0:
-            print(f'demo: deploy failed: {deploy.stderr.strip()}', file=sys.stderr)
-            return 1
-        time.sleep(0.5)  # the last messages on their way to the recorder
-        recorder.send_signal(signal.SIGINT)
-        recorder.wait(timeout=20)
-    finally:
-        for process in (recorder, guidance, node):
-            if process.poll() is None:
-                process.send_signal(signal.SIGINT)
-                try:
-                    process.wait(timeout=10)
-                except subprocess.TimeoutExpired:
-                    process.kill()
-    new = sorted(set(logs.glob('*.mcap')) - before)
-    if recorder.returncode != 0 or not new:
-        print('demo: the recorder left no finished recording', file=sys.stderr)
+    guidance = ['homing_guidance', '-p', f'target_latitude_deg:={lat!r}',
+                '-p', f'target_longitude_deg:={lon!r}']  # fmt: skip
+    deploy = ['--deploy-altitude-m', str(GUIDED_ALTITUDE_M), '--real-time-factor',
+              str(GUIDED_RTF), '--glide-duration-s', '600', '--target-latitude-deg', repr(lat),
+              '--target-longitude-deg', repr(lon)]  # fmt: skip
+    recording = recorded_drop(logs, ['-p', 'sensor_noise:=true'], deploy, [guidance])
+    if recording is None:
         return 1
-    plot = _plot_track(new[-1], out / 'demo_guided.png')
-    print(f'   recording: {new[-1]}')
+    plot = _plot_track(recording, out / 'demo_guided.png')
+    print(f'   recording: {recording}')
     print(f'   plan view of the recording: {plot}')
     print(f'   guided drop took {time.monotonic() - started:.1f} s')
     return 0
