@@ -256,7 +256,7 @@ class HomingGuidance:
             self._said_out_of_reach = True
             self._notices.append(
                 f'target out of reach: {distance:.0f} m to fly through the air, '
-                f'{reach:.0f} m of height left for it; flying straight at it'
+                f'{reach:.0f} m of air track left for it; flying straight at it'
             )
         bearing = math.atan2(aim_e, aim_n)
         # the way there: the turn onto the bearing (an arc of the turn radius), then straight
