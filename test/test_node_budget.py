@@ -136,12 +136,15 @@ def test_abort_is_answered_within_1_s_of_a_slow_deploy(slow_node):
 def test_sigterm_ends_the_node_within_1_s_of_a_slow_deploy(slow_node):
     graph, node, name, deploy, _ = slow_node
     assert graph.set_parameters(name, **SLOW_BUT_VALID).result.successful
-    deploy.call_async(Trigger.Request())
+    pending = deploy.call_async(Trigger.Request())
     graph.executor.spin_once(timeout_sec=0.0)
     node.process.send_signal(signal.SIGTERM)
     sent = time.monotonic()
     status = node.process.wait(timeout=10.0)
     latency = time.monotonic() - sent
+    # never answered (the node is gone): dropped before the client is destroyed, which with a
+    # request still pending crashed Kilted's rclpy once at teardown (ros2/rclpy#1508)
+    deploy.remove_pending_request(pending)
     print(f'SIGTERM to exit {latency:.3f} s during a slow deploy')
     assert status == 0 and latency < ANSWER_WITHIN_S, (status, latency, node.output())
     assert 'Traceback' not in node.stderr()
