@@ -138,6 +138,27 @@ def option_name(input_name: str) -> str:
     return '--' + input_name.replace('_', '-')
 
 
+def refuse_results_dir(out: Path, names: Iterable[str], patterns: Iterable[str] = ()) -> None:
+    """Refuse an ``--out`` that is a file, whose folder is missing, or that holds results.
+
+    Results are the files ``names`` and those matching ``patterns``. The rule of the tools
+    that write a directory of results: nothing is ever overwritten.
+    """
+    if out.exists() and not out.is_dir():
+        raise UsageError(f'--out {out} exists and is not a directory')
+    if not out.exists() and not out.resolve().parent.is_dir():
+        raise UsageError(f'--out {out}: the folder {out.resolve().parent} does not exist')
+    if out.is_dir():
+        present = [name for name in names if (out / name).exists()]
+        for pattern in patterns:
+            present += sorted(p.name for p in out.glob(pattern))
+        if present:
+            raise UsageError(
+                f'--out {out} already holds results ({", ".join(present)}); '
+                'choose a new directory or remove them; nothing was overwritten'
+            )
+
+
 def refuse_existing_outputs(paths: Iterable[Path]) -> None:
     """Raise :class:`UsageError` if any output exists, or if its folder does not.
 

@@ -21,7 +21,14 @@ from pathlib import Path
 import sys
 from typing import Optional, Sequence
 
-from ..cli import ExitStatus, OneLineParser, option_name, progress_bar, UsageError
+from ..cli import (
+    ExitStatus,
+    OneLineParser,
+    option_name,
+    progress_bar,
+    refuse_results_dir,
+    UsageError,
+)
 from ..model.outputs import GLIDE_BAND_DEG
 from ..model.parameters import DEFAULT_GLIDE_DURATION_S, InputError, OpeningInputs, SPECS_BY_NAME
 from ..model_options import add_input_options, input_overrides, number
@@ -101,21 +108,6 @@ def parse_grid(name: str, option: str, text: str) -> tuple[float, ...]:
     if len(set(values)) != len(values):
         raise UsageError(f'{option} {text!r}: a value appears twice')
     return values
-
-
-def check_output_dir(out: Path) -> None:
-    """Refuse a file, a missing parent, or a directory that already holds results."""
-    if out.exists() and not out.is_dir():
-        raise UsageError(f'--out {out} exists and is not a directory')
-    if not out.exists() and not out.resolve().parent.is_dir():
-        raise UsageError(f'--out {out}: the folder {out.resolve().parent} does not exist')
-    if out.is_dir():
-        present = [name for name in RESULT_FILES if (out / name).exists()]
-        if present:
-            raise UsageError(
-                f'--out {out} already holds results ({", ".join(present)}); '
-                'choose a new directory or remove them; nothing was overwritten'
-            )
 
 
 def _nonnegative(name: str, text: str, unit: str) -> float:
@@ -227,7 +219,7 @@ def _run(args: argparse.Namespace) -> int:
     )
     margin = _nonnegative('margin_m', args.margin_m, 'm')
     glide = _nonnegative('glide_duration_s', args.glide_duration_s, 's')
-    check_output_dir(args.out)
+    refuse_results_dir(args.out, RESULT_FILES)
     cells = len(speeds) * len(angles) * len(masses)
     # a bound on the drops: every rung of the ladder, then a bisection of the widest bracket
     rungs = altitude_ladder_m(base.ground_altitude_m)

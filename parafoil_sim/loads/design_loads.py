@@ -32,7 +32,14 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-from ..cli import check_fits_in_memory, ExitStatus, OneLineParser, progress_bar, UsageError
+from ..cli import (
+    check_fits_in_memory,
+    ExitStatus,
+    OneLineParser,
+    progress_bar,
+    refuse_results_dir,
+    UsageError,
+)
 from ..model.batch import drop_outputs
 from ..model.outputs import OUTPUTS_BY_NAME, parse_output_names
 from ..model.parameters import InputError
@@ -243,22 +250,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument('--no-progress', action='store_true', help='no progress bar on stderr')
     return parser
-
-
-def check_output_dir(out: Path) -> None:
-    """Refuse an output path that is a file, or a directory that already holds results."""
-    if out.exists() and not out.is_dir():
-        raise UsageError(f'--out {out} exists and is not a directory')
-    if not out.exists() and not out.resolve().parent.is_dir():
-        raise UsageError(f'--out {out}: the folder {out.resolve().parent} does not exist')
-    if out.is_dir():
-        present = [name for name in RESULT_FILES if (out / name).exists()]
-        present += sorted(p.name for p in out.glob('loads_*.png'))
-        if present:
-            raise UsageError(
-                f'--out {out} already holds results ({", ".join(present)}); '
-                'choose a new directory or remove them; nothing was overwritten'
-            )
 
 
 def unit_suffix(output: str) -> str:
@@ -518,7 +509,7 @@ def _run(args: argparse.Namespace) -> int:
         if DEFAULT_OUTPUT in limits and args.limit_load_n is not None:
             raise UsageError('give the peak force limit once: --limit-load-n or --limit')
         limits.setdefault(DEFAULT_OUTPUT, limit)
-    check_output_dir(args.out)
+    refuse_results_dir(args.out, RESULT_FILES, ('loads_*.png',))
     bar = progress_bar(samples, PROG, disabled=args.no_progress)
     try:
         result = run_design_loads(

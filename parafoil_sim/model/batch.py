@@ -174,20 +174,27 @@ def peak_forces(
     return BatchPeaks(peak_force_n=out[0].copy(), peak_time_s=out[1].copy())
 
 
+#: The kernels' grid and refinement settings, in their argument order (after the glide
+#: duration): base step counts, the glide's step rule, the peak's error shares, the cap.
+_GRID_SETTINGS = (
+    STEPS_INITIAL_INFLATION,
+    STEPS_FILLING,
+    MIN_STEPS_GLIDE,
+    GLIDE_RATE_STEP_PRODUCT,
+    MAX_STEPS_GLIDE,
+    PEAK_ERROR_SHARE * CONTRACT_TIME_S,
+    PEAK_ERROR_SHARE * CONTRACT_FORCE_REL,
+    MAX_STEPS_STAGE,
+)
+
+
 def _peaks(engine, rows: np.ndarray, glide_duration_s: float) -> np.ndarray:
     """Peak force and time (2, n) of the drops of ``rows`` by :func:`.kernels.batch_peaks`."""
     out = np.empty((2, len(rows)))
     engine.batch_peaks(
         rows,
         float(glide_duration_s),
-        STEPS_INITIAL_INFLATION,
-        STEPS_FILLING,
-        MIN_STEPS_GLIDE,
-        GLIDE_RATE_STEP_PRODUCT,
-        MAX_STEPS_GLIDE,
-        PEAK_ERROR_SHARE * CONTRACT_TIME_S,
-        PEAK_ERROR_SHARE * CONTRACT_FORCE_REL,
-        MAX_STEPS_STAGE,
+        *_GRID_SETTINGS,
         out,
     )
     return out
@@ -273,14 +280,7 @@ def drop_outputs(
         engine.batch_outputs(
             rows[start:stop],
             float(glide_duration_s),
-            STEPS_INITIAL_INFLATION,
-            STEPS_FILLING,
-            MIN_STEPS_GLIDE,
-            GLIDE_RATE_STEP_PRODUCT,
-            MAX_STEPS_GLIDE,
-            PEAK_ERROR_SHARE * CONTRACT_TIME_S,
-            PEAK_ERROR_SHARE * CONTRACT_FORCE_REL,
-            MAX_STEPS_STAGE,
+            *_GRID_SETTINGS,
             math.radians(GLIDE_BAND_DEG),
             riser,
             glide,
