@@ -261,14 +261,39 @@ class DeployClient(Node):
         return True
 
     def _call(self, srv_type, name: str, request):
+        """Call the node's service once it can answer us; the reply.
+
+        ``wait_for_service`` sees only our side: our request writer and response reader
+        matched. The node's response writer matches our reader when the node has read our
+        announcement of it, and a reply sent before that is dropped (Fast DDS waits 100 ms,
+        then logs "client will not receive response"): the request acted on, the reply lost.
+        With 16 deploy commands starting on two cores that happened in CI. So the call also
+        waits for the node's latched ``phase`` on a subscription made after the client: the
+        node's participant reads our reader announcements in order, so the phase it sends us
+        shows it has matched the response reader before.
+        """
         client = self.create_client(srv_type, name, qos_profile=service_qos())
+        seen: list[str] = []
+        witness = self.create_subscription(
+            String,
+            node_namespace_of(self.target) + topics.PHASE.name,
+            lambda msg: seen.append(msg.data),
+            topics.qos_profile(topics.PHASE.qos),
+        )
         full_name = self.resolve_service_name(name)  # srv_name is the name as given
-        if not self._wait_for(lambda: self._served(client, full_name), self.timeout_s):
-            raise self._unreachable(full_name)
+        try:
+            if not self._wait_for(
+                lambda: self._served(client, full_name) and bool(seen), self.timeout_s
+            ):
+                served = client.service_is_ready()
+                raise self._unreachable(f'topic {witness.topic_name}' if served else full_name)
+        finally:
+            self.destroy_subscription(witness)
         future = client.call_async(request)
         if not self._wait_for(future.done, self.timeout_s):
             raise DeployError(
-                f'unreachable: {full_name} did not reply within {self.timeout_s:g} s',
+                f'unreachable: {full_name} did not reply within {self.timeout_s:g} s; the'
+                ' request was sent, so the node may have acted on it (see its phase topic)',
                 ExitStatus.UNREACHABLE,
             )
         return future.result()
