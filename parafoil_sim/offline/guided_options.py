@@ -6,11 +6,11 @@ parameter (``--max-bank-deg``, ``--ground-altitude-m``, ``--track-heading-deg``,
 ``left``, ``right``; each row holds until the next) and a wind profile ``--wind-profile
 FILE.csv`` (columns ``altitude_m``, ``east_mps``, ``north_mps``). A file with a missing
 column, a cell that is not a number or a row that breaks a rule is refused with a message
-that names the file, the row and the rule (exit 2, as for any bad input).
+that names the file, the row and the rule (exit 2, as for any bad input); the readers are
+:mod:`parafoil_sim.guided_files`.
 """
 
 import argparse
-import csv
 import dataclasses
 import math
 from pathlib import Path
@@ -20,6 +20,7 @@ from ..cli import option_name
 from ..guidance.controller import HomingController
 from ..guidance.flight import fly_guided
 from ..guidance.navigation import NavigationSettings
+from ..guided_files import read_brakes, read_wind_profile
 from ..model.guided import BrakeSchedule, GuidedInputs, WindProfile
 from ..model.guided_solver import GuidedFlight
 from ..model.parameters import InputError, OpeningInputs
@@ -78,52 +79,6 @@ def add_guided_options(parser: argparse.ArgumentParser) -> None:
 
 def _given(args: argparse.Namespace, names) -> dict[str, float]:
     return {n: number(n, getattr(args, n)) for n in names if getattr(args, n) is not None}
-
-
-def read_columns(path: Path, columns: tuple[str, ...]) -> list[tuple[float, ...]]:
-    """The rows of a CSV with a header holding ``columns``, as floats; refused by name."""
-    try:
-        with Path(path).open(newline='') as stream:
-            reader = csv.DictReader(stream)
-            missing = [c for c in columns if c not in (reader.fieldnames or ())]
-            if missing:
-                raise InputError(f'{path}: no column {missing[0]!r} (needs {", ".join(columns)})')
-            rows = []
-            for k, row in enumerate(reader, start=2):
-                values = []
-                for c in columns:
-                    try:
-                        value = float(row[c])
-                    except (TypeError, ValueError):
-                        message = f'{path}, line {k}: {c} = {row[c]!r} is not a number'
-                        raise InputError(message) from None
-                    if not math.isfinite(value):
-                        raise InputError(f'{path}, line {k}: {c} = {value} is not finite')
-                    values.append(value)
-                rows.append(tuple(values))
-    except (OSError, UnicodeDecodeError) as error:
-        raise InputError(f'{path}: cannot be read ({error})') from None
-    if not rows:
-        raise InputError(f'{path}: no rows')
-    return rows
-
-
-def read_brakes(path: Path) -> BrakeSchedule:
-    """The brake schedule of ``--brakes``."""
-    rows = read_columns(path, ('time_s', 'left', 'right'))
-    try:
-        return BrakeSchedule(*zip(*rows, strict=True))
-    except InputError as error:
-        raise InputError(f'{path}: {error}') from None
-
-
-def read_wind_profile(path: Path) -> WindProfile:
-    """The wind profile of ``--wind-profile``."""
-    rows = read_columns(path, ('altitude_m', 'east_mps', 'north_mps'))
-    try:
-        return WindProfile(*zip(*rows, strict=True))
-    except InputError as error:
-        raise InputError(f'{path}: {error}') from None
 
 
 def guided_setup(args: argparse.Namespace):
