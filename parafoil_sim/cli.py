@@ -20,7 +20,7 @@ import enum
 import os
 from pathlib import Path
 import sys
-from typing import Any, Iterable, NoReturn, Optional
+from typing import Any, Iterable, Mapping, NoReturn, Optional
 
 #: A long run shows its progress bar only after this many seconds, s.
 PROGRESS_DELAY_S = 1.0
@@ -108,6 +108,34 @@ def check_fits_in_memory(option: str, count: int, bytes_each: int) -> None:
             f'{option} {count} needs {count * bytes_each / 1e9:.3g} GB for its arrays; at most'
             f" {limit} fit in half of this machine's {memory_bytes() / 1e9:.3g} GB of memory"
         )
+
+
+def int_option(text: Optional[str], option: str, default: int, minimum: int) -> int:
+    """The integer of option ``option`` given as ``text`` (``default`` when None), >= minimum."""
+    if text is None:
+        return default
+    try:
+        value = int(text)
+    except ValueError:
+        raise UsageError(f'{option} {text!r} is not an integer') from None
+    if value < minimum:
+        raise UsageError(f'{option} {value} must be >= {minimum}')
+    return value
+
+
+def config_integer(
+    document: Mapping, key: str, minimum: int, default: Optional[int] = None
+) -> Optional[int]:
+    """The integer ``document[key]`` (``default`` when absent), at least ``minimum``.
+
+    The rule of every configuration file's counts and seeds; :class:`ConfigError` otherwise.
+    """
+    value = document.get(key, default)
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ConfigError(f'{key} = {value!r} must be an integer >= {minimum}')
+    return value
 
 
 def installed_config_path(name: str) -> Path:

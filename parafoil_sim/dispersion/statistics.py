@@ -1,7 +1,7 @@
 """The statistics an airdrop planner signs: where the loads land around the target.
 
 Two families of radii, both distribution-free (order statistics only, the percentile rule of
-:func:`parafoil_sim.loads.statistics.order_index`: ``x_(ceil(p N))``):
+:func:`parafoil_sim.order_statistics.order_index`: ``x_(ceil(p N))``):
 
 - **Miss distance**: the distance of each landing from the target; ``miss_median_m``,
   ``miss_p90_m``, ``miss_max_m`` and ``fraction_within_m`` (the share of landings within each
@@ -22,7 +22,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from ..loads.statistics import order_index
+from ..order_statistics import order_index
 
 #: The radii of ``fraction_within_m``, m.
 RADII_M: tuple[int, ...] = (25, 50, 100, 250)

@@ -22,7 +22,7 @@ from typing import Any, Mapping, Optional
 
 import numpy as np
 
-from ..cli import ConfigError, installed_config_path, read_yaml_file
+from ..cli import config_integer, ConfigError, installed_config_path, read_yaml_file
 from ..distributions import InputDistribution, parse_scatter, Scatter
 from ..model.parameters import GLIDE_DURATION_SPEC, InputError, OpeningInputs
 
@@ -84,8 +84,8 @@ def config_from_mapping(document: Any, source: str = '') -> LoadsConfig:
             f'unknown key {unknown[0]!r}; known: {", ".join(sorted(_TOP_LEVEL_KEYS))}'
         )
     scatter = parse_scatter(document)
-    samples = _optional_int(document, 'samples', minimum=1)
-    seed = _optional_int(document, 'seed', minimum=0)
+    samples = config_integer(document, 'samples', minimum=1)
+    seed = config_integer(document, 'seed', minimum=0)
     limit = document.get('limit_load_n')
     if limit is not None:
         limit = _positive(limit, 'limit_load_n')
@@ -97,15 +97,6 @@ def config_from_mapping(document: Any, source: str = '') -> LoadsConfig:
     except InputError as error:
         raise ConfigError(str(error)) from None
     return LoadsConfig(scatter, samples, seed, limit, glide, source)
-
-
-def _optional_int(document: Mapping, key: str, minimum: int) -> Optional[int]:
-    value = document.get(key)
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ConfigError(f'{key} = {value!r} must be an integer >= {minimum}')
-    return value
 
 
 def _positive(value: Any, name: str) -> float:

@@ -35,6 +35,7 @@ import numpy as np
 from ..cli import (
     check_fits_in_memory,
     ExitStatus,
+    int_option,
     OneLineParser,
     progress_bar,
     refuse_results_dir,
@@ -464,21 +465,9 @@ def parse_limits(texts: Sequence[str], outputs: Sequence[str]) -> dict[str, floa
     return limits
 
 
-def _int_option(text: Optional[str], option: str, default: int, minimum: int) -> int:
-    if text is None:
-        return default
-    try:
-        value = int(text)
-    except ValueError:
-        raise UsageError(f'{option} {text!r} is not an integer') from None
-    if value < minimum:
-        raise UsageError(f'{option} {value} must be >= {minimum}')
-    return value
-
-
 def _run(args: argparse.Namespace) -> int:
     config = load_config(args.config if args.config is not None else default_config_path())
-    samples = _int_option(
+    samples = int_option(
         args.samples,
         '--samples',
         config.samples if config.samples is not None else DEFAULT_SAMPLES,
@@ -487,7 +476,7 @@ def _run(args: argparse.Namespace) -> int:
     # Per drop: its inputs, peak force and time, and the sorted copy of the statistics.
     where = '--samples' if args.samples is not None else f'{config.source}: samples ='
     check_fits_in_memory(where, samples, 8 * (len(config.names) + 3))
-    seed = _int_option(
+    seed = int_option(
         args.seed, '--seed', config.seed if config.seed is not None else DEFAULT_SEED, 0
     )
     limit = config.limit_load_n

@@ -20,10 +20,11 @@ All three are distribution-free: they use the order statistics of the sample onl
 
 from dataclasses import dataclass
 from fractions import Fraction
-import math
 
 import numpy as np
 from scipy import stats
+
+from ..order_statistics import order_index
 
 #: The percentiles reported, as the keys of ``loads.json``.
 PERCENTILES: tuple[str, ...] = ('50', '90', '99', '99.9')
@@ -40,15 +41,6 @@ class Interval:
     value: float
     ci95_low: float
     ci95_high: float
-
-
-def order_index(fraction: Fraction, n: int) -> int:
-    """1-based rank ``k = ceil(p N)`` of the order statistic that estimates percentile p.
-
-    ``fraction`` is exact (a :class:`~fractions.Fraction`, e.g. ``Fraction('99.9') / 100``),
-    so ``ceil`` never lands one rank off through rounding.
-    """
-    return min(max(math.ceil(Fraction(fraction) * n), 1), n)
 
 
 def percentile_fraction(key: str) -> Fraction:

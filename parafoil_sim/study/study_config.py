@@ -18,7 +18,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..cli import ConfigError, installed_config_path, read_yaml_file
+from ..cli import config_integer, ConfigError, installed_config_path, read_yaml_file
 from ..distributions import InputDistribution, parse_scatter, Scatter
 from ..model.parameters import (
     DEFAULT_GLIDE_DURATION_S,
@@ -97,20 +97,13 @@ def config_from_mapping(data: Any, source: str = '') -> StudyConfig:
         )
     return StudyConfig(
         scatter=parse_scatter(data),
-        samples=_integer(data, 'samples', 4096, minimum=1),
-        seed=_integer(data, 'seed', 1, minimum=0),
-        num_resamples=_integer(data, 'num_resamples', 100, minimum=2),
+        samples=config_integer(data, 'samples', 1, 4096),
+        seed=config_integer(data, 'seed', 0, 1),
+        num_resamples=config_integer(data, 'num_resamples', 2, 100),
         conf_level=_conf_level(data.get('conf_level', 0.95)),
         glide_duration_s=_glide(data.get('glide_duration_s', DEFAULT_GLIDE_DURATION_S)),
         source=source,
     )
-
-
-def _integer(data: Mapping, key: str, default: int, minimum: int) -> int:
-    value = data.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ConfigError(f'{key} = {value!r} must be an integer >= {minimum}')
-    return value
 
 
 def _conf_level(value: Any) -> float:
