@@ -27,7 +27,7 @@ longer read: it is refused with a message that gives the entry in this schema.
 from dataclasses import dataclass
 import enum
 import math
-from typing import Any, Mapping
+from typing import Any, Mapping, Optional
 
 import numpy as np
 from scipy import stats
@@ -85,16 +85,18 @@ class InputDistribution:
     name: str
     kind: Kind
     parameters: tuple[float, ...]
+    #: The specification of the variable (bounds, unit): by default the model input's of
+    #: that name; a study's own variables (``landing_dispersion``'s ``scatter``) give theirs.
+    spec: Optional[InputSpec] = None
+    #: The section of the configuration file it is written in, for messages.
+    section: str = 'inputs'
 
     def __post_init__(self) -> None:
-        if self.name not in SPECS_BY_NAME:
-            raise ConfigError(f'inputs: unknown model input {self.name!r}; known: {_known()}')
+        if self.spec is None:
+            if self.name not in SPECS_BY_NAME:
+                raise ConfigError(f'inputs: unknown model input {self.name!r}; known: {_known()}')
+            object.__setattr__(self, 'spec', SPECS_BY_NAME[self.name])
         self.frozen()  # checks the parameters
-
-    @property
-    def spec(self) -> InputSpec:
-        """The model's specification of the input (bounds, unit)."""
-        return SPECS_BY_NAME[self.name]
 
     @property
     def unit(self) -> str:
@@ -104,7 +106,7 @@ class InputDistribution:
     def frozen(self):
         """The scipy.stats frozen distribution, or :class:`ConfigError` on bad parameters."""
         kind, p = self.kind, self.parameters
-        where = f'inputs.{self.name}: {kind.key} {list(p)}'
+        where = f'{self.section}.{self.name}: {kind.key} {list(p)}'
         if len(p) != len(kind.parameters) or not all(math.isfinite(v) for v in p):
             raise ConfigError(
                 f'{where}: expected {len(kind.parameters)} finite numbers'
@@ -169,7 +171,7 @@ class InputDistribution:
                 return column
             column[bad] = frozen.rvs(size=int(bad.sum()), random_state=rng)
         # reached only with far more than 1e-6 outside the range, which parse_input refuses
-        raise ConfigError(f'inputs.{self.name}: draws keep falling outside the bounds')
+        raise ConfigError(f'{self.section}.{self.name}: draws keep falling outside the bounds')
 
     def describe(self) -> str:
         """``normal(mean=200, std=10) kg``."""
@@ -231,16 +233,21 @@ def outside(spec: InputSpec, values: np.ndarray) -> np.ndarray:
     return bad
 
 
-def parse_scatter(document: Mapping) -> Scatter:
-    """Check the ``inputs`` and ``fixed`` sections of a parsed configuration."""
+def parse_scatter(document: Mapping, inputs_required: bool = True) -> Scatter:
+    """Check the ``inputs`` and ``fixed`` sections of a parsed configuration.
+
+    ``inputs_required``: a study whose draws are of other variables (``landing_dispersion``)
+    may vary no model input.
+    """
     fixed = document.get('fixed') or {}
     if not isinstance(fixed, Mapping):
         raise ConfigError('`fixed` must map model input names to values')
-    inputs = parse_inputs(document.get('inputs'))
+    raw = document.get('inputs')
+    inputs = parse_inputs(raw) if inputs_required or raw is not None else ()
     for name in fixed:
         if name not in SPECS_BY_NAME:
             raise ConfigError(f'fixed: unknown model input {name!r}; known: {_known()}')
-        if name in document['inputs']:
+        if name in (raw or {}):
             raise ConfigError(f'{name} is both varied (under `inputs`) and held (under `fixed`)')
     try:
         base = OpeningInputs.from_mapping({k: _fixed_value(k, v) for k, v in fixed.items()})
@@ -249,42 +256,53 @@ def parse_scatter(document: Mapping) -> Scatter:
     return Scatter(inputs, base)
 
 
-def parse_inputs(raw: Any) -> tuple[InputDistribution, ...]:
-    """Check the ``inputs`` section: each model input name to one distribution."""
+def parse_inputs(
+    raw: Any, specs: Mapping[str, InputSpec] = SPECS_BY_NAME, section: str = 'inputs'
+) -> tuple[InputDistribution, ...]:
+    """Check the ``inputs`` section: each model input name to one distribution.
+
+    ``specs`` and ``section``: the variables a section may vary (the model inputs by default)
+    and its name in the file.
+    """
     if not isinstance(raw, Mapping) or not raw:
+        example = next(iter(specs))
         raise ConfigError(
-            '`inputs` must map at least one model input to a distribution,'
-            ' e.g. {load_mass_kg: {uniform: [1000, 4000]}}'
+            f'`{section}` must map at least one of its variables to a distribution,'
+            f' e.g. {{{example}: {{normal: [mean, std]}}}}'
         )
-    return tuple(parse_input(name, entry) for name, entry in raw.items())
+    return tuple(parse_input(name, entry, specs, section) for name, entry in raw.items())
 
 
-def parse_input(name: Any, entry: Any) -> InputDistribution:
+def parse_input(
+    name: Any, entry: Any, specs: Mapping[str, InputSpec] = SPECS_BY_NAME, section: str = 'inputs'
+) -> InputDistribution:
     """Check one entry of ``inputs``: ``{kind: [parameters]}``, inside the input's bounds."""
-    if name not in SPECS_BY_NAME:
-        raise ConfigError(f'inputs: unknown model input {name!r}; known: {_known()}')
+    if name not in specs:
+        what = 'model input' if specs is SPECS_BY_NAME else 'variable'
+        raise ConfigError(f'{section}: unknown {what} {name!r}; known: {", ".join(specs)}')
     _refuse_old_form(name, entry)
     if not isinstance(entry, Mapping) or len(entry) != 1:
         raise ConfigError(
-            f'inputs.{name}: expected one distribution, e.g. {{uniform: [low, high]}}'
+            f'{section}.{name}: expected one distribution, e.g. {{uniform: [low, high]}}'
             f' or {{normal: [mean, std]}}; known: {", ".join(KNOWN_KEYS)}'
         )
     ((key, params),) = entry.items()
     try:
         kind = Kind.from_key(str(key))
     except ConfigError as error:
-        raise ConfigError(f'inputs.{name}: {error}') from None
+        raise ConfigError(f'{section}.{name}: {error}') from None
     if not isinstance(params, (list, tuple)) or not all(_is_number(v) for v in params):
         raise ConfigError(
-            f'inputs.{name}: {key} {params!r} is not a list of numbers'
+            f'{section}.{name}: {key} {params!r} is not a list of numbers'
             f' [{", ".join(kind.parameters)}]'
         )
-    item = InputDistribution(name, kind, tuple(float(v) for v in params))
+    item = InputDistribution(name, kind, tuple(float(v) for v in params), specs[name], section)
     probability = item.outside_probability()
     if probability > MAX_OUTSIDE_PROBABILITY:
         spec = item.spec
         raise ConfigError(
-            f'inputs.{name}: {item.describe()} puts {probability:.3g} of its probability outside'
+            f'{section}.{name}: {item.describe()} puts {probability:.3g} of its probability'
+            ' outside'
             f' the allowed {spec.with_unit(spec.bound_text())} (at most'
             f' {MAX_OUTSIDE_PROBABILITY:g}); truncate it (truncnorm) or narrow it'
         )
