@@ -33,6 +33,7 @@ setup(
             'live_view = parafoil_sim.live.live_view:main',
             'deploy_envelope = parafoil_sim.envelope.deploy_envelope:main',
             'homing_guidance = parafoil_sim.node.homing_guidance:main',
+            'landing_dispersion = parafoil_sim.dispersion.landing_dispersion:main',
         ],
     },
 )

@@ -107,7 +107,7 @@ def test_the_cycle_finder_finds_a_circle():
 
 #: The packages of the offline command-line tools: each is a thin shell over the model and the
 #: shared modules (model_options, result_files, figures, distributions, cli), never over another.
-OFFLINE_TOOLS = ('offline', 'study', 'loads', 'calibration', 'envelope')
+OFFLINE_TOOLS = ('offline', 'study', 'loads', 'calibration', 'envelope', 'dispersion')
 
 
 def test_no_offline_tool_imports_another():

@@ -1,9 +1,10 @@
 """The tables of the README and docs/ that restate code are checked against the code.
 
 Every row of a Markdown table whose first cell names a numeric parameter (a model input, a
-node setting or a telemetry parameter) must give that parameter's default, and its bound
-where the table has an ``allowed`` column, exactly as the one spec list states them; and
-every such parameter appears in at least one table, so a new input cannot go undocumented.
+node setting, a telemetry parameter or a variable that landing_dispersion scatters) must give
+that parameter's default, and its bound where the table has an ``allowed`` column, exactly as
+the one spec list states them; and every such parameter appears in at least one table, so a
+new input cannot go undocumented.
 The topic table is checked in ``test_telemetry_contract.py``.
 """
 
@@ -13,7 +14,11 @@ import re
 
 import pytest
 
+from parafoil_sim.dispersion.config import SCATTER_SPECS_BY_NAME
 from parafoil_sim.node.parameters import NUMERIC_BY_NAME
+
+#: Every numeric parameter a table may restate: the node's and landing_dispersion's scatter.
+SPECS = {**NUMERIC_BY_NAME, **SCATTER_SPECS_BY_NAME}
 
 REPO = Path(__file__).resolve().parents[1]
 PAGES = [REPO / 'README.md', *sorted((REPO / 'docs').glob('*.md'))]
@@ -53,7 +58,7 @@ def _rows():
         for header, rows in _tables(page.read_text(encoding='utf-8')):
             for row in rows:
                 names = _names(row[0])
-                if all(name in NUMERIC_BY_NAME for name in names):
+                if all(name in SPECS for name in names):
                     yield page.relative_to(REPO), header, row, names
 
 
@@ -68,7 +73,7 @@ def test_tables_were_found():
 def test_row_states_the_spec(page, header, row, names):
     if len(names) > 1:
         return  # a row for several parameters only names them
-    spec = NUMERIC_BY_NAME[names[0]]
+    spec = SPECS[names[0]]
     if 'default' in header:
         stated = _number(row[header.index('default')])
         assert stated == pytest.approx(spec.default, rel=1e-12, abs=1e-15), (page, row)
@@ -78,5 +83,5 @@ def test_row_states_the_spec(page, header, row, names):
 
 def test_every_parameter_is_in_a_table():
     documented = {name for _, header, _, names in ROWS if 'default' in header for name in names}
-    missing = sorted(set(NUMERIC_BY_NAME) - documented)
+    missing = sorted(set(SPECS) - documented)
     assert not missing, f'parameters in no docs table with a default column: {missing}'

@@ -9,6 +9,7 @@ import sys
 import pytest
 import yaml
 
+from parafoil_sim.dispersion import config as dispersion_config
 from parafoil_sim.distributions import InputDistribution, Kind
 from parafoil_sim.loads import config as loads_config
 from parafoil_sim.offline.conditions import load_conditions
@@ -44,6 +45,11 @@ def _loads(path: Path) -> None:
     assert config.inputs and all(isinstance(i, InputDistribution) for i in config.inputs)
 
 
+def _dispersion(path: Path) -> None:
+    config = dispersion_config.load_config(path)
+    assert config.scatter and config.target is not None
+
+
 def _conditions(path: Path) -> None:
     assert len(load_conditions(path)) > 0
 
@@ -51,6 +57,7 @@ def _conditions(path: Path) -> None:
 LOADERS = {
     'design_loads.yaml': _loads,
     'foxglove_layout.json': _foxglove_layout,
+    'landing_dispersion.yaml': _dispersion,
     'opening_node.yaml': _ros_params_file,
     'paper_conditions.yaml': _conditions,
     'recorder.yaml': _ros_params_file,
