@@ -3,8 +3,8 @@
 The loop through ROS, as a user runs it: the node, the reference guidance node in the same
 namespace with a target, and ``deploy --wait`` printing the landing. The guidance node reads
 only the sensor topics; the landing must be far closer to the target than the same drop
-without brakes (the model's guided solver, offline), and the node must have taken its
-commands.
+without brakes (the model's guided solver, offline), and within the miss that the same
+draw flown offline (``fly_guided``, the same law and noise seed) predicts.
 """
 
 import math
@@ -16,6 +16,9 @@ import subprocess
 from node_helpers import NodeProcess, run_deploy
 import pytest
 
+from parafoil_sim.guidance.controller import HomingController
+from parafoil_sim.guidance.flight import fly_guided
+from parafoil_sim.guidance.navigation import NavigationSettings
 from parafoil_sim.model.guided import GuidedInputs
 from parafoil_sim.model.guided_solver import solve_guided
 from parafoil_sim.model.parameters import OpeningInputs
@@ -27,6 +30,9 @@ ALTITUDE_M = 500.0
 TARGET_EN_M = (250.0, 150.0)
 RTF = 10.0
 MISS = re.compile(r'; miss ([0-9.]+) m, bearing')
+#: 'A few metres' of issue 19's live test.
+FEW_M = 5.0
+POINT = re.compile(r'([-0-9.]+) m east, ([-0-9.]+) m north')
 
 
 def test_the_guidance_node_steers_the_drop_onto_its_target(venv_bin, tmp_path):
@@ -52,6 +58,7 @@ def test_the_guidance_node_steers_the_drop_onto_its_target(venv_bin, tmp_path):
         landing = [line for line in done.stdout.splitlines() if line.startswith('landing:')]
         assert landing, done.stdout
         miss_m = float(MISS.search(landing[0]).group(1))
+        live_en = tuple(float(v) for v in POINT.search(landing[0]).groups())
     finally:
         guidance.send_signal(signal.SIGINT)
         guidance_status = guidance.wait(timeout=10.0)
@@ -65,6 +72,25 @@ def test_the_guidance_node_steers_the_drop_onto_its_target(venv_bin, tmp_path):
     assert unbraked.landed and unguided_miss_m > 1000.0  # the target is not on its way
     print(f'homing_guidance: miss {miss_m:.1f} m; without brakes {unguided_miss_m:.0f} m')
     assert miss_m < 0.1 * unguided_miss_m, (miss_m, unguided_miss_m)
+    # The same draw offline: the node's sensor noise (seed 0), the law at the live rate in
+    # simulated time (50 Hz of wall time at real_time_factor 10 is 5 Hz of drop time).
+    settings = TelemetrySettings(sensor_noise=True, target_latitude_deg=lat,
+                                 target_longitude_deg=lon)  # fmt: skip
+    navigation = NavigationSettings(
+        target_latitude_deg=lat,
+        target_longitude_deg=lon,
+        magnetic_declination_deg=settings.magnetic_declination_deg,
+        magnetic_inclination_deg=settings.magnetic_inclination_deg,
+    )
+    offline = fly_guided(inputs, HomingController(navigation), None, settings,
+                         control_rate_hz=50.0 / RTF, glide_duration_s=600.0).landing  # fmt: skip
+    apart_m = math.hypot(live_en[0] - offline.east_m, live_en[1] - offline.north_m)
+    print(f'offline prediction: miss {offline.miss_m:.1f} m, {apart_m:.1f} m from the live one')
+    # Issue 19: the live drop lands within the miss the offline flight predicts, to a few
+    # metres (the live ticks fall at other times and read other noise samples). Four runs
+    # here: live 40.3 to 42.5 m against 41.8 m offline; the landing points themselves were
+    # 17 to 50 m apart, on that circle around the target at other bearings.
+    assert miss_m <= offline.miss_m + FEW_M, (miss_m, offline.miss_m)
 
 
 @pytest.mark.parametrize('bad', ['control_rate_hz:=0.0', 'target_latitude_deg:=91.0'])

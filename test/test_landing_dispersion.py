@@ -173,6 +173,8 @@ def test_landings_json_is_the_order_statistics_of_landings_csv(tmp_path):
         for radius in ('25', '50', '100', '250'):
             share = np.count_nonzero(miss <= float(radius)) / len(miss)
             assert stats['fraction_within_m'][radius] == share
+    # windy draws (a 2 m/s wind scaled and turned, the heading at release unknown)
+    assert record['guided']['cep50_m'] < record['unguided']['cep50_m']
     assert record['guided']['miss_median_m'] < record['unguided']['miss_median_m']
 
 
