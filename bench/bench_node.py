@@ -1,10 +1,13 @@
 """Benchmark of opening_node against a bare rclpy publisher timer (the floor). Not a test.
 
-For each rate (100 Hz and 1000 Hz) and each repeat, three publishers run one after the other in
+For each rate (100 Hz and 1000 Hz) and each repeat, four publishers run one after the other in
 the same run, each as its own process:
 
 - ``node``: the installed ``opening_node`` (``-p update_rate_hz:=R``), the validation drop at
   real time (11.49 s simulated);
+- ``node_guided``: the same, with the installed ``homing_guidance`` beside it (10 Hz, a
+  target 360 m away) steering the drop from full open: the node's CPU with its brake
+  commands coming in, and the guidance node's own;
 - ``bare``: this file in ``--role bare``: an rclpy node whose timer (steady clock, the same
   spin loop and the same EventsExecutor as the node) publishes the same four messages per
   tick with fixed content (odometry and three Float64) for the same wall time, behind the
@@ -40,7 +43,9 @@ import time
 
 NS_PREFIX = '/bench'
 CLK_TCK = os.sysconf('SC_CLK_TCK')
-KINDS = ('node', 'bare', 'bare_single')
+KINDS = ('node', 'node_guided', 'bare', 'bare_single')
+#: Where node_guided's homing_guidance steers: 300 m east, 200 m north of the deploy point.
+GUIDED_TARGET_EN_M = (300.0, 200.0)
 TARGET = {'rate_100': 0.99, 'rate_1000': 0.95, 'p99_ratio': 1.5, 'cpu_ratio': 1.5}
 
 
@@ -180,10 +185,28 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / CLK_TCK  # utime, stime (fields 14 and 15)
 
 
+def guidance_command(bin_dir: Path, namespace: str) -> list:
+    """homing_guidance in ``namespace`` with a target near the node's default deploy point."""
+    from parafoil_sim.model.geodesy import LocalTangentPlane
+    from parafoil_sim.model.telemetry import TelemetrySettings
+
+    home = TelemetrySettings()
+    plane = LocalTangentPlane(home.deploy_latitude_deg, home.deploy_longitude_deg)
+    lat, lon = plane.geodetic_deg(*GUIDED_TARGET_EN_M, 0.0)
+    target = ['-p', f'target_latitude_deg:={lat!r}', '-p', f'target_longitude_deg:={lon!r}']
+    return [str(bin_dir / 'homing_guidance'), '--ros-args', '-r', f'__ns:={namespace}', *target]
+
+
 def measure(kind: str, rate_hz: float, duration_s: float, bin_dir: Path) -> dict:
-    """One drop of one publisher, timed by a separate subscriber process."""
+    """One drop of one publisher, timed by a separate subscriber process.
+
+    ``node_guided``: the node with ``homing_guidance`` beside it (10 Hz, a target 360 m from
+    the deploy point), reading the sensor topics and publishing ``brake_command``; the CPU
+    is the node's, the guidance node's apart as ``guidance_cpu_s``.
+    """
     namespace = f'{NS_PREFIX}_{kind}_{int(rate_hz)}_{os.getpid()}'
-    if kind == 'node':
+    companion = guidance_command(bin_dir, namespace) if kind == 'node_guided' else None
+    if kind in ('node', 'node_guided'):
         command = [
             str(bin_dir / 'opening_node'),
             '--ros-args',
@@ -198,7 +221,7 @@ def measure(kind: str, rate_hz: float, duration_s: float, bin_dir: Path) -> dict
         command += ['--rate', str(rate_hz), '--duration', str(duration_s)]
         command += ['--executor', executor]
     subscriber = [sys.executable, __file__, '--role', 'subscriber', '--ns', namespace]
-    return time_drop(kind, rate_hz, command, subscriber)
+    return time_drop(kind, rate_hz, command, subscriber, companion)
 
 
 def stop_process(process: subprocess.Popen, timeout_s: float = 10.0) -> None:
@@ -212,12 +235,20 @@ def stop_process(process: subprocess.Popen, timeout_s: float = 10.0) -> None:
             process.wait()
 
 
-def time_drop(kind: str, rate_hz: float, publisher_cmd: list, subscriber_cmd: list) -> dict:
+def time_drop(
+    kind: str, rate_hz: float, publisher_cmd: list, subscriber_cmd: list, companion_cmd=None
+) -> dict:
     """Start a publisher and its timing subscriber; the subscriber's figures and the CPU.
 
     The subscriber says ``ready`` once matched, starts timing on ``go`` and prints one JSON
-    line of figures; the publisher's CPU seconds over that span are added as ``cpu_s``.
+    line of figures; the publisher's CPU seconds over that span are added as ``cpu_s``, a
+    companion's (``companion_cmd``, started first) as ``guidance_cpu_s``.
     """
+    companion = None
+    if companion_cmd is not None:
+        companion = subprocess.Popen(
+            companion_cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+        )
     publisher = subprocess.Popen(
         publisher_cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
     )
@@ -229,14 +260,19 @@ def time_drop(kind: str, rate_hz: float, publisher_cmd: list, subscriber_cmd: li
         if line != 'ready':
             raise RuntimeError(f'{kind} at {rate_hz} Hz: subscriber said {line!r}')
         cpu_start = cpu_seconds(publisher.pid)
+        companion_start = cpu_seconds(companion.pid) if companion else 0.0
         subscriber.stdin.write('go\n')
         subscriber.stdin.flush()
         result = json.loads(subscriber.stdout.readline())
         result['cpu_s'] = cpu_seconds(publisher.pid) - cpu_start
+        if companion is not None:
+            result['guidance_cpu_s'] = cpu_seconds(companion.pid) - companion_start
         subscriber.wait(timeout=10.0)
     finally:
         stop_process(subscriber)
         stop_process(publisher)
+        if companion is not None:
+            stop_process(companion)
     result.update(kind=kind, setpoint_hz=rate_hz)
     return result
 
@@ -259,6 +295,14 @@ def report_targets(summary: dict, rates) -> None:
             f' {"met" if share >= need else "NOT met"}); p99 gap {p99:.2f} x bare'
             f' ({"met" if p99 <= TARGET["p99_ratio"] else "NOT met"}); CPU {cpu:.2f} x bare'
             f' ({"met" if cpu <= TARGET["cpu_ratio"] else "NOT met"})'
+        )
+        guided = summary[f'node_guided_{int(rate)}']
+        print(
+            f'  {rate:.0f} Hz, node steered by homing_guidance: rate'
+            f' {100 * guided["rate_hz"] / rate:.1f} %, p99 gap'
+            f' {guided["gap_p99_ms"] / bare["gap_p99_ms"]:.2f} x bare, CPU'
+            f' {guided["cpu_s"] / bare["cpu_s"]:.2f} x bare ({guided["cpu_s"] / node["cpu_s"]:.2f}'
+            f' x the unsteered node); homing_guidance itself {guided["guidance_cpu_s"]:.2f} s'
         )
 
 
@@ -304,6 +348,8 @@ def orchestrate(options: argparse.Namespace) -> int:
             r = runs[kind, rate]
             figures = {k: median_of(r, k) for k in ('rate_hz', 'gap_median_ms', 'gap_p99_ms')}
             figures['cpu_s'] = median_of(r, 'cpu_s')
+            if kind == 'node_guided':
+                figures['guidance_cpu_s'] = median_of(r, 'guidance_cpu_s')
             summary[f'{kind}_{int(rate)}'] = figures
             print(
                 f'| {rate:.0f} Hz | {kind} | {figures["rate_hz"]:.2f} |'

@@ -75,6 +75,40 @@ def test_wind_estimate_in_a_turn():
     assert estimate.sink_mps == pytest.approx(SINK, rel=1e-9)
 
 
+def test_wind_estimate_after_the_window_slid_for_an_hour_is_the_windows_least_squares():
+    """The estimator keeps running sums; after 36 000 ticks (the window slid 120 times) its
+    fit must still be the ridge least squares of the window's own samples, solved here by
+    numpy (lstsq on the augmented system), to 1e-9 m/s."""
+    import numpy as np
+
+    rng = np.random.default_rng(4)
+    estimator = WindEstimator(window_s=30.0)
+    rows = []
+    heading = 0.0
+    for i in range(36_000):
+        heading += rng.normal(0.0, 0.05)
+        v_e = HORIZONTAL * math.sin(heading) + 3.0 + rng.normal(0.0, 0.3)
+        v_n = HORIZONTAL * math.cos(heading) - 1.0 + rng.normal(0.0, 0.3)
+        estimate = estimator.update(Navigation(i * 0.1, 0, 0, 500, v_e, v_n, -SINK, heading, True))
+        rows.append((i * 0.1, v_e, v_n, heading))
+    t_end = rows[-1][0]
+    window = np.array([r for r in rows if r[0] >= t_end - 30.0])
+    n = len(window)
+    ridge = math.sqrt(WindEstimator.RIDGE * n)
+    # unknowns (w_E, w_N, V); rows: v_E = w_E + V sin psi, v_N = w_N + V cos psi; ridge on w
+    a = np.zeros((2 * n + 2, 3))
+    b = np.zeros(2 * n + 2)
+    a[:n, 0], a[:n, 2], b[:n] = 1.0, np.sin(window[:, 3]), window[:, 1]
+    a[n : 2 * n, 1], a[n : 2 * n, 2], b[n : 2 * n] = 1.0, np.cos(window[:, 3]), window[:, 2]
+    a[2 * n, 0] = a[2 * n + 1, 1] = ridge
+    (w_e, w_n, airspeed), *_ = np.linalg.lstsq(a, b, rcond=None)
+    spread = 1.0 - (np.sin(window[:, 3]).sum() ** 2 + np.cos(window[:, 3]).sum() ** 2) / n**2
+    assert spread > WindEstimator.MIN_HEADING_SPREAD  # the fit is the one returned
+    assert estimate.east_mps == pytest.approx(w_e, abs=1e-9)
+    assert estimate.north_mps == pytest.approx(w_n, abs=1e-9)
+    assert estimate.airspeed_mps == pytest.approx(airspeed, abs=1e-9)
+
+
 def test_calm_from_above_the_target_spirals_down_onto_it():
     track, modes = fly(HomingGuidance(), 0.0, 0.0, 1000.0, 0.0)
     _, east, north, _, _ = track[-1]

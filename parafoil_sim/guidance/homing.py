@@ -160,30 +160,30 @@ class WindEstimator:
     def __init__(self, window_s: float):
         self._window_s = window_s
         self._samples: deque = deque()
+        #: Running sums over the window of sin psi, cos psi, v_E, v_N, v_E sin psi + v_N cos
+        #: psi and v_up: each tick adds its terms and takes off those that leave the window,
+        #: so a tick costs the same however long the window (a new sum per tick was 60 % of a
+        #: guided flight's time at a 30 s window).
+        self._sums = [0.0] * 6
         self._observed: Optional[WindEstimate] = None
 
     def update(self, nav: Navigation) -> WindEstimate:
         """Add one tick and return the estimate over the window."""
-        self._samples.append(
-            (
-                nav.time_s,
-                nav.velocity_east_mps,
-                nav.velocity_north_mps,
-                nav.velocity_up_mps,
-                math.sin(nav.heading_rad),
-                math.cos(nav.heading_rad),
-            )
-        )
+        sin_psi, cos_psi = math.sin(nav.heading_rad), math.cos(nav.heading_rad)
+        ve, vn = nav.velocity_east_mps, nav.velocity_north_mps
+        terms = (sin_psi, cos_psi, ve, vn, ve * sin_psi + vn * cos_psi, nav.velocity_up_mps)
+        self._samples.append((nav.time_s, terms))
+        sums = self._sums
+        for k, term in enumerate(terms):
+            sums[k] += term
         while self._samples[0][0] < nav.time_s - self._window_s:
-            self._samples.popleft()
+            _, old = self._samples.popleft()
+            for k, term in enumerate(old):
+                sums[k] -= term
         n = len(self._samples)
         ridge = self.RIDGE * n
-        sum_s = sum(s[4] for s in self._samples)
-        sum_c = sum(s[5] for s in self._samples)
-        sum_e = sum(s[1] for s in self._samples)
-        sum_n = sum(s[2] for s in self._samples)
-        sum_v = sum(s[1] * s[4] + s[2] * s[5] for s in self._samples)
-        sink = -sum(s[3] for s in self._samples) / n
+        sum_s, sum_c, sum_e, sum_n, sum_v, sum_up = sums
+        sink = -sum_up / n
         spread = 1.0 - (sum_s * sum_s + sum_c * sum_c) / (n * n)
         if spread < self.MIN_HEADING_SPREAD and self._observed is not None:
             held = self._observed
