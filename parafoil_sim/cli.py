@@ -20,7 +20,7 @@ import enum
 import os
 from pathlib import Path
 import sys
-from typing import Any, Iterable, Mapping, NoReturn, Optional
+from typing import Any, Callable, Iterable, Mapping, NoReturn, Optional
 
 #: A long run shows its progress bar only after this many seconds, s.
 PROGRESS_DELAY_S = 1.0
@@ -108,6 +108,27 @@ def check_fits_in_memory(option: str, count: int, bytes_each: int) -> None:
             f'{option} {count} needs {count * bytes_each / 1e9:.3g} GB for its arrays; at most'
             f" {limit} fit in half of this machine's {memory_bytes() / 1e9:.3g} GB of memory"
         )
+
+
+def run_tool(
+    prog: str, body: Callable[[argparse.Namespace], int], args: argparse.Namespace
+) -> int:
+    """Run an offline tool's ``body(args)``: its exit status, or a refusal in one line.
+
+    Bad input (:class:`UsageError`, :class:`ConfigError`, a model input's ``InputError``)
+    prints ``prog: error: why`` and gives exit 2; Ctrl-C prints that nothing was written and
+    gives 130. The tools write their results only at the end, so both leave nothing behind.
+    """
+    from .model.input_specs import InputError
+
+    try:
+        return body(args)
+    except (UsageError, ConfigError, InputError) as error:
+        print(f'{prog}: error: {error}', file=sys.stderr)
+        return ExitStatus.BAD_INPUT
+    except KeyboardInterrupt:
+        print(f'{prog}: interrupted; nothing written', file=sys.stderr)
+        return ExitStatus.INTERRUPTED
 
 
 def int_option(text: Optional[str], option: str, default: int, minimum: int) -> int:

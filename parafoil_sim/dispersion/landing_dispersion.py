@@ -25,15 +25,13 @@ from typing import Optional, Sequence
 import numpy as np
 
 from ..cli import (
-    ConfigError,
     ExitStatus,
     int_option,
     OneLineParser,
     progress_bar,
     refuse_results_dir,
-    UsageError,
+    run_tool,
 )
-from ..model.parameters import InputError
 from .config import (
     default_config_path,
     DEFAULT_SAMPLES,
@@ -215,15 +213,7 @@ def write_results(
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Run the study; exit status 0 on success, 2 on bad input, 130 interrupted."""
-    args = build_parser().parse_args(argv)
-    try:
-        return _run(args)
-    except (UsageError, ConfigError, InputError) as error:
-        print(f'{PROG}: error: {error}', file=sys.stderr)
-        return ExitStatus.BAD_INPUT
-    except KeyboardInterrupt:
-        print(f'{PROG}: interrupted; nothing written', file=sys.stderr)
-        return ExitStatus.INTERRUPTED
+    return run_tool(PROG, _run, build_parser().parse_args(argv))
 
 
 def _run(args: argparse.Namespace) -> int:

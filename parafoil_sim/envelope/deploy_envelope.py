@@ -27,10 +27,11 @@ from ..cli import (
     option_name,
     progress_bar,
     refuse_results_dir,
+    run_tool,
     UsageError,
 )
 from ..model.outputs import GLIDE_BAND_DEG
-from ..model.parameters import DEFAULT_GLIDE_DURATION_S, InputError, OpeningInputs, SPECS_BY_NAME
+from ..model.parameters import DEFAULT_GLIDE_DURATION_S, OpeningInputs, SPECS_BY_NAME
 from ..model_options import add_input_options, input_overrides, number
 from ..result_files import write_csv
 from .search import altitude_ladder_m, Envelope, find_envelope, TOLERANCE_M
@@ -186,15 +187,7 @@ def write_results(out: Path, envelope: Envelope) -> None:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Console entry point; exit status 0 on success, 2 on bad input."""
-    args = build_parser().parse_args(argv)
-    try:
-        return _run(args)
-    except (UsageError, InputError) as error:
-        print(f'{PROG}: error: {error}', file=sys.stderr)
-        return ExitStatus.BAD_INPUT
-    except KeyboardInterrupt:
-        print(f'{PROG}: interrupted; nothing written', file=sys.stderr)
-        return ExitStatus.INTERRUPTED
+    return run_tool(PROG, _run, build_parser().parse_args(argv))
 
 
 def _run(args: argparse.Namespace) -> int:

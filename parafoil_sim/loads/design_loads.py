@@ -39,12 +39,12 @@ from ..cli import (
     OneLineParser,
     progress_bar,
     refuse_results_dir,
+    run_tool,
     UsageError,
 )
 from ..model.batch import drop_outputs
 from ..model.outputs import OUTPUTS_BY_NAME, parse_output_names
-from ..model.parameters import InputError
-from .config import ConfigError, default_config_path, load_config, LoadsConfig
+from .config import default_config_path, load_config, LoadsConfig
 from .statistics import (
     exceedance,
     Interval,
@@ -430,15 +430,7 @@ def write_results(out: Path, config: LoadsConfig, result: DesignLoads) -> None:
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Run the study; exit status 0 on success, 2 on bad input."""
-    args = build_parser().parse_args(argv)
-    try:
-        return _run(args)
-    except (UsageError, ConfigError, InputError) as error:
-        print(f'{PROG}: error: {error}', file=sys.stderr)
-        return ExitStatus.BAD_INPUT
-    except KeyboardInterrupt:
-        print(f'{PROG}: interrupted; nothing written', file=sys.stderr)
-        return ExitStatus.INTERRUPTED
+    return run_tool(PROG, _run, build_parser().parse_args(argv))
 
 
 def parse_limits(texts: Sequence[str], outputs: Sequence[str]) -> dict[str, float]:

@@ -34,11 +34,11 @@ from ..cli import (
     ExitStatus,
     OneLineParser,
     progress_bar,
+    run_tool,
     UsageError,
 )
 from ..model.batch import BatchOutputs, drop_outputs, peak_forces
 from ..model.outputs import GLIDE_OUTPUTS, OUTPUTS_BY_NAME, parse_output_names
-from ..model.parameters import InputError
 from .estimators import (
     convergence,
     METHODS,
@@ -46,7 +46,7 @@ from .estimators import (
     SobolIndices,
     study_method,
 )
-from .study_config import ConfigError, default_config_path, load_config, StudyConfig
+from .study_config import default_config_path, load_config, StudyConfig
 
 PROG = 'sobol_study'
 DEFAULT_OUT_DIR = 'sobol_results'
@@ -337,15 +337,7 @@ def write_convergence(
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Run the study; exit status 0 on success, 2 on bad input (see :class:`.ExitStatus`)."""
-    args = build_parser().parse_args(argv)
-    try:
-        return _run(args)
-    except (UsageError, ConfigError, InputError) as error:
-        print(f'{PROG}: error: {error}', file=sys.stderr)
-        return ExitStatus.BAD_INPUT
-    except KeyboardInterrupt:
-        print(f'{PROG}: interrupted; nothing written', file=sys.stderr)
-        return ExitStatus.INTERRUPTED
+    return run_tool(PROG, _run, build_parser().parse_args(argv))
 
 
 def _run(args: argparse.Namespace) -> int:
