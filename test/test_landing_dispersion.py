@@ -200,6 +200,23 @@ def test_a_users_controller_named_module_class_flies_the_guided_drops(tmp_path):
     assert max(guided) < 0.25 * min(unguided), (guided, unguided)
 
 
+def test_two_worker_processes_land_every_draw_where_one_does(tmp_path):
+    """``--jobs 2`` flies the draws in two spawned workers (a user's controller among them,
+    imported there by name): landings.csv is byte for byte that of one process."""
+    document = study(samples=4, controller='dispersion_controllers:FullLeft')
+    assert run(tmp_path, document, 'one')[0] == 0
+    assert run(tmp_path, document, 'two', '--jobs', '2')[0] == 0
+    one = (tmp_path / 'one' / 'landings.csv').read_bytes()
+    assert (tmp_path / 'two' / 'landings.csv').read_bytes() == one
+
+
+@pytest.mark.parametrize('jobs', ['0', 'two', '100000'])
+def test_a_bad_jobs_count_is_refused(tmp_path, capsys, jobs):
+    assert run(tmp_path, study(), 'out', '--jobs', jobs)[0] == 2
+    assert '--jobs' in capsys.readouterr().err
+    assert not (tmp_path / 'out').exists()
+
+
 # ------------------------------------------------------------- the installed executable
 def test_the_installed_executable_writes_its_files_and_never_overwrites(tmp_path, venv_bin):
     config = write(tmp_path, study(samples=3))

@@ -10,8 +10,12 @@ plane (:func:`parafoil_sim.model.telemetry.landing_summary`), so the guided one 
 what a stack reading the fix would measure, without the noise.
 """
 
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
+from functools import partial
 import math
+import multiprocessing
+import signal
 from typing import Callable, Optional
 
 import numpy as np
@@ -129,29 +133,57 @@ def fly_with_controller(config: DispersionConfig, drop: Drop):
     )
 
 
+def fly_draw(config: DispersionConfig, row: np.ndarray, noise_seed: int) -> tuple[float, ...]:
+    """One draw flown twice: where each landed, and how long the guided flight took.
+
+    ``(guided east, guided north, unguided east, unguided north)`` in m from the target (NaN
+    for a drop that did not land), then the guided flight's simulated duration, s.
+    """
+    drop = drop_of(config, row, noise_seed)
+    guided = fly_with_controller(config, drop)
+    unguided = fly_unguided(config, drop)
+    return (*en_of_target(guided.landing), *en_of_target(unguided), guided.final.time_s)
+
+
+def _ignore_sigint() -> None:
+    """A worker leaves Ctrl-C to the parent, which stops the pool and says so once."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def fly_draws(
     config: DispersionConfig,
     samples: int,
     seed: int,
     progress: Optional[Callable[[int], None]] = None,
+    jobs: int = 1,
 ) -> Landings:
     """Draw ``samples`` drops from ``config`` with ``seed``; fly each guided and unguided.
 
-    The draws come first (every column, then the noise seeds) from one generator, so a run
-    with fewer samples is not a prefix of one with more, but the same seed and count always
-    give the same draws.
+    The draws come first (every column, then the noise seeds) from one generator, so the
+    same seed and count always give the same draws. With ``jobs`` > 1 the draws are flown by
+    that many worker processes (started fresh, ``spawn``); each draw depends only on its row
+    and seed, so the landings are the same for any ``jobs``.
     """
     rng = np.random.default_rng(seed)
     draws = config.sample(rng, samples)
     noise_seeds = rng.integers(0, NOISE_SEED_END, size=samples)
+    flights = (partial(fly_draw, config), draws, [int(s) for s in noise_seeds])
     points = np.full((samples, 4), math.nan)
     flown_s = 0.0
-    for k in range(samples):
-        drop = drop_of(config, draws[k], int(noise_seeds[k]))
-        guided = fly_with_controller(config, drop)
-        flown_s += guided.final.time_s
-        points[k, :2] = en_of_target(guided.landing)
-        points[k, 2:] = en_of_target(fly_unguided(config, drop))
-        if progress is not None:
-            progress(1)
+    if jobs == 1:
+        results = map(*flights)
+        pool = None
+    else:
+        context = multiprocessing.get_context('spawn')
+        pool = ProcessPoolExecutor(jobs, mp_context=context, initializer=_ignore_sigint)
+        results = pool.map(*flights)
+    try:
+        for k, result in enumerate(results):
+            points[k] = result[:4]
+            flown_s += result[4]
+            if progress is not None:
+                progress(1)
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
     return Landings(draws, noise_seeds, *points.T, flight_time_s=flown_s)

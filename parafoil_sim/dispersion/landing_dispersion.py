@@ -17,6 +17,7 @@ one-line message and exit status 2 before anything is flown or written.
 import argparse
 import json
 import math
+import os
 from pathlib import Path
 import sys
 import time
@@ -31,6 +32,7 @@ from ..cli import (
     progress_bar,
     refuse_results_dir,
     run_tool,
+    UsageError,
 )
 from .config import (
     default_config_path,
@@ -46,6 +48,8 @@ PROG = 'landing_dispersion'
 DEFAULT_OUT_DIR = 'landing_dispersion_results'
 RESULT_FILES = ('landings.json', 'landings.csv', 'landings.png')
 MODES = ('guided', 'unguided')
+#: Most worker processes: four per core (more only queue for the cores).
+MAX_JOBS = 4 * (os.cpu_count() or 1)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -67,6 +71,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         '--seed', default=None, help=f'sampling seed (default: config, else {DEFAULT_SEED})'
+    )
+    parser.add_argument(
+        '--jobs',
+        default='1',
+        metavar='N',
+        help='worker processes flying the draws (default 1; the landings are the same for any N)',
     )
     parser.add_argument(
         '--out',
@@ -227,11 +237,14 @@ def _run(args: argparse.Namespace) -> int:
     seed = int_option(
         args.seed, '--seed', config.seed if config.seed is not None else DEFAULT_SEED, 0
     )
+    jobs = int_option(args.jobs, '--jobs', 1, 1)
+    if jobs > MAX_JOBS:
+        raise UsageError(f'--jobs {jobs}: at most {MAX_JOBS} (4 per core)')
     refuse_results_dir(args.out, RESULT_FILES)
     bar = progress_bar(samples, PROG, disabled=args.no_progress)
     started = time.perf_counter()
     try:
-        landings = fly_draws(config, samples, seed, bar.update if bar is not None else None)
+        landings = fly_draws(config, samples, seed, bar.update if bar is not None else None, jobs)
     finally:
         if bar is not None:
             bar.close()
