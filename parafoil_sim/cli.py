@@ -144,6 +144,31 @@ def int_option(text: Optional[str], option: str, default: int, minimum: int) -> 
     return value
 
 
+def refuse_unknown_keys(document: Mapping, known: Iterable[str]) -> None:
+    """Refuse a configuration's top-level key that is not ``known``, naming the known ones."""
+    unknown = sorted(set(document) - set(known))
+    if unknown:
+        raise ConfigError(f'unknown key {unknown[0]!r}; known: {", ".join(sorted(known))}')
+
+
+def add_out_option(parser: argparse.ArgumentParser, default: Optional[str]) -> None:
+    """The ``--out`` directory of a tool that writes results (required when no default).
+
+    :func:`refuse_results_dir` is its rule: what it holds is never overwritten.
+    """
+    if default is None:
+        parser.add_argument(
+            '--out', type=Path, required=True, help='output directory; refused if it holds results'
+        )
+        return
+    parser.add_argument(
+        '--out',
+        type=Path,
+        default=Path(default),
+        help=f'output directory (default: {default}); refused if it holds results',
+    )
+
+
 def config_integer(
     document: Mapping, key: str, minimum: int, default: Optional[int] = None
 ) -> Optional[int]:

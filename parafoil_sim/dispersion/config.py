@@ -41,7 +41,13 @@ from typing import Any, Mapping, Optional
 
 import numpy as np
 
-from ..cli import config_integer, ConfigError, installed_config_path, read_yaml_file
+from ..cli import (
+    config_integer,
+    ConfigError,
+    installed_config_path,
+    read_yaml_file,
+    refuse_unknown_keys,
+)
 from ..distributions import InputDistribution, parse_inputs, parse_scatter, Scatter
 from ..guidance.controller import load_controller_class
 from ..guided_files import read_wind_profile
@@ -151,11 +157,7 @@ def config_from_mapping(
     """Check a parsed configuration; ``folder`` is where a relative ``wind_profile`` is."""
     if not isinstance(document, Mapping):
         raise ConfigError('expected a mapping with "telemetry" (the target) and "scatter"')
-    unknown = sorted(set(document) - _TOP_LEVEL_KEYS)
-    if unknown:
-        raise ConfigError(
-            f'unknown key {unknown[0]!r}; known: {", ".join(sorted(_TOP_LEVEL_KEYS))}'
-        )
+    refuse_unknown_keys(document, _TOP_LEVEL_KEYS)
     scatter = parse_inputs(document.get('scatter'), SCATTER_SPECS_BY_NAME, 'scatter')
     model = parse_scatter(document, inputs_required=False)
     sensor_noise = document.get('sensor_noise', True)

@@ -26,6 +26,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from ..cli import (
+    add_out_option,
     ExitStatus,
     int_option,
     OneLineParser,
@@ -78,12 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar='N',
         help='worker processes flying the draws (default 1; the landings are the same for any N)',
     )
-    parser.add_argument(
-        '--out',
-        type=Path,
-        default=Path(DEFAULT_OUT_DIR),
-        help=f'output directory (default: {DEFAULT_OUT_DIR}); refused if it holds results',
-    )
+    add_out_option(parser, DEFAULT_OUT_DIR)
     parser.add_argument(
         '--json', action='store_true', help='print landings.json instead of the table'
     )

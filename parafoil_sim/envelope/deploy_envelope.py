@@ -22,6 +22,7 @@ import sys
 from typing import Optional, Sequence
 
 from ..cli import (
+    add_out_option,
     ExitStatus,
     OneLineParser,
     option_name,
@@ -93,9 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
         '(default %(default)s)',
     )
     add_input_options(parser, 'model inputs held (defaults: the validation case)')
-    parser.add_argument(
-        '--out', type=Path, required=True, help='output directory; refused if it holds results'
-    )
+    add_out_option(parser, None)
     parser.add_argument('--no-progress', action='store_true', help='no progress bar on stderr')
     return parser
 

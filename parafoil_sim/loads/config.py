@@ -22,7 +22,13 @@ from typing import Any, Mapping, Optional
 
 import numpy as np
 
-from ..cli import config_integer, ConfigError, installed_config_path, read_yaml_file
+from ..cli import (
+    config_integer,
+    ConfigError,
+    installed_config_path,
+    read_yaml_file,
+    refuse_unknown_keys,
+)
 from ..distributions import InputDistribution, parse_scatter, Scatter
 from ..model.parameters import GLIDE_DURATION_SPEC, InputError, OpeningInputs
 
@@ -78,11 +84,7 @@ def config_from_mapping(document: Any, source: str = '') -> LoadsConfig:
     """Check a parsed configuration and build a :class:`LoadsConfig`."""
     if not isinstance(document, Mapping):
         raise ConfigError('expected a mapping with "inputs" (and optionally "fixed")')
-    unknown = sorted(set(document) - _TOP_LEVEL_KEYS)
-    if unknown:
-        raise ConfigError(
-            f'unknown key {unknown[0]!r}; known: {", ".join(sorted(_TOP_LEVEL_KEYS))}'
-        )
+    refuse_unknown_keys(document, _TOP_LEVEL_KEYS)
     scatter = parse_scatter(document)
     samples = config_integer(document, 'samples', minimum=1)
     seed = config_integer(document, 'seed', minimum=0)

@@ -33,6 +33,7 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from ..cli import (
+    add_out_option,
     check_fits_in_memory,
     ExitStatus,
     int_option,
@@ -240,12 +241,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar='NAME=VALUE',
         help='a limit of an output in its unit, for its exceedance probability (repeatable)',
     )
-    parser.add_argument(
-        '--out',
-        type=Path,
-        default=Path(DEFAULT_OUT_DIR),
-        help=f'output directory (default: {DEFAULT_OUT_DIR}); refused if it holds results',
-    )
+    add_out_option(parser, DEFAULT_OUT_DIR)
     parser.add_argument(
         '--json', action='store_true', help='print loads.json instead of the table'
     )

@@ -30,6 +30,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from ..cli import (
+    add_out_option,
     check_fits_in_memory,
     ExitStatus,
     OneLineParser,
@@ -101,12 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar='N1,N2,...',
         help='also run the study at each N and write convergence.json/.png (Fig. 10)',
     )
-    parser.add_argument(
-        '--out',
-        type=Path,
-        default=Path(DEFAULT_OUT_DIR),
-        help=f'output directory (default: {DEFAULT_OUT_DIR}); refused if it holds results',
-    )
+    add_out_option(parser, DEFAULT_OUT_DIR)
     parser.add_argument(
         '--no-progress', action='store_true', help='no progress bar on stderr for long runs'
     )

@@ -18,7 +18,13 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..cli import config_integer, ConfigError, installed_config_path, read_yaml_file
+from ..cli import (
+    config_integer,
+    ConfigError,
+    installed_config_path,
+    read_yaml_file,
+    refuse_unknown_keys,
+)
 from ..distributions import InputDistribution, parse_scatter, Scatter
 from ..model.parameters import (
     DEFAULT_GLIDE_DURATION_S,
@@ -90,11 +96,7 @@ def config_from_mapping(data: Any, source: str = '') -> StudyConfig:
     """Validate a study configuration given as a mapping (the parsed YAML)."""
     if not isinstance(data, Mapping):
         raise ConfigError('the configuration must be a mapping with an `inputs` entry')
-    unknown = sorted(set(data) - _TOP_LEVEL_KEYS)
-    if unknown:
-        raise ConfigError(
-            f'unknown entry {unknown[0]!r}; known entries: {", ".join(sorted(_TOP_LEVEL_KEYS))}'
-        )
+    refuse_unknown_keys(data, _TOP_LEVEL_KEYS)
     return StudyConfig(
         scatter=parse_scatter(data),
         samples=config_integer(data, 'samples', 1, 4096),
