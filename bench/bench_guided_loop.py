@@ -21,9 +21,8 @@ import numpy as np
 
 from parafoil_sim.dispersion.statistics import landing_statistics
 from parafoil_sim.guidance.controller import HomingController
-from parafoil_sim.guidance.flight import fly_guided
+from parafoil_sim.guidance.flight import fly_guided, navigation_settings
 from parafoil_sim.guidance.homing import BrakeCommand
-from parafoil_sim.guidance.navigation import NavigationSettings
 from parafoil_sim.model.parameters import OpeningInputs
 from parafoil_sim.model.telemetry import Telemetry, TelemetrySettings
 
@@ -68,12 +67,7 @@ def main() -> int:
     flown_s, wall_s = 0.0, 0.0
     for k in range(args.draws):
         settings = draw_settings(rng, k)
-        navigation = NavigationSettings(
-            target_latitude_deg=settings.target_latitude_deg,
-            target_longitude_deg=settings.target_longitude_deg,
-            magnetic_declination_deg=settings.magnetic_declination_deg,
-            magnetic_inclination_deg=settings.magnetic_inclination_deg,
-        )
+        navigation = navigation_settings(settings, INPUTS)
         start = time.perf_counter()
         flight = fly_guided(INPUTS, HomingController(navigation), settings=settings)
         wall_s += time.perf_counter() - start

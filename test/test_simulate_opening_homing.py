@@ -18,17 +18,28 @@ def target_args():
     return ['--target-latitude-deg', repr(lat), '--target-longitude-deg', repr(lon)]
 
 
-def run(capsys, *argv):
-    status = main(['--deploy-altitude-m', '800', '--glide-duration-s', '600', *argv, '--json'])
+def run(capsys, *argv, ground_m: float = 0.0):
+    heights = [
+        '--deploy-altitude-m',
+        f'{ground_m + 800.0:g}',
+        '--ground-altitude-m',
+        f'{ground_m:g}',
+    ]
+    status = main([*heights, '--glide-duration-s', '600', *argv, '--json'])
     out, err = capsys.readouterr()
     return status, out, err
 
 
-def test_guided_lands_ten_times_closer_than_the_same_drop_unbraked(capsys):
-    status, out, err = run(capsys, '--wind-east-mps', '3', *target_args(), '--guided')
+@pytest.mark.parametrize('ground_m', [0.0, 1000.0])
+def test_guided_lands_ten_times_closer_than_the_same_drop_unbraked(capsys, ground_m):
+    """Released 800 m above the ground, at sea level and on a 1000 m plateau (the law is told
+    the target's altitude: told sea level there, it missed by 839 m)."""
+    status, out, err = run(
+        capsys, '--wind-east-mps', '3', *target_args(), '--guided', ground_m=ground_m
+    )
     assert status == 0, err
     guided = json.loads(out)['landing']
-    status, out, err = run(capsys, '--wind-east-mps', '3', *target_args())
+    status, out, err = run(capsys, '--wind-east-mps', '3', *target_args(), ground_m=ground_m)
     assert status == 0, err
     unbraked = json.loads(out)['landing']
     assert guided['miss_m'] < 0.1 * unbraked['miss_m'], (guided['miss_m'], unbraked['miss_m'])

@@ -21,8 +21,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..guidance.controller import load_controller_class
-from ..guidance.flight import fly_guided
-from ..guidance.navigation import NavigationSettings
+from ..guidance.flight import fly_guided, navigation_settings
 from ..model.geodesy import LocalTangentPlane
 from ..model.guided import GuidedInputs, WindProfile
 from ..model.guided_solver import solve_guided
@@ -114,14 +113,7 @@ def fly_unguided(config: DispersionConfig, drop: Drop) -> Optional[LandingSummar
 
 def fly_with_controller(config: DispersionConfig, drop: Drop):
     """The drop with a new controller of the configured class in the loop."""
-    s = drop.settings
-    navigation = NavigationSettings(
-        target_latitude_deg=config.target[0],
-        target_longitude_deg=config.target[1],
-        target_altitude_m=drop.inputs.ground_altitude_m,
-        magnetic_declination_deg=s.magnetic_declination_deg,
-        magnetic_inclination_deg=s.magnetic_inclination_deg,
-    )
+    navigation = navigation_settings(drop.settings, drop.inputs)
     controller = load_controller_class(config.controller)(navigation)
     return fly_guided(
         drop.inputs,

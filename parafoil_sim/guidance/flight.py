@@ -18,7 +18,7 @@ from ..model.guided_stepper import GuidedStepper
 from ..model.parameters import OpeningInputs
 from ..model.telemetry import landing_summary, LandingSummary, Telemetry, TelemetrySettings
 from .controller import Controller
-from .navigation import GLIDING, SensorReadings
+from .navigation import GLIDING, NavigationSettings, SensorReadings
 
 #: RK4 steps of the offline flight, s: 1 ms through the opening, 20 ms in the glide (the
 #: glide's coefficients are constant; the node's stepper uses the same glide step).
@@ -43,6 +43,24 @@ class GuidedFlightResult:
     #: The controller's commands as an open-loop schedule: a row at each tick whose command
     #: changed (the solver flies it again: ``guided_solver.solve_guided``).
     commands: BrakeSchedule
+
+
+def navigation_settings(settings: TelemetrySettings, inputs: OpeningInputs) -> NavigationSettings:
+    """What the stack is told before the drop, from the drop's own settings.
+
+    The target of ``settings`` on the drop's ground (``inputs.ground_altitude_m``: the law
+    takes its height from the barometer over the target) and the field the magnetometer reads.
+    """
+    if settings.target is None:
+        raise ValueError('a guided flight needs the target in its telemetry settings')
+    latitude, longitude = settings.target
+    return NavigationSettings(
+        target_latitude_deg=latitude,
+        target_longitude_deg=longitude,
+        target_altitude_m=inputs.ground_altitude_m,
+        magnetic_declination_deg=settings.magnetic_declination_deg,
+        magnetic_inclination_deg=settings.magnetic_inclination_deg,
+    )
 
 
 def readings_at(telemetry: Telemetry, sample: GuidedSample, tick: int) -> SensorReadings:

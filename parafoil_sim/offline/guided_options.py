@@ -18,8 +18,7 @@ from typing import Any, Optional
 
 from ..cli import option_name
 from ..guidance.controller import HomingController
-from ..guidance.flight import fly_guided
-from ..guidance.navigation import NavigationSettings
+from ..guidance.flight import fly_guided, navigation_settings
 from ..guided_files import read_brakes, read_wind_profile
 from ..model.guided import BrakeSchedule, GuidedInputs, WindProfile
 from ..model.guided_solver import GuidedFlight
@@ -118,12 +117,7 @@ def guided_brakes(
     settings = dataclasses.replace(
         position, sensor_noise=True, target_latitude_deg=target[0], target_longitude_deg=target[1]
     )
-    navigation = NavigationSettings(
-        target_latitude_deg=target[0],
-        target_longitude_deg=target[1],
-        magnetic_declination_deg=settings.magnetic_declination_deg,
-        magnetic_inclination_deg=settings.magnetic_inclination_deg,
-    )
+    navigation = navigation_settings(settings, inputs)
     flight = fly_guided(
         inputs, HomingController(navigation), where, settings, glide_duration_s=glide_duration_s
     )
