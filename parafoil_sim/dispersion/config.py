@@ -121,7 +121,12 @@ class DispersionConfig:
     @property
     def names(self) -> tuple[str, ...]:
         """The columns of a draw: the scattered variables, then the varied model inputs."""
-        return (*(item.name for item in self.scatter), *self.model.names)
+        return self.draws.names
+
+    @property
+    def draws(self) -> Scatter:
+        """Every varied variable, the study's then the model's, as one scatter to sample."""
+        return Scatter((*self.scatter, *self.model.inputs), self.model.base)
 
     @property
     def target(self) -> tuple[float, float]:
@@ -131,10 +136,7 @@ class DispersionConfig:
 
     def sample(self, rng: np.random.Generator, size: int) -> np.ndarray:
         """``(size, D)`` draws in the variables' units, column by column from ``rng``."""
-        out = np.empty((size, len(self.names)))
-        for j, item in enumerate((*self.scatter, *self.model.inputs)):
-            out[:, j] = item.sample(rng, size)
-        return out
+        return self.draws.sample(rng, size)
 
 
 def default_config_path() -> Path:
