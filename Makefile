@@ -50,7 +50,7 @@ $(STAMP): $(REQS_STAMP) $(SOURCES)
 demo: $(STAMP)
 	$(BIN)/python -m parafoil_sim.demo
 
-# The live view's test clients (test/test_live_view.py, bench/bench_live_view.py): Foxglove's
+# The live view's test clients (test/live/test_live_view.py, bench/bench_live_view.py): Foxglove's
 # protocol client and ROS 2 decoder from npm at the versions of package-lock.json (`npm ci`), the
 # browser page bundled offline by esbuild, and Debian's chromium. Each step runs only when its
 # output is missing or older than its inputs, so a second `make test` costs nothing here.
@@ -69,14 +69,17 @@ $(LIVE_BUNDLE): $(LIVE_MODULES) $(LIVE_CLIENT)/page.js $(LIVE_CLIENT)/decode.js
 # machine); no downloaded browser builds.
 chromium:
 	@command -v chromium >/dev/null || { \
-		echo 'installing chromium (Debian package) for test/test_live_view.py'; \
+		echo 'installing chromium (Debian package) for test/live/test_live_view.py'; \
 		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; }
 
 live-clients: $(LIVE_BUNDLE) chromium
 
-# test/cross_distro needs both venvs: `make test-cross`, not collected here.
+# test/cross_distro needs both venvs: `make test-cross`, not collected here. Two pytest-xdist
+# workers (one a core here): the tests that start ROS processes or measure rates, budgets and
+# races form one xdist group (test/suite_groups.py) and run one after another on one worker.
+TEST_WORKERS ?= 2
 test: $(STAMP) live-clients
-	$(BIN)/python -m pytest -q test --ignore=test/cross_distro
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup test --ignore=test/cross_distro
 
 # A Kilted node driven by the Jazzy client, a Jazzy node recorded by the Kilted recorder
 # (Fast DDS 2.14 and 3.2 on localhost). Each process starts with only PATH and the domain.

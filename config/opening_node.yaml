@@ -2,7 +2,7 @@
 # and the node settings, in ROS 2 params-file format. `/**/parafoil_opening` matches the node
 # in any namespace:
 #   opening_node --ros-args -r __ns:=/parafoil --params-file config/opening_node.yaml
-# An integer is taken as a double (250 is 250.0). test/test_node_session.py keeps this file equal
+# An integer is taken as a double (250 is 250.0). test/node/test_node_session.py keeps this file equal
 # to the model's INPUT_SPECS.
 /**/parafoil_opening:
   ros__parameters:

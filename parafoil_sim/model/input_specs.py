@@ -100,7 +100,7 @@ def _spec(name, default, lower, upper, unit, description, lower_open=False, uppe
 #: (the comment above it) and together they keep every drop finite and computable: with the
 #: wing-loading bound below, the fastest rate of the equations, rho_0 v_k (CA)_D / M, stays
 #: below 400 /s (300 m/s, CD 2 on 2 kg/m^2) and each stage lasts 0.3 ms to 250 s, so every
-#: drop ends (test/test_input_domain.py).
+#: drop ends (test/model/test_input_domain.py).
 INPUT_SPECS: tuple[InputSpec, ...] = (
     # 1 kg: the smallest payloads that ram-air parafoils carry (sondes, small drones); 20 t:
     # the heaviest precision airdrop systems. A load of 1e-8 kg made the equations stiff.

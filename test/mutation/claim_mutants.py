@@ -13,8 +13,8 @@ TEL = 'model/telemetry.py'
 STA = 'loads/statistics.py'
 SES = 'node/drop_session.py'
 
-FIX_TEST = 'test/test_telemetry.py::test_fix_is_deploy_point_plus_track_and_wind_drift'
-LOADS = 'test/test_design_loads.py'
+FIX_TEST = 'test/sensors/test_telemetry.py::test_fix_is_deploy_point_plus_track_and_wind_drift'
+LOADS = 'test/loads/test_design_loads.py'
 
 CLAIM_MUTANTS = (
     _m(
@@ -85,6 +85,6 @@ CLAIM_TESTS = {
         f'{LOADS}::test_tolerance_rank_is_its_definition_in_exact_arithmetic',
     ),
     'node-glide-step-5x': (
-        'test/test_node_session.py::test_ticks_follow_the_offline_trajectory_at_irregular_wall_times',
+        'test/node/test_node_session.py::test_ticks_follow_the_offline_trajectory_at_irregular_wall_times',
     ),
 }

@@ -38,16 +38,16 @@ REPO = Path(__file__).resolve().parents[2]
 PACKAGE = REPO / 'parafoil_sim'
 #: The model tests, fastest and most discriminating first (the run stops at a failure).
 MODEL_TESTS = (
-    'test/test_identities.py',
-    'test/test_model_checks.py',
-    'test/test_model_inputs.py',
-    'test/test_model_agreement.py',
-    'test/test_oracle.py',
-    'test/test_batch_accuracy.py',
-    'test/test_batch_contract.py',
-    'test/test_batch_glide_peak.py',
-    'test/test_system_mass.py',
-    'test/test_ground_start.py',
+    'test/model/test_identities.py',
+    'test/model/test_model_checks.py',
+    'test/model/test_model_inputs.py',
+    'test/model/test_model_agreement.py',
+    'test/model/test_oracle.py',
+    'test/model/test_batch_accuracy.py',
+    'test/model/test_batch_contract.py',
+    'test/model/test_batch_glide_peak.py',
+    'test/model/test_system_mass.py',
+    'test/model/test_ground_start.py',
 )
 TIMEOUT_S = 900
 #: Prints where the package is imported from and where its compiled model would be cached.
