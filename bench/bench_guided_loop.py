@@ -24,7 +24,8 @@ from parafoil_sim.guidance.controller import HomingController
 from parafoil_sim.guidance.flight import fly_guided, navigation_settings
 from parafoil_sim.guidance.homing import BrakeCommand
 from parafoil_sim.model.parameters import OpeningInputs
-from parafoil_sim.model.telemetry import Telemetry, TelemetrySettings
+from parafoil_sim.sensors.settings import TelemetrySettings
+from parafoil_sim.sensors.telemetry import Telemetry
 
 INPUTS = OpeningInputs(deploy_altitude_m=1000.0)
 

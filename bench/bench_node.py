@@ -188,7 +188,7 @@ def cpu_seconds(pid: int) -> float:
 def guidance_command(bin_dir: Path, namespace: str) -> list:
     """homing_guidance in ``namespace`` with a target near the node's default deploy point."""
     from parafoil_sim.model.geodesy import LocalTangentPlane
-    from parafoil_sim.model.telemetry import TelemetrySettings
+    from parafoil_sim.sensors.settings import TelemetrySettings
 
     home = TelemetrySettings()
     plane = LocalTangentPlane(home.deploy_latitude_deg, home.deploy_longitude_deg)

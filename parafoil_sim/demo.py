@@ -147,7 +147,8 @@ GUIDED_RTF = 15.0
 def guided_ros_drop(out: Path, logs: Path) -> int:
     """Node, homing_guidance and recorder; a drop to a target; the track plotted."""
     from .model import OpeningInputs
-    from .model.telemetry import Telemetry, TelemetrySettings
+    from .sensors.settings import TelemetrySettings
+    from .sensors.telemetry import Telemetry
 
     inputs = OpeningInputs(deploy_altitude_m=GUIDED_ALTITUDE_M)
     lat, lon = Telemetry(inputs, TelemetrySettings()).geodetic_deg(*GUIDED_TARGET_EN_M, 0.0)
@@ -320,7 +321,8 @@ def _plot_telemetry(telemetry: dict, force: list, stamps: list, path: Path, titl
     import matplotlib
 
     from .model import OpeningInputs
-    from .model.telemetry import Telemetry, TelemetrySettings
+    from .sensors.settings import TelemetrySettings
+    from .sensors.telemetry import Telemetry
 
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt

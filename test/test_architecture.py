@@ -1,10 +1,12 @@
-"""The package's shape: no import circle, and no batch column read by a hand-written position.
+"""The package's shape: no import circle, floors, one home for the Earth's radii, no batch
+column read by a hand-written position.
 
-Both are read from the sources (``ast``), not by importing them, and both checkers are shown
-to fail on a snippet that breaks their rule, so that a pass means something.
+All are read from the sources (``ast``), not by importing them, and each checker is shown
+to fail on a snippet that breaks its rule, so that a pass means something.
 """
 
 import ast
+import math
 from pathlib import Path
 
 import pytest
@@ -122,6 +124,114 @@ def test_no_offline_tool_imports_another():
             if name == f'parafoil_sim.{tool}' or name.startswith(f'parafoil_sim.{tool}.'):
                 wrong += [f'{name} -> {m}' for m in sorted(imported) if m.startswith(others)]
     assert wrong == []
+
+
+#: The floors of the package, bottom first: a module on a floor imports only from its own
+#: floor and those below (the model at the bottom imports nothing else of the package).
+#: Packages and modules on no floor stand above them all.
+FLOORS = ('model', 'sensors', 'guidance')
+
+
+def floor_of(module: str) -> int:
+    """The floor of a module of the package (len(FLOORS) above them all)."""
+    parts = module.split('.')
+    top = parts[1] if len(parts) > 1 else ''
+    return FLOORS.index(top) if top in FLOORS else len(FLOORS)
+
+
+def floor_breaches(graph: dict[str, set[str]]) -> list[str]:
+    """The imports of ``graph`` that reach a higher floor than the importer's."""
+    return [
+        f'{name} -> {imported}'
+        for name, imports in sorted(graph.items())
+        for imported in sorted(imports)
+        if floor_of(imported) > floor_of(name)
+    ]
+
+
+def test_each_floor_imports_only_its_own_and_those_below():
+    """The model imports no sensor, the sensors no guidance, guidance no node or tool."""
+    graph = import_graph(_modules())
+    assert 'parafoil_sim.model.kinematics' in graph['parafoil_sim.sensors.telemetry']
+    assert floor_breaches(graph) == []
+
+
+def test_the_floor_check_finds_a_model_importing_a_sensor():
+    modules = {
+        'parafoil_sim.model.a': Path('a.py'),
+        'parafoil_sim.sensors.b': Path('b.py'),
+        'parafoil_sim.node.c': Path('c.py'),
+    }
+    snippets = {
+        'parafoil_sim.model.a': 'def f():\n    from ..sensors.b import x\n',
+        'parafoil_sim.sensors.b': 'from parafoil_sim.model import a\n',
+        'parafoil_sim.node.c': 'from parafoil_sim.sensors import b\n',
+    }
+    graph = {name: imports_of(name, source, modules) for name, source in snippets.items()}
+    assert floor_breaches(graph) == ['parafoil_sim.model.a -> parafoil_sim.sensors.b']
+
+
+# --- the Earth's radii -------------------------------------------------------------------------
+
+#: The one module that defines the ellipsoid and its radii of curvature.
+GEODESY = PACKAGE / 'model' / 'geodesy.py'
+#: Numbers that only an Earth model uses: radii between the polar (6 356 752 m) and the
+#: equatorial (6 378 137 m) ones, the mean radii in between, WGS 84's first eccentricity
+#: squared and inverse flattening.
+EARTH_NUMBERS = (6.69437999014e-3, 6.6943799901413e-3, 298.257223563)
+#: The names of geodesy's constants: only the module that defines them computes with them.
+EARTH_NAMES = ('WGS84_A_M', 'WGS84_E2')
+
+
+def earth_radius_uses(source: str) -> list[str]:
+    """Where ``source`` defines or computes an Earth radius: its numbers or geodesy's names."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
+            value = node.value
+            if not isinstance(value, bool) and (
+                6.35e6 <= abs(value) <= 6.39e6
+                or any(math.isclose(value, n, rel_tol=1e-9) for n in EARTH_NUMBERS)
+            ):
+                found.append((node.lineno, node.col_offset, repr(value)))
+        name = node.id if isinstance(node, ast.Name) else getattr(node, 'attr', None)
+        if isinstance(node, ast.alias):
+            name = node.name
+        if name in EARTH_NAMES:
+            found.append((node.lineno, getattr(node, 'col_offset', 0), name))
+    return [f'line {line}: {text}' for line, _, text in sorted(found)]
+
+
+def test_only_geodesy_computes_an_earth_radius():
+    """A second WGS 84 (or a sphere) elsewhere would place the load by another Earth."""
+    assert earth_radius_uses(GEODESY.read_text(encoding='utf-8'))  # the checker sees them
+    wrong = {
+        str(path.relative_to(PACKAGE)): uses
+        for path in sorted(PACKAGE.rglob('*.py'))
+        if path != GEODESY
+        for uses in [earth_radius_uses(path.read_text(encoding='utf-8'))]
+        if uses
+    }
+    assert wrong == {}
+
+
+def test_the_radius_check_finds_a_second_ellipsoid():
+    snippet = (
+        'import math\n'
+        'from .geodesy import WGS84_E2\n'
+        'A = 6378137.0\n'
+        'def radii(lat):\n'
+        '    w = 1.0 - WGS84_E2 * math.sin(lat) ** 2\n'
+        '    return A * (1.0 - 6.69437999014e-3) / w**1.5, 6371008.8\n'
+        'SCALE = 1000.0\n'
+    )
+    assert earth_radius_uses(snippet) == [
+        'line 2: WGS84_E2',
+        'line 3: 6378137.0',
+        'line 5: WGS84_E2',
+        'line 6: 0.00669437999014',
+        'line 6: 6371008.8',
+    ]
 
 
 # --- batch columns -----------------------------------------------------------------------------

@@ -18,12 +18,6 @@ from test_telemetry import CLAIMED_FIX_ERROR_M, enu_m
 from parafoil_sim.model.guided import GuidedInputs, WindProfile
 from parafoil_sim.model.guided_stepper import GuidedStepper
 from parafoil_sim.model.parameters import InputError, OpeningInputs
-from parafoil_sim.model.telemetry import (
-    landing_target,
-    LandingSummary,
-    Telemetry,
-    TelemetrySettings,
-)
 from parafoil_sim.node.drop_session import (
     DropSession,
     DropSettings,
@@ -32,6 +26,9 @@ from parafoil_sim.node.drop_session import (
 )
 from parafoil_sim.node.parameters import as_doubles, refusal, start_overrides
 from parafoil_sim.node.telemetry_messages import TickMessages
+from parafoil_sim.sensors.landing import LandingSummary
+from parafoil_sim.sensors.settings import landing_target, TelemetrySettings
+from parafoil_sim.sensors.telemetry import Telemetry
 
 INPUTS = OpeningInputs(deploy_altitude_m=800.0)
 PROFILE = WindProfile((0.0, 400.0, 800.0), (2.0, 6.0, 9.0), (1.0, -2.0, -5.0))

@@ -14,8 +14,8 @@ from scipy.spatial.transform import Rotation
 from parafoil_sim.guidance.navigation import (
     compass_heading_rad,
     NavigationFilter,
+    NavigationInputs,
     NavigationSettings,
-    SensorReadings,
 )
 from parafoil_sim.model.atmosphere import pressure_altitude_m
 from parafoil_sim.model.geodesy import LocalTangentPlane
@@ -85,7 +85,7 @@ def test_filter_in_a_steady_turn():
         psi = 1.0 + rate * t
         east, north, h = 100.0 + 10 * t, -50.0, 1000.0 - sink * t
         lat, lon = plane.geodetic_deg(east, north, h)
-        readings = SensorReadings(t, lat, lon, h, airspeed * math.sin(psi),
+        readings = NavigationInputs(t, lat, lon, h, airspeed * math.sin(psi),
                                   airspeed * math.cos(psi), -sink, field_body(psi, theta, bank),
                                   float(pressure_pa(h)), 'gliding')  # fmt: skip
         nav_filter.set_air_estimate(airspeed, 0.0, 0.0)

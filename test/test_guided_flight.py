@@ -18,7 +18,8 @@ from parafoil_sim.model.guided import BrakeSchedule, GuidedInputs
 from parafoil_sim.model.guided_solver import solve_guided
 from parafoil_sim.model.guided_stepper import GuidedStepper
 from parafoil_sim.model.parameters import OpeningInputs
-from parafoil_sim.model.telemetry import Telemetry, TelemetrySettings
+from parafoil_sim.sensors.settings import TelemetrySettings
+from parafoil_sim.sensors.telemetry import Telemetry
 
 INPUTS = OpeningInputs(deploy_altitude_m=600.0)
 

@@ -22,7 +22,8 @@ from parafoil_sim.guidance.navigation import NavigationSettings
 from parafoil_sim.model.guided import GuidedInputs
 from parafoil_sim.model.guided_solver import solve_guided
 from parafoil_sim.model.parameters import OpeningInputs
-from parafoil_sim.model.telemetry import Telemetry, TelemetrySettings
+from parafoil_sim.sensors.settings import TelemetrySettings
+from parafoil_sim.sensors.telemetry import Telemetry
 
 NS = '/homing'
 NODE = f'{NS}/parafoil_opening'

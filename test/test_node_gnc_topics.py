@@ -25,7 +25,8 @@ from test_telemetry import CLAIMED_FIX_ERROR_M, enu_m
 from parafoil_sim.model.guided import GuidedInputs, WindProfile
 from parafoil_sim.model.guided_solver import solve_guided
 from parafoil_sim.model.parameters import OpeningInputs
-from parafoil_sim.model.telemetry import LandingSummary, TelemetrySettings
+from parafoil_sim.sensors.landing import LandingSummary
+from parafoil_sim.sensors.settings import TelemetrySettings
 
 NS = '/gnc'
 NODE = f'{NS}/parafoil_opening'

@@ -11,9 +11,9 @@ from rclpy.parameter import Parameter
 import yaml
 
 from parafoil_sim.model.guided_stepper import GuidedStepper
+from parafoil_sim.model.kinematics import orientation_xyzw
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError, OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
-from parafoil_sim.model.telemetry import orientation_xyzw
 from parafoil_sim.node import drop_session
 from parafoil_sim.node.deploy_client import build_parser, node_namespace_of, option_name
 from parafoil_sim.node.drop_session import (

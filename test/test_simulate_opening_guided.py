@@ -13,8 +13,8 @@ import oracle
 import pytest
 
 from parafoil_sim.model.parameters import OpeningInputs
-from parafoil_sim.model.telemetry import Telemetry
 from parafoil_sim.offline import simulate_opening
+from parafoil_sim.sensors.telemetry import Telemetry
 
 SCHEDULE = [(0.0, 0.0, 0.6), (30.0, 0.5, 0.5), (45.0, 0.9, 0.1), (80.0, 0.7, 0.8), (95, 0, 0)]
 PROFILE = ([0.0, 150.0, 300.0, 500.0], [1.0, 3.0, 7.0, 8.0], [0.0, -2.0, -6.0, -3.0])

@@ -6,8 +6,9 @@ import math
 import pytest
 
 from parafoil_sim.model.parameters import OpeningInputs
-from parafoil_sim.model.telemetry import Telemetry, TelemetrySettings
 from parafoil_sim.offline.simulate_opening import main
+from parafoil_sim.sensors.settings import TelemetrySettings
+from parafoil_sim.sensors.telemetry import Telemetry
 
 TARGET_EN_M = (-300.0, 400.0)
 

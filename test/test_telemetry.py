@@ -15,14 +15,11 @@ from parafoil_sim.model.atmosphere import G0_MPS2, pressure_pa
 from parafoil_sim.model.dynamics import DropConstants, path_rates, slopes, Stage
 from parafoil_sim.model.parameters import InputError, OpeningInputs
 from parafoil_sim.model.stepper import OpeningStepper
-from parafoil_sim.model.telemetry import (
-    SensorNoise,
-    Telemetry,
-    TELEMETRY_SPECS,
-    TelemetrySettings,
-)
 from parafoil_sim.node.drop_session import DropSession, DropSettings
 from parafoil_sim.node.health import drop_status, Level
+from parafoil_sim.sensors.noise import SensorNoise
+from parafoil_sim.sensors.settings import TELEMETRY_SPECS, TelemetrySettings
+from parafoil_sim.sensors.telemetry import Telemetry
 
 INPUTS = OpeningInputs()
 # Times in each stage of the validation drop (t_f1 = 1.093 s, t_f2 = 1.486 s), the peak
@@ -398,8 +395,8 @@ def test_health_counts_late_ticks_and_is_ok_when_idle():
 def test_simulate_opening_csv_has_the_telemetry_columns(tmp_path):
     import csv
 
-    from parafoil_sim.model.telemetry import TELEMETRY_COLUMNS
     from parafoil_sim.offline.simulate_opening import main
+    from parafoil_sim.sensors.telemetry import TELEMETRY_COLUMNS
 
     path = tmp_path / 'drop.csv'
     assert main(['--csv', str(path)]) == 0

@@ -34,7 +34,8 @@ from parafoil_sim.model.guided_stepper import GuidedStepper
 from parafoil_sim.model.parameters import OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
 from parafoil_sim.model.stepper import DropSample
-from parafoil_sim.model.telemetry import Telemetry, TelemetrySettings
+from parafoil_sim.sensors.settings import TelemetrySettings
+from parafoil_sim.sensors.telemetry import Telemetry
 
 NS = '/telemetry'
 NODE = f'{NS}/parafoil_opening'

@@ -54,7 +54,7 @@ from ..guided_files import read_wind_profile
 from ..model.guided import WindProfile
 from ..model.input_specs import InputSpec
 from ..model.parameters import GLIDE_DURATION_SPEC, InputError
-from ..model.telemetry import TELEMETRY_SPECS_BY_NAME, TelemetrySettings
+from ..sensors.settings import TELEMETRY_SPECS_BY_NAME, TelemetrySettings
 
 #: The reference guidance law (docs/guidance.md), the default controller.
 REFERENCE_CONTROLLER = 'parafoil_sim.guidance.controller:HomingController'

@@ -6,7 +6,7 @@ flight is :func:`parafoil_sim.guidance.flight.fly_guided` with a new controller 
 configured class in the loop; the unguided one the guided solver with no brakes
 (:func:`parafoil_sim.model.guided_solver.solve_guided`, the same equations, brakes at zero).
 Both landing points are taken east and north of the target through the telemetry's local
-plane (:func:`parafoil_sim.model.telemetry.landing_summary`), so the guided one is exactly
+plane (:func:`parafoil_sim.sensors.landing.landing_summary`), so the guided one is exactly
 what a stack reading the fix would measure, without the noise.
 """
 
@@ -26,7 +26,9 @@ from ..model.geodesy import LocalTangentPlane
 from ..model.guided import GuidedInputs, WindProfile
 from ..model.guided_solver import solve_guided
 from ..model.parameters import OpeningInputs
-from ..model.telemetry import landing_summary, LandingSummary, Telemetry, TelemetrySettings
+from ..sensors.landing import landing_summary, LandingSummary
+from ..sensors.settings import TelemetrySettings
+from ..sensors.telemetry import Telemetry
 from .config import DispersionConfig, rotated, SCATTER_SPECS_BY_NAME
 
 #: Upper end (exclusive) of the per-draw sensor-noise seeds.

@@ -11,13 +11,13 @@ import importlib
 from typing import Optional, Protocol
 
 from .homing import BrakeCommand, HomingGains, HomingGuidance
-from .navigation import NavigationFilter, NavigationSettings, SensorReadings
+from .navigation import NavigationFilter, NavigationInputs, NavigationSettings
 
 
 class Controller(Protocol):
     """A guidance and control law in the loop."""
 
-    def update(self, readings: SensorReadings) -> BrakeCommand:
+    def update(self, readings: NavigationInputs) -> BrakeCommand:
         """The brakes for this control tick."""
 
 
@@ -28,7 +28,7 @@ class HomingController:
         self.navigation = NavigationFilter(settings)
         self.law = HomingGuidance(gains)
 
-    def update(self, readings: SensorReadings) -> BrakeCommand:
+    def update(self, readings: NavigationInputs) -> BrakeCommand:
         """Navigate, then steer; the law's air estimate feeds the next tick's compass."""
         command = self.law.update(self.navigation.update(readings))
         wind = self.law.wind

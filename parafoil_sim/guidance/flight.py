@@ -2,7 +2,7 @@
 
 The same loop the node and ``homing_guidance`` close through ROS, without ROS: the guided
 stepper (:class:`~parafoil_sim.model.guided_stepper.GuidedStepper`) flies the drop; at every
-control tick the telemetry (:class:`~parafoil_sim.model.telemetry.Telemetry`) gives what the
+control tick the telemetry (:class:`~parafoil_sim.sensors.telemetry.Telemetry`) gives what the
 sensors report, with their seeded noise when ``sensor_noise`` is on; the controller turns
 those readings into brakes, which hold until the next tick (and act from full open, as on the
 node). The flight ends at touchdown or ``glide_duration_s`` after full open.
@@ -16,9 +16,11 @@ from ..model.dynamics import Stage
 from ..model.guided import BrakeSchedule, GuidedInputs, GuidedSample
 from ..model.guided_stepper import GuidedStepper
 from ..model.parameters import OpeningInputs
-from ..model.telemetry import landing_summary, LandingSummary, Telemetry, TelemetrySettings
+from ..sensors.landing import landing_summary, LandingSummary
+from ..sensors.settings import TelemetrySettings
+from ..sensors.telemetry import Telemetry
 from .controller import Controller
-from .navigation import GLIDING, NavigationSettings, SensorReadings
+from .navigation import GLIDING, NavigationInputs, NavigationSettings
 
 #: RK4 steps of the offline flight, s: 1 ms through the opening, 20 ms in the glide (the
 #: glide's coefficients are constant; the node's stepper uses the same glide step).
@@ -63,12 +65,12 @@ def navigation_settings(settings: TelemetrySettings, inputs: OpeningInputs) -> N
     )
 
 
-def readings_at(telemetry: Telemetry, sample: GuidedSample, tick: int) -> SensorReadings:
+def readings_at(telemetry: Telemetry, sample: GuidedSample, tick: int) -> NavigationInputs:
     """What a stack reads at control tick ``tick``: the topics' values, in SI units."""
     reported = telemetry.readings(telemetry.sample(sample), tick)
     east, north, up = reported.velocity_enu_mps
     phase = 'landed' if sample.landed else PHASE_OF_STAGE[Stage(sample.stage)]
-    return SensorReadings(
+    return NavigationInputs(
         time_s=sample.time_s,
         latitude_deg=reported.latitude_deg,
         longitude_deg=reported.longitude_deg,

@@ -1,7 +1,7 @@
 """From what the sensors of the load report to what the guidance law needs.
 
 A real stack has no truth: it reads the GNSS fix and velocity, the magnetometer and the
-barometer. :class:`NavigationFilter` turns one set of readings (:class:`SensorReadings`) into
+barometer. :class:`NavigationFilter` turns one set of readings (:class:`NavigationInputs`) into
 a :class:`~.homing.Navigation`: position east and north of the target (from the fix, on a
 local plane at the target), height above the target (barometric, from the static pressure
 and the target's elevation), the ground velocity (the GNSS velocity as it is) and the compass
@@ -33,8 +33,8 @@ GLIDING = 'gliding'
 
 
 @dataclass(frozen=True)
-class SensorReadings:
-    """One control tick's sensor readings, as the topics carry them (SI units)."""
+class NavigationInputs:
+    """What the filter reads at one control tick: the sensor topics (SI units) and the phase."""
 
     time_s: float
     latitude_deg: float
@@ -105,7 +105,7 @@ class NavigationFilter:
         """The law's estimate of the horizontal airspeed and the wind, for the next ticks."""
         self._air = (airspeed_mps, wind_east_mps, wind_north_mps)
 
-    def update(self, r: SensorReadings) -> Navigation:
+    def update(self, r: NavigationInputs) -> Navigation:
         """The navigation estimate at this tick."""
         airspeed, wind_e, wind_n = self._air or (
             math.hypot(r.velocity_east_mps, r.velocity_north_mps),

@@ -43,7 +43,6 @@ from std_srvs.srv import Trigger
 from parafoil_sim import topics
 from parafoil_sim.cli import ExitStatus, OneLineParser, option_name, UsageError
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError, InputSpec
-from parafoil_sim.model.telemetry import check_target_value, LandingSummary, TARGET_SPECS
 from parafoil_sim.node.drop_session import FINAL_PHASES, IDLE, LANDED
 from parafoil_sim.node.parameters import NUMERIC_SPECS
 from parafoil_sim.node.services import ABORT, DEPLOY_WITH_PARAMETERS, service_qos
@@ -54,6 +53,8 @@ from parafoil_sim.ros_compat import (
     publisher_count,
     ros_context,
 )
+from parafoil_sim.sensors.landing import LandingSummary
+from parafoil_sim.sensors.settings import check_target_value, TARGET_SPECS
 
 DEFAULT_NODE = 'parafoil_opening'
 DEFAULT_TIMEOUT_S = 10.0

@@ -46,14 +46,9 @@ from parafoil_sim.model.parameters import (
     SPECS_BY_NAME,
 )
 from parafoil_sim.model.solver import simulate_drop
-from parafoil_sim.model.telemetry import (
-    landing_summary,
-    LandingSummary,
-    SensorReadings,
-    Telemetry,
-    TelemetrySample,
-    TelemetrySettings,
-)
+from parafoil_sim.sensors.landing import landing_summary, LandingSummary
+from parafoil_sim.sensors.settings import TelemetrySettings
+from parafoil_sim.sensors.telemetry import SensorReadings, Telemetry, TelemetrySample
 
 
 class Phase(str, enum.Enum):

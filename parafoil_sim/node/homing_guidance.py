@@ -24,9 +24,8 @@ from parafoil_sim import topics
 from parafoil_sim.cli import ExitStatus, UsageError
 from parafoil_sim.guidance.controller import HomingController
 from parafoil_sim.guidance.homing import GAIN_SPECS, HomingGains
-from parafoil_sim.guidance.navigation import GLIDING, NavigationSettings, SensorReadings
+from parafoil_sim.guidance.navigation import GLIDING, NavigationInputs, NavigationSettings
 from parafoil_sim.model.parameters import InputError, InputSpec
-from parafoil_sim.model.telemetry import TELEMETRY_SPECS_BY_NAME
 from parafoil_sim.node.parameters import numeric_descriptor
 from parafoil_sim.ros_compat import (
     ensure_environment,
@@ -36,6 +35,7 @@ from parafoil_sim.ros_compat import (
     start_error,
     START_ERRORS,
 )
+from parafoil_sim.sensors.settings import TELEMETRY_SPECS_BY_NAME
 
 NODE_NAME = 'homing_guidance'
 SPIN_TIMEOUT_S = 0.1
@@ -143,7 +143,7 @@ class HomingGuidanceNode(Node):
         message.data = [float(command.left), float(command.right)]
         self._publisher.publish(message)
 
-    def _readings(self) -> Optional[SensorReadings]:
+    def _readings(self) -> Optional[NavigationInputs]:
         names = (topics.FIX.name, topics.FIX_VELOCITY.name, topics.MAG.name)
         if self._phase is None or any(n not in self._latest for n in names):
             return None
@@ -153,7 +153,7 @@ class HomingGuidanceNode(Node):
         velocity = self._latest[topics.FIX_VELOCITY.name].twist.twist.linear
         field = self._latest[topics.MAG.name].magnetic_field
         pressure = self._latest[topics.STATIC_PRESSURE.name]
-        return SensorReadings(
+        return NavigationInputs(
             time_s=_seconds(fix.header.stamp),
             latitude_deg=fix.latitude,
             longitude_deg=fix.longitude,

@@ -28,15 +28,6 @@ from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.parameter import Parameter
 
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError, InputSpec
-from parafoil_sim.model.telemetry import (
-    check_target_value,
-    NOISE_SEED_DEFAULT,
-    NOISE_SEED_MAX,
-    SENSOR_NOISE_DEFAULT,
-    TARGET_SPECS,
-    TARGET_SPECS_BY_NAME,
-    TELEMETRY_SPECS,
-)
 from parafoil_sim.node.drop_session import (
     CHILD_FRAME_ID,
     FRAME_ID_DEFAULT,
@@ -44,6 +35,15 @@ from parafoil_sim.node.drop_session import (
     SETTING_SPECS,
     WIND_PROFILE_NAMES,
     wind_profile_of,
+)
+from parafoil_sim.sensors.settings import (
+    check_target_value,
+    NOISE_SEED_DEFAULT,
+    NOISE_SEED_MAX,
+    SENSOR_NOISE_DEFAULT,
+    TARGET_SPECS,
+    TARGET_SPECS_BY_NAME,
+    TELEMETRY_SPECS,
 )
 
 NUMERIC_SPECS: tuple[InputSpec, ...] = INPUT_SPECS + SETTING_SPECS + TELEMETRY_SPECS

@@ -40,9 +40,9 @@ from sensor_msgs.msg import (
 from std_msgs.msg import Float64, String
 
 from parafoil_sim import topics
-from parafoil_sim.model.telemetry import LandingSummary
 from parafoil_sim.node.drop_session import CHILD_FRAME_ID, DropSettings, GroundTrack, Tick
 from parafoil_sim.node.health import DropStatus, STATUS_NAME
+from parafoil_sim.sensors.landing import LandingSummary
 
 #: The joint names of ``brake_state``, in the order of ``brake_command``'s data.
 BRAKE_NAMES = ('left_brake', 'right_brake')

@@ -23,13 +23,10 @@ from ..guided_files import read_brakes, read_wind_profile
 from ..model.guided import BrakeSchedule, GuidedInputs, WindProfile
 from ..model.guided_solver import GuidedFlight
 from ..model.parameters import InputError, OpeningInputs
-from ..model.telemetry import (
-    landing_summary,
-    Telemetry,
-    TELEMETRY_SPECS_BY_NAME,
-    TelemetrySettings,
-)
 from ..model_options import add_spec_options, number
+from ..sensors.landing import landing_summary
+from ..sensors.settings import TELEMETRY_SPECS_BY_NAME, TelemetrySettings
+from ..sensors.telemetry import Telemetry
 
 #: The telemetry settings that shape the flight or its position, as options.
 POSITION_NAMES = (

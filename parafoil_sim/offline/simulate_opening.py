@@ -23,9 +23,9 @@ from ..model.parameters import GLIDE_DURATION_SPEC, InputError, OpeningInputs
 from ..model.solver import simulate_drop, SolverError
 from ..model.solver_outputs import solver_outputs
 from ..model.stepper import DropSample
-from ..model.telemetry import Telemetry, TELEMETRY_COLUMNS
 from ..model_options import add_input_options, input_overrides, number
 from ..result_files import jsonable, write_csv
+from ..sensors.telemetry import Telemetry, TELEMETRY_COLUMNS
 from .conditions import load_conditions, run_conditions
 from .guided_options import (
     add_guided_options,

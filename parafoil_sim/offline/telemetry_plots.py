@@ -3,7 +3,7 @@
 ``telemetry_opening.png``: the specific force an IMU on the load reads, and the riser force
 beside the paper's opening force, through the opening of the validation drop.
 ``telemetry_wind_map.png``: the fix track of a long glide in still air and in two winds.
-Both from the model's stepper and :class:`parafoil_sim.model.telemetry.Telemetry` (no ROS).
+Both from the model's stepper and :class:`parafoil_sim.sensors.telemetry.Telemetry` (no ROS).
 """
 
 from pathlib import Path
@@ -13,7 +13,8 @@ from typing import Optional, Sequence
 from ..model.atmosphere import G0_MPS2
 from ..model.parameters import OpeningInputs
 from ..model.stepper import OpeningStepper
-from ..model.telemetry import Telemetry, TelemetrySettings
+from ..sensors.settings import TelemetrySettings
+from ..sensors.telemetry import Telemetry
 
 STEP_S = 1e-3
 

@@ -1,0 +1,244 @@
+"""The truth of one state: how the load moves, turns and is pushed, in ``map`` and ``parafoil``.
+
+What the sensors read (:mod:`parafoil_sim.sensors`) is computed from this, never from the
+state directly: the plant gives :class:`Kinematics`, the sensor models turn it into the
+readings of an IMU, a GNSS receiver, a barometer, a magnetometer and a riser load cell.
+
+Frames
+    ``map``: east-north-up (REP 103) about the deploy point, z the altitude. ``parafoil``:
+    the body frame, FLU: x along the velocity through the air, y to the left, z up; it is
+    ``map`` rotated by the heading (yaw ``pi/2 - psi`` about z, psi clockwise from north),
+    then the path angle theta about y (positive turns x downwards), then the bank phi about x
+    (positive: right wing down). Lift lies along ``parafoil`` z at any bank.
+
+Specific force
+    What an accelerometer on the point mass reads: the non-gravitational force over the mass,
+    the aerodynamic force ``(-D, 0, L) / M`` in ``parafoil`` (drag against the air-relative
+    velocity, lift along body z), ``|f| = sqrt(D^2 + L^2) / M``. D and L are ``q (CA)_D``
+    and ``q (CA)_L`` from the 1976 density, the inflation law and the brakes at the state.
+
+Body rate
+    The ``parafoil`` frame turns with the heading, the path and the bank. From the Euler
+    rates of the yaw-pitch-roll sequence above (``dpsi/dt``, ``dtheta/dt``, ``dphi/dt`` of
+    the model at the state)::
+
+        p = dphi/dt + dpsi/dt sin(theta)
+        q = dtheta/dt cos(phi) - dpsi/dt cos(theta) sin(phi)
+        r = -dtheta/dt sin(phi) - dpsi/dt cos(theta) cos(phi)
+
+    At zero bank and a constant heading this is the path-angle rate about y.
+
+Wind
+    The opening is computed in the air mass. A constant wind is a Galilean change of frame:
+    the equations in a frame moving with the air are those of still air, so forces, speeds
+    and angles do not change and the ground position gains ``wind * t``.
+
+Ground velocity
+    The velocity over ground in ``map`` (ENU): the air velocity ``v`` along the heading and
+    the path angle plus the wind at the altitude, ``(v cos(theta) sin(psi) + w_E,
+    v cos(theta) cos(psi) + w_N, -v sin(theta))``; the time derivative of the ground
+    position.
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Optional, Protocol
+
+from .dynamics import DropConstants
+from .guided import (
+    brake_effect,
+    guided_forces,
+    guided_slopes,
+    GuidedConstants,
+    GuidedInputs,
+    GuidedSample,
+    wind_at,
+    wind_layer,
+)
+from .parameters import OpeningInputs
+from .stepper import DropSample
+
+Vector = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """The truth at one state. Vectors in ``parafoil`` unless named ``_enu``.
+
+    ``east_m``, ``north_m`` are the ground position from the deploy point (with wind drift);
+    ``body_axes`` the ``parafoil`` axes as ``map`` unit vectors (:func:`body_axes`),
+    ``orientation_xyzw`` the same turn as a quaternion.
+    """
+
+    time_s: float
+    drag_n: float
+    lift_n: float
+    specific_force_mps2: Vector
+    body_rate_radps: Vector
+    east_m: float
+    north_m: float
+    altitude_m: float
+    ground_velocity_mps: Vector
+    ground_velocity_enu_mps: Vector
+    heading_deg: float
+    bank_deg: float
+    orientation_xyzw: tuple[float, float, float, float]
+    body_axes: tuple[Vector, Vector, Vector]
+    left_brake: float
+    right_brake: float
+
+
+class KinematicsSource(Protocol):
+    """What a plant gives the sensors: the truth at any of its states."""
+
+    inputs: OpeningInputs
+
+    def at(self, state: GuidedSample) -> Kinematics:
+        """The truth at ``state``, one of the plant's samples."""
+        ...
+
+
+class PointMassKinematics:
+    """The truth of the point mass's states (:mod:`.guided`): see the module's docstring.
+
+    ``constants`` and ``guided_constants`` are the drop's (``DropConstants.from_inputs``,
+    ``GuidedInputs.constants``): the stepper that flies the drop passes its own, so they are
+    computed once per drop.
+    """
+
+    def __init__(
+        self,
+        inputs: OpeningInputs,
+        guided: GuidedInputs,
+        constants: Optional[DropConstants] = None,
+        guided_constants: Optional[GuidedConstants] = None,
+    ) -> None:
+        self.inputs = inputs
+        self.guided = guided
+        self._c = DropConstants.from_inputs(inputs) if constants is None else constants
+        self._g = guided.constants(inputs) if guided_constants is None else guided_constants
+        self._mass_kg = inputs.total_mass_kg
+        heading = math.radians(guided.track_heading_deg)
+        self._sin_psi, self._cos_psi = math.sin(heading), math.cos(heading)
+
+    def ground_en_m(self, time_s: float, downrange_m: float) -> tuple[float, float]:
+        """East and north of the load from the deploy point, m: air track plus wind drift."""
+        g = self.guided
+        east = downrange_m * self._sin_psi + g.wind_east_mps * time_s
+        north = downrange_m * self._cos_psi + g.wind_north_mps * time_s
+        return east, north
+
+    def guided_sample(self, state: DropSample) -> GuidedSample:
+        """A vertical-plane state (the opening's solver and stepper) as a guided one.
+
+        Heading ``track_heading_deg``, no bank, no brakes, the ground position the air track
+        plus the constant wind's drift.
+        """
+        east, north = self.ground_en_m(state.time_s, state.downrange_m)
+        return GuidedSample(
+            time_s=state.time_s,
+            velocity_mps=state.velocity_mps,
+            path_angle_rad=state.path_angle_rad,
+            heading_rad=math.atan2(self._sin_psi, self._cos_psi),
+            altitude_m=state.altitude_m,
+            east_m=east,
+            north_m=north,
+            bank_rad=0.0,
+            downrange_m=state.downrange_m,
+            acceleration_mps2=state.acceleration_mps2,
+            opening_force_n=state.opening_force_n,
+            stage=state.stage,
+            landed=state.landed,
+            left_brake=0.0,
+            right_brake=0.0,
+        )
+
+    def at(self, state) -> Kinematics:
+        """The truth at a :class:`GuidedSample` (or a vertical-plane :class:`DropSample`)."""
+        if not isinstance(state, GuidedSample):
+            state = self.guided_sample(state)
+        c, g = self._c, self._g
+        t, v, theta, h = state.time_s, state.velocity_mps, state.path_angle_rad, state.altitude_m
+        psi, phi = state.heading_rad, state.bank_rad
+        left, right = state.left_brake, state.right_brake
+        stage = int(state.stage)
+        _, drag_factor, lift_factor = brake_effect(stage, left, right, g)
+        drag, lift = guided_forces(stage, t, v, float(h), c, drag_factor, lift_factor)
+        y = (v, theta, psi, float(h), state.east_m, state.north_m, phi, state.downrange_m)
+        layer = wind_layer(float(h), -v * math.sin(theta), g)
+        _, dtheta, dpsi, _, _, _, dphi, _ = guided_slopes(stage, layer, t, y, c, g, left, right)
+        sin_t, cos_t = math.sin(theta), math.cos(theta)
+        sin_f, cos_f = math.sin(phi), math.cos(phi)
+        sin_p, cos_p = math.sin(psi), math.cos(psi)
+        rate_x = dphi + dpsi * sin_t
+        rate_y = dtheta * cos_f - dpsi * cos_t * sin_f
+        rate_z = -dtheta * sin_f - dpsi * cos_t * cos_f
+        w_e, w_n, _, _ = wind_at(float(h), layer, g)
+        ground = (v * cos_t * sin_p + w_e, v * cos_t * cos_p + w_n, -v * sin_t)
+        axes = body_axes(psi, theta, phi)
+        wind = (w_e, w_n, 0.0)  # in parafoil: the airspeed along x plus the wind's components
+        return Kinematics(
+            time_s=t,
+            drag_n=drag * self._mass_kg,
+            lift_n=lift * self._mass_kg,
+            specific_force_mps2=(-drag, 0.0, lift),
+            body_rate_radps=(rate_x, rate_y, rate_z),
+            east_m=state.east_m,
+            north_m=state.north_m,
+            altitude_m=h,
+            ground_velocity_mps=(v + dot(axes[0], wind), dot(axes[1], wind), dot(axes[2], wind)),
+            ground_velocity_enu_mps=ground,
+            heading_deg=math.degrees(psi) % 360.0,
+            bank_deg=math.degrees(phi),
+            orientation_xyzw=orientation_xyzw(psi, theta, phi),
+            body_axes=axes,
+            left_brake=left,
+            right_brake=right,
+        )
+
+
+def orientation_xyzw(heading_rad: float, path_angle_rad: float, bank_rad: float) -> tuple:
+    """Quaternion ``(x, y, z, w)`` of ``parafoil`` in ``map`` (ENU).
+
+    ``q = q_z(pi/2 - psi) q_y(theta) q_x(phi)``: yaw from east to the heading, then the path
+    angle about the new y (positive turns x downwards), then the bank about x.
+    """
+    yaw = 0.5 * (0.5 * math.pi - heading_rad)
+    pitch, roll = 0.5 * path_angle_rad, 0.5 * bank_rad
+    cz, sz = math.cos(yaw), math.sin(yaw)
+    cy, sy = math.cos(pitch), math.sin(pitch)
+    cx, sx = math.cos(roll), math.sin(roll)
+    return (
+        cz * cy * sx - sz * sy * cx,
+        cz * sy * cx + sz * cy * sx,
+        sz * cy * cx - cz * sy * sx,
+        cz * cy * cx + sz * sy * sx,
+    )
+
+
+def body_axes(heading_rad: float, path_angle_rad: float, bank_rad: float) -> tuple:
+    """The ``parafoil`` axes x, y, z as ENU unit vectors.
+
+    x along the air velocity, z the lift's direction (the up-normal tilted right by the
+    bank), y = z cross x (to the left); the rows of the rotation's transpose.
+    """
+    sin_t, cos_t = math.sin(path_angle_rad), math.cos(path_angle_rad)
+    sin_p, cos_p = math.sin(heading_rad), math.cos(heading_rad)
+    sin_f, cos_f = math.sin(bank_rad), math.cos(bank_rad)
+    x = (cos_t * sin_p, cos_t * cos_p, -sin_t)
+    up_normal = (sin_t * sin_p, sin_t * cos_p, cos_t)
+    right = (cos_p, -sin_p, 0.0)
+    z = tuple(cos_f * up_normal[i] + sin_f * right[i] for i in range(3))
+    right_wing = tuple(-sin_f * up_normal[i] + cos_f * right[i] for i in range(3))
+    y = tuple(-component for component in right_wing)
+    return x, y, z
+
+
+def dot(a, b) -> float:
+    """The dot product of two 3-vectors."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def in_body(axes: tuple, vector_enu: tuple) -> Vector:
+    """An ENU vector's components along the ``parafoil`` axes (:func:`body_axes`)."""
+    return (dot(axes[0], vector_enu), dot(axes[1], vector_enu), dot(axes[2], vector_enu))
