@@ -18,7 +18,7 @@ from parafoil_sim.model.guided import BrakeSchedule, GuidedInputs, WindProfile
 from parafoil_sim.model.guided_solver import solve_guided
 from parafoil_sim.model.guided_stepper import GuidedStepper
 from parafoil_sim.model.parameters import OpeningInputs
-from parafoil_sim.node.drop_session import GLIDE_STEP_S, opening_step_s
+from parafoil_sim.model.stepper import GLIDE_STEP_S, opening_step_s
 
 TARGET_MS = 20.0
 GLIDE_S = 120.0
@@ -27,15 +27,13 @@ PROFILE = WindProfile((0.0, 800.0, 1600.0, 2400.0), (2.0, 5.0, 9.0, 9.0), (0.0, 
 
 
 def fly_stepper(inputs, guided):
-    stepper = GuidedStepper(inputs, guided, step_s=opening_step_s(inputs))
+    step_s = opening_step_s(inputs)
+    stepper = GuidedStepper(inputs, guided, step_s=step_s, glide_step_s=GLIDE_STEP_S)
     rows = list(zip(SCHEDULE.time_s, SCHEDULE.left, SCHEDULE.right, strict=True))
     for t, left, right in rows:
         stepper.advance_to(t)
         stepper.set_command(left, right)
-        if stepper.time_s >= inputs.t_f2_s:
-            stepper.step_s = GLIDE_STEP_S
     stepper.advance_to(inputs.t_f2_s)
-    stepper.step_s = GLIDE_STEP_S
     return stepper.advance_to(inputs.t_f2_s + GLIDE_S)
 
 

@@ -129,7 +129,7 @@ def test_no_offline_tool_imports_another():
 #: The floors of the package, bottom first: a module on a floor imports only from its own
 #: floor and those below (the model at the bottom imports nothing else of the package).
 #: Packages and modules on no floor stand above them all.
-FLOORS = ('model', 'sensors', 'guidance')
+FLOORS = ('model', 'sensors', 'flight_loop', 'guidance')
 
 
 def floor_of(module: str) -> int:
@@ -150,9 +150,10 @@ def floor_breaches(graph: dict[str, set[str]]) -> list[str]:
 
 
 def test_each_floor_imports_only_its_own_and_those_below():
-    """The model imports no sensor, the sensors no guidance, guidance no node or tool."""
+    """The model imports no sensor, the sensors no flight loop, guidance no node or tool."""
     graph = import_graph(_modules())
     assert 'parafoil_sim.model.kinematics' in graph['parafoil_sim.sensors.telemetry']
+    assert 'parafoil_sim.flight_loop' in graph['parafoil_sim.guidance.flight']
     assert floor_breaches(graph) == []
 
 
@@ -169,6 +170,38 @@ def test_the_floor_check_finds_a_model_importing_a_sensor():
     }
     graph = {name: imports_of(name, source, modules) for name, source in snippets.items()}
     assert floor_breaches(graph) == ['parafoil_sim.model.a -> parafoil_sim.sensors.b']
+
+
+#: The facts of the flight loop and the module that holds each (model/stepper.py: the steps,
+#: the switch to the glide's and the phases the node and the guidance share).
+FLIGHT_LOOP_FACTS = {
+    name: 'model/stepper.py'
+    for name in ('GLIDE_STEP_S', 'MAX_STEP_S', 'MIN_STEP_S', 'STEPS_PER_STAGE', 'PHASE_OF_STAGE')
+}
+
+
+def module_assignments(source: str) -> set[str]:
+    """The names ``source`` assigns at module level (``X = ...``, ``X: T = ...``)."""
+    names = set()
+    for node in ast.parse(source).body:
+        targets = node.targets if isinstance(node, ast.Assign) else [getattr(node, 'target', None)]
+        names.update(t.id for t in targets if isinstance(t, ast.Name))
+    return names
+
+
+def test_the_flight_loop_facts_are_written_once():
+    """The glide step, the node's opening steps and the phase of each stage: one home each."""
+    where: dict[str, list[str]] = {}
+    for path in sorted(PACKAGE.rglob('*.py')):
+        for name in module_assignments(path.read_text(encoding='utf-8')):
+            if name in FLIGHT_LOOP_FACTS:
+                where.setdefault(name, []).append(str(path.relative_to(PACKAGE)))
+    assert where == {name: [home] for name, home in FLIGHT_LOOP_FACTS.items()}
+
+
+def test_module_assignments_are_read():
+    source = 'A = 1\nB: int = 2\ndef f():\n    C = 3\n'
+    assert module_assignments(source) == {'A', 'B'}
 
 
 # --- the Earth's radii -------------------------------------------------------------------------

@@ -44,7 +44,7 @@ class SteppedFlight:
             wind = guided.WindProfile(profile.h, profile.e, profile.n)
         inputs = OpeningInputs(**opening)
         where = guided.GuidedInputs(**extra, wind_profile=wind)
-        stepper = guided_stepper.GuidedStepper(inputs, where)
+        stepper = guided_stepper.GuidedStepper(inputs, where, glide_step_s=0.02)
         c, g = stepper._c, stepper._g
         end = inputs.t_f2_s + glide_s
         rows = {float(t): (left, right) for t, left, right in brakes}
@@ -55,8 +55,6 @@ class SteppedFlight:
         if 0.0 in rows:
             stepper.set_command(*rows[0.0])
         for t in sorted(x for x in times if 0.0 < x <= end):
-            if stepper.time_s >= inputs.t_f2_s:
-                stepper.step_s = 0.02
             stage = dynamics.step_stage(t_prev, c)
             brakes_now = stepper.command if stage == 2 else (0.0, 0.0)
             stepper.advance_to(t)

@@ -108,12 +108,10 @@ def test_stepper_flies_the_oracles_flight(case):
     samples = guided_stepper.fly(inputs, extra, _schedule(), 600.0, output_step_s=0.05)
     assert samples[-1].landed
     by_time = {}
-    stepper = guided_stepper.GuidedStepper(inputs, extra)
+    stepper = guided_stepper.GuidedStepper(inputs, extra, glide_step_s=0.02)
     rows = {t: (left, right) for t, left, right in SCHEDULE}
     grid = sorted({*np.linspace(0.0, reference.end_s, 41)[:-1].tolist(), *rows})
     for t in grid:
-        if stepper.time_s >= inputs.t_f2_s:
-            stepper.step_s = 0.02
         stepper.advance_to(t)
         by_time[t] = stepper.state
         if t in rows:

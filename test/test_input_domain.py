@@ -34,14 +34,8 @@ from parafoil_sim.model.parameters import (
     WING_LOADING_BOUNDS_KGPM2,
 )
 from parafoil_sim.model.solver import simulate_drop
-from parafoil_sim.model.stepper import OpeningStepper
-from parafoil_sim.node.drop_session import (
-    DropSession,
-    DropSettings,
-    GLIDE_STEP_S,
-    opening_step_s,
-    SETTINGS_BY_NAME,
-)
+from parafoil_sim.model.stepper import GLIDE_STEP_S, opening_step_s, OpeningStepper
+from parafoil_sim.node.drop_session import DropSession, DropSettings, SETTINGS_BY_NAME
 
 #: Wall time one drop may take before the example fails, s (a hang detector; see above).
 BUDGET_S = 60.0
@@ -170,10 +164,10 @@ def test_stepper_refuses_or_ends(values, glide_s):
     if inputs is None:
         return
     end_s = inputs.t_f2_s + glide_s
-    stepper = OpeningStepper(inputs, step_s=opening_step_s(inputs))  # the node's steps
+    # the node's steps
+    stepper = OpeningStepper(inputs, step_s=opening_step_s(inputs), glide_step_s=GLIDE_STEP_S)
     with budget():
         sample = stepper.advance_to(inputs.t_f2_s)
-        stepper.step_s = GLIDE_STEP_S
         sample = stepper.advance_to(end_s)
     assert sample.landed or sample.time_s == end_s
     state = (sample.velocity_mps, sample.path_angle_rad, sample.altitude_m, sample.downrange_m)

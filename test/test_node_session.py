@@ -10,19 +10,14 @@ import pytest
 from rclpy.parameter import Parameter
 import yaml
 
+from parafoil_sim.model import stepper
 from parafoil_sim.model.guided_stepper import GuidedStepper
 from parafoil_sim.model.kinematics import orientation_xyzw
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError, OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
-from parafoil_sim.node import drop_session
+from parafoil_sim.model.stepper import opening_step_s
 from parafoil_sim.node.deploy_client import build_parser, node_namespace_of, option_name
-from parafoil_sim.node.drop_session import (
-    DropSession,
-    DropSettings,
-    opening_step_s,
-    predict,
-    WIND_PROFILE_NAMES,
-)
+from parafoil_sim.node.drop_session import DropSession, DropSettings, predict, WIND_PROFILE_NAMES
 from parafoil_sim.node.parameters import as_doubles, declarations, NUMERIC_SPECS, refusal
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -94,7 +89,7 @@ def test_every_phase_is_reported_at_a_normal_rate():
     while not session.finished:
         tick = session.tick(wall)
         phases += tick.phases
-        stage_phase = drop_session.PHASE_OF_STAGE[tick.sample.stage]
+        stage_phase = stepper.PHASE_OF_STAGE[tick.sample.stage]
         assert session.phase in (stage_phase, 'idle')
         wall += 0.01
     assert phases == ['initial_inflation', 'filling', 'gliding', 'idle']
@@ -178,10 +173,10 @@ def test_prediction_reply_is_the_contract_text(reference):
 
 
 def test_opening_step_is_short_for_short_stages_and_capped():
-    assert opening_step_s(OpeningInputs()) == drop_session.MAX_STEP_S
+    assert opening_step_s(OpeningInputs()) == stepper.MAX_STEP_S
     quick = OpeningInputs(deploy_speed_mps=300.0, lambda_initial=0.5, canopy_area_m2=10.0)
-    assert opening_step_s(quick) == pytest.approx(quick.t_f1_s / drop_session.STEPS_PER_STAGE)
-    assert drop_session.MIN_STEP_S <= opening_step_s(quick) < drop_session.MAX_STEP_S
+    assert opening_step_s(quick) == pytest.approx(quick.t_f1_s / stepper.STEPS_PER_STAGE)
+    assert stepper.MIN_STEP_S <= opening_step_s(quick) < stepper.MAX_STEP_S
 
 
 def test_short_stages_still_follow_the_offline_model():

@@ -92,7 +92,7 @@ def drop_of(config: DispersionConfig, row: np.ndarray, noise_seed: int) -> Drop:
         wind_north_mps=wind_north,
         noise_seed=int(noise_seed),
     )
-    where = GuidedInputs(heading, wind_east, wind_north, profile)
+    where = settings.guided_inputs(profile)
     return Drop(inputs, where, settings)
 
 

@@ -1,37 +1,27 @@
 """A guided drop offline: any controller in the loop, on the model's sensors, at a fixed rate.
 
-The same loop the node and ``homing_guidance`` close through ROS, without ROS: the guided
-stepper (:class:`~parafoil_sim.model.guided_stepper.GuidedStepper`) flies the drop; at every
-control tick the telemetry (:class:`~parafoil_sim.sensors.telemetry.Telemetry`) gives what the
-sensors report, with their seeded noise when ``sensor_noise`` is on; the controller turns
-those readings into brakes, which hold until the next tick (and act from full open, as on the
-node). The flight ends at touchdown or ``glide_duration_s`` after full open.
+The same loop the node and ``homing_guidance`` close through ROS, without ROS, and the same
+flight: :class:`parafoil_sim.flight_loop.Flight` flies the drop (the node's
+``DropSession`` drives it on the wall clock, this loop at the control rate; the plant's
+steps are 1 ms through the opening here, the glide's 20 ms in both); at every control tick
+it gives what the sensors report, with their seeded noise when ``sensor_noise`` is on; the
+controller turns those readings into brakes, which hold until the next tick (and act from
+full open, as on the node). The flight ends at touchdown or ``glide_duration_s`` after full
+open.
 """
 
 from dataclasses import dataclass
 import math
 from typing import Optional
 
-from ..model.dynamics import Stage
+from ..flight_loop import Flight, FlightStep
 from ..model.guided import BrakeSchedule, GuidedInputs, GuidedSample
-from ..model.guided_stepper import GuidedStepper
 from ..model.parameters import OpeningInputs
-from ..sensors.landing import landing_summary, LandingSummary
+from ..sensors.landing import LandingSummary
 from ..sensors.settings import TelemetrySettings
-from ..sensors.telemetry import Telemetry
 from .controller import Controller
-from .navigation import GLIDING, NavigationInputs, NavigationSettings
+from .navigation import NavigationInputs, NavigationSettings
 
-#: RK4 steps of the offline flight, s: 1 ms through the opening, 20 ms in the glide (the
-#: glide's coefficients are constant; the node's stepper uses the same glide step).
-OPENING_STEP_S = 1e-3
-GLIDE_STEP_S = 2e-2
-#: The phase the readings carry, by stage of the model.
-PHASE_OF_STAGE = {
-    Stage.INITIAL_INFLATION: 'initial_inflation',
-    Stage.FILLING: 'filling',
-    Stage.FULLY_OPEN: GLIDING,
-}
 MICROTESLA_T = 1e-6
 
 
@@ -65,11 +55,10 @@ def navigation_settings(settings: TelemetrySettings, inputs: OpeningInputs) -> N
     )
 
 
-def readings_at(telemetry: Telemetry, sample: GuidedSample, tick: int) -> NavigationInputs:
-    """What a stack reads at control tick ``tick``: the topics' values, in SI units."""
-    reported = telemetry.readings(telemetry.sample(sample), tick)
+def navigation_inputs(step: FlightStep) -> NavigationInputs:
+    """What a stack reads at a control tick: the topics' values, in SI units, and the phase."""
+    reported, sample = step.readings, step.sample
     east, north, up = reported.velocity_enu_mps
-    phase = 'landed' if sample.landed else PHASE_OF_STAGE[Stage(sample.stage)]
     return NavigationInputs(
         time_s=sample.time_s,
         latitude_deg=reported.latitude_deg,
@@ -80,7 +69,7 @@ def readings_at(telemetry: Telemetry, sample: GuidedSample, tick: int) -> Naviga
         velocity_up_mps=up,
         magnetic_field_t=tuple(MICROTESLA_T * b for b in reported.magnetic_field_ut),
         static_pressure_pa=reported.static_pressure_pa,
-        phase=phase,
+        phase=step.phase.value,
     )
 
 
@@ -100,28 +89,20 @@ def fly_guided(
     """
     if not (math.isfinite(control_rate_hz) and control_rate_hz > 0.0):
         raise ValueError(f'control_rate_hz = {control_rate_hz} must be finite and > 0')
-    settings = settings or TelemetrySettings()
-    where = where or GuidedInputs(
-        track_heading_deg=settings.track_heading_deg,
-        wind_east_mps=settings.wind_east_mps,
-        wind_north_mps=settings.wind_north_mps,
-    )
-    telemetry = Telemetry(inputs, settings, where)
-    stepper = GuidedStepper(inputs, where, step_s=OPENING_STEP_S)
+    flight = Flight(inputs, settings, where)
     end_s = inputs.t_f2_s + glide_duration_s
     period_s = 1.0 / control_rate_hz
     tick = 0
-    sample = stepper.sample()
+    sample = flight.sample()
     rows: list[tuple[float, float, float]] = []
-    while not stepper.landed and sample.time_s < end_s:
-        sample = stepper.advance_to(min(tick * period_s, end_s))
-        command = controller.update(readings_at(telemetry, sample, tick))
-        stepper.set_command(command.left, command.right)
-        if not rows or rows[-1][1:] != (stepper.command[0], stepper.command[1]):
-            rows.append((sample.time_s, *stepper.command))
-        if stepper.time_s >= inputs.t_f2_s:
-            stepper.step_s = GLIDE_STEP_S
+    while not flight.landed and sample.time_s < end_s:
+        step = flight.step(min(tick * period_s, end_s), tick)
+        sample = step.sample
+        command = controller.update(navigation_inputs(step))
+        flight.set_command(command.left, command.right)
+        if not rows or rows[-1][1:] != flight.command:
+            rows.append((sample.time_s, *flight.command))
         tick += 1
-    landing = landing_summary(telemetry, sample, settings.target) if sample.landed else None
+    landing = flight.landing(sample) if sample.landed else None
     schedule = BrakeSchedule(*zip(*rows, strict=True)) if rows else BrakeSchedule()
     return GuidedFlightResult(sample, landing, tick, schedule)

@@ -26,10 +26,11 @@ from typing import Optional
 
 from ..model.atmosphere import pressure_altitude_m
 from ..model.geodesy import LocalTangentPlane
+from ..model.stepper import Phase
 from .homing import Navigation, wrap_rad
 
 #: The phase in which the canopy can be steered.
-GLIDING = 'gliding'
+GLIDING = Phase.GLIDING.value
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,8 @@
 :mod:`.dynamics`: fixed RK4 steps (:func:`.guided.guided_step_to_ground`, looped by
 :func:`.kernels.guided_advance`), never across t_f1, t_f2, a row of the wind profile or a
 change of command, ending exactly on the requested time or at touchdown. The engine is the
-compiled one by default (:func:`.compiled.engine`), the plain definition on request.
+compiled one by default (:func:`.compiled.engine`), the plain definition on request. Its
+steps and the switch to the glide's are :class:`.stepper.FixedStepper`'s.
 """
 
 import math
@@ -15,48 +16,38 @@ import numpy as np
 from . import compiled
 from .dynamics import deployed_on_ground, DropConstants, FULLY_OPEN, stage_at
 from .guided import BrakeSchedule, GuidedInputs, GuidedSample, initial_state
+from .kinematics import PointMassKinematics
 from .parameters import InputError, OpeningInputs
+from .stepper import DEFAULT_STEP_S, FixedStepper, GLIDE_STEP_S
 
 
-class GuidedStepper:
+class GuidedStepper(FixedStepper):
     """Step one guided drop forward in simulated time with fixed RK4 steps.
 
     Steps never cross t_f1 or t_f2 and end exactly on the requested time; the brake command
     is held between calls of :meth:`advance_to` (so a change of command is a step boundary)
-    and acts from full opening on. ``step_s`` may change between calls, as in
-    :class:`.stepper.OpeningStepper`.
+    and acts from full opening on. ``step_s`` and ``glide_step_s`` as in
+    :class:`.stepper.OpeningStepper`. :attr:`kinematics` is the truth of its states, on the
+    drop's constants (computed once, here).
     """
 
     def __init__(
         self,
         inputs: OpeningInputs,
         guided: Optional[GuidedInputs] = None,
-        step_s: float = 1e-3,
+        step_s: float = DEFAULT_STEP_S,
         engine: Optional[compiled.Engine] = None,
+        glide_step_s: Optional[float] = None,
     ) -> None:
-        if not (math.isfinite(step_s) and step_s > 0.0):
-            raise ValueError(f'step_s = {step_s} must be finite and > 0')
-        self.inputs = inputs
+        super().__init__(inputs, step_s, glide_step_s)
         self.guided = guided or GuidedInputs()
-        self.step_s = step_s
         self._engine = compiled.engine() if engine is None else engine
         self._c = DropConstants.from_inputs(inputs)
         self._g = self.guided.constants(inputs)
-        self._t = 0.0
+        self.kinematics = PointMassKinematics(inputs, self.guided, self._c, self._g)
         self._y = initial_state(inputs, self.guided)
         self._landed = deployed_on_ground(self._y[3], math.sin(self._y[1]), self._c)
         self.command = (0.0, 0.0)
-        self.steps_taken = 0
-
-    @property
-    def time_s(self) -> float:
-        """Simulated time of the current state, s."""
-        return self._t
-
-    @property
-    def landed(self) -> bool:
-        """True once the load reached the ground; the state then stays at touchdown."""
-        return self._landed
 
     @property
     def state(self) -> tuple:
@@ -75,10 +66,10 @@ class GuidedStepper:
         if not math.isfinite(t_s):
             raise ValueError(f'target time {t_s} is not finite')
         left, right = self.command
+        step_s = float(self.next_step_s())
         self._t, self._y, self._landed, steps = self._engine.guided_advance(
-            self._t, self._y, self._landed, float(t_s), float(self.step_s), self._c, self._g,
-            left, right,
-        )  # fmt: skip
+            self._t, self._y, self._landed, float(t_s), step_s, self._c, self._g, left, right
+        )
         self.steps_taken += steps
         return self.sample()
 
@@ -101,8 +92,8 @@ def fly(
     brakes: Optional[BrakeSchedule] = None,
     glide_duration_s: float = 10.0,
     output_step_s: float = 0.05,
-    step_s: float = 1e-3,
-    glide_step_s: float = 2e-2,
+    step_s: float = DEFAULT_STEP_S,
+    glide_step_s: float = GLIDE_STEP_S,
 ) -> list[GuidedSample]:
     """One guided drop with the stepper, open loop: samples every ``output_step_s``.
 
@@ -110,15 +101,13 @@ def fly(
     row times are step boundaries. Returns the samples, the last one at the end of the drop.
     """
     brakes = brakes or BrakeSchedule()
-    stepper = GuidedStepper(inputs, guided, step_s)
+    stepper = GuidedStepper(inputs, guided, step_s, glide_step_s=glide_step_s)
     end = inputs.t_f2_s + glide_duration_s
     times = set(np.arange(0.0, end, output_step_s).tolist()) | {end, *brakes.time_s}
     times |= {inputs.t_f1_s, inputs.t_f2_s}
     rows = dict(zip(brakes.time_s, zip(brakes.left, brakes.right, strict=True), strict=True))
     samples = []
     for t in sorted(x for x in times if x <= end):
-        if stepper.time_s >= inputs.t_f2_s:
-            stepper.step_s = glide_step_s
         sample = stepper.advance_to(t)
         if t in rows:
             stepper.set_command(*rows[t])

@@ -6,9 +6,16 @@ a kink is cut at the kink, and the last step is cut to land on the requested tim
 state is the model's trajectory at exactly that time. The loop is :func:`.kernels.advance`
 on the one definition of the equations, compiled; touchdown is
 :func:`.dynamics.rk4_step_to_ground`, as in the batch.
+
+Steps and phases, for this stepper and :class:`.guided_stepper.GuidedStepper` alike
+(:class:`FixedStepper`): ``step_s`` through the opening and, when a ``glide_step_s`` is
+given, that longer step for every advance that starts at or after full opening (t_f2: the
+coefficients are constant from there). :data:`PHASE_OF_STAGE` names the phase of a drop in
+each stage of the model, as the node publishes it and the guidance reads it.
 """
 
 from dataclasses import dataclass
+import enum
 import math
 from typing import Optional
 
@@ -16,7 +23,93 @@ from . import compiled
 from .dynamics import DropConstants, initial_state, Stage
 from .parameters import OpeningInputs
 
+#: Largest internal Runge-Kutta step through the opening offline, s (the steppers' default).
 DEFAULT_STEP_S = 1e-3
+#: Internal step after full opening (constant coefficients, time scale of seconds), s: the
+#: node's and the offline closed loop's.
+GLIDE_STEP_S = 2e-2
+#: The real-time node's steps through the opening (:func:`opening_step_s`): at most
+#: MAX_STEP_S (against solve_ivp on the validation case the stepper's force and speed agree
+#: to 1e-8 relative at 5 ms, 1e-9 at 1 ms, at a fifth of the CPU time), at least MIN_STEP_S
+#: (very short inflation stages), STEPS_PER_STAGE steps in the shorter stage otherwise.
+MAX_STEP_S = 5e-3
+MIN_STEP_S = 1e-4
+STEPS_PER_STAGE = 50
+
+
+def opening_step_s(inputs: OpeningInputs) -> float:
+    """The node's step during the opening: a fiftieth of the shorter stage, within limits, s."""
+    shortest = min(inputs.t_f1_s, inputs.t_f2_s - inputs.t_f1_s)
+    return min(MAX_STEP_S, max(MIN_STEP_S, shortest / STEPS_PER_STAGE))
+
+
+class Phase(str, enum.Enum):
+    """Phase of a drop; the value is the string published on the ``phase`` topic.
+
+    The stages of the model give three (:data:`PHASE_OF_STAGE`) and touchdown ``landed``;
+    ``idle`` (no drop, or the end of its glide) and ``aborted`` belong to the runner.
+    """
+
+    IDLE = 'idle'
+    INITIAL_INFLATION = 'initial_inflation'
+    FILLING = 'filling'
+    GLIDING = 'gliding'
+    LANDED = 'landed'
+    ABORTED = 'aborted'
+
+    def __str__(self) -> str:
+        return self.value
+
+
+#: The phase of a drop in flight, by stage of the model (t_f1 and t_f2 belong to filling).
+PHASE_OF_STAGE = {
+    Stage.INITIAL_INFLATION: Phase.INITIAL_INFLATION,
+    Stage.FILLING: Phase.FILLING,
+    Stage.FULLY_OPEN: Phase.GLIDING,
+}
+
+
+def phase_of(stage: Stage, landed: bool) -> Phase:
+    """The phase of a state: ``landed`` on the ground, else its stage's."""
+    return Phase.LANDED if landed else PHASE_OF_STAGE[Stage(stage)]
+
+
+class FixedStepper:
+    """What the two steppers share: their steps, the switch to the glide's, time, touchdown.
+
+    ``step_s`` (the step through the opening) and ``glide_step_s`` (None: ``step_s`` all the
+    way) are public attributes and may change between calls of ``advance_to``.
+    """
+
+    def __init__(
+        self, inputs: OpeningInputs, step_s: float, glide_step_s: Optional[float]
+    ) -> None:
+        glide = step_s if glide_step_s is None else glide_step_s
+        for name, value in (('step_s', step_s), ('glide_step_s', glide)):
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f'{name} = {value} must be finite and > 0')
+        self.inputs = inputs
+        self.step_s = step_s
+        self.glide_step_s = glide_step_s
+        self._t = 0.0
+        self._landed = False
+        self.steps_taken = 0
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time of the current state, s."""
+        return self._t
+
+    @property
+    def landed(self) -> bool:
+        """True once the load reached the ground; the state then stays at touchdown."""
+        return self._landed
+
+    def next_step_s(self) -> float:
+        """The largest step of the next advance: the glide's from full opening on, s."""
+        if self.glide_step_s is not None and self._t >= self.inputs.t_f2_s:
+            return self.glide_step_s
+        return self.step_s
 
 
 @dataclass(frozen=True)
@@ -34,7 +127,7 @@ class DropSample:
     landed: bool
 
 
-class OpeningStepper:
+class OpeningStepper(FixedStepper):
     """Step one drop forward in simulated time.
 
     Parameters
@@ -42,12 +135,12 @@ class OpeningStepper:
     inputs
         The validated model inputs of the drop.
     step_s
-        Largest internal Runge-Kutta step, s. A public attribute: it may be changed between
-        calls of :meth:`advance_to` (the node uses a longer step once the canopy is fully
-        open and the coefficients are constant).
+        Largest internal Runge-Kutta step, s (through the opening, with ``glide_step_s``).
     engine
         The implementation that runs: default the compiled one (:func:`.compiled.engine`),
         :func:`.compiled.plain_python` for the uncompiled definition.
+    glide_step_s
+        Largest step from full opening on (:class:`FixedStepper`); None: ``step_s``.
     """
 
     def __init__(
@@ -55,27 +148,13 @@ class OpeningStepper:
         inputs: OpeningInputs,
         step_s: float = DEFAULT_STEP_S,
         engine: Optional[compiled.Engine] = None,
+        glide_step_s: Optional[float] = None,
     ) -> None:
-        if not (math.isfinite(step_s) and step_s > 0.0):
-            raise ValueError(f'step_s = {step_s} must be finite and > 0')
+        super().__init__(inputs, step_s, glide_step_s)
         self._engine = compiled.engine() if engine is None else engine
-        self.inputs = inputs
-        self.step_s = step_s
         self._c = DropConstants.from_inputs(inputs)
-        self._t = 0.0
         self._y = initial_state(inputs.row())
         self._landed = self._engine.deployed_on_ground(self._y[2], self._y[1], self._c)
-        self.steps_taken = 0
-
-    @property
-    def time_s(self) -> float:
-        """Simulated time of the current state, s."""
-        return self._t
-
-    @property
-    def landed(self) -> bool:
-        """True once the altitude reached zero; the state then stays at touchdown."""
-        return self._landed
 
     def stage_for_step(self, t_s: float) -> Stage:
         """Stage whose law governs the step that starts at ``t_s``."""
@@ -87,7 +166,7 @@ class OpeningStepper:
             raise ValueError(f'target time {t_s} is not finite')
         if not self._landed and self._t < t_s:
             t, u, w, h, x, landed, steps = self._engine.advance(
-                self._t, *self._y, self._landed, float(t_s), float(self.step_s), self._c
+                self._t, *self._y, self._landed, float(t_s), float(self.next_step_s()), self._c
             )
             self._t, self._y, self._landed = t, (u, w, h, x), landed
             self.steps_taken += steps

@@ -31,13 +31,10 @@ Phases
 
 from collections import deque
 from dataclasses import dataclass, field
-import enum
-import math
 from typing import Any, Mapping, Optional
 
-from parafoil_sim.model.dynamics import Stage
+from parafoil_sim.flight_loop import Flight
 from parafoil_sim.model.guided import GuidedInputs, GuidedSample, WindProfile
-from parafoil_sim.model.guided_stepper import GuidedStepper
 from parafoil_sim.model.parameters import (
     GLIDE_DURATION_SPEC,
     InputError,
@@ -46,24 +43,10 @@ from parafoil_sim.model.parameters import (
     SPECS_BY_NAME,
 )
 from parafoil_sim.model.solver import simulate_drop
-from parafoil_sim.sensors.landing import landing_summary, LandingSummary
+from parafoil_sim.model.stepper import opening_step_s, Phase, PHASE_OF_STAGE
+from parafoil_sim.sensors.landing import LandingSummary
 from parafoil_sim.sensors.settings import TelemetrySettings
-from parafoil_sim.sensors.telemetry import SensorReadings, Telemetry, TelemetrySample
-
-
-class Phase(str, enum.Enum):
-    """Phase of a drop; the value is the string published on the ``phase`` topic."""
-
-    IDLE = 'idle'
-    INITIAL_INFLATION = 'initial_inflation'
-    FILLING = 'filling'
-    GLIDING = 'gliding'
-    LANDED = 'landed'
-    ABORTED = 'aborted'
-
-    def __str__(self) -> str:
-        return self.value
-
+from parafoil_sim.sensors.telemetry import SensorReadings, TelemetrySample
 
 IDLE = Phase.IDLE
 INITIAL_INFLATION = Phase.INITIAL_INFLATION
@@ -74,22 +57,6 @@ ABORTED = Phase.ABORTED
 ACTIVE_PHASES = (INITIAL_INFLATION, FILLING, GLIDING)
 OPENING_PHASES = ACTIVE_PHASES
 FINAL_PHASES = (IDLE, LANDED, ABORTED)
-PHASE_OF_STAGE = {
-    Stage.INITIAL_INFLATION: INITIAL_INFLATION,
-    Stage.FILLING: FILLING,
-    Stage.FULLY_OPEN: GLIDING,
-}
-
-#: Largest internal Runge-Kutta step of the stepper, s. Against solve_ivp on the validation
-#: case the stepper's force and speed agree to 1e-8 relative at 5 ms (1e-9 at 1 ms), at a
-#: fifth of the CPU time.
-MAX_STEP_S = 5e-3
-#: Internal step after full opening (constant coefficients, time scale of seconds), s.
-GLIDE_STEP_S = 2e-2
-#: Smallest internal step, s, for very short inflation stages.
-MIN_STEP_S = 1e-4
-#: Internal steps per stage during the opening (short stages get shorter steps).
-STEPS_PER_STAGE = 50
 
 #: Numeric settings of the node, checked like the model inputs. With the model's bounds (the
 #: opening lasts at most 250 s + 250 s) a drop lasts at most 500 s + 600 s simulated, so at
@@ -144,20 +111,16 @@ class DropSettings:
     publish_clock: bool = PUBLISH_CLOCK_DEFAULT
     frame_id: str = FRAME_ID_DEFAULT
     telemetry: TelemetrySettings = field(default_factory=TelemetrySettings)
-    #: The wind profile of the guided descent; heading and constant wind are the telemetry
-    #: settings' (one parameter each), brakes and ground model inputs.
-    guided: Optional[GuidedInputs] = None
+    #: The wind profile of the guided descent (empty: the constant wind); heading and
+    #: constant wind are the telemetry settings' (one parameter each), brakes and ground
+    #: model inputs.
+    wind_profile: WindProfile = field(default_factory=WindProfile)
+    #: The heading and air of the drop, built from the above (``TelemetrySettings``'s one
+    #: builder).
+    guided: GuidedInputs = field(init=False)
 
     def __post_init__(self) -> None:
-        t = self.telemetry
-        guided = self.guided or GuidedInputs()
-        guided = GuidedInputs(
-            track_heading_deg=t.track_heading_deg,
-            wind_east_mps=t.wind_east_mps,
-            wind_north_mps=t.wind_north_mps,
-            wind_profile=guided.wind_profile,
-        )
-        object.__setattr__(self, 'guided', guided)
+        object.__setattr__(self, 'guided', self.telemetry.guided_inputs(self.wind_profile))
         for spec in SETTING_SPECS:
             object.__setattr__(self, spec.name, spec.check(getattr(self, spec.name)))
         if not isinstance(self.publish_clock, bool):
@@ -180,10 +143,11 @@ class DropSettings:
             for name in (*SETTINGS_BY_NAME, 'publish_clock', 'frame_id')
             if name in values
         }
-        telemetry = TelemetrySettings.from_values(values)
-        guided = GuidedInputs(wind_profile=wind_profile_of(values))
         return cls(
-            inputs=OpeningInputs.from_mapping(model), telemetry=telemetry, guided=guided, **own
+            inputs=OpeningInputs.from_mapping(model),
+            telemetry=TelemetrySettings.from_values(values),
+            wind_profile=wind_profile_of(values),
+            **own,
         )
 
     @property
@@ -238,12 +202,6 @@ def predict(settings: DropSettings) -> Prediction:
         landed=bool(summary.landed),
         final_time_s=float(summary.final_time_s),
     )
-
-
-def opening_step_s(inputs: OpeningInputs) -> float:
-    """Internal step during the opening: a fiftieth of the shorter stage, within limits, s."""
-    shortest = min(inputs.t_f1_s, inputs.t_f2_s - inputs.t_f1_s)
-    return min(MAX_STEP_S, max(MIN_STEP_S, shortest / STEPS_PER_STAGE))
 
 
 #: A tick is late when it comes more than this many periods after the previous one.
@@ -324,10 +282,12 @@ class DropSession:
         self.settings = settings
         self.wall_start_s = wall_start_s
         self.epoch_ns = int(epoch_ns)
-        self._stepper = GuidedStepper(
-            settings.inputs, settings.guided, step_s=opening_step_s(settings.inputs)
+        self._flight = Flight(
+            settings.inputs,
+            settings.telemetry,
+            settings.guided,
+            opening_step_s=opening_step_s(settings.inputs),
         )
-        self._telemetry = Telemetry(settings.inputs, settings.telemetry, settings.guided)
         self._recent_wall_s: deque[float] = deque()
         self.late_ticks = 0
         self._last_time_s: Optional[float] = None
@@ -356,7 +316,7 @@ class DropSession:
         Before full opening it is held and acts from t_f2 (the model's rule); the brakes in
         effect are in each tick's sample (``left_brake``, ``right_brake``).
         """
-        self._stepper.set_command(left, right)
+        self._flight.set_command(left, right)
 
     def stamp_ns(self, time_s: float) -> int:
         """Stamp of the simulated time ``time_s``, ns since the Unix epoch."""
@@ -368,22 +328,15 @@ class DropSession:
         Raises
         ------
         FloatingPointError
-            If the state is not finite; the caller then calls :meth:`abort`, as for anything
-            else the stepper raises.
+            If the state is not finite (:meth:`parafoil_sim.flight_loop.Flight.step`); the
+            caller then calls :meth:`abort`, as for anything else the stepper raises.
         """
         if self.finished:
             raise RuntimeError('the drop has ended; start a new session')
-        target = self.sim_time_s(wall_now_s)
-        if self._stepper.time_s >= self.settings.inputs.t_f2_s:
-            self._stepper.step_s = GLIDE_STEP_S  # constant coefficients after full opening
-        sample = self._stepper.advance_to(target)
+        step = self._flight.step(self.sim_time_s(wall_now_s), self.ticks)
+        sample, telemetry = step.sample, step.truth
         time_s = float(sample.time_s)
-        state = (sample.velocity_mps, sample.path_angle_rad, sample.altitude_m)
-        if not all(math.isfinite(x) for x in (*state, sample.opening_force_n)):
-            raise FloatingPointError(f'the model state is not finite at t = {time_s:.6f} s')
         phases = self._new_phases(time_s, sample)
-        telemetry = self._telemetry.sample(sample)
-        sensors = self._telemetry.readings(telemetry, self.ticks)
         self._count_tick(wall_now_s)
         self._last_time_s = time_s
         self.ticks += 1
@@ -391,15 +344,16 @@ class DropSession:
         if phases:
             self.phase = phases[-1]
         if sample.landed and self.landing is None:
-            target = self.settings.telemetry.target
-            self.landing = landing_summary(self._telemetry, sample, target)
+            self.landing = self._flight.landing(sample)
         self.finished = self.phase in FINAL_PHASES
         stamp_ns = self.stamp_ns(time_s)
         position = (telemetry.map_x_m, telemetry.map_y_m, float(sample.altitude_m))
         point = TrackPoint(time_s, stamp_ns, position, tuple(telemetry.orientation_xyzw))
         self.track.offer(point, self.finished)
         path_due = self.track.due(wall_now_s, self.finished)
-        return Tick(sample, stamp_ns, phases, self.finished, telemetry, sensors, path_due=path_due)
+        return Tick(
+            sample, stamp_ns, phases, self.finished, telemetry, step.readings, path_due=path_due
+        )
 
     def achieved_rate_hz(self, wall_now_s: float) -> float:
         """Ticks per second over the last second of wall time (since deploy if shorter), Hz.

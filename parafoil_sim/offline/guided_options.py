@@ -81,12 +81,7 @@ def guided_setup(args: argparse.Namespace):
     """``(GuidedInputs, BrakeSchedule, TelemetrySettings, target or None)`` from the options."""
     position = TelemetrySettings(**_given(args, POSITION_NAMES))
     profile = read_wind_profile(args.wind_profile) if args.wind_profile else WindProfile()
-    guided = GuidedInputs(
-        track_heading_deg=position.track_heading_deg,
-        wind_east_mps=position.wind_east_mps,
-        wind_north_mps=position.wind_north_mps,
-        wind_profile=profile,
-    )
+    guided = position.guided_inputs(profile)
     brakes = read_brakes(args.brakes) if args.brakes else BrakeSchedule()
     target = _given(args, TARGET_NAMES)
     if len(target) == 1:

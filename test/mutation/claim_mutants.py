@@ -9,9 +9,9 @@ tests that back its claim only (CLAIM_TESTS), not the model tests of mutants.py.
 
 from mutants import _m
 
-TEL = 'model/telemetry.py'
+TEL = 'model/geodesy.py'
 STA = 'loads/statistics.py'
-SES = 'node/drop_session.py'
+SES = 'model/stepper.py'
 
 FIX_TEST = 'test/test_telemetry.py::test_fix_is_deploy_point_plus_track_and_wind_drift'
 LOADS = 'test/test_design_loads.py'

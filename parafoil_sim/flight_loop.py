@@ -1,0 +1,109 @@
+"""The one flight loop: a plant stepped in simulated time and its sensors read at each tick.
+
+The real-time node (:class:`parafoil_sim.node.drop_session.DropSession`, ticks on the wall
+clock) and the offline closed loop (:func:`parafoil_sim.guidance.flight.fly_guided`, ticks
+at the control rate) both fly a :class:`Flight`: the heading and air of the drop from its
+settings (:meth:`~parafoil_sim.sensors.settings.TelemetrySettings.guided_inputs`), the
+plant (:func:`parafoil_sim.model.plant.make_plant`, which owns its steps and the switch to
+the glide's), the telemetry on the plant's own truth kinematics (so the drop's constants are
+computed once), and at each tick :meth:`Flight.step`: advance, refuse a state that is not
+finite, the instruments' truth, the sensor readings with that tick's noise, the phase.
+Pure (no rclpy).
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Optional
+
+from .model.guided import GuidedInputs, GuidedSample
+from .model.parameters import OpeningInputs
+from .model.plant import make_plant, Plant
+from .model.stepper import DEFAULT_STEP_S, Phase, phase_of
+from .sensors.landing import landing_summary, LandingSummary
+from .sensors.settings import TelemetrySettings
+from .sensors.telemetry import SensorReadings, Telemetry, TelemetrySample
+
+
+@dataclass(frozen=True)
+class FlightStep:
+    """One tick of a flight: the state, the instruments' truth, what the sensors report."""
+
+    sample: GuidedSample
+    truth: TelemetrySample
+    readings: SensorReadings
+    phase: Phase
+
+
+class Flight:
+    """One drop in flight (see the module's docstring).
+
+    Parameters
+    ----------
+    inputs
+        The model inputs of the drop.
+    settings
+        Deploy point, heading, wind, sensor noise, magnetic field, target.
+    guided
+        The heading and air; default the settings' (constant wind).
+    opening_step_s
+        The plant's step through the opening, s (the node's is
+        :func:`parafoil_sim.model.stepper.opening_step_s`).
+    """
+
+    def __init__(
+        self,
+        inputs: OpeningInputs,
+        settings: Optional[TelemetrySettings] = None,
+        guided: Optional[GuidedInputs] = None,
+        opening_step_s: float = DEFAULT_STEP_S,
+    ) -> None:
+        self.inputs = inputs
+        self.settings = settings or TelemetrySettings()
+        self.guided = self.settings.guided_inputs() if guided is None else guided
+        self.plant: Plant = make_plant(inputs, self.guided, opening_step_s)
+        self.telemetry = Telemetry(inputs, self.settings, kinematics=self.plant.kinematics)
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time of the plant's state, s."""
+        return self.plant.time_s
+
+    @property
+    def landed(self) -> bool:
+        """True once the load reached the ground."""
+        return self.plant.landed
+
+    @property
+    def command(self) -> tuple[float, float]:
+        """The brake command held now."""
+        return self.plant.command
+
+    def set_command(self, left: float, right: float) -> None:
+        """Hold the brake command ``(left, right)`` (each in [0, 1]) from now on."""
+        self.plant.set_command(left, right)
+
+    def sample(self) -> GuidedSample:
+        """The plant's current state."""
+        return self.plant.sample()
+
+    def step(self, t_s: float, tick: int) -> FlightStep:
+        """Advance to ``t_s`` and read the sensors there, with the noise of tick ``tick``.
+
+        Raises
+        ------
+        FloatingPointError
+            The state is not finite (a runner then ends the drop).
+        """
+        sample = self.plant.advance_to(t_s)
+        state = (sample.velocity_mps, sample.path_angle_rad, sample.altitude_m)
+        if not all(math.isfinite(x) for x in (*state, sample.opening_force_n)):
+            raise FloatingPointError(
+                f'the model state is not finite at t = {float(sample.time_s):.6f} s'
+            )
+        truth = self.telemetry.sample(sample)
+        readings = self.telemetry.readings(truth, tick)
+        return FlightStep(sample, truth, readings, phase_of(sample.stage, sample.landed))
+
+    def landing(self, sample: GuidedSample) -> LandingSummary:
+        """The landing summary at ``sample`` (touchdown), with the miss of the target if set."""
+        return landing_summary(self.telemetry, sample, self.settings.target)

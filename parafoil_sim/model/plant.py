@@ -1,0 +1,61 @@
+"""The plant of a flight: what the one flight loop steps, whatever the descent model.
+
+The node's drop (:class:`parafoil_sim.node.drop_session.DropSession`) and the offline
+closed loop (:func:`parafoil_sim.guidance.flight.fly_guided`) both fly a
+:class:`parafoil_sim.flight_loop.Flight`, which steps a :class:`Plant` made by
+:func:`make_plant`. Today's plant is the point mass of the guided descent
+(:class:`.guided_stepper.GuidedStepper`); a second descent model (the rigid body of
+``rigid_body.md``) is a second class with this interface and a second branch of
+:func:`make_plant`, and the node and the offline tools fly it with no other change.
+"""
+
+from typing import Protocol
+
+from .guided import GuidedInputs, GuidedSample
+from .guided_stepper import GuidedStepper
+from .kinematics import KinematicsSource
+from .parameters import OpeningInputs
+from .stepper import GLIDE_STEP_S
+
+
+class Plant(Protocol):
+    """A drop stepped in simulated time under a held brake command.
+
+    ``advance_to`` moves the state to a later time (exactly, or to touchdown), holding
+    :attr:`command` (acting from full opening); ``kinematics`` gives the truth the sensors
+    read at any of its samples.
+    """
+
+    inputs: OpeningInputs
+    command: tuple[float, float]
+    kinematics: KinematicsSource
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time of the current state, s."""
+        ...
+
+    @property
+    def landed(self) -> bool:
+        """True once the load reached the ground."""
+        ...
+
+    def set_command(self, left: float, right: float) -> None:
+        """Hold the brake command ``(left, right)``, each in [0, 1], from the current time."""
+        ...
+
+    def advance_to(self, t_s: float) -> GuidedSample:
+        """Advance to simulated time ``t_s`` (or touchdown) and return the state there."""
+        ...
+
+    def sample(self) -> GuidedSample:
+        """The current state."""
+        ...
+
+
+def make_plant(inputs: OpeningInputs, guided: GuidedInputs, opening_step_s: float) -> Plant:
+    """The plant of one drop: steps of ``opening_step_s`` through the opening, then the glide's.
+
+    The glide step is the stepper's (:data:`.stepper.GLIDE_STEP_S`).
+    """
+    return GuidedStepper(inputs, guided, step_s=opening_step_s, glide_step_s=GLIDE_STEP_S)
