@@ -37,6 +37,8 @@ class FlightStep:
 class Flight:
     """One drop in flight (see the module's docstring).
 
+    The drivers hold the brake command and read the time on :attr:`plant`.
+
     Parameters
     ----------
     inputs
@@ -62,29 +64,6 @@ class Flight:
         self.guided = self.settings.guided_inputs() if guided is None else guided
         self.plant: Plant = make_plant(inputs, self.guided, opening_step_s)
         self.telemetry = Telemetry(inputs, self.settings, kinematics=self.plant.kinematics)
-
-    @property
-    def time_s(self) -> float:
-        """Simulated time of the plant's state, s."""
-        return self.plant.time_s
-
-    @property
-    def landed(self) -> bool:
-        """True once the load reached the ground."""
-        return self.plant.landed
-
-    @property
-    def command(self) -> tuple[float, float]:
-        """The brake command held now."""
-        return self.plant.command
-
-    def set_command(self, left: float, right: float) -> None:
-        """Hold the brake command ``(left, right)`` (each in [0, 1]) from now on."""
-        self.plant.set_command(left, right)
-
-    def sample(self) -> GuidedSample:
-        """The plant's current state."""
-        return self.plant.sample()
 
     def step(self, t_s: float, tick: int) -> FlightStep:
         """Advance to ``t_s`` and read the sensors there, with the noise of tick ``tick``.

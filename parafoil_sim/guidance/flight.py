@@ -93,15 +93,15 @@ def fly_guided(
     end_s = inputs.t_f2_s + glide_duration_s
     period_s = 1.0 / control_rate_hz
     tick = 0
-    sample = flight.sample()
+    sample = flight.plant.sample()
     rows: list[tuple[float, float, float]] = []
-    while not flight.landed and sample.time_s < end_s:
+    while not flight.plant.landed and sample.time_s < end_s:
         step = flight.step(min(tick * period_s, end_s), tick)
         sample = step.sample
         command = controller.update(navigation_inputs(step))
-        flight.set_command(command.left, command.right)
-        if not rows or rows[-1][1:] != flight.command:
-            rows.append((sample.time_s, *flight.command))
+        flight.plant.set_command(command.left, command.right)
+        if not rows or rows[-1][1:] != flight.plant.command:
+            rows.append((sample.time_s, *flight.plant.command))
         tick += 1
     landing = flight.landing(sample) if sample.landed else None
     schedule = BrakeSchedule(*zip(*rows, strict=True)) if rows else BrakeSchedule()

@@ -316,7 +316,7 @@ class DropSession:
         Before full opening it is held and acts from t_f2 (the model's rule); the brakes in
         effect are in each tick's sample (``left_brake``, ``right_brake``).
         """
-        self._flight.set_command(left, right)
+        self._flight.plant.set_command(left, right)
 
     def stamp_ns(self, time_s: float) -> int:
         """Stamp of the simulated time ``time_s``, ns since the Unix epoch."""

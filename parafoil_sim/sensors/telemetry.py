@@ -196,8 +196,6 @@ class Telemetry:
         """The telemetry truth at one state of the plant (a guided or vertical-plane sample)."""
         k = self.kinematics.at(state)
         fx, _, fz = k.specific_force_mps2
-        rate_x, rate_y, rate_z = k.body_rate_radps
-        ground_x, ground_y, ground_z = k.ground_velocity_mps
         east, north, h = k.east_m, k.north_m, k.altitude_m
         lat, lon = self.geodetic_deg(east, north, h)
         return TelemetrySample(
@@ -206,7 +204,7 @@ class Telemetry:
             lift_n=k.lift_n,
             specific_force_x_mps2=fx,
             specific_force_z_mps2=fz,
-            body_rate_y_radps=rate_y,
+            body_rate_y_radps=k.body_rate_radps[1],
             riser_force_x_n=self._load_kg * fx,
             riser_force_z_n=self._load_kg * fz,
             static_pressure_pa=float(pressure_pa(float(h))),
@@ -214,14 +212,14 @@ class Telemetry:
             north_m=north,
             map_x_m=east,
             map_y_m=north,
-            ground_velocity_x_mps=ground_x,
-            ground_velocity_y_mps=ground_y,
-            ground_velocity_z_mps=ground_z,
+            ground_velocity_x_mps=k.ground_velocity_mps[0],
+            ground_velocity_y_mps=k.ground_velocity_mps[1],
+            ground_velocity_z_mps=k.ground_velocity_mps[2],
             latitude_deg=lat,
             longitude_deg=lon,
             altitude_m=h,
-            body_rate_x_radps=rate_x,
-            body_rate_z_radps=rate_z,
+            body_rate_x_radps=k.body_rate_radps[0],
+            body_rate_z_radps=k.body_rate_radps[2],
             heading_deg=k.heading_deg,
             bank_deg=k.bank_deg,
             ground_velocity_east_mps=k.ground_velocity_enu_mps[0],
