@@ -25,7 +25,8 @@ from suite_groups import ROS_GRAPH
 from parafoil_sim.model.guided import GuidedInputs, WindProfile
 from parafoil_sim.model.guided_solver import solve_guided
 from parafoil_sim.model.parameters import OpeningInputs
-from parafoil_sim.model.telemetry import LandingSummary, TelemetrySettings
+from parafoil_sim.sensors.landing import LandingSummary
+from parafoil_sim.sensors.settings import TelemetrySettings
 
 pytestmark = ROS_GRAPH
 
