@@ -10,7 +10,7 @@ import ast
 import os
 import re
 
-from paths import TEST_DIR
+from paths import REPO, TEST_DIR
 import pytest
 from suite_groups import ROS_GRAPH
 
@@ -50,6 +50,12 @@ def declares_ros_group(path) -> bool:
         ):
             return isinstance(node.value, ast.Name) and node.value.id == 'ROS_GRAPH'
     return False
+
+
+def test_test_folders_mirror_the_package():
+    packages = {p.name for p in (REPO / 'parafoil_sim').iterdir() if (p / '__init__.py').exists()}
+    folders = {p.name for p in TEST_DIR.iterdir() if p.is_dir()} - NOT_MIRRORS
+    assert folders <= packages, sorted(folders - packages)
 
 
 @pytest.mark.parametrize('path', module_paths(), ids=lambda p: str(p.relative_to(TEST_DIR)))
