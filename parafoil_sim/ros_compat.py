@@ -17,8 +17,8 @@ asks which distribution runs.
   ``-r``) as a one-line :class:`~parafoil_sim.cli.UsageError`, not rclpy's traceback.
 - :func:`add_pre_set_callback`: a callback that may rewrite parameters before they are
   checked (Iron and later; on Humble an integer for a double stays a wrong type).
-- :func:`rewrite_overrides`: the ``-p`` and params-file values a node was started with,
-  rewritten before they are declared.
+- :func:`start_values`, :func:`rewrite_overrides`: the ``-p`` and params-file values a node
+  was started with, read, or rewritten before they are declared.
 - :func:`isolate_from_graph`: no discovery at all, for a process that builds a node only to
   describe it (``opening_node --help``).
 """
@@ -184,6 +184,11 @@ def add_pre_set_callback(node: Any, callback: Callable[[list], list]) -> None:
     register = getattr(node, 'add_pre_set_parameters_callback', None)
     if register is not None:
         register(callback)
+
+
+def start_values(node: Any) -> list:
+    """The ``-p`` and params-file values (rclpy Parameters) the node was started with."""
+    return list(node._parameter_overrides.values())
 
 
 def rewrite_overrides(node: Any, rewrite: Callable[[list], list]) -> list:

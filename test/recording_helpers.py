@@ -1,6 +1,6 @@
 """Test helper: a channel added to an McapRecording as the recorder adds one, from its type."""
 
-from parafoil_sim.recorder import message_definitions
+from parafoil_sim import message_definitions
 from parafoil_sim.recorder.mcap_file import McapRecording
 from parafoil_sim.recorder.rosbag2_metadata import qos_dict
 

@@ -1,7 +1,8 @@
-"""The package's shape: no import circle, and no batch column read by a hand-written position.
+"""The package's shape: no import circle, floors kept apart, one runner of the signals, and no
+batch column read by a hand-written position.
 
-Both are read from the sources (``ast``), not by importing them, and both checkers are shown
-to fail on a snippet that breaks their rule, so that a pass means something.
+Each is read from the sources (``ast``), not by importing them, and each checker is shown
+to fail on a snippet that breaks its rule, so that a pass means something.
 """
 
 import ast
@@ -122,6 +123,108 @@ def test_no_offline_tool_imports_another():
             if name == f'parafoil_sim.{tool}' or name.startswith(f'parafoil_sim.{tool}.'):
                 wrong += [f'{name} -> {m}' for m in sorted(imported) if m.startswith(others)]
     assert wrong == []
+
+
+#: Packages that must not import one another's modules: (importer, imported).
+SEPARATE_FLOORS = (('live', 'recorder'),)
+
+
+def crossings(graph: dict[str, set[str]], importer: str, imported: str) -> list[str]:
+    """Imports from package ``parafoil_sim.<importer>`` into ``parafoil_sim.<imported>``."""
+    source, target = f'parafoil_sim.{importer}', f'parafoil_sim.{imported}'
+    return [
+        f'{name} -> {module}'
+        for name, modules in sorted(graph.items())
+        if name == source or name.startswith(f'{source}.')
+        for module in sorted(modules)
+        if module == target or module.startswith(f'{target}.')
+    ]
+
+
+@pytest.mark.parametrize(('importer', 'imported'), SEPARATE_FLOORS)
+def test_separate_floors_do_not_import_each_other(importer, imported):
+    """live_view serves what the recorder records, from the shared modules, not the recorder's."""
+    graph = import_graph(_modules())
+    assert graph[f'parafoil_sim.{importer}.channels']  # the graph is read
+    assert crossings(graph, importer, imported) == []
+
+
+def test_the_floor_check_finds_a_crossing():
+    modules = {
+        'parafoil_sim.live.channels': Path('channels.py'),
+        'parafoil_sim.recorder': Path('__init__.py'),
+        'parafoil_sim.recorder.message_definitions': Path('message_definitions.py'),
+    }
+    old = 'from ..recorder import message_definitions\n'  # live/channels.py before issue 25
+    graph = {'parafoil_sim.live.channels': imports_of('parafoil_sim.live.channels', old, modules)}
+    assert crossings(graph, 'live', 'recorder') == [
+        'parafoil_sim.live.channels -> parafoil_sim.recorder.message_definitions'
+    ]
+
+
+# --- signal handlers ---------------------------------------------------------------------------
+
+#: The one module that sets SIGINT and SIGTERM handlers for the executables.
+RUNNER = 'parafoil_sim.ros_runner'
+#: Not an executable: the worker processes of landing_dispersion --jobs ignore SIGINT, so that
+#: Ctrl-C reaches the parent alone (an offline tool's pool, no ROS).
+SIGNAL_EXCEPTIONS = {'parafoil_sim.dispersion.flights'}
+
+
+def signal_handler_calls(source: str) -> list[str]:
+    """Calls that set a signal handler: ``signal.signal(...)``, ``signal(...)`` imported."""
+    tree = ast.parse(source)
+    bare = {
+        alias.asname or alias.name
+        for node in ast.walk(tree)
+        if isinstance(node, ast.ImportFrom) and node.module == 'signal'
+        for alias in node.names
+        if alias.name == 'signal'
+    }
+    found = []
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.Call):
+            continue
+        func = node.func
+        attribute = (
+            isinstance(func, ast.Attribute)
+            and func.attr == 'signal'
+            and isinstance(func.value, ast.Name)
+            and func.value.id == 'signal'
+        )
+        if attribute or (isinstance(func, ast.Name) and func.id in bare):
+            found.append((node.lineno, f'line {node.lineno}: {ast.unparse(node)}'))
+    return [text for _, text in sorted(found)]
+
+
+def test_only_the_runner_sets_signal_handlers():
+    """SIGINT and SIGTERM are handled the same way in every executable: by the runner."""
+    modules = _modules()
+    assert signal_handler_calls(modules[RUNNER].read_text(encoding='utf-8'))  # it does
+    wrong = {}
+    for name, path in modules.items():
+        if name == RUNNER or name in SIGNAL_EXCEPTIONS:
+            continue
+        calls = signal_handler_calls(path.read_text(encoding='utf-8'))
+        if calls:
+            wrong[name] = calls
+    assert wrong == {}
+
+
+def test_the_signal_check_finds_a_handler():
+    old = (  # live/live_view.py before issue 25
+        'import signal\n'
+        'previous = {\n'
+        '    s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)\n'
+        '}\n'
+        'from signal import signal as handle\n'
+        'handle(2, None)\n'
+    )
+    assert signal_handler_calls(old) == [
+        'line 3: signal.signal(s, lambda *_: stop.set())',
+        'line 6: handle(2, None)',
+    ]
+    assert signal_handler_calls('process.send_signal(signal.SIGINT)\n') == []
 
 
 # --- batch columns -----------------------------------------------------------------------------

@@ -31,10 +31,9 @@ import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 
-from parafoil_sim import topics
+from parafoil_sim import message_definitions, topics
 from parafoil_sim.cli import ExitStatus, installed_config_path
 from parafoil_sim.live.channels import live_topics
-from parafoil_sim.recorder import message_definitions
 
 HERE = Path(__file__).resolve().parent
 CLIENT_DIR = HERE / 'live_client'
@@ -530,3 +529,50 @@ def test_a_port_in_use_is_one_line_and_exit_2(venv_bin, live):
     assert result.returncode == ExitStatus.BAD_INPUT
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and 'in use' in lines[0] and port in lines[0], result.stderr
+
+
+@pytest.mark.parametrize(
+    ('params', 'fragment'),
+    [
+        (['topics:=[]'], "parameter 'topics' is empty"),
+        (['types:=[]'], "'types' (0 entries)"),
+        (['topics:=[]', 'types:=[]'], "parameter 'topics' is empty"),
+        (['transient_local_topics:=[]', 'topics:=[]'], "parameter 'topics' is empty"),
+    ],
+    ids=['topics', 'types', 'both', 'latched-and-topics'],
+)
+def test_an_empty_topic_list_is_one_line_and_exit_2(venv_bin, tmp_path, params, fragment):
+    """Issue 28: ``types:=[]`` was a ParameterUninitializedException traceback, exit 1."""
+    args = [a for p in params for a in ('-p', p)]
+    result = subprocess.run(
+        [os.path.join(venv_bin, 'live_view'), '--ros-args', '-p', 'port:=0', *args],
+        capture_output=True, text=True, timeout=60, cwd=tmp_path,
+    )  # fmt: skip
+    assert result.returncode == ExitStatus.BAD_INPUT, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0], result.stderr
+    assert lines[0].startswith('live_view: ')
+
+
+def test_an_ipv6_host_is_printed_in_brackets(venv_bin, tmp_path):
+    """Issue 28: ``host:=::1`` printed ``ws://::1:8765``, which no client can parse."""
+    process = Process(
+        'ipv6',
+        [os.path.join(venv_bin, 'live_view'), '--ros-args', '-p', 'host:=::1', '-p', 'port:=0'],
+        tmp_path,
+    )
+    try:
+        line = wait_until(lambda: process.line_starting('serving:'), 60.0, 'the serving line')
+    finally:
+        process.proc.send_signal(signal.SIGINT)
+        status = process.proc.wait(timeout=20)
+    assert re.match(r'serving: ws://\[::1\]:\d+ \(', line), line
+    assert status == 0 and 'Traceback' not in process.stderr(), process.stderr()
+
+
+def test_the_docs_give_the_channel_count_of_the_one_topic_list():
+    """docs/live_view.md said 10 channels where 15 are served (issue 28)."""
+    text = (HERE.parent / 'docs' / 'live_view.md').read_text(encoding='utf-8')
+    counts = [int(n) for n in re.findall(r'\((\d+) channels', text)]
+    assert counts, 'docs/live_view.md gives no channel count'
+    assert set(counts) == {len(topics.recorded_names())}, counts

@@ -16,7 +16,8 @@ from rosbags.typesys import get_types_from_msg
 from std_msgs.msg import Float64
 import yaml
 
-from parafoil_sim.recorder import mcap_file, message_definitions, rosbag2_metadata
+from parafoil_sim import message_definitions
+from parafoil_sim.recorder import mcap_file, rosbag2_metadata
 from parafoil_sim.recorder.mcap_file import McapRecording
 from parafoil_sim.recorder.rosbag2_metadata import qos_dict
 

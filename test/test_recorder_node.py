@@ -29,10 +29,9 @@ import pytest
 from rosbags.highlevel import AnyReader
 import yaml
 
-from parafoil_sim import topics
+from parafoil_sim import message_definitions, topics
 from parafoil_sim.cli import ExitStatus
 from parafoil_sim.model import OpeningInputs
-from parafoil_sim.recorder import message_definitions
 
 HERE = Path(__file__).resolve().parent
 PUBLISHER = str(HERE / 'recorder_publisher.py')

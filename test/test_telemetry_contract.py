@@ -7,10 +7,10 @@ import re
 from ament_index_python.packages import get_package_share_directory
 import pytest
 
-from parafoil_sim import topics
+from parafoil_sim import message_definitions, topics
 from parafoil_sim.node.drop_session import DropSession, DropSettings, FRAME_ID_DEFAULT
 from parafoil_sim.node.telemetry_messages import TickMessages
-from parafoil_sim.recorder import message_definitions, settings
+from parafoil_sim.recorder import settings
 
 ROOT = Path(__file__).resolve().parent.parent
 

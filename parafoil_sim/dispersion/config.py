@@ -49,7 +49,7 @@ from ..cli import (
     refuse_unknown_keys,
 )
 from ..distributions import InputDistribution, parse_inputs, parse_scatter, Scatter
-from ..guidance.controller import load_controller_class
+from ..guidance.controller import CONTROL_RATE_SPEC, load_controller_class
 from ..guided_files import read_wind_profile
 from ..model.guided import WindProfile
 from ..model.input_specs import InputSpec
@@ -61,10 +61,6 @@ REFERENCE_CONTROLLER = 'parafoil_sim.guidance.controller:HomingController'
 DEFAULT_SAMPLES = 100
 DEFAULT_SEED = 0
 DEFAULT_GLIDE_DURATION_S = 600.0
-
-CONTROL_RATE_SPEC = InputSpec(
-    'control_rate_hz', 10.0, 0.0, 1000.0, 'Hz', 'rate of the controller', lower_open=True
-)
 
 #: The study's own scattered variables (not model inputs): their units, bounds and the value
 #: of a drop that does not vary them.

@@ -10,8 +10,15 @@ navigation filter and the homing law, one tick at a time.
 import importlib
 from typing import Optional, Protocol
 
+from ..model.input_specs import InputSpec
 from .homing import BrakeCommand, HomingGains, HomingGuidance
 from .navigation import NavigationFilter, NavigationSettings, SensorReadings
+
+#: The rate a controller runs at, offline (landing_dispersion's ``control_rate_hz``) and in
+#: the ``homing_guidance`` node: one bound for both.
+CONTROL_RATE_SPEC = InputSpec(
+    'control_rate_hz', 10.0, 0.0, 1000.0, 'Hz', 'rate of the controller', lower_open=True
+)
 
 
 class Controller(Protocol):

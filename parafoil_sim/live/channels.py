@@ -2,14 +2,13 @@
 
 Pure Python (no rclpy, no foxglove): the topic list is the recorder's default list
 (:func:`parafoil_sim.topics.recorded`), the schema of each channel the ``ros2msg`` text that
-the recorder writes into its files (:mod:`parafoil_sim.recorder.message_definitions`), so a
+the recorder writes into its files (:mod:`parafoil_sim.message_definitions`), so a
 Foxglove client decodes the live stream exactly as it decodes a recording.
 """
 
 from dataclasses import dataclass
 
-from .. import topics
-from ..recorder import message_definitions
+from .. import message_definitions, topics
 
 #: Message encoding of every channel: the CDR bytes as they arrived from DDS.
 MESSAGE_ENCODING = 'cdr'

@@ -18,27 +18,20 @@ line on stderr.
 """
 
 import dataclasses
-import signal
 import sys
-import threading
-from typing import Any, Callable
+from typing import Any, Callable, Optional
 
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 
-from ..cli import ExitStatus, UsageError
-from ..recorder import message_definitions
-from ..ros_compat import (
-    ensure_environment,
-    fast_executor,
-    own_arguments,
-    publisher_count,
-    ros_context,
-)
+from .. import message_definitions
+from ..cli import UsageError
+from ..ros_compat import publisher_count
+from ..ros_parameters import Declaration, declare_parameters, parameter_value
+from ..ros_runner import Program, run
 from .channels import default_latched, default_names, default_types, live_topics, LiveTopic
 from .server import (
     DEFAULT_BACKLOG,
@@ -54,11 +47,9 @@ NODE_NAME = 'live_view'
 HISTORY_DEPTH = 1000
 #: Period of the check of matched publishers, s.
 GRAPH_PERIOD_S = 0.1
-#: Longest wait of one spin, s: how soon a signal is seen.
-SPIN_TIMEOUT_S = 0.1
 
 
-class LiveViewConfigError(ValueError):
+class LiveViewConfigError(UsageError):
     """A parameter live_view cannot start with; the message names it."""
 
 
@@ -67,6 +58,68 @@ class _Subscribed:
     topic: LiveTopic
     subscription: Subscription
     matched: int = 0
+
+
+def _read_only(text: str, **kwargs: Any) -> ParameterDescriptor:
+    return ParameterDescriptor(description=text, read_only=True, **kwargs)
+
+
+def declarations() -> list[Declaration]:
+    """live_view's parameters, all read at start (read only)."""
+    return [
+        Declaration(
+            'host',
+            DEFAULT_HOST,
+            _read_only(
+                'address to listen on; anything but localhost exposes the stream',
+                type=ParameterType.PARAMETER_STRING,
+            ),
+        ),
+        Declaration(
+            'port',
+            DEFAULT_PORT,
+            _read_only(
+                'TCP port of the WebSocket server (0: any free port, printed on stdout)',
+                type=ParameterType.PARAMETER_INTEGER,
+                integer_range=[IntegerRange(from_value=0, to_value=65535, step=1)],
+            ),
+        ),
+        Declaration(
+            'topics',
+            default_names(),
+            _read_only(
+                'topics to serve, resolved in the namespace',
+                type=ParameterType.PARAMETER_STRING_ARRAY,
+            ),
+        ),
+        Declaration(
+            'types',
+            default_types(),
+            _read_only(
+                "message type of each entry of 'topics'",
+                type=ParameterType.PARAMETER_STRING_ARRAY,
+            ),
+        ),
+        Declaration(
+            'transient_local_topics',
+            default_latched(),
+            _read_only(
+                "entries of 'topics' subscribed transient local (latched: the last message is "
+                'sent to each new subscriber); the others volatile',
+                type=ParameterType.PARAMETER_STRING_ARRAY,
+            ),
+        ),
+        Declaration(
+            'client_backlog_messages',
+            DEFAULT_BACKLOG,
+            _read_only(
+                'messages queued per client; past it the oldest data message is dropped for '
+                'that client (a client that does not read never slows the others)',
+                type=ParameterType.PARAMETER_INTEGER,
+                integer_range=[IntegerRange(from_value=1, to_value=1_000_000, step=1)],
+            ),
+        ),
+    ]
 
 
 class LiveView(Node):
@@ -81,16 +134,19 @@ class LiveView(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(NODE_NAME, **kwargs)
         try:
-            self._declare_parameters()
+            declare_parameters(self, declarations(), 'live_view')
         except ParameterException as error:  # a value of the wrong type or out of range
             raise LiveViewConfigError(f'bad parameter: {error}') from None
-        p = self.get_parameter
-        names = list(p('topics').value)
-        latched = list(p('transient_local_topics').value or [])
+
+        def p(name: str) -> Any:
+            return parameter_value(self, name)  # [] given for a list is the empty list
+
+        names = list(p('topics'))
+        latched = list(p('transient_local_topics'))
         if latched == default_latched():  # the default applies to the topics given
             latched = [name for name in latched if name in names]
         try:
-            served = live_topics(names, list(p('types').value), latched)
+            served = live_topics(names, list(p('types')), latched)
         except (ValueError, message_definitions.UnknownMessageType) as error:
             raise LiveViewConfigError(str(error)) from None
         resolved = []
@@ -103,12 +159,12 @@ class LiveView(Node):
                 raise LiveViewConfigError(
                     f"parameter 'topics': invalid topic name '{topic.name}': {error}"
                 ) from None
-        host = str(p('host').value)
+        host = str(p('host'))
         self.server = LiveServer(
             resolved,
             host=host,
-            port=int(p('port').value),
-            backlog_messages=int(p('client_backlog_messages').value),
+            port=int(p('port')),
+            backlog_messages=int(p('client_backlog_messages')),
             name=f'parafoil_sim {self.get_fully_qualified_name()}',
         )
         self._subscribed = [self._subscribe(topic) for topic in resolved]
@@ -125,48 +181,6 @@ class LiveView(Node):
             flush=True,
         )
         self._check_graph()
-
-    def _declare_parameters(self) -> None:
-        def describe(text: str, **kwargs: Any) -> ParameterDescriptor:
-            return ParameterDescriptor(description=text, read_only=True, **kwargs)
-
-        self.declare_parameter(
-            'host',
-            DEFAULT_HOST,
-            describe('address to listen on; anything but localhost exposes the stream'),
-        )
-        self.declare_parameter(
-            'port',
-            DEFAULT_PORT,
-            describe(
-                'TCP port of the WebSocket server (0: any free port, printed on stdout)',
-                integer_range=[IntegerRange(from_value=0, to_value=65535, step=1)],
-            ),
-        )
-        self.declare_parameter(
-            'topics', default_names(), describe('topics to serve, resolved in the namespace')
-        )
-        self.declare_parameter(
-            'types', default_types(), describe("message type of each entry of 'topics'")
-        )
-        self.declare_parameter(
-            'transient_local_topics',
-            default_latched(),
-            describe(
-                "entries of 'topics' subscribed transient local (latched: the last message is "
-                'sent to each new subscriber); the others volatile',
-                type=ParameterType.PARAMETER_STRING_ARRAY,
-            ),
-        )
-        self.declare_parameter(
-            'client_backlog_messages',
-            DEFAULT_BACKLOG,
-            describe(
-                'messages queued per client; past it the oldest data message is dropped for '
-                'that client (a client that does not read never slows the others)',
-                integer_range=[IntegerRange(from_value=1, to_value=1_000_000, step=1)],
-            ),
-        )
 
     def _subscribe(self, topic: LiveTopic) -> _Subscribed:
         qos = QoSProfile(
@@ -224,44 +238,22 @@ client_backlog_messages (1024). SIGINT or SIGTERM stop it. Exit status 0, or 2 f
 parameter or a port in use. See docs/live_view.md."""
 
 
-def main(args: list[str] | None = None) -> int:
+def _end(node: LiveView, failure: Optional[Exception]) -> None:
+    node.close()
+
+
+PROGRAM = Program(
+    'live_view',
+    build=lambda stop: LiveView(),
+    help_text=lambda: USAGE,
+    refused=(PortUnavailable,),
+    end=_end,
+)
+
+
+def main(args: Optional[list[str]] = None) -> int:
     """Serve until SIGINT or SIGTERM; exit status 0, or 2 for bad input or a port in use."""
-    argv = list(sys.argv if args is None else args)
-    ensure_environment()
-    try:
-        own = own_arguments(argv)
-    except UsageError as error:
-        print(f'live_view: {error}', file=sys.stderr)
-        return ExitStatus.BAD_INPUT
-    if own in (['-h'], ['--help']):
-        print(USAGE)
-        return ExitStatus.OK
-    if own:
-        print(f'live_view: unknown argument {own[0]!r}; see live_view --help', file=sys.stderr)
-        return ExitStatus.BAD_INPUT
-    stop = threading.Event()
-    previous = {
-        s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)
-    }
-    try:
-        with ros_context(argv, signal_handler_options=SignalHandlerOptions.NO):
-            node = LiveView()
-            executor = fast_executor()
-            executor.add_node(node)
-            try:
-                while not stop.is_set():
-                    executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
-            finally:
-                node.close()
-                executor.shutdown()
-                node.destroy_node()
-    except (UsageError, LiveViewConfigError, PortUnavailable) as error:
-        print(f'live_view: {error}', file=sys.stderr)
-        return ExitStatus.BAD_INPUT
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-    return ExitStatus.OK
+    return run(PROGRAM, args)
 
 
 if __name__ == '__main__':

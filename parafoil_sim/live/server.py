@@ -37,6 +37,15 @@ def is_loopback(host: str) -> bool:
         return False
 
 
+def websocket_url(host: str, port: int) -> str:
+    """``ws://host:port``, an IPv6 address in brackets (``ws://[::1]:8765``, RFC 3986)."""
+    try:
+        ipv6 = ipaddress.ip_address(host).version == 6
+    except ValueError:  # a name (localhost)
+        ipv6 = False
+    return f'ws://[{host}]:{port}' if ipv6 else f'ws://{host}:{port}'
+
+
 class _Channel:
     """One topic's channel and, for a latched topic, its last message."""
 
@@ -97,8 +106,8 @@ class LiveServer(ServerListener):
 
     @property
     def url(self) -> str:
-        """The server's address, ``ws://host:port``."""
-        return f'ws://{self.host}:{self.port}'
+        """The server's address, ``ws://host:port`` (:func:`websocket_url`)."""
+        return websocket_url(self.host, self.port)
 
     def forward(self, name: str, data: bytes) -> None:
         """Send the CDR bytes of a message of topic ``name`` to every subscribed client."""

@@ -22,7 +22,6 @@ namespace than the one serving its deploy; 3 no node, or it did not answer withi
 
 import argparse
 import os
-import signal
 import sys
 import threading
 import time
@@ -54,6 +53,7 @@ from parafoil_sim.ros_compat import (
     publisher_count,
     ros_context,
 )
+from parafoil_sim.ros_runner import stop_signals
 
 DEFAULT_NODE = 'parafoil_opening'
 DEFAULT_TIMEOUT_S = 10.0
@@ -68,8 +68,6 @@ SPIN_S = 0.05
 #: a drop at 1000 Hz, so a client that falls behind for a moment catches up (the node's writer
 #: keeps 10).
 FORCE_HISTORY_DEPTH = 10000
-#: Signals that end the command with exit status 130.
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 class DeployError(Exception):
@@ -528,18 +526,14 @@ def main(args: Optional[Sequence[str]] = None) -> int:
     if options.abort and (options.wait or options.defaults or requested_values(options)):
         parser.error('--abort takes no parameter option, --defaults or --wait')
     # SIGINT and SIGTERM only set a flag that every wait checks (rclpy's own handlers would
-    # shut the context down under a wait, with an RCLError traceback).
-    stop = threading.Event()
-    previous = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in STOP_SIGNALS}
-    try:
-        ensure_environment()
-        with ros_context(argv, signal_handler_options=SignalHandlerOptions.NO):
-            return run(options, stop)
-    except UsageError as error:
-        parser.error(str(error))
-    except (Interrupted, KeyboardInterrupt):
-        print('deploy: interrupted', file=sys.stderr, flush=True)
-        return ExitStatus.INTERRUPTED
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
+    # shut the context down under a wait, with an RCLError traceback): the runner's signals.
+    with stop_signals() as stop:
+        try:
+            ensure_environment()
+            with ros_context(argv, signal_handler_options=SignalHandlerOptions.NO):
+                return run(options, stop)
+        except UsageError as error:
+            parser.error(str(error))
+        except (Interrupted, KeyboardInterrupt):
+            print('deploy: interrupted', file=sys.stderr, flush=True)
+            return ExitStatus.INTERRUPTED

@@ -9,50 +9,55 @@ Each new drop (a phase that is not ``gliding`` after one that was, or the first)
 fresh controller.
 """
 
-import signal
+import dataclasses
 import sys
-import threading
 from typing import Any, Optional
 
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.signals import SignalHandlerOptions
 
 from parafoil_sim import topics
-from parafoil_sim.cli import ExitStatus, UsageError
-from parafoil_sim.guidance.controller import HomingController
+from parafoil_sim.cli import UsageError
+from parafoil_sim.guidance.controller import CONTROL_RATE_SPEC, HomingController
 from parafoil_sim.guidance.homing import GAIN_SPECS, HomingGains
 from parafoil_sim.guidance.navigation import GLIDING, NavigationSettings, SensorReadings
 from parafoil_sim.model.parameters import InputError, InputSpec
-from parafoil_sim.model.telemetry import TELEMETRY_SPECS_BY_NAME
-from parafoil_sim.node.parameters import numeric_descriptor
-from parafoil_sim.ros_compat import (
-    ensure_environment,
-    fast_executor,
-    own_arguments,
-    ros_context,
-    start_error,
-    START_ERRORS,
+from parafoil_sim.model.telemetry import (
+    DEPLOY_LATITUDE_DEFAULT_DEG,
+    DEPLOY_LONGITUDE_DEFAULT_DEG,
+    TARGET_SPECS_BY_NAME,
+    TELEMETRY_SPECS_BY_NAME,
 )
+from parafoil_sim.node.parameters import numeric_declaration
+from parafoil_sim.ros_parameters import declare_parameters
+from parafoil_sim.ros_runner import Program, run
 
 NODE_NAME = 'homing_guidance'
-SPIN_TIMEOUT_S = 0.1
 
-#: The target, the local magnetic field and the control rate; with the law's gains, every
-#: parameter of the node.
+#: The target (by default the simulator's default deploy point, with the simulator's bound
+#: on a landing target), the local magnetic field and the control rate; with the law's gains,
+#: every parameter of the node.
 SETTING_SPECS: tuple[InputSpec, ...] = (
-    InputSpec('target_latitude_deg', 47.397742, -90.0, 90.0, 'deg', 'latitude of the target',
-              lower_open=True, upper_open=True),
-    InputSpec('target_longitude_deg', 8.545594, -180.0, 180.0, 'deg', 'longitude of the target'),
+    dataclasses.replace(
+        TARGET_SPECS_BY_NAME['target_latitude_deg'],
+        default=DEPLOY_LATITUDE_DEFAULT_DEG,
+        description='latitude of the target',
+    ),
+    dataclasses.replace(
+        TARGET_SPECS_BY_NAME['target_longitude_deg'],
+        default=DEPLOY_LONGITUDE_DEFAULT_DEG,
+        description='longitude of the target',
+    ),
     InputSpec('target_altitude_m', 0.0, -500.0, 9000.0, 'm', 'elevation of the target'),
     # the local field as the simulator's (one spec each: the stack is told the field the
     # simulated magnetometer reads, as a real one takes it from a magnetic model)
     TELEMETRY_SPECS_BY_NAME['magnetic_declination_deg'],
     TELEMETRY_SPECS_BY_NAME['magnetic_inclination_deg'],
-    InputSpec('control_rate_hz', 10.0, 1.0, 100.0, 'Hz', 'rate of brake_command'),
-)  # fmt: skip
+    CONTROL_RATE_SPEC,  # the offline tools' bound; read at start (its timer), read only
+)
+#: Parameters read once, at start: a change at run time is refused (rclpy's read-only reason).
+READ_ONLY = frozenset({CONTROL_RATE_SPEC.name})
 PARAMETER_SPECS: tuple[InputSpec, ...] = SETTING_SPECS + GAIN_SPECS
 PARAMETERS_BY_NAME: dict[str, InputSpec] = {s.name: s for s in PARAMETER_SPECS}
 
@@ -66,8 +71,11 @@ class HomingGuidanceNode(Node):
 
     def __init__(self) -> None:
         super().__init__(NODE_NAME)
-        for spec in PARAMETER_SPECS:
-            self.declare_parameter(spec.name, float(spec.default), numeric_descriptor(spec))
+        declare_parameters(
+            self,
+            [numeric_declaration(spec, spec.name in READ_ONLY) for spec in PARAMETER_SPECS],
+            NODE_NAME,
+        )
         self.add_on_set_parameters_callback(self._on_set)
         self._check_start_values()
         self._latest: dict = {}
@@ -172,52 +180,27 @@ USAGE = """usage: homing_guidance [-h] [--ros-args [-r __ns:=/parafoil] [-p NAME
 The reference guidance node (docs/guidance.md): reads fix, fix_velocity, mag, static_pressure
 and phase in its namespace, publishes brake_command at control_rate_hz to bring the load to
 the target (target_latitude_deg, target_longitude_deg). SIGINT or SIGTERM stop it. Exit
-status 0, or 2 for a bad parameter."""
+status 0, or 2 for a bad or unknown parameter. control_rate_hz is read at start."""
+
+
+def help_text() -> str:
+    """``--help``: the usage, then every parameter with its default, meaning and bound."""
+    lines = [USAGE, '', 'parameters:']
+    for spec in PARAMETER_SPECS:
+        read_only = ' (read at start)' if spec.name in READ_ONLY else ''
+        lines.append(
+            f'  {spec.name} = {spec.default:g}: {spec.description}, '
+            f'{spec.with_unit(spec.bound_text())}{read_only}'
+        )
+    return '\n'.join(lines)
+
+
+PROGRAM = Program(NODE_NAME, build=lambda stop: HomingGuidanceNode(), help_text=help_text)
 
 
 def main(args: Optional[list[str]] = None) -> int:
     """Run the node until SIGINT or SIGTERM; exit 0 (2 for bad input at start)."""
-    argv = list(sys.argv if args is None else args)
-    ensure_environment()
-    try:
-        own = own_arguments(argv)
-    except UsageError as error:
-        print(f'homing_guidance: {error}', file=sys.stderr)
-        return ExitStatus.BAD_INPUT
-    if own in (['-h'], ['--help']):
-        print(USAGE)
-        print('\nparameters:')
-        for spec in PARAMETER_SPECS:
-            print(f'  {spec.name} = {spec.default:g}: {spec.description}, '
-                  f'{spec.with_unit(spec.bound_text())}')  # fmt: skip
-        return ExitStatus.OK
-    if own:
-        print(f'homing_guidance: unknown argument {own[0]!r}', file=sys.stderr)
-        return ExitStatus.BAD_INPUT
-    stop = threading.Event()
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, lambda *_: stop.set())
-    try:
-        with ros_context(argv, signal_handler_options=SignalHandlerOptions.NO):
-            try:
-                node = HomingGuidanceNode()
-            except (ParameterException, NameValidationException, *START_ERRORS) as error:
-                raise UsageError(start_error(error)) from None
-            executor = fast_executor()
-            executor.add_node(node)
-            try:
-                while not stop.is_set():
-                    executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
-            finally:
-                executor.shutdown()
-                node.destroy_node()
-    except UsageError as error:
-        print(f'homing_guidance: {error}', file=sys.stderr)
-        return ExitStatus.BAD_INPUT
-    finally:
-        for signum in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(signum, signal.SIG_IGN)
-    return ExitStatus.OK
+    return run(PROGRAM, args)
 
 
 if __name__ == '__main__':

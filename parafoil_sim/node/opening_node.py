@@ -6,26 +6,21 @@ the model's stepper. Run ``opening_node --ros-args -r __ns:=/parafoil``, then ca
 ``deploy`` service (or the ``deploy`` executable). See docs/node.md.
 """
 
-import difflib
-import signal
-import sys
 import threading
 import time
 from typing import Any, Mapping, Optional
 
-from rcl_interfaces.msg import ParameterType, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
-from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.signals import SignalHandlerOptions
 from rclpy.timer import Timer
 from std_srvs.srv import Trigger
 
 from parafoil_sim import topics
-from parafoil_sim.cli import ExitStatus, UsageError
+from parafoil_sim.cli import UsageError
 from parafoil_sim.model.warm_up import warm_up
 from parafoil_sim.node.brake_commands import BrakeCommands, WARN_THROTTLE_S
 from parafoil_sim.node.drop_session import (
@@ -39,7 +34,6 @@ from parafoil_sim.node.drop_session import (
 from parafoil_sim.node.health import drop_status
 from parafoil_sim.node.parameters import (
     as_doubles,
-    Declaration,
     declarations,
     profile_refusal,
     refusal,
@@ -50,19 +44,16 @@ from parafoil_sim.node.services import ABORT, DEPLOY, DEPLOY_WITH_PARAMETERS, se
 from parafoil_sim.node.telemetry_messages import TickMessages
 from parafoil_sim.ros_compat import (
     add_pre_set_callback,
-    ensure_environment,
-    fast_executor,
     isolate_from_graph,
-    own_arguments,
     rewrite_overrides,
     ros_context,
-    start_error,
-    START_ERRORS,
 )
+from parafoil_sim.ros_parameters import declare_parameters, unknown_parameter
+from parafoil_sim.ros_runner import Program, run, StartInterrupted
 
 NODE_NAME = 'parafoil_opening'
-#: Longest wait of the spin loop before it checks for SIGINT or SIGTERM, s.
-SPIN_TIMEOUT_S = 0.1
+#: The executable's name, in its messages.
+PROG = 'opening_node'
 #: Period of /diagnostics, s.
 DIAGNOSTICS_PERIOD_S = 1.0
 
@@ -74,16 +65,8 @@ DIAGNOSTICS_PERIOD_S = 1.0
 TWIN_DISCOVERY_S = 5.0
 
 
-#: Parameters rclpy declares on every node itself; a -p or params-file value may set them.
-RCLPY_PARAMETER_PREFIXES = ('qos_overrides.',)
-
-
-class DuplicateNodeError(RuntimeError):
-    """Another opening_node with the same fully qualified name is live."""
-
-
-class StartInterrupted(RuntimeError):
-    """SIGINT or SIGTERM arrived while the node was starting."""
+class DuplicateNodeError(UsageError):
+    """Another opening_node with the same fully qualified name is live (exit 2)."""
 
 
 def live_twin(
@@ -110,21 +93,6 @@ def live_twin(
             raise StartInterrupted('stopped while starting')
 
 
-def unknown_parameter(names: list[str], known: list[str]) -> Optional[str]:
-    """Why the first of ``names`` that the node does not declare is refused, or None.
-
-    A misspelled name would otherwise be ignored (rclpy keeps an override that is never
-    declared) and the drop would fly the default; the message names the nearest known name.
-    """
-    for name in names:
-        if name in known or name.startswith(RCLPY_PARAMETER_PREFIXES):
-            continue
-        nearest = difflib.get_close_matches(name, known, n=1, cutoff=0.6)
-        hint = f'; did you mean {nearest[0]!r}?' if nearest else ''
-        return f'unknown parameter {name!r}{hint} (see opening_node --help)'
-    return None
-
-
 class OpeningNode(Node):
     """Steps the opening model in real time and publishes its state while a drop runs."""
 
@@ -138,12 +106,11 @@ class OpeningNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         # Every route that sets a parameter meets the model's bounds here, -p and params file
         # included (checked before the first declaration, in the model's words), and a name
-        # the node does not declare is refused.
+        # the node does not declare is refused (declare_parameters, below).
         overrides = rewrite_overrides(self, start_overrides)
-        declared = self.list_parameters([], 0).names  # rclpy's own (use_sim_time, ...)
-        known = [*declared, *(d.name for d in declarations())]
+        known = [*self.list_parameters([], 0).names, *(d.name for d in declarations())]
         reason = (
-            unknown_parameter([p.name for p in overrides], known)
+            unknown_parameter([p.name for p in overrides], known, PROG)
             or refusal(overrides)
             or profile_refusal({p.name: p.value for p in overrides})
         )
@@ -171,10 +138,8 @@ class OpeningNode(Node):
                     f' this one in another namespace: --ros-args -r __ns:=/other)'
                 )
             self._predict.warm_up()
-        self._names = []
-        for declaration in declarations():
-            self._declare(declaration)
-            self._names.append(declaration.name)
+        declare_parameters(self, declarations(), PROG)
+        self._names = [declaration.name for declaration in declarations()]
         self._messages = TickMessages(NODE_NAME)
         self._tick_pubs = [self._publisher(t) for t in topics.TICK_TOPICS]  # in TICK_TOPICS order
         self._path_pub = self._publisher(topics.PATH)
@@ -212,24 +177,6 @@ class OpeningNode(Node):
             self.destroy_node()
             raise StartInterrupted('stopped while starting')
         self.get_logger().info('ready: call deploy to start a drop')
-
-    def _declare(self, declaration: Declaration) -> None:
-        """Declare one parameter; an array is declared by its type, then set to its default.
-
-        rclpy takes an empty list for a byte array, so the wind profile's empty default is
-        set after a declaration by type (which takes a -p or params-file value as it is).
-        """
-        name, default, descriptor = declaration
-        if descriptor.type != ParameterType.PARAMETER_DOUBLE_ARRAY:
-            self.declare_parameter(name, default, descriptor)
-            return
-        parameter = self.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY, descriptor)
-        if parameter.type_ == Parameter.Type.NOT_SET:
-            (result,) = self.set_parameters(
-                [Parameter(name, Parameter.Type.DOUBLE_ARRAY, default)]
-            )
-            if not result.successful:
-                raise RuntimeError(f'{name}: default {default!r} refused: {result.reason}')
 
     def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
         reason = refusal(parameters)
@@ -277,7 +224,9 @@ class OpeningNode(Node):
         except ValueError as error:  # a parameter type that does not exist
             result.reason = f'refused: {error}'
             return response
-        reason = unknown_parameter([p.name for p in requested], self._names) or refusal(requested)
+        reason = unknown_parameter([p.name for p in requested], self._names, PROG) or refusal(
+            requested
+        )
         if reason is not None:
             result.reason = f'refused: {reason}'
             return response
@@ -473,75 +422,25 @@ def _type_name(cls: type) -> str:
     return f'{package}/{kind}/{cls.__name__}'
 
 
+def build(stop: threading.Event) -> OpeningNode:
+    """The node, watching ``stop`` while it starts (:class:`StartInterrupted`)."""
+    return OpeningNode(stop=stop)
+
+
+#: The executable, for :func:`parafoil_sim.ros_runner.run`: numba's start-up before the context
+#: (not in the first deploy or tick); an active drop is ended with phase ``aborted`` at the
+#: end (:meth:`OpeningNode.stop_drop`). The executor is rclpy's EventsExecutor (C++) where
+#: the distribution has it: at 1000 Hz it costs about half the CPU per tick of the
+#: SingleThreadedExecutor (bench/bench_node.py, docs/node.md).
+PROGRAM = Program(
+    PROG,
+    build=build,
+    help_text=describe,
+    prepare=warm_up,
+    end=lambda node, failure: node.stop_drop(),
+)
+
+
 def main(args: Optional[list[str]] = None) -> int:
-    """Run the node until SIGINT or SIGTERM; exit status 0 (2 for bad input at start).
-
-    The signals only set a flag that the spin loop checks (at least every 0.1 s), and the
-    context is shut down after the loop: rclpy's own handlers shut it down at once, which
-    races with a callback or a wait set in progress and can end in an RCLError traceback.
-    A drop still active then is ended with phase ``aborted`` (:meth:`OpeningNode.stop_drop`).
-    The executor is rclpy's EventsExecutor (C++) where the distribution has it: at 1000 Hz
-    it costs about half the CPU per tick of the SingleThreadedExecutor (bench/bench_node.py,
-    docs/node.md).
-    """
-    argv = list(sys.argv if args is None else args)
-    ensure_environment()
-    try:
-        own = own_arguments(argv)
-    except UsageError as error:
-        print(f'opening_node: {error}', file=sys.stderr)
-        return ExitStatus.BAD_INPUT
-    if own in (['-h'], ['--help']):
-        print(describe())
-        return ExitStatus.OK
-    if own:
-        print(
-            f'opening_node: unknown argument {own[0]!r}; see opening_node --help', file=sys.stderr
-        )
-        return ExitStatus.BAD_INPUT
-    stop = threading.Event()
-
-    def on_signal(*_: Any) -> None:
-        stop.set()
-
-    for signum in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(signum, on_signal)
-    warm_up()  # numba's start-up now, not in the first deploy or tick
-    try:
-        with ros_context(argv, signal_handler_options=SignalHandlerOptions.NO):
-            try:
-                node = OpeningNode(stop=stop)
-            except (ParameterException, NameValidationException, *START_ERRORS) as error:
-                raise UsageError(_start_message(error)) from None
-            except DuplicateNodeError as error:
-                raise UsageError(str(error)) from None
-            except StartInterrupted:
-                return ExitStatus.OK  # stopped before it was ready: nothing to end
-            executor = fast_executor()
-            executor.add_node(node)
-            try:
-                while not stop.is_set():
-                    executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
-                node.stop_drop()
-            finally:
-                executor.shutdown()
-                node.destroy_node()
-    except UsageError as error:  # bad parameter, params file, name or namespace at start
-        print(f'opening_node: {error}', file=sys.stderr)
-        return ExitStatus.BAD_INPUT
-    finally:
-        # Python's finalisation (which takes a moment with the DDS threads) puts a Python
-        # signal handler back to the default action, so a second SIGINT or SIGTERM meanwhile
-        # would end the process by the signal instead of exit 0. It is exiting: ignore them.
-        for signum in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(signum, signal.SIG_IGN)
-    return ExitStatus.OK
-
-
-def _start_message(error: Exception) -> str:
-    """One line for a node that cannot be built from its arguments."""
-    if isinstance(error, NameValidationException):
-        return ' '.join(str(error).split()[:-1]).rstrip(':')  # the caret line says no more
-    if isinstance(error, ParameterException):
-        return f'{error} (see opening_node --help)'
-    return start_error(error)
+    """Run the node until SIGINT or SIGTERM; exit status 0 (2 for bad input at start)."""
+    return run(PROGRAM, args)

@@ -22,7 +22,7 @@ is checked on its own when set, the three together by the model's :class:`WindPr
 start and at deploy) and the landing target (two doubles, NaN by default: no target).
 """
 
-from typing import Any, Iterable, Mapping, NamedTuple, Optional
+from typing import Any, Iterable, Mapping, Optional
 
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.parameter import Parameter
@@ -45,6 +45,7 @@ from parafoil_sim.node.drop_session import (
     WIND_PROFILE_NAMES,
     wind_profile_of,
 )
+from parafoil_sim.ros_parameters import Declaration
 
 NUMERIC_SPECS: tuple[InputSpec, ...] = INPUT_SPECS + SETTING_SPECS + TELEMETRY_SPECS
 NUMERIC_BY_NAME: dict[str, InputSpec] = {spec.name: spec for spec in NUMERIC_SPECS}
@@ -56,27 +57,25 @@ WIND_PROFILE_DESCRIPTIONS = {
 }
 
 
-class Declaration(NamedTuple):
-    """One parameter to declare: name, default value and descriptor."""
-
-    name: str
-    default: Any
-    descriptor: ParameterDescriptor
-
-
-def numeric_descriptor(spec: InputSpec) -> ParameterDescriptor:
+def numeric_descriptor(spec: InputSpec, read_only: bool = False) -> ParameterDescriptor:
     """Return the descriptor of one floating-point parameter: description, unit and bound."""
     return ParameterDescriptor(
         name=spec.name,
         type=ParameterType.PARAMETER_DOUBLE,
         description=f'{spec.description}, {spec.unit_label}',
         additional_constraints=f'allowed {spec.with_unit(spec.bound_text())}; NaN and inf refused',
+        read_only=read_only,
     )
+
+
+def numeric_declaration(spec: InputSpec, read_only: bool = False) -> Declaration:
+    """The declaration of one floating-point parameter of an :class:`InputSpec`."""
+    return Declaration(spec.name, float(spec.default), numeric_descriptor(spec, read_only))
 
 
 def declarations() -> list[Declaration]:
     """Return every parameter of the node in declaration order (model inputs first)."""
-    result = [Declaration(s.name, float(s.default), numeric_descriptor(s)) for s in NUMERIC_SPECS]
+    result = [numeric_declaration(s) for s in NUMERIC_SPECS]
     for name in WIND_PROFILE_NAMES:
         description, unit = WIND_PROFILE_DESCRIPTIONS[name]
         result.append(

@@ -17,35 +17,28 @@ written when there was room); 1 when writing failed otherwise.
 import argparse
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
-import difflib
 import errno
 import os
-import signal
 import sys
 import threading
 import time
-from typing import Any, Callable
+from typing import Any, Callable, Optional
 
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
-import rclpy
-from rclpy.exceptions import ParameterException, ParameterUninitializedException
+from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 
+from .. import message_definitions
 from ..cli import ExitStatus, UsageError
-from ..ros_compat import (
-    ensure_environment,
-    own_arguments,
-    publisher_count,
-    rewrite_overrides,
-    ros_distro,
-)
-from . import message_definitions, settings
+from ..ros_compat import publisher_count, rewrite_overrides, ros_distro
+from ..ros_parameters import Declaration, declare_parameters, parameter_value
+from ..ros_runner import NodeExit, Program, run
+from . import settings
 from .mcap_file import McapRecording, RecordingWriteError
 from .recover import recover_main
 from .rosbag2_metadata import qos_dict
@@ -57,7 +50,7 @@ GRAPH_PERIOD_S = 0.1
 DISK_FULL_ERRNOS = (errno.ENOSPC, errno.EDQUOT)
 
 
-class RecorderConfigError(ValueError):
+class RecorderConfigError(UsageError):
     """A parameter the recorder cannot start with; the message names it."""
 
 
@@ -108,17 +101,14 @@ def floats_from_integers(parameters: list[Parameter]) -> list[Parameter]:
     ]
 
 
-def unknown_parameter(name: str) -> str:
-    """The refusal of a parameter the recorder does not have, with the nearest known name."""
-    known = [s.name for s in settings.SETTINGS]
-    nearest = difflib.get_close_matches(name, known, n=1, cutoff=0.6)
-    hint = f"; did you mean '{nearest[0]}'?" if nearest else f' (known: {", ".join(known)})'
-    return f"unknown parameter '{name}'{hint}"
-
-
 def ros_default(setting: settings.Setting) -> Any:
     """A setting's default as rclpy declares it (a list for a string array)."""
     return list(setting.default) if setting.is_list else setting.default
+
+
+def declarations() -> list[Declaration]:
+    """The recorder's parameters, one per entry of :data:`.settings.SETTINGS`."""
+    return [Declaration(s.name, ros_default(s), descriptor(s)) for s in settings.SETTINGS]
 
 
 def descriptor(setting: settings.Setting) -> ParameterDescriptor:
@@ -297,17 +287,11 @@ class Recorder(Node):
             super().__init__('recorder', **kwargs)
         except ParameterException as error:
             raise RecorderConfigError(f'bad parameter: {error}') from None
-        overrides = rewrite_overrides(self, floats_from_integers)  # -p and params files
-        try:
-            for setting in settings.SETTINGS:
-                self.declare_parameter(setting.name, ros_default(setting), descriptor(setting))
+        rewrite_overrides(self, floats_from_integers)  # -p and params files
+        try:  # a misspelled name is refused (it would be ignored: the default would record)
+            declare_parameters(self, declarations(), 'recorder')
         except ParameterException as error:  # a value of the wrong type
             raise RecorderConfigError(f'bad parameter: {error}') from None
-        for parameter in overrides:  # a misspelled name would be ignored: the default records
-            if not self.has_parameter(parameter.name) and not parameter.name.startswith(
-                'qos_overrides.'
-            ):
-                raise RecorderConfigError(unknown_parameter(parameter.name))
         get = self._setting_value
         names = list(get(settings.TOPICS))
         types = list(get(settings.TYPES))
@@ -391,13 +375,9 @@ class Recorder(Node):
     def _setting_value(self, setting: settings.Setting) -> settings.Value:
         """The value of a setting as given, checked against the table.
 
-        ``-p topics:=[]`` (or ``[]`` in a params file) reaches rclpy as a value with no type,
-        which ``get_parameter`` refuses as uninitialised: for a list, it is the empty list.
+        ``-p topics:=[]`` (or ``[]`` in a params file) is the empty list (:func:`parameter_value`).
         """
-        try:
-            value = self.get_parameter(setting.name).value
-        except ParameterUninitializedException:
-            value = None
+        value = parameter_value(self, setting.name)
         if value is None:
             if not setting.is_list:
                 raise RecorderConfigError(f"parameter '{setting.name}' has no value")
@@ -580,6 +560,9 @@ def _parse_cli(argv: list[str]) -> argparse.Namespace:
         prog='recorder',
         description='Record ROS 2 topics to MCAP (parameters via --ros-args -p name:=value), '
         'or repair a recording that was cut short.',
+        epilog='parameters: '
+        + ', '.join(s.name for s in settings.SETTINGS)
+        + ' (docs/recorder.md)',
     )
     parser.add_argument(
         '--recover',
@@ -601,69 +584,55 @@ def write_failure_line(
         else f"no room for the summary: 'recorder --recover {recording.path} OUT' completes it"
     )
     return (
-        f'recorder: {what} ({error.strerror}) writing {recording.path}: stopped; '
+        f'{what} ({error.strerror}) writing {recording.path}: stopped; '
         f'{recording.message_count} messages up to its last complete chunk are in the file, '
         f'{error.lost} of the chunk in progress lost; {kept}'
     )
 
 
-def main(args: list[str] | None = None) -> int:
-    """Run the recorder until SIGINT or SIGTERM, or recover a file with --recover."""
-    argv = list(sys.argv if args is None else args)
-    try:
-        own = own_arguments(argv)  # a params file or -p / -r rule rcl cannot parse: one line
-    except UsageError as error:
-        print(f'recorder: {error}', file=sys.stderr)
-        return ExitStatus.BAD_INPUT
+def parse(own: list[str]) -> Optional[int]:
+    """``--recover IN OUT`` runs (its exit status); no option: None, the recorder runs."""
     options = _parse_cli(own)
     if options.recover:
         return recover_main(*options.recover)
+    return None
 
-    ensure_environment()
-    stop = threading.Event()
-    previous = {
-        s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)
-    }
+
+def build(stop: threading.Event) -> Recorder:
+    """The recorder, or why it cannot start (a full disk: exit 4, nothing recorded)."""
     try:
-        rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-        try:
-            try:
-                node = Recorder()
-            except RecorderConfigError as error:
-                print(f'recorder: {error}', file=sys.stderr)
-                return ExitStatus.BAD_INPUT
-            except DiskFullAtStart as error:  # nothing was recorded, no file is left
-                print(
-                    f'recorder: disk full at start, nothing recorded: {error.filename}: '
-                    f'{error.strerror}',
-                    file=sys.stderr,
-                )
-                return ExitStatus.DISK_FULL
-            executor = SingleThreadedExecutor()
-            executor.add_node(node)
-            failure: RecordingWriteError | None = None
-            try:
-                while not stop.is_set() and rclpy.ok():
-                    try:
-                        executor.spin_once(timeout_sec=0.1)
-                    except RecordingWriteError as error:
-                        failure = error
-                        break
-            finally:
-                finished = node.close()
-                executor.shutdown()
-                node.destroy_node()
-            if failure is not None:
-                print(write_failure_line(failure, node.recording, finished), file=sys.stderr)
-                if failure.errno in DISK_FULL_ERRNOS:
-                    return ExitStatus.DISK_FULL
-                return ExitStatus.FAILED
-        finally:
-            rclpy.try_shutdown()
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-    return ExitStatus.OK
+        return Recorder()
+    except DiskFullAtStart as error:  # nothing was recorded, no file is left
+        raise NodeExit(
+            f'disk full at start, nothing recorded: {error.filename}: {error.strerror}',
+            ExitStatus.DISK_FULL,
+        ) from None
+
+
+def end(node: Recorder, failure: Optional[Exception]) -> None:
+    """Finish the file; after a failed write, say what it holds (exit 4 disk full, else 1)."""
+    finished = node.close()
+    if isinstance(failure, RecordingWriteError):
+        status = ExitStatus.DISK_FULL if failure.errno in DISK_FULL_ERRNOS else ExitStatus.FAILED
+        raise NodeExit(write_failure_line(failure, node.recording, finished), status)
+
+
+#: The executable: the SingleThreadedExecutor (a raw subscription's callback takes what else is
+#: queued from its handle, :data:`DRAIN_LIMIT`); a failed write ends the spin loop.
+PROGRAM = Program(
+    'recorder',
+    build=build,
+    help_text=lambda: '',
+    parse=parse,
+    executor=SingleThreadedExecutor,
+    spin_failures=(RecordingWriteError,),
+    end=end,
+)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the recorder until SIGINT or SIGTERM, or recover a file with --recover."""
+    return run(PROGRAM, args)
 
 
 if __name__ == '__main__':
