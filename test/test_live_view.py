@@ -34,6 +34,7 @@ from rclpy.serialization import deserialize_message
 from parafoil_sim import message_definitions, topics
 from parafoil_sim.cli import ExitStatus, installed_config_path
 from parafoil_sim.live.channels import live_topics
+from parafoil_sim.live.server import websocket_url
 
 HERE = Path(__file__).resolve().parent
 CLIENT_DIR = HERE / 'live_client'
@@ -576,3 +577,16 @@ def test_the_docs_give_the_channel_count_of_the_one_topic_list():
     counts = [int(n) for n in re.findall(r'\((\d+) channels', text)]
     assert counts, 'docs/live_view.md gives no channel count'
     assert set(counts) == {len(topics.recorded_names())}, counts
+
+
+@pytest.mark.parametrize(
+    ('host', 'url'),
+    [
+        ('::1', 'ws://[::1]:8765'),
+        ('fe80::1', 'ws://[fe80::1]:8765'),
+        ('127.0.0.1', 'ws://127.0.0.1:8765'),
+        ('localhost', 'ws://localhost:8765'),
+    ],
+)
+def test_the_url_puts_an_ipv6_address_in_brackets(host, url):
+    assert websocket_url(host, 8765) == url
