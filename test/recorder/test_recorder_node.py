@@ -31,10 +31,9 @@ from rosbags.highlevel import AnyReader
 from suite_groups import ROS_GRAPH
 import yaml
 
-from parafoil_sim import topics
+from parafoil_sim import message_definitions, topics
 from parafoil_sim.cli import ExitStatus
 from parafoil_sim.model import OpeningInputs
-from parafoil_sim.recorder import message_definitions
 
 pytestmark = ROS_GRAPH
 

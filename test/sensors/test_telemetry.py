@@ -1,6 +1,6 @@
 """The telemetry core without ROS: specific force, body rate, pressure, fix, wind, noise, health.
 
-Oracles that share no code with parafoil_sim/model/telemetry.py: the model's own equations of
+Oracles that share no code with parafoil_sim/sensors/: the model's own equations of
 motion (dynamics.slopes: drag and lift are what they take out of dv/dt and dtheta/dt),
 finite differences of the stepper's path angle, the 1976 Standard Atmosphere table, the exact
 WGS 84 geodetic-to-ECEF transformation, and numpy's Philox generator built afresh.
