@@ -15,17 +15,20 @@ from dataclasses import dataclass, replace
 from functools import partial
 import math
 import multiprocessing
+import numbers
+import reprlib
 import signal
 from typing import Callable, Optional
 
 import numpy as np
 
-from ..guidance.controller import load_controller_class
+from ..cli import ConfigError
+from ..guidance.controller import load_controller_class, one_line
 from ..guidance.flight import fly_guided, navigation_settings
 from ..model.geodesy import LocalTangentPlane
 from ..model.guided import GuidedInputs, WindProfile
 from ..model.guided_solver import solve_guided
-from ..model.parameters import OpeningInputs
+from ..model.parameters import InputError, OpeningInputs
 from ..model.telemetry import landing_summary, LandingSummary, Telemetry, TelemetrySettings
 from .config import DispersionConfig, rotated, SCATTER_SPECS_BY_NAME
 
@@ -111,18 +114,71 @@ def fly_unguided(config: DispersionConfig, drop: Drop) -> Optional[LandingSummar
     return landing_summary(telemetry, flight.sample(flight.end_s), config.target)
 
 
+class ControllerError(ConfigError):
+    """The configured controller failed: it raised, or returned something that is not brakes.
+
+    The study stops, naming the controller and the problem in one line (exit 2), and writes
+    nothing. A :class:`~parafoil_sim.cli.ConfigError` (one message), so that it crosses from a
+    worker process to the parent whole.
+    """
+
+
+class CheckedController:
+    """A user's controller whose failures are named: what it raised, or what it returned."""
+
+    def __init__(self, spec: str, controller) -> None:
+        self.spec = spec
+        self.controller = controller
+
+    def update(self, readings):
+        """The controller's command; :class:`ControllerError` if it raises or gives no brakes."""
+        try:
+            command = self.controller.update(readings)
+        except Exception as error:  # the user's code: whatever it raises stops the study
+            raise ControllerError(
+                f'controller {self.spec}: update() raised {one_line(error)}'
+            ) from None
+        if not all(_is_number(getattr(command, side, None)) for side in ('left', 'right')):
+            raise ControllerError(
+                f'controller {self.spec}: update() returned {reprlib.repr(command)}, not'
+                ' brakes (an object with numbers left and right, e.g. BrakeCommand)'
+            )
+        return command
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
 def fly_with_controller(config: DispersionConfig, drop: Drop):
-    """The drop with a new controller of the configured class in the loop."""
+    """The drop with a new controller of the configured class in the loop.
+
+    :class:`ControllerError` when the controller raises (built or in ``update``) or commands
+    what is not brakes in [0, 1].
+    """
     navigation = navigation_settings(drop.settings, drop.inputs)
-    controller = load_controller_class(config.controller)(navigation)
-    return fly_guided(
-        drop.inputs,
-        controller,
-        drop.where,
-        drop.settings,
-        control_rate_hz=config.control_rate_hz,
-        glide_duration_s=config.glide_duration_s,
-    )
+    cls = load_controller_class(config.controller)
+    try:
+        controller = cls(navigation)
+    except Exception as error:  # the user's code
+        raise ControllerError(
+            f'controller {config.controller}: {cls.__name__}(settings) raised {one_line(error)}'
+        ) from None
+    try:
+        return fly_guided(
+            drop.inputs,
+            CheckedController(config.controller, controller),
+            drop.where,
+            drop.settings,
+            control_rate_hz=config.control_rate_hz,
+            glide_duration_s=config.glide_duration_s,
+        )
+    except InputError as error:
+        # the drop's inputs, air and settings were checked on reading the configuration: what
+        # the loop refuses now is the controller's command (a brake outside [0, 1], NaN)
+        raise ControllerError(
+            f'controller {config.controller}: its command was refused: {error}'
+        ) from None
 
 
 def fly_draw(config: DispersionConfig, row: np.ndarray, noise_seed: int) -> tuple[float, ...]:

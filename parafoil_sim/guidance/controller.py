@@ -50,7 +50,17 @@ def load_controller_class(spec: str) -> type:
         module = importlib.import_module(module_name)
     except ImportError as error:
         raise ValueError(f'controller {spec!r}: cannot import {module_name}: {error}') from None
+    except Exception as error:  # a user's module: a syntax error, or anything it raises
+        raise ValueError(
+            f'controller {spec!r}: importing {module_name} raised {one_line(error)}'
+        ) from None
     cls = getattr(module, class_name, None)
     if not isinstance(cls, type) or not callable(getattr(cls, 'update', None)):
         raise ValueError(f'controller {spec!r}: no class {class_name} with update() there')
     return cls
+
+
+def one_line(error: BaseException) -> str:
+    """``Type: message`` of an exception a user's code raised, its message on one line."""
+    text = ' '.join(str(error).split())
+    return f'{type(error).__name__}: {text}' if text else type(error).__name__
