@@ -24,6 +24,8 @@ from typing import Any, Callable, Iterable, Mapping, NoReturn, Optional
 
 #: A long run shows its progress bar only after this many seconds, s.
 PROGRESS_DELAY_S = 1.0
+#: The most digits an integer option is read with (Python refuses to read more than 4300).
+MAX_INTEGER_DIGITS = 100
 
 
 class ExitStatus(enum.IntEnum):
@@ -131,16 +133,31 @@ def run_tool(
         return ExitStatus.INTERRUPTED
 
 
-def int_option(text: Optional[str], option: str, default: int, minimum: int) -> int:
-    """The integer of option ``option`` given as ``text`` (``default`` when None), >= minimum."""
+def int_option(
+    text: Optional[str],
+    option: str,
+    default: int,
+    minimum: int,
+    maximum: Optional[int] = None,
+    why: str = '',
+) -> int:
+    """The integer of option ``option`` given as ``text`` (``default`` when None).
+
+    At least ``minimum`` and, when given, at most ``maximum`` (``why`` says why, in the
+    refusal). A text of more than :data:`MAX_INTEGER_DIGITS` digits is refused unread.
+    """
     if text is None:
         return default
+    if len(text) > MAX_INTEGER_DIGITS:
+        raise UsageError(f'{option} {text[:20]}...: more than {MAX_INTEGER_DIGITS} digits')
     try:
         value = int(text)
     except ValueError:
         raise UsageError(f'{option} {text!r} is not an integer') from None
     if value < minimum:
         raise UsageError(f'{option} {value} must be >= {minimum}')
+    if maximum is not None and value > maximum:
+        raise UsageError(f'{option} {value}: at most {maximum}{why}')
     return value
 
 
@@ -170,18 +187,34 @@ def add_out_option(parser: argparse.ArgumentParser, default: Optional[str]) -> N
 
 
 def config_integer(
-    document: Mapping, key: str, minimum: int, default: Optional[int] = None
+    document: Mapping,
+    key: str,
+    minimum: int,
+    default: Optional[int] = None,
+    maximum: Optional[int] = None,
+    why: str = '',
 ) -> Optional[int]:
     """The integer ``document[key]`` (``default`` when absent), at least ``minimum``.
 
-    The rule of every configuration file's counts and seeds; :class:`ConfigError` otherwise.
+    And, when given, at most ``maximum`` (``why`` says why, in the refusal). The rule of every
+    configuration file's counts and seeds; :class:`ConfigError` otherwise.
     """
     value = document.get(key, default)
     if value is None:
         return None
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ConfigError(f'{key} = {value!r} must be an integer >= {minimum}')
+        raise ConfigError(f'{key} = {_short(value)} must be an integer >= {minimum}')
+    if maximum is not None and value > maximum:
+        raise ConfigError(f'{key} = {_short(value)}: at most {maximum}{why}')
     return value
+
+
+def _short(value: Any) -> str:
+    """``repr(value)`` in at most 40 characters (an integer of a million digits is one value)."""
+    if isinstance(value, int) and value.bit_length() > 128:
+        return f'an integer of about {int(value.bit_length() * 0.30103) + 1} digits'
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + '...'
 
 
 def installed_config_path(name: str) -> Path:

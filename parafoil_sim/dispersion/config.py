@@ -51,7 +51,7 @@ from ..cli import (
 from ..distributions import InputDistribution, parse_inputs, parse_scatter, Scatter
 from ..guidance.controller import load_controller_class
 from ..guided_files import read_wind_profile
-from ..model.guided import WindProfile
+from ..model.guided import GuidedInputs, WindProfile
 from ..model.input_specs import InputSpec
 from ..model.parameters import GLIDE_DURATION_SPEC, InputError
 from ..model.telemetry import TELEMETRY_SPECS_BY_NAME, TelemetrySettings
@@ -59,6 +59,12 @@ from ..model.telemetry import TELEMETRY_SPECS_BY_NAME, TelemetrySettings
 #: The reference guidance law (docs/guidance.md), the default controller.
 REFERENCE_CONTROLLER = 'parafoil_sim.guidance.controller:HomingController'
 DEFAULT_SAMPLES = 100
+#: The most draws of a study (``samples``, ``--samples``): each draw flies twice, about 0.3 s
+#: on one core (docs/dispersion.md), so a million is three days of one core, and estimates
+#: the CEPs to about 0.1 %; more is a typing error, not a study (1e12 wanted 43.7 TiB).
+MAX_SAMPLES = 1_000_000
+#: What the refusal of more draws than :data:`MAX_SAMPLES` says.
+MAX_SAMPLES_WHY = ' (a million draws fly for about three days on one core)'
 DEFAULT_SEED = 0
 DEFAULT_GLIDE_DURATION_S = 600.0
 
@@ -189,7 +195,9 @@ def config_from_mapping(
         control_rate_hz=_checked(document, CONTROL_RATE_SPEC, CONTROL_RATE_SPEC.default),
         glide_duration_s=_checked(document, GLIDE_DURATION_SPEC, DEFAULT_GLIDE_DURATION_S),
         sensor_noise=sensor_noise,
-        samples=config_integer(document, 'samples', minimum=1),
+        samples=config_integer(
+            document, 'samples', minimum=1, maximum=MAX_SAMPLES, why=MAX_SAMPLES_WHY
+        ),
         seed=config_integer(document, 'seed', minimum=0),
         source=source,
     )
@@ -212,11 +220,13 @@ def _telemetry(raw: Any, sensor_noise: bool) -> TelemetrySettings:
     if missing:
         raise ConfigError(f'telemetry: no {missing[0]} (the study measures misses from it)')
     try:
-        return TelemetrySettings(
+        settings = TelemetrySettings(
             **{k: float(v) for k, v in raw.items()}, sensor_noise=sensor_noise
         )
-    except InputError as error:
+        GuidedInputs(wind_east_mps=settings.wind_east_mps, wind_north_mps=settings.wind_north_mps)
+    except InputError as error:  # the wind's bound is the guided descent's (GuidedInputs)
         raise ConfigError(f'telemetry: {error}') from None
+    return settings
 
 
 def _checked(document: Mapping, spec: InputSpec, default: float) -> float:

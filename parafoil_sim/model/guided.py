@@ -47,6 +47,7 @@ from .dynamics import (
     Stage,
     touchdown_fraction,
 )
+from .input_specs import WIND_SPECS
 from .parameters import InputError, OpeningInputs
 
 #: Components of the state (v, theta, psi, h, E, N, phi, s).
@@ -91,6 +92,12 @@ class WindProfile:
                 'wind profile: altitudes, east and north must have one length, not'
                 f' {len(self.altitudes_m)}, {len(self.east_mps)}, {len(self.north_mps)}'
             )
+        for k, row in enumerate(zip(self.east_mps, self.north_mps, strict=True)):
+            for spec, value in zip(WIND_SPECS, row, strict=True):  # the constant wind's bound
+                try:
+                    spec.check(value)
+                except InputError as error:
+                    raise InputError(f'wind profile row {k}: {error}') from None
         for k in range(1, len(self.altitudes_m)):
             if self.altitudes_m[k] <= self.altitudes_m[k - 1]:
                 raise InputError(
@@ -117,11 +124,12 @@ class GuidedInputs:
     wind_profile: WindProfile = field(default_factory=WindProfile)
 
     def __post_init__(self) -> None:
-        for name in ('track_heading_deg', 'wind_east_mps', 'wind_north_mps'):
-            value = float(getattr(self, name))
-            if not math.isfinite(value):
-                raise InputError(f'{name} = {value} is not finite')
-            object.__setattr__(self, name, value)
+        value = float(self.track_heading_deg)
+        if not math.isfinite(value):
+            raise InputError(f'track_heading_deg = {value} is not finite')
+        object.__setattr__(self, 'track_heading_deg', value)
+        for spec in WIND_SPECS:
+            object.__setattr__(self, spec.name, spec.check(getattr(self, spec.name)))
 
     def constants(self, inputs: OpeningInputs) -> GuidedConstants:
         """The constants the equations take, for the drop of ``inputs``."""

@@ -249,6 +249,25 @@ GLIDE_DURATION_SPEC = InputSpec(
     'simulated time after full opening (t_f2) before the drop ends',
 )
 
+#: The horizontal wind of a guided drop, each component towards east and north, m/s: the
+#: constant wind's two inputs and every row of a wind profile. The strongest jet-stream cores
+#: measured blow at about 110 m/s; 1e6 m/s flew a drop 11 486 km.
+WIND_LIMIT_MPS = 120.0
+WIND_SPECS: tuple[InputSpec, ...] = (
+    InputSpec(
+        'wind_east_mps', 0.0, -WIND_LIMIT_MPS, WIND_LIMIT_MPS, 'm/s', 'constant wind towards east'
+    ),
+    InputSpec(
+        'wind_north_mps',
+        0.0,
+        -WIND_LIMIT_MPS,
+        WIND_LIMIT_MPS,
+        'm/s',
+        'constant wind towards north',
+    ),
+)
+WIND_SPECS_BY_NAME: dict[str, InputSpec] = {s.name: s for s in WIND_SPECS}
+
 #: The input names in the order of :data:`INPUT_SPECS`: the fields of
 #: :class:`~.parameters.OpeningInputs` and the columns of the batch's sample array.
 INPUT_ORDER: tuple[str, ...] = tuple(spec.name for spec in INPUT_SPECS)

@@ -22,9 +22,11 @@ from ..guidance.flight import fly_guided, navigation_settings
 from ..guided_files import read_brakes, read_wind_profile
 from ..model.guided import BrakeSchedule, GuidedInputs, WindProfile
 from ..model.guided_solver import GuidedFlight
+from ..model.input_specs import WIND_SPECS_BY_NAME
 from ..model.parameters import InputError, OpeningInputs
 from ..model.telemetry import (
     landing_summary,
+    TARGET_SPECS_BY_NAME,
     Telemetry,
     TELEMETRY_SPECS_BY_NAME,
     TelemetrySettings,
@@ -45,7 +47,8 @@ TARGET_NAMES = ('target_latitude_deg', 'target_longitude_deg')
 def add_guided_options(parser: argparse.ArgumentParser) -> None:
     """Add the guided descent's options in their own group."""
     group = parser.add_argument_group('guided descent (docs/steering.md)')
-    add_spec_options(group, [TELEMETRY_SPECS_BY_NAME[n] for n in POSITION_NAMES])
+    specs = {**TELEMETRY_SPECS_BY_NAME, **WIND_SPECS_BY_NAME}  # the wind's bound: the model's
+    add_spec_options(group, [specs[n] for n in POSITION_NAMES])
     for name in TARGET_NAMES:
         group.add_argument(
             option_name(name),
@@ -94,9 +97,8 @@ def guided_setup(args: argparse.Namespace):
     target = _given(args, TARGET_NAMES)
     if len(target) == 1:
         raise InputError('a target needs both --target-latitude-deg and --target-longitude-deg')
-    if target:
-        TELEMETRY_SPECS_BY_NAME['deploy_latitude_deg'].check(target['target_latitude_deg'])
-        TELEMETRY_SPECS_BY_NAME['deploy_longitude_deg'].check(target['target_longitude_deg'])
+    for name, value in target.items():  # NaN is no target only as the default: given, refused
+        TARGET_SPECS_BY_NAME[name].check(value)
     pair = (target['target_latitude_deg'], target['target_longitude_deg']) if target else None
     if args.guided:
         if pair is None:
