@@ -123,7 +123,7 @@ def test_unreachable_cells_are_null_and_blank(venv_bin, tmp_path):
         (('--deploy-angles-deg', '0,x'), "deploy_angle_deg = 'x' is not a number"),
         (('--deploy-speeds-mps', '40,,50'), 'expected numbers separated by commas'),
         (('--load-masses-kg', '5000'), 'wing loading'),
-        (('--margin-m', '-1'), 'margin_m = -1 m must be finite and >= 0'),
+        (('--margin-m', '-1'), 'margin_m = -1 m is outside [0, 20000] m'),
         (('--deploy-speed-mps', '40'), 'use --deploy-speeds-mps'),
         (('--deploy-altitude-m', '40'), 'it is what the envelope finds'),
         (('--load-mass-kg', '100', '--load-masses-kg', '100,200'), 'not both'),

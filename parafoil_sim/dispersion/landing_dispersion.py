@@ -35,12 +35,15 @@ from ..cli import (
     run_tool,
     UsageError,
 )
+from ..result_files import write_results_whole
 from .config import (
     default_config_path,
     DEFAULT_SAMPLES,
     DEFAULT_SEED,
     DispersionConfig,
     load_config,
+    MAX_SAMPLES,
+    MAX_SAMPLES_WHY,
 )
 from .flights import fly_draws, Landings
 from .statistics import landing_statistics, LandingStatistics, RADII_M
@@ -188,10 +191,24 @@ def write_results(
     statistics: dict[str, Optional[LandingStatistics]],
     document: dict,
 ) -> None:
-    """Write landings.json, landings.csv and landings.png into ``out`` (created if needed)."""
+    """Write landings.json, landings.csv and landings.png into ``out`` (created if needed).
+
+    All three or none: they are written to a hidden folder first (:func:`write_results_whole`).
+    """
+    write_results_whole(
+        out, lambda folder: _write_files(folder, config, landings, statistics, document)
+    )
+
+
+def _write_files(
+    out: Path,
+    config: DispersionConfig,
+    landings: Landings,
+    statistics: dict[str, Optional[LandingStatistics]],
+    document: dict,
+) -> None:
     from .plots import landings_figure
 
-    out.mkdir(parents=True, exist_ok=True)
     (out / 'landings.json').write_text(json.dumps(document, indent=2) + '\n', encoding='utf-8')
     header = ['draw', *config.names, 'noise_seed']
     columns = []
@@ -229,6 +246,8 @@ def _run(args: argparse.Namespace) -> int:
         '--samples',
         config.samples if config.samples is not None else DEFAULT_SAMPLES,
         1,
+        MAX_SAMPLES,
+        MAX_SAMPLES_WHY,
     )
     seed = int_option(
         args.seed, '--seed', config.seed if config.seed is not None else DEFAULT_SEED, 0

@@ -13,6 +13,8 @@ from .statistics import LandingStatistics  # noqa: E402
 
 #: Colour of each flight mode.
 COLOURS = {'guided': 'C0', 'unguided': 'C3'}
+#: Written on a panel with no landing to show (no drop landed within glide_duration_s).
+NO_LANDING_NOTE = 'no drop landed within glide_duration_s'
 
 
 def landings_figure(
@@ -25,10 +27,12 @@ def landings_figure(
 
     Left, every mode to scale; right, the first mode (the guided one) alone, zoomed to its
     landings, whose cloud is too small to see beside the unguided one. Solid circle: CEP50
-    about the mean point of impact (x); dashed: CEP90.
+    about the mean point of impact (x); dashed: CEP90. ``points`` holds the modes with a
+    landing; with none, both panels show the target and say that no drop landed.
     """
     fig, axes = plt.subplots(1, 2, figsize=(13.0, 6.4))
-    for ax, shown in zip(axes, (list(points), list(points)[:1]), strict=True):
+    modes = list(points)
+    for ax, shown in zip(axes, (modes, modes[:1]), strict=True):
         for mode in shown:
             _draw_mode(ax, mode, points[mode], statistics[mode])
         ax.plot([0.0], [0.0], '+', color='k', ms=16, mew=2, label='target')
@@ -37,8 +41,10 @@ def landings_figure(
         ax.set_ylabel('north of the target (m)')
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc='upper left', framealpha=0.8)
+        if not shown:
+            ax.text(0.5, 0.5, NO_LANDING_NOTE, ha='center', va='center', transform=ax.transAxes)
     axes[0].set_title('all landings', fontsize=9)
-    axes[1].set_title(f'{list(points)[0]} landings, zoomed', fontsize=9)
+    axes[1].set_title(f'{modes[0]} landings, zoomed' if modes else 'no landings', fontsize=9)
     fig.suptitle(title, fontsize=10)
     return save_figure(fig, path)
 

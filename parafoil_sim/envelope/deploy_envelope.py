@@ -32,9 +32,15 @@ from ..cli import (
     UsageError,
 )
 from ..model.outputs import GLIDE_BAND_DEG
-from ..model.parameters import DEFAULT_GLIDE_DURATION_S, OpeningInputs, SPECS_BY_NAME
+from ..model.parameters import (
+    DEFAULT_GLIDE_DURATION_S,
+    GLIDE_DURATION_SPEC,
+    InputSpec,
+    OpeningInputs,
+    SPECS_BY_NAME,
+)
 from ..model_options import add_input_options, input_overrides, number
-from ..result_files import write_csv
+from ..result_files import write_csv, write_results_whole
 from .search import altitude_ladder_m, Envelope, find_envelope, TOLERANCE_M
 
 PROG = 'deploy_envelope'
@@ -47,6 +53,16 @@ GRID_OPTIONS = {
     'deploy_angle_deg': '--deploy-angles-deg',
     'load_mass_kg': '--load-masses-kg',
 }
+#: The margin added to every altitude found: at most the highest deploy altitude of the
+#: model (its atmosphere ends there; 1e308 made the contour levels of the figure collapse).
+MARGIN_SPEC = InputSpec(
+    'margin_m',
+    0.0,
+    0.0,
+    SPECS_BY_NAME['deploy_altitude_m'].upper,
+    'm',
+    'added to every altitude found',
+)
 #: The table's corner: what its rows and columns are.
 CORNER = 'angle deg | speed m/s'
 CSV_COLUMNS = ('load_mass_kg', 'deploy_speed_mps', 'deploy_angle_deg', 'min_altitude_m')
@@ -82,16 +98,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         '--margin-m',
-        default='0',
+        default=f'{MARGIN_SPEC.default:g}',
         metavar='X',
-        help='added to every altitude found, m, >= 0 (default %(default)s)',
+        help=f'{MARGIN_SPEC.description}, m, in {MARGIN_SPEC.bound_text()} (default %(default)s)',
     )
     parser.add_argument(
         '--glide-duration-s',
         default=str(DEFAULT_GLIDE_DURATION_S),
         metavar='X',
-        help='simulated time after full opening in which the glide must settle, s '
-        '(default %(default)s)',
+        help='simulated time after full opening in which the glide must settle, s, in '
+        f'{GLIDE_DURATION_SPEC.bound_text()} (default %(default)s)',
     )
     add_input_options(parser, 'model inputs held (defaults: the validation case)')
     add_out_option(parser, None)
@@ -108,13 +124,6 @@ def parse_grid(name: str, option: str, text: str) -> tuple[float, ...]:
     if len(set(values)) != len(values):
         raise UsageError(f'{option} {text!r}: a value appears twice')
     return values
-
-
-def _nonnegative(name: str, text: str, unit: str) -> float:
-    value = number(name, text)
-    if not (math.isfinite(value) and value >= 0.0):
-        raise UsageError(f'{name} = {value:g} {unit} must be finite and >= 0 {unit}')
-    return value
 
 
 def record(envelope: Envelope) -> dict:
@@ -166,13 +175,19 @@ def format_table(envelope: Envelope) -> str:
 
 
 def write_results(out: Path, envelope: Envelope) -> None:
-    """Write envelope.json, envelope.csv and envelope.png into ``out`` (created if needed)."""
+    """Write envelope.json, envelope.csv and envelope.png into ``out`` (created if needed).
+
+    All three or none: they are written to a hidden folder first (:func:`write_results_whole`).
+    """
+    write_results_whole(out, lambda folder: _write_files(folder, envelope))
+
+
+def _write_files(out: Path, envelope: Envelope) -> None:
     from .plots import envelope_figure
 
-    out.mkdir(parents=True, exist_ok=True)
-    tmp = out / 'envelope.json.tmp'
-    tmp.write_text(json.dumps(record(envelope), indent=2) + '\n', encoding='utf-8')
-    tmp.replace(out / 'envelope.json')
+    (out / 'envelope.json').write_text(
+        json.dumps(record(envelope), indent=2) + '\n', encoding='utf-8'
+    )
     write_csv(
         out / 'envelope.csv',
         CSV_COLUMNS,
@@ -209,8 +224,8 @@ def _run(args: argparse.Namespace) -> int:
         if args.load_masses_kg is None
         else parse_grid('load_mass_kg', '--load-masses-kg', args.load_masses_kg)
     )
-    margin = _nonnegative('margin_m', args.margin_m, 'm')
-    glide = _nonnegative('glide_duration_s', args.glide_duration_s, 's')
+    margin = MARGIN_SPEC.check(number(MARGIN_SPEC.name, args.margin_m))
+    glide = GLIDE_DURATION_SPEC.check(number(GLIDE_DURATION_SPEC.name, args.glide_duration_s))
     refuse_results_dir(args.out, RESULT_FILES)
     cells = len(speeds) * len(angles) * len(masses)
     # a bound on the drops: every rung of the ladder, then a bisection of the widest bracket

@@ -45,6 +45,7 @@ from ..cli import (
 )
 from ..model.batch import drop_outputs
 from ..model.outputs import OUTPUTS_BY_NAME, parse_output_names
+from ..result_files import write_results_whole
 from .config import default_config_path, load_config, LoadsConfig
 from .statistics import (
     exceedance,
@@ -394,11 +395,15 @@ def write_results(out: Path, config: LoadsConfig, result: DesignLoads) -> None:
     """Write loads.json, loads.csv and the figures into ``out`` (created if needed).
 
     ``loads.csv``: every drop's varied inputs, then ``peak_force_n, peak_time_s`` (the
-    default output) or the outputs asked, a blank cell where a drop has no value.
+    default output) or the outputs asked, a blank cell where a drop has no value. All or
+    none: they are written to a hidden folder first (:func:`write_results_whole`).
     """
+    write_results_whole(out, lambda folder: _write_files(folder, config, result))
+
+
+def _write_files(out: Path, config: LoadsConfig, result: DesignLoads) -> None:
     from .plots import loads_figure
 
-    out.mkdir(parents=True, exist_ok=True)
     (out / 'loads.json').write_text(
         json.dumps(record(config, result), indent=2) + '\n', encoding='utf-8'
     )
