@@ -85,7 +85,7 @@ def test_bad_yaml_is_one_line_with_its_place(venv_bin, tmp_path, program, option
     [
         ('simulate_opening', ['--no-such-option']),
         ('simulate_opening', ['--json', 'extra']),
-        ('sobol_study', ['--samples', 'many']),
+        ('sobol_study', ['--method']),
         ('sobol_study', ['--method', 'guess']),
         ('design_loads', ['--bogus']),
     ],

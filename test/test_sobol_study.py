@@ -301,13 +301,13 @@ def test_cli_paper_method_and_second_order(tmp_path):
     'argv, message',
     [
         (['--samples', '100'], 'not a power of two'),
-        (['--samples', '0'], 'N = 0 is too small'),
-        (['--samples', '-8'], 'N = -8 is too small'),
+        (['--samples', '0'], '--samples 0 must be >= 1'),
+        (['--samples', '-8'], '--samples -8 must be >= 1'),
         (['--method', 'paper', '--samples', '3'], 'needs N >= 4'),
         (['--convergence', '16,48'], 'N = 48 is not a power of two'),
         (['--convergence', '16,x'], 'expected integers'),
         (['--method', 'paper', '--second-order'], 'needs --method saltelli'),
-        (['--seed', '-1'], 'seed must be >= 0'),
+        (['--seed', '-1'], '--seed -1 must be >= 0'),
     ],
 )
 def test_cli_bad_options_exit_2_and_write_nothing(tmp_path, capsys, argv, message):

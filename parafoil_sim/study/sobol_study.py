@@ -33,13 +33,16 @@ from ..cli import (
     add_out_option,
     check_fits_in_memory,
     ExitStatus,
+    int_option,
     OneLineParser,
     progress_bar,
+    refuse_results_dir,
     run_tool,
     UsageError,
 )
 from ..model.batch import BatchOutputs, drop_outputs, peak_forces
 from ..model.outputs import GLIDE_OUTPUTS, OUTPUTS_BY_NAME, parse_output_names
+from ..result_files import write_results_whole
 from .estimators import (
     convergence,
     METHODS,
@@ -53,6 +56,8 @@ PROG = 'sobol_study'
 DEFAULT_OUT_DIR = 'sobol_results'
 RESULT_FILES = ('indices.json', 'indices.csv', 'indices.png')
 CONVERGENCE_FILES = ('convergence.json', 'convergence.png')
+#: The files of a study of several outputs, one CSV and PNG per output.
+RESULT_PATTERNS = ('indices_*.*',)
 DEFAULT_OUTPUT = 'peak_force_n'
 
 
@@ -74,11 +79,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         '--samples',
-        type=int,
         default=None,
         help='base samples N (a power of two for saltelli); default from the config',
     )
-    parser.add_argument('--seed', type=int, default=None, help='sampling seed (default: config)')
+    parser.add_argument('--seed', default=None, help='sampling seed (default: config)')
     parser.add_argument(
         '--second-order', action='store_true', help='also estimate S2 (saltelli only)'
     )
@@ -125,21 +129,6 @@ def parse_sizes(text: str, method) -> list:
         except ValueError as error:
             raise UsageError(f'--convergence: {error}') from None
     return sizes
-
-
-def check_output_dir(out: Path) -> None:
-    """Refuse an output path that is a file or a directory that already holds results."""
-    if out.exists() and not out.is_dir():
-        raise UsageError(f'--out {out} exists and is not a directory')
-    if out.is_dir():
-        names = RESULT_FILES + CONVERGENCE_FILES
-        present = [name for name in names if (out / name).exists()]
-        present += sorted(p.name for p in out.glob('indices_*.*'))
-        if present:
-            raise UsageError(
-                f'--out {out} already holds results ({", ".join(present)}); '
-                'choose a new directory or remove them; nothing was overwritten'
-            )
 
 
 def make_model(config: StudyConfig, progress=None, evaluate=peak_forces):
@@ -338,10 +327,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     config = load_config(args.config if args.config is not None else default_config_path())
-    samples = config.samples if args.samples is None else args.samples
-    seed = config.seed if args.seed is None else args.seed
-    if seed < 0:
-        raise UsageError(f'--seed {seed}: the seed must be >= 0')
+    samples = int_option(args.samples, '--samples', config.samples, 1)
+    seed = int_option(args.seed, '--seed', config.seed, 0)
     method = METHODS[args.method]
     try:
         method.check_samples(samples)
@@ -356,7 +343,7 @@ def _run(args: argparse.Namespace) -> int:
         raise UsageError(f'--output {error}') from None
     if sizes and len(outputs) > 1:
         raise UsageError('--convergence takes one --output; run it once per output')
-    check_output_dir(args.out)
+    refuse_results_dir(args.out, RESULT_FILES + CONVERGENCE_FILES, RESULT_PATTERNS)
 
     dims = len(config.names)
     # Per base sample: the design's rows (D inputs and the output each), before SALib runs.
@@ -406,10 +393,12 @@ def _run(args: argparse.Namespace) -> int:
             bar.close()
     elapsed = time.perf_counter() - started
 
-    args.out.mkdir(parents=True, exist_ok=True)
-    write_results(args.out, config, results)
-    if series:
-        write_convergence(args.out, config, series, outputs[0])
+    def write(folder: Path) -> None:
+        write_results(folder, config, results)
+        if series:
+            write_convergence(folder, config, series, outputs[0])
+
+    write_results_whole(args.out, write)
     for output, result in results.items():
         if len(results) > 1 or output != DEFAULT_OUTPUT:
             print(output_title(output))
