@@ -36,7 +36,7 @@ def check_command(data: Sequence[Any]) -> tuple[Optional[BrakeCommand], str]:
         if not math.isfinite(value):
             return None, f'brake_command {side} = {value} is not finite'
         if not 0.0 <= value <= 1.0:
-            return None, f'brake_command {side} = {value:g} is outside [0, 1]'
+            return None, f'brake_command {side} = {value!r} is outside [0, 1]'
     return BrakeCommand(*values), ''
 
 
