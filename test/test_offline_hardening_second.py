@@ -299,6 +299,15 @@ def test_a_configured_wind_past_its_bound_is_refused(venv_bin, tmp_path):
     assert files_in(tmp_path) == ['study.yaml', 'winds.csv']
 
 
+def test_the_node_refuses_the_same_wind():
+    """The node's drop settings build the same GuidedInputs: one bound for every tool."""
+    from parafoil_sim.node.drop_session import DropSettings
+
+    with pytest.raises(InputError, match=r'wind_north_mps = -1000 m/s is outside \[-120, 120\]'):
+        DropSettings.from_values({'wind_north_mps': -1000.0})
+    assert DropSettings.from_values({'wind_east_mps': 120.0}).guided.wind_east_mps == 120.0
+
+
 # ------------------------------------------------------------------- item 7: the plots
 def test_a_study_where_no_draw_lands_writes_its_results_and_a_figure(venv_bin, tmp_path):
     """On main: an IndexError in dispersion/plots.py after landings.json and .csv were
