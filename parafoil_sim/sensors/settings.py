@@ -18,6 +18,7 @@ import math
 from typing import Any, Mapping, Optional
 
 from ..model.guided import GuidedInputs, WindProfile
+from ..model.input_specs import WIND_SPECS
 from ..model.parameters import InputError, InputSpec
 
 #: PX4 SITL's default home (Zurich), the point many GNC engineers' tools already show.
@@ -61,8 +62,7 @@ TELEMETRY_SPECS: tuple[InputSpec, ...] = (
         'heading of the track through the air at deploy, clockwise from north',
         upper_open=True,
     ),
-    InputSpec('wind_east_mps', 0.0, None, None, 'm/s', 'constant wind towards east'),
-    InputSpec('wind_north_mps', 0.0, None, None, 'm/s', 'constant wind towards north'),
+    *WIND_SPECS,  # the one bound of the wind, beside the model's inputs
     InputSpec(
         'imu_accel_noise_mps2', 0.05, 0.0, None, 'm/s^2', 'accelerometer noise std per axis'
     ),
