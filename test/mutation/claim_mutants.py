@@ -12,6 +12,7 @@ from mutants import _m
 TEL = 'model/telemetry.py'
 STA = 'loads/statistics.py'
 SES = 'node/drop_session.py'
+MSG = 'node/telemetry_messages.py'
 
 FIX_TEST = 'test/test_telemetry.py::test_fix_is_deploy_point_plus_track_and_wind_drift'
 LOADS = 'test/test_design_loads.py'
@@ -66,6 +67,13 @@ CLAIM_MUTANTS = (
         'GLIDE_STEP_S = 1e-1',
         "the node's glide step 100 ms, not 20 ms: the published path angle 5e-6 off",
     ),
+    _m(
+        'gyro-roll-yaw-sign',
+        MSG,
+        'g.x, g.y, g.z = sensors.gyro_radps',
+        'g.x, g.y, g.z = -sensors.gyro_radps[0], sensors.gyro_radps[1], -sensors.gyro_radps[2]',
+        "imu's roll and yaw rates with their signs flipped: every other test passed (issue 28)",
+    ),
 )
 
 #: The tests that back each claim (pytest node ids).
@@ -86,5 +94,8 @@ CLAIM_TESTS = {
     ),
     'node-glide-step-5x': (
         'test/test_node_session.py::test_ticks_follow_the_offline_trajectory_at_irregular_wall_times',
+    ),
+    'gyro-roll-yaw-sign': (
+        'test/test_node_gyro.py::test_the_gyro_is_the_rate_of_the_published_orientation',
     ),
 }
