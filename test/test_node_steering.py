@@ -132,9 +132,10 @@ def test_bad_commands_and_a_flood_leave_the_drop_running_and_are_counted(steered
     # every paced bad command, and at least part of the flood (keep last 10 may drop some)
     assert len(BAD) < ignored <= len(BAD) + sent
     assert sent > 0.5 * FLOOD_HZ * FLOOD_S  # the test did flood at about 10 kHz
-    assert 'ignored: brake_command' in node.output()  # warned (throttled)
-    warnings = node.output().count('ignored: brake_command')
-    assert warnings < 20  # throttled: about one a second, not one per command
+    warning = 'brake_command messages since the last warning'
+    assert warning in node.output()  # warned, with the counts
+    warnings = node.output().count(warning)
+    assert warnings < 20  # one per diagnostics period (1 s), not one per command
 
 
 def test_brake_state_holds_the_command_from_full_open(steered):

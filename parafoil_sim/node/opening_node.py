@@ -27,7 +27,7 @@ from std_srvs.srv import Trigger
 from parafoil_sim import topics
 from parafoil_sim.cli import ExitStatus, UsageError
 from parafoil_sim.model.warm_up import warm_up
-from parafoil_sim.node.brake_commands import BrakeCommands, WARN_THROTTLE_S
+from parafoil_sim.node.brake_commands import BrakeCommands
 from parafoil_sim.node.drop_session import (
     DropSession,
     DropSettings,
@@ -339,14 +339,12 @@ class OpeningNode(Node):
         return response
 
     def _on_brake_command(self, message: Any) -> None:
-        why = self._brakes.offer(message.data)
-        if why is not None:
-            self.get_logger().warning(
-                f'ignored: {why} ({self._brakes.ignored} so far)',
-                throttle_duration_sec=WARN_THROTTLE_S,
-            )
-        elif self.active:
-            self._session.set_brake_command(self._brakes.command.left, self._brakes.command.right)
+        # No logger call here: an ignored command is only counted (a throttled warning call
+        # cost 370 us, and a flood of them stalled the timer and the services; issue 28). The
+        # diagnostics timer warns once per period with the counts.
+        brakes = self._brakes
+        if brakes.offer(message.data) and self.active:
+            self._session.set_brake_command(brakes.command.left, brakes.command.right)
 
     def _on_timer(self) -> None:
         if not self.active:
@@ -410,6 +408,9 @@ class OpeningNode(Node):
             self._publish_phase(phase)
 
     def _publish_diagnostics(self) -> None:
+        warning = self._brakes.take_warning()  # one line per period for the ignored commands
+        if warning is not None:
+            self.get_logger().warning(warning)
         status = drop_status(self._session, time.monotonic(), self._drops_completed, self._brakes)
         message = self._messages.diagnostics(status, self.get_clock().now().to_msg())
         self._diagnostics_pub.publish(message)
