@@ -21,11 +21,13 @@ from a magnetic model); the reading's own magnitude sets the scale.
 """
 
 from dataclasses import dataclass
+import enum
 import math
 from typing import Optional
 
-from ..model.atmosphere import pressure_altitude_m
+from ..model.atmosphere import pressure_altitude_m, pressure_pa
 from ..model.geodesy import LocalTangentPlane
+from ..model.telemetry import TELEMETRY_SPECS_BY_NAME
 from .homing import Navigation, wrap_rad
 
 #: The phase in which the canopy can be steered.
@@ -129,4 +131,186 @@ class NavigationFilter:
             velocity_up_mps=r.velocity_up_mps,
             heading_rad=heading,
             gliding=r.phase == GLIDING,
+        )
+
+
+# --- What a sample must be to be believed (issue 28) -------------------------------------
+# A stack must not steer on a sample no instrument can read: a pressure of 0 Pa (the
+# barometric height divides by it), NaN (the wind estimate keeps it in its running sums for
+# the rest of the drop), a velocity of 1e308, a fix the receiver itself marks as no fix.
+# :class:`SensorGate` keeps the last sample of each sensor that passes these checks and counts
+# the others by :class:`SampleRefusal`; the navigation then reads only believed samples.
+
+#: Altitudes a barometer or GNSS receiver on a load can report, m: from below the lowest
+#: target elevation (-500 m) to above the highest deploy altitude the model takes (20 km).
+ALTITUDE_RANGE_M = (-1000.0, 30000.0)
+#: The static pressures of :data:`ALTITUDE_RANGE_M` in the standard atmosphere, Pa (the
+#: pressure the lowest altitude reads is the upper end).
+PRESSURE_RANGE_PA = (
+    float(pressure_pa(ALTITUDE_RANGE_M[1])),
+    float(pressure_pa(ALTITUDE_RANGE_M[0])),
+)
+#: Fastest speed over ground a GNSS velocity may report, m/s: above the fastest line stretch
+#: the model takes (300 m/s) with any wind a drop flies in.
+MAX_SPEED_MPS = 400.0
+#: Magnitudes of the magnetic field a magnetometer may read, T: the Earth's main field (20 to
+#: 70 uT, the bounds of the simulator's ``magnetic_field_ut``) within a factor of 2 either way,
+#: for noise, calibration and the field of the load itself.
+FIELD_RANGE_T = (
+    0.5e-6 * TELEMETRY_SPECS_BY_NAME['magnetic_field_ut'].lower,
+    2e-6 * TELEMETRY_SPECS_BY_NAME['magnetic_field_ut'].upper,
+)
+#: ``sensor_msgs/NavSatStatus`` status of a receiver without a fix.
+STATUS_NO_FIX = -1
+
+
+class SampleRefusal(enum.Enum):
+    """Why a sensor sample is not believed; the value names it in the warning."""
+
+    NO_FIX = 'fix without a fix'
+    FIX = 'fix not finite or out of range'
+    VELOCITY = 'fix_velocity not finite or too fast'
+    FIELD = 'mag not finite or of no Earth-like magnitude'
+    PRESSURE = 'static_pressure not finite or out of range'
+
+
+def _finite(*values: float) -> bool:
+    try:
+        return all(math.isfinite(v) for v in values)
+    except TypeError:  # not a number at all
+        return False
+
+
+def fix_refusal(
+    time_s: float, status: int, latitude_deg: float, longitude_deg: float, altitude_m: float
+) -> Optional[SampleRefusal]:
+    """Why a GNSS fix is not believed, or None."""
+    if status == STATUS_NO_FIX:
+        return SampleRefusal.NO_FIX
+    if not _finite(time_s, latitude_deg, longitude_deg, altitude_m):
+        return SampleRefusal.FIX
+    low, high = ALTITUDE_RANGE_M
+    if abs(latitude_deg) > 90.0 or abs(longitude_deg) > 180.0 or not low <= altitude_m <= high:
+        return SampleRefusal.FIX
+    return None
+
+
+def velocity_refusal(east_mps: float, north_mps: float, up_mps: float) -> Optional[SampleRefusal]:
+    """Why a GNSS velocity (ENU) is not believed, or None."""
+    if not _finite(east_mps, north_mps, up_mps):
+        return SampleRefusal.VELOCITY
+    if math.sqrt(east_mps * east_mps + north_mps * north_mps + up_mps * up_mps) > MAX_SPEED_MPS:
+        return SampleRefusal.VELOCITY
+    return None
+
+
+def field_refusal(x_t: float, y_t: float, z_t: float) -> Optional[SampleRefusal]:
+    """Why a magnetometer reading (T, body frame) is not believed, or None."""
+    if not _finite(x_t, y_t, z_t):
+        return SampleRefusal.FIELD
+    magnitude = math.hypot(x_t, y_t, z_t)
+    if not FIELD_RANGE_T[0] <= magnitude <= FIELD_RANGE_T[1]:
+        return SampleRefusal.FIELD
+    return None
+
+
+def pressure_refusal(pressure_pa_: float) -> Optional[SampleRefusal]:
+    """Why a static pressure (Pa) is not believed, or None."""
+    low, high = PRESSURE_RANGE_PA
+    if not _finite(pressure_pa_) or not low <= pressure_pa_ <= high:
+        return SampleRefusal.PRESSURE
+    return None
+
+
+class SensorGate:
+    """The last believed sample of each sensor, and the counts of the samples not believed.
+
+    Each ``offer_*`` checks one sample (a few comparisons; nothing is formatted or logged) and
+    keeps it or counts it; :meth:`readings` builds the control tick's
+    :class:`SensorReadings` from the samples kept, so a bad sample is never steered on and the
+    last good one of that sensor holds until the next. :meth:`take_warning` gives one line with
+    the counts since its last call (the node calls it once a second).
+    """
+
+    def __init__(self) -> None:
+        self._fix: Optional[tuple[float, float, float, float]] = None
+        self._velocity: Optional[tuple[float, float, float]] = None
+        self._field: Optional[tuple[float, float, float]] = None
+        self._pressure: Optional[float] = None
+        #: Samples not believed, by reason, since the start.
+        self.ignored_by = dict.fromkeys(SampleRefusal, 0)
+        self._warned_by = dict.fromkeys(SampleRefusal, 0)
+
+    def _count(self, refusal: SampleRefusal) -> bool:
+        self.ignored_by[refusal] += 1
+        return False
+
+    def offer_fix(
+        self, time_s: float, status: int, latitude_deg: float, longitude_deg: float,
+        altitude_m: float,
+    ) -> bool:  # fmt: skip
+        """Keep a GNSS fix (True) or count it (False)."""
+        refusal = fix_refusal(time_s, status, latitude_deg, longitude_deg, altitude_m)
+        if refusal is not None:
+            return self._count(refusal)
+        self._fix = (float(time_s), float(latitude_deg), float(longitude_deg), float(altitude_m))
+        return True
+
+    def offer_velocity(self, east_mps: float, north_mps: float, up_mps: float) -> bool:
+        """Keep a GNSS velocity, ENU (True), or count it (False)."""
+        refusal = velocity_refusal(east_mps, north_mps, up_mps)
+        if refusal is not None:
+            return self._count(refusal)
+        self._velocity = (float(east_mps), float(north_mps), float(up_mps))
+        return True
+
+    def offer_field(self, x_t: float, y_t: float, z_t: float) -> bool:
+        """Keep a magnetometer reading, T (True), or count it (False)."""
+        refusal = field_refusal(x_t, y_t, z_t)
+        if refusal is not None:
+            return self._count(refusal)
+        self._field = (float(x_t), float(y_t), float(z_t))
+        return True
+
+    def offer_pressure(self, pressure_pa_: float) -> bool:
+        """Keep a static pressure, Pa (True), or count it (False)."""
+        refusal = pressure_refusal(pressure_pa_)
+        if refusal is not None:
+            return self._count(refusal)
+        self._pressure = float(pressure_pa_)
+        return True
+
+    def readings(self, phase: str) -> Optional[SensorReadings]:
+        """The readings of the samples kept, or None until each sensor has given one."""
+        fix, velocity, field, pressure = self._fix, self._velocity, self._field, self._pressure
+        if fix is None or velocity is None or field is None or pressure is None:
+            return None
+        return SensorReadings(
+            time_s=fix[0],
+            latitude_deg=fix[1],
+            longitude_deg=fix[2],
+            altitude_m=fix[3],
+            velocity_east_mps=velocity[0],
+            velocity_north_mps=velocity[1],
+            velocity_up_mps=velocity[2],
+            magnetic_field_t=field,
+            static_pressure_pa=pressure,
+            phase=phase,
+        )
+
+    @property
+    def ignored(self) -> int:
+        """Samples not believed, all reasons, since the start."""
+        return sum(self.ignored_by.values())
+
+    def take_warning(self) -> Optional[str]:
+        """One line for the samples not believed since the last call, or None if none were."""
+        new = {r: self.ignored_by[r] - self._warned_by[r] for r in SampleRefusal}
+        if not any(new.values()):
+            return None
+        self._warned_by = dict(self.ignored_by)
+        counts = ', '.join(f'{n} {r.value}' for r, n in new.items() if n)
+        return (
+            f'ignored: {sum(new.values())} sensor samples since the last warning ({counts});'
+            f' {self.ignored} so far; steering on the last good sample of each'
         )

@@ -24,7 +24,7 @@ from parafoil_sim import topics
 from parafoil_sim.cli import ExitStatus, UsageError
 from parafoil_sim.guidance.controller import HomingController
 from parafoil_sim.guidance.homing import GAIN_SPECS, HomingGains
-from parafoil_sim.guidance.navigation import GLIDING, NavigationSettings, SensorReadings
+from parafoil_sim.guidance.navigation import GLIDING, NavigationSettings, SensorGate
 from parafoil_sim.model.parameters import InputError, InputSpec
 from parafoil_sim.model.telemetry import TELEMETRY_SPECS_BY_NAME
 from parafoil_sim.node.parameters import numeric_descriptor
@@ -39,6 +39,8 @@ from parafoil_sim.ros_compat import (
 
 NODE_NAME = 'homing_guidance'
 SPIN_TIMEOUT_S = 0.1
+#: The warning about ignored sensor samples: at most one per this many seconds, with counts.
+WARN_PERIOD_S = 1.0
 
 #: The target, the local magnetic field and the control rate; with the law's gains, every
 #: parameter of the node.
@@ -70,17 +72,20 @@ class HomingGuidanceNode(Node):
             self.declare_parameter(spec.name, float(spec.default), numeric_descriptor(spec))
         self.add_on_set_parameters_callback(self._on_set)
         self._check_start_values()
-        self._latest: dict = {}
+        self._gate = SensorGate()  # the last believed sample of each sensor (issue 28)
         self._phase: Optional[str] = None
         self._controller = self._new_controller()
         data, latched = (
             topics.qos_profile(topics.QosKind.DATA),
             topics.qos_profile(topics.QosKind.LATCHED),
         )
-        for topic in (topics.FIX, topics.FIX_VELOCITY, topics.MAG, topics.STATIC_PRESSURE):
-            self.create_subscription(
-                topic.message_class(), topic.name, self._keeper(topic.name), data
-            )
+        for topic, keep in (
+            (topics.FIX, self._on_fix),
+            (topics.FIX_VELOCITY, self._on_fix_velocity),
+            (topics.MAG, self._on_mag),
+            (topics.STATIC_PRESSURE, self._on_static_pressure),
+        ):
+            self.create_subscription(topic.message_class(), topic.name, keep, data)
         self.create_subscription(
             topics.PHASE.message_class(), topics.PHASE.name, self._on_phase, latched
         )
@@ -89,6 +94,7 @@ class HomingGuidanceNode(Node):
         )
         rate = self.get_parameter('control_rate_hz').value
         self.create_timer(1.0 / rate, self._on_tick)
+        self.create_timer(WARN_PERIOD_S, self._warn_ignored)
 
     def _value(self, name: str) -> float:
         return float(self.get_parameter(name).value)
@@ -121,11 +127,32 @@ class HomingGuidanceNode(Node):
         gains = HomingGains(**{spec.name: self._value(spec.name) for spec in GAIN_SPECS})
         return HomingController(settings, gains)
 
-    def _keeper(self, name: str):
-        def keep(message: Any) -> None:
-            self._latest[name] = message
+    # Each sample is checked and kept or counted here, nothing logged (a flood of bad
+    # samples costs what good ones do); _warn_ignored says once a period what was ignored.
+    def _on_fix(self, message: Any) -> None:
+        self._gate.offer_fix(
+            _seconds(message.header.stamp),
+            message.status.status,
+            message.latitude,
+            message.longitude,
+            message.altitude,
+        )
 
-        return keep
+    def _on_fix_velocity(self, message: Any) -> None:
+        v = message.twist.twist.linear
+        self._gate.offer_velocity(v.x, v.y, v.z)
+
+    def _on_mag(self, message: Any) -> None:
+        b = message.magnetic_field
+        self._gate.offer_field(b.x, b.y, b.z)
+
+    def _on_static_pressure(self, message: Any) -> None:
+        self._gate.offer_pressure(message.fluid_pressure)
+
+    def _warn_ignored(self) -> None:
+        warning = self._gate.take_warning()
+        if warning is not None:
+            self.get_logger().warning(warning)
 
     def _on_phase(self, message: Any) -> None:
         if message.data != GLIDING and self._phase == GLIDING or self._phase is None:
@@ -133,7 +160,7 @@ class HomingGuidanceNode(Node):
         self._phase = message.data
 
     def _on_tick(self) -> None:
-        readings = self._readings()
+        readings = None if self._phase is None else self._gate.readings(self._phase)
         if readings is None:
             return
         command = self._controller.update(readings)
@@ -142,29 +169,6 @@ class HomingGuidanceNode(Node):
         message = topics.BRAKE_COMMAND.message_class()()
         message.data = [float(command.left), float(command.right)]
         self._publisher.publish(message)
-
-    def _readings(self) -> Optional[SensorReadings]:
-        names = (topics.FIX.name, topics.FIX_VELOCITY.name, topics.MAG.name)
-        if self._phase is None or any(n not in self._latest for n in names):
-            return None
-        if topics.STATIC_PRESSURE.name not in self._latest:
-            return None
-        fix = self._latest[topics.FIX.name]
-        velocity = self._latest[topics.FIX_VELOCITY.name].twist.twist.linear
-        field = self._latest[topics.MAG.name].magnetic_field
-        pressure = self._latest[topics.STATIC_PRESSURE.name]
-        return SensorReadings(
-            time_s=_seconds(fix.header.stamp),
-            latitude_deg=fix.latitude,
-            longitude_deg=fix.longitude,
-            altitude_m=fix.altitude,
-            velocity_east_mps=velocity.x,
-            velocity_north_mps=velocity.y,
-            velocity_up_mps=velocity.z,
-            magnetic_field_t=(field.x, field.y, field.z),
-            static_pressure_pa=pressure.fluid_pressure,
-            phase=self._phase,
-        )
 
 
 USAGE = """usage: homing_guidance [-h] [--ros-args [-r __ns:=/parafoil] [-p NAME:=VALUE] ...]
