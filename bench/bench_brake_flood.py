@@ -100,6 +100,12 @@ def rss_kb(pid: int) -> int:
     raise RuntimeError('no VmRSS')
 
 
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU seconds of a process so far."""
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
 def diagnostic(message, key: str) -> str:
     for status in message.status:
         if status.hardware_id == 'parafoil_opening':
@@ -183,6 +189,7 @@ def flood_once(options, rate_hz: float, bin_dir: str, log_dir: Path) -> dict:
         for source in sources:
             assert source.stdout.readline().strip() == 'MATCHED'
         before = mine()[-1][1]
+        cpu_before = cpu_seconds(node.pid)
         start = time.monotonic()
         for source in sources:
             source.stdin.write('go\n')
@@ -194,6 +201,7 @@ def flood_once(options, rate_hz: float, bin_dir: str, log_dir: Path) -> dict:
         mid = time.monotonic()
         spin_until(lambda: all(s.poll() is not None for s in sources), 60.0 + options.duration_s)
         flood_end = time.monotonic()
+        cpu_flood = cpu_seconds(node.pid) - cpu_before
         results = [json.loads(s.stdout.read().strip().splitlines()[-1]) for s in sources]
         # counts settle within two diagnostics periods once the sources are done
         spin_until(lambda: len([d for d in mine() if d[0] > flood_end + 1.5]) >= 1, 10.0)
@@ -221,6 +229,7 @@ def flood_once(options, rate_hz: float, bin_dir: str, log_dir: Path) -> dict:
             'counted': counted,
             'tick_rate_min_hz': min(rates) if rates else math.nan,
             'tick_rate_median_hz': statistics.median(rates) if rates else math.nan,
+            'node_cpu_fraction': cpu_flood / (flood_end - start),
             'abort_s': abort_s,
             'abort_ok': abort_reply.success,
             'rss_before_mb': rss_before / 1024,
@@ -251,13 +260,14 @@ def run_flood(options: argparse.Namespace) -> int:
         f'update_rate_hz {options.update_rate_hz}, kinds {options.kinds}, '
         f'{options.processes} source processes, {options.duration_s} s each'
     )
-    print('asked/s  sent/s  tick min  median  abort_s  RSS before/peak/after MB  counted/sent')
+    print('asked/s  sent/s  tick min  median  node CPU  abort_s  RSS before/peak/after MB'
+          '  counted/sent')  # fmt: skip
     for r in rows:
         sent = sum(r['sent'].values())
         counted = sum(r['counted'].values())
         print(
             f'{r["rate_asked_hz"]:7.0f} {r["rate_sent_hz"]:7.0f} {r["tick_rate_min_hz"]:8.1f}'
-            f' {r["tick_rate_median_hz"]:7.1f} {r["abort_s"]:8.3f}'
+            f' {r["tick_rate_median_hz"]:7.1f} {r["node_cpu_fraction"]:8.2f} {r["abort_s"]:8.3f}'
             f'   {r["rss_before_mb"]:6.1f} {r["rss_peak_mb"]:6.1f} {r["rss_after_mb"]:6.1f}'
             f'        {counted}/{sent}'
         )

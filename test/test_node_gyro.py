@@ -64,7 +64,7 @@ def quaternion_rate_radps(times_s: np.ndarray, q_xyzw: np.ndarray) -> np.ndarray
 @pytest.fixture(scope='module')
 def node(venv_bin, tmp_path_factory):
     with node_in(venv_bin, tmp_path_factory.mktemp('gyro'), NS, signal.SIGINT) as process:
-        process.wait_ready()  # a fresh numba cache (run_mutants.py) takes over a minute
+        process.wait_ready(300.0)  # a fresh numba cache (run_mutants.py) takes minutes
         yield process
 
 
