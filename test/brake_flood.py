@@ -2,13 +2,14 @@
 
 ``python brake_flood.py --ns /flood --rate 20000 --duration-s 10 --kinds nan,short,long``
 
-Builds one message per kind beforehand (``nan`` [nan, 0.5], ``short`` [0.5], ``long`` 10 000
-elements, ``range`` [1.5, 0], ``valid`` [0.2, 0.3], ``valid2`` [0.3, 0.2]) and publishes them
-in turn with the node's QoS (reliable, keep last 10), paced to ``--rate`` a second (sent in
-batches of one millisecond's worth, a late batch not caught up by a burst). Waits for a
-matched subscription on ``<ns>/brake_command``, prints ``MATCHED``, waits for a line on stdin,
-floods for ``--duration-s``, waits (bounded) until the subscription acknowledged every message
-still held, and prints one line of JSON: ``{"sent": {kind: count}, "seconds": s, "rate_hz":
+Builds and serializes one message per kind beforehand (``nan`` [nan, 0.5], ``short``
+[0.5], ``long`` 10 000 elements, ``range`` [1.5, 0], ``valid`` [0.2, 0.3], ``valid2`` [0.3,
+0.2]) and publishes the bytes in turn (no conversion per message) with the node's QoS
+(reliable, keep last 10), paced to ``--rate`` a second (sent in batches of one millisecond's
+worth, a late batch not caught up by a burst). Waits for a matched subscription on
+``<ns>/brake_command``, prints ``MATCHED``, waits for a line on stdin, floods for
+``--duration-s``, waits (bounded) until the subscription acknowledged every message still
+held, and prints one line of JSON: ``{"sent": {kind: count}, "seconds": s, "rate_hz":
 achieved}``. No wait here is a fixed sleep but the pacing.
 """
 
@@ -20,6 +21,7 @@ import time
 
 import rclpy
 from rclpy.duration import Duration
+from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64MultiArray
 
 from parafoil_sim import topics
@@ -42,7 +44,8 @@ def main() -> int:
     parser.add_argument('--kinds', default='nan,short,long')
     args = parser.parse_args()
     kinds = args.kinds.split(',')
-    messages = [Float64MultiArray(data=KINDS[k]) for k in kinds]
+    # serialized once: publishing the bytes skips rclpy's conversion of the message
+    messages = [serialize_message(Float64MultiArray(data=KINDS[k])) for k in kinds]
     rclpy.init()
     node = rclpy.create_node('brake_flood')
     command = topics.BRAKE_COMMAND

@@ -25,7 +25,7 @@ from parafoil_sim.model.parameters import OpeningInputs
 NS = '/gyro'
 NODE = f'{NS}/parafoil_opening'
 RTF = 4.0
-GLIDE_S = 36.0
+GLIDE_S = 80.0  # the three holds (30 s) and the latency of each command, with room
 #: Commands sent after full open, each once its predecessor is in effect: right, left, none.
 COMMANDS = ((0.0, 0.7), (0.7, 0.0), (0.0, 0.0))
 #: Simulated seconds each command is held before the next is sent.
