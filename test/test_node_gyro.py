@@ -5,8 +5,9 @@ The body rate of a frame whose orientation is the unit quaternion q (body in map
 no code with the model's Euler-rate formulas (model/telemetry.py). Over a drop that turns
 right, then left, then flies straight (commands on ``brake_command``), each component of
 ``imu.angular_velocity`` must equal it, dq/dt by central differences of ``imu.orientation``
-between neighbouring ticks, to 1e-3 rad/s, away from the ticks where a command takes effect
-(the bank rate jumps there) and noise off. Issue 28 item 9: with the roll and yaw rates'
+between neighbouring ticks (at most 40 ms of simulated time apart), to 1e-3 rad/s, away from
+the ticks where a command takes effect or the opening's stage changes (the rates jump there),
+noise off. Issue 28 item 9: with the roll and yaw rates'
 signs flipped every other test passed.
 """
 
@@ -24,14 +25,18 @@ from parafoil_sim.model.parameters import OpeningInputs
 
 NS = '/gyro'
 NODE = f'{NS}/parafoil_opening'
-RTF = 4.0
-GLIDE_S = 80.0  # the three holds (30 s) and the latency of each command, with room
+RTF = 2.0
+GLIDE_S = 60.0  # the three holds (30 s) and the latency of each command, with room
 #: Commands sent after full open, each once its predecessor is in effect: right, left, none.
 COMMANDS = ((0.0, 0.7), (0.7, 0.0), (0.0, 0.0))
 #: Simulated seconds each command is held before the next is sent.
 HOLD_S = 10.0
 #: The docs' and the issue's tolerance on the gyro, rad/s.
 TOLERANCE_RADPS = 1e-3
+#: Longest step of simulated time a difference is taken over, s: the three-point difference's
+#: error is about h1 h2 |d3q/dt3| / 6, 2e-4 rad/s at most with steps to 70 ms (one run at 40 ms
+#: nominal); a loaded machine spaces some ticks wider (the node is paced by the wall clock).
+MAX_STEP_S = 0.04
 
 
 def quaternion_rate_radps(times_s: np.ndarray, q_xyzw: np.ndarray) -> np.ndarray:
@@ -128,6 +133,9 @@ def test_the_gyro_is_the_rate_of_the_published_orientation(turned):
     keep = np.ones(len(imus) - 2, dtype=bool)  # the inner samples 1 .. n-2
     for step in steps:  # the jump is between samples step and step + 1
         keep[max(step - 2, 0) : step + 2] = False
+    steps_s = np.diff(times)
+    keep &= (steps_s[:-1] <= MAX_STEP_S) & (steps_s[1:] <= MAX_STEP_S)
+    assert keep.mean() > 0.5, f'{keep.mean():.0%} of the ticks 40 ms or less apart'
     expected = quaternion_rate_radps(times, q)
     measured = gyro[1:-1]
     for axis, name in enumerate('xyz'):
