@@ -12,14 +12,15 @@ through its neighbours. Each stage starts on a fixed step count (the glide's fro
 drop's own fastest rate); the contract (peak force to 0.1 %, peak time to 1 ms) then sets the
 step where the peak is: the parabola's error is bounded from the third differences of the
 grid (f''' h^3: time error ~ h^2, force error ~ h^3), and a stage whose bound exceeds half the
-contract is run again with the step that brings it within (:func:`.kernels.drop_peak`). For
+contract is run again with the step that brings it within (:func:`.kernels.drop_outputs`). For
 n < 1 the initial stage is graded, t = t_f1 s^(1/n) on a uniform grid in s, which makes the
 (t/t_f1)^n law, singular at t = 0, linear in s. On the Table 4 box 2 % of the drops are
 refined; a 6.3 s initial inflation (2000 m^2, 2000 kg) gets the steps its peak needs. The tests
 check the result against the adaptive single-drop solver and the oracle over the input box.
 
-The loop is :func:`.kernels.batch_peaks` over the one definition of the equations
-(:mod:`.dynamics`), compiled by numba with the drops shared among the cores.
+The loop is :func:`.kernels.batch_outputs` over the one definition of the equations
+(:mod:`.dynamics`), compiled by numba with the drops shared among the cores; the peak alone
+runs on ``batch_peaks``, the same loop compiled with nothing else followed.
 """
 
 from dataclasses import dataclass
@@ -61,7 +62,7 @@ CONTRACT_FORCE_REL = 1e-3
 CONTRACT_TIME_S = 1e-3
 #: Share of the contract given to the parabola that refines the peak between grid points; the
 #: other half is left to the RK4 error of the state. A stage whose vertex error bound exceeds it is
-#: run again with more steps (kernels.drop_peak), so the step near the peak follows the
+#: run again with more steps (kernels.drop_outputs), so the step near the peak follows the
 #: contract, not the stage's length.
 PEAK_ERROR_SHARE = 0.5
 #: Most steps a stage is given when its peak asks for more (about 1 ms steps over 20 s).
@@ -189,15 +190,22 @@ _GRID_SETTINGS = (
 
 
 def _peaks(engine, rows: np.ndarray, glide_duration_s: float) -> np.ndarray:
-    """Peak force and time (2, n) of the drops of ``rows`` by :func:`.kernels.batch_peaks`."""
-    out = np.empty((2, len(rows)))
+    """Peak force and time (2, n) of the drops of ``rows``: ``batch_peaks``.
+
+    That is :func:`.kernels.batch_outputs` compiled to follow the peak alone
+    (:data:`.kernels.SPECIALISED`); its other rows are not written.
+    """
+    out = np.empty((7, len(rows)))
     engine.batch_peaks(
         rows,
         float(glide_duration_s),
         *_GRID_SETTINGS,
+        0.0,
+        False,
+        False,
         out,
     )
-    return out
+    return out[:2]
 
 
 #: The outputs that follow from the peak force and time and the inputs alone.
@@ -248,9 +256,10 @@ def drop_outputs(
     ``outputs``: those needed (default all). The riser force and the glide criterion cost
     extra work per step and are followed only when asked; the other outputs come with the
     peak. Outputs of the peak alone (:data:`PEAK_OUTPUTS`) are computed by the peak's own
-    kernel (:func:`.kernels.batch_peaks`, 12 % faster on the study's design than the
-    outputs' loop asked for nothing else: ``bench/bench_outputs.py``), the others by
-    :func:`.kernels.batch_outputs`. ``peak_force_n`` and ``peak_time_s`` equal those of
+    kernel (``batch_peaks``: :func:`.kernels.batch_outputs` compiled with the riser and
+    the glide frozen off, 12 % faster on the study's design than the general loop asked for
+    nothing else: ``bench/bench_outputs.py``), the others by :func:`.kernels.batch_outputs`.
+    ``peak_force_n`` and ``peak_time_s`` equal those of
     :func:`peak_forces` to the bit (the same grids and refinement), whatever is asked.
     """
     for name in outputs:

@@ -3,7 +3,9 @@
 Nothing is rewritten for speed. Each function named in ``dynamics.COMPILED``,
 ``guided.COMPILED`` and ``kernels.COMPILED`` is compiled from its own code object, in a
 namespace where the functions it calls are their compiled selves (and ``prange`` is
-numba's), so the compiled model is the Python definition, evaluated by LLVM. ``cache=True``
+numba's), so the compiled model is the Python definition, evaluated by LLVM. A specialised
+copy (``kernels.SPECIALISED``: the batch's peak-only loop) is the same code compiled again
+with some module constants frozen, never a second text. ``cache=True``
 keeps the machine code next to the sources (or in numba's user cache when that is not
 writable), so a command pays the compilation once per install and afterwards only loads it.
 
@@ -127,6 +129,29 @@ def _compile_all(compiled, overrides, jit, prange) -> None:
             namespace[name] = compiled[name] = jit(
                 clone, parallel=name in parallel, inline=name in inlined
             )
+    compiled.update(_specialised(compiled, overrides, jit, prange))
+
+
+def _specialised(compiled, overrides, jit, prange) -> dict:
+    """The copies of :data:`.kernels.SPECIALISED`: the same code, some constants frozen.
+
+    Each copy's functions are compiled from their own code objects, as every other, in a
+    namespace where the constants named take the copy's values and the functions copied
+    call each other's copies; a qualified name of their own keeps their cache apart.
+    """
+    copies = {}
+    for copy, (names, constants) in kernels.SPECIALISED.items():
+        namespace = dict(vars(kernels))
+        namespace.update(compiled)
+        namespace.update(overrides)
+        namespace.update(constants)
+        namespace['prange'] = prange
+        for name in names:
+            clone = _rebind(getattr(kernels, name), namespace)
+            clone.__qualname__ = f'{name}__{copy}'
+            namespace[name] = jit(clone, parallel=name in kernels.PARALLEL)
+        copies[copy] = namespace[names[-1]]
+    return copies
 
 
 def engine() -> Engine:
@@ -147,4 +172,5 @@ def plain_python() -> Engine:
     functions = {name: getattr(dynamics, name) for name in dynamics.COMPILED}
     functions.update({name: getattr(guided, name) for name in guided.COMPILED})
     functions.update({name: getattr(kernels, name) for name in kernels.COMPILED})
+    functions.update(_specialised(functions, {}, lambda function, parallel=False: function, range))
     return Engine(**functions)

@@ -196,13 +196,6 @@ def brake_effect(stage, left, right, g):
     )
 
 
-def guided_forces(stage, t_s, v, h, c, drag_factor, lift_factor):
-    """Drag and lift over the mass, ``(D/M, L/M)`` in m/s^2, with the brakes' factors."""
-    drag_m2, lift_m2 = aero_areas_m2(stage, t_s, c)
-    q_over_m = 0.5 * density_at_kgpm3(h) * v * v / c.total_mass_kg
-    return q_over_m * drag_m2 * drag_factor, q_over_m * lift_m2 * lift_factor
-
-
 def guided_slopes(stage, layer, t_s, y, c, g, left, right):
     """The right-hand side: the time derivative of ``y = (v, theta, psi, h, E, N, phi, s)``.
 
@@ -407,7 +400,6 @@ COMPILED = (
     'wind_layer',
     'wind_at',
     'brake_effect',
-    'guided_forces',
     'guided_slopes',
     'guided_force',
     '_axpy',

@@ -166,105 +166,17 @@ def stage_peak(
     return f_peak, position, min(more, max_steps)
 
 
-def stage_run(stage, c, u, w, h, x, t0, duration, steps, power):
-    """RK4 over one stage on its grid: ``(forces, u, w, h, x, landed, t_land, f_land)``."""
-    forces = np.full(steps + 1, -np.inf)
-    landed = False
-    t_land, f_land = 0.0, -np.inf
-    t = t0
-    for k in range(steps + 1):
-        k1, rho = step_start(stage, t, u, w, h, c)
-        forces[k] = force_from_slopes(u, w, k1, c)[1]
-        if k == steps:
-            break
-        t_next = grid_time(t0, duration, power, k + 1.0, steps)
-        if k + 1 == steps:
-            t_next = t0 + duration  # the stage ends exactly on its kink
-        u, w, h, x, dt_used, landed = rk4_step_to_ground(
-            stage, t, u, w, h, x, t_next - t, c, k1, rho
-        )
-        if landed:  # the force at touchdown counts: the window ends there
-            t_land = t + dt_used
-            f_land = state_force_n(stage, t_land, u, w, h, c)[1]
-            break
-        t = t_next
-    return forces, u, w, h, x, landed, t_land, f_land
-
-
-def drop_peak(
-    c, u, w, h, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide,
-    peak_time_tol_s, peak_force_rel_tol, max_steps,
-):  # fmt: skip
-    """Peak opening force (N) and its time (s) of one drop by fixed-step RK4.
-
-    Each stage starts on its base step count. If the stage holds the largest force so far at
-    a parabola vertex whose error bound (:func:`peak_error_bounds`) exceeds
-    ``peak_time_tol_s`` or ``peak_force_rel_tol`` of the force, the stage is run again from
-    its start with the count that brings the bound within them (the time bound scales as
-    h^2, the force bound as h^3), up to ``max_steps``; a stage that ends at touchdown too,
-    unless its largest value is the last before the touchdown (then the touchdown's own force
-    is compared).
-    """
-    best_f = state_force_n(INITIAL_INFLATION, 0.0, u, w, h, c)[1]
-    best_t = 0.0
-    if deployed_on_ground(h, w, c):
-        return best_f, best_t
-    x = 0.0
-    for stage in range(3):
-        if stage == FULLY_OPEN and glide_s <= 0.0:
-            break
-        t0, duration, steps = stage_span(
-            stage, c, u, w, h, glide_s, steps_initial, steps_filling, min_glide, rate_step,
-            max_glide,
-        )  # fmt: skip
-        power = stage_grid_power(stage, c)
-        start = (u, w, h, x)
-        while True:
-            u, w, h, x = start
-            forces, u, w, h, x, landed, t_land, f_land = stage_run(
-                stage, c, u, w, h, x, t0, duration, steps, power
-            )
-            f_peak, position, steps_next = stage_peak(
-                forces, steps, duration, power, best_f, landed, peak_time_tol_s,
-                peak_force_rel_tol, max_steps,
-            )  # fmt: skip
-            if steps_next == 0:
-                break
-            steps = steps_next
-        if f_peak > best_f:
-            best_f, best_t = f_peak, grid_time(t0, duration, power, position, steps)
-        if landed:
-            if f_land > best_f:
-                best_f, best_t = f_land, t_land
-            break
-    return best_f, best_t
-
-
-def batch_peaks(
-    samples, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide,
-    peak_time_tol_s, peak_force_rel_tol, max_steps, out,
-):  # fmt: skip
-    """Peaks of every row of ``samples`` (N, D) into ``out`` (2, N); drops in parallel.
-
-    A row holds one drop's inputs in :data:`~.input_specs.INPUT_ORDER`; the definition reads
-    them (:func:`~.dynamics.drop_constants`, :func:`~.dynamics.initial_state`), this loop
-    names none.
-    """
-    for i in prange(samples.shape[0]):
-        values = samples[i]
-        c = drop_constants(values)
-        u, w, h, _ = initial_state(values)
-        f, t = drop_peak(
-            c, u, w, h, glide_s, steps_initial, steps_filling, min_glide, rate_step,
-            max_glide, peak_time_tol_s, peak_force_rel_tol, max_steps,
-        )  # fmt: skip
-        out[0, i] = f
-        out[1, i] = t
-
-
 # ---------------------------------------------------------------------------------------
-# Batch outputs: the peak search of drop_peak, on the same grids with the same arithmetic,
-# plus the riser force, the altitude at full opening and the glide criterion, in one pass.
+# The batch's drop, written once: the peak search on each stage's grid, and what else a study
+# asks for (the riser force, the altitude at full opening, the glide criterion), in one pass.
+
+#: Whether the drop's loop may follow the riser force and the glide band at all (besides the
+#: peak, always followed). :mod:`.compiled` builds ``batch_peaks``, the peak's own kernel,
+#: from these same functions with both frozen False (:data:`SPECIALISED`), so that numba
+#: drops the followers from its machine code: one source, two compiled copies, the peaks of
+#: both equal to the bit.
+FOLLOWS_RISER = True
+FOLLOWS_GLIDE = True
 
 
 def riser_force_from_slopes(k, c):
@@ -304,13 +216,13 @@ def hermite_value(y0, d0, y1, d1, dt, s):
 def stage_run_outputs(
     stage, c, u, w, h, x, t0, duration, steps, power, landed, theta_s, band, riser, glide
 ):  # fmt: skip
-    """:func:`stage_run` that also follows the riser force and the glide band.
+    """RK4 over one stage on its grid: the opening forces, touchdown, and what else is asked.
 
-    The opening forces, the touchdown and the touchdown's time and force are those of
-    :func:`stage_run`, to the bit. ``riser`` and ``glide`` say what else to follow: the
-    riser force, and the glide band (with ``glide`` the drop is continued below the ground
-    after touchdown, ``landed`` on entry or in this stage, for the glide criterion only;
-    without, the stage ends at touchdown as in :func:`stage_run`).
+    The force at every grid point until touchdown; at touchdown (the force there counts: the
+    window ends there) its time and force. ``riser`` and ``glide`` say what else to follow:
+    the riser force, and the glide band (with ``glide`` the drop is continued below the
+    ground after touchdown, ``landed`` on entry or in this stage, for the glide criterion
+    only; without, the stage ends at touchdown).
     Returns ``(forces, risers, u, w, h, x, landed_here, t_land, f_land, r_land, entry,
     t_entry, h_entry)``: ``risers`` like ``forces`` (-inf after touchdown); ``entry`` 1 if
     the path angle enters the band |theta - theta_s| <= band in the stage and stays in it to
@@ -318,6 +230,8 @@ def stage_run_outputs(
     of the cubic Hermite of theta and h over its step), 0 if it never leaves the band, -1 if
     it ends outside.
     """
+    riser = riser and FOLLOWS_RISER
+    glide = glide and FOLLOWS_GLIDE
     forces = np.full(steps + 1, -np.inf)
     risers = np.full(steps + 1 if riser else 1, -np.inf)
     landed_here = False
@@ -384,11 +298,21 @@ def drop_outputs(
     (m; NaN if the drop lands first), the glide time (s) and the altitude there (m; both NaN
     if the glide is not reached above the ground within the window), and 1 if the path angle
     is in the glide band at the end of the window (whether or not above the ground), else 0.
-    The peak force and time are those of :func:`drop_peak` to the bit: the same grids, the
-    same refinement. Only what ``riser`` (the riser force) and ``glide`` (the glide band,
-    followed in the full-open stage, through the ground) ask for is followed; the rows of
-    the others are left as NaN.
+    Only what ``riser`` (the riser force) and ``glide`` (the glide band, followed in the
+    full-open stage, through the ground) ask for is followed; the rows of the others are
+    left as NaN. The peak is found whatever is asked, on the same grids with the same
+    refinement, so it does not depend on what else is followed.
+
+    Each stage starts on its base step count. If the stage holds the largest force so far at
+    a parabola vertex whose error bound (:func:`peak_error_bounds`) exceeds
+    ``peak_time_tol_s`` or ``peak_force_rel_tol`` of the force, the stage is run again from
+    its start with the count that brings the bound within them (the time bound scales as
+    h^2, the force bound as h^3), up to ``max_steps``; a stage that ends at touchdown too,
+    unless its largest value is the last before the touchdown (then the touchdown's own force
+    is compared).
     """
+    riser = riser and FOLLOWS_RISER
+    glide = glide and FOLLOWS_GLIDE
     best_f = state_force_n(INITIAL_INFLATION, 0.0, u, w, h, c)[1]
     best_r = riser_force_from_slopes(slopes(INITIAL_INFLATION, 0.0, u, w, h, c), c)
     best_t = 0.0
@@ -474,8 +398,11 @@ def batch_outputs(
 ):  # fmt: skip
     """Outputs of every row of ``samples`` (N, D) into ``out`` (7, N); drops in parallel.
 
-    Rows as in :func:`batch_peaks`; the rows of ``out``, ``riser`` and ``glide`` as in
-    :func:`drop_outputs`. ``band`` is the half-width of the glide band, rad.
+    A row holds one drop's inputs in :data:`~.input_specs.INPUT_ORDER`; the definition reads
+    them (:func:`~.dynamics.drop_constants`, :func:`~.dynamics.initial_state`), this loop
+    names none. The rows of ``out``, ``riser`` and ``glide`` as in :func:`drop_outputs`.
+    ``band`` is the half-width of the glide band, rad. ``batch_peaks`` is this function
+    compiled with nothing but the peak followed (:data:`SPECIALISED`).
     """
     for i in prange(samples.shape[0]):
         values = samples[i]
@@ -778,9 +705,6 @@ COMPILED = (
     'stage_grid_power',
     'stage_span',
     'stage_peak',
-    'stage_run',
-    'drop_peak',
-    'batch_peaks',
     'riser_force_from_slopes',
     'hermite_value',
     'hermite_root',
@@ -798,4 +722,14 @@ COMPILED = (
     'segment_series',
     'segment_peak',
 )
-PARALLEL = ('batch_peaks', 'batch_outputs')
+PARALLEL = ('batch_outputs',)
+#: Copies compiled from the same source with module constants frozen: name of the copy ->
+#: (the functions copied, callees before callers, the last being the copy; the constants).
+#: ``batch_peaks`` is ``batch_outputs`` following the peak alone: with the followers frozen
+#: off numba removes them, which the study's peak-only runs measure (bench/bench_outputs.py).
+SPECIALISED = {
+    'batch_peaks': (
+        ('stage_run_outputs', 'drop_outputs', 'batch_outputs'),
+        {'FOLLOWS_RISER': False, 'FOLLOWS_GLIDE': False},
+    ),
+}

@@ -67,10 +67,9 @@ from typing import Any, Iterable, Mapping, Optional
 import numpy as np
 
 from .atmosphere import pressure_pa
-from .dynamics import aero_areas_m2, DropConstants, Stage
+from .dynamics import aero_forces_n, DropConstants
 from .guided import (
     brake_effect,
-    guided_forces,
     guided_slopes,
     GuidedInputs,
     GuidedSample,
@@ -383,15 +382,6 @@ TELEMETRY_COLUMNS: tuple[str, ...] = (
 )
 
 
-def aero_areas_at_m2(stage: Stage, t_s: float, constants: DropConstants) -> tuple[float, float]:
-    """Drag and lift areas of the inflation law at ``t_s`` in ``stage``, m^2.
-
-    The one place this module touches the model's internals (``dynamics.aero_areas_m2``).
-    """
-    drag_m2, lift_m2 = aero_areas_m2(stage, t_s, constants)
-    return float(drag_m2), float(lift_m2)
-
-
 class Telemetry:
     """Turn states of one drop into telemetry samples, and draw its sensor noise.
 
@@ -492,8 +482,10 @@ class Telemetry:
         left, right = state.left_brake, state.right_brake
         stage = int(state.stage)
         _, drag_factor, lift_factor = brake_effect(stage, left, right, g)
-        drag, lift = guided_forces(stage, t, v, float(h), c, drag_factor, lift_factor)
-        drag_n, lift_n = drag * self._mass_kg, lift * self._mass_kg
+        u, w = v * math.cos(theta), v * math.sin(theta)
+        drag_n, lift_n = aero_forces_n(stage, t, u, w, float(h), c)
+        drag_n, lift_n = drag_n * drag_factor, lift_n * lift_factor
+        drag, lift = drag_n / self._mass_kg, lift_n / self._mass_kg
         fx, fz = -drag, lift
         y = (v, theta, psi, float(h), state.east_m, state.north_m, phi, state.downrange_m)
         layer = wind_layer(float(h), -v * math.sin(theta), g)

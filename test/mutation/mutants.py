@@ -589,8 +589,8 @@ MUTANTS = (
     _m(
         'batch-touchdown-not-counted',
         KER,
-        '        if landed:\n            if f_land > best_f:',
-        '        if landed:\n            if False:',
+        '            if landed_here:\n                if f_land > best_f:',
+        '            if landed_here:\n                if False:',
         'batch: the force at touchdown never counts',
     ),
     _m(
@@ -645,8 +645,8 @@ MUTANTS = (
     _m(
         'batch-start-from-the-first-row',
         KER,
-        'u, w, h, _ = initial_state(values)\n        f, t = drop_peak(',
-        'u, w, h, _ = initial_state(samples[0])\n        f, t = drop_peak(',
+        'u, w, h, _ = initial_state(values)\n        theta_s = ',
+        'u, w, h, _ = initial_state(samples[0])\n        theta_s = ',
         "batch: every drop starts from the first row's speed, altitude and angle",
     ),
 )
