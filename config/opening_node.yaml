@@ -26,6 +26,11 @@
     brake_drag_gain: 1.0  # 1, [0, 5]
     brake_lift_gain: 0.4  # 1, [0, 3]
     ground_altitude_m: 0.0  # m, [0, 9000], not above deploy_altitude_m
+    # The snatch at line stretch (docs/model.md): 0 m/s is none; a snatch needs
+    # parafoil_mass_kg > 0.
+    snatch_speed_mps: 0.0  # m/s, [0, 50]
+    line_stiffness_n_per_m: 1000000.0  # N/m, [10000, 1e+08]
+    line_damping_ratio: 0.1  # 1, [0, 0.9]
     update_rate_hz: 100.0  # Hz, [1, 1000]
     real_time_factor: 1.0  # 1, [0.01, 100]
     glide_duration_s: 10.0  # s, [0.1, 3600]

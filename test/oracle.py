@@ -245,6 +245,131 @@ def simulate_pair(values, dt, glide_s=10.0):
     return simulate(values, dt, glide_s), simulate(values, dt, glide_s, refine=2)
 
 
+# --- The snatch at line stretch (the spec's opening_stages.md) ---
+#
+# The lines come taut between the load m_w and the canopy pack m_s, the load faster by dv:
+# the line extension x (x(0) = 0, dx/dt(0) = dv) of the two masses' relative motion,
+# mu d2x/dt2 = -T with T = max(0, k x + c dx/dt), mu = m_w m_s / (m_w + m_s) and
+# c = 2 zeta sqrt(k mu), integrated here by fixed-step RK4 until T returns to 0 (no closed
+# form). The snatch is internal to the system: the trajectory is the one of simulate(), and
+# the line force at the load is F_k + T.
+
+#: The snatch's inputs, with the spec's defaults (dv = 0: no snatch).
+SNATCH_DEFAULTS = {
+    'snatch_speed_mps': 0.0,
+    'line_stiffness_n_per_m': 1e6,
+    'line_damping_ratio': 0.1,
+}
+
+
+class Snatch:
+    """The line spring of one drop's snatch, from a dictionary of input overrides."""
+
+    def __init__(self, values):
+        p = {**DEFAULTS, **SNATCH_DEFAULTS, **{k: float(v) for k, v in values.items()}}
+        m_w, m_s = p['load_mass_kg'], p['parafoil_mass_kg']
+        self.dv = p['snatch_speed_mps']
+        self.mu = m_w * m_s / (m_w + m_s)
+        self.k = p['line_stiffness_n_per_m']
+        self.c = 2.0 * p['line_damping_ratio'] * math.sqrt(self.k * self.mu)
+
+    def tension(self, z):
+        """T = max(0, k x + c dx/dt) of the state z = (x, dx/dt), N."""
+        return max(0.0, self.k * z[0] + self.c * z[1])
+
+    def rk4(self, z, dt):
+        """One RK4 step of (dx/dt, d2x/dt2 = -T / mu)."""
+
+        def f(z):
+            return z[1], -self.tension(z) / self.mu
+
+        k1 = f(z)
+        k2 = f((z[0] + dt / 2 * k1[0], z[1] + dt / 2 * k1[1]))
+        k3 = f((z[0] + dt / 2 * k2[0], z[1] + dt / 2 * k2[1]))
+        k4 = f((z[0] + dt * k3[0], z[1] + dt * k3[1]))
+        return (
+            z[0] + dt / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]),
+            z[1] + dt / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]),
+        )
+
+    def solve(self, dt):
+        """The tension from line stretch to slack on a grid of ``dt``: (times, states, t_s).
+
+        The step in which T falls to 0 is cut there by bisection on its length.
+        """
+        ts, zs = [0.0], [(0.0, self.dv)]
+        while True:
+            z = self.rk4(zs[-1], dt)
+            if self.k * z[0] + self.c * z[1] <= 0.0:
+                lo, hi = 0.0, dt
+                for _ in range(100):
+                    mid = 0.5 * (lo + hi)
+                    z_mid = self.rk4(zs[-1], mid)
+                    if self.k * z_mid[0] + self.c * z_mid[1] > 0.0:
+                        lo = mid
+                    else:
+                        hi = mid
+                return ts, zs, ts[-1] + hi
+            ts.append(ts[-1] + dt)
+            zs.append(z)
+
+    def at(self, solution, t):
+        """T at time t of a solution of :meth:`solve` (0 once slack)."""
+        ts, zs, t_s = solution
+        if t >= t_s:
+            return 0.0
+        j = min(int(t / (ts[1] - ts[0])), len(ts) - 1) if len(ts) > 1 else 0
+        while j > 0 and ts[j] > t:
+            j -= 1
+        return self.tension(self.rk4(zs[j], t - ts[j]))
+
+
+def _golden_max(f, lo, hi, iterations=80):
+    golden = (math.sqrt(5.0) - 1.0) / 2.0
+    for _ in range(iterations):
+        a, b = hi - golden * (hi - lo), lo + golden * (hi - lo)
+        if f(a) < f(b):
+            lo = a
+        else:
+            hi = b
+    return 0.5 * (lo + hi)
+
+
+def snatch(values, steps=20000, dt_drop=1e-3, glide_s=10.0):
+    """The snatch of one drop: ``(T_max, t_of_T_max, t_s, peak_line_force, t_line)``.
+
+    The tension is integrated on ``dt = t_s / steps`` (a first pass at 1e-4 of the undamped
+    period finds t_s), its peak refined by golden section on the step from the largest
+    grid point's neighbour. The line force F_k + T is searched on the same grid over
+    [0, t_s] with F_k from :func:`simulate` at ``dt_drop`` (one RK4 step from the grid point
+    before, :meth:`Trajectory.at`), refined the same way, and compared with the drop's peak.
+    """
+    s = Snatch(values)
+    rough = s.solve(1e-4 * 2.0 * math.pi * math.sqrt(s.mu / s.k))
+    dt = rough[2] / steps
+    solution = s.solve(dt)
+    ts, zs, t_s = solution
+    i = max(range(len(ts)), key=lambda j: s.tension(zs[j]))
+    lo, hi = ts[max(i - 1, 0)], min(ts[min(i + 1, len(ts) - 1)], t_s)
+    t_peak = _golden_max(lambda t: s.at(solution, t), lo, hi)
+    if s.at(solution, t_peak) < s.tension(zs[i]):
+        t_peak = ts[i]
+    drop = simulate({k: v for k, v in values.items() if k in DEFAULTS}, dt_drop, glide_s)
+
+    def line(t):
+        return drop.at(t)[1] + s.at(solution, t)
+
+    j = max(range(len(ts)), key=lambda m: line(ts[m]))
+    lo, hi = ts[max(j - 1, 0)], min(ts[min(j + 1, len(ts) - 1)], t_s)
+    t_line = _golden_max(line, lo, hi)
+    if line(t_line) < line(ts[j]):
+        t_line = ts[j]
+    f_peak, t_drop, _ = drop.peak()
+    if f_peak > line(t_line):
+        return s.at(solution, t_peak), t_peak, t_s, f_peak, t_drop
+    return s.at(solution, t_peak), t_peak, t_s, line(t_line), t_line
+
+
 # --- The guided descent (the spec's guided_descent.md), solved by scipy's solve_ivp ---
 #
 # A second, independent reference for the three-dimensional flight: heading, bank with its

@@ -61,6 +61,10 @@ def test_batch_outputs_agree_with_the_solver():
         'time_to_glide_s': (0.0, 5e-3),
         'opening_shock_factor': (1e-3, 0.0),
         'dynamic_pressure_at_line_stretch_pa': (1e-12, 0.0),
+        'peak_line_force_n': (1e-3, 0.0),
+        'snatch_force_n': (1e-3, 0.0),
+        'snatch_time_s': (0.0, 1e-3),
+        'snatch_duration_s': (0.0, 1e-3),
     }
     for i, row in enumerate(x):
         inputs = OpeningInputs(**dict(zip(batch.PAPER_STUDY_INPUTS, row, strict=True)))

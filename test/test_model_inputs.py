@@ -52,6 +52,8 @@ def _wing_loading_companion(name, value):
         return {'load_mass_kg': min(max(value * 10.0, 1.0), 20000.0)}
     if name == 'ground_altitude_m':  # a ground at its bound, deployed 500 m above it
         return {'deploy_altitude_m': value + 500.0}
+    if name == 'snatch_speed_mps' and value > 0.0:  # a snatch needs a canopy mass
+        return {'parafoil_mass_kg': 10.0}
     return {}
 
 

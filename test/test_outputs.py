@@ -63,6 +63,10 @@ def test_the_list_is_one_typed_list():
         'time_to_glide_s',
         'opening_shock_factor',
         'dynamic_pressure_at_line_stretch_pa',
+        'peak_line_force_n',
+        'snatch_force_n',
+        'snatch_time_s',
+        'snatch_duration_s',
     )
     assert [s.name for s in OUTPUT_SPECS] == [f.name for f in fields(DropOutputs)]
     units = {s.name: s.unit for s in OUTPUT_SPECS}
@@ -70,7 +74,14 @@ def test_the_list_is_one_typed_list():
         suffix = {'N': '_n', 's': '_s', 'm': '_m', 'Pa': '_pa', '1': ''}[units[spec.name]]
         assert spec.name.endswith(suffix) and spec.definition
     optional = {s.name for s in OUTPUT_SPECS if s.optional}
-    assert optional == {'altitude_loss_opening_m', 'altitude_loss_to_glide_m', 'time_to_glide_s'}
+    assert optional == {
+        'altitude_loss_opening_m',
+        'altitude_loss_to_glide_m',
+        'time_to_glide_s',
+        'snatch_force_n',
+        'snatch_time_s',
+        'snatch_duration_s',
+    }
 
 
 def test_output_names_are_checked():
@@ -214,7 +225,16 @@ def test_simulate_opening_json_prints_every_output(venv_bin):
     high = run()
     expected = solver_outputs(simulate_drop(OpeningInputs())).as_dict()
     for name in OUTPUT_NAMES:
+        if expected[name] is None:  # the snatch's outputs, without a snatch
+            assert high[name] is None, name
+            continue
         assert high[name] == pytest.approx(expected[name], rel=1e-9), name
+    snatch = run('--parafoil-mass-kg', '10', '--snatch-speed-mps', '8')
+    expected = solver_outputs(
+        simulate_drop(OpeningInputs(parafoil_mass_kg=10.0, snatch_speed_mps=8.0))
+    ).as_dict()
+    for name in ('peak_line_force_n', 'snatch_force_n', 'snatch_time_s', 'snatch_duration_s'):
+        assert snatch[name] == pytest.approx(expected[name], rel=1e-9), name
     low = run('--deploy-altitude-m', '15')
     assert low['landed'] and low['altitude_loss_opening_m'] is not None
     assert low['time_to_glide_s'] is None and low['altitude_loss_to_glide_m'] is None

@@ -31,9 +31,16 @@ import numpy as np
 
 from . import compiled
 from .atmosphere import density_at_kgpm3, G0_MPS2
-from .outputs import GLIDE_BAND_DEG, GLIDE_OUTPUTS, OUTPUT_NAMES, OUTPUTS_BY_NAME
+from .outputs import (
+    GLIDE_BAND_DEG,
+    GLIDE_OUTPUTS,
+    LINE_OUTPUTS,
+    OUTPUT_NAMES,
+    OUTPUTS_BY_NAME,
+)
 from .parameters import (
     check_ground_below_deploy,
+    check_snatch_mass,
     check_wing_loading,
     DEFAULT_GLIDE_DURATION_S,
     INPUT_ORDER,
@@ -126,6 +133,10 @@ def checked_samples(samples: np.ndarray, names: Sequence[str], base: OpeningInpu
         column.get('ground_altitude_m', base.ground_altitude_m),
         column.get('deploy_altitude_m', base.deploy_altitude_m),
     )
+    check_snatch_mass(
+        column.get('snatch_speed_mps', base.snatch_speed_mps),
+        column.get('parafoil_mass_kg', base.parafoil_mass_kg),
+    )
     return x
 
 
@@ -195,7 +206,7 @@ def _peaks(engine, rows: np.ndarray, glide_duration_s: float) -> np.ndarray:
     That is :func:`.kernels.batch_outputs` compiled to follow the peak alone
     (:data:`.kernels.SPECIALISED`); its other rows are not written.
     """
-    out = np.empty((7, len(rows)))
+    out = np.empty((_KERNEL_ROWS, len(rows)))
     engine.batch_peaks(
         rows,
         float(glide_duration_s),
@@ -203,9 +214,14 @@ def _peaks(engine, rows: np.ndarray, glide_duration_s: float) -> np.ndarray:
         0.0,
         False,
         False,
+        False,
         out,
     )
     return out[:2]
+
+
+#: Rows of the kernels' output array (:func:`.kernels.batch_outputs`).
+_KERNEL_ROWS = 11
 
 
 #: The outputs that follow from the peak force and time and the inputs alone.
@@ -254,23 +270,26 @@ def drop_outputs(
     """The outputs of every row of ``samples``, in one pass (arguments as :func:`peak_forces`).
 
     ``outputs``: those needed (default all). The riser force and the glide criterion cost
-    extra work per step and are followed only when asked; the other outputs come with the
-    peak. Outputs of the peak alone (:data:`PEAK_OUTPUTS`) are computed by the peak's own
-    kernel (``batch_peaks``: :func:`.kernels.batch_outputs` compiled with the riser and
-    the glide frozen off, 12 % faster on the study's design than the general loop asked for
-    nothing else: ``bench/bench_outputs.py``), the others by :func:`.kernels.batch_outputs`.
-    ``peak_force_n`` and ``peak_time_s`` equal those of
-    :func:`peak_forces` to the bit (the same grids and refinement), whatever is asked.
+    extra work per step and are followed only when asked, as are the snatch's outputs
+    (:data:`~.outputs.LINE_OUTPUTS`: the drop's first milliseconds flown again on the
+    snatch's grid); the other outputs come with the peak. Outputs of the peak alone
+    (:data:`PEAK_OUTPUTS`) are computed by the peak's own kernel (``batch_peaks``:
+    :func:`.kernels.batch_outputs` compiled with every follower frozen off, faster on the
+    study's design than the general loop asked for nothing else: ``bench/bench_outputs.py``),
+    the others by :func:`.kernels.batch_outputs`. ``peak_force_n`` and ``peak_time_s`` equal
+    those of :func:`peak_forces` to the bit (the same grids and refinement), whatever is
+    asked.
     """
     for name in outputs:
         if name not in OUTPUTS_BY_NAME:
             raise ValueError(f'unknown output {name!r}; known: {", ".join(OUTPUT_NAMES)}')
     riser = 'peak_riser_force_n' in outputs
     glide = any(name in GLIDE_OUTPUTS for name in outputs)
+    line = any(name in LINE_OUTPUTS for name in outputs)
     base = OpeningInputs() if base is None else base
     x = checked_samples(samples, names, base)
     names = list(names)
-    raw = np.empty((7, len(x)))
+    raw = np.empty((_KERNEL_ROWS, len(x)))
     engine = compiled.engine() if engine is None else engine
     rows = np.empty((len(x), len(INPUT_ORDER)))  # every input, in the specs' order
     for k, name in enumerate(INPUT_ORDER):
@@ -293,7 +312,8 @@ def drop_outputs(
             math.radians(GLIDE_BAND_DEG),
             riser,
             glide,
-            chunk := np.empty((7, stop - start)),
+            line,
+            chunk := np.empty((_KERNEL_ROWS, stop - start)),
         )
         raw[:, start:stop] = chunk
         if progress is not None:
@@ -313,12 +333,17 @@ def drop_outputs(
         'time_to_glide_s': raw[4],
         'opening_shock_factor': raw[0] / (q_k * spread_m2),
         'dynamic_pressure_at_line_stretch_pa': q_k,
+        'peak_line_force_n': raw[7],
+        'snatch_force_n': raw[8],
+        'snatch_time_s': raw[9],
+        'snatch_duration_s': raw[10],
     }
     computed = tuple(
         name
         for name in OUTPUT_NAMES
         if (riser or name != 'peak_riser_force_n')
         and (glide or name not in GLIDE_OUTPUTS)
+        and (line or name not in LINE_OUTPUTS)
         and (not peak_only or name in PEAK_OUTPUTS)
     )
     return BatchOutputs(np.array([values[name] for name in OUTPUT_NAMES]), raw[6] == 1.0, computed)

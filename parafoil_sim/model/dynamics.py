@@ -338,6 +338,88 @@ def glide_rate_per_s(u_mps, w_mps, h_m, c):
     return density_at_kgpm3(h_m) * v * area_m2 / c.total_mass_kg + 2.0 * G0_MPS2 / v
 
 
+class SnatchConstants(NamedTuple):
+    """The line spring of the snatch at line stretch (docs/model.md; floats, for numba).
+
+    ``speed_mps`` dv = 0 means no snatch. The spring acts between the load m_w and the pack
+    m_s: ``reduced_mass_kg`` mu = m_w m_s / (m_w + m_s) (0 without a canopy mass).
+    """
+
+    speed_mps: float
+    reduced_mass_kg: float
+    stiffness_n_per_m: float
+    damping_ratio: float
+
+    @classmethod
+    def from_inputs(cls, inputs) -> 'SnatchConstants':
+        """The snatch of one validated :class:`OpeningInputs`."""
+        return snatch_constants(inputs.row())
+
+
+def snatch_constants(values):
+    """The snatch's constants from a drop's inputs (as :func:`drop_constants`)."""
+    load_kg = values[COLUMN.load_mass_kg]
+    pack_kg = values[COLUMN.parafoil_mass_kg]
+    reduced_kg = load_kg * pack_kg / (load_kg + pack_kg) if pack_kg > 0.0 else 0.0
+    return SnatchConstants(
+        values[COLUMN.snatch_speed_mps],
+        reduced_kg,
+        values[COLUMN.line_stiffness_n_per_m],
+        values[COLUMN.line_damping_ratio],
+    )
+
+
+def snatch_phase(s):
+    """The snatch's oscillation: ``(omega_d, alpha, sigma, amplitude_n)``.
+
+    The line extension x(0) = 0, dx/dt(0) = dv of ``mu x'' = -(k x + c x')``, c = 2 zeta
+    sqrt(k mu), is x = (dv / omega_d) e^(-sigma t) sin(omega_d t) with omega = sqrt(k / mu),
+    sigma = zeta omega, omega_d = omega sqrt(1 - zeta^2); its tension is
+
+        T = k x + c dx/dt = mu dv omega e^(-sigma t) (A sin(omega_d t) + 2 zeta cos(omega_d t))
+          = amplitude e^(-sigma t) sin(omega_d t + alpha)
+
+    with A = (1 - 2 zeta^2) / sqrt(1 - zeta^2), alpha = atan2(2 zeta, A) and amplitude =
+    mu dv omega sqrt(A^2 + 4 zeta^2), while T > 0 (until the lines go slack).
+    """
+    omega = math.sqrt(s.stiffness_n_per_m / s.reduced_mass_kg)
+    zeta = s.damping_ratio
+    root = math.sqrt(1.0 - zeta * zeta)
+    a = (1.0 - 2.0 * zeta * zeta) / root
+    b = 2.0 * zeta
+    amplitude = s.reduced_mass_kg * s.speed_mps * omega * math.sqrt(a * a + b * b)
+    return omega * root, math.atan2(b, a), zeta * omega, amplitude
+
+
+def snatch_summary(s):
+    """Peak line tension of the snatch, its time and the snatch's duration: ``(T_max, t, t_s)``.
+
+    The lines go slack where T returns to 0, omega_d t_s = pi - alpha; T peaks where
+    d/dt (e^(-sigma t) sin(omega_d t + alpha)) = 0, omega_d t + alpha = acos(zeta), or at
+    t = 0 when that comes before (heavy damping: T(0) = c dv). Undamped: T_max = dv sqrt(k mu)
+    at (pi/2) sqrt(mu/k), t_s = pi sqrt(mu/k). ``(0, 0, 0)`` without a snatch.
+    """
+    if s.speed_mps <= 0.0:
+        return 0.0, 0.0, 0.0
+    omega_d, alpha, _, _ = snatch_phase(s)
+    t_peak = max(math.acos(s.damping_ratio) - alpha, 0.0) / omega_d
+    return snatch_tension_n(t_peak, s), t_peak, (math.pi - alpha) / omega_d
+
+
+def snatch_tension_n(t_s, s):
+    """Line tension of the snatch T(t), N: the closed form of :func:`snatch_phase`.
+
+    0 without a snatch, before line stretch and once the lines have gone slack.
+    """
+    if s.speed_mps <= 0.0 or t_s < 0.0:
+        return 0.0
+    omega_d, alpha, sigma, amplitude = snatch_phase(s)
+    phase = omega_d * t_s + alpha
+    if phase >= math.pi:
+        return 0.0
+    return max(amplitude * math.exp(-sigma * t_s) * math.sin(phase), 0.0)
+
+
 def glide_path_angle_rad(inputs) -> float:
     """Steady-glide path angle atan((CA)_D,s / (CA)_L,s), rad (check 3 of docs/model.md)."""
     return math.atan2(inputs.drag_area_full_m2, inputs.lift_area_full_m2)
@@ -373,4 +455,8 @@ COMPILED = (
     'rk4_step',
     'rk4_step_to_ground',
     'glide_rate_per_s',
+    'snatch_constants',
+    'snatch_phase',
+    'snatch_tension_n',
+    'snatch_summary',
 )

@@ -185,6 +185,32 @@ INPUT_SPECS: tuple[InputSpec, ...] = (
     # The highest airfields are below 4.5 km; 9 km leaves room for a mountain drop zone. Not
     # above deploy_altitude_m (check_ground_below_deploy).
     _spec('ground_altitude_m', 0.0, 0.0, 9000.0, 'm', 'elevation of the ground (touchdown)'),
+    # --- the snatch at line stretch (docs/model.md; the contract opening_stages.md): the
+    # lines come taut between the load and a canopy pack moving slower. 0: no snatch (the
+    # default, the paper's model to the bit); 50 m/s: a pack left behind by more than the
+    # slowest deploy speed. Needs a canopy mass (check_snatch_mass).
+    _spec(
+        'snatch_speed_mps',
+        0.0,
+        0.0,
+        50.0,
+        'm/s',
+        'speed of the load over the canopy pack when the lines come taut',
+    ),
+    # E A / L of lines and risers together: 1e4 N/m (a few long elastic lines: the snatch
+    # then lasts up to 1.4 s) to 1e8 N/m (short steel risers); 1e6 N/m is a cargo rig's
+    # Kevlar or Dyneema lines.
+    _spec(
+        'line_stiffness_n_per_m',
+        1e6,
+        1e4,
+        1e8,
+        'N/m',
+        'axial stiffness of lines and risers together, E A / L',
+    ),
+    # Textile lines damp a few to 30 % of critical; 0.9 keeps the spring underdamped, where
+    # the snatch has the closed form of docs/model.md.
+    _spec('line_damping_ratio', 0.1, 0.0, 0.9, '1', 'damping ratio zeta of the line spring'),
 )
 
 #: Wing loading (load_mass_kg + parafoil_mass_kg) / canopy_area_m2, kg/m^2: ram-air systems
@@ -230,6 +256,23 @@ def check_ground_below_deploy(ground_altitude_m: Any, deploy_altitude_m: Any) ->
         raise InputError(
             f'{where}ground_altitude_m = {float(np.broadcast_to(ground, bad.shape)[row]):g} m'
             f' is above deploy_altitude_m = {float(np.broadcast_to(deploy, bad.shape)[row]):g} m'
+        )
+
+
+def check_snatch_mass(snatch_speed_mps: Any, parafoil_mass_kg: Any) -> None:
+    """Raise :class:`InputError` for a snatch without a canopy mass (the pack it snatches).
+
+    Takes floats or arrays (one element per drop; the message names the first bad row).
+    """
+    speed = np.atleast_1d(np.asarray(snatch_speed_mps, dtype=float))
+    mass = np.atleast_1d(np.asarray(parafoil_mass_kg, dtype=float))
+    bad = (speed > 0.0) & ~(mass > 0.0)
+    if bad.any():
+        row = int(np.argmax(bad))
+        where = f'row {row}: ' if bad.size > 1 else ''
+        raise InputError(
+            f'{where}snatch_speed_mps = {float(np.broadcast_to(speed, bad.shape)[row]):g} m/s'
+            ' needs a canopy mass: parafoil_mass_kg must be > 0'
         )
 
 

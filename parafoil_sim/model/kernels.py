@@ -27,6 +27,10 @@ from .dynamics import (
     rk4_step,
     rk4_step_to_ground,
     slopes,
+    snatch_constants,
+    snatch_summary,
+    snatch_tension_n,
+    stage_at,
     state_force_n,
     step_stage,
     step_start,
@@ -177,6 +181,9 @@ def stage_peak(
 #: both equal to the bit.
 FOLLOWS_RISER = True
 FOLLOWS_GLIDE = True
+FOLLOWS_LINE = True
+#: Grid steps over the snatch [0, t_s] on which the line force F_k + T is searched.
+SNATCH_STEPS = 256
 
 
 def riser_force_from_slopes(k, c):
@@ -392,18 +399,46 @@ def drop_outputs(
         out[5, i] = glide_h
 
 
+def snatch_line_peak(c, s, u, w, h, steps):
+    """Largest line force F_k + T over the snatch [0, t_s] and its time: ``(F, t)``.
+
+    The snatch does not change the trajectory (it is internal to the system), so the drop is
+    flown from line stretch by the stepper's loop (:func:`advance`, cut at the kinks) to
+    each of ``steps + 1`` equally spaced times of the snatch, F_k + T taken there and its
+    largest value refined by the parabola of :func:`refine_peak`. A drop that lands within
+    the snatch ends it there.
+    """
+    t_s = snatch_summary(s)[2]
+    forces = np.full(steps + 1, -np.inf)
+    t, x, landed = 0.0, 0.0, deployed_on_ground(h, w, c)
+    dt = t_s / steps
+    for k in range(steps + 1):
+        t_k = t_s if k == steps else k * dt
+        if k > 0:
+            t, u, w, h, x, landed, _ = advance(t, u, w, h, x, landed, t_k, dt, c)
+        forces[k] = state_force_n(stage_at(t, c), t, u, w, h, c)[1] + snatch_tension_n(t, s)
+        if landed:
+            break
+    f_line, position, _, _ = refine_peak(forces, steps)
+    return f_line, min(position * dt, t_s)
+
+
 def batch_outputs(
     samples, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide,
-    peak_time_tol_s, peak_force_rel_tol, max_steps, band, riser, glide, out,
+    peak_time_tol_s, peak_force_rel_tol, max_steps, band, riser, glide, line, out,
 ):  # fmt: skip
-    """Outputs of every row of ``samples`` (N, D) into ``out`` (7, N); drops in parallel.
+    """Outputs of every row of ``samples`` (N, D) into ``out`` (11, N); drops in parallel.
 
     A row holds one drop's inputs in :data:`~.input_specs.INPUT_ORDER`; the definition reads
     them (:func:`~.dynamics.drop_constants`, :func:`~.dynamics.initial_state`), this loop
     names none. The rows of ``out``, ``riser`` and ``glide`` as in :func:`drop_outputs`.
-    ``band`` is the half-width of the glide band, rad. ``batch_peaks`` is this function
-    compiled with nothing but the peak followed (:data:`SPECIALISED`).
+    ``band`` is the half-width of the glide band, rad. With ``line``, rows 7 to 10: the
+    largest line force F_k + T over the drop (N; the peak force without a snatch), the
+    snatch's peak tension (N), its time and the snatch's duration (s; NaN without a snatch).
+    ``batch_peaks`` is this function compiled with nothing but the peak followed
+    (:data:`SPECIALISED`).
     """
+    line = line and FOLLOWS_LINE
     for i in prange(samples.shape[0]):
         values = samples[i]
         c = drop_constants(values)
@@ -413,6 +448,13 @@ def batch_outputs(
             c, u, w, h, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide,
             peak_time_tol_s, peak_force_rel_tol, max_steps, theta_s, band, riser, glide, out, i,
         )  # fmt: skip
+        if line:
+            out[7, i] = out[0, i]
+            out[8, i], out[9, i], out[10, i] = math.nan, math.nan, math.nan
+            s = snatch_constants(values)
+            if s.speed_mps > 0.0:
+                out[8, i], out[9, i], out[10, i] = snatch_summary(s)
+                out[7, i] = max(out[0, i], snatch_line_peak(c, s, u, w, h, SNATCH_STEPS)[0])
 
 
 # ---------------------------------------------------------------------------------------
@@ -710,8 +752,9 @@ COMPILED = (
     'hermite_root',
     'stage_run_outputs',
     'drop_outputs',
-    'batch_outputs',
     'advance',
+    'snatch_line_peak',
+    'batch_outputs',
     'guided_advance',
     '_rhs',
     'dense_state',
@@ -730,6 +773,6 @@ PARALLEL = ('batch_outputs',)
 SPECIALISED = {
     'batch_peaks': (
         ('stage_run_outputs', 'drop_outputs', 'batch_outputs'),
-        {'FOLLOWS_RISER': False, 'FOLLOWS_GLIDE': False},
+        {'FOLLOWS_RISER': False, 'FOLLOWS_GLIDE': False, 'FOLLOWS_LINE': False},
     ),
 }

@@ -23,6 +23,7 @@ __all__ = [
     'DropOutputs',
     'GLIDE_BAND_DEG',
     'GLIDE_OUTPUTS',
+    'LINE_OUTPUTS',
     'OUTPUT_NAMES',
     'OUTPUT_SPECS',
     'OUTPUTS_BY_NAME',
@@ -85,6 +86,20 @@ class DropOutputs:
     dynamic_pressure_at_line_stretch_pa: float = _output(
         'Pa', 'q_k = rho(h_k) v_k^2 / 2 at line stretch'
     )
+    peak_line_force_n: float = _output(
+        'N',
+        'largest line force at the load F_k + T in the window, T the snatch tension; '
+        'peak_force_n without a snatch',
+    )
+    snatch_force_n: Optional[float] = _output(
+        'N', 'largest line tension T of the snatch at line stretch; null without a snatch'
+    )
+    snatch_time_s: Optional[float] = _output(
+        's', 'time of snatch_force_n after line stretch; null without a snatch'
+    )
+    snatch_duration_s: Optional[float] = _output(
+        's', 'time t_s at which the lines go slack after the snatch; null without a snatch'
+    )
 
     def as_dict(self) -> dict[str, Optional[float]]:
         """``{name: value}`` in the list's order; ``None`` where undefined."""
@@ -109,6 +124,13 @@ OUTPUTS_BY_NAME: dict[str, OutputSpec] = {spec.name: spec for spec in OUTPUT_SPE
 OUTPUT_NAMES: tuple[str, ...] = tuple(OUTPUTS_BY_NAME)
 #: The outputs of the glide criterion (docs/outputs.md).
 GLIDE_OUTPUTS: tuple[str, ...] = ('altitude_loss_to_glide_m', 'time_to_glide_s')
+#: The outputs of the snatch at line stretch (docs/outputs.md).
+LINE_OUTPUTS: tuple[str, ...] = (
+    'peak_line_force_n',
+    'snatch_force_n',
+    'snatch_time_s',
+    'snatch_duration_s',
+)
 
 
 def parse_output_names(text: str) -> tuple[str, ...]:

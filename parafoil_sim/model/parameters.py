@@ -14,6 +14,7 @@ from typing import Any, Mapping
 from .dynamics import DropConstants, nominal_diameter_m
 from .input_specs import (
     check_ground_below_deploy,
+    check_snatch_mass,
     check_wing_loading,
     COLUMN,
     DEFAULT_GLIDE_DURATION_S,
@@ -42,6 +43,7 @@ __all__ = [
     'SPECS_BY_NAME',
     'WING_LOADING_BOUNDS_KGPM2',
     'check_ground_below_deploy',
+    'check_snatch_mass',
     'check_wing_loading',
 ]
 
@@ -70,6 +72,7 @@ class OpeningInputs:
             )
         check_wing_loading(self.total_mass_kg, self.canopy_area_m2)
         check_ground_below_deploy(self.ground_altitude_m, self.deploy_altitude_m)
+        check_snatch_mass(self.snatch_speed_mps, self.parafoil_mass_kg)
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any]) -> 'OpeningInputs':

@@ -14,7 +14,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .atmosphere import density_at_kgpm3
-from .dynamics import DropConstants, glide_path_angle_rad, Stage
+from .dynamics import DropConstants, glide_path_angle_rad, initial_state, SnatchConstants, Stage
+from .kernels import SNATCH_STEPS
 from .outputs import DropOutputs, GLIDE_BAND_DEG
 from .parameters import DEFAULT_GLIDE_DURATION_S, OpeningInputs
 from .solver import DropResult, SolverError
@@ -55,6 +56,7 @@ def solver_outputs(
     glide_loss = None
     if glide_time is not None:
         glide_loss = inputs.deploy_altitude_m - float(result.state_at(glide_time)[2])
+    line_force, snatch_force, snatch_time, snatch_duration = snatch_outputs(result)
     return DropOutputs(
         peak_force_n=summary.peak_force_n,
         peak_time_s=summary.peak_time_s,
@@ -65,7 +67,34 @@ def solver_outputs(
         time_to_glide_s=glide_time,
         opening_shock_factor=summary.peak_force_n / (q_k * inputs.drag_area_spread_m2),
         dynamic_pressure_at_line_stretch_pa=q_k,
+        peak_line_force_n=line_force,
+        snatch_force_n=snatch_force,
+        snatch_time_s=snatch_time,
+        snatch_duration_s=snatch_duration,
     )
+
+
+def snatch_outputs(
+    result: DropResult,
+) -> tuple[float, Optional[float], Optional[float], Optional[float]]:
+    """``(peak_line_force_n, snatch_force_n, snatch_time_s, snatch_duration_s)`` of a drop.
+
+    The snatch's tension is its closed form (:func:`.dynamics.snatch_summary`); the line
+    force F_k + T over the snatch is searched by the kernel the batch uses
+    (:func:`.kernels.snatch_line_peak`), on the engine that solved the drop. Without a snatch
+    the line force is the peak force and the rest None.
+    """
+    engine = result.segments[0].engine
+    inputs = result.inputs
+    s = SnatchConstants.from_inputs(inputs)
+    peak = result.summary.peak_force_n
+    if s.speed_mps <= 0.0:
+        return peak, None, None, None
+    c = DropConstants.from_inputs(inputs)
+    u, w, h, _ = initial_state(inputs.row())
+    line_force, _ = engine.snatch_line_peak(c, s, u, w, h, SNATCH_STEPS)
+    force, time, duration = engine.snatch_summary(s)
+    return max(peak, float(line_force)), float(force), float(time), float(duration)
 
 
 def _riser_force_n(engine, stage: int, t_s: float, state: Sequence[float], c) -> float:

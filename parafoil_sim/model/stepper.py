@@ -13,7 +13,7 @@ import math
 from typing import Optional
 
 from . import compiled
-from .dynamics import DropConstants, initial_state, Stage
+from .dynamics import DropConstants, initial_state, SnatchConstants, Stage
 from .parameters import OpeningInputs
 
 DEFAULT_STEP_S = 1e-3
@@ -62,6 +62,7 @@ class OpeningStepper:
         self.inputs = inputs
         self.step_s = step_s
         self._c = DropConstants.from_inputs(inputs)
+        self._snatch = SnatchConstants.from_inputs(inputs)
         self._t = 0.0
         self._y = initial_state(inputs.row())
         self._landed = self._engine.deployed_on_ground(self._y[2], self._y[1], self._c)
@@ -102,6 +103,14 @@ class OpeningStepper:
         u, w, h, _ = self._y
         stage = engine.stage_at(self._t, self._c)
         return engine.aero_forces_n(stage, self._t, u, w, h, self._c)
+
+    def snatch_tension_n(self) -> float:
+        """Line tension of the snatch at the current time, N (:func:`.dynamics.snatch_tension_n`).
+
+        0 without a snatch and once the lines have gone slack; the line force at the load is
+        the opening force plus this. The snatch does not change the state.
+        """
+        return self._engine.snatch_tension_n(self._t, self._snatch)
 
     def sample(self) -> 'DropSample':
         """Return the current state with its acceleration and opening force."""
