@@ -171,3 +171,86 @@ def test_a_snatch_needs_a_canopy_mass():
         peak_forces(x, names=('snatch_speed_mps', 'parafoil_mass_kg'))
     with pytest.raises(InputError, match='line_damping_ratio = 1 is outside'):
         OpeningInputs(line_damping_ratio=1.0)
+
+
+def test_the_riser_force_carries_the_snatch():
+    """The telemetry's riser force: m_w |f| plus T along the risers, the rest unchanged."""
+    from parafoil_sim.model.telemetry import Telemetry
+
+    values = CASES['issue (10 kg, 8 m/s)']
+    without = {k: v for k, v in values.items() if k not in SNATCH_NAMES}
+    snatch = oracle.Snatch(values)
+    solution = snatch.solve(1e-7)
+    for t in (0.0, 0.002, 0.004, 0.02):
+        a = Telemetry(_inputs(values)).sample(OpeningStepper(_inputs(values)).advance_to(t))
+        b = Telemetry(_inputs(without)).sample(OpeningStepper(_inputs(without)).advance_to(t))
+        assert a.riser_force_n - b.riser_force_n == pytest.approx(
+            snatch.at(solution, t), rel=1e-6, abs=1e-6
+        ), t
+        cross = a.riser_force_x_n * b.riser_force_z_n - a.riser_force_z_n * b.riser_force_x_n
+        assert abs(cross) <= 1e-12 * a.riser_force_n * b.riser_force_n  # along the risers
+        assert a.specific_force_x_mps2 == b.specific_force_x_mps2
+    late = Telemetry(_inputs(values)).sample(OpeningStepper(_inputs(values)).advance_to(0.5))
+    early = Telemetry(_inputs(without)).sample(OpeningStepper(_inputs(without)).advance_to(0.5))
+    assert late == early or late.riser_force_x_n == early.riser_force_x_n
+
+
+def test_the_deploy_reply_and_diagnostics_give_the_snatch():
+    from parafoil_sim.node.drop_session import DropSession, DropSettings, predict
+    from parafoil_sim.node.health import drop_status
+
+    plain = predict(DropSettings())
+    assert plain.snatch_force_n is None and 'snatch' not in plain.reply()
+    assert 'snatch' not in dict(drop_status(None, 0.0, 0, prediction=plain).values)
+    settings = DropSettings.from_values(CASES['issue (10 kg, 8 m/s)'])
+    prediction = predict(settings)
+    t_max, t_peak, _, f_line, _ = _oracle('issue (10 kg, 8 m/s)')
+    assert prediction.snatch_force_n == pytest.approx(t_max, rel=1e-3)
+    assert prediction.peak_line_force_n == pytest.approx(f_line, rel=1e-3)
+    assert prediction.reply().endswith(
+        f'; snatch {prediction.snatch_force_n:.1f} N at {1000.0 * prediction.snatch_time_s:.2f}'
+        f' ms; peak line force {prediction.peak_line_force_n:.1f} N'
+    )
+    session = DropSession(settings, 0.0, 0)
+    values = dict(drop_status(session, 0.0, 0, prediction=prediction).values)
+    assert float(values['snatch_force_n']) == pytest.approx(t_max, rel=1e-3)
+    assert abs(float(values['snatch_time_s']) - t_peak) <= 1e-3
+    assert float(values['peak_line_force_n']) == pytest.approx(f_line, rel=1e-3)
+
+
+def test_simulate_opening_writes_the_line_force(venv_bin, tmp_path):
+    """The installed executable: --csv has F_k + T, --plot draws the snatch, --json its outputs."""
+    import csv
+    import json
+    import os
+    import subprocess
+
+    values = CASES['issue (10 kg, 8 m/s)']
+    table, figure = tmp_path / 'drop.csv', tmp_path / 'drop.png'
+    done = subprocess.run(
+        [os.path.join(venv_bin, 'simulate_opening'), '--json', '--parafoil-mass-kg', '10',
+         '--snatch-speed-mps', '8', '--csv', str(table), '--plot', str(figure)],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    summary = json.loads(done.stdout)
+    t_max, _, t_s, f_line, _ = _oracle('issue (10 kg, 8 m/s)')
+    assert summary['snatch_force_n'] == pytest.approx(t_max, rel=1e-3)
+    assert summary['peak_line_force_n'] == pytest.approx(f_line, rel=1e-3)
+    snatch = oracle.Snatch(values)
+    solution = snatch.solve(1e-7)
+    with table.open() as handle:
+        rows = list(csv.DictReader(handle))
+    inside = 0
+    for row in rows:
+        t = float(row['time_s'])
+        extra = float(row['line_force_n']) - float(row['opening_force_n'])
+        assert extra == pytest.approx(snatch.at(solution, t), rel=1e-6, abs=1e-6), t
+        inside += 0.0 < t < t_s
+    assert inside >= 1 and figure.stat().st_size > 10_000
+    refused = subprocess.run(
+        [os.path.join(venv_bin, 'simulate_opening'), '--snatch-speed-mps', '8'],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert refused.returncode == 2 and refused.stdout == ''
+    assert 'snatch_speed_mps = 8 m/s needs a canopy mass' in refused.stderr

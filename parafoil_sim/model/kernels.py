@@ -183,7 +183,7 @@ FOLLOWS_RISER = True
 FOLLOWS_GLIDE = True
 FOLLOWS_LINE = True
 #: Grid steps over the snatch [0, t_s] on which the line force F_k + T is searched.
-SNATCH_STEPS = 256
+SNATCH_STEPS = 64
 
 
 def riser_force_from_slopes(k, c):

@@ -67,7 +67,7 @@ from typing import Any, Iterable, Mapping, Optional
 import numpy as np
 
 from .atmosphere import pressure_pa
-from .dynamics import aero_forces_n, DropConstants
+from .dynamics import aero_forces_n, DropConstants, snatch_tension_n, SnatchConstants
 from .guided import (
     brake_effect,
     guided_slopes,
@@ -409,6 +409,7 @@ class Telemetry:
         )
         self._g = self.guided.constants(inputs)
         self._constants = DropConstants.from_inputs(inputs)
+        self._snatch = SnatchConstants.from_inputs(inputs)
         self._mass_kg = inputs.total_mass_kg
         self._load_kg = inputs.load_mass_kg
         heading = math.radians(s.track_heading_deg)
@@ -502,6 +503,11 @@ class Telemetry:
         wind = (w_e, w_n, 0.0)  # in parafoil: the airspeed along x plus the wind's components
         east, north = state.east_m, state.north_m
         lat, lon = self.geodetic_deg(east, north, h)
+        # the snatch's tension adds along the risers (1 exactly without one, or after it)
+        riser_scale = 1.0
+        tension_n = snatch_tension_n(t, self._snatch)
+        if tension_n > 0.0:
+            riser_scale += tension_n / (self._load_kg * math.hypot(fx, fz))
         return TelemetrySample(
             time_s=t,
             drag_n=drag_n,
@@ -509,8 +515,8 @@ class Telemetry:
             specific_force_x_mps2=fx,
             specific_force_z_mps2=fz,
             body_rate_y_radps=rate_y,
-            riser_force_x_n=self._load_kg * fx,
-            riser_force_z_n=self._load_kg * fz,
+            riser_force_x_n=self._load_kg * fx * riser_scale,
+            riser_force_z_n=self._load_kg * fz * riser_scale,
             static_pressure_pa=float(pressure_pa(float(h))),
             east_m=east,
             north_m=north,

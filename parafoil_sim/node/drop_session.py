@@ -46,6 +46,7 @@ from parafoil_sim.model.parameters import (
     SPECS_BY_NAME,
 )
 from parafoil_sim.model.solver import simulate_drop
+from parafoil_sim.model.solver_outputs import snatch_outputs
 from parafoil_sim.model.telemetry import (
     landing_summary,
     LandingSummary,
@@ -212,13 +213,27 @@ class Prediction:
     t_f2_s: float
     landed: bool
     final_time_s: float
+    #: The snatch at line stretch (docs/model.md): the model's peak tension and its time, the
+    #: largest line force F_k + T; None without a snatch.
+    snatch_force_n: Optional[float] = None
+    snatch_time_s: Optional[float] = None
+    peak_line_force_n: Optional[float] = None
 
     def reply(self) -> str:
-        """Return the deploy reply of the contract, e.g. ``deployed: peak opening force ...``."""
-        return (
+        """Return the deploy reply of the contract, e.g. ``deployed: peak opening force ...``.
+
+        With a snatch it goes on ``; snatch 21729.5 N at 3.94 ms; peak line force 23715.7 N``.
+        """
+        text = (
             f'deployed: peak opening force {self.peak_force_n:.1f} N at {self.peak_time_s:.3f} s;'
             f' t_f1 {self.t_f1_s:.3f} s; t_f2 {self.t_f2_s:.3f} s'
         )
+        if self.snatch_force_n is not None:
+            text += (
+                f'; snatch {self.snatch_force_n:.1f} N at {1000.0 * self.snatch_time_s:.2f} ms;'
+                f' peak line force {self.peak_line_force_n:.1f} N'
+            )
+        return text
 
 
 #: Glide window of the deploy prediction, s: the reply quotes the peak opening force, which
@@ -234,7 +249,9 @@ def predict(settings: DropSettings) -> Prediction:
     Over the opening and at most :data:`PREDICTION_GLIDE_S` of its glide.
     """
     glide_s = min(settings.glide_duration_s, PREDICTION_GLIDE_S)
-    summary = simulate_drop(settings.inputs, glide_duration_s=glide_s).summary
+    result = simulate_drop(settings.inputs, glide_duration_s=glide_s)
+    summary = result.summary
+    line_force, snatch_force, snatch_time, _ = snatch_outputs(result)
     return Prediction(
         peak_force_n=float(summary.peak_force_n),
         peak_time_s=float(summary.peak_time_s),
@@ -242,6 +259,9 @@ def predict(settings: DropSettings) -> Prediction:
         t_f2_s=float(summary.t_f2_s),
         landed=bool(summary.landed),
         final_time_s=float(summary.final_time_s),
+        snatch_force_n=snatch_force,
+        snatch_time_s=snatch_time,
+        peak_line_force_n=None if snatch_force is None else line_force,
     )
 
 

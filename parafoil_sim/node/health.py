@@ -41,11 +41,15 @@ def drop_status(
     wall_now_s: float,
     drops_completed: int,
     brakes: Optional[BrakeCommands] = None,
+    prediction=None,
 ) -> DropStatus:
     """The status of the node's current (or last) drop at monotonic wall time ``wall_now_s``.
 
     With ``brakes``, its values follow: the held command and the counts of accepted and
-    ignored brake commands.
+    ignored brake commands. With the drop's deploy ``prediction``
+    (:class:`~.drop_session.Prediction`) of a drop with a snatch, the model's snatch peak
+    and its time and the peak line force follow (``snatch_force_n``, ``snatch_time_s``,
+    ``peak_line_force_n``).
     """
     active = session is not None and not session.finished
     phase = IDLE if session is None else session.phase
@@ -70,6 +74,12 @@ def drop_status(
     )
     if brakes is not None:
         values += brakes.diagnostic_values()
+    if prediction is not None and prediction.snatch_force_n is not None:
+        values += (
+            ('snatch_force_n', f'{prediction.snatch_force_n:.3f}'),
+            ('snatch_time_s', f'{prediction.snatch_time_s:.6f}'),
+            ('peak_line_force_n', f'{prediction.peak_line_force_n:.3f}'),
+        )
     landing = None if session is None else session.landing
     if landing is not None:
         values += tuple((f'landing_{k}', f'{v:.6f}') for k, v in landing.as_dict().items())

@@ -152,6 +152,7 @@ class OpeningNode(Node):
         add_pre_set_callback(self, as_doubles)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._predict: Optional[BudgetedPredictor] = None
+        self._prediction = None  # of the current (or last) drop
         if guard:
             deadline_s = time.monotonic() + TWIN_DISCOVERY_S
             # The deploy's prediction, bounded in wall time: its worker process starts now and
@@ -321,6 +322,7 @@ class OpeningNode(Node):
         self._session.set_brake_command(self._brakes.command.left, self._brakes.command.right)
         self._restart_timer(settings.period_s)
         self._run_tick(self._session.wall_start_s)  # the state at t = 0, stamped epoch_ns
+        self._prediction = prediction  # its snatch peak goes to /diagnostics
         message = prediction.reply()
         self.get_logger().info(message)
         return True, message
@@ -410,7 +412,10 @@ class OpeningNode(Node):
             self._publish_phase(phase)
 
     def _publish_diagnostics(self) -> None:
-        status = drop_status(self._session, time.monotonic(), self._drops_completed, self._brakes)
+        status = drop_status(
+            self._session, time.monotonic(), self._drops_completed, self._brakes,
+            self._prediction,
+        )  # fmt: skip
         message = self._messages.diagnostics(status, self.get_clock().now().to_msg())
         self._diagnostics_pub.publish(message)
 

@@ -9,16 +9,22 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..figures import save_figure  # noqa: E402
+from ..model.dynamics import snatch_tension_n, SnatchConstants  # noqa: E402
 from ..model.solver import DropResult  # noqa: E402
 
 
-def plot_drop(result: DropResult, path: Path, title: str = '', flight=None) -> Path:
+def plot_drop(
+    result: DropResult, path: Path, title: str = '', flight=None, outputs=None
+) -> Path:  # fmt: skip
     """Write a PNG of velocity, path angle and opening force against time.
 
     The left column shows the opening (up to 1.5 t_f2), the right column the whole window.
     t_f1, t_f2 and the peak are marked. With ``flight`` (a guided flight,
     :func:`~parafoil_sim.model.guided_solver.solve_guided`), a third column is its plan view:
-    the ground track east and north of the deploy point, the landing point marked.
+    the ground track east and north of the deploy point, the landing point marked. With
+    ``outputs`` (:class:`~parafoil_sim.model.outputs.DropOutputs`) of a drop with a snatch,
+    the line force F_k + T is drawn over the snatch, its peak marked, in an inset of the
+    opening's force panel.
     """
     s = result.summary
     columns = 2 if flight is None else 3
@@ -83,11 +89,37 @@ def plot_drop(result: DropResult, path: Path, title: str = '', flight=None) -> P
             color='C3',
         )
         axes[2, col].set_xlabel('time since line stretch (s)')
+    if outputs is not None and outputs.snatch_duration_s is not None:
+        _snatch_inset(axes[2, 0], result, outputs)
     axes[0, 0].set_title('opening')
     axes[0, 1].set_title('whole drop')
     fig.suptitle(title or _inputs_title(result))
     fig.tight_layout()
     return save_figure(fig, path)
+
+
+def _snatch_inset(ax, result: DropResult, outputs) -> None:
+    """The line force F_k + T over the snatch in an inset of ``ax``, both peaks marked."""
+    snatch = SnatchConstants.from_inputs(result.inputs)
+    t_s = outputs.snatch_duration_s
+    times = np.linspace(0.0, t_s, 200)
+    opening = np.array([result.force_at(float(t)) for t in times])
+    line = opening + np.array([snatch_tension_n(float(t), snatch) for t in times])
+    ax.plot(times, line / 1000.0, color='C1', lw=1.2, label='line force F_k + T')
+    ax.legend(loc='lower right', fontsize=8)
+    inset = ax.inset_axes([0.55, 0.45, 0.42, 0.5])
+    inset.plot(times * 1000.0, line / 1000.0, color='C1', lw=1.2)
+    inset.plot(times * 1000.0, opening / 1000.0, color='C0', lw=1.0)
+    at_peak = outputs.snatch_force_n + result.force_at(outputs.snatch_time_s)
+    inset.plot(outputs.snatch_time_s * 1000.0, at_peak / 1000.0, 'o', color='C1', ms=4)
+    inset.set_title(
+        f'snatch: T max {outputs.snatch_force_n / 1000.0:.2f} kN, line peak'
+        f' {outputs.peak_line_force_n / 1000.0:.2f} kN',
+        fontsize=7,
+    )
+    inset.set_xlabel('ms after line stretch', fontsize=7)
+    inset.tick_params(labelsize=7)
+    inset.grid(alpha=0.3)
 
 
 def plot_group(results: list, varied: str, path: Path, title: str = '') -> Path:

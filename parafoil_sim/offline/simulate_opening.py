@@ -17,7 +17,7 @@ import numpy as np
 
 from ..cli import ConfigError, ExitStatus, OneLineParser, refuse_existing_outputs, UsageError
 from ..model import compiled
-from ..model.dynamics import Stage
+from ..model.dynamics import snatch_tension_n, SnatchConstants, Stage
 from ..model.guided_solver import solve_guided
 from ..model.parameters import GLIDE_DURATION_SPEC, InputError, OpeningInputs
 from ..model.solver import simulate_drop, SolverError
@@ -147,13 +147,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if args.plot is not None:
         from .plots import plot_drop
 
-        plot_drop(result, args.plot, flight=flight)
+        plot_drop(result, args.plot, flight=flight, outputs=outputs)
         print(f'plot written to {args.plot}', file=sys.stderr)
     return ExitStatus.OK
 
 
 #: The guided descent's columns of ``--csv``.
 GUIDED_COLUMNS = ('heading_deg', 'bank_deg', 'left_brake', 'right_brake')
+#: The line force at the load, F_k + T with T the snatch's tension (docs/model.md), N.
+LINE_FORCE_COLUMN = 'line_force_n'
 
 
 def _state(result, k: int) -> DropSample:
@@ -188,7 +190,8 @@ def _series_rows(result, flight, telemetry, brakes, guided):
     if not vertical_plane:  # the guided flight's own window, on the solver's output step
         step = float(result.time_s[1] - result.time_s[0]) if len(result.time_s) > 1 else 0.005
         times = sorted({*np.arange(0.0, flight.end_s, step).tolist(), flight.end_s})
-    header = SERIES_COLUMNS + TELEMETRY_COLUMNS + GUIDED_COLUMNS
+    header = SERIES_COLUMNS + TELEMETRY_COLUMNS + GUIDED_COLUMNS + (LINE_FORCE_COLUMN,)
+    snatch = SnatchConstants.from_inputs(result.inputs)
     rows = []
     for k, t in enumerate(times):
         sample = flight.sample(float(t))
@@ -201,7 +204,8 @@ def _series_rows(result, flight, telemetry, brakes, guided):
                       int(sample.stage)]  # fmt: skip
         rows.append(
             [*series, *(getattr(truth, c) for c in TELEMETRY_COLUMNS), truth.heading_deg,
-             truth.bank_deg, truth.left_brake, truth.right_brake]
+             truth.bank_deg, truth.left_brake, truth.right_brake,
+             series[6] + snatch_tension_n(float(t), snatch)]
         )  # fmt: skip
     return header, rows
 
