@@ -18,6 +18,7 @@ from .guided_solver import solve_guided
 from .guided_stepper import GuidedStepper
 from .parameters import OpeningInputs
 from .solver import simulate_drop
+from .solver_outputs import solver_outputs
 from .stepper import OpeningStepper
 
 
@@ -43,7 +44,19 @@ def warm_up(engine: Optional[Engine] = None) -> float:
     row = [[getattr(inputs, name) for name in PAPER_STUDY_INPUTS]]
     drop_outputs(np.array(row, dtype=float), glide_duration_s=0.1, engine=engine)  # every output
     warm_up_guided(engine)
+    warm_up_snatch(engine)
     return time.perf_counter() - start
+
+
+def warm_up_snatch(engine: Optional[Engine] = None) -> None:
+    """Load (or compile) the snatch's functions: a snatched drop's outputs, one tension.
+
+    A drop without a snatch never calls them, so a process that warmed up on one (the node's
+    prediction worker) would load them within its first snatched deploy's budget otherwise.
+    """
+    inputs = OpeningInputs(parafoil_mass_kg=10.0, snatch_speed_mps=8.0)
+    solver_outputs(simulate_drop(inputs, glide_duration_s=0.1, engine=engine), 0.1)
+    OpeningStepper(inputs, engine=engine).snatch_tension_n()
 
 
 def warm_up_guided(engine: Optional[Engine] = None) -> None:

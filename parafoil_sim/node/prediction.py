@@ -14,6 +14,7 @@ import multiprocessing
 from multiprocessing.connection import Connection
 from typing import Callable, Optional
 
+from parafoil_sim.model.warm_up import warm_up_snatch
 from parafoil_sim.node.drop_session import DropSettings, predict, Prediction
 
 #: Longest wait of the deploy callback for the prediction, s: with the spin loop's 0.1 s and
@@ -29,9 +30,10 @@ class PredictionRefused(RuntimeError):
 
 
 def _serve(connection: Connection, function: Callable[[DropSettings], Prediction]) -> None:
-    # The worker: one warm-up prediction of the model (imports and caches), then one reply per
-    # request.
+    # The worker: one warm-up prediction of the model (imports and caches), the snatch's
+    # functions (a drop without one never calls them), then one reply per request.
     predict(DropSettings())
+    warm_up_snatch()
     connection.send(('ready', None))
     while True:
         try:
