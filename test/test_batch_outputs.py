@@ -112,3 +112,18 @@ def test_only_what_is_asked_is_followed_and_the_peak_never_changes():
     for missing in ('time_to_glide_s', 'altitude_loss_opening_m', 'peak_riser_force_n'):
         with pytest.raises(ValueError, match='was not computed'):
             peak.column(missing)
+
+
+def test_the_peak_kernel_is_the_outputs_loop_compiled_again():
+    """One text: batch_peaks is batch_outputs' own code, its followers frozen off (issue 25)."""
+    from parafoil_sim.model import compiled, kernels
+
+    for twin in ('batch_peaks', 'drop_peak', 'stage_run'):
+        assert not hasattr(kernels, twin), twin
+    for engine in (compiled.engine(), compiled.plain_python()):
+        copy = getattr(engine.batch_peaks, 'py_func', engine.batch_peaks)
+        assert copy.__code__ is kernels.batch_outputs.__code__
+        assert copy.__globals__['FOLLOWS_RISER'] is False
+        assert copy.__globals__['FOLLOWS_GLIDE'] is False
+        assert copy.__globals__['FOLLOWS_LINE'] is False
+    assert kernels.FOLLOWS_RISER and kernels.FOLLOWS_GLIDE and kernels.FOLLOWS_LINE
