@@ -7,7 +7,8 @@ trajectory unchanged. Checked against independent values: the undamped closed fo
 test/oracle.py (its own RK4 of ``mu x'' = -max(0, k x + c x')``, no closed form, sharing no
 code), and the identity that the snatch is internal to the system (momentum: the trajectory
 and the opening force are the same to the bit with and without one). Tolerances: the spec's
-0.1 % for forces and 1 ms for times (the issue's), and the closed form to 1e-12.
+0.1 % for forces and 0.01 ms for the snatch's times offline (the node's reply: 1 ms, the
+issue's), and the closed form to 1e-12.
 """
 
 import functools
@@ -79,12 +80,16 @@ def _batch():
     return drop_outputs(x, names=names)
 
 
+#: The spec resolves the snatch offline to 0.1 % and 0.01 ms (opening_stages.md).
+SNATCH_REL, SNATCH_TIME_S = 1e-3, 1e-5
+
+
 def _check(name, force, time, duration, line):
     t_max, t_peak, t_s, f_line, _ = _oracle(name)
-    assert force == pytest.approx(t_max, rel=1e-3), name
-    assert abs(time - t_peak) <= 1e-3, name
-    assert abs(duration - t_s) <= 1e-3, name
-    assert line == pytest.approx(f_line, rel=1e-3), name
+    assert force == pytest.approx(t_max, rel=SNATCH_REL), name
+    assert abs(time - t_peak) <= SNATCH_TIME_S, name
+    assert abs(duration - t_s) <= SNATCH_TIME_S, name
+    assert line == pytest.approx(f_line, rel=SNATCH_REL), name
 
 
 @pytest.mark.parametrize('name', CASES)
@@ -119,8 +124,10 @@ def test_the_oracle_resolves_its_own_snatch():
     """The oracle at half its steps moves its figures far less than the tolerances."""
     values = CASES['issue (10 kg, 8 m/s)']
     fine, coarse = oracle.snatch(values), oracle.snatch(values, steps=10000)
-    assert abs(fine[0] - coarse[0]) < 1e-6 * fine[0]
-    assert abs(fine[1] - coarse[1]) < 1e-6 and abs(fine[2] - coarse[2]) < 1e-9
+    assert abs(fine[0] - coarse[0]) < 1e-3 * SNATCH_REL * fine[0]
+    assert abs(fine[1] - coarse[1]) < 1e-1 * SNATCH_TIME_S
+    assert abs(fine[2] - coarse[2]) < 1e-3 * SNATCH_TIME_S
+    assert abs(fine[3] - coarse[3]) < 1e-3 * SNATCH_REL * fine[3]
 
 
 def test_undamped_snatch_is_the_closed_form():

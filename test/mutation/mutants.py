@@ -649,4 +649,18 @@ MUTANTS = (
         'u, w, h, _ = initial_state(samples[0])\n        theta_s = ',
         "batch: every drop starts from the first row's speed, altitude and angle",
     ),
+    _m(
+        'snatch-peak-at-a-quarter-period',
+        DYN,
+        't_peak = max(math.acos(s.damping_ratio) - alpha, 0.0) / omega_d',
+        't_peak = max(0.5 * math.pi - alpha, 0.0) / omega_d',
+        "snatch: the tension's peak taken where the undamped one is (0.5 % low at zeta 0.1)",
+    ),
+    _m(
+        'snatch-line-force-without-the-tension',
+        KER,
+        'forces[k] = state_force_n(stage_at(t, c), t, u, w, h, c)[1] + snatch_tension_n(t, s)',
+        'forces[k] = state_force_n(stage_at(t, c), t, u, w, h, c)[1]',
+        'snatch: the line force over the snatch is F_k alone (peak_line_force_n = peak_force_n)',
+    ),
 )
