@@ -12,14 +12,15 @@ through its neighbours. Each stage starts on a fixed step count (the glide's fro
 drop's own fastest rate); the contract (peak force to 0.1 %, peak time to 1 ms) then sets the
 step where the peak is: the parabola's error is bounded from the third differences of the
 grid (f''' h^3: time error ~ h^2, force error ~ h^3), and a stage whose bound exceeds half the
-contract is run again with the step that brings it within (:func:`.kernels.drop_peak`). For
+contract is run again with the step that brings it within (:func:`.kernels.drop_outputs`). For
 n < 1 the initial stage is graded, t = t_f1 s^(1/n) on a uniform grid in s, which makes the
 (t/t_f1)^n law, singular at t = 0, linear in s. On the Table 4 box 2 % of the drops are
 refined; a 6.3 s initial inflation (2000 m^2, 2000 kg) gets the steps its peak needs. The tests
 check the result against the adaptive single-drop solver and the oracle over the input box.
 
-The loop is :func:`.kernels.batch_peaks` over the one definition of the equations
-(:mod:`.dynamics`), compiled by numba with the drops shared among the cores.
+The loop is :func:`.kernels.batch_outputs` over the one definition of the equations
+(:mod:`.dynamics`), compiled by numba with the drops shared among the cores; the peak alone
+runs on ``batch_peaks``, the same loop compiled with nothing else followed.
 """
 
 from dataclasses import dataclass
@@ -30,9 +31,16 @@ import numpy as np
 
 from . import compiled
 from .atmosphere import density_at_kgpm3, G0_MPS2
-from .outputs import GLIDE_BAND_DEG, GLIDE_OUTPUTS, OUTPUT_NAMES, OUTPUTS_BY_NAME
+from .outputs import (
+    GLIDE_BAND_DEG,
+    GLIDE_OUTPUTS,
+    LINE_OUTPUTS,
+    OUTPUT_NAMES,
+    OUTPUTS_BY_NAME,
+)
 from .parameters import (
     check_ground_below_deploy,
+    check_snatch_mass,
     check_wing_loading,
     DEFAULT_GLIDE_DURATION_S,
     INPUT_ORDER,
@@ -61,7 +69,7 @@ CONTRACT_FORCE_REL = 1e-3
 CONTRACT_TIME_S = 1e-3
 #: Share of the contract given to the parabola that refines the peak between grid points; the
 #: other half is left to the RK4 error of the state. A stage whose vertex error bound exceeds it is
-#: run again with more steps (kernels.drop_peak), so the step near the peak follows the
+#: run again with more steps (kernels.drop_outputs), so the step near the peak follows the
 #: contract, not the stage's length.
 PEAK_ERROR_SHARE = 0.5
 #: Most steps a stage is given when its peak asks for more (about 1 ms steps over 20 s).
@@ -124,6 +132,10 @@ def checked_samples(samples: np.ndarray, names: Sequence[str], base: OpeningInpu
     check_ground_below_deploy(
         column.get('ground_altitude_m', base.ground_altitude_m),
         column.get('deploy_altitude_m', base.deploy_altitude_m),
+    )
+    check_snatch_mass(
+        column.get('snatch_speed_mps', base.snatch_speed_mps),
+        column.get('parafoil_mass_kg', base.parafoil_mass_kg),
     )
     return x
 
@@ -189,15 +201,27 @@ _GRID_SETTINGS = (
 
 
 def _peaks(engine, rows: np.ndarray, glide_duration_s: float) -> np.ndarray:
-    """Peak force and time (2, n) of the drops of ``rows`` by :func:`.kernels.batch_peaks`."""
-    out = np.empty((2, len(rows)))
+    """Peak force and time (2, n) of the drops of ``rows``: ``batch_peaks``.
+
+    That is :func:`.kernels.batch_outputs` compiled to follow the peak alone
+    (:data:`.kernels.SPECIALISED`); its other rows are not written.
+    """
+    out = np.empty((_KERNEL_ROWS, len(rows)))
     engine.batch_peaks(
         rows,
         float(glide_duration_s),
         *_GRID_SETTINGS,
+        0.0,
+        False,
+        False,
+        False,
         out,
     )
-    return out
+    return out[:2]
+
+
+#: Rows of the kernels' output array (:func:`.kernels.batch_outputs`).
+_KERNEL_ROWS = 11
 
 
 #: The outputs that follow from the peak force and time and the inputs alone.
@@ -246,22 +270,26 @@ def drop_outputs(
     """The outputs of every row of ``samples``, in one pass (arguments as :func:`peak_forces`).
 
     ``outputs``: those needed (default all). The riser force and the glide criterion cost
-    extra work per step and are followed only when asked; the other outputs come with the
-    peak. Outputs of the peak alone (:data:`PEAK_OUTPUTS`) are computed by the peak's own
-    kernel (:func:`.kernels.batch_peaks`, 12 % faster on the study's design than the
-    outputs' loop asked for nothing else: ``bench/bench_outputs.py``), the others by
-    :func:`.kernels.batch_outputs`. ``peak_force_n`` and ``peak_time_s`` equal those of
-    :func:`peak_forces` to the bit (the same grids and refinement), whatever is asked.
+    extra work per step and are followed only when asked, as are the snatch's outputs
+    (:data:`~.outputs.LINE_OUTPUTS`: the drop's first milliseconds flown again on the
+    snatch's grid); the other outputs come with the peak. Outputs of the peak alone
+    (:data:`PEAK_OUTPUTS`) are computed by the peak's own kernel (``batch_peaks``:
+    :func:`.kernels.batch_outputs` compiled with every follower frozen off, faster on the
+    study's design than the general loop asked for nothing else: ``bench/bench_outputs.py``),
+    the others by :func:`.kernels.batch_outputs`. ``peak_force_n`` and ``peak_time_s`` equal
+    those of :func:`peak_forces` to the bit (the same grids and refinement), whatever is
+    asked.
     """
     for name in outputs:
         if name not in OUTPUTS_BY_NAME:
             raise ValueError(f'unknown output {name!r}; known: {", ".join(OUTPUT_NAMES)}')
     riser = 'peak_riser_force_n' in outputs
     glide = any(name in GLIDE_OUTPUTS for name in outputs)
+    line = any(name in LINE_OUTPUTS for name in outputs)
     base = OpeningInputs() if base is None else base
     x = checked_samples(samples, names, base)
     names = list(names)
-    raw = np.empty((7, len(x)))
+    raw = np.empty((_KERNEL_ROWS, len(x)))
     engine = compiled.engine() if engine is None else engine
     rows = np.empty((len(x), len(INPUT_ORDER)))  # every input, in the specs' order
     for k, name in enumerate(INPUT_ORDER):
@@ -284,7 +312,8 @@ def drop_outputs(
             math.radians(GLIDE_BAND_DEG),
             riser,
             glide,
-            chunk := np.empty((7, stop - start)),
+            line,
+            chunk := np.empty((_KERNEL_ROWS, stop - start)),
         )
         raw[:, start:stop] = chunk
         if progress is not None:
@@ -304,12 +333,17 @@ def drop_outputs(
         'time_to_glide_s': raw[4],
         'opening_shock_factor': raw[0] / (q_k * spread_m2),
         'dynamic_pressure_at_line_stretch_pa': q_k,
+        'peak_line_force_n': raw[7],
+        'snatch_force_n': raw[8],
+        'snatch_time_s': raw[9],
+        'snatch_duration_s': raw[10],
     }
     computed = tuple(
         name
         for name in OUTPUT_NAMES
         if (riser or name != 'peak_riser_force_n')
         and (glide or name not in GLIDE_OUTPUTS)
+        and (line or name not in LINE_OUTPUTS)
         and (not peak_only or name in PEAK_OUTPUTS)
     )
     return BatchOutputs(np.array([values[name] for name in OUTPUT_NAMES]), raw[6] == 1.0, computed)

@@ -44,10 +44,9 @@ from dataclasses import dataclass
 import math
 from typing import Optional, Protocol
 
-from .dynamics import DropConstants
+from .dynamics import aero_forces_n, DropConstants
 from .guided import (
     brake_effect,
-    guided_forces,
     guided_slopes,
     GuidedConstants,
     GuidedInputs,
@@ -163,7 +162,10 @@ class PointMassKinematics:
         left, right = state.left_brake, state.right_brake
         stage = int(state.stage)
         _, drag_factor, lift_factor = brake_effect(stage, left, right, g)
-        drag, lift = guided_forces(stage, t, v, float(h), c, drag_factor, lift_factor)
+        u, w = v * math.cos(theta), v * math.sin(theta)
+        drag_n, lift_n = aero_forces_n(stage, t, u, w, float(h), c)
+        drag_n, lift_n = drag_n * drag_factor, lift_n * lift_factor
+        drag, lift = drag_n / self._mass_kg, lift_n / self._mass_kg
         y = (v, theta, psi, float(h), state.east_m, state.north_m, phi, state.downrange_m)
         layer = wind_layer(float(h), -v * math.sin(theta), g)
         _, dtheta, dpsi, _, _, _, dphi, _ = guided_slopes(stage, layer, t, y, c, g, left, right)
@@ -179,8 +181,8 @@ class PointMassKinematics:
         wind = (w_e, w_n, 0.0)  # in parafoil: the airspeed along x plus the wind's components
         return Kinematics(
             time_s=t,
-            drag_n=drag * self._mass_kg,
-            lift_n=lift * self._mass_kg,
+            drag_n=drag_n,
+            lift_n=lift_n,
             specific_force_mps2=(-drag, 0.0, lift),
             body_rate_radps=(rate_x, rate_y, rate_z),
             east_m=state.east_m,

@@ -20,7 +20,7 @@ import math
 from typing import Optional
 
 from . import compiled
-from .dynamics import DropConstants, initial_state, Stage
+from .dynamics import DropConstants, initial_state, SnatchConstants, Stage
 from .parameters import OpeningInputs
 
 #: Largest internal Runge-Kutta step through the opening offline, s (the steppers' default).
@@ -153,6 +153,7 @@ class OpeningStepper(FixedStepper):
         super().__init__(inputs, step_s, glide_step_s)
         self._engine = compiled.engine() if engine is None else engine
         self._c = DropConstants.from_inputs(inputs)
+        self._snatch = SnatchConstants.from_inputs(inputs)
         self._y = initial_state(inputs.row())
         self._landed = self._engine.deployed_on_ground(self._y[2], self._y[1], self._c)
 
@@ -181,6 +182,14 @@ class OpeningStepper(FixedStepper):
         u, w, h, _ = self._y
         stage = engine.stage_at(self._t, self._c)
         return engine.aero_forces_n(stage, self._t, u, w, h, self._c)
+
+    def snatch_tension_n(self) -> float:
+        """Line tension of the snatch at the current time, N (:func:`.dynamics.snatch_tension_n`).
+
+        0 without a snatch and once the lines have gone slack; the line force at the load is
+        the opening force plus this. The snatch does not change the state.
+        """
+        return self._engine.snatch_tension_n(self._t, self._snatch)
 
     def sample(self) -> 'DropSample':
         """Return the current state with its acceleration and opening force."""

@@ -36,6 +36,7 @@ import math
 from typing import Optional
 
 from ..model.atmosphere import pressure_pa
+from ..model.dynamics import snatch_tension_n, SnatchConstants
 from ..model.geodesy import LocalTangentPlane
 from ..model.guided import GuidedInputs
 from ..model.kinematics import in_body, KinematicsSource, PointMassKinematics
@@ -170,6 +171,7 @@ class Telemetry:
             kinematics = PointMassKinematics(inputs, guided or s.guided_inputs())
         self.kinematics = kinematics
         self._load_kg = inputs.load_mass_kg
+        self._snatch = SnatchConstants.from_inputs(inputs)
         self._plane = LocalTangentPlane(s.deploy_latitude_deg, s.deploy_longitude_deg)
         self._noise = SensorNoise(s.noise_seed, self.sigmas()) if s.sensor_noise else None
         self._field_enu_ut = s.magnetic_field_enu_ut()
@@ -198,6 +200,11 @@ class Telemetry:
         fx, _, fz = k.specific_force_mps2
         east, north, h = k.east_m, k.north_m, k.altitude_m
         lat, lon = self.geodetic_deg(east, north, h)
+        # the snatch's tension adds along the risers (1 exactly without one, or after it)
+        riser_scale = 1.0
+        tension_n = snatch_tension_n(k.time_s, self._snatch)
+        if tension_n > 0.0:
+            riser_scale += tension_n / (self._load_kg * math.hypot(fx, fz))
         return TelemetrySample(
             time_s=k.time_s,
             drag_n=k.drag_n,
@@ -205,8 +212,8 @@ class Telemetry:
             specific_force_x_mps2=fx,
             specific_force_z_mps2=fz,
             body_rate_y_radps=k.body_rate_radps[1],
-            riser_force_x_n=self._load_kg * fx,
-            riser_force_z_n=self._load_kg * fz,
+            riser_force_x_n=self._load_kg * fx * riser_scale,
+            riser_force_z_n=self._load_kg * fz * riser_scale,
             static_pressure_pa=float(pressure_pa(float(h))),
             east_m=east,
             north_m=north,

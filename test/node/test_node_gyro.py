@@ -2,7 +2,7 @@
 
 The body rate of a frame whose orientation is the unit quaternion q (body in map) is
 ``omega = 2 vec(q* dq/dt)``, in the body frame: an identity of the rotation group that shares
-no code with the model's Euler-rate formulas (model/telemetry.py). Over a drop that turns
+no code with the model's Euler-rate formulas (model/kinematics.py). Over a drop that turns
 right, then left, then flies straight (commands on ``brake_command``), each component of
 ``imu.angular_velocity`` must equal it, dq/dt by central differences of ``imu.orientation``
 between neighbouring ticks (at most 40 ms of simulated time apart), to 1e-3 rad/s, away from
