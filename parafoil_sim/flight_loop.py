@@ -11,9 +11,8 @@ finite, the instruments' truth, the sensor readings with that tick's noise, the 
 Pure (no rclpy).
 """
 
-from dataclasses import dataclass
 import math
-from typing import Optional
+from typing import NamedTuple, Optional
 
 from .model.guided import GuidedInputs, GuidedSample
 from .model.parameters import OpeningInputs
@@ -24,8 +23,7 @@ from .sensors.settings import TelemetrySettings
 from .sensors.telemetry import SensorReadings, Telemetry, TelemetrySample
 
 
-@dataclass(frozen=True)
-class FlightStep:
+class FlightStep(NamedTuple):
     """One tick of a flight: the state, the instruments' truth, what the sensors report."""
 
     sample: GuidedSample

@@ -40,9 +40,8 @@ Ground velocity
     position.
 """
 
-from dataclasses import dataclass
 import math
-from typing import Optional, Protocol
+from typing import NamedTuple, Optional, Protocol
 
 from .dynamics import DropConstants
 from .guided import (
@@ -61,13 +60,12 @@ from .stepper import DropSample
 Vector = tuple[float, float, float]
 
 
-@dataclass(frozen=True)
-class Kinematics:
+class Kinematics(NamedTuple):
     """The truth at one state. Vectors in ``parafoil`` unless named ``_enu``.
 
     ``east_m``, ``north_m`` are the ground position from the deploy point (with wind drift);
     ``body_axes`` the ``parafoil`` axes as ``map`` unit vectors (:func:`body_axes`),
-    ``orientation_xyzw`` the same turn as a quaternion.
+    ``orientation_xyzw`` the same turn as a quaternion. A named tuple: one is built per tick.
     """
 
     time_s: float
