@@ -175,23 +175,24 @@ class PointMassKinematics:
         ground = (v * cos_t * sin_p + w_e, v * cos_t * cos_p + w_n, -v * sin_t)
         axes = body_axes(psi, theta, phi)
         wind = (w_e, w_n, 0.0)  # in parafoil: the airspeed along x plus the wind's components
-        return Kinematics(
-            time_s=t,
-            drag_n=drag * self._mass_kg,
-            lift_n=lift * self._mass_kg,
-            specific_force_mps2=(-drag, 0.0, lift),
-            body_rate_radps=(rate_x, rate_y, rate_z),
-            east_m=state.east_m,
-            north_m=state.north_m,
-            altitude_m=h,
-            ground_velocity_mps=(v + dot(axes[0], wind), dot(axes[1], wind), dot(axes[2], wind)),
-            ground_velocity_enu_mps=ground,
-            heading_deg=math.degrees(psi) % 360.0,
-            bank_deg=math.degrees(phi),
-            orientation_xyzw=orientation_xyzw(psi, theta, phi),
-            body_axes=axes,
-            left_brake=left,
-            right_brake=right,
+        ground_body = (v + dot(axes[0], wind), dot(axes[1], wind), dot(axes[2], wind))
+        return Kinematics(  # by position (a tick's cost): the fields in their order
+            t,
+            drag * self._mass_kg,
+            lift * self._mass_kg,
+            (-drag, 0.0, lift),
+            (rate_x, rate_y, rate_z),
+            state.east_m,
+            state.north_m,
+            h,
+            ground_body,
+            ground,
+            math.degrees(psi) % 360.0,
+            math.degrees(phi),
+            orientation_xyzw(psi, theta, phi),
+            axes,
+            left,
+            right,
         )
 
 

@@ -71,7 +71,7 @@ PHASE_OF_STAGE = {
 
 def phase_of(stage: Stage, landed: bool) -> Phase:
     """The phase of a state: ``landed`` on the ground, else its stage's."""
-    return Phase.LANDED if landed else PHASE_OF_STAGE[Stage(stage)]
+    return Phase.LANDED if landed else PHASE_OF_STAGE[stage]
 
 
 class FixedStepper:
