@@ -8,9 +8,13 @@
 - :mod:`.kernels`: the engines' loops around it (RK4, Dormand-Prince, peak searches).
 - :mod:`.compiled`: both compiled by numba (cached), or as plain Python: the ``engine`` to pass.
 - :mod:`.solver`: one drop, adaptive, stage by stage, peak resolved.
-- :mod:`.stepper`: fixed-step stepper of the opening in the vertical plane.
+- :mod:`.stepper`: fixed-step stepper of the opening in the vertical plane; the steppers'
+  steps, the switch to the glide's and the phase of each stage.
 - :mod:`.guided_stepper`, :mod:`.guided_solver`: the guided flight stepped (the real-time
   node's engine) and solved accurately.
+- :mod:`.kinematics`: the truth of a state the sensors read (:mod:`parafoil_sim.sensors`).
+- :mod:`.plant`: the plant the one flight loop steps (:mod:`parafoil_sim.flight_loop`).
+- :mod:`.geodesy`: the local tangent plane on WGS 84, the package's only Earth radii.
 - :mod:`.batch`: many drops at once, in parallel, for the Sobol study.
 - :mod:`.warm_up`: loads every engine once, before a process needs them.
 """

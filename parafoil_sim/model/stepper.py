@@ -91,6 +91,7 @@ class FixedStepper:
         self.inputs = inputs
         self.step_s = step_s
         self.glide_step_s = glide_step_s
+        self._t_f2_s = inputs.t_f2_s  # derived from the inputs at each read (8 us)
         self._t = 0.0
         self._landed = False
         self.steps_taken = 0
@@ -107,7 +108,7 @@ class FixedStepper:
 
     def next_step_s(self) -> float:
         """The largest step of the next advance: the glide's from full opening on, s."""
-        if self.glide_step_s is not None and self._t >= self.inputs.t_f2_s:
+        if self.glide_step_s is not None and self._t >= self._t_f2_s:
             return self.glide_step_s
         return self.step_s
 

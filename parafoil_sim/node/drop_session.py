@@ -282,6 +282,7 @@ class DropSession:
         self.settings = settings
         self.wall_start_s = wall_start_s
         self.epoch_ns = int(epoch_ns)
+        self._end_time_s = settings.end_time_s  # read once: derived from the inputs (8 us)
         self._flight = Flight(
             settings.inputs,
             settings.telemetry,
@@ -308,7 +309,7 @@ class DropSession:
     def sim_time_s(self, wall_now_s: float) -> float:
         """Simulated time that belongs to the wall clock ``wall_now_s``, s, within the drop."""
         elapsed = max(0.0, wall_now_s - self.wall_start_s)
-        return min(elapsed * self.settings.real_time_factor, self.settings.end_time_s)
+        return min(elapsed * self.settings.real_time_factor, self._end_time_s)
 
     def set_brake_command(self, left: float, right: float) -> None:
         """Hold the brake command ``(left, right)`` (each in [0, 1]) from the next tick on.
@@ -388,6 +389,6 @@ class DropSession:
         phases = list(OPENING_PHASES[passed + 1 : reached + 1])
         if sample.landed:
             phases.append(LANDED)
-        elif time_s >= self.settings.end_time_s:
+        elif time_s >= self._end_time_s:
             phases.append(IDLE)
         return tuple(phases)
