@@ -40,9 +40,8 @@ Ground velocity
     position.
 """
 
-from dataclasses import dataclass
 import math
-from typing import Optional, Protocol
+from typing import NamedTuple, Optional, Protocol
 
 from .dynamics import aero_forces_n, DropConstants
 from .guided import (
@@ -60,13 +59,12 @@ from .stepper import DropSample
 Vector = tuple[float, float, float]
 
 
-@dataclass(frozen=True)
-class Kinematics:
+class Kinematics(NamedTuple):
     """The truth at one state. Vectors in ``parafoil`` unless named ``_enu``.
 
     ``east_m``, ``north_m`` are the ground position from the deploy point (with wind drift);
     ``body_axes`` the ``parafoil`` axes as ``map`` unit vectors (:func:`body_axes`),
-    ``orientation_xyzw`` the same turn as a quaternion.
+    ``orientation_xyzw`` the same turn as a quaternion. A named tuple: one is built per tick.
     """
 
     time_s: float
@@ -179,23 +177,24 @@ class PointMassKinematics:
         ground = (v * cos_t * sin_p + w_e, v * cos_t * cos_p + w_n, -v * sin_t)
         axes = body_axes(psi, theta, phi)
         wind = (w_e, w_n, 0.0)  # in parafoil: the airspeed along x plus the wind's components
-        return Kinematics(
-            time_s=t,
-            drag_n=drag_n,
-            lift_n=lift_n,
-            specific_force_mps2=(-drag, 0.0, lift),
-            body_rate_radps=(rate_x, rate_y, rate_z),
-            east_m=state.east_m,
-            north_m=state.north_m,
-            altitude_m=h,
-            ground_velocity_mps=(v + dot(axes[0], wind), dot(axes[1], wind), dot(axes[2], wind)),
-            ground_velocity_enu_mps=ground,
-            heading_deg=math.degrees(psi) % 360.0,
-            bank_deg=math.degrees(phi),
-            orientation_xyzw=orientation_xyzw(psi, theta, phi),
-            body_axes=axes,
-            left_brake=left,
-            right_brake=right,
+        ground_body = (v + dot(axes[0], wind), dot(axes[1], wind), dot(axes[2], wind))
+        return Kinematics(  # by position (a tick's cost): the fields in their order
+            t,
+            drag_n,
+            lift_n,
+            (-drag, 0.0, lift),
+            (rate_x, rate_y, rate_z),
+            state.east_m,
+            state.north_m,
+            h,
+            ground_body,
+            ground,
+            math.degrees(psi) % 360.0,
+            math.degrees(phi),
+            orientation_xyzw(psi, theta, phi),
+            axes,
+            left,
+            right,
         )
 
 
