@@ -25,6 +25,7 @@ import sys
 import tempfile
 import time
 
+from interleaved import time_interleaved
 import numpy as np
 
 from parafoil_sim.model.batch import drop_outputs, peak_forces
@@ -55,14 +56,7 @@ def bench_batch(samples: int, repeats: int) -> None:
         ),
         'drop_outputs, every output': lambda: drop_outputs(x, names=config.names),
     }
-    for run in runs.values():  # load the compiled code
-        run()
-    times = {name: [] for name in runs}
-    for _ in range(repeats):
-        for name, run in runs.items():
-            start = time.perf_counter()
-            run()
-            times[name].append(time.perf_counter() - start)
+    times = time_interleaved(runs, repeats)
     base = statistics.median(times['peak_forces'])
     print(f'batch on the study design ({len(x)} drops, median of {repeats}, interleaved):')
     for name, values in times.items():

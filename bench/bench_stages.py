@@ -19,6 +19,8 @@ import subprocess
 import sys
 import time
 
+from interleaved import time_interleaved
+
 from parafoil_sim.model.batch import drop_outputs
 from parafoil_sim.model.parameters import OpeningInputs
 from parafoil_sim.study.estimators import METHODS
@@ -46,14 +48,7 @@ def bench_batch(samples: int, repeats: int) -> None:
             x, names=config.names, base=snatch, outputs=LINE
         ),
     }
-    for run in runs.values():  # load the compiled code
-        run()
-    times = {name: [] for name in runs}
-    for _ in range(repeats):
-        for name, run in runs.items():
-            start = time.perf_counter()
-            run()
-            times[name].append(time.perf_counter() - start)
+    times = time_interleaved(runs, repeats)
     base = statistics.median(times['peak alone'])
     print(f'batch on the study design ({len(x)} drops, median of {repeats}, interleaved):')
     for name, values in times.items():
