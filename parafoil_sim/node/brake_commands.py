@@ -84,11 +84,9 @@ class BrakeCommands:
     def __init__(self) -> None:
         self.command = BrakeCommand(0.0, 0.0)
         self.accepted = 0
-        self.ignored = 0
         #: Ignored commands by reason, since the start.
         self.ignored_by = dict.fromkeys(Refusal, 0)
         self._last: Optional[tuple[Sequence[Any], Refusal]] = None
-        self._warned_ignored = 0
         self._warned_by = dict.fromkeys(Refusal, 0)
 
     def offer(self, data: Sequence[Any]) -> bool:
@@ -99,10 +97,14 @@ class BrakeCommands:
             left, right = data
             self.command = BrakeCommand(float(left), float(right))
             return True
-        self.ignored += 1
         self.ignored_by[refusal] += 1
         self._last = (data, refusal)
         return False
+
+    @property
+    def ignored(self) -> int:
+        """Ignored commands, all reasons, since the start."""
+        return sum(self.ignored_by.values())
 
     @property
     def last_refusal(self) -> str:
@@ -114,18 +116,14 @@ class BrakeCommands:
 
         The node calls it once per diagnostics period: one line however many were ignored.
         """
-        new = self.ignored - self._warned_ignored
-        if new == 0:
+        new = {r: self.ignored_by[r] - self._warned_by[r] for r in Refusal}
+        if not any(new.values()):
             return None
-        counts = ', '.join(
-            f'{self.ignored_by[r] - self._warned_by[r]} {r.value.replace("_", " ")}'
-            for r in Refusal
-            if self.ignored_by[r] != self._warned_by[r]
-        )
-        self._warned_ignored = self.ignored
         self._warned_by = dict(self.ignored_by)
+        counts = ', '.join(f'{n} {r.value.replace("_", " ")}' for r, n in new.items() if n)
         return (
-            f'ignored: {new} brake_command messages since the last warning ({counts});'
+            f'ignored: {sum(new.values())} brake_command messages since the last warning'
+            f' ({counts});'
             f' {self.ignored} so far; the last: {self.last_refusal}'
         )
 
