@@ -6,7 +6,8 @@ no code with the model's Euler-rate formulas (model/kinematics.py). Over a drop 
 right, then left, then flies straight (commands on ``brake_command``), each component of
 ``imu.angular_velocity`` must equal it, dq/dt by central differences of ``imu.orientation``
 between neighbouring ticks (at most 40 ms of simulated time apart), to 1e-3 rad/s, away from
-the ticks where a command takes effect or the opening's stage changes (the rates jump there),
+the ticks where a command takes effect or the opening's stage changes (t_f1, t_f2: the rates
+jump there),
 noise off. Issue 28 item 9: with the roll and yaw rates'
 signs flipped every other test passed.
 """
@@ -126,13 +127,15 @@ def test_the_gyro_is_the_rate_of_the_published_orientation(turned):
     gyro = np.array([[m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z]
                      for m in imus])  # fmt: skip
     position = np.array([list(m.position) for m in brakes])
-    # the rates jump where a command takes effect and where the opening's stage changes
-    # (t_f1; t_f2 is where the first command takes effect): a difference over such a pair
-    # of ticks is no derivative
+    # the rates jump where a command takes effect and where the opening's stage changes (t_f1
+    # and t_f2: the first command, sent once `gliding` is seen, takes effect at t_f2 only when
+    # it arrives in time; on a loaded machine it came ticks later and the jump at t_f2, 6.6e-3
+    # rad/s in pitch, was left in): a difference over such a pair of ticks is no derivative
     steps = np.flatnonzero(np.any(np.diff(position, axis=0) != 0.0, axis=1))
     assert len(steps) == len(COMMANDS)  # right, left, straight: each took effect once
-    t_f1 = times[0] + OpeningInputs(deploy_altitude_m=2000.0).t_f1_s
-    steps = [*steps, int(np.searchsorted(times, t_f1)) - 1]
+    opening = OpeningInputs(deploy_altitude_m=2000.0)
+    for t_stage in (opening.t_f1_s, opening.t_f2_s):
+        steps = [*steps, int(np.searchsorted(times, times[0] + t_stage)) - 1]
     keep = np.ones(len(imus) - 2, dtype=bool)  # the inner samples 1 .. n-2
     for step in steps:  # the jump is between samples step and step + 1
         keep[max(step - 2, 0) : step + 2] = False
