@@ -57,6 +57,9 @@
     mag_noise_ut: 0.4  # uT, [0, inf)
     sensor_noise: false
     noise_seed: 0
+    # Read once, at start: how long the node watches the graph for a live node of its own name
+    # before it serves anything (one node per namespace); 0 skips the watch.
+    twin_watch_s: 5.0  # s, [0, 60]
     # A wind profile by altitude instead of the constant wind (three double arrays of one
     # length, altitudes strictly increasing). Empty by default; a ROS params file cannot hold
     # an empty list, so the default is this comment:

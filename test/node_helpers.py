@@ -43,13 +43,33 @@ PUBLISHED_REL = 1e-8
 PUBLISHED_ANGLE_REL = 2e-8
 
 
-class NodeProcess:
-    """The installed ``opening_node`` as a child process, its output in files."""
+#: The suite's ``twin_watch_s``: every test starts its node in a namespace of its own, so no
+#: twin can be there to find, and the default watch (5 s) would only add 5 s to each of the
+#: suite's starts. The guard's own tests (test_one_node_per_namespace.py, a signal during the
+#: start) and the starts "with nothing set" or from the shipped params file keep the default
+#: (``twin_watch_s=None``).
+SUITE_TWIN_WATCH_S = 0.0
 
-    def __init__(self, venv_bin: str, log_dir: Path, *ros_args: str) -> None:
+
+class NodeProcess:
+    """The installed ``opening_node`` as a child process, its output in files.
+
+    ``twin_watch_s`` is passed as ``-p twin_watch_s:=...`` (None: not passed, the node's
+    default).
+    """
+
+    def __init__(
+        self,
+        venv_bin: str,
+        log_dir: Path,
+        *ros_args: str,
+        twin_watch_s: Optional[float] = SUITE_TWIN_WATCH_S,
+    ) -> None:
         self.stdout_path = log_dir / 'opening_node.out'
         self.stderr_path = log_dir / 'opening_node.err'
         command = [os.path.join(venv_bin, 'opening_node')]
+        if twin_watch_s is not None:
+            ros_args = (*ros_args, '-p', f'twin_watch_s:={twin_watch_s!r}')
         if ros_args:
             command += ['--ros-args', *ros_args]
         with open(self.stdout_path, 'wb') as out, open(self.stderr_path, 'wb') as err:

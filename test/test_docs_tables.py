@@ -15,10 +15,10 @@ import re
 import pytest
 
 from parafoil_sim.dispersion.config import SCATTER_SPECS_BY_NAME
-from parafoil_sim.node.parameters import NUMERIC_BY_NAME
+from parafoil_sim.node.parameters import NUMERIC_BY_NAME, START_BY_NAME
 
 #: Every numeric parameter a table may restate: the node's and landing_dispersion's scatter.
-SPECS = {**NUMERIC_BY_NAME, **SCATTER_SPECS_BY_NAME}
+SPECS = {**NUMERIC_BY_NAME, **START_BY_NAME, **SCATTER_SPECS_BY_NAME}
 
 REPO = Path(__file__).resolve().parents[1]
 PAGES = [REPO / 'README.md', *sorted((REPO / 'docs').glob('*.md'))]

@@ -38,6 +38,8 @@ from parafoil_sim.node.parameters import (
     profile_refusal,
     refusal,
     start_overrides,
+    start_setting,
+    TWIN_WATCH_SPEC,
 )
 from parafoil_sim.node.prediction import BudgetedPredictor
 from parafoil_sim.node.services import ABORT, DEPLOY, DEPLOY_WITH_PARAMETERS, service_qos
@@ -56,13 +58,6 @@ NODE_NAME = 'parafoil_opening'
 PROG = 'opening_node'
 #: Period of /diagnostics, s.
 DIAGNOSTICS_PERIOD_S = 1.0
-
-
-#: How long a starting node watches the graph for a live node of its own name, s. Absence can
-#: only be concluded after a wait: discovery showed the first node in 0.3 to over 2.5 s on this
-#: shared machine (2.5 s missed it once in 3 runs of the test). A twin not shown by then is
-#: missed.
-TWIN_DISCOVERY_S = 5.0
 
 
 class DuplicateNodeError(UsageError):
@@ -121,7 +116,7 @@ class OpeningNode(Node):
         self._predict: Optional[BudgetedPredictor] = None
         self._prediction = None  # of the current (or last) drop
         if guard:
-            deadline_s = time.monotonic() + TWIN_DISCOVERY_S
+            deadline_s = time.monotonic() + start_setting(overrides, TWIN_WATCH_SPEC)
             # The deploy's prediction, bounded in wall time: its worker process starts now and
             # imports the model while the graph is watched (warm_up waits for it after).
             self._predict = BudgetedPredictor()

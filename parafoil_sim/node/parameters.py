@@ -48,7 +48,18 @@ from parafoil_sim.sensors.settings import (
 )
 
 NUMERIC_SPECS: tuple[InputSpec, ...] = INPUT_SPECS + SETTING_SPECS + TELEMETRY_SPECS
+#: How long a starting node watches the graph for a live node of its own name, s (read only:
+#: it acts once, at start). Absence can only be concluded after a wait: discovery showed the
+#: first node in 0.3 to over 2.5 s on this shared machine (2.5 s missed it once in 3 runs of
+#: the test), so the default is 5 s; 0 skips the watch, for a launch file (or a test suite)
+#: that gives every node its own namespace.
+TWIN_WATCH_SPEC = InputSpec(
+    'twin_watch_s', 5.0, 0.0, 60.0, 's', 'time a starting node watches the graph for its twin'
+)
+#: The node's settings read once, at start (declared read only); not drop parameters.
+START_SPECS: tuple[InputSpec, ...] = (TWIN_WATCH_SPEC,)
 NUMERIC_BY_NAME: dict[str, InputSpec] = {spec.name: spec for spec in NUMERIC_SPECS}
+START_BY_NAME: dict[str, InputSpec] = {spec.name: spec for spec in START_SPECS}
 #: What each wind-profile array holds: description and unit.
 WIND_PROFILE_DESCRIPTIONS = {
     'wind_profile_altitudes_m': ('altitudes of the wind profile rows, strictly increasing', 'm'),
@@ -76,6 +87,7 @@ def numeric_declaration(spec: InputSpec, read_only: bool = False) -> Declaration
 def declarations() -> list[Declaration]:
     """Return every parameter of the node in declaration order (model inputs first)."""
     result = [numeric_declaration(s) for s in NUMERIC_SPECS]
+    result += [numeric_declaration(s, read_only=True) for s in START_SPECS]
     for name in WIND_PROFILE_NAMES:
         description, unit = WIND_PROFILE_DESCRIPTIONS[name]
         result.append(
@@ -175,7 +187,7 @@ def as_doubles(parameters: Iterable[Parameter]) -> list[Parameter]:
     result = []
     for parameter in parameters:
         name, kind = parameter.name, parameter.type_
-        numeric = name in NUMERIC_BY_NAME or name in TARGET_SPECS_BY_NAME
+        numeric = name in NUMERIC_BY_NAME or name in START_BY_NAME or name in TARGET_SPECS_BY_NAME
         if numeric and kind == Parameter.Type.INTEGER:
             parameter = Parameter(name, Parameter.Type.DOUBLE, float(parameter.value))
         elif name in WIND_PROFILE_NAMES:
@@ -206,6 +218,17 @@ def start_overrides(parameters: Iterable[Parameter]) -> list[Parameter]:
     ]
 
 
+def start_setting(overrides: Iterable[Parameter], spec: InputSpec) -> float:
+    """The start value of the start-only setting ``spec`` (its default when not given).
+
+    ``overrides`` are the start values after :func:`refusal` accepted them.
+    """
+    for parameter in overrides:
+        if parameter.name == spec.name:
+            return float(parameter.value)
+    return float(spec.default)
+
+
 def refusal(parameters: Iterable[Parameter]) -> Optional[str]:
     """Return why ``parameters`` may not be set (the model's words), or None if they may.
 
@@ -213,7 +236,7 @@ def refusal(parameters: Iterable[Parameter]) -> Optional[str]:
     checks the inputs together again (:meth:`DropSettings.from_values`).
     """
     for parameter in parameters:
-        spec = NUMERIC_BY_NAME.get(parameter.name)
+        spec = NUMERIC_BY_NAME.get(parameter.name) or START_BY_NAME.get(parameter.name)
         value = parameter.value
         if spec is not None:
             if parameter.type_ != Parameter.Type.DOUBLE:

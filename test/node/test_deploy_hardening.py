@@ -26,8 +26,7 @@ from std_srvs.srv import Trigger
 from suite_groups import ROS_GRAPH
 
 from parafoil_sim.node.deploy_client import MAX_TIMEOUT_S
-from parafoil_sim.node.opening_node import TWIN_DISCOVERY_S
-from parafoil_sim.node.parameters import NUMERIC_SPECS
+from parafoil_sim.node.parameters import NUMERIC_SPECS, TWIN_WATCH_SPEC
 from parafoil_sim.node.services import ABORT, DEPLOY, DEPLOY_WITH_PARAMETERS, service_qos
 
 pytestmark = ROS_GRAPH
@@ -245,7 +244,7 @@ def test_a_known_rclpy_parameter_is_still_accepted(venv_bin, tmp_path):
 def test_sigterm_during_the_start_ends_it_at_once_without_ready(venv_bin, tmp_path):
     """On main SIGTERM during the twin watch took 4.2 to 5.8 s and logged ``ready:`` first."""
     graph = Graph('start_watch')
-    node = NodeProcess(venv_bin, tmp_path, '-r', '__ns:=/starting')
+    node = NodeProcess(venv_bin, tmp_path, '-r', '__ns:=/starting', twin_watch_s=None)
     try:
         # The node is on the graph from the start of its watch for a twin.
         on_graph = graph.spin_until(
@@ -267,7 +266,7 @@ def test_sigterm_during_the_start_ends_it_at_once_without_ready(venv_bin, tmp_pa
     # Before the fix the watch ran to its end and the node logged ready: first. The exit
     # itself (DDS teardown, the worker) takes 0.5 to 3.5 s on this machine, so the bound on
     # time is loose; bench/bench_attacks.py reports the time.
-    assert elapsed_s < TWIN_DISCOVERY_S, elapsed_s
+    assert elapsed_s < TWIN_WATCH_SPEC.default, elapsed_s
 
 
 def test_deploy_wait_counts_every_message_at_1khz(graph, node, venv_bin):

@@ -59,6 +59,7 @@ def test_namespace_moves_every_topic_and_service(venv_bin, tmp_path, graph):
         '__ns:=/parafoil',
         '--params-file',
         str(INSTALLED_YAML),
+        twin_watch_s=None,  # the shipped file's values, the twin watch's default among them
     )
     try:
         topics = names_in(graph, 'topics')
@@ -247,6 +248,7 @@ BAD_STARTS = {
     'negative': ('-p', 'load_mass_kg:=-250.0'),
     'nan': ('-p', 'load_mass_kg:=nan'),
     'open_end': ('-p', 'load_mass_kg:=0'),
+    'negative_watch': ('-p', 'twin_watch_s:=-1.0'),
     'a_word': ('-p', 'load_mass_kg:=heavy'),
     'dash_namespace': ('-r', '__ns:=/para-foil'),
     'space_namespace': ('-r', '__ns:=/a b'),
@@ -270,7 +272,8 @@ def test_bad_start_input_is_one_line_and_exit_2(venv_bin, tmp_path, case):
     lines = done.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith('opening_node: '), done.stderr
     assert 'Traceback' not in done.stderr
-    named = {'load_mass_kg', 'params file', 'namespace', 'node name', 'unknown ROS arguments'}
+    named = {'load_mass_kg', 'twin_watch_s', 'params file', 'namespace', 'node name'}
+    named.add('unknown ROS arguments')
     assert any(word in lines[0] for word in named), lines[0]
     if case in ('negative', 'nan', 'open_end'):
         value = float(args[1].split(':=')[1])

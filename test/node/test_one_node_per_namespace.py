@@ -21,7 +21,7 @@ def test_second_node_in_a_namespace_exits_2_naming_the_first(venv_bin, tmp_path)
     try:
         deploy = graph.node.create_client(Trigger, f'{ns}/deploy')
         assert deploy.wait_for_service(timeout_sec=20.0), first.output()
-        second = NodeProcess(venv_bin, tmp_path / 'second', '-r', f'__ns:={ns}')
+        second = NodeProcess(venv_bin, tmp_path / 'second', '-r', f'__ns:={ns}', twin_watch_s=None)
         assert second.process.wait(timeout=30.0) == 2, second.output()
         message = second.stderr().strip()
         assert message == (
@@ -32,7 +32,7 @@ def test_second_node_in_a_namespace_exits_2_naming_the_first(venv_bin, tmp_path)
         # The first still answers, alone; a node in another namespace starts.
         assert first.alive()
         assert graph.trigger(f'{ns}/abort').message.startswith('refused: no drop is active')
-        other = NodeProcess(venv_bin, tmp_path / 'other', '-r', f'__ns:={ns}_b')
+        other = NodeProcess(venv_bin, tmp_path / 'other', '-r', f'__ns:={ns}_b', twin_watch_s=None)
         abort_b = graph.node.create_client(Trigger, f'{ns}_b/abort')
         assert abort_b.wait_for_service(timeout_sec=20.0), other.output()
         assert other.alive()
