@@ -17,7 +17,8 @@ from parafoil_sim.model.guided import GuidedInputs
 from parafoil_sim.model.guided_stepper import GuidedStepper
 from parafoil_sim.model.parameters import OpeningInputs
 from parafoil_sim.model.stepper import GLIDE_STEP_S, OpeningStepper, Phase, phase_of
-from parafoil_sim.node.drop_session import DropSession, DropSettings
+from parafoil_sim.node.drop_session import DropSession
+from parafoil_sim.node.drop_settings import DropSettings
 from parafoil_sim.sensors.settings import TelemetrySettings
 
 INPUTS = OpeningInputs()

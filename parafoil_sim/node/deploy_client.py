@@ -42,7 +42,7 @@ from std_srvs.srv import Trigger
 from parafoil_sim import topics
 from parafoil_sim.cli import ExitStatus, OneLineParser, option_name, UsageError
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError, InputSpec
-from parafoil_sim.node.drop_session import FINAL_PHASES, IDLE, LANDED
+from parafoil_sim.node.drop_settings import FINAL_PHASES, IDLE, LANDED
 from parafoil_sim.node.parameters import NUMERIC_SPECS
 from parafoil_sim.node.services import ABORT, DEPLOY_WITH_PARAMETERS, service_qos
 from parafoil_sim.ros_compat import (

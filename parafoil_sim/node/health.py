@@ -11,7 +11,8 @@ import enum
 from typing import Optional
 
 from parafoil_sim.node.brake_commands import BrakeCommands
-from parafoil_sim.node.drop_session import DropSession, IDLE
+from parafoil_sim.node.drop_session import DropSession
+from parafoil_sim.node.drop_settings import IDLE
 
 STATUS_NAME = 'parafoil_opening: drop'
 #: WARN below this fraction of update_rate_hz.

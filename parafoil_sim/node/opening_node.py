@@ -21,16 +21,11 @@ from std_srvs.srv import Trigger
 
 from parafoil_sim import topics
 from parafoil_sim.cli import UsageError
+from parafoil_sim.model.stepper import Phase
 from parafoil_sim.model.warm_up import warm_up
 from parafoil_sim.node.brake_commands import BrakeCommands
-from parafoil_sim.node.drop_session import (
-    DropSession,
-    DropSettings,
-    IDLE,
-    LANDED,
-    Phase,
-    Tick,
-)
+from parafoil_sim.node.drop_session import DropSession, Tick
+from parafoil_sim.node.drop_settings import DropSettings, IDLE, LANDED
 from parafoil_sim.node.health import drop_status
 from parafoil_sim.node.parameters import (
     as_doubles,

@@ -2,7 +2,7 @@
 
 One list for each: the model inputs come from :data:`parafoil_sim.model.parameters.INPUT_SPECS`
 and the node's numeric settings are
-:data:`parafoil_sim.node.drop_session.SETTING_SPECS` (the same :class:`InputSpec` type, so
+:data:`parafoil_sim.node.drop_settings.SETTING_SPECS` (the same :class:`InputSpec` type, so
 they are checked the same way). :func:`declarations` turns both into ROS parameters.
 
 Every route that sets a parameter (``-p``, a params file, ``set_parameters``,
@@ -28,7 +28,7 @@ from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.parameter import Parameter
 
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError, InputSpec
-from parafoil_sim.node.drop_session import (
+from parafoil_sim.node.drop_settings import (
     CHILD_FRAME_ID,
     FRAME_ID_DEFAULT,
     PUBLISH_CLOCK_DEFAULT,

@@ -15,7 +15,8 @@ from multiprocessing.connection import Connection
 from typing import Callable, Optional
 
 from parafoil_sim.model.warm_up import warm_up_snatch
-from parafoil_sim.node.drop_session import DropSettings, predict, Prediction
+from parafoil_sim.node.drop_session import predict, Prediction
+from parafoil_sim.node.drop_settings import DropSettings
 
 #: Longest wait of the deploy callback for the prediction, s: with the spin loop's 0.1 s and
 #: the node's shutdown (0.3 s measured) this keeps abort, the parameter services and SIGTERM

@@ -40,7 +40,8 @@ from sensor_msgs.msg import (
 from std_msgs.msg import Float64, String
 
 from parafoil_sim import topics
-from parafoil_sim.node.drop_session import CHILD_FRAME_ID, DropSettings, GroundTrack, Tick
+from parafoil_sim.node.drop_session import GroundTrack, Tick
+from parafoil_sim.node.drop_settings import CHILD_FRAME_ID, DropSettings
 from parafoil_sim.node.health import DropStatus, STATUS_NAME
 from parafoil_sim.sensors.landing import LandingSummary
 

@@ -35,7 +35,8 @@ from parafoil_sim.model.parameters import (
 )
 from parafoil_sim.model.solver import simulate_drop
 from parafoil_sim.model.stepper import GLIDE_STEP_S, opening_step_s, OpeningStepper
-from parafoil_sim.node.drop_session import DropSession, DropSettings, SETTINGS_BY_NAME
+from parafoil_sim.node.drop_session import DropSession
+from parafoil_sim.node.drop_settings import DropSettings, SETTINGS_BY_NAME
 
 #: Wall time one drop may take before the example fails, s (a hang detector; see above).
 BUDGET_S = 60.0

@@ -203,7 +203,8 @@ def test_the_riser_force_carries_the_snatch():
 
 
 def test_the_deploy_reply_and_diagnostics_give_the_snatch():
-    from parafoil_sim.node.drop_session import DropSession, DropSettings, predict
+    from parafoil_sim.node.drop_session import DropSession, predict
+    from parafoil_sim.node.drop_settings import DropSettings
     from parafoil_sim.node.health import drop_status
 
     plain = predict(DropSettings())

@@ -16,7 +16,7 @@ import pytest
 from std_srvs.srv import Trigger
 from suite_groups import ROS_GRAPH
 
-from parafoil_sim.node.drop_session import DropSettings
+from parafoil_sim.node.drop_settings import DropSettings
 from parafoil_sim.node.prediction import BudgetedPredictor, PREDICTION_BUDGET_S, PredictionRefused
 
 pytestmark = ROS_GRAPH

@@ -17,7 +17,8 @@ from parafoil_sim.model.parameters import INPUT_SPECS, InputError, OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
 from parafoil_sim.model.stepper import opening_step_s
 from parafoil_sim.node.deploy_client import build_parser, node_namespace_of, option_name
-from parafoil_sim.node.drop_session import DropSession, DropSettings, predict, WIND_PROFILE_NAMES
+from parafoil_sim.node.drop_session import DropSession, predict
+from parafoil_sim.node.drop_settings import DropSettings, WIND_PROFILE_NAMES
 from parafoil_sim.node.parameters import as_doubles, declarations, NUMERIC_SPECS, refusal
 
 EPOCH_NS = 1_700_000_000_123_456_789

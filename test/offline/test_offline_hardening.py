@@ -17,7 +17,7 @@ from parafoil_sim.model.parameters import (
     OpeningInputs,
     SPECS_BY_NAME,
 )
-from parafoil_sim.node.drop_session import SETTINGS_BY_NAME
+from parafoil_sim.node.drop_settings import SETTINGS_BY_NAME
 
 #: Bytes no YAML reader can decode: a NUL, invalid UTF-8 lead bytes.
 BINARY = bytes([0x00, 0xFF, 0xFE, 0x9C, 0x80, 0xC3, 0x28]) * 64

@@ -301,7 +301,7 @@ def test_a_configured_wind_past_its_bound_is_refused(venv_bin, tmp_path):
 
 def test_the_node_refuses_the_same_wind():
     """The node's drop settings build the same GuidedInputs: one bound for every tool."""
-    from parafoil_sim.node.drop_session import DropSettings
+    from parafoil_sim.node.drop_settings import DropSettings
 
     with pytest.raises(InputError, match=r'wind_north_mps = -1000 m/s is outside \[-120, 120\]'):
         DropSettings.from_values({'wind_north_mps': -1000.0})

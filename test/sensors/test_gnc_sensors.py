@@ -18,12 +18,8 @@ from sensor_oracles import CLAIMED_FIX_ERROR_M, enu_m, field_enu
 from parafoil_sim.model.guided import GuidedInputs, WindProfile
 from parafoil_sim.model.guided_stepper import GuidedStepper
 from parafoil_sim.model.parameters import InputError, OpeningInputs
-from parafoil_sim.node.drop_session import (
-    DropSession,
-    DropSettings,
-    PATH_PERIOD_S,
-    PATH_SPACING_S,
-)
+from parafoil_sim.node.drop_session import DropSession, PATH_PERIOD_S, PATH_SPACING_S
+from parafoil_sim.node.drop_settings import DropSettings
 from parafoil_sim.node.parameters import as_doubles, refusal, start_overrides
 from parafoil_sim.node.telemetry_messages import TickMessages
 from parafoil_sim.sensors.landing import LandingSummary

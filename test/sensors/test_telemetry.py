@@ -16,7 +16,8 @@ from parafoil_sim.model.atmosphere import G0_MPS2, pressure_pa
 from parafoil_sim.model.dynamics import Stage
 from parafoil_sim.model.parameters import InputError, OpeningInputs
 from parafoil_sim.model.stepper import OpeningStepper
-from parafoil_sim.node.drop_session import DropSession, DropSettings
+from parafoil_sim.node.drop_session import DropSession
+from parafoil_sim.node.drop_settings import DropSettings
 from parafoil_sim.node.health import drop_status, Level
 from parafoil_sim.sensors.noise import SensorNoise
 from parafoil_sim.sensors.settings import TELEMETRY_SPECS, TelemetrySettings

@@ -9,7 +9,8 @@ from paths import REPO
 import pytest
 
 from parafoil_sim import message_definitions, topics
-from parafoil_sim.node.drop_session import DropSession, DropSettings, FRAME_ID_DEFAULT
+from parafoil_sim.node.drop_session import DropSession
+from parafoil_sim.node.drop_settings import DropSettings, FRAME_ID_DEFAULT
 from parafoil_sim.node.telemetry_messages import TickMessages
 from parafoil_sim.recorder import settings
 
