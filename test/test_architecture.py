@@ -8,6 +8,8 @@ to fail on a snippet that breaks its rule, so that a pass means something.
 import ast
 import math
 from pathlib import Path
+import subprocess
+import sys
 
 import pytest
 
@@ -432,3 +434,30 @@ def test_columns_follow_the_spec_list():
     inputs = OpeningInputs()
     assert inputs.row() == tuple(spec.default for spec in INPUT_SPECS)
     assert [field for field in OpeningInputs.__dataclass_fields__] == list(INPUT_ORDER)
+
+
+# The ROS executables that fly nothing start without the solvers: scipy.integrate cost
+# ``deploy`` 0.8 of its 2.7 s when it came in through node/drop_session.py (issue 25). Each
+# module is imported in a fresh interpreter; the check is shown to find the import by the
+# node, which does need the solver.
+SOLVER_MODULE = 'scipy.integrate'
+WITHOUT_SOLVER = ('parafoil_sim.node.deploy_client', 'parafoil_sim.node.homing_guidance')
+
+
+def imports_in_a_fresh_interpreter(module: str) -> set:
+    done = subprocess.run(
+        [sys.executable, '-c', f'import sys, {module}; print(" ".join(sys.modules))'],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return set(done.stdout.split())
+
+
+@pytest.mark.parametrize('module', WITHOUT_SOLVER)
+def test_clients_import_no_solver(module):
+    assert SOLVER_MODULE not in imports_in_a_fresh_interpreter(module)
+
+
+def test_the_solver_import_check_finds_the_node_s():
+    assert SOLVER_MODULE in imports_in_a_fresh_interpreter('parafoil_sim.node.opening_node')
