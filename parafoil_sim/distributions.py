@@ -223,6 +223,31 @@ class Scatter:
         return out
 
 
+class ScatterStudy:
+    """A study configuration whose varied and held inputs are one :class:`Scatter`.
+
+    Mixed into the frozen configuration dataclasses (``LoadsConfig``, ``StudyConfig``), which
+    declare the field ``scatter``; these are its views, written once.
+    """
+
+    scatter: Scatter
+
+    @property
+    def inputs(self) -> tuple[InputDistribution, ...]:
+        """The varied inputs and their distributions, in column order."""
+        return self.scatter.inputs
+
+    @property
+    def base(self) -> OpeningInputs:
+        """The held inputs (every input not varied)."""
+        return self.scatter.base
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Names of the varied inputs, in column order."""
+        return self.scatter.names
+
+
 def outside(spec: InputSpec, values: np.ndarray) -> np.ndarray:
     """Which ``values`` the input's specification refuses (NaN, infinite, out of bounds)."""
     bad = ~np.isfinite(values)

@@ -29,14 +29,14 @@ from ..cli import (
     read_yaml_file,
     refuse_unknown_keys,
 )
-from ..distributions import InputDistribution, parse_scatter, Scatter
-from ..model.parameters import GLIDE_DURATION_SPEC, InputError, OpeningInputs
+from ..distributions import parse_scatter, Scatter, ScatterStudy
+from ..model.parameters import GLIDE_DURATION_SPEC, InputError
 
 _TOP_LEVEL_KEYS = {'inputs', 'fixed', 'samples', 'seed', 'limit_load_n', 'glide_duration_s'}
 
 
 @dataclass(frozen=True)
-class LoadsConfig:
+class LoadsConfig(ScatterStudy):
     """A checked design-load study: varied and held inputs, optional run settings."""
 
     scatter: Scatter
@@ -45,21 +45,6 @@ class LoadsConfig:
     limit_load_n: Optional[float] = None
     glide_duration_s: float = 10.0
     source: str = ''
-
-    @property
-    def inputs(self) -> tuple[InputDistribution, ...]:
-        """The varied inputs and their distributions, the columns of the samples."""
-        return self.scatter.inputs
-
-    @property
-    def base(self) -> OpeningInputs:
-        """The held inputs (every input not varied)."""
-        return self.scatter.base
-
-    @property
-    def names(self) -> tuple[str, ...]:
-        """Names of the varied inputs, the columns of the samples."""
-        return self.scatter.names
 
     def sample(self, rng: np.random.Generator, size: int) -> np.ndarray:
         """``(size, D)`` draws in the inputs' units; a draw outside a bound is drawn again."""

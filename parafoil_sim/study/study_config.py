@@ -25,12 +25,11 @@ from ..cli import (
     read_yaml_file,
     refuse_unknown_keys,
 )
-from ..distributions import InputDistribution, parse_scatter, Scatter
+from ..distributions import parse_scatter, Scatter, ScatterStudy
 from ..model.parameters import (
     DEFAULT_GLIDE_DURATION_S,
     GLIDE_DURATION_SPEC,
     InputError,
-    OpeningInputs,
 )
 
 _TOP_LEVEL_KEYS = {
@@ -45,7 +44,7 @@ _TOP_LEVEL_KEYS = {
 
 
 @dataclass(frozen=True)
-class StudyConfig:
+class StudyConfig(ScatterStudy):
     """A validated study: the varied and held inputs and the sampling settings."""
 
     scatter: Scatter
@@ -55,21 +54,6 @@ class StudyConfig:
     conf_level: float = 0.95
     glide_duration_s: float = DEFAULT_GLIDE_DURATION_S
     source: str = ''
-
-    @property
-    def inputs(self) -> tuple[InputDistribution, ...]:
-        """The varied inputs and their distributions, in column order."""
-        return self.scatter.inputs
-
-    @property
-    def base(self) -> OpeningInputs:
-        """The held inputs (every input not varied)."""
-        return self.scatter.base
-
-    @property
-    def names(self) -> tuple[str, ...]:
-        """Names of the varied inputs, in column order."""
-        return self.scatter.names
 
     def to_physical(self, unit_samples: np.ndarray) -> np.ndarray:
         """Map an ``(N, D)`` array of unit-hypercube samples to the inputs' units."""
