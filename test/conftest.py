@@ -1,7 +1,9 @@
 """Session-wide isolation: every test session gets its own DDS domain on localhost only."""
 
 import importlib
+from importlib import metadata
 import os
+from pathlib import Path
 import pkgutil
 import random
 import sys
@@ -12,6 +14,28 @@ import sys
 os.environ['ROS_DOMAIN_ID'] = str(random.SystemRandom().randint(1, 232))
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+# Fast DDS's reliable writers heartbeat every 3 s by default, and a reader acknowledges a
+# sample only in answer to a heartbeat: a test that waits for each sample it sends to be
+# acknowledged by the node (wait_for_all_acked: exact counts, nothing replaced in a keep-last
+# history) waited up to 3 s a sample, 12 s for four. The suite's profile sets 50 ms (the
+# writers of the tests and of the nodes they start; the ROS QoS is still rmw's). Fast DDS 3
+# (Kilted) reads FASTDDS_DEFAULT_PROFILES_FILE and has its own schema; 2.x (Jazzy) the other.
+# A profile the caller set is kept.
+
+
+def _fast_dds_major() -> int:
+    """Fast DDS's major version: the wheel ros-fastdds (3.x) or ros-fastrtps (2.x)."""
+    try:
+        return int(metadata.version('ros-fastdds').split('.')[0])
+    except metadata.PackageNotFoundError:
+        return int(metadata.version('ros-fastrtps').split('.')[0])
+
+
+_FAST_DDS_MAJOR = _fast_dds_major()
+os.environ.setdefault(
+    'FASTDDS_DEFAULT_PROFILES_FILE' if _FAST_DDS_MAJOR >= 3 else 'FASTRTPS_DEFAULT_PROFILES_FILE',
+    str(Path(__file__).parent / 'fastdds' / f'writers_fastdds{min(_FAST_DDS_MAJOR, 3)}.xml'),
+)
 os.environ.setdefault('MPLBACKEND', 'Agg')
 # The PyPI ROS 2 wheels keep their ament index in the environment prefix.
 if not os.environ.get('AMENT_PREFIX_PATH'):

@@ -15,7 +15,7 @@ import pytest
 from suite_groups import ROS_GRAPH
 
 #: Folders of test/ that hold no tests of a package folder.
-NOT_MIRRORS = {'cross_distro', 'mutation', 'live_client', '__pycache__'}
+NOT_MIRRORS = {'cross_distro', 'mutation', 'live_client', 'fastdds', '__pycache__'}
 #: What starts a ROS graph or process in a test module: the helpers of node_helpers that make
 #: one, an rclpy context of its own, or an installed ROS executable started by path.
 ROS_HELPERS = {'Graph', 'NodeProcess', 'node_and_graph', 'node_in', 'watching', 'start_deploy'}
