@@ -39,6 +39,7 @@ from .outputs import (
     OUTPUTS_BY_NAME,
 )
 from .parameters import (
+    check_apparent_mass,
     check_ground_below_deploy,
     check_snatch_mass,
     check_wing_loading,
@@ -137,6 +138,7 @@ def checked_samples(samples: np.ndarray, names: Sequence[str], base: OpeningInpu
         column.get('snatch_speed_mps', base.snatch_speed_mps),
         column.get('parafoil_mass_kg', base.parafoil_mass_kg),
     )
+    check_apparent_mass(column.get('apparent_mass', base.apparent_mass))
     return x
 
 

@@ -211,6 +211,40 @@ INPUT_SPECS: tuple[InputSpec, ...] = (
     # Textile lines damp a few to 30 % of critical; 0.9 keeps the spring underdamped, where
     # the snatch has the closed form of docs/model.md.
     _spec('line_damping_ratio', 0.1, 0.0, 0.9, '1', 'damping ratio zeta of the line spring'),
+    # --- the rigid-body descent (docs/rigid_body.md; the contract rigid_body.md), used by
+    # descent_model = rigid_body only. Defaults: Yakimenko's small airdrop system, whose
+    # geometry every canopy takes by similarity. Ram-air canopies have aspect ratios of 1.5 to
+    # 4 and lines of 0.4 to 1.5 spans; the bounds leave margin both sides.
+    _spec('aspect_ratio', 2.35, 1.0, 5.0, '1', 'canopy span over chord'),
+    _spec(
+        'line_length_ratio',
+        0.5319,
+        0.2,
+        2.0,
+        '1',
+        'height of the canopy above the centre of mass over the span',
+    ),
+    # From no load drag to a load as draggy as the canopy's area.
+    _spec('payload_drag_area_ratio', 0.128, 0.0, 1.0, '1', 'load drag area over canopy area'),
+    # 0 or 1 (check_apparent_mass): the Lissaman-Brown apparent mass off or on.
+    _spec('apparent_mass', 1.0, 0.0, 1.0, '1', 'Lissaman-Brown apparent mass on (1) or off (0)'),
+    # The coefficients, per rad where they take an angle: wide around the values published
+    # for ram-air canopies, with the sign of every damping and restoring term kept (a wrong
+    # sign flies a divergent body that may never land), CD0 > 0 and CLa > 0 (a glide).
+    _spec('CL0', 0.24, -0.5, 1.0, '1', 'lift coefficient at zero angle of attack'),
+    _spec('CLa', 2.14, 0.5, 6.0, '1', 'lift coefficient per rad of angle of attack'),
+    _spec('CLds', 0.167, -1.0, 1.0, '1', 'lift coefficient per unit of symmetric brake'),
+    _spec('CD0', 0.12, 0.03, 1.0, '1', 'drag coefficient at zero angle of attack'),
+    _spec('CDa2', 0.33, 0.0, 5.0, '1', 'drag coefficient per rad^2 of angle of attack'),
+    _spec('CDds', 0.043, 0.0, 1.0, '1', 'drag coefficient per unit of symmetric brake'),
+    _spec('CYb', -0.23, -2.0, 0.0, '1', 'side force coefficient per rad of sideslip'),
+    _spec('Clp', -0.84, -5.0, -0.01, '1', 'roll damping coefficient'),
+    _spec('Clda', -0.005, -0.1, 0.1, '1', 'roll moment coefficient per unit of asymmetric brake'),
+    _spec('Cm0', 0.1, -0.5, 0.5, '1', 'pitch moment coefficient at zero angle of attack'),
+    _spec('Cma', -0.72, -5.0, 0.0, '1', 'pitch moment coefficient per rad of angle of attack'),
+    _spec('Cmq', -1.49, -10.0, 0.0, '1', 'pitch damping coefficient'),
+    _spec('Cnr', -0.27, -2.0, -0.01, '1', 'yaw damping coefficient'),
+    _spec('Cnda', 0.0115, 0.0, 0.1, '1', 'yaw moment coefficient per unit of asymmetric brake'),
 )
 
 #: Wing loading (load_mass_kg + parafoil_mass_kg) / canopy_area_m2, kg/m^2: ram-air systems
@@ -274,6 +308,35 @@ def check_snatch_mass(snatch_speed_mps: Any, parafoil_mass_kg: Any) -> None:
             f'{where}snatch_speed_mps = {float(np.broadcast_to(speed, bad.shape)[row]):g} m/s'
             ' needs a canopy mass: parafoil_mass_kg must be > 0'
         )
+
+
+def check_apparent_mass(apparent_mass: Any) -> None:
+    """Raise :class:`InputError` unless ``apparent_mass`` is 0 or 1 (off or on).
+
+    Takes floats or arrays (one element per drop; the message names the first bad row).
+    """
+    value = np.atleast_1d(np.asarray(apparent_mass, dtype=float))
+    bad = ~((value == 0.0) | (value == 1.0))
+    if bad.any():
+        row = int(np.argmax(bad))
+        where = f'row {row}: ' if bad.size > 1 else ''
+        raise InputError(f'{where}apparent_mass = {float(value[row]):g} must be 0 or 1')
+
+
+#: The descent after full opening (rigid_body.md): the point mass of the guided descent (the
+#: default, today's numbers to the bit) or the six-degree-of-freedom rigid body. A setting of
+#: the flight, not a model input: the opening, and so the batch, is the same in both.
+DESCENT_MODELS: tuple[str, ...] = ('point_mass', 'rigid_body')
+DESCENT_MODEL_DEFAULT = 'point_mass'
+
+
+def check_descent_model(descent_model: Any) -> str:
+    """Return ``descent_model`` if it is one of :data:`DESCENT_MODELS`, else raise."""
+    if descent_model not in DESCENT_MODELS:
+        raise InputError(
+            f'descent_model = {descent_model!r} is not one of {", ".join(DESCENT_MODELS)}'
+        )
+    return descent_model
 
 
 SPECS_BY_NAME: dict[str, InputSpec] = {spec.name: spec for spec in INPUT_SPECS}

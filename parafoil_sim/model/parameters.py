@@ -13,6 +13,7 @@ from typing import Any, Mapping
 
 from .dynamics import DropConstants, nominal_diameter_m
 from .input_specs import (
+    check_apparent_mass,
     check_ground_below_deploy,
     check_snatch_mass,
     check_wing_loading,
@@ -42,6 +43,7 @@ __all__ = [
     'OpeningInputs',
     'SPECS_BY_NAME',
     'WING_LOADING_BOUNDS_KGPM2',
+    'check_apparent_mass',
     'check_ground_below_deploy',
     'check_snatch_mass',
     'check_wing_loading',
@@ -73,6 +75,7 @@ class OpeningInputs:
         check_wing_loading(self.total_mass_kg, self.canopy_area_m2)
         check_ground_below_deploy(self.ground_altitude_m, self.deploy_altitude_m)
         check_snatch_mass(self.snatch_speed_mps, self.parafoil_mass_kg)
+        check_apparent_mass(self.apparent_mass)
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any]) -> 'OpeningInputs':
