@@ -15,6 +15,7 @@ import math
 from typing import NamedTuple, Optional
 
 from .model.guided import GuidedInputs, GuidedSample
+from .model.input_specs import DESCENT_MODEL_DEFAULT
 from .model.parameters import OpeningInputs
 from .model.plant import make_plant, Plant
 from .model.stepper import DEFAULT_STEP_S, Phase, phase_of
@@ -48,6 +49,8 @@ class Flight:
     opening_step_s
         The plant's step through the opening, s (the node's is
         :func:`parafoil_sim.model.stepper.opening_step_s`).
+    descent_model
+        ``point_mass`` (the default) or ``rigid_body`` (:func:`.model.plant.make_plant`).
     """
 
     def __init__(
@@ -56,11 +59,12 @@ class Flight:
         settings: Optional[TelemetrySettings] = None,
         guided: Optional[GuidedInputs] = None,
         opening_step_s: float = DEFAULT_STEP_S,
+        descent_model: str = DESCENT_MODEL_DEFAULT,
     ) -> None:
         self.inputs = inputs
         self.settings = settings or TelemetrySettings()
         self.guided = self.settings.guided_inputs() if guided is None else guided
-        self.plant: Plant = make_plant(inputs, self.guided, opening_step_s)
+        self.plant: Plant = make_plant(inputs, self.guided, opening_step_s, descent_model)
         self.telemetry = Telemetry(inputs, self.settings, kinematics=self.plant.kinematics)
 
     def step(self, t_s: float, tick: int) -> FlightStep:

@@ -1,11 +1,11 @@
 """The one definition compiled: numba over :mod:`.dynamics` and the engines' loops.
 
 Nothing is rewritten for speed. Each function named in ``dynamics.COMPILED``,
-``guided.COMPILED`` and ``kernels.COMPILED`` is compiled from its own code object, in a
-namespace where the functions it calls are their compiled selves (and ``prange`` is
-numba's), so the compiled model is the Python definition, evaluated by LLVM. A specialised
-copy (``kernels.SPECIALISED``: the batch's peak-only loop) is the same code compiled again
-with some module constants frozen, never a second text. ``cache=True``
+``guided.COMPILED``, ``kernels.COMPILED`` and ``rigid_body.COMPILED`` is compiled from its
+own code object, in a namespace where the functions it calls are their compiled selves
+(and ``prange`` is numba's), so the compiled model is the Python definition, evaluated by
+LLVM. A specialised copy (``kernels.SPECIALISED``: the batch's peak-only loop) is the same
+code compiled again with some module constants frozen, never a second text. ``cache=True``
 keeps the machine code next to the sources (or in numba's user cache when that is not
 writable), so a command pays the compilation once per install and afterwards only loads it.
 
@@ -23,7 +23,7 @@ from pathlib import Path
 import sys
 import types
 
-from . import atmosphere, dynamics, guided, input_specs, kernels
+from . import atmosphere, dynamics, guided, input_specs, kernels, rigid_body
 
 
 def _import_numba():
@@ -54,7 +54,8 @@ def cache_dir() -> Path:
     ``__pycache__`` beside the sources when writable, else ``$NUMBA_CACHE_DIR`` or
     ``~/.cache/parafoil_sim``.
     """
-    sources = (atmosphere, input_specs, dynamics, guided, kernels, sys.modules[__name__])
+    sources = (atmosphere, input_specs, dynamics, guided, kernels, rigid_body)
+    sources += (sys.modules[__name__],)
     digest = hashlib.sha256(b''.join(Path(m.__file__).read_bytes() for m in sources))
     name = f'numba-{digest.hexdigest()[:16]}'
     here = Path(__file__).resolve().parent / '__pycache__'
@@ -119,6 +120,7 @@ def _compile_all(compiled, overrides, jit, prange) -> None:
         (dynamics, dynamics.COMPILED, (), dynamics.INLINED),
         (guided, guided.COMPILED, (), ()),
         (kernels, kernels.COMPILED, kernels.PARALLEL, ()),
+        (rigid_body, rigid_body.COMPILED, (), ()),
     ):
         namespace = dict(vars(module))
         namespace.update(compiled)
@@ -172,5 +174,6 @@ def plain_python() -> Engine:
     functions = {name: getattr(dynamics, name) for name in dynamics.COMPILED}
     functions.update({name: getattr(guided, name) for name in guided.COMPILED})
     functions.update({name: getattr(kernels, name) for name in kernels.COMPILED})
+    functions.update({name: getattr(rigid_body, name) for name in rigid_body.COMPILED})
     functions.update(_specialised(functions, {}, lambda function, parallel=False: function, range))
     return Engine(**functions)

@@ -3,18 +3,19 @@
 The node's drop (:class:`parafoil_sim.node.drop_session.DropSession`) and the offline
 closed loop (:func:`parafoil_sim.guidance.flight.fly_guided`) both fly a
 :class:`parafoil_sim.flight_loop.Flight`, which steps a :class:`Plant` made by
-:func:`make_plant`. Today's plant is the point mass of the guided descent
-(:class:`.guided_stepper.GuidedStepper`); a second descent model (the rigid body of
-``rigid_body.md``) is a second class with this interface and a second branch of
-:func:`make_plant`, and the node and the offline tools fly it with no other change.
+:func:`make_plant`. The plant is the point mass of the guided descent
+(:class:`.guided_stepper.GuidedStepper`) or, with ``descent_model = 'rigid_body'``, the rigid
+body (:class:`.rigid_stepper.RigidBodyStepper`): the same interface, one branch each.
 """
 
 from typing import Protocol
 
 from .guided import GuidedInputs, GuidedSample
 from .guided_stepper import GuidedStepper
+from .input_specs import check_descent_model, DESCENT_MODEL_DEFAULT
 from .kinematics import KinematicsSource
 from .parameters import OpeningInputs
+from .rigid_stepper import RigidBodyStepper
 from .stepper import GLIDE_STEP_S
 
 
@@ -53,9 +54,17 @@ class Plant(Protocol):
         ...
 
 
-def make_plant(inputs: OpeningInputs, guided: GuidedInputs, opening_step_s: float) -> Plant:
+def make_plant(
+    inputs: OpeningInputs,
+    guided: GuidedInputs,
+    opening_step_s: float,
+    descent_model: str = DESCENT_MODEL_DEFAULT,
+) -> Plant:
     """The plant of one drop: steps of ``opening_step_s`` through the opening, then the glide's.
 
-    The glide step is the stepper's (:data:`.stepper.GLIDE_STEP_S`).
+    The glide step is the stepper's (:data:`.stepper.GLIDE_STEP_S`); ``descent_model`` one of
+    :data:`.input_specs.DESCENT_MODELS`.
     """
+    if check_descent_model(descent_model) == 'rigid_body':
+        return RigidBodyStepper(inputs, guided, step_s=opening_step_s, glide_step_s=GLIDE_STEP_S)
     return GuidedStepper(inputs, guided, step_s=opening_step_s, glide_step_s=GLIDE_STEP_S)

@@ -1,0 +1,278 @@
+"""One rigid-body drop stepped in simulated time: the second plant of the flight loop.
+
+:class:`RigidBodyStepper` flies the opening as the point mass does (a
+:class:`.guided_stepper.GuidedStepper`, the paper's model) and, at full opening (t_f2), the
+body of :mod:`.rigid_body` from the point mass's state there (:func:`start_state`): fixed
+RK4 steps (:func:`.rigid_body.rigid_advance`, compiled by :mod:`.compiled`), cut at a row of
+the wind profile and at touchdown of the load, ending exactly on the requested time. Its
+:attr:`~RigidBodyStepper.kinematics` is the truth the sensors read, from the body's own
+state: at the load W, orientation and rates the body's (``parafoil`` is the body, FLU).
+"""
+
+from dataclasses import dataclass
+import math
+from typing import Optional
+
+import numpy as np
+
+from . import compiled
+from .atmosphere import density_at_kgpm3
+from .dynamics import FULLY_OPEN, Stage
+from .guided import GuidedInputs, GuidedSample, wind_at, wind_layer
+from .guided_stepper import GuidedStepper
+from .kinematics import body_axes, Kinematics, orientation_xyzw
+from .parameters import InputError, OpeningInputs
+from .rigid_body import climb_rate_mps, RigidConstants, rotation, STATE_SIZE
+from .stepper import DEFAULT_STEP_S, GLIDE_STEP_S
+
+
+@dataclass(frozen=True)
+class RigidBodySample(GuidedSample):
+    """A state of the rigid body: the guided sample's fields of O, and the body's state.
+
+    ``velocity_mps``, ``path_angle_rad``, ``heading_rad`` are those of O's velocity through
+    the air, ``bank_rad`` the roll, ``acceleration_mps2`` the rate of the airspeed and
+    ``opening_force_n`` the magnitude of the force the risers put on the load.
+    ``body_state`` is the 13 components of :mod:`.rigid_body`.
+    """
+
+    body_state: tuple = ()
+
+    @property
+    def roll_rad(self) -> float:
+        """Roll phi, rad, positive right wing down."""
+        return self.body_state[3]
+
+    @property
+    def pitch_rad(self) -> float:
+        """Pitch theta, rad, positive nose up."""
+        return self.body_state[4]
+
+    @property
+    def yaw_rad(self) -> float:
+        """Yaw psi, rad, clockwise from north."""
+        return self.body_state[5]
+
+    @property
+    def body_rates_radps(self) -> tuple[float, float, float]:
+        """``(p, q, r)`` in body axes (FRD), rad/s."""
+        return tuple(self.body_state[9:12])
+
+
+def start_state(sample: GuidedSample) -> np.ndarray:
+    """The body's state at full opening from the point mass's (rigid_body.md, "When it flies").
+
+    O at the point mass's position, roll and pitch 0, yaw the heading, the velocity through
+    the air ``(v cos(theta), 0, v sin(theta))`` in body axes, rates 0, s carried on.
+    """
+    v, theta = sample.velocity_mps, sample.path_angle_rad
+    y = np.zeros(STATE_SIZE)
+    y[0], y[1], y[2] = sample.north_m, sample.east_m, sample.altitude_m
+    y[5] = sample.heading_rad
+    y[6], y[8] = v * math.cos(theta), v * math.sin(theta)
+    y[12] = sample.downrange_m
+    return y
+
+
+class RigidBodyTruth:
+    """The derived quantities of one body state: accelerations, loads, angles (body FRD).
+
+    ``accel_o`` is O's acceleration over ground, ``accel_w`` W's, ``specific_force`` W's
+    ``a_W - g``, ``riser_force`` ``m_w (a_W - g) - F_W`` (all in body axes), with the
+    slopes of the state, the canopy's lift and drag, alpha and beta.
+    """
+
+    def __init__(self, y, c: RigidConstants, g, left: float, right: float, engine) -> None:
+        y = np.asarray(y, dtype=float)
+        layer = wind_layer(float(y[2]), climb_rate_mps(y), g)
+        self.slopes = engine.rigid_slopes(layer, y, c, g, left, right)
+        rho = density_at_kgpm3(float(y[2]))
+        _, _, self.alpha, self.beta, self.lift_n, self.drag_n = engine.body_loads(
+            y, rho, c, left, right
+        )
+        rot = np.array(rotation(y[3], y[4], y[5])).reshape(3, 3)
+        _, _, dwe_dh, dwn_dh = wind_at(float(y[2]), layer, g)
+        dh = self.slopes[2]
+        air_accel = rot.T @ np.array((dwn_dh * dh, dwe_dh * dh, 0.0))
+        va, omega = y[6:9], y[9:12]
+        dva, domega = self.slopes[6:9], self.slopes[9:12]
+        self.accel_o = dva + np.cross(omega, va) + air_accel
+        w_point = np.array((0.0, 0.0, c.load_z_m))
+        self.accel_w = (
+            self.accel_o + np.cross(domega, w_point) + np.cross(omega, np.cross(omega, w_point))
+        )
+        gravity = rot.T @ np.array((0.0, 0.0, c.gravity_mps2))
+        self.specific_force = self.accel_w - gravity
+        v_w = va + np.cross(omega, w_point)
+        load_drag = -0.5 * rho * c.load_drag_area_m2 * np.linalg.norm(v_w) * v_w
+        self.riser_force = c.load_mass_kg * self.specific_force - load_drag
+        self.rotation = rot
+        self.v_w_air = v_w
+
+
+def flu(vector) -> tuple[float, float, float]:
+    """An FRD vector in FLU (``parafoil``): ``(x, -y, -z)``."""
+    return (float(vector[0]), -float(vector[1]), -float(vector[2]))
+
+
+class RigidBodyKinematics:
+    """The truth of the rigid body's states, at the load W (rigid_body.md, "End, sensors").
+
+    Before full opening (a :class:`GuidedSample` that is not a :class:`RigidBodySample`) the
+    point mass's truth.
+    """
+
+    def __init__(
+        self, inputs: OpeningInputs, guided: GuidedInputs, stepper: 'RigidBodyStepper'
+    ) -> None:
+        self.inputs = inputs
+        self.guided = guided
+        self._stepper = stepper
+        self._point_mass = stepper.opening.kinematics
+
+    def truth(self, state: RigidBodySample) -> RigidBodyTruth:
+        """The derived quantities of a rigid-body sample."""
+        s = self._stepper
+        return RigidBodyTruth(
+            state.body_state, s.constants, s.guided_constants, state.left_brake,
+            state.right_brake, s.engine,
+        )  # fmt: skip
+
+    def at(self, state) -> Kinematics:
+        """The truth at one of the plant's samples (W's position, the body's attitude)."""
+        if not isinstance(state, RigidBodySample):
+            return self._point_mass.at(state)
+        y = np.asarray(state.body_state)
+        k = self.truth(state)
+        rot = k.rotation
+        c = self._stepper.constants
+        w_world = rot @ np.array((0.0, 0.0, c.load_z_m))
+        north, east, h = y[0] + w_world[0], y[1] + w_world[1], y[2] - w_world[2]
+        layer = wind_layer(float(y[2]), float(k.slopes[2]), self._stepper.guided_constants)
+        w_e, w_n, _, _ = wind_at(float(y[2]), layer, self._stepper.guided_constants)
+        ground_ned = rot @ k.v_w_air + np.array((w_n, w_e, 0.0))
+        ground_enu = (float(ground_ned[1]), float(ground_ned[0]), -float(ground_ned[2]))
+        phi, theta, psi = float(y[3]), float(y[4]), float(y[5])
+        omega = y[9:12]
+        return Kinematics(
+            state.time_s,
+            k.drag_n,
+            k.lift_n,
+            flu(k.specific_force),
+            flu(omega),
+            float(east),
+            float(north),
+            float(h),
+            flu(rot.T @ ground_ned),
+            ground_enu,
+            math.degrees(psi) % 360.0,
+            math.degrees(phi),
+            orientation_xyzw(psi, -theta, phi),
+            body_axes(psi, -theta, phi),
+            state.left_brake,
+            state.right_brake,
+        )
+
+
+class RigidBodyStepper:
+    """Step one rigid-body drop forward in simulated time (see the module's docstring).
+
+    ``step_s`` is the opening's step (the point mass's), ``glide_step_s`` the body's RK4
+    step after full opening. The brake command is held between calls of :meth:`advance_to`
+    and acts from full opening on, at once (the body's dynamics are the lag).
+    """
+
+    def __init__(
+        self,
+        inputs: OpeningInputs,
+        guided: Optional[GuidedInputs] = None,
+        step_s: float = DEFAULT_STEP_S,
+        engine: Optional[compiled.Engine] = None,
+        glide_step_s: float = GLIDE_STEP_S,
+    ) -> None:
+        self.inputs = inputs
+        self.guided = guided or GuidedInputs()
+        self.engine = compiled.engine() if engine is None else engine
+        self.opening = GuidedStepper(inputs, self.guided, step_s, self.engine, glide_step_s)
+        self.constants = RigidConstants.from_inputs(inputs)
+        self.guided_constants = self.guided.constants(inputs)
+        self.glide_step_s = float(glide_step_s)
+        self.command = (0.0, 0.0)
+        self.steps_taken = 0
+        self._y: Optional[np.ndarray] = None  # the body's state, from full opening on
+        self._t = 0.0
+        self._landed = False
+        self.kinematics = RigidBodyKinematics(inputs, self.guided, self)
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time of the current state, s."""
+        return self.opening.time_s if self._y is None else self._t
+
+    @property
+    def landed(self) -> bool:
+        """True once the load reached the ground."""
+        return self.opening.landed if self._y is None else self._landed
+
+    @property
+    def state(self) -> Optional[np.ndarray]:
+        """The body's state (13 components), None before full opening."""
+        return None if self._y is None else self._y.copy()
+
+    def set_command(self, left: float, right: float) -> None:
+        """Hold the brake command ``(left, right)``, each in [0, 1], from the current time."""
+        for name, value in (('left', left), ('right', right)):
+            if not (math.isfinite(value) and 0.0 <= value <= 1.0):
+                raise InputError(f'{name} brake = {value!r} is outside [0, 1]')
+        self.command = (float(left), float(right))
+
+    def advance_to(self, t_s: float) -> GuidedSample:
+        """Advance the state to simulated time ``t_s`` (not before the current time)."""
+        if not math.isfinite(t_s):
+            raise ValueError(f'target time {t_s} is not finite')
+        if self._y is None:
+            t_f2 = self.inputs.t_f2_s
+            before = self.opening.steps_taken
+            self.opening.advance_to(min(float(t_s), t_f2))
+            self.steps_taken += self.opening.steps_taken - before
+            if self.opening.landed or self.opening.time_s < t_f2:
+                return self.opening.sample()
+            self._y = start_state(self.opening.sample())
+            self._t = self.opening.time_s
+        left, right = self.command
+        self._t, self._y, self._landed, steps = self.engine.rigid_advance(
+            self._t, self._y, self._landed, float(t_s), self.glide_step_s, self.constants,
+            self.guided_constants, left, right,
+        )  # fmt: skip
+        self.steps_taken += steps
+        return self.sample()
+
+    def sample(self) -> GuidedSample:
+        """The current state: the point mass's before full opening, the body's after."""
+        if self._y is None:
+            return self.opening.sample()
+        y = self._y
+        left, right = self.command
+        truth = RigidBodyTruth(y, self.constants, self.guided_constants, left, right, self.engine)
+        rot = truth.rotation
+        air = rot @ y[6:9]
+        speed = float(np.linalg.norm(air))
+        accel = float(y[6:9] @ truth.slopes[6:9]) / speed
+        return RigidBodySample(
+            time_s=self._t,
+            velocity_mps=speed,
+            path_angle_rad=math.asin(float(air[2]) / speed),
+            heading_rad=math.atan2(float(air[1]), float(air[0])),
+            altitude_m=float(y[2]),
+            east_m=float(y[1]),
+            north_m=float(y[0]),
+            bank_rad=float(y[3]),
+            downrange_m=float(y[12]),
+            acceleration_mps2=accel,
+            opening_force_n=float(np.linalg.norm(truth.riser_force)),
+            stage=Stage(FULLY_OPEN),
+            landed=self._landed,
+            left_brake=left,
+            right_brake=right,
+            body_state=tuple(float(x) for x in y),
+        )
