@@ -235,7 +235,7 @@ class RigidBodyStepper:
             before = self.opening.steps_taken
             self.opening.advance_to(min(float(t_s), t_f2))
             self.steps_taken += self.opening.steps_taken - before
-            if self.opening.landed or self.opening.time_s < t_f2:
+            if self.opening.landed or float(t_s) <= t_f2:  # t_f2 itself belongs to filling
                 return self.opening.sample()
             self._y = start_state(self.opening.sample())
             self._t = self.opening.time_s

@@ -1,0 +1,325 @@
+"""The rigid-body descent (rigid_body.md) against an oracle, physical identities and figures.
+
+The oracle (test/rigid_body_oracle.py) shares no code with the package: the spec's
+equations in matrix form, DOP853 at rtol 1e-11. The identities come from mechanics (momentum,
+Galilean invariance, mirror symmetry, the kinematics of a steady turn, a trim), the figures
+from Yakimenko's small system.
+"""
+
+import math
+import types
+
+import numpy as np
+from oracle import density
+import pytest
+import rigid_body_oracle
+
+from parafoil_sim.flight_loop import Flight
+from parafoil_sim.model import compiled, OpeningInputs
+from parafoil_sim.model.guided import GuidedInputs
+from parafoil_sim.model.guided_stepper import GuidedStepper
+from parafoil_sim.model.parameters import InputError
+from parafoil_sim.model.plant import make_plant
+from parafoil_sim.model.rigid_body import RigidConstants
+from parafoil_sim.model.rigid_stepper import RigidBodySample, RigidBodyStepper
+from parafoil_sim.model.stepper import DEFAULT_STEP_S
+
+G = 9.80665  # m/s^2, standard gravity (3rd CGPM, 1901)
+#: A brake schedule over two minutes after full opening: turns both ways, symmetric brake.
+SCHEDULE = (
+    (10.0, 0.0, 1.0),
+    (30.0, 0.6, 0.6),
+    (50.0, 0.8, 0.1),
+    (80.0, 0.0, 0.0),
+    (95.0, 0.3, 0.9),
+)
+FLIGHT_S = 120.0
+
+
+def fly_stepper(inputs, guided=None, schedule=SCHEDULE, duration_s=FLIGHT_S, mirror=False):
+    """The stepper through the opening and ``duration_s`` after full opening, by ``schedule``."""
+    stepper = RigidBodyStepper(inputs, guided)
+    t2 = inputs.t_f2_s
+    for t, left, right in schedule:
+        stepper.advance_to(t2 + t)
+        stepper.set_command(*((right, left) if mirror else (left, right)))
+    return stepper, stepper.advance_to(t2 + duration_s)
+
+
+@pytest.fixture(scope='module')
+def engine():
+    return compiled.engine()
+
+
+@pytest.fixture(scope='module')
+def two_minutes():
+    """The stepper's and the oracle's two-minute flights from one start at full opening."""
+    inputs = OpeningInputs()
+    stepper, end = fly_stepper(inputs)
+    start = RigidBodyStepper(inputs)
+    start.advance_to(inputs.t_f2_s)
+    start.advance_to(inputs.t_f2_s + 1e-9)  # the switch to the body
+    y0, t0 = start.state, start.time_s
+    x0 = np.concatenate([y0[:2], [-y0[2]], y0[3:12]])
+    rows = [(inputs.t_f2_s + t, left, right) for t, left, right in SCHEDULE]
+    t, x, _, body = rigid_body_oracle.fly({}, x0, t0, inputs.t_f2_s + FLIGHT_S, rows)
+    return end, (t, x, body)
+
+
+def test_stepper_agrees_with_the_oracle_after_two_minutes(two_minutes):
+    end, (t, x, _) = two_minutes
+    y = np.array(end.body_state)
+    assert end.time_s == pytest.approx(t, abs=1e-9) and not end.landed
+    position = np.array([y[0], y[1], -y[2]])
+    assert np.max(np.abs(position - x[:3])) < 0.1  # the contract; measured 1e-6 m
+    assert np.max(np.abs(y[3:6] - x[3:6])) < 1e-6
+    assert np.max(np.abs(y[6:12] - x[6:12])) < 1e-6
+
+
+def test_the_body_starts_from_the_point_mass_at_full_opening():
+    inputs = OpeningInputs()
+    guided = GuidedInputs(track_heading_deg=40.0, wind_east_mps=2.0)
+    rigid, point = RigidBodyStepper(inputs, guided), GuidedStepper(inputs, guided)
+    t2 = inputs.t_f2_s
+    before = rigid.advance_to(t2)
+    assert not isinstance(before, RigidBodySample)  # t_f2 belongs to filling
+    assert before == point.advance_to(t2)  # the opening is the point mass's, to the bit
+    assert rigid.state is None
+    rigid.advance_to(t2 + 1e-12)  # the first step of the body
+    y = rigid.state
+    v, theta = before.velocity_mps, before.path_angle_rad
+    expected = [before.north_m, before.east_m, before.altitude_m, 0.0, 0.0, before.heading_rad]
+    expected += [v * math.cos(theta), 0.0, v * math.sin(theta), 0.0, 0.0, 0.0]
+    assert y[:12] == pytest.approx(expected, abs=1e-6)
+
+
+def _stripped(gravity=True):
+    """Constants of the default drop with every aerodynamic term off (and gravity, unless)."""
+    c = RigidConstants.from_inputs(OpeningInputs())
+    zero = dict.fromkeys(('CL0', 'CLa', 'CLds', 'CD0', 'CDa2', 'CDds', 'CYb'), 0.0)
+    zero.update(dict.fromkeys(('Clp', 'Clda', 'Cm0', 'Cma', 'Cmq', 'Cnr', 'Cnda'), 0.0))
+    return c._replace(load_drag_area_m2=0.0, gravity_mps2=G if gravity else 0.0, **zero)
+
+
+def test_momentum_is_conserved_without_aerodynamics_and_gravity():
+    # The generalized mass is taken at the current density: held constant here (the
+    # equations' own density, overridden in an uncompiled build), the identity is exact.
+    rho = 1.1
+    plain = compiled.build({'density_at_kgpm3': lambda h: rho}, cache=False, python=True)
+    c = _stripped(gravity=False)
+    g = GuidedInputs().constants(OpeningInputs())
+    y = np.array([0.0, 0.0, 500.0, 0.2, -0.1, 0.7, 8.0, 1.0, 3.0, 0.3, -0.2, 0.4, 0.0])
+    mass = c.rigid_mass + rho * c.apparent_per_density
+    assert np.ptp(np.diag(mass)[:3]) > 1.0  # the apparent mass makes the body anisotropic
+
+    def momenta(y):
+        rot = rigid_body_oracle.euler_matrix(*y[3:6])
+        mom = mass @ y[6:12]
+        linear = rot @ mom[:3]
+        position = np.array([y[0], y[1], -y[2]])
+        return linear, rot @ mom[3:] + np.cross(position, linear)
+
+    linear0, angular0 = momenta(y)
+    errors = []
+    for step_s in (1e-2, 5e-3):
+        _, y1, _, _ = plain.rigid_advance(0.0, y, False, 10.0, step_s, c, g, 0.3, 0.7)
+        linear1, angular1 = momenta(y1)
+        errors.append(
+            (
+                np.linalg.norm(linear1 - linear0) / np.linalg.norm(linear0),
+                np.linalg.norm(angular1 - angular0) / np.linalg.norm(angular0),
+            )
+        )
+    assert max(errors[1]) < 1e-6  # measured 1.7e-7 after 10 s of tumbling
+    # what is left is RK4's truncation (fourth order), not the equations: 16 times less
+    assert errors[0][0] / errors[1][0] > 12.0 and errors[0][1] / errors[1][1] > 12.0
+    assert np.ptp(y1[9:12] - y[9:12]) > 0.5  # the body did tumble
+
+
+def test_a_constant_wind_moves_the_ground_track_by_w_t_and_nothing_else():
+    inputs = OpeningInputs()
+    still = fly_stepper(inputs, duration_s=40.0)[1]
+    wind = GuidedInputs(wind_east_mps=4.0, wind_north_mps=-3.0)
+    windy = fly_stepper(inputs, wind, duration_s=40.0)[1]
+    a, b = np.array(still.body_state), np.array(windy.body_state)
+    t = still.time_s
+    assert b[0] - a[0] == pytest.approx(-3.0 * t, abs=1e-8)
+    assert b[1] - a[1] == pytest.approx(4.0 * t, abs=1e-8)
+    assert np.max(np.abs(b[2:] - a[2:])) < 1e-9
+
+
+def test_a_left_brake_schedule_flies_the_mirror_of_the_right_one():
+    inputs = OpeningInputs()
+    right = np.array(fly_stepper(inputs, duration_s=60.0)[1].body_state)
+    left = np.array(fly_stepper(inputs, duration_s=60.0, mirror=True)[1].body_state)
+    flip = np.array([1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1])  # heading 0: east, roll, yaw
+    assert np.max(np.abs(left - flip * right)) < 1e-9
+    assert abs(right[1]) > 10.0  # it did turn
+
+
+@pytest.fixture(scope='module')
+def steady_turn():
+    inputs = OpeningInputs()
+    stepper, _ = fly_stepper(inputs, schedule=((0.0, 0.0, 1.0),), duration_s=150.0)
+    return stepper
+
+
+def test_a_steady_turn_obeys_the_kinematics_of_a_turn(steady_turn, engine):
+    # Steady but for the air thickening as the body sinks (2.4 m/s: rho grows 2.5e-4 /s),
+    # which leaves rates of change of about 1e-5: the identities hold to that.
+    y = steady_turn.state
+    c, g = steady_turn.constants, steady_turn.guided_constants
+    k = engine.rigid_slopes(-1, y, c, g, 0.0, 1.0)
+    assert np.max(np.abs(k[3:5])) < 1e-4 and np.max(np.abs(k[9:12])) < 1e-4  # steady
+    phi, theta, yaw_rate = y[3], y[4], k[5]
+    assert yaw_rate > 0.02  # a right turn
+    # the body turns about the vertical at the yaw rate: omega = yaw_rate R' (0, 0, 1)
+    expected = yaw_rate * np.array(
+        [-math.sin(theta), math.sin(phi) * math.cos(theta), math.cos(phi) * math.cos(theta)]
+    )
+    assert y[9:12] == pytest.approx(expected, rel=1e-3, abs=2e-5)
+    # the horizontal velocity turns with it: centripetal acceleration yaw_rate * V_h
+    rot = rigid_body_oracle.euler_matrix(*y[3:6])
+    velocity = rot @ y[6:9]
+    accel = rot @ (k[6:9] + np.cross(y[9:12], y[6:9]))
+    assert math.hypot(*accel[:2]) == pytest.approx(yaw_rate * math.hypot(*velocity[:2]), rel=1e-3)
+
+
+def test_zero_brakes_settle_to_a_trim_and_stay():
+    inputs = OpeningInputs()
+    stepper, sample = fly_stepper(inputs, schedule=(), duration_s=80.0)
+    y80, rho80 = stepper.state, density(stepper.state[2])
+    y110 = stepper.advance_to(stepper.time_s + 30.0).body_state
+    rho110 = density(y110[2])
+    assert np.max(np.abs(y80[9:12])) < 1e-6  # no rates
+    assert y110[4] == pytest.approx(y80[4], abs=1e-6)  # the same pitch
+    assert math.atan2(y110[8], y110[6]) == pytest.approx(math.atan2(y80[8], y80[6]), abs=1e-6)
+    # the same dynamic pressure: the trim's speed goes as 1 / sqrt(rho)
+    speed80, speed110 = np.linalg.norm(y80[6:9]), np.linalg.norm(y110[6:9])
+    assert rho110 * speed110**2 == pytest.approx(rho80 * speed80**2, rel=1e-4)
+    assert y80[3] == 0.0 and y80[5] == 0.0  # wings level on the heading
+
+
+def test_the_swing_after_the_opening_shows_in_the_pitch_rate():
+    inputs = OpeningInputs()
+    stepper = RigidBodyStepper(inputs)
+    rates = [
+        stepper.advance_to(inputs.t_f2_s + t).body_rates_radps[1] for t in np.arange(0.1, 10, 0.1)
+    ]
+    assert max(abs(q) for q in rates) > 0.02
+    assert min(rates) < 0.0 < max(rates)  # it swings both ways
+
+
+# --- Yakimenko's small system: the published figures ---------------------------------
+
+
+def _yakimenko():
+    """The spec's defaults on 2.2 kg under 1.5 m^2 (1.47 kg/m^2: below the point mass's
+    wing-loading bound of 2, so built from the names, not as OpeningInputs)."""
+    values = OpeningInputs().as_dict()
+    values.update(load_mass_kg=2.2, parafoil_mass_kg=0.0, canopy_area_m2=1.5)
+    return RigidConstants.from_inputs(types.SimpleNamespace(**values))
+
+
+@pytest.fixture(scope='module')
+def yakimenko_trims(engine):
+    """Trims at zero and at full right brake, near sea level (from 100 m, 60 s each)."""
+    c = _yakimenko()
+    g = GuidedInputs().constants(OpeningInputs())
+    c = c._replace(ground_altitude_m=-1000.0)
+    y = np.zeros(13)
+    y[2], y[6], y[8] = 100.0, 4.7, 1.4
+    _, glide, _, _ = engine.rigid_advance(0.0, y, False, 60.0, 0.01, c, g, 0.0, 0.0)
+    _, turn, _, _ = engine.rigid_advance(60.0, glide.copy(), False, 120.0, 0.01, c, g, 0.0, 1.0)
+    return (
+        glide,
+        engine.rigid_slopes(-1, glide, c, g, 0.0, 0.0),
+        engine.rigid_slopes(-1, turn, c, g, 0.0, 1.0),
+    )
+
+
+def test_yakimenko_glides_near_4_7_mps_and_sinks_near_1_4_mps(yakimenko_trims):
+    glide, k, _ = yakimenko_trims
+    assert abs(glide[2]) < 50.0  # near sea level
+    assert math.hypot(k[0], k[1]) == pytest.approx(4.7, rel=0.05)  # measured 4.72
+    assert -k[2] == pytest.approx(1.4, rel=0.05)  # measured 1.44
+
+
+def test_yakimenko_turns_near_0_22_radps_at_full_asymmetric_brake(yakimenko_trims):
+    _, _, k = yakimenko_trims
+    assert k[5] == pytest.approx(0.22, rel=0.05)  # measured 0.216
+
+
+# --- The plant's seam ------------------------------------------------------------------
+
+
+def test_make_plant_flies_the_descent_model_chosen():
+    inputs, guided = OpeningInputs(), GuidedInputs()
+    assert isinstance(make_plant(inputs, guided, DEFAULT_STEP_S), GuidedStepper)
+    plant = make_plant(inputs, guided, DEFAULT_STEP_S, 'rigid_body')
+    assert isinstance(plant, RigidBodyStepper)
+    with pytest.raises(InputError, match="descent_model = 'rigid' is not one of point_mass"):
+        make_plant(inputs, guided, DEFAULT_STEP_S, 'rigid')
+
+
+def test_apparent_mass_is_0_or_1():
+    OpeningInputs(apparent_mass=0.0)
+    with pytest.raises(InputError, match='apparent_mass = 0.5 must be 0 or 1'):
+        OpeningInputs(apparent_mass=0.5)
+
+
+def test_the_truth_is_the_bodys_at_the_load():
+    inputs = OpeningInputs()
+    stepper, end = fly_stepper(inputs)
+    k = stepper.kinematics.at(end)
+    y = np.array(end.body_state)
+    rot = rigid_body_oracle.euler_matrix(*y[3:6])
+    c = stepper.constants
+    w_ned = np.array([y[0], y[1], -y[2]]) + rot @ np.array([0.0, 0.0, c.load_z_m])
+    assert (k.north_m, k.east_m, k.altitude_m) == pytest.approx(
+        (w_ned[0], w_ned[1], -w_ned[2]), abs=1e-9
+    )
+    # parafoil (FLU) axes in map (ENU) from the oracle's own rotation
+    enu = np.array([[0, 1, 0], [1, 0, 0], [0, 0, -1]]) @ rot @ np.diag([1, -1, -1])
+    assert np.array(k.body_axes) == pytest.approx(enu.T, abs=1e-12)
+    x, yq, z, w = k.orientation_xyzw
+    quat = np.array(
+        [
+            [1 - 2 * (yq * yq + z * z), 2 * (x * yq - z * w), 2 * (x * z + yq * w)],
+            [2 * (x * yq + z * w), 1 - 2 * (x * x + z * z), 2 * (yq * z - x * w)],
+            [2 * (x * z - yq * w), 2 * (yq * z + x * w), 1 - 2 * (x * x + yq * yq)],
+        ]
+    )
+    assert quat == pytest.approx(enu, abs=1e-12)
+    assert k.body_rate_radps == pytest.approx((y[9], -y[10], -y[11]), abs=1e-15)
+    assert k.bank_deg == pytest.approx(math.degrees(y[3]))
+
+
+def test_the_specific_force_is_the_loads_acceleration_less_gravity():
+    # in a turn with its swing, against W's ground velocity differenced in time
+    inputs = OpeningInputs()
+    stepper, _ = fly_stepper(inputs, schedule=((0.0, 0.2, 1.0),), duration_s=3.0)
+    h = 1e-3
+    before = stepper.kinematics.at(stepper.sample())
+    middle = stepper.kinematics.at(stepper.advance_to(stepper.time_s + h))
+    after = stepper.kinematics.at(stepper.advance_to(stepper.time_s + h))
+    accel_enu = (np.array(after.ground_velocity_enu_mps) - before.ground_velocity_enu_mps) / (
+        2 * h
+    )
+    expected = np.array(middle.body_axes) @ (accel_enu + np.array([0.0, 0.0, G]))
+    assert np.array(middle.specific_force_mps2) == pytest.approx(expected, abs=1e-4)
+    assert np.linalg.norm(middle.specific_force_mps2) != pytest.approx(G, abs=0.05)  # swinging
+
+
+def test_a_rigid_body_flight_lands_its_load_on_the_ground():
+    inputs = OpeningInputs(deploy_altitude_m=120.0)
+    flight = Flight(inputs, descent_model='rigid_body')
+    t, tick = 0.0, 0
+    while not flight.plant.landed:
+        t += 0.5
+        step = flight.step(t, tick)
+        tick += 1
+    assert step.truth.altitude_m == pytest.approx(inputs.ground_altitude_m, abs=1e-6)
+    assert isinstance(step.sample, RigidBodySample)
+    summary = flight.landing(step.sample)
+    assert summary.time_s == step.sample.time_s
