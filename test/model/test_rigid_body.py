@@ -16,7 +16,7 @@ import rigid_body_oracle
 
 from parafoil_sim.flight_loop import Flight
 from parafoil_sim.model import compiled, OpeningInputs
-from parafoil_sim.model.guided import GuidedInputs
+from parafoil_sim.model.guided import GuidedInputs, WindProfile
 from parafoil_sim.model.guided_stepper import GuidedStepper
 from parafoil_sim.model.parameters import InputError
 from parafoil_sim.model.plant import make_plant
@@ -323,3 +323,35 @@ def test_a_rigid_body_flight_lands_its_load_on_the_ground():
     assert isinstance(step.sample, RigidBodySample)
     summary = flight.landing(step.sample)
     assert summary.time_s == step.sample.time_s
+
+
+def test_through_a_wind_gradient_newtons_law_holds_in_the_ground_frame():
+    # Without apparent mass the body is its rigid mass alone: m a_ground = F_aero + m g, the
+    # acceleration differenced from O's ground velocity (R v_a + w(h)), the force the
+    # oracle's own, so the shear term is checked without restating it.
+    inputs = OpeningInputs(apparent_mass=0.0)
+    profile = WindProfile((0.0, 300.0, 600.0), (0.0, 12.0, -4.0), (2.0, -6.0, 5.0))
+    guided = GuidedInputs(wind_profile=profile)
+    stepper, _ = fly_stepper(inputs, guided, schedule=((0.0, 0.1, 0.9),), duration_s=20.0)
+    body = rigid_body_oracle.Body({'apparent_mass': 0.0})
+    h = 1e-3
+
+    def ground_velocity(y):
+        rot = rigid_body_oracle.euler_matrix(*y[3:6])
+        east = np.interp(y[2], profile.altitudes_m, profile.east_mps)
+        north = np.interp(y[2], profile.altitudes_m, profile.north_mps)
+        return rot @ y[6:9] + np.array([north, east, 0.0])
+
+    y0 = np.array(stepper.sample().body_state)
+    y1 = np.array(stepper.advance_to(stepper.time_s + h).body_state)
+    y2 = np.array(stepper.advance_to(stepper.time_s + h).body_state)
+    assert 300.0 < y1[2] < 600.0  # in the gradient
+    accel = (ground_velocity(y2) - ground_velocity(y0)) / (2 * h)
+    x1 = np.concatenate([y1[:2], [-y1[2]], y1[3:12]])
+    force, _ = body.loads(x1, density(y1[2]), 0.1, 0.9)
+    rot = rigid_body_oracle.euler_matrix(*y1[3:6])
+    expected = rot @ force / body.mass + np.array([0.0, 0.0, G])
+    assert accel == pytest.approx(expected, abs=1e-4)
+    gradient = np.hypot(-16.0, 11.0) / 300.0  # |dw/dh| between the rows at 300 and 600 m
+    shear = gradient * abs(y2[2] - y0[2]) / (2 * h)
+    assert shear > 1e-2  # the air's acceleration: a hundred times the tolerance
