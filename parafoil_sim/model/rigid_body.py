@@ -344,6 +344,64 @@ def rigid_advance(t, y, landed, t_target, step_s, c, g, left, right):
     return t, y, landed, steps
 
 
+#: Where :func:`rigid_truth` puts each quantity (slices of its array).
+TRUTH_SLOPES = slice(0, 13)
+TRUTH_ALPHA, TRUTH_BETA, TRUTH_LIFT, TRUTH_DRAG = 13, 14, 15, 16
+TRUTH_SPECIFIC_FORCE = slice(17, 20)
+TRUTH_RISER_FORCE = slice(20, 23)
+TRUTH_LOAD_OFFSET = slice(23, 26)
+TRUTH_LOAD_GROUND_VELOCITY = slice(26, 29)
+TRUTH_SIZE = 29
+
+
+def rigid_truth(y, c, g, left, right):
+    """What the sensors read at state ``y``, as one array (the ``TRUTH_*`` slices).
+
+    The slopes of the state; alpha, beta (rad), the canopy's lift and drag (N); at the load
+    W, in body axes: the specific force ``a_W - g`` (``a_W`` over ground: the air frame's
+    acceleration through a wind gradient included) and the force the risers put on the load
+    ``m_w (a_W - g) - F_W``; W's offset from O and its ground velocity in world NED.
+    """
+    layer = wind_layer(y[2], climb_rate_mps(y), g)
+    k = rigid_slopes(layer, y, c, g, left, right)
+    rho = density_at_kgpm3(y[2])
+    _, _, alpha, beta, lift, drag = body_loads(y, rho, c, left, right)
+    rot = rotation(y[3], y[4], y[5])
+    u, v, w, p, q, r = y[6], y[7], y[8], y[9], y[10], y[11]
+    du, dv, dw, dp, dq = k[6], k[7], k[8], k[9], k[10]
+    _, _, dwe_dh, dwn_dh = wind_at(y[2], layer, g)
+    a_n, a_e = dwn_dh * k[2], dwe_dh * k[2]
+    # O over ground, body axes: dv_a/dt + omega x v_a + R' dw/dt
+    ax = du + (q * w - r * v) + rot[0] * a_n + rot[3] * a_e
+    ay = dv + (r * u - p * w) + rot[1] * a_n + rot[4] * a_e
+    az = dw + (p * v - q * u) + rot[2] * a_n + rot[5] * a_e
+    # W = (0, 0, z): domega x W + omega x (omega x W)
+    z = c.load_z_m
+    ax += dq * z + p * r * z
+    ay += -dp * z + q * r * z
+    az += -(p * p + q * q) * z
+    gr = c.gravity_mps2
+    fx, fy, fz = ax - gr * rot[6], ay - gr * rot[7], az - gr * rot[8]
+    uw, vw, ww = u + q * z, v - p * z, w
+    drag_w = -0.5 * rho * c.load_drag_area_m2 * math.sqrt(uw * uw + vw * vw + ww * ww)
+    w_e, w_n, _, _ = wind_at(y[2], layer, g)
+    out = np.empty(TRUTH_SIZE)
+    out[0:13] = k
+    out[13], out[14], out[15], out[16] = alpha, beta, lift, drag
+    out[17], out[18], out[19] = fx, fy, fz
+    m_w = c.load_mass_kg
+    out[20], out[21], out[22] = (
+        m_w * fx - drag_w * uw,
+        m_w * fy - drag_w * vw,
+        m_w * fz - drag_w * ww,
+    )
+    out[23], out[24], out[25] = rot[2] * z, rot[5] * z, rot[8] * z
+    out[26] = rot[0] * uw + rot[1] * vw + rot[2] * ww + w_n
+    out[27] = rot[3] * uw + rot[4] * vw + rot[5] * ww + w_e
+    out[28] = rot[6] * uw + rot[7] * vw + rot[8] * ww
+    return out
+
+
 #: The functions :mod:`.compiled` compiles (after :mod:`.guided`'s), in calling order.
 COMPILED = (
     'rotation',
@@ -355,4 +413,5 @@ COMPILED = (
     'rigid_rk4_step',
     'rigid_step_to_ground',
     'rigid_advance',
+    'rigid_truth',
 )

@@ -16,13 +16,23 @@ from typing import Optional
 import numpy as np
 
 from . import compiled
-from .atmosphere import density_at_kgpm3
 from .dynamics import FULLY_OPEN, Stage
-from .guided import GuidedInputs, GuidedSample, wind_at, wind_layer
+from .guided import GuidedInputs, GuidedSample
 from .guided_stepper import GuidedStepper
-from .kinematics import body_axes, Kinematics, orientation_xyzw
+from .kinematics import body_axes, in_body, Kinematics, orientation_xyzw, PointMassKinematics
 from .parameters import InputError, OpeningInputs
-from .rigid_body import climb_rate_mps, RigidConstants, rotation, STATE_SIZE
+from .rigid_body import (
+    RigidConstants,
+    rotation,
+    STATE_SIZE,
+    TRUTH_DRAG,
+    TRUTH_LIFT,
+    TRUTH_LOAD_GROUND_VELOCITY,
+    TRUTH_LOAD_OFFSET,
+    TRUTH_RISER_FORCE,
+    TRUTH_SLOPES,
+    TRUTH_SPECIFIC_FORCE,
+)
 from .stepper import DEFAULT_STEP_S, GLIDE_STEP_S
 
 
@@ -33,10 +43,12 @@ class RigidBodySample(GuidedSample):
     ``velocity_mps``, ``path_angle_rad``, ``heading_rad`` are those of O's velocity through
     the air, ``bank_rad`` the roll, ``acceleration_mps2`` the rate of the airspeed and
     ``opening_force_n`` the magnitude of the force the risers put on the load.
-    ``body_state`` is the 13 components of :mod:`.rigid_body`.
+    ``body_state`` is the 13 components of :mod:`.rigid_body`, ``truth`` what the sensors
+    read there (:func:`.rigid_body.rigid_truth`).
     """
 
     body_state: tuple = ()
+    truth: tuple = ()  # rigid_body.rigid_truth at the state: the TRUTH_* slices
 
     @property
     def roll_rad(self) -> float:
@@ -74,42 +86,6 @@ def start_state(sample: GuidedSample) -> np.ndarray:
     return y
 
 
-class RigidBodyTruth:
-    """The derived quantities of one body state: accelerations, loads, angles (body FRD).
-
-    ``accel_o`` is O's acceleration over ground, ``accel_w`` W's, ``specific_force`` W's
-    ``a_W - g``, ``riser_force`` ``m_w (a_W - g) - F_W`` (all in body axes), with the
-    slopes of the state, the canopy's lift and drag, alpha and beta.
-    """
-
-    def __init__(self, y, c: RigidConstants, g, left: float, right: float, engine) -> None:
-        y = np.asarray(y, dtype=float)
-        layer = wind_layer(float(y[2]), climb_rate_mps(y), g)
-        self.slopes = engine.rigid_slopes(layer, y, c, g, left, right)
-        rho = density_at_kgpm3(float(y[2]))
-        _, _, self.alpha, self.beta, self.lift_n, self.drag_n = engine.body_loads(
-            y, rho, c, left, right
-        )
-        rot = np.array(rotation(y[3], y[4], y[5])).reshape(3, 3)
-        _, _, dwe_dh, dwn_dh = wind_at(float(y[2]), layer, g)
-        dh = self.slopes[2]
-        air_accel = rot.T @ np.array((dwn_dh * dh, dwe_dh * dh, 0.0))
-        va, omega = y[6:9], y[9:12]
-        dva, domega = self.slopes[6:9], self.slopes[9:12]
-        self.accel_o = dva + np.cross(omega, va) + air_accel
-        w_point = np.array((0.0, 0.0, c.load_z_m))
-        self.accel_w = (
-            self.accel_o + np.cross(domega, w_point) + np.cross(omega, np.cross(omega, w_point))
-        )
-        gravity = rot.T @ np.array((0.0, 0.0, c.gravity_mps2))
-        self.specific_force = self.accel_w - gravity
-        v_w = va + np.cross(omega, w_point)
-        load_drag = -0.5 * rho * c.load_drag_area_m2 * np.linalg.norm(v_w) * v_w
-        self.riser_force = c.load_mass_kg * self.specific_force - load_drag
-        self.rotation = rot
-        self.v_w_air = v_w
-
-
 def flu(vector) -> tuple[float, float, float]:
     """An FRD vector in FLU (``parafoil``): ``(x, -y, -z)``."""
     return (float(vector[0]), -float(vector[1]), -float(vector[2]))
@@ -122,53 +98,34 @@ class RigidBodyKinematics:
     point mass's truth.
     """
 
-    def __init__(
-        self, inputs: OpeningInputs, guided: GuidedInputs, stepper: 'RigidBodyStepper'
-    ) -> None:
+    def __init__(self, inputs: OpeningInputs, point_mass: PointMassKinematics) -> None:
         self.inputs = inputs
-        self.guided = guided
-        self._stepper = stepper
-        self._point_mass = stepper.opening.kinematics
-
-    def truth(self, state: RigidBodySample) -> RigidBodyTruth:
-        """The derived quantities of a rigid-body sample."""
-        s = self._stepper
-        return RigidBodyTruth(
-            state.body_state, s.constants, s.guided_constants, state.left_brake,
-            state.right_brake, s.engine,
-        )  # fmt: skip
+        self._point_mass = point_mass
 
     def at(self, state) -> Kinematics:
         """The truth at one of the plant's samples (W's position, the body's attitude)."""
         if not isinstance(state, RigidBodySample):
             return self._point_mass.at(state)
-        y = np.asarray(state.body_state)
-        k = self.truth(state)
-        rot = k.rotation
-        c = self._stepper.constants
-        w_world = rot @ np.array((0.0, 0.0, c.load_z_m))
-        north, east, h = y[0] + w_world[0], y[1] + w_world[1], y[2] - w_world[2]
-        layer = wind_layer(float(y[2]), float(k.slopes[2]), self._stepper.guided_constants)
-        w_e, w_n, _, _ = wind_at(float(y[2]), layer, self._stepper.guided_constants)
-        ground_ned = rot @ k.v_w_air + np.array((w_n, w_e, 0.0))
-        ground_enu = (float(ground_ned[1]), float(ground_ned[0]), -float(ground_ned[2]))
-        phi, theta, psi = float(y[3]), float(y[4]), float(y[5])
-        omega = y[9:12]
+        y, k = state.body_state, state.truth
+        phi, theta, psi = y[3], y[4], y[5]
+        offset, ground = k[TRUTH_LOAD_OFFSET], k[TRUTH_LOAD_GROUND_VELOCITY]
+        axes = body_axes(psi, -theta, phi)
+        ground_enu = (ground[1], ground[0], -ground[2])
         return Kinematics(
             state.time_s,
-            k.drag_n,
-            k.lift_n,
-            flu(k.specific_force),
-            flu(omega),
-            float(east),
-            float(north),
-            float(h),
-            flu(rot.T @ ground_ned),
+            k[TRUTH_DRAG],
+            k[TRUTH_LIFT],
+            flu(k[TRUTH_SPECIFIC_FORCE]),
+            (y[9], -y[10], -y[11]),
+            y[1] + offset[1],
+            y[0] + offset[0],
+            y[2] - offset[2],
+            in_body(axes, ground_enu),
             ground_enu,
             math.degrees(psi) % 360.0,
             math.degrees(phi),
             orientation_xyzw(psi, -theta, phi),
-            body_axes(psi, -theta, phi),
+            axes,
             state.left_brake,
             state.right_brake,
         )
@@ -202,7 +159,7 @@ class RigidBodyStepper:
         self._y: Optional[np.ndarray] = None  # the body's state, from full opening on
         self._t = 0.0
         self._landed = False
-        self.kinematics = RigidBodyKinematics(inputs, self.guided, self)
+        self.kinematics = RigidBodyKinematics(inputs, self.opening.kinematics)
 
     @property
     def time_s(self) -> float:
@@ -253,26 +210,35 @@ class RigidBodyStepper:
             return self.opening.sample()
         y = self._y
         left, right = self.command
-        truth = RigidBodyTruth(y, self.constants, self.guided_constants, left, right, self.engine)
-        rot = truth.rotation
-        air = rot @ y[6:9]
-        speed = float(np.linalg.norm(air))
-        accel = float(y[6:9] @ truth.slopes[6:9]) / speed
+        truth = tuple(
+            self.engine.rigid_truth(y, self.constants, self.guided_constants, left, right)
+        )
+        rot = rotation(y[3], y[4], y[5])
+        air = (
+            rot[0] * y[6] + rot[1] * y[7] + rot[2] * y[8],
+            rot[3] * y[6] + rot[4] * y[7] + rot[5] * y[8],
+            rot[6] * y[6] + rot[7] * y[7] + rot[8] * y[8],
+        )
+        speed = math.sqrt(air[0] ** 2 + air[1] ** 2 + air[2] ** 2)
+        slopes = truth[TRUTH_SLOPES]
+        accel = (y[6] * slopes[6] + y[7] * slopes[7] + y[8] * slopes[8]) / speed
+        riser = truth[TRUTH_RISER_FORCE]
         return RigidBodySample(
             time_s=self._t,
             velocity_mps=speed,
-            path_angle_rad=math.asin(float(air[2]) / speed),
-            heading_rad=math.atan2(float(air[1]), float(air[0])),
+            path_angle_rad=math.asin(air[2] / speed),
+            heading_rad=math.atan2(air[1], air[0]),
             altitude_m=float(y[2]),
             east_m=float(y[1]),
             north_m=float(y[0]),
             bank_rad=float(y[3]),
             downrange_m=float(y[12]),
             acceleration_mps2=accel,
-            opening_force_n=float(np.linalg.norm(truth.riser_force)),
+            opening_force_n=math.sqrt(riser[0] ** 2 + riser[1] ** 2 + riser[2] ** 2),
             stage=Stage(FULLY_OPEN),
             landed=self._landed,
             left_brake=left,
             right_brake=right,
-            body_state=tuple(float(x) for x in y),
+            body_state=tuple(y.tolist()),
+            truth=truth,
         )

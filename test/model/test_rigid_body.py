@@ -20,7 +20,7 @@ from parafoil_sim.model.guided import GuidedInputs, WindProfile
 from parafoil_sim.model.guided_stepper import GuidedStepper
 from parafoil_sim.model.parameters import InputError
 from parafoil_sim.model.plant import make_plant
-from parafoil_sim.model.rigid_body import RigidConstants
+from parafoil_sim.model.rigid_body import RigidConstants, TRUTH_RISER_FORCE
 from parafoil_sim.model.rigid_stepper import RigidBodySample, RigidBodyStepper
 from parafoil_sim.model.stepper import DEFAULT_STEP_S
 
@@ -355,3 +355,29 @@ def test_through_a_wind_gradient_newtons_law_holds_in_the_ground_frame():
     gradient = np.hypot(-16.0, 11.0) / 300.0  # |dw/dh| between the rows at 300 and 600 m
     shear = gradient * abs(y2[2] - y0[2]) / (2 * h)
     assert shear > 1e-2  # the air's acceleration: a hundred times the tolerance
+
+
+def test_the_loads_ground_velocity_is_the_rate_of_its_position_and_the_risers_hold_it():
+    inputs = OpeningInputs()
+    guided = GuidedInputs(wind_east_mps=3.0, wind_north_mps=1.0)
+    stepper, _ = fly_stepper(inputs, guided, schedule=((0.0, 0.0, 0.8),), duration_s=4.0)
+    h = 1e-3
+    before = stepper.kinematics.at(stepper.sample())
+    sample = stepper.advance_to(stepper.time_s + h)
+    middle = stepper.kinematics.at(sample)
+    after = stepper.kinematics.at(stepper.advance_to(stepper.time_s + h))
+    rate = [
+        (after.east_m - before.east_m) / (2 * h),
+        (after.north_m - before.north_m) / (2 * h),
+        (after.altitude_m - before.altitude_m) / (2 * h),
+    ]
+    assert middle.ground_velocity_enu_mps == pytest.approx(rate, abs=1e-5)
+    # the risers: m_w (a_W - g) less the load's own drag (the oracle's), in body axes
+    y = np.array(sample.body_state)
+    body = rigid_body_oracle.Body({})
+    v_w = y[6:9] + np.cross(y[9:12], body.W)
+    drag = -0.5 * density(y[2]) * body.load_drag_area * np.linalg.norm(v_w) * v_w
+    frd = np.array(middle.specific_force_mps2) * np.array([1.0, -1.0, -1.0])
+    riser = sample.truth[TRUTH_RISER_FORCE]
+    assert riser == pytest.approx(body.load_mass * frd - drag, rel=1e-12)
+    assert sample.opening_force_n == pytest.approx(np.linalg.norm(riser), rel=1e-12)
