@@ -51,19 +51,30 @@ def engine():
     return compiled.engine()
 
 
-@pytest.fixture(scope='module')
-def two_minutes():
-    """The stepper's and the oracle's two-minute flights from one start at full opening."""
-    inputs = OpeningInputs()
-    stepper, end = fly_stepper(inputs)
+def oracle_flight(values, schedule, duration_s):
+    """The stepper's and the oracle's flights from one start just after full opening."""
+    inputs = OpeningInputs(**values)
+    stepper, end = fly_stepper(inputs, schedule=schedule, duration_s=duration_s)
     start = RigidBodyStepper(inputs)
-    start.advance_to(inputs.t_f2_s)
     start.advance_to(inputs.t_f2_s + 1e-9)  # the switch to the body
     y0, t0 = start.state, start.time_s
     x0 = np.concatenate([y0[:2], [-y0[2]], y0[3:12]])
-    rows = [(inputs.t_f2_s + t, left, right) for t, left, right in SCHEDULE]
-    t, x, _, body = rigid_body_oracle.fly({}, x0, t0, inputs.t_f2_s + FLIGHT_S, rows)
-    return end, (t, x, body)
+    rows = [(inputs.t_f2_s + t, left, right) for t, left, right in schedule]
+    t, x, _, body = rigid_body_oracle.fly(values, x0, t0, inputs.t_f2_s + duration_s, rows)
+    return stepper, end, (t, x, body)
+
+
+#: The default drop (60 m^2, 200 kg) and the smallest canopy the box flies at its lowest wing
+#: loading (3 kg under 1.5 m^2: a span of 1.9 m, the fastest swing).
+CASES = {
+    'default': {},
+    'small': {'load_mass_kg': 3.0, 'canopy_area_m2': 1.5, 'deploy_speed_mps': 15.0},
+}
+
+
+@pytest.fixture(scope='module', params=list(CASES))
+def two_minutes(request):
+    return oracle_flight(CASES[request.param], SCHEDULE, FLIGHT_S)[1:]
 
 
 def test_stepper_agrees_with_the_oracle_after_two_minutes(two_minutes):
@@ -71,9 +82,23 @@ def test_stepper_agrees_with_the_oracle_after_two_minutes(two_minutes):
     y = np.array(end.body_state)
     assert end.time_s == pytest.approx(t, abs=1e-9) and not end.landed
     position = np.array([y[0], y[1], -y[2]])
-    assert np.max(np.abs(position - x[:3])) < 0.1  # the contract; measured 1e-6 m
+    assert np.max(np.abs(position - x[:3])) < 0.1  # the contract; measured 6e-7 and 1e-6 m
     assert np.max(np.abs(y[3:6] - x[3:6])) < 1e-6
     assert np.max(np.abs(y[6:12] - x[6:12])) < 1e-6
+
+
+def test_the_load_lands_where_the_oracle_lands_it():
+    values = {'deploy_altitude_m': 150.0}
+    schedule = ((5.0, 0.0, 1.0), (20.0, 0.7, 0.7), (30.0, 0.9, 0.0))
+    stepper, end, (t, x, body) = oracle_flight(values, schedule, 200.0)
+    assert end.landed and t < OpeningInputs(**values).t_f2_s + 200.0  # both landed
+    assert end.time_s == pytest.approx(t, abs=1e-6)
+    k = stepper.kinematics.at(end)
+    load = x[:3] + rigid_body_oracle.euler_matrix(*x[3:6]) @ body.W
+    assert (k.north_m, k.east_m) == pytest.approx((load[0], load[1]), abs=1e-4)
+    assert k.altitude_m == pytest.approx(0.0, abs=1e-9) and -load[2] == pytest.approx(
+        0.0, abs=1e-6
+    )
 
 
 def test_the_body_starts_from_the_point_mass_at_full_opening():
