@@ -1,8 +1,9 @@
 """One rigid-body drop stepped in simulated time: the second plant of the flight loop.
 
 :class:`RigidBodyStepper` flies the opening as the point mass does (a
-:class:`.guided_stepper.GuidedStepper`, the paper's model) and, at full opening (t_f2), the
-body of :mod:`.rigid_body` from the point mass's state there (:func:`start_state`): fixed
+:class:`.guided_stepper.GuidedStepper`, the paper's model) and, from just after full
+opening (t_f2 belongs to filling), the body of :mod:`.rigid_body` from the point mass's
+state at t_f2 (:func:`start_state`): fixed
 RK4 steps (:func:`.rigid_body.rigid_advance`, compiled by :mod:`.compiled`), cut at a row of
 the wind profile and at touchdown of the load, ending exactly on the requested time. Its
 :attr:`~RigidBodyStepper.kinematics` is the truth the sensors read, from the body's own
