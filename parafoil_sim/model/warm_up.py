@@ -17,6 +17,7 @@ from .guided import BrakeSchedule, GuidedInputs, WindProfile
 from .guided_solver import solve_guided
 from .guided_stepper import GuidedStepper
 from .parameters import OpeningInputs
+from .rigid_stepper import RigidBodyStepper
 from .solver import simulate_drop
 from .solver_outputs import solver_outputs
 from .stepper import OpeningStepper
@@ -45,6 +46,7 @@ def warm_up(engine: Optional[Engine] = None) -> float:
     drop_outputs(np.array(row, dtype=float), glide_duration_s=0.1, engine=engine)  # every output
     warm_up_guided(engine)
     warm_up_snatch(engine)
+    warm_up_rigid_body(engine)
     return time.perf_counter() - start
 
 
@@ -72,3 +74,17 @@ def warm_up_guided(engine: Optional[Engine] = None) -> None:
     stepper.advance_to(inputs.t_f2_s + 0.1)
     stepper.sample()
     solve_guided(inputs, where, BrakeSchedule((0.0,), (0.2,), (0.4,)), 0.1, engine=engine)
+
+
+def warm_up_rigid_body(engine: Optional[Engine] = None) -> None:
+    """Load (or compile) the rigid-body descent: a short steered flight through a wind profile.
+
+    A point-mass drop never calls its functions; the first rigid-body flight of a fresh install
+    compiled them for some 20 s otherwise.
+    """
+    inputs = OpeningInputs()
+    where = GuidedInputs(wind_profile=WindProfile((0.0, 600.0), (1.0, 2.0), (0.0, 1.0)))
+    stepper = RigidBodyStepper(inputs, where, engine=engine)
+    stepper.set_command(0.2, 0.4)
+    stepper.advance_to(inputs.t_f2_s + 0.1)
+    stepper.kinematics.at(stepper.sample())
