@@ -21,6 +21,20 @@ from .parameters import InputError, OpeningInputs
 from .stepper import DEFAULT_STEP_S, FixedStepper, GLIDE_STEP_S
 
 
+def checked_command(left: float, right: float) -> tuple[float, float]:
+    """A plant's brake command ``(left, right)`` as floats, each in [0, 1].
+
+    Raises
+    ------
+    InputError
+        Naming the side that is NaN, infinite or outside [0, 1].
+    """
+    for name, value in (('left', left), ('right', right)):
+        if not (math.isfinite(value) and 0.0 <= value <= 1.0):
+            raise InputError(f'{name} brake = {value!r} is outside [0, 1]')
+    return float(left), float(right)
+
+
 class GuidedStepper(FixedStepper):
     """Step one guided drop forward in simulated time with fixed RK4 steps.
 
@@ -56,10 +70,7 @@ class GuidedStepper(FixedStepper):
 
     def set_command(self, left: float, right: float) -> None:
         """Hold the brake command ``(left, right)``, each in [0, 1], from the current time."""
-        for name, value in (('left', left), ('right', right)):
-            if not (math.isfinite(value) and 0.0 <= value <= 1.0):
-                raise InputError(f'{name} brake = {value!r} is outside [0, 1]')
-        self.command = (float(left), float(right))
+        self.command = checked_command(left, right)
 
     def advance_to(self, t_s: float) -> GuidedSample:
         """Advance the state to simulated time ``t_s`` (not before the current time)."""

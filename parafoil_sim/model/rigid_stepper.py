@@ -19,9 +19,9 @@ import numpy as np
 from . import compiled
 from .dynamics import FULLY_OPEN, Stage
 from .guided import GuidedInputs, GuidedSample
-from .guided_stepper import GuidedStepper
+from .guided_stepper import checked_command, GuidedStepper
 from .kinematics import body_axes, in_body, Kinematics, orientation_xyzw, PointMassKinematics
-from .parameters import InputError, OpeningInputs
+from .parameters import OpeningInputs
 from .rigid_body import (
     RigidConstants,
     rotation,
@@ -179,10 +179,7 @@ class RigidBodyStepper:
 
     def set_command(self, left: float, right: float) -> None:
         """Hold the brake command ``(left, right)``, each in [0, 1], from the current time."""
-        for name, value in (('left', left), ('right', right)):
-            if not (math.isfinite(value) and 0.0 <= value <= 1.0):
-                raise InputError(f'{name} brake = {value!r} is outside [0, 1]')
-        self.command = (float(left), float(right))
+        self.command = checked_command(left, right)
 
     def advance_to(self, t_s: float) -> GuidedSample:
         """Advance the state to simulated time ``t_s`` (not before the current time)."""
