@@ -31,6 +31,11 @@
     snatch_speed_mps: 0.0  # m/s, [0, 50]
     line_stiffness_n_per_m: 1000000.0  # N/m, [10000, 1e+08]
     line_damping_ratio: 0.1  # 1, [0, 0.9]
+    # The reefed stage (docs/model.md): r = t_r = 0 is none; one without the other is
+    # refused, and r lies strictly between the initial and the spread drag area ratios.
+    reefing_drag_area_ratio: 0.0  # 1, [0, 2)
+    reefing_duration_s: 0.0  # s, [0, 120]
+    lambda_disreef: 5.0  # 1, [0.5, 50]
     update_rate_hz: 100.0  # Hz, [1, 1000]
     real_time_factor: 1.0  # 1, [0.01, 100]
     glide_duration_s: 10.0  # s, [0.1, 3600]

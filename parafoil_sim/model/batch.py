@@ -40,6 +40,7 @@ from .outputs import (
 )
 from .parameters import (
     check_ground_below_deploy,
+    check_reefing,
     check_snatch_mass,
     check_wing_loading,
     DEFAULT_GLIDE_DURATION_S,
@@ -136,6 +137,17 @@ def checked_samples(samples: np.ndarray, names: Sequence[str], base: OpeningInpu
     check_snatch_mass(
         column.get('snatch_speed_mps', base.snatch_speed_mps),
         column.get('parafoil_mass_kg', base.parafoil_mass_kg),
+    )
+    check_reefing(
+        *(
+            column.get(name, getattr(base, name))
+            for name in (
+                'reefing_drag_area_ratio',
+                'reefing_duration_s',
+                'drag_area_initial_ratio',
+                'drag_area_spread_ratio',
+            )
+        )
     )
     return x
 

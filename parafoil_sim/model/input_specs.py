@@ -211,6 +211,32 @@ INPUT_SPECS: tuple[InputSpec, ...] = (
     # Textile lines damp a few to 30 % of critical; 0.9 keeps the spring underdamped, where
     # the snatch has the closed form of docs/model.md.
     _spec('line_damping_ratio', 0.1, 0.0, 0.9, '1', 'damping ratio zeta of the line spring'),
+    # --- the reefed stage (docs/model.md; the contract opening_stages.md): a reefing line or
+    # a slider holds the canopy at r A for t_r, then lets it open. r = t_r = 0: no reefed
+    # stage (the default, the paper's model to the bit); one without the other is refused,
+    # and r lies strictly between drag_area_initial_ratio and drag_area_spread_ratio
+    # (check_reefing). Below the spread ratio's upper bound, hence open there.
+    _spec(
+        'reefing_drag_area_ratio',
+        0.0,
+        0.0,
+        2.0,
+        '1',
+        'reefed drag area over canopy area, r; 0: no reefed stage',
+        upper_open=True,
+    ),
+    # Reefing cutters fire 2 to 20 s after line stretch (CPAS: about 10 s); 120 s keeps the
+    # stage within the 250 s that bound every stage's length (see INPUT_SPECS).
+    _spec(
+        'reefing_duration_s',
+        0.0,
+        0.0,
+        120.0,
+        's',
+        'time held reefed, t_r (from t_f1 to disreef); 0: no reefed stage',
+    ),
+    # The disreef inflation lasts lambda_d D_0 / v(t_r1): bounds as lambda_initial's.
+    _spec('lambda_disreef', 5.0, 0.5, 50.0, '1', 'disreef inflation time factor lambda_d'),
 )
 
 #: Wing loading (load_mass_kg + parafoil_mass_kg) / canopy_area_m2, kg/m^2: ram-air systems
@@ -274,6 +300,50 @@ def check_snatch_mass(snatch_speed_mps: Any, parafoil_mass_kg: Any) -> None:
             f'{where}snatch_speed_mps = {float(np.broadcast_to(speed, bad.shape)[row]):g} m/s'
             ' needs a canopy mass: parafoil_mass_kg must be > 0'
         )
+
+
+def check_reefing(ratio: Any, duration_s: Any, initial_ratio: Any, spread_ratio: Any) -> None:
+    """Raise :class:`InputError` for a reefed stage the contract refuses.
+
+    A reefed stage needs both ``reefing_drag_area_ratio`` r and ``reefing_duration_s`` t_r
+    (one without the other is refused), and its r lies strictly between
+    ``drag_area_initial_ratio`` and ``drag_area_spread_ratio`` (the canopy opens past its
+    line-stretch area and is held short of its spread one). Takes floats or arrays (one
+    element per drop; the message names the first bad row).
+    """
+    r, t_r, initial, spread = np.broadcast_arrays(
+        *(np.atleast_1d(np.asarray(a, dtype=float)) for a in (ratio, duration_s, initial_ratio,
+                                                             spread_ratio))
+    )  # fmt: skip
+    problems = (
+        (
+            (r > 0.0) & ~(t_r > 0.0),
+            lambda k: (
+                f'reefing_drag_area_ratio = {r[k]:g} needs a reefing_duration_s > 0'
+                ' (a reefed stage needs both)'
+            ),
+        ),
+        (
+            (t_r > 0.0) & ~(r > 0.0),
+            lambda k: (
+                f'reefing_duration_s = {t_r[k]:g} s needs a reefing_drag_area_ratio > 0'
+                ' (a reefed stage needs both)'
+            ),
+        ),
+        (
+            (r > 0.0) & (t_r > 0.0) & ~((r > initial) & (r < spread)),
+            lambda k: (
+                f'reefing_drag_area_ratio = {shown(r[k], initial[k], spread[k])} is not'
+                f' strictly between drag_area_initial_ratio = {initial[k]:g} and'
+                f' drag_area_spread_ratio = {spread[k]:g}'
+            ),
+        ),
+    )
+    for bad, message in problems:
+        if bad.any():
+            row = int(np.argmax(bad))
+            where = f'row {row}: ' if bad.size > 1 else ''
+            raise InputError(where + message(row))
 
 
 SPECS_BY_NAME: dict[str, InputSpec] = {spec.name: spec for spec in INPUT_SPECS}

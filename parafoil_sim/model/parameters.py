@@ -14,6 +14,7 @@ from typing import Any, Mapping
 from .dynamics import DropConstants, nominal_diameter_m
 from .input_specs import (
     check_ground_below_deploy,
+    check_reefing,
     check_snatch_mass,
     check_wing_loading,
     COLUMN,
@@ -43,6 +44,7 @@ __all__ = [
     'SPECS_BY_NAME',
     'WING_LOADING_BOUNDS_KGPM2',
     'check_ground_below_deploy',
+    'check_reefing',
     'check_snatch_mass',
     'check_wing_loading',
 ]
@@ -73,6 +75,12 @@ class OpeningInputs:
         check_wing_loading(self.total_mass_kg, self.canopy_area_m2)
         check_ground_below_deploy(self.ground_altitude_m, self.deploy_altitude_m)
         check_snatch_mass(self.snatch_speed_mps, self.parafoil_mass_kg)
+        check_reefing(
+            self.reefing_drag_area_ratio,
+            self.reefing_duration_s,
+            self.drag_area_initial_ratio,
+            self.drag_area_spread_ratio,
+        )
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any]) -> 'OpeningInputs':

@@ -54,6 +54,8 @@ def _wing_loading_companion(name, value):
         return {'deploy_altitude_m': value + 500.0}
     if name == 'snatch_speed_mps' and value > 0.0:  # a snatch needs a canopy mass
         return {'parafoil_mass_kg': 10.0}
+    if name == 'reefing_duration_s' and value > 0.0:  # a reefed stage needs both
+        return {'reefing_drag_area_ratio': 0.1}
     return {}
 
 
