@@ -60,6 +60,8 @@ def test_a_glide_step_that_is_not_positive_and_finite_is_refused(value):
 def test_the_phase_of_each_stage_and_touchdown():
     assert [phase_of(stage, False) for stage in Stage] == [
         Phase.INITIAL_INFLATION,
+        Phase.REEFED,
+        Phase.DISREEF,
         Phase.FILLING,
         Phase.GLIDING,
     ]
@@ -67,6 +69,8 @@ def test_the_phase_of_each_stage_and_touchdown():
     assert [str(p) for p in Phase] == [
         'idle',
         'initial_inflation',
+        'reefed',
+        'disreef',
         'filling',
         'gliding',
         'landed',

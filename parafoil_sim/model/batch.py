@@ -233,7 +233,7 @@ def _peaks(engine, rows: np.ndarray, glide_duration_s: float) -> np.ndarray:
 
 
 #: Rows of the kernels' output array (:func:`.kernels.batch_outputs`).
-_KERNEL_ROWS = 11
+_KERNEL_ROWS = 15
 
 
 #: The outputs that follow from the peak force and time and the inputs alone.
@@ -349,6 +349,10 @@ def drop_outputs(
         'snatch_force_n': raw[8],
         'snatch_time_s': raw[9],
         'snatch_duration_s': raw[10],
+        'reefed_peak_force_n': raw[11],
+        'reefed_peak_time_s': raw[12],
+        'disreef_peak_force_n': raw[13],
+        'disreef_peak_time_s': raw[14],
     }
     computed = tuple(
         name

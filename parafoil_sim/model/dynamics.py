@@ -34,22 +34,40 @@ from typing import NamedTuple
 from .atmosphere import density_at_kgpm3, density_near_kgpm3, G0_MPS2
 from .input_specs import COLUMN
 
-#: Stage numbers, as plain ints so the compiled code compares integers.
+#: Stage numbers, as plain ints so the compiled code compares integers. The paper's three
+#: keep their numbers; the reefed stage's two (opening_stages.md) come after them.
 INITIAL_INFLATION = 0
 FILLING = 1
 FULLY_OPEN = 2
+REEFED = 3
+DISREEF = 4
+#: The stages in the order a drop flies them; without a reefed stage REEFED and DISREEF
+#: last no time (t_r1 = t_d = t_f1) and are skipped.
+STAGE_ORDER = (INITIAL_INFLATION, REEFED, DISREEF, FILLING, FULLY_OPEN)
 
 
 class Stage(enum.IntEnum):
-    """The three stages of the inflation law, separated by kinks at t_f1 and t_f2."""
+    """The stages of the inflation law, in the order a drop flies them (:data:`STAGE_ORDER`).
+
+    Kinks separate them at t_f1, t_r1, t_d and t_f2; without a reefed stage only the
+    paper's three are flown (kinks at t_f1 and t_f2).
+    """
 
     INITIAL_INFLATION = INITIAL_INFLATION
+    REEFED = REEFED
+    DISREEF = DISREEF
     FILLING = FILLING
     FULLY_OPEN = FULLY_OPEN
 
 
 class DropConstants(NamedTuple):
-    """The derived constants of one drop (floats; a named tuple so numba can take it)."""
+    """The derived constants of one drop (floats; a named tuple so numba can take it).
+
+    With a reefed stage (``drag_area_reefed_m2`` > 0) the disreef inflation and the filling
+    are timed by the speed at disreef v(t_r1), known only once the flight gets there: until
+    then ``t_d_s`` and ``t_f2_s`` are infinite, and an engine that reaches t_r1 goes on with
+    :func:`disreef_constants`. Without one, t_r1 = t_d = t_f1 and the law is the paper's.
+    """
 
     load_mass_kg: float
     total_mass_kg: float
@@ -62,6 +80,12 @@ class DropConstants(NamedTuple):
     t_f2_s: float
     half_inverse_mass_per_kg: float  # 1 / (2 M), for q / (M v) = rho v / (2 M)
     ground_altitude_m: float  # touchdown where h reaches it
+    drag_area_reefed_m2: float  # r A; 0 without a reefed stage
+    drag_area_inflated_m2: float  # the initial inflation's end: r A if reefed, else (CA)_D,2
+    t_r1_s: float  # disreef, t_f1 + t_r (t_f1 without a reefed stage)
+    t_d_s: float  # end of the disreef inflation, start of filling (t_f1 without)
+    disreef_length_m: float  # lambda_d D_0: t_d - t_r1 = lambda_d D_0 / v(t_r1)
+    filling_length_m: float  # lambda_2 D_0: t_f2 - t_d = lambda_2 D_0 / v(t_r1) after disreef
 
     @classmethod
     def from_inputs(cls, inputs) -> 'DropConstants':
@@ -70,7 +94,11 @@ class DropConstants(NamedTuple):
 
     def stage_start_s(self, stage: int) -> float:
         """Time at which ``stage`` begins, s."""
-        return (0.0, self.t_f1_s, self.t_f2_s)[stage]
+        return (0.0, self.t_d_s, self.t_f2_s, self.t_f1_s, self.t_r1_s)[stage]
+
+    def stage_end_s(self, stage: int, glide_duration_s: float) -> float:
+        """Time at which ``stage`` ends, s: the next one's start (the glide's window end)."""
+        return stage_end_s(stage, self, glide_duration_s)
 
     def stage_at(self, t_s: float) -> Stage:
         """Stage that holds time ``t_s``: t_f1 belongs to filling, as in Eq. 4."""
@@ -93,7 +121,7 @@ def opening_times_s(canopy_area_m2, deploy_speed_mps, lambda_initial, lambda_fil
 
 
 def drop_constants(values):
-    """The derived constants of a drop: masses, the four areas ((CA) = ratio A), t_f1, t_f2.
+    """The derived constants of a drop: masses, the areas ((CA) = ratio A), the stage times.
 
     ``values``: the drop's inputs in :data:`~.input_specs.INPUT_ORDER` (a row of the batch, or
     :meth:`OpeningInputs.row`), read by :data:`~.input_specs.COLUMN`.
@@ -107,11 +135,22 @@ def drop_constants(values):
         values[COLUMN.lambda_initial],
         values[COLUMN.lambda_filling],
     )
+    diameter_m = nominal_diameter_m(canopy_area_m2)
+    spread_m2 = values[COLUMN.drag_area_spread_ratio] * canopy_area_m2
+    reefed_m2 = values[COLUMN.reefing_drag_area_ratio] * canopy_area_m2
+    t_r1, t_d, inflated_m2 = t_f1, t_f1, spread_m2
+    if reefed_m2 > 0.0:  # t_d and t_f2 wait for the speed at disreef (disreef_constants)
+        t_r1, t_d, t_f2, inflated_m2 = (
+            t_f1 + values[COLUMN.reefing_duration_s],
+            math.inf,
+            math.inf,
+            reefed_m2,
+        )
     return DropConstants(
         load_mass_kg,
         total_mass_kg,
         values[COLUMN.drag_area_initial_ratio] * canopy_area_m2,
-        values[COLUMN.drag_area_spread_ratio] * canopy_area_m2,
+        spread_m2,
         values[COLUMN.drag_area_full_ratio] * canopy_area_m2,
         values[COLUMN.lift_area_full_ratio] * canopy_area_m2,
         values[COLUMN.inflation_exponent],
@@ -119,7 +158,65 @@ def drop_constants(values):
         t_f2,
         0.5 / total_mass_kg,
         values[COLUMN.ground_altitude_m],
+        reefed_m2,
+        inflated_m2,
+        t_r1,
+        t_d,
+        values[COLUMN.lambda_disreef] * diameter_m,
+        values[COLUMN.lambda_filling] * diameter_m,
     )
+
+
+def has_reefed_stage(c):
+    """True for a drop with a reefed stage (r > 0 and t_r > 0; the inputs refuse one alone)."""
+    return c.drag_area_reefed_m2 > 0.0
+
+
+def disreef_pending(c, t_s):
+    """True where a reefed drop at ``t_s`` has reached disreef t_r1 without its times yet."""
+    return math.isinf(c.t_d_s) and t_s >= c.t_r1_s
+
+
+def disreef_constants(c, speed_mps):
+    """The constants from disreef on: t_d and t_f2 from the speed at disreef v(t_r1).
+
+    t_d = t_r1 + lambda_d D_0 / v(t_r1) and t_f2 = t_d + lambda_2 D_0 / v(t_r1) (the paper
+    times its stages by the speed at line stretch; after a reefed stage that speed is long
+    gone). Every other constant is ``c``'s.
+    """
+    t_d = c.t_r1_s + c.disreef_length_m / speed_mps
+    return DropConstants(
+        c.load_mass_kg,
+        c.total_mass_kg,
+        c.drag_area_initial_m2,
+        c.drag_area_spread_m2,
+        c.drag_area_full_m2,
+        c.lift_area_full_m2,
+        c.inflation_exponent,
+        c.t_f1_s,
+        t_d + c.filling_length_m / speed_mps,
+        c.half_inverse_mass_per_kg,
+        c.ground_altitude_m,
+        c.drag_area_reefed_m2,
+        c.drag_area_inflated_m2,
+        c.t_r1_s,
+        t_d,
+        c.disreef_length_m,
+        c.filling_length_m,
+    )
+
+
+def stage_end_s(stage, c, glide_duration_s):
+    """Time at which ``stage`` ends, s: t_f1, t_r1, t_d, t_f2, or t_f2 + the glide."""
+    if stage == INITIAL_INFLATION:
+        return c.t_f1_s
+    if stage == REEFED:
+        return c.t_r1_s
+    if stage == DISREEF:
+        return c.t_d_s
+    if stage == FILLING:
+        return c.t_f2_s
+    return c.t_f2_s + glide_duration_s
 
 
 def initial_state(values):
@@ -130,9 +227,16 @@ def initial_state(values):
 
 
 def stage_at(t_s, c):
-    """Stage that holds time ``t_s`` (t_f1 belongs to filling, t_f2 too)."""
+    """Stage that holds time ``t_s`` (t_f1 belongs to filling, t_f2 too).
+
+    With a reefed stage t_f1 belongs to it, t_r1 to the disreef inflation and t_d to filling.
+    """
     if t_s < c.t_f1_s:
         return INITIAL_INFLATION
+    if t_s < c.t_r1_s:
+        return REEFED
+    if t_s < c.t_d_s:
+        return DISREEF
     if t_s <= c.t_f2_s:
         return FILLING
     return FULLY_OPEN
@@ -147,16 +251,27 @@ def aero_areas_m2(stage, t_s, c):
     """Drag and lift areas ``((CA)_D, (CA)_L)`` in m^2 at time ``t_s`` within ``stage`` (Eq. 4).
 
     The caller says which stage the time lies in, so that an integrator working stage by
-    stage never evaluates the law of the neighbouring stage across a kink.
+    stage never evaluates the law of the neighbouring stage across a kink. The initial
+    inflation opens to (CA)_D,2, or to r A with a reefed stage; then (opening_stages.md) the
+    reefed stage holds r A to t_r1 and the disreef inflation opens from r A to (CA)_D,2 by
+    the initial law's power, to t_d, where the filling starts (at t_f1 without one).
     """
     if stage == INITIAL_INFLATION:
         fraction = clip_unit(t_s / c.t_f1_s) ** c.inflation_exponent
-        drag = c.drag_area_initial_m2 + (c.drag_area_spread_m2 - c.drag_area_initial_m2) * fraction
+        drag = (
+            c.drag_area_initial_m2 + (c.drag_area_inflated_m2 - c.drag_area_initial_m2) * fraction
+        )
         return drag, 0.0
     if stage == FILLING:
-        fraction = clip_unit((t_s - c.t_f1_s) / (c.t_f2_s - c.t_f1_s))
+        fraction = clip_unit((t_s - c.t_d_s) / (c.t_f2_s - c.t_d_s))
         drag = c.drag_area_spread_m2 + (c.drag_area_full_m2 - c.drag_area_spread_m2) * fraction
         return drag, c.lift_area_full_m2 * fraction
+    if stage == REEFED:
+        return c.drag_area_reefed_m2, 0.0
+    if stage == DISREEF:
+        fraction = clip_unit((t_s - c.t_r1_s) / (c.t_d_s - c.t_r1_s)) ** c.inflation_exponent
+        drag = c.drag_area_reefed_m2 + (c.drag_area_spread_m2 - c.drag_area_reefed_m2) * fraction
+        return drag, 0.0
     return c.drag_area_full_m2, c.lift_area_full_m2
 
 
@@ -251,9 +366,26 @@ def step_stage(t_s, c):
     """Stage whose law governs a step that starts at ``t_s`` (a step never crosses a kink)."""
     if t_s < c.t_f1_s:
         return INITIAL_INFLATION
+    if t_s < c.t_r1_s:
+        return REEFED
+    if t_s < c.t_d_s:
+        return DISREEF
     if t_s < c.t_f2_s:
         return FILLING
     return FULLY_OPEN
+
+
+def next_kink_s(t_s, c):
+    """The first kink of the law after ``t_s``: t_f1, t_r1, t_d or t_f2 (inf after t_f2)."""
+    if t_s < c.t_f1_s:
+        return c.t_f1_s
+    if t_s < c.t_r1_s:
+        return c.t_r1_s
+    if t_s < c.t_d_s:
+        return c.t_d_s
+    if t_s < c.t_f2_s:
+        return c.t_f2_s
+    return math.inf
 
 
 def deployed_on_ground(h_m, w_mps, c):
@@ -336,6 +468,15 @@ def glide_rate_per_s(u_mps, w_mps, h_m, c):
     v = max(math.sqrt(u_mps * u_mps + w_mps * w_mps), 1e-3)
     area_m2 = c.drag_area_full_m2 + c.lift_area_full_m2
     return density_at_kgpm3(h_m) * v * area_m2 / c.total_mass_kg + 2.0 * G0_MPS2 / v
+
+
+def reefed_rate_per_s(u_mps, w_mps, h_m, c):
+    """Bound on the fastest rate of the reefed stage's equations, 1/s (its step count).
+
+    rho v r A / M + 2 g / v, as :func:`glide_rate_per_s` with the reefed drag area, no lift.
+    """
+    v = max(math.sqrt(u_mps * u_mps + w_mps * w_mps), 1e-3)
+    return density_at_kgpm3(h_m) * v * c.drag_area_reefed_m2 / c.total_mass_kg + 2.0 * G0_MPS2 / v
 
 
 class SnatchConstants(NamedTuple):
@@ -435,6 +576,10 @@ COMPILED = (
     'nominal_diameter_m',
     'opening_times_s',
     'drop_constants',
+    'has_reefed_stage',
+    'disreef_pending',
+    'disreef_constants',
+    'stage_end_s',
     'initial_state',
     'stage_at',
     'clip_unit',
@@ -449,12 +594,14 @@ COMPILED = (
     'force_from_slopes',
     'state_force_n',
     'step_stage',
+    'next_kink_s',
     'deployed_on_ground',
     'reaches_ground',
     'touchdown_fraction',
     'rk4_step',
     'rk4_step_to_ground',
     'glide_rate_per_s',
+    'reefed_rate_per_s',
     'snatch_constants',
     'snatch_phase',
     'snatch_tension_n',

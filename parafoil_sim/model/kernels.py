@@ -15,15 +15,21 @@ import numpy as np
 from .atmosphere import G0_MPS2
 from .dynamics import (
     deployed_on_ground,
+    DISREEF,
+    disreef_constants,
+    disreef_pending,
     drop_constants,
     FILLING,
     force_from_slopes,
     FULLY_OPEN,
     glide_rate_per_s,
+    has_reefed_stage,
     INITIAL_INFLATION,
     initial_state,
     path_rates,
     reaches_ground,
+    REEFED,
+    reefed_rate_per_s,
     rk4_step,
     rk4_step_to_ground,
     slopes,
@@ -31,6 +37,7 @@ from .dynamics import (
     snatch_summary,
     snatch_tension_n,
     stage_at,
+    STAGE_ORDER,
     state_force_n,
     step_stage,
     step_start,
@@ -121,8 +128,9 @@ def stage_grid_power(stage, c):
     (t/t_f1)^n is singular at t = 0 for n < 1 (its slope is infinite), which costs RK4 its
     order on a uniform grid. On t = t_f1 s^(1/n) the area is linear in s and dt/ds = t_f1
     s^(1/n - 1) / n is smooth, so the drop is as smooth in s as a drop with n = 1 is in t.
+    The disreef inflation, ((t - t_r1) / (t_d - t_r1))^n, is graded the same way.
     """
-    if stage == INITIAL_INFLATION and c.inflation_exponent < 1.0:
+    if (stage == INITIAL_INFLATION or stage == DISREEF) and c.inflation_exponent < 1.0:
         return 1.0 / c.inflation_exponent
     return 1.0
 
@@ -132,12 +140,20 @@ def stage_span(stage, c, u, w, h, glide_s, steps_initial, steps_filling, min_gli
     """Start, length and base step count of a stage's grid: ``(t0, duration, steps)``.
 
     The glide's count follows its fastest rate (:func:`~.dynamics.glide_rate_per_s`) at its
-    start ``(u, w, h)``, between ``min_glide`` and ``max_glide``.
+    start ``(u, w, h)``, between ``min_glide`` and ``max_glide``; the reefed stage's (constant
+    coefficients too) by the same rule on its own rate (:func:`~.dynamics.reefed_rate_per_s`),
+    the disreef inflation's as the initial inflation's.
     """
     if stage == INITIAL_INFLATION:
         return 0.0, c.t_f1_s, steps_initial
     if stage == FILLING:
-        return c.t_f1_s, c.t_f2_s - c.t_f1_s, steps_filling
+        return c.t_d_s, c.t_f2_s - c.t_d_s, steps_filling
+    if stage == REEFED:
+        duration = c.t_r1_s - c.t_f1_s
+        needed = duration * reefed_rate_per_s(u, w, h, c) / rate_step
+        return c.t_f1_s, duration, min(max(min_glide, int(math.ceil(needed))), max_glide)
+    if stage == DISREEF:
+        return c.t_r1_s, c.t_d_s - c.t_r1_s, steps_initial
     needed = glide_s * glide_rate_per_s(u, w, h, c) / rate_step
     return c.t_f2_s, glide_s, min(max(min_glide, int(math.ceil(needed))), max_glide)
 
@@ -304,7 +320,13 @@ def drop_outputs(
     Rows: peak force (N), its time (s), the largest riser force (N), the altitude at t_f2
     (m; NaN if the drop lands first), the glide time (s) and the altitude there (m; both NaN
     if the glide is not reached above the ground within the window), and 1 if the path angle
-    is in the glide band at the end of the window (whether or not above the ground), else 0.
+    is in the glide band at the end of the window (whether or not above the ground), else 0;
+    rows 11 to 14 with a reefed stage: the largest force of the initial inflation and the
+    reefed stage and its time, and of the disreef inflation and the filling and its time
+    (NaN without a reefed stage, or a stage not reached). With a reefed stage the drop flies
+    its five stages (:data:`~.dynamics.STAGE_ORDER`) and goes on at disreef with the times
+    from the speed there (:func:`~.dynamics.disreef_constants`); each stage's peak is refined
+    against the largest force of its pair so far, so both pairs' peaks meet the contract.
     Only what ``riser`` (the riser force) and ``glide`` (the glide band, followed in the
     full-open stage, through the ground) ask for is followed; the rows of the others are
     left as NaN. The peak is found whatever is asked, on the same grids with the same
@@ -328,21 +350,37 @@ def drop_outputs(
     out[4, i] = math.nan
     out[5, i] = math.nan
     out[6, i] = math.nan
+    reefed = has_reefed_stage(c)
+    # the largest force of each pair of stages (initial + reefed, disreef + filling), its time
+    reefed_f, reefed_t, disreef_f, disreef_t = -np.inf, math.nan, -np.inf, math.nan
+    for row in range(11, 15):
+        out[row, i] = math.nan
     if deployed_on_ground(h, w, c):
         out[0, i], out[1, i] = best_f, best_t
         if riser:
             out[2, i] = best_r
         if glide:
             out[6, i] = 0.0
+        if reefed:
+            out[11, i], out[12, i] = best_f, best_t
         return
     x = 0.0
     landed = False
     glide_t, glide_h, glide_state = 0.0, 0.0, -1.0
-    for stage in range(3):
+    for stage in STAGE_ORDER:
+        if (stage == REEFED or stage == DISREEF) and not reefed:
+            continue
         if landed and not glide:
             break  # the window ended at touchdown and nothing follows the drop below it
         if stage == FULLY_OPEN and glide_s <= 0.0:
             break
+        if stage == DISREEF:  # the disreef times from the speed at disreef
+            c = disreef_constants(c, math.sqrt(u * u + w * w))
+        first_pair = stage == INITIAL_INFLATION or stage == REEFED
+        in_pair = reefed and stage != FULLY_OPEN
+        threshold = best_f
+        if in_pair:
+            threshold = min(best_f, reefed_f if first_pair else disreef_f)
         t0, duration, steps = stage_span(
             stage, c, u, w, h, glide_s, steps_initial, steps_filling, min_glide, rate_step,
             max_glide,
@@ -363,7 +401,7 @@ def drop_outputs(
             if landed:
                 break  # after touchdown only the glide is followed: no peak to refine
             f_peak, position, steps_next = stage_peak(
-                forces, steps, duration, power, best_f, landed_here, peak_time_tol_s,
+                forces, steps, duration, power, threshold, landed_here, peak_time_tol_s,
                 peak_force_rel_tol, max_steps,
             )  # fmt: skip
             if steps_next == 0:
@@ -372,6 +410,14 @@ def drop_outputs(
         if not landed:
             if f_peak > best_f:
                 best_f, best_t = f_peak, grid_time(t0, duration, power, position, steps)
+            if in_pair:
+                f_pair, t_pair = f_peak, grid_time(t0, duration, power, position, steps)
+                if landed_here and f_land > f_pair:
+                    f_pair, t_pair = f_land, t_land
+                if first_pair and f_pair > reefed_f:
+                    reefed_f, reefed_t = f_pair, t_pair
+                elif not first_pair and f_pair > disreef_f:
+                    disreef_f, disreef_t = f_pair, t_pair
             if riser:
                 r_peak = refine_peak(risers, steps)[0]
                 if r_peak > best_r:
@@ -389,6 +435,10 @@ def drop_outputs(
     out[0, i], out[1, i] = best_f, best_t
     if riser:
         out[2, i] = best_r
+    if reefed_f > -np.inf:
+        out[11, i], out[12, i] = reefed_f, reefed_t
+    if disreef_f > -np.inf:
+        out[13, i], out[14, i] = disreef_f, disreef_t
     if not glide:
         return
     out[6, i] = 1.0 if glide_state >= 0.0 else 0.0
@@ -415,7 +465,7 @@ def snatch_line_peak(c, s, u, w, h, steps):
     for k in range(steps + 1):
         t_k = t_s if k == steps else k * dt
         if k > 0:
-            t, u, w, h, x, landed, _ = advance(t, u, w, h, x, landed, t_k, dt, c)
+            t, u, w, h, x, landed, _, c = advance(t, u, w, h, x, landed, t_k, dt, c)
         forces[k] = state_force_n(stage_at(t, c), t, u, w, h, c)[1] + snatch_tension_n(t, s)
         if landed:
             break
@@ -427,7 +477,7 @@ def batch_outputs(
     samples, glide_s, steps_initial, steps_filling, min_glide, rate_step, max_glide,
     peak_time_tol_s, peak_force_rel_tol, max_steps, band, riser, glide, line, out,
 ):  # fmt: skip
-    """Outputs of every row of ``samples`` (N, D) into ``out`` (11, N); drops in parallel.
+    """Outputs of every row of ``samples`` (N, D) into ``out`` (15, N); drops in parallel.
 
     A row holds one drop's inputs in :data:`~.input_specs.INPUT_ORDER`; the definition reads
     them (:func:`~.dynamics.drop_constants`, :func:`~.dynamics.initial_state`), this loop
@@ -435,6 +485,7 @@ def batch_outputs(
     ``band`` is the half-width of the glide band, rad. With ``line``, rows 7 to 10: the
     largest line force F_k + T over the drop (N; the peak force without a snatch), the
     snatch's peak tension (N), its time and the snatch's duration (s; NaN without a snatch).
+    Rows 11 to 14, the reefed stage's peaks, as in :func:`drop_outputs`.
     ``batch_peaks`` is this function compiled with nothing but the peak followed
     (:data:`SPECIALISED`).
     """
@@ -462,13 +513,24 @@ def batch_outputs(
 
 
 def advance(t, u, w, h, x, landed, t_target, step_s, c):
-    """Advance one drop to ``t_target``: ``(t, u, w, h, x, landed, steps)``."""
+    """Advance one drop to ``t_target``: ``(t, u, w, h, x, landed, steps, c)``.
+
+    Steps are cut at every kink (t_f1, t_r1, t_d, t_f2). A reefed drop that reaches disreef
+    t_r1 goes on with the times from the speed there (:func:`~.dynamics.disreef_constants`):
+    the constants returned are those from then on (``c`` itself without a reefed stage).
+    """
     steps = 0
     while not landed and t < t_target:
+        if disreef_pending(c, t):
+            c = disreef_constants(c, math.sqrt(u * u + w * w))
         stage = step_stage(t, c)
         end = t_target
         if t < c.t_f1_s < end:
             end = c.t_f1_s
+        if t < c.t_r1_s < end:
+            end = c.t_r1_s
+        if t < c.t_d_s < end:
+            end = c.t_d_s
         if t < c.t_f2_s < end:
             end = c.t_f2_s
         end = min(end, t + step_s)
@@ -477,7 +539,9 @@ def advance(t, u, w, h, x, landed, t_target, step_s, c):
         steps += 1
         # exactly on a kink when cut there: the next step is the next stage's
         t = t + dt if landed else end
-    return t, u, w, h, x, landed, steps
+    if disreef_pending(c, t) and not landed:  # on disreef itself: the times from there on
+        c = disreef_constants(c, math.sqrt(u * u + w * w))
+    return t, u, w, h, x, landed, steps, c
 
 
 # ---------------------------------------------------------------------------------------

@@ -24,6 +24,7 @@ __all__ = [
     'GLIDE_BAND_DEG',
     'GLIDE_OUTPUTS',
     'LINE_OUTPUTS',
+    'REEFED_OUTPUTS',
     'OUTPUT_NAMES',
     'OUTPUT_SPECS',
     'OUTPUTS_BY_NAME',
@@ -100,6 +101,22 @@ class DropOutputs:
     snatch_duration_s: Optional[float] = _output(
         's', 'time t_s at which the lines go slack after the snatch; null without a snatch'
     )
+    reefed_peak_force_n: Optional[float] = _output(
+        'N',
+        'largest opening force F_k of the initial inflation and the reefed stage; '
+        'null without a reefed stage',
+    )
+    reefed_peak_time_s: Optional[float] = _output(
+        's', 'time of reefed_peak_force_n after line stretch; null without a reefed stage'
+    )
+    disreef_peak_force_n: Optional[float] = _output(
+        'N',
+        'largest opening force F_k of the disreef inflation and the filling; null without a '
+        'reefed stage or for a drop that lands before disreef',
+    )
+    disreef_peak_time_s: Optional[float] = _output(
+        's', 'time of disreef_peak_force_n after line stretch; null where that is null'
+    )
 
     def as_dict(self) -> dict[str, Optional[float]]:
         """``{name: value}`` in the list's order; ``None`` where undefined."""
@@ -130,6 +147,13 @@ LINE_OUTPUTS: tuple[str, ...] = (
     'snatch_force_n',
     'snatch_time_s',
     'snatch_duration_s',
+)
+#: The outputs of the reefed stage (docs/outputs.md).
+REEFED_OUTPUTS: tuple[str, ...] = (
+    'reefed_peak_force_n',
+    'reefed_peak_time_s',
+    'disreef_peak_force_n',
+    'disreef_peak_time_s',
 )
 
 

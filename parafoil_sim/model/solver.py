@@ -1,7 +1,10 @@
 """One drop, solved accurately, stage by stage, with the peak resolved.
 
-The inflation law has kinks at t_f1 and t_f2, so each stage is its own initial value problem:
-no step crosses a kink. Each stage is integrated by adaptive Dormand-Prince 5(4)
+The inflation law has kinks at t_f1 and t_f2 (and, with a reefed stage, at t_r1 and t_d), so
+each stage is its own initial value problem: no step crosses a kink. A reefed drop stops at
+disreef t_r1 and goes on with t_d and t_f2 from the speed there
+(:func:`.dynamics.disreef_constants`); each segment keeps the constants it was solved with.
+Each stage is integrated by adaptive Dormand-Prince 5(4)
 (:func:`.kernels.integrate_stage`, tolerance 1e-10) on the one definition of the equations,
 compiled; touchdown ends the window at the root of h on the dense output. The peak of the
 opening force is located on the dense output of the stage that holds it (a 512-point grid,
@@ -45,7 +48,9 @@ class DropSummary:
     """The summary figures of one drop.
 
     ``altitude_loss_opening_m`` and ``path_angle_full_open_deg`` are None for a drop that
-    landed before full opening (t_f2). :meth:`as_dict` gives the JSON/CSV keys.
+    landed before full opening (t_f2). ``t_f2_s`` is the flight's (with a reefed stage, timed
+    by the speed at disreef; None for a reefed drop that landed before disreef).
+    :meth:`as_dict` gives the JSON/CSV keys.
     """
 
     peak_force_n: float
@@ -53,7 +58,7 @@ class DropSummary:
     peak_load_factor: float
     peak_stage: Stage
     t_f1_s: float
-    t_f2_s: float
+    t_f2_s: Optional[float]
     velocity_at_peak_mps: float
     altitude_loss_opening_m: Optional[float]
     path_angle_full_open_deg: Optional[float]
@@ -82,8 +87,12 @@ class Segment:
     step_state: np.ndarray = field(repr=False)
     step_dense: np.ndarray = field(repr=False)
 
-    def evaluate(self, t_s, constants: DropConstants) -> np.ndarray:
-        """Rows ``(u, w, h, x, dv/dt, F_k)`` at the times ``t_s`` (clipped to the segment)."""
+    def evaluate(self, t_s, constants: Optional[DropConstants] = None) -> np.ndarray:
+        """Rows ``(u, w, h, x, dv/dt, F_k)`` at the times ``t_s`` (clipped to the segment).
+
+        ``constants``: default (and normally) those the segment was solved with.
+        """
+        constants = self._constants if constants is None else constants
         times = np.atleast_1d(np.asarray(t_s, dtype=float))
         out = np.empty((6, len(times)))
         self.engine.segment_series(
@@ -106,12 +115,18 @@ class Segment:
         state = np.array([np.hypot(u, w), np.arctan2(w, u), h, x])
         return state[:, 0] if np.ndim(t_s) == 0 else state
 
-    def force_n(self, t_s, constants: DropConstants):
+    def force_n(self, t_s, constants: Optional[DropConstants] = None):
         """Opening force at ``t_s`` (float or array) inside the segment, N."""
         force = self.evaluate(t_s, constants)[5]
         return float(force[0]) if np.ndim(t_s) == 0 else force
 
     _constants: DropConstants = field(default=None, repr=False)
+
+    @property
+    def constants(self) -> DropConstants:
+        """The constants the segment was solved with (from disreef on: its t_d and t_f2)."""
+        return self._constants
+
     #: The implementation that made the segment, which also evaluates it.
     engine: Optional[compiled.Engine] = field(default=None, repr=False, compare=False)
 
@@ -131,6 +146,8 @@ class DropResult:
     stage: np.ndarray
     summary: DropSummary
     segments: tuple = field(repr=False, default=())
+    #: ``(t, F)`` of the largest opening force of each segment, in their order.
+    segment_peaks: tuple = field(repr=False, default=())
 
     def state_at(self, t_s: float) -> np.ndarray:
         """Accurate state ``(v, theta, h, x)`` at any time of the window (dense output)."""
@@ -138,8 +155,7 @@ class DropResult:
 
     def force_at(self, t_s: float) -> float:
         """Accurate opening force at any time of the window, N."""
-        constants = DropConstants.from_inputs(self.inputs)
-        return float(_segment_at(self.segments, t_s).force_n(t_s, constants))
+        return float(_segment_at(self.segments, t_s).force_n(t_s))
 
 
 def simulate_drop(
@@ -174,30 +190,36 @@ def simulate_drop(
     engine = compiled.engine() if engine is None else engine
     constants = DropConstants.from_inputs(inputs)
     segments = _integrate_stages(inputs, constants, glide_duration_s, engine)
-    peak_time, peak_force = _locate_peak(segments, constants, engine)
+    peaks = _segment_peaks(segments, engine)
+    peak_time, peak_force = _largest(peaks)
     end = segments[-1].t_end_s
+    flown = segments[-1].constants  # with a reefed stage, t_f2 from the speed at disreef
     grid = np.unique(
         np.concatenate(
             [
                 np.arange(0.0, end, output_step_s),
                 [s.t_start_s for s in segments],
-                [min(inputs.t_f1_s, end), min(inputs.t_f2_s, end), peak_time, end],
+                [min(flown.t_f1_s, end), min(flown.t_f2_s, end), peak_time, end],
             ]
         )
     )
-    columns = _series(segments, constants, grid)
-    summary = _summary(inputs, segments, peak_time, peak_force)
-    return DropResult(inputs=inputs, summary=summary, segments=tuple(segments), **columns)
+    columns = _series(segments, grid)
+    summary = _summary(inputs, flown, segments, peak_time, peak_force)
+    return DropResult(
+        inputs=inputs, summary=summary, segments=tuple(segments), segment_peaks=peaks, **columns
+    )
 
 
 def _integrate_stages(inputs, constants, glide_duration_s, engine) -> list:
-    ends = (inputs.t_f1_s, inputs.t_f2_s, inputs.t_f2_s + glide_duration_s)
     y = np.array(initial_state(inputs.row()))
     t = 0.0
     segments = []
     if engine.deployed_on_ground(y[2], y[1], constants):
         return [_segment(Stage.INITIAL_INFLATION, 0.0, 0.0, y, constants, engine)]
-    for stage, t_end in zip(Stage, ends, strict=True):
+    for stage in Stage:  # in flight order; without a reefed stage its two last no time
+        if engine.disreef_pending(constants, t):  # at t_r1: the times from the speed there
+            constants = engine.disreef_constants(constants, math.hypot(y[0], y[1]))
+        t_end = engine.stage_end_s(int(stage), constants, glide_duration_s)
         if t_end <= t:
             continue
         n, t_old, h, y_old, q, t_final, y_final, touched = engine.integrate_stage(
@@ -232,11 +254,13 @@ def _segment(stage, t_s, t_end_s, y, constants, engine) -> Segment:
     )
 
 
-def _locate_peak(segments, constants, engine) -> tuple:
-    best_t, best_f = 0.0, -np.inf
+def _segment_peaks(segments, engine) -> tuple:
+    """The largest opening force of each segment and its time: ``((t, F), ...)``."""
+    peaks = []
     for s in segments:
+        constants = s.constants
         if s.t_end_s <= s.t_start_s:
-            t_s, f_n = s.t_start_s, s.force_n(s.t_start_s, constants)
+            t_s, f_n = s.t_start_s, s.force_n(s.t_start_s)
         else:
             t_s, f_n = engine.segment_peak(
                 int(s.stage),
@@ -250,18 +274,36 @@ def _locate_peak(segments, constants, engine) -> tuple:
                 _PEAK_GRID_POINTS,
                 1e-9 * max(1.0, s.t_end_s),
             )
+        peaks.append((float(t_s), float(f_n)))
+    return tuple(peaks)
+
+
+def _largest(peaks) -> tuple:
+    """The first largest of ``((t, F), ...)``: ``(t, F)``."""
+    best_t, best_f = 0.0, -np.inf
+    for t_s, f_n in peaks:
         if f_n > best_f:
-            best_t, best_f = float(t_s), float(f_n)
+            best_t, best_f = t_s, f_n
     return best_t, best_f
 
 
-def _series(segments, constants, grid) -> dict:
+def stage_peak(result: 'DropResult', stages) -> Optional[tuple]:
+    """The largest opening force over the segments of ``stages`` and its time: ``(t, F)``.
+
+    None if the drop flew none of them (a reefed drop landed before disreef, say).
+    """
+    pairs = zip(result.segments, result.segment_peaks, strict=True)
+    chosen = [peak for segment, peak in pairs if segment.stage in stages]
+    return _largest(chosen) if chosen else None
+
+
+def _series(segments, grid) -> dict:
     parts, stages = [], []
     start = 0
     for k, segment in enumerate(segments):
         last = k == len(segments) - 1
         stop = len(grid) if last else int(np.searchsorted(grid, segment.t_end_s, side='left'))
-        parts.append(segment.evaluate(grid[start:stop], constants))
+        parts.append(segment.evaluate(grid[start:stop]))
         stages.append(np.full(stop - start, int(segment.stage)))
         start = stop
     u, w, h, x, accel, force = np.concatenate(parts, axis=1)
@@ -285,20 +327,20 @@ def _segment_at(segments, t_s: float) -> Segment:
     return segments[-1]
 
 
-def _summary(inputs, segments, peak_time, peak_force) -> DropSummary:
+def _summary(inputs, flown, segments, peak_time, peak_force) -> DropSummary:
     peak_segment = _segment_at(segments, peak_time)
     at_peak = peak_segment.state(peak_time)
     end = segments[-1].t_end_s
-    at_open = _segment_at(segments, inputs.t_f2_s).state(inputs.t_f2_s)
-    at_open = at_open if inputs.t_f2_s <= end else None  # landed before full opening
+    t_f2 = flown.t_f2_s
+    at_open = _segment_at(segments, t_f2).state(t_f2) if t_f2 <= end else None
     final = segments[-1].state(end)
     return DropSummary(
         peak_force_n=peak_force,
         peak_time_s=peak_time,
         peak_load_factor=peak_force / (inputs.load_mass_kg * G0_MPS2),
         peak_stage=peak_segment.stage,
-        t_f1_s=inputs.t_f1_s,
-        t_f2_s=inputs.t_f2_s,
+        t_f1_s=flown.t_f1_s,
+        t_f2_s=t_f2 if math.isfinite(t_f2) else None,
         velocity_at_peak_mps=float(at_peak[0]),
         altitude_loss_opening_m=(
             inputs.deploy_altitude_m - float(at_open[2]) if at_open is not None else None

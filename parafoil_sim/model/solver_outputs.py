@@ -18,7 +18,7 @@ from .dynamics import DropConstants, glide_path_angle_rad, initial_state, Snatch
 from .kernels import SNATCH_STEPS
 from .outputs import DropOutputs, GLIDE_BAND_DEG
 from .parameters import DEFAULT_GLIDE_DURATION_S, OpeningInputs
-from .solver import DropResult, SolverError
+from .solver import DropResult, SolverError, stage_peak
 
 #: Spacing of the grid on which the glide band is searched before the entry is refined, s.
 _SEARCH_STEP_S = 0.002
@@ -45,8 +45,8 @@ def solver_outputs(
     """
     inputs = result.inputs
     summary = result.summary
-    constants = DropConstants.from_inputs(inputs)
     segments = result.segments
+    constants = segments[-1].constants  # as flown: t_f2 after disreef
     q_k = line_stretch_dynamic_pressure_pa(inputs)
     end = segments[-1].t_end_s
     open_loss = summary.altitude_loss_opening_m
@@ -61,7 +61,7 @@ def solver_outputs(
         peak_force_n=summary.peak_force_n,
         peak_time_s=summary.peak_time_s,
         peak_load_factor=summary.peak_load_factor,
-        peak_riser_force_n=_peak_riser_force(segments, constants),
+        peak_riser_force_n=_peak_riser_force(segments),
         altitude_loss_opening_m=open_loss,
         altitude_loss_to_glide_m=glide_loss,
         time_to_glide_s=glide_time,
@@ -71,7 +71,30 @@ def solver_outputs(
         snatch_force_n=snatch_force,
         snatch_time_s=snatch_time,
         snatch_duration_s=snatch_duration,
+        **reefed_outputs(result),
     )
+
+
+#: The stages of each of the reefed stage's two peaks (opening_stages.md): 1-2 and 3-4.
+REEFED_PEAK_STAGES = (Stage.INITIAL_INFLATION, Stage.REEFED)
+DISREEF_PEAK_STAGES = (Stage.DISREEF, Stage.FILLING)
+
+
+def reefed_outputs(result: DropResult) -> dict[str, Optional[float]]:
+    """The reefed stage's two peaks of a drop: ``reefed_peak_*`` and ``disreef_peak_*``.
+
+    The largest F_k over the initial inflation and the reefed stage, and over the disreef
+    inflation and the filling, from the peaks the solver located on each segment's dense
+    output; None without a reefed stage (and the disreef's for a drop landed before it).
+    """
+    names = ('reefed_peak', 'disreef_peak')
+    values: dict[str, Optional[float]] = {}
+    reefed = result.inputs.reefing_drag_area_ratio > 0.0
+    for name, stages in zip(names, (REEFED_PEAK_STAGES, DISREEF_PEAK_STAGES), strict=True):
+        peak = stage_peak(result, stages) if reefed else None
+        values[f'{name}_force_n'] = None if peak is None else peak[1]
+        values[f'{name}_time_s'] = None if peak is None else peak[0]
+    return values
 
 
 def snatch_outputs(
@@ -102,9 +125,10 @@ def _riser_force_n(engine, stage: int, t_s: float, state: Sequence[float], c) ->
     return c.load_mass_kg * math.hypot(drag_n, lift_n) / c.total_mass_kg
 
 
-def _peak_riser_force(segments, c: DropConstants) -> float:
+def _peak_riser_force(segments) -> float:
     best = -math.inf
     for s in segments:
+        c = s.constants
         if s.t_end_s <= s.t_start_s:
             rows = s.evaluate(s.t_start_s, c)
             best = max(best, _riser_force_n(s.engine, int(s.stage), s.t_start_s, rows[:, 0], c))
@@ -116,7 +140,7 @@ def _peak_riser_force(segments, c: DropConstants) -> float:
         ]
         i = int(np.argmax(forces))
 
-        def riser(t, s=s):
+        def riser(t, s=s, c=c):
             return _riser_force_n(s.engine, int(s.stage), t, s.evaluate(t, c)[:, 0], c)
 
         lo, hi = times[max(i - 1, 0)], times[min(i + 1, len(times) - 1)]
@@ -146,7 +170,7 @@ def _band_excess_rad(inputs: OpeningInputs, path_angle_rad):
 
 
 def _glide_time(inputs, c, segments, end_s, glide_duration_s) -> Optional[float]:
-    t_f2 = inputs.t_f2_s
+    t_f2 = c.t_f2_s
     window_end = t_f2 + glide_duration_s
     if end_s < window_end and not _stays_in_band_below_ground(inputs, c, segments, window_end):
         return None  # out of the band after touchdown: the glide comes, if ever, underground
@@ -194,7 +218,7 @@ def _stays_in_band_below_ground(inputs, c, segments, window_end_s) -> bool:
     if _band_excess_rad(inputs, math.atan2(y[1], y[0])) > 0.0:
         return False
     for stage in Stage:
-        stage_end = (inputs.t_f1_s, inputs.t_f2_s, window_end_s)[stage]
+        stage_end = window_end_s if stage == Stage.FULLY_OPEN else c.stage_end_s(stage, 0.0)
         if stage_end <= t:
             continue
 

@@ -46,12 +46,15 @@ def opening_step_s(inputs: OpeningInputs) -> float:
 class Phase(str, enum.Enum):
     """Phase of a drop; the value is the string published on the ``phase`` topic.
 
-    The stages of the model give three (:data:`PHASE_OF_STAGE`) and touchdown ``landed``;
+    The stages of the model give five (:data:`PHASE_OF_STAGE`; ``reefed`` and ``disreef``
+    only with a reefed stage) and touchdown ``landed``;
     ``idle`` (no drop, or the end of its glide) and ``aborted`` belong to the runner.
     """
 
     IDLE = 'idle'
     INITIAL_INFLATION = 'initial_inflation'
+    REEFED = 'reefed'
+    DISREEF = 'disreef'
     FILLING = 'filling'
     GLIDING = 'gliding'
     LANDED = 'landed'
@@ -61,9 +64,12 @@ class Phase(str, enum.Enum):
         return self.value
 
 
-#: The phase of a drop in flight, by stage of the model (t_f1 and t_f2 belong to filling).
+#: The phase of a drop in flight, by stage of the model (t_f1 and t_f2 belong to filling;
+#: with a reefed stage t_f1 belongs to ``reefed``, t_r1 to ``disreef``, t_d to filling).
 PHASE_OF_STAGE = {
     Stage.INITIAL_INFLATION: Phase.INITIAL_INFLATION,
+    Stage.REEFED: Phase.REEFED,
+    Stage.DISREEF: Phase.DISREEF,
     Stage.FILLING: Phase.FILLING,
     Stage.FULLY_OPEN: Phase.GLIDING,
 }
@@ -154,9 +160,20 @@ class OpeningStepper(FixedStepper):
         super().__init__(inputs, step_s, glide_step_s)
         self._engine = compiled.engine() if engine is None else engine
         self._c = DropConstants.from_inputs(inputs)
+        self._t_f2_s = self._c.t_f2_s  # infinite until disreef with a reefed stage
         self._snatch = SnatchConstants.from_inputs(inputs)
         self._y = initial_state(inputs.row())
         self._landed = self._engine.deployed_on_ground(self._y[2], self._y[1], self._c)
+
+    @property
+    def t_f2_s(self) -> float:
+        """End of filling as flown, s: with a reefed stage infinite until disreef t_r1."""
+        return self._t_f2_s
+
+    @property
+    def t_r1_s(self) -> float:
+        """Disreef t_r1 = t_f1 + t_r, s (t_f1 without a reefed stage)."""
+        return self._c.t_r1_s
 
     def stage_for_step(self, t_s: float) -> Stage:
         """Stage whose law governs the step that starts at ``t_s``."""
@@ -167,10 +184,12 @@ class OpeningStepper(FixedStepper):
         if not math.isfinite(t_s):
             raise ValueError(f'target time {t_s} is not finite')
         if not self._landed and self._t < t_s:
-            t, u, w, h, x, landed, steps = self._engine.advance(
+            t, u, w, h, x, landed, steps, c = self._engine.advance(
                 self._t, *self._y, self._landed, float(t_s), float(self.next_step_s()), self._c
             )
             self._t, self._y, self._landed = t, (u, w, h, x), landed
+            # a reefed drop from disreef on: its t_d and t_f2 are known from there
+            self._c, self._t_f2_s = c, c.t_f2_s
             self.steps_taken += steps
         return self.sample()
 

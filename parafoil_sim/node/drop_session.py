@@ -124,6 +124,11 @@ class DropSettings:
         object.__setattr__(self, 'guided', self.telemetry.guided_inputs(self.wind_profile))
         for spec in SETTING_SPECS:
             object.__setattr__(self, spec.name, spec.check(getattr(self, spec.name)))
+        if self.inputs.reefing_drag_area_ratio > 0.0:  # its phases and its end: issue 30
+            raise InputError(
+                f'reefing_drag_area_ratio = {self.inputs.reefing_drag_area_ratio:g}: the node'
+                ' does not fly a reefed stage yet'
+            )
         if not isinstance(self.publish_clock, bool):
             raise InputError(f'publish_clock = {self.publish_clock!r} is not a bool')
         if not isinstance(self.frame_id, str) or not self.frame_id.strip():

@@ -146,7 +146,9 @@ def test_solver_refuses_or_ends(values, glide_s):
         return
     with budget():
         result = simulate_drop(inputs, glide_duration_s=glide_s)
-    end_s = inputs.t_f2_s + glide_s
+    # t_f2 as flown (a reefed drop's is timed at disreef; None if it landed before)
+    t_f2 = result.summary.t_f2_s
+    end_s = math.inf if t_f2 is None else t_f2 + glide_s
     assert result.time_s[0] == 0.0 and result.time_s[-1] <= end_s * (1 + 1e-12)
     assert finite(result.velocity_mps, result.path_angle_rad, result.altitude_m)
     assert finite(result.opening_force_n) and np.max(result.opening_force_n) > 0.0
@@ -163,12 +165,14 @@ def test_stepper_refuses_or_ends(values, glide_s):
     inputs = inputs_or_refusal(values)
     if inputs is None:
         return
-    end_s = inputs.t_f2_s + glide_s
-    # the node's steps
+    # the node's steps; t_f2 (and so the window) is known from disreef on
     stepper = OpeningStepper(inputs, step_s=opening_step_s(inputs), glide_step_s=GLIDE_STEP_S)
     with budget():
-        sample = stepper.advance_to(inputs.t_f2_s)
-        sample = stepper.advance_to(end_s)
+        sample = stepper.advance_to(stepper.t_r1_s)
+        end_s = stepper.t_f2_s + glide_s
+        if not sample.landed:
+            sample = stepper.advance_to(stepper.t_f2_s)
+            sample = stepper.advance_to(end_s)
     assert sample.landed or sample.time_s == end_s
     state = (sample.velocity_mps, sample.path_angle_rad, sample.altitude_m, sample.downrange_m)
     assert finite(*state, sample.opening_force_n)
@@ -196,8 +200,8 @@ def test_batch_refuses_or_ends(rows, glide_s):
 def test_node_drop_passes_every_phase_and_ends(values, glide_s):
     # The node's own loop, on a simulated wall clock at the fastest real-time factor.
     inputs = inputs_or_refusal(values)
-    if inputs is None:
-        return
+    if inputs is None or inputs.reefing_drag_area_ratio > 0.0:
+        return  # the node refuses a reefed stage until it flies one (issue 30)
     drop = DropSettings(inputs=inputs, glide_duration_s=glide_s, real_time_factor=100.0)
     session = DropSession(drop, wall_start_s=0.0, epoch_ns=0)
     phases, wall_s = [], 0.0

@@ -1,5 +1,6 @@
 """The checks of opening_model.md that any correct implementation passes."""
 
+import itertools
 import json
 import math
 from pathlib import Path
@@ -179,16 +180,19 @@ def _recording(monkeypatch):
     return calls
 
 
-def _assert_no_crossing(calls, inputs):
-    eps = 1e-12
-    assert {c[0] for c in calls} == set(Stage)
+PAPER_STAGES = {Stage.INITIAL_INFLATION, Stage.FILLING, Stage.FULLY_OPEN}
+
+
+def _assert_no_crossing(calls, inputs, flown=None):
+    """Every evaluation of a stage's law lies within the stage (``flown``: a reefed drop's
+    constants after disreef, with its t_d and t_f2: the solver's, from which each engine's
+    own speed at disreef differs by its integration error, 1e-11 s here)."""
+    c = inputs.constants if flown is None else flown
+    eps = 1e-12 if flown is None else 1e-9
+    assert {c[0] for c in calls} == (PAPER_STAGES if flown is None else set(Stage))
     for stage, t_min, t_max in calls:
-        if stage == Stage.INITIAL_INFLATION:
-            assert t_min >= -eps and t_max <= inputs.t_f1_s + eps
-        elif stage == Stage.FILLING:
-            assert inputs.t_f1_s - eps <= t_min and t_max <= inputs.t_f2_s + eps
-        else:
-            assert t_min >= inputs.t_f2_s - eps
+        start, end = c.stage_start_s(stage), c.stage_end_s(stage, math.inf)
+        assert start - eps <= t_min and t_max <= end + eps, (Stage(stage), t_min, t_max)
 
 
 def test_solver_never_steps_across_a_kink(monkeypatch):
@@ -205,6 +209,30 @@ def test_stepper_never_steps_across_a_kink(monkeypatch):
     for k in range(1, 40):
         s.advance_to(0.05 * k)
     _assert_no_crossing(calls, inputs)
+
+
+#: A reefed drop: its five stages, with the kinks t_f1, t_r1, t_d, t_f2.
+REEFED = OpeningInputs(reefing_drag_area_ratio=0.1, reefing_duration_s=0.5)
+
+
+def _flown(inputs):
+    return simulate_drop(inputs, glide_duration_s=0.5).segments[-1].constants
+
+
+def test_no_engine_steps_across_a_kink_of_a_reefed_drop(monkeypatch):
+    flown = _flown(REEFED)
+    calls = _recording(monkeypatch)
+    simulate_drop(REEFED, glide_duration_s=0.5, engine=PLAIN)
+    _assert_no_crossing(calls, REEFED, flown)
+    calls.clear()
+    s = OpeningStepper(REEFED, step_s=0.0123, engine=PLAIN)
+    for k in range(1, 80):
+        s.advance_to(0.05 * k)
+    _assert_no_crossing(calls, REEFED, flown)
+    calls.clear()
+    names = ('reefing_drag_area_ratio', 'reefing_duration_s')
+    peak_forces(np.array([[0.1, 0.5]]), names=names, glide_duration_s=0.5, engine=PLAIN)
+    _assert_no_crossing(calls, REEFED, flown)
 
 
 def test_batch_never_steps_across_a_kink(monkeypatch):
@@ -264,10 +292,14 @@ def test_component_form_equals_path_form():
     """The one definition (velocity components) against the path form of docs/model.md."""
     rng = np.random.default_rng(3)
     inputs = OpeningInputs(canopy_area_m2=300.0, load_mass_kg=2500.0)
-    c = dynamics.DropConstants.from_inputs(inputs)
-    for _ in range(50):
+    plain = dynamics.DropConstants.from_inputs(inputs)
+    reefed = dynamics.disreef_constants(
+        inputs.replace(reefing_drag_area_ratio=0.1, reefing_duration_s=2.0).constants, 30.0
+    )
+    for _, (c, stages) in zip(range(50), itertools.cycle([(plain, PAPER_STAGES),
+                                                          (reefed, set(Stage))])):  # fmt: skip
         v, theta, h = 10 + 60 * rng.random(), rng.uniform(-1.2, 1.5), rng.uniform(0, 15000)
-        for stage in Stage:
+        for stage in stages:
             t = c.stage_start_s(stage) + 0.3
             drag, lift = dynamics.aero_areas_m2(stage, t, c)
             q_over_m = 0.5 * density_kgpm3(h) * v * v / inputs.total_mass_kg

@@ -67,6 +67,10 @@ def test_the_list_is_one_typed_list():
         'snatch_force_n',
         'snatch_time_s',
         'snatch_duration_s',
+        'reefed_peak_force_n',
+        'reefed_peak_time_s',
+        'disreef_peak_force_n',
+        'disreef_peak_time_s',
     )
     assert [s.name for s in OUTPUT_SPECS] == [f.name for f in fields(DropOutputs)]
     units = {s.name: s.unit for s in OUTPUT_SPECS}
@@ -81,6 +85,10 @@ def test_the_list_is_one_typed_list():
         'snatch_force_n',
         'snatch_time_s',
         'snatch_duration_s',
+        'reefed_peak_force_n',
+        'reefed_peak_time_s',
+        'disreef_peak_force_n',
+        'disreef_peak_time_s',
     }
 
 

@@ -177,15 +177,15 @@ MUTANTS = (
     _m(
         'initial-law-drops-initial-area',
         DYN,
-        'drag = c.drag_area_initial_m2 + (c.drag_area_spread_m2 - c.drag_area_initial_m2) * fraction',
-        'drag = c.drag_area_initial_m2 + c.drag_area_spread_m2 * fraction',
+        'c.drag_area_initial_m2 + (c.drag_area_inflated_m2 - c.drag_area_initial_m2) * fraction',
+        'c.drag_area_initial_m2 + c.drag_area_inflated_m2 * fraction',
         'initial inflation ends at (CA)_D,1 + (CA)_D,2 instead of (CA)_D,2',
     ),
     _m(
         'initial-law-has-lift',
         DYN,
-        '        return drag, 0.0\n',
-        '        return drag, c.lift_area_full_m2 * fraction\n',
+        '        return drag, 0.0\n    if stage == FILLING:',
+        '        return drag, c.lift_area_full_m2 * fraction\n    if stage == FILLING:',
         'lift during initial inflation (the paper has none before t_f1)',
     ),
     _m(
@@ -205,8 +205,8 @@ MUTANTS = (
     _m(
         'filling-fraction-over-t_f2',
         DYN,
-        'fraction = clip_unit((t_s - c.t_f1_s) / (c.t_f2_s - c.t_f1_s))',
-        'fraction = clip_unit((t_s - c.t_f1_s) / c.t_f2_s)',
+        'fraction = clip_unit((t_s - c.t_d_s) / (c.t_f2_s - c.t_d_s))',
+        'fraction = clip_unit((t_s - c.t_d_s) / c.t_f2_s)',
         'filling fraction normalised by t_f2, not by the filling time t_f2 - t_f1',
     ),
     _m(
@@ -236,16 +236,16 @@ MUTANTS = (
     _m(
         'stage-at-t_f1-in-initial',
         DYN,
-        '    if t_s < c.t_f1_s:\n        return INITIAL_INFLATION\n    if t_s <= c.t_f2_s:',
-        '    if t_s <= c.t_f1_s:\n        return INITIAL_INFLATION\n    if t_s <= c.t_f2_s:',
+        '    if t_s < c.t_f1_s:\n        return INITIAL_INFLATION\n    if t_s < c.t_r1_s:\n        return REEFED\n    if t_s < c.t_d_s:\n        return DISREEF\n    if t_s <= c.t_f2_s:',
+        '    if t_s <= c.t_f1_s:\n        return INITIAL_INFLATION\n    if t_s < c.t_r1_s:\n        return REEFED\n    if t_s < c.t_d_s:\n        return DISREEF\n    if t_s <= c.t_f2_s:',
         'the instant t_f1 assigned to initial inflation instead of filling',
         'both laws give (CA)_D,2 and zero lift at t_f1 exactly, so every output is the same',
     ),
     _m(
         'step-at-t_f2-filling',
         DYN,
-        '    if t_s < c.t_f2_s:\n',
-        '    if t_s <= c.t_f2_s:\n',
+        '    if t_s < c.t_f2_s:\n        return FILLING\n',
+        '    if t_s <= c.t_f2_s:\n        return FILLING\n',
         'the step starting exactly at t_f2 takes the filling law (clipped at fraction 1 it'
         ' gives the fully-open areas, so only the kink spy sees it)',
     ),
@@ -413,8 +413,8 @@ MUTANTS = (
     _m(
         'spread-area-from-full-ratio',
         DYN,
-        '        values[COLUMN.drag_area_spread_ratio] * canopy_area_m2,',
-        '        values[COLUMN.drag_area_full_ratio] * canopy_area_m2,',
+        'spread_m2 = values[COLUMN.drag_area_spread_ratio] * canopy_area_m2',
+        'spread_m2 = values[COLUMN.drag_area_full_ratio] * canopy_area_m2',
         '(CA)_D,2 taken from the fully open ratio',
     ),
     _m(
@@ -574,8 +574,8 @@ MUTANTS = (
     _m(
         'solver-full-open-at-t_f1',
         SOL,
-        'at_open = _segment_at(segments, inputs.t_f2_s).state(inputs.t_f2_s)',
-        'at_open = _segment_at(segments, inputs.t_f1_s).state(inputs.t_f1_s)',
+        'at_open = _segment_at(segments, t_f2).state(t_f2)',
+        'at_open = _segment_at(segments, flown.t_f1_s).state(flown.t_f1_s)',
         'path_angle_full_open_deg and altitude_loss_opening_m taken at t_f1',
     ),
     _m(
