@@ -132,16 +132,7 @@ class GuidedInputs:
             object.__setattr__(self, spec.name, spec.check(getattr(self, spec.name)))
 
     def constants(self, inputs: OpeningInputs) -> GuidedConstants:
-        """The constants the equations take, for the drop of ``inputs``.
-
-        Raises :class:`InputError` for a reefed stage: the guided descent does not fly one yet
-        (issue 30; its stepper does not stop at disreef).
-        """
-        if inputs.reefing_drag_area_ratio > 0.0:
-            raise InputError(
-                f'reefing_drag_area_ratio = {inputs.reefing_drag_area_ratio:g}: the guided'
-                ' descent does not fly a reefed stage yet'
-            )
+        """The constants the equations take, for the drop of ``inputs``."""
         p = self.wind_profile
         return GuidedConstants(
             math.radians(inputs.max_bank_deg),

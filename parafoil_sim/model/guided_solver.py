@@ -1,10 +1,12 @@
 """One guided drop solved accurately: :func:`.guided.guided_slopes` by scipy's solve_ivp.
 
 The flight is cut into smooth pieces, each its own initial value problem: the stages of the
-inflation law (kinks at t_f1 and t_f2), every change of the brake schedule after full
-opening, and every altitude row of a wind profile (where the shear jumps; found as an event
-and restarted from). Each piece is integrated by Dormand-Prince 8(5,3) at rtol 1e-10 with
-dense output, and touchdown at ``ground_altitude_m`` is a terminal event.
+inflation law (kinks at t_f1 and t_f2; with a reefed stage at t_r1 and t_d too, t_d and t_f2
+from the airspeed at disreef, :func:`.dynamics.disreef_constants`), every change of the
+brake schedule after full opening, and every altitude row of a wind profile (where the
+shear jumps; found as an event and restarted from). Each piece is integrated by
+Dormand-Prince 8(5,3) at rtol 1e-10 with dense output, and touchdown at
+``ground_altitude_m`` is a terminal event.
 """
 
 from dataclasses import dataclass
@@ -17,10 +19,13 @@ from scipy.integrate import solve_ivp
 from . import compiled
 from .dynamics import (
     deployed_on_ground,
+    disreef_constants,
+    disreef_pending,
     DropConstants,
-    FILLING,
     FULLY_OPEN,
     INITIAL_INFLATION,
+    Stage,
+    stage_end_s,
 )
 from .guided import (
     BrakeSchedule,
@@ -59,6 +64,9 @@ class GuidedFlight:
     guided: GuidedInputs
     pieces: tuple
     landed: bool
+    #: The constants as flown (a reefed drop's t_d and t_f2 from disreef on; the laws of the
+    #: stages before disreef do not read them). None: those of the inputs.
+    constants: Optional[DropConstants] = None
 
     @property
     def end_s(self) -> float:
@@ -90,7 +98,7 @@ class GuidedFlight:
     def force(self, t_s: float) -> tuple[float, float]:
         """Path acceleration and opening force at ``t_s``: ``(dv/dt, F_k)``."""
         piece = self._piece(t_s)
-        c = DropConstants.from_inputs(self.inputs)
+        c = DropConstants.from_inputs(self.inputs) if self.constants is None else self.constants
         y = tuple(float(x) for x in self.state(t_s))
         g = self.guided.constants(self.inputs)
         return guided_force(piece.stage, t_s, y, c, g, *piece.brakes)
@@ -125,7 +133,6 @@ def solve_guided(
     if deployed_on_ground(y[3], math.sin(y[1]), c):
         piece = GuidedPiece(INITIAL_INFLATION, 0.0, 0.0, (0.0, 0.0), None, tuple(y))
         return GuidedFlight(inputs, guided, (piece,), True)
-    end = c.t_f2_s + glide_duration_s
     rows = list(zip(brakes.time_s, brakes.left, brakes.right, strict=True))
 
     def command(t_s):
@@ -135,13 +142,26 @@ def solve_guided(
                 held = (left, right)
         return held
 
-    cuts = [t for t in brakes.time_s if c.t_f2_s < t < end]
-    edges = [c.t_f2_s, *cuts, end]
-    spans = [(INITIAL_INFLATION, 0.0, c.t_f1_s), (FILLING, c.t_f1_s, c.t_f2_s)]
-    spans += [(FULLY_OPEN, a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
     altitudes = g.profile_altitudes_m if len(g.profile_altitudes_m) > 1 else ()
     pieces = []
-    for stage, t0, t1 in spans:
+
+    def spans():
+        """The pieces' stages and spans, each made when the flight reaches its start."""
+        nonlocal c
+        t = 0.0
+        for stage in (s for s in Stage if s != FULLY_OPEN):
+            if disreef_pending(c, t):  # at t_r1: the times from the airspeed there
+                c = disreef_constants(c, float(y[0]))
+            t_end = stage_end_s(stage, c, 0.0)
+            if t_end > t:
+                yield int(stage), t, t_end
+                t = t_end
+        end = c.t_f2_s + glide_duration_s
+        cuts = [t for t in brakes.time_s if c.t_f2_s < t < end]
+        edges = [c.t_f2_s, *cuts, end]
+        yield from ((FULLY_OPEN, a, b) for a, b in zip(edges[:-1], edges[1:], strict=True))
+
+    for stage, t0, t1 in spans():
         skip = -1  # the profile row the previous piece ended on
         brakes_now = command(t0) if stage == FULLY_OPEN else (0.0, 0.0)
         while t0 < t1:
@@ -166,12 +186,12 @@ def solve_guided(
             pieces.append(GuidedPiece(stage, t0, t_end, brakes_now, solution.sol, tuple(y)))
             if solution.status == 1:
                 if len(solution.t_events[0]):
-                    return GuidedFlight(inputs, guided, tuple(pieces), True)
+                    return GuidedFlight(inputs, guided, tuple(pieces), True, c)
                 fired = next(i for i in range(1, len(events)) if len(solution.t_events[i]))
                 skip = rows_watched[fired - 1]
                 y[3] = altitudes[skip]
             t0 = t_end
-    return GuidedFlight(inputs, guided, tuple(pieces), False)
+    return GuidedFlight(inputs, guided, tuple(pieces), False, c)
 
 
 def _rhs(engine, stage, layer, c, g, brakes):

@@ -39,6 +39,11 @@ class GuidedStepper(FixedStepper):
         engine: Optional[compiled.Engine] = None,
         glide_step_s: Optional[float] = None,
     ) -> None:
+        if inputs.reefing_drag_area_ratio > 0.0:  # its loop does not stop at disreef yet
+            raise InputError(
+                f'reefing_drag_area_ratio = {inputs.reefing_drag_area_ratio:g}: the guided'
+                ' stepper does not fly a reefed stage yet'
+            )
         super().__init__(inputs, step_s, glide_step_s)
         self.guided = guided or GuidedInputs()
         self._engine = compiled.engine() if engine is None else engine
