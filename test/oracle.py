@@ -89,6 +89,17 @@ class Drop:
         self.t_f2 = self.t_f1 + p['lambda_filling'] * d0 / v_k
         self.y0 = (v_k, math.radians(p['deploy_angle_deg']), p['deploy_altitude_m'], 0.0)
 
+    #: The stages, in the order flown.
+    stages = (INITIAL, FILLING, OPEN)
+
+    def span(self, stage, glide_s):
+        """(t_start, t_end) of a stage."""
+        return {
+            INITIAL: (0.0, self.t_f1),
+            FILLING: (self.t_f1, self.t_f2),
+            OPEN: (self.t_f2, self.t_f2 + glide_s),
+        }[stage]
+
     def areas(self, stage, t):
         """(CA)_D and (CA)_L, m^2, at time t of the given stage (Eqs. 3 to 6)."""
         if stage == INITIAL:
@@ -140,13 +151,17 @@ class Trajectory:
     force: list
     landed: bool
 
-    def peak(self):
+    def peak(self, stages=None):
         """(F_max, t_peak, v_at_peak): the largest force, refined between grid points.
 
         Around the largest grid value (within its stage), the force along the RK4 step from
         the previous grid point is maximised by golden-section search on the step length.
+        ``stages``: only the grid points of those stages (None: all; no point: None).
         """
-        i = max(range(len(self.force)), key=self.force.__getitem__)
+        points = [k for k in range(len(self.force)) if stages is None or self.stage[k] in stages]
+        if not points:
+            return None
+        i = max(points, key=self.force.__getitem__)
         best = (self.force[i], self.t[i], self.y[i][0])
         for j in (i - 1, i):  # the step before and the step after the largest grid value
             if j < 0 or j + 1 >= len(self.t) or self.stage[j] != self.stage[j + 1]:
@@ -189,18 +204,18 @@ def simulate(values, dt, glide_s=10.0, refine=1):
     """Integrate one drop with fixed RK4 steps in every stage.
 
     A stage of length L gets ``refine * ceil(L / dt)`` equal steps: at most ``dt`` seconds
-    each, and with ``refine = 2`` exactly twice as many as with ``refine = 1``.
+    each, and with ``refine = 2`` exactly twice as many as with ``refine = 1``. Values with a
+    reefed stage (``reefing_drag_area_ratio`` > 0) fly :class:`ReefedDrop`'s five stages.
     """
-    d = Drop(values)
+    d = ReefedDrop(values) if values.get('reefing_drag_area_ratio', 0.0) > 0.0 else Drop(values)
     t, y = 0.0, list(d.y0)
     ts, ys, stages, forces = [t], [y], [INITIAL], [d.force(INITIAL, t, y)]
     if y[2] <= 0.0 and math.sin(y[1]) > 0.0:  # on the ground, heading down: nothing to fly
         return Trajectory(d, dt, ts, ys, stages, forces, True)
-    for stage, t_start, t_end in (
-        (INITIAL, 0.0, d.t_f1),
-        (FILLING, d.t_f1, d.t_f2),
-        (OPEN, d.t_f2, d.t_f2 + glide_s),
-    ):
+    for stage in d.stages:
+        if stage == DISREEF:  # the times of the disreef and the filling: speed at disreef
+            d.disreef(y[0])
+        t_start, t_end = d.span(stage, glide_s)
         if t_end <= t_start:
             continue
         steps = refine * math.ceil((t_end - t_start) / dt - 1e-9)
@@ -233,6 +248,94 @@ def simulate(values, dt, glide_s=10.0, refine=1):
             stages.append(stage)
             forces.append(d.force(stage, t, y))
     return Trajectory(d, dt, ts, ys, stages, forces, False)
+
+
+# --- The reefed stage (the spec's opening_stages.md) ---
+#
+# A reefing line holds the canopy at r A from t_f1 to t_r1 = t_f1 + t_r; the disreef
+# inflation opens it from r A to (CA)_D,2 by the initial law's power in lambda_d D_0 / v(t_r1),
+# then the paper's filling in lambda_2 D_0 / v(t_r1): the speed at disreef, known only when
+# the flight gets there (:meth:`ReefedDrop.disreef`, called by :func:`simulate`).
+
+REEFED, DISREEF = 3, 4
+
+#: The reefed stage's inputs, with the spec's defaults (r = t_r = 0: no reefed stage).
+REEFED_DEFAULTS = {
+    'reefing_drag_area_ratio': 0.0,
+    'reefing_duration_s': 0.0,
+    'lambda_disreef': 5.0,
+}
+
+
+class ReefedDrop(Drop):
+    """A drop with a reefed stage, from a dictionary of input overrides."""
+
+    stages = (INITIAL, REEFED, DISREEF, FILLING, OPEN)
+
+    def __init__(self, values):
+        super().__init__({k: v for k, v in values.items() if k in DEFAULTS})
+        reefing = {**REEFED_DEFAULTS, **{k: float(v) for k, v in values.items()
+                                         if k not in DEFAULTS}}  # fmt: skip
+        unknown = set(reefing) - set(REEFED_DEFAULTS)
+        if unknown:
+            raise KeyError(f'unknown inputs {sorted(unknown)}')
+        area = self.p['canopy_area_m2']
+        self.cdr = reefing['reefing_drag_area_ratio'] * area
+        self.t_r1 = self.t_f1 + reefing['reefing_duration_s']
+        d0 = math.sqrt(4.0 * area / math.pi)
+        self.disreef_length = reefing['lambda_disreef'] * d0
+        self.filling_length = self.p['lambda_filling'] * d0
+        self.t_d = self.t_f2 = None  # until disreef
+        self.v_disreef = None
+
+    def disreef(self, v):
+        """The disreef and filling times from the speed at disreef v(t_r1), m/s."""
+        self.v_disreef = v
+        self.t_d = self.t_r1 + self.disreef_length / v
+        self.t_f2 = self.t_d + self.filling_length / v
+
+    def span(self, stage, glide_s):
+        if stage == INITIAL:
+            return 0.0, self.t_f1
+        if stage == REEFED:
+            return self.t_f1, self.t_r1
+        if stage == DISREEF:
+            return self.t_r1, self.t_d
+        if stage == FILLING:
+            return self.t_d, self.t_f2
+        return self.t_f2, self.t_f2 + glide_s
+
+    def areas(self, stage, t):
+        """(CA)_D and (CA)_L, m^2: the spec's four-part law, then the open canopy."""
+        if stage == INITIAL:
+            s = t / self.t_f1
+            return self.cd1 + (self.cdr - self.cd1) * s**self.n, 0.0
+        if stage == REEFED:
+            return self.cdr, 0.0
+        if stage == DISREEF:
+            s = (t - self.t_r1) / (self.t_d - self.t_r1)
+            return self.cdr + (self.cd2 - self.cdr) * s**self.n, 0.0
+        if stage == FILLING:
+            s = (t - self.t_d) / (self.t_f2 - self.t_d)
+            return self.cd2 + (self.cds - self.cd2) * s, self.cls * s
+        return self.cds, self.cls
+
+
+def reefed(values, dt=1e-3, glide_s=0.5):
+    """A reefed drop's peaks: ``{'peak': (F, t), 'reefed': (F, t), 'disreef': (F, t) or None}``.
+
+    From :func:`simulate` at ``dt``: the largest force over the drop, over the initial
+    inflation and the reefed stage, and over the disreef inflation and the filling, each
+    refined by :meth:`Trajectory.peak`; also ``'t_f2'`` (None if the drop lands before
+    disreef) and the trajectory.
+    """
+    trajectory = simulate(values, dt, glide_s)
+    out = {'trajectory': trajectory, 't_f2': trajectory.drop.t_f2}
+    for name, stages in (('peak', None), ('reefed', (INITIAL, REEFED)),
+                         ('disreef', (DISREEF, FILLING))):  # fmt: skip
+        found = trajectory.peak(stages)
+        out[name] = None if found is None else found[:2]
+    return out
 
 
 def simulate_pair(values, dt, glide_s=10.0):

@@ -9,17 +9,230 @@ numbers of the paper's model to the bit). Tolerances: the contract's 0.1 % for f
 1 ms for times.
 """
 
+import functools
+import math
 import os
 import subprocess
 
 import numpy as np
+import oracle
 import pytest
 
-from parafoil_sim.model import OpeningInputs
-from parafoil_sim.model.batch import peak_forces
+from parafoil_sim.model import compiled, dynamics, OpeningInputs, simulate_drop
+from parafoil_sim.model.batch import drop_outputs, peak_forces
+from parafoil_sim.model.dynamics import Stage
 from parafoil_sim.model.parameters import InputError
+from parafoil_sim.model.solver_outputs import solver_outputs
+from parafoil_sim.model.stepper import OpeningStepper
 
 REEFED = {'reefing_drag_area_ratio': 0.1, 'reefing_duration_s': 3.0}
+PEAKS = ('reefed_peak_force_n', 'reefed_peak_time_s', 'disreef_peak_force_n',
+         'disreef_peak_time_s')  # fmt: skip
+#: The window after full opening: the peaks all lie in the opening.
+GLIDE_S = 0.5
+
+#: Reefed drops over the input box: the issue's case (the disreef peak the larger), a short
+#: reefed stage with a late law (n = 2), a heavy steep drop held long, a fast start (n < 1:
+#: graded grids in both inflations), one whose reefed stage peaks inside the initial
+#: inflation (a large r), and one that lands while reefed (no disreef peak).
+CASES = {
+    'validation, 10 % for 3 s': REEFED,
+    'short, n = 2': {'reefing_drag_area_ratio': 0.3, 'reefing_duration_s': 0.5,
+                     'inflation_exponent': 2.0, 'lambda_disreef': 2.0},
+    'heavy, steep, held 6 s': {'load_mass_kg': 1500.0, 'canopy_area_m2': 200.0,
+                               'deploy_speed_mps': 70.0, 'deploy_angle_deg': 40.0,
+                               'reefing_drag_area_ratio': 0.05, 'reefing_duration_s': 6.0,
+                               'deploy_altitude_m': 3000.0},
+    'fast start, n = 0.5': {'reefing_drag_area_ratio': 0.08, 'reefing_duration_s': 2.0,
+                            'inflation_exponent': 0.5, 'lambda_disreef': 8.0},
+    'large r': {'reefing_drag_area_ratio': 0.6, 'reefing_duration_s': 1.0,
+                'lambda_initial': 12.0, 'deploy_speed_mps': 60.0},
+    'lands while reefed': {'reefing_drag_area_ratio': 0.02, 'reefing_duration_s': 20.0,
+                           'deploy_altitude_m': 150.0},
+}  # fmt: skip
+
+#: The contract: peaks to 0.1 %, times to 1 ms.
+FORCE_REL, TIME_S = 1e-3, 1e-3
+
+
+@functools.cache
+def _oracle(name):
+    return oracle.reefed(CASES[name], dt=1e-3, glide_s=GLIDE_S)
+
+
+@functools.cache
+def _solver(name):
+    result = simulate_drop(OpeningInputs(**CASES[name]), glide_duration_s=GLIDE_S)
+    return result, solver_outputs(result, glide_duration_s=GLIDE_S)
+
+
+@functools.cache
+def _batch():
+    names = tuple(sorted({k for values in CASES.values() for k in values}))
+    base = OpeningInputs()
+    x = np.array([[values.get(k, getattr(base, k)) for k in names] for values in CASES.values()])
+    return drop_outputs(x, names=names, glide_duration_s=GLIDE_S), peak_forces(
+        x, names=names, glide_duration_s=GLIDE_S
+    )
+
+
+def _check(name, peak, reefed, disreef):
+    """Each ``(F, t)`` against the oracle's (None where it has none)."""
+    expected = _oracle(name)
+    for key, got in (('peak', peak), ('reefed', reefed), ('disreef', disreef)):
+        want = expected[key]
+        if want is None:
+            assert got is None, (name, key)
+            continue
+        assert got[0] == pytest.approx(want[0], rel=FORCE_REL), (name, key)
+        assert abs(got[1] - want[1]) <= TIME_S, (name, key)
+
+
+def _pair(values, force, time):
+    return None if values[force] is None else (values[force], values[time])
+
+
+@pytest.mark.parametrize('name', CASES)
+def test_solver_agrees_with_the_oracle(name):
+    result, out = _solver(name)
+    values = out.as_dict()
+    _check(name, (out.peak_force_n, out.peak_time_s),
+           _pair(values, *PEAKS[:2]), _pair(values, *PEAKS[2:]))  # fmt: skip
+    t_f2 = _oracle(name)['t_f2']
+    if t_f2 is None:
+        assert result.summary.t_f2_s is None and result.summary.landed
+    else:  # timed by the speed at disreef
+        assert abs(result.summary.t_f2_s - t_f2) <= TIME_S
+
+
+@pytest.mark.parametrize('k,name', list(enumerate(CASES)))
+def test_batch_agrees_with_the_oracle(k, name):
+    many, peaks = _batch()
+    values = {n: float(many.column(n)[k]) for n in ('peak_force_n', 'peak_time_s', *PEAKS)}
+    values = {n: None if math.isnan(v) else v for n, v in values.items()}
+    _check(name, (values['peak_force_n'], values['peak_time_s']),
+           _pair(values, *PEAKS[:2]), _pair(values, *PEAKS[2:]))  # fmt: skip
+    # the peak's own kernel gives the same peak, to the bit
+    assert peaks.peak_force_n[k] == many.column('peak_force_n')[k]
+    assert peaks.peak_time_s[k] == many.column('peak_time_s')[k]
+
+
+@pytest.mark.parametrize('name', CASES)
+def test_stepper_agrees_with_the_oracle(name):
+    """The stepper (the node's engine) sampled every ms and on the oracle's peak times."""
+    inputs = OpeningInputs(**CASES[name])
+    expected = _oracle(name)
+    end = _solver(name)[0].summary.final_time_s
+    times = set(np.arange(0.0, end, 1e-3).tolist())
+    times |= {expected[k][1] for k in ('peak', 'reefed', 'disreef') if expected[k] is not None}
+    stepper = OpeningStepper(inputs, step_s=1e-3)
+    best = {'peak': None, 'reefed': None, 'disreef': None}
+    pairs = {'reefed': (Stage.INITIAL_INFLATION, Stage.REEFED),
+             'disreef': (Stage.DISREEF, Stage.FILLING)}  # fmt: skip
+    for t in sorted(times):
+        sample = stepper.advance_to(t)
+        if sample.landed and sample.time_s < t:
+            break
+        here = (sample.opening_force_n, sample.time_s)
+        for key in best:
+            if key != 'peak' and sample.stage not in pairs[key]:
+                continue
+            if best[key] is None or here[0] > best[key][0]:
+                best[key] = here
+    _check(name, best['peak'], best['reefed'], best['disreef'])
+
+
+def test_the_oracle_resolves_its_own_peaks():
+    """The oracle at half its step moves its figures far less than the tolerances."""
+    values = CASES['fast start, n = 0.5']
+    fine, coarse = oracle.reefed(values, dt=5e-4, glide_s=GLIDE_S), _oracle('fast start, n = 0.5')
+    for key in ('peak', 'reefed', 'disreef'):
+        assert abs(fine[key][0] - coarse[key][0]) < 1e-2 * FORCE_REL * fine[key][0], key
+        assert abs(fine[key][1] - coarse[key][1]) < 1e-2 * TIME_S, key
+
+
+def test_the_stages_come_in_order_with_their_phases():
+    """Stepper: initial inflation, reefed from t_f1, disreef from t_r1, filling, gliding."""
+    from parafoil_sim.model.stepper import phase_of
+
+    inputs = OpeningInputs(**REEFED)
+    stepper = OpeningStepper(inputs, step_s=1e-3)
+    seen = []
+    for t in np.arange(0.0, 9.0, 0.01):
+        stage = stepper.advance_to(float(t)).stage
+        if not seen or seen[-1] != stage:
+            seen.append(stage)
+    assert seen == [Stage.INITIAL_INFLATION, Stage.REEFED, Stage.DISREEF, Stage.FILLING,
+                    Stage.FULLY_OPEN]  # fmt: skip
+    assert [str(phase_of(s, False)) for s in seen] == [
+        'initial_inflation',
+        'reefed',
+        'disreef',
+        'filling',
+        'gliding',
+    ]
+    fresh = OpeningStepper(inputs, step_s=1e-3)
+    assert fresh.advance_to(inputs.t_f1_s).stage == Stage.REEFED  # t_f1 belongs to reefed
+    assert fresh.advance_to(fresh.t_r1_s).stage == Stage.DISREEF  # t_r1 to disreef
+    assert fresh.t_f2_s == pytest.approx(_oracle('validation, 10 % for 3 s')['t_f2'], abs=1e-9)
+
+
+def test_a_vanishing_reefed_stage_is_the_unreefed_law_with_r_a_as_spread_area():
+    """t_r -> 0: up to t_f1 the reefed law is the paper's with (CA)_D,2 = r A, to the bit, and
+    the reefed peak tends to that drop's largest force of its initial inflation."""
+    r = 0.3
+    reefed = simulate_drop(OpeningInputs(reefing_drag_area_ratio=r, reefing_duration_s=1e-9),
+                           glide_duration_s=GLIDE_S)  # fmt: skip
+    plain = simulate_drop(OpeningInputs(drag_area_spread_ratio=r), glide_duration_s=GLIDE_S)
+    first, other = reefed.segments[0], plain.segments[0]
+    assert first.stage == other.stage == Stage.INITIAL_INFLATION
+    assert first.t_end_s == other.t_end_s
+    assert np.array_equal(first.step_state, other.step_state)
+    assert reefed.segment_peaks[0] == plain.segment_peaks[0]
+    out = solver_outputs(reefed, glide_duration_s=GLIDE_S)
+    assert out.reefed_peak_force_n == pytest.approx(plain.segment_peaks[0][1], rel=1e-9)
+    assert out.reefed_peak_time_s == pytest.approx(plain.segment_peaks[0][0], abs=1e-9)
+    # and the batch's reefed peak tends to the same
+    x = np.array([[r, 1e-9]])
+    many = drop_outputs(x, names=('reefing_drag_area_ratio', 'reefing_duration_s'))
+    assert float(many.column('reefed_peak_force_n')[0]) == pytest.approx(
+        plain.segment_peaks[0][1], rel=FORCE_REL
+    )
+
+
+def test_the_reefed_peak_in_its_initial_inflation_is_the_closed_form(monkeypatch):
+    """g = 0, theta_k = 0, (CA)_D,1 ~ 0, n = 1, inflating to r A: v = 0.75 v_k at the peak and
+    F_max t_peak = 0.375 m_w v_k (check 1 of opening_model.md, whatever the final area)."""
+    monkeypatch.setattr(dynamics, 'G0_MPS2', 0.0)
+    inputs = OpeningInputs(deploy_angle_deg=0.0, drag_area_initial_ratio=1e-12,
+                           lambda_initial=40.0, reefing_drag_area_ratio=0.4,
+                           reefing_duration_s=0.5)  # fmt: skip
+    result = simulate_drop(inputs, glide_duration_s=0.0, engine=compiled.plain_python())
+    out = solver_outputs(result, glide_duration_s=0.0)
+    assert out.reefed_peak_time_s < inputs.t_f1_s  # inside the initial inflation
+    product = out.reefed_peak_force_n * out.reefed_peak_time_s
+    m_w, v_k = inputs.load_mass_kg, inputs.deploy_speed_mps
+    assert product / (m_w * v_k) == pytest.approx(0.375, rel=1e-3)
+    assert result.state_at(out.reefed_peak_time_s)[0] == pytest.approx(0.75 * v_k, rel=1e-3)
+
+
+def test_without_a_reefed_stage_every_number_is_unchanged_to_the_bit():
+    """lambda_disreef without a reefed stage changes nothing; the outputs are null/NaN."""
+    plain, other = OpeningInputs(), OpeningInputs(lambda_disreef=40.0)
+    a, b = simulate_drop(plain), simulate_drop(other)
+    assert a.summary == b.summary
+    for column in ('time_s', 'velocity_mps', 'altitude_m', 'opening_force_n', 'stage'):
+        assert np.array_equal(getattr(a, column), getattr(b, column)), column
+    out = solver_outputs(a)
+    assert all(getattr(out, name) is None for name in PEAKS)
+    one, two = OpeningStepper(plain), OpeningStepper(other)
+    assert one.advance_to(5.0) == two.advance_to(5.0)
+    x = np.array([[5.0], [40.0]])
+    many = drop_outputs(x, names=('lambda_disreef',))
+    assert many.column('peak_force_n')[0] == many.column('peak_force_n')[1]
+    assert many.column('peak_time_s')[0] == many.column('peak_time_s')[1]
+    for name in PEAKS:
+        assert many.undefined(name).all()
 
 
 @pytest.mark.parametrize(
@@ -63,6 +276,38 @@ def test_the_batch_refuses_a_bad_reefed_row_naming_it():
         peak_forces(x, names=names)
     with pytest.raises(InputError, match='row 1: reefing_duration_s = 2 s needs'):
         peak_forces(np.array([[0.1, 3.0, 0.8], [0.0, 2.0, 0.8]]), names=names)
+
+
+def test_simulate_opening_gives_the_reefed_outputs(venv_bin, tmp_path):
+    """The installed executable: --json has both peaks, --csv the stages, --plot is drawn."""
+    import csv
+    import json
+
+    table, figure = tmp_path / 'drop.csv', tmp_path / 'drop.png'
+    done = subprocess.run(
+        [os.path.join(venv_bin, 'simulate_opening'), '--json', '--reefing-drag-area-ratio',
+         '0.1', '--reefing-duration-s', '3', '--glide-duration-s', str(GLIDE_S),
+         '--csv', str(table), '--plot', str(figure)],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    summary = json.loads(done.stdout)
+    expected = _oracle('validation, 10 % for 3 s')
+    for key, (force, time) in (('reefed', PEAKS[:2]), ('disreef', PEAKS[2:])):
+        assert summary[force] == pytest.approx(expected[key][0], rel=FORCE_REL)
+        assert abs(summary[time] - expected[key][1]) <= TIME_S
+    assert summary['peak_stage'] == 'disreef'
+    with table.open() as handle:
+        stages = [row['stage'] for row in csv.DictReader(handle)]
+    assert list(dict.fromkeys(stages)) == [str(int(s)) for s in Stage] or list(
+        dict.fromkeys(stages)
+    ) == [s.name.lower() for s in Stage]
+    assert figure.stat().st_size > 10_000
+    plain = subprocess.run(
+        [os.path.join(venv_bin, 'simulate_opening'), '--json'],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert all(json.loads(plain.stdout)[name] is None for name in PEAKS)
 
 
 def test_the_tools_refuse_a_reefing_ratio_without_a_duration(venv_bin):
