@@ -321,3 +321,46 @@ def test_the_tools_refuse_a_reefing_ratio_without_a_duration(venv_bin):
         'simulate_opening: error: reefing_drag_area_ratio = 0.1 needs a reefing_duration_s > 0'
         ' (a reefed stage needs both)'
     ]
+
+
+def test_the_studies_take_the_reefed_outputs(tmp_path):
+    """design_loads --output/--limit and sobol_study --output take the reefed peaks."""
+    import json
+
+    from paths import REPO
+
+    from parafoil_sim.loads import design_loads
+    from parafoil_sim.study import sobol_study
+
+    config = tmp_path / 'reefed.yaml'
+    config.write_text(
+        (REPO / 'config' / 'design_loads.yaml')
+        .read_text()
+        .replace('  canopy_area_m2: 60.0', '  canopy_area_m2: 60.0\n' + ''.join(
+            f'  {k}: {v}\n' for k, v in REEFED.items()
+        ))
+    )  # fmt: skip
+    out = tmp_path / 'loads'
+    status = design_loads.main(
+        ['--config', str(config), '--samples', '200', '--seed', '1', '--out', str(out),
+         '--output', 'peak_force_n,reefed_peak_force_n,disreef_peak_time_s',
+         '--limit', 'reefed_peak_force_n=3700', '--no-progress']
+    )  # fmt: skip
+    assert status == 0
+    report = json.loads((out / 'loads.json').read_text())
+    assert 'reefed_peak_force_n' in json.dumps(report)
+    assert 'disreef_peak_time_s' in json.dumps(report)
+    sobol = tmp_path / 'sobol.yaml'
+    sobol.write_text(
+        'inputs:\n  load_mass_kg: {uniform: [180.0, 220.0]}\n'
+        '  deploy_speed_mps: {uniform: [35.0, 45.0]}\n'
+        'fixed: {reefing_drag_area_ratio: 0.1, reefing_duration_s: 3.0}\n'
+        'samples: 64\nseed: 1\nnum_resamples: 10\nconf_level: 0.95\nglide_duration_s: 0.5\n'
+    )
+    status = sobol_study.main(
+        ['--config', str(sobol), '--output', 'reefed_peak_force_n,disreef_peak_force_n',
+         '--out', str(tmp_path / 'sobol'), '--no-progress']
+    )  # fmt: skip
+    assert status == 0
+    written = ' '.join(p.read_text() for p in (tmp_path / 'sobol').rglob('*.json'))
+    assert 'reefed_peak_force_n' in written and 'disreef_peak_force_n' in written
