@@ -9,7 +9,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..figures import save_figure  # noqa: E402
-from ..model.dynamics import snatch_tension_n, SnatchConstants  # noqa: E402
+from ..model.dynamics import snatch_tension_n, SnatchConstants, Stage  # noqa: E402
 from ..model.solver import DropResult  # noqa: E402
 
 
@@ -24,7 +24,8 @@ def plot_drop(
     the ground track east and north of the deploy point, the landing point marked. With
     ``outputs`` (:class:`~parafoil_sim.model.outputs.DropOutputs`) of a drop with a snatch,
     the line force F_k + T is drawn over the snatch, its peak marked, in an inset of the
-    opening's force panel.
+    opening's force panel; of a drop with a reefed stage, the reefed and the disreef peaks
+    are marked (not the one peak) and t_r1 and t_d drawn with t_f1 and t_f2.
     """
     s = result.summary
     columns = 2 if flight is None else 3
@@ -50,17 +51,26 @@ def plot_drop(
         (np.degrees(result.path_angle_rad), 'path angle below horizon (deg)'),
         (result.opening_force_n / 1000.0, 'opening force (kN)'),
     )
-    opening_end = max(min(1.5 * s.t_f2_s, result.time_s[-1]), 1e-3)
+    t_f2 = result.time_s[-1] if s.t_f2_s is None else s.t_f2_s  # None: landed while reefed
+    opening_end = max(min(1.5 * t_f2, result.time_s[-1]), 1e-3)
+    kinks = [(s.t_f1_s, 't_f1 ', 'right'), (t_f2, ' t_f2', 'left')]
+    starts = {segment.stage: segment.t_start_s for segment in result.segments}
+    kinks += [(starts[stage], name, 'left') for stage, name in ((Stage.DISREEF, ' t_r1'),
+              (Stage.FILLING, ' t_d')) if stage in starts and Stage.REEFED in starts]  # fmt: skip
+    peaks = [('peak', s.peak_force_n, s.peak_time_s)]
+    if outputs is not None and outputs.reefed_peak_force_n is not None:
+        peaks = [('reefed peak', outputs.reefed_peak_force_n, outputs.reefed_peak_time_s)]
+        if outputs.disreef_peak_force_n is not None:
+            peaks.append(
+                ('disreef peak', outputs.disreef_peak_force_n, outputs.disreef_peak_time_s)
+            )
     for col, t_max in enumerate((opening_end, result.time_s[-1])):
         for row, (values, label) in enumerate(series):
             ax = axes[row, col]
             ax.plot(result.time_s, values, color='C0', lw=1.5)
             ax.set_xlim(0.0, t_max)
             # t_f1 written left of its line, t_f2 right of its own: apart at any time scale.
-            for t_kink, name, align in (
-                (s.t_f1_s, 't_f1 ', 'right'),
-                (s.t_f2_s, ' t_f2', 'left'),
-            ):
+            for t_kink, name, align in kinks:
                 if t_kink > result.time_s[-1]:
                     continue  # touched down before this kink
                 ax.axvline(t_kink, color='0.5', ls='--', lw=0.8)
@@ -78,16 +88,17 @@ def plot_drop(
             if col == 0:
                 ax.set_ylabel(label)
             ax.grid(alpha=0.3)
-        peak_kn = s.peak_force_n / 1000.0
-        axes[2, col].plot(s.peak_time_s, peak_kn, 'o', color='C3')
-        axes[2, col].annotate(
-            f'peak {peak_kn:.2f} kN at {s.peak_time_s:.3f} s',
-            (s.peak_time_s, peak_kn),
-            textcoords='offset points',
-            xytext=(8, -12),
-            fontsize=9,
-            color='C3',
-        )
+        for k, (name, force_n, time_s) in enumerate(peaks):
+            peak_kn = force_n / 1000.0
+            axes[2, col].plot(time_s, peak_kn, 'o', color=f'C{3 + k}')
+            axes[2, col].annotate(
+                f'{name} {peak_kn:.2f} kN at {time_s:.3f} s',
+                (time_s, peak_kn),
+                textcoords='offset points',
+                xytext=(8, -12),
+                fontsize=9,
+                color=f'C{3 + k}',
+            )
         axes[2, col].set_xlabel('time since line stretch (s)')
     if outputs is not None and outputs.snatch_duration_s is not None:
         _snatch_inset(axes[2, 0], result, outputs)
