@@ -1,4 +1,4 @@
-"""Benchmark of the opening's stages (issue 30; not a test): what the snatch costs.
+"""Benchmark of the opening's stages (issue 30; not a test): the snatch's and reefing's cost.
 
 1. The batch on the Sobol study's design (Table 4, N = 1024 by default, 7 168 drops):
    drops/s of ``drop_outputs`` asked for the peak alone, and for the peak and the snatch's
@@ -7,6 +7,8 @@
 2. ``simulate_opening --json``, the installed executable end to end, without and with a
    snatch (``--parafoil-mass-kg 10 --snatch-speed-mps 8``), interleaved, best and median of
    repeats: resolving the snatch's milliseconds must not cost a second.
+3. The batch's peak on the same design without and with a reefed stage (r = 0.1 for 3 s),
+   interleaved, best and median of repeats (target: no more than 10 % slower with one).
 
 The verdicts printed are the measured ones; nothing here is tuned to meet them.
 """
@@ -30,6 +32,7 @@ REPO = Path(__file__).resolve().parents[1]
 TABLE4 = REPO / 'config' / 'sobol.yaml'
 LINE = ('peak_force_n', 'peak_line_force_n', 'snatch_force_n', 'snatch_duration_s')
 SNATCH = {'parafoil_mass_kg': 10.0, 'snatch_speed_mps': 8.0}
+REEFED = {'reefing_drag_area_ratio': 0.1, 'reefing_duration_s': 3.0}
 
 
 def bench_batch(samples: int, repeats: int) -> None:
@@ -81,6 +84,28 @@ def bench_json(repeats: int) -> None:
     print(f'  the snatch costs {extra * 1000:.0f} ms (best against best; target < 1 s: {verdict})')
 
 
+def bench_reefed(samples: int, repeats: int) -> None:
+    config = load_config(TABLE4)
+    x = config.to_physical(METHODS['saltelli'].design(samples, len(config.names), 1, False))
+    reefed = OpeningInputs(**REEFED)
+    runs = {
+        'no reefed stage': lambda: drop_outputs(x, names=config.names, outputs=('peak_force_n',)),
+        'reefed stage (r 0.1, 3 s)': lambda: drop_outputs(
+            x, names=config.names, base=reefed, outputs=('peak_force_n',)
+        ),
+    }
+    times = time_interleaved(runs, repeats)
+    print(f'batch peak on the study design ({len(x)} drops, {repeats} runs each, interleaved):')
+    for name, values in times.items():
+        print(
+            f'  {name:<26} best {len(x) / min(values):9,.0f} drops/s,'
+            f' median {len(x) / statistics.median(values):9,.0f} drops/s'
+        )
+    ratio = min(times['reefed stage (r 0.1, 3 s)']) / min(times['no reefed stage'])
+    verdict = 'met' if ratio <= 1.10 else 'MISSED'
+    print(f'  with a reefed stage {ratio:.3f} x the time (best against best; <= 1.10: {verdict})')
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--samples', type=int, default=1024)
@@ -88,6 +113,7 @@ def main() -> None:
     args = parser.parse_args()
     bench_batch(args.samples, args.repeats)
     bench_json(args.repeats)
+    bench_reefed(args.samples, args.repeats)
 
 
 if __name__ == '__main__':

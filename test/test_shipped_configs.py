@@ -60,6 +60,7 @@ LOADERS = {
     'landing_dispersion.yaml': _dispersion,
     'opening_node.yaml': _ros_params_file,
     'paper_conditions.yaml': _conditions,
+    'reefed_conditions.yaml': _conditions,
     'recorder.yaml': _ros_params_file,
     'sobol.yaml': _study,
     'sobol_altitude_loss.yaml': _study,
