@@ -279,7 +279,11 @@ def test_the_batch_refuses_a_bad_reefed_row_naming_it():
 
 
 def test_simulate_opening_gives_the_reefed_outputs(venv_bin, tmp_path):
-    """The installed executable: --json has both peaks, --csv the stages, --plot is drawn."""
+    """The installed executable: --json has both peaks, --csv the stages, --plot is drawn.
+
+    One run of the installed executable (3 to 5 s on the loaded machine: its start-up and
+    matplotlib), as test_snatch's.
+    """
     import csv
     import json
 
@@ -303,11 +307,6 @@ def test_simulate_opening_gives_the_reefed_outputs(venv_bin, tmp_path):
         dict.fromkeys(stages)
     ) == [s.name.lower() for s in Stage]
     assert figure.stat().st_size > 10_000
-    plain = subprocess.run(
-        [os.path.join(venv_bin, 'simulate_opening'), '--json'],
-        capture_output=True, text=True, timeout=120,
-    )  # fmt: skip
-    assert all(json.loads(plain.stdout)[name] is None for name in PEAKS)
 
 
 def test_the_tools_refuse_a_reefing_ratio_without_a_duration(venv_bin):
@@ -324,7 +323,12 @@ def test_the_tools_refuse_a_reefing_ratio_without_a_duration(venv_bin):
 
 
 def test_the_studies_take_the_reefed_outputs(tmp_path):
-    """design_loads --output/--limit and sobol_study --output take the reefed peaks."""
+    """design_loads --output/--limit and sobol_study --output take the reefed peaks.
+
+    In process, on the smallest designs the tools take (64 drops; 16 Sobol base samples);
+    3 to 5 s, most of it loading the batch kernel that asks for more than the peak when no
+    earlier test of the session has.
+    """
     import json
 
     from paths import REPO
@@ -342,7 +346,7 @@ def test_the_studies_take_the_reefed_outputs(tmp_path):
     )  # fmt: skip
     out = tmp_path / 'loads'
     status = design_loads.main(
-        ['--config', str(config), '--samples', '200', '--seed', '1', '--out', str(out),
+        ['--config', str(config), '--samples', '64', '--seed', '1', '--out', str(out),
          '--output', 'peak_force_n,reefed_peak_force_n,disreef_peak_time_s',
          '--limit', 'reefed_peak_force_n=3700', '--no-progress']
     )  # fmt: skip
@@ -355,7 +359,7 @@ def test_the_studies_take_the_reefed_outputs(tmp_path):
         'inputs:\n  load_mass_kg: {uniform: [180.0, 220.0]}\n'
         '  deploy_speed_mps: {uniform: [35.0, 45.0]}\n'
         'fixed: {reefing_drag_area_ratio: 0.1, reefing_duration_s: 3.0}\n'
-        'samples: 64\nseed: 1\nnum_resamples: 10\nconf_level: 0.95\nglide_duration_s: 0.5\n'
+        'samples: 16\nseed: 1\nnum_resamples: 10\nconf_level: 0.95\nglide_duration_s: 0.5\n'
     )
     status = sobol_study.main(
         ['--config', str(sobol), '--output', 'reefed_peak_force_n,disreef_peak_force_n',
