@@ -375,19 +375,6 @@ def step_stage(t_s, c):
     return FULLY_OPEN
 
 
-def next_kink_s(t_s, c):
-    """The first kink of the law after ``t_s``: t_f1, t_r1, t_d or t_f2 (inf after t_f2)."""
-    if t_s < c.t_f1_s:
-        return c.t_f1_s
-    if t_s < c.t_r1_s:
-        return c.t_r1_s
-    if t_s < c.t_d_s:
-        return c.t_d_s
-    if t_s < c.t_f2_s:
-        return c.t_f2_s
-    return math.inf
-
-
 def deployed_on_ground(h_m, w_mps, c):
     """True for a drop that starts at or below the ground heading down: it ends at t = 0."""
     return h_m <= c.ground_altitude_m and w_mps > 0.0
@@ -594,7 +581,6 @@ COMPILED = (
     'force_from_slopes',
     'state_force_n',
     'step_stage',
-    'next_kink_s',
     'deployed_on_ground',
     'reaches_ground',
     'touchdown_fraction',
