@@ -136,7 +136,9 @@ def _snatch_inset(ax, result: DropResult, outputs) -> None:
 def plot_group(results: list, varied: str, path: Path, title: str = '') -> Path:
     """Write a PNG of one group of conditions: speed and force against time, peak trend."""
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
-    t_end = max(1.6 * max(r.summary.t_f2_s for r in results), 0.1)
+    # a reefed drop landed while reefed has no t_f2: its window ends at touchdown
+    opened = [r.time_s[-1] if r.summary.t_f2_s is None else r.summary.t_f2_s for r in results]
+    t_end = max(1.6 * max(opened), 0.1)
     values = [r.inputs.as_dict()[varied] for r in results]
     summaries = [r.summary for r in results]
     landed = [bool(s.landed) for s in summaries]

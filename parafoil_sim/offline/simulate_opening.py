@@ -217,7 +217,9 @@ def table_row(result: Any) -> dict[str, Any]:
     row = {name: s.get(name) for name in TABLE_COLUMNS}
     row['landed'] = bool(s['landed'])
     for kink in ('t_f1_s', 't_f2_s'):
-        if s[kink] > end:  # touched down before this kink: the drop never reached it
+        # touched down before this kink: the drop never reached it (a reefed drop landed
+        # while reefed has no t_f2 at all)
+        if s[kink] is None or s[kink] > end:
             row[kink] = None
     pflanz = pflanz_estimate(result.inputs)
     row['pflanz_peak_force_n'] = pflanz.peak_force_n

@@ -368,3 +368,19 @@ def test_the_studies_take_the_reefed_outputs(tmp_path):
     assert status == 0
     written = ' '.join(p.read_text() for p in (tmp_path / 'sobol').rglob('*.json'))
     assert 'reefed_peak_force_n' in written and 'disreef_peak_force_n' in written
+
+
+def test_a_drop_landed_while_reefed_has_no_t_f2_in_the_table_and_plots(tmp_path):
+    """The conditions table and its group plot take a drop without a t_f2 (it failed)."""
+    from parafoil_sim.offline.plots import plot_drop, plot_group
+    from parafoil_sim.offline.simulate_opening import table_row
+
+    result, out = _solver('lands while reefed')
+    assert result.summary.t_f2_s is None and out.disreef_peak_force_n is None
+    row = table_row(result)
+    assert row['t_f2_s'] is None and row['landed']
+    other = _solver('validation, 10 % for 3 s')[0]
+    plot_group([result, other], 'reefing_drag_area_ratio', tmp_path / 'group.png')
+    plot_drop(result, tmp_path / 'drop.png', outputs=out)
+    assert (tmp_path / 'group.png').stat().st_size > 10_000
+    assert (tmp_path / 'drop.png').stat().st_size > 10_000
