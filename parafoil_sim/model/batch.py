@@ -41,6 +41,7 @@ from .outputs import (
 from .parameters import (
     check_apparent_mass,
     check_ground_below_deploy,
+    check_reefing,
     check_snatch_mass,
     check_wing_loading,
     DEFAULT_GLIDE_DURATION_S,
@@ -139,6 +140,17 @@ def checked_samples(samples: np.ndarray, names: Sequence[str], base: OpeningInpu
         column.get('parafoil_mass_kg', base.parafoil_mass_kg),
     )
     check_apparent_mass(column.get('apparent_mass', base.apparent_mass))
+    check_reefing(
+        *(
+            column.get(name, getattr(base, name))
+            for name in (
+                'reefing_drag_area_ratio',
+                'reefing_duration_s',
+                'drag_area_initial_ratio',
+                'drag_area_spread_ratio',
+            )
+        )
+    )
     return x
 
 
@@ -223,7 +235,7 @@ def _peaks(engine, rows: np.ndarray, glide_duration_s: float) -> np.ndarray:
 
 
 #: Rows of the kernels' output array (:func:`.kernels.batch_outputs`).
-_KERNEL_ROWS = 11
+_KERNEL_ROWS = 15
 
 
 #: The outputs that follow from the peak force and time and the inputs alone.
@@ -339,6 +351,10 @@ def drop_outputs(
         'snatch_force_n': raw[8],
         'snatch_time_s': raw[9],
         'snatch_duration_s': raw[10],
+        'reefed_peak_force_n': raw[11],
+        'reefed_peak_time_s': raw[12],
+        'disreef_peak_force_n': raw[13],
+        'disreef_peak_time_s': raw[14],
     }
     computed = tuple(
         name

@@ -15,6 +15,7 @@ from .dynamics import DropConstants, nominal_diameter_m
 from .input_specs import (
     check_apparent_mass,
     check_ground_below_deploy,
+    check_reefing,
     check_snatch_mass,
     check_wing_loading,
     COLUMN,
@@ -45,6 +46,7 @@ __all__ = [
     'WING_LOADING_BOUNDS_KGPM2',
     'check_apparent_mass',
     'check_ground_below_deploy',
+    'check_reefing',
     'check_snatch_mass',
     'check_wing_loading',
 ]
@@ -76,6 +78,12 @@ class OpeningInputs:
         check_ground_below_deploy(self.ground_altitude_m, self.deploy_altitude_m)
         check_snatch_mass(self.snatch_speed_mps, self.parafoil_mass_kg)
         check_apparent_mass(self.apparent_mass)
+        check_reefing(
+            self.reefing_drag_area_ratio,
+            self.reefing_duration_s,
+            self.drag_area_initial_ratio,
+            self.drag_area_spread_ratio,
+        )
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, Any]) -> 'OpeningInputs':
