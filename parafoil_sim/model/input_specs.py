@@ -363,6 +363,8 @@ def check_descent_model(descent_model: Any) -> str:
             f'descent_model = {descent_model!r} is not one of {", ".join(DESCENT_MODELS)}'
         )
     return descent_model
+
+
 def check_reefing(ratio: Any, duration_s: Any, initial_ratio: Any, spread_ratio: Any) -> None:
     """Raise :class:`InputError` for a reefed stage the contract refuses.
 
