@@ -64,7 +64,9 @@ def test_every_out_of_bound_value_is_refused_with_the_model_message(node, graph,
                 result = graph.set_parameters(NODE, atomically=False, **{spec.name: value})[0]
             assert not result.successful, (spec.name, value)
             assert result.reason == model_message(spec, value)
-            assert 'out of range' not in result.reason and ' 1 ' not in result.reason + ' '
+            # rclpy's words never, nor a dimensionless unit printed after the bound ('] 1')
+            assert 'out of range' not in result.reason
+            assert not re.search(r'[\])] 1( |$)', result.reason), result.reason
         assert graph.get_parameters(NODE, *ALL_NAMES) == before, spec.name
     assert node.alive()
 
