@@ -11,7 +11,8 @@ sections of their configuration file::
       canopy_area_m2: 60.0
 
 The distributions (:class:`Kind`) are scipy.stats' ``uniform``, ``norm``, ``truncnorm``,
-``lognorm`` and ``triang``. Each varied input is checked against its own specification
+``lognorm`` and ``triang``, and ``bernoulli`` (1 with a probability, else 0: an event, such
+as ``design_loads``' failures). Each varied input is checked against its own specification
 (:data:`parafoil_sim.model.parameters.SPECS_BY_NAME`): a distribution that puts more than
 :data:`MAX_OUTSIDE_PROBABILITY` of its probability outside the input's allowed range is
 refused, naming the input and that probability. Within that tolerance the input's
@@ -49,6 +50,7 @@ class Kind(enum.Enum):
     TRUNCNORM = ('truncnorm', ('mean', 'std', 'low', 'high'))
     LOGNORMAL = ('lognormal', ('mu', 'sigma'))
     TRIANGULAR = ('triangular', ('low', 'mode', 'high'))
+    BERNOULLI = ('bernoulli', ('probability',))
 
     @property
     def key(self) -> str:
@@ -129,6 +131,10 @@ class InputDistribution:
             mu, sigma = p
             _require(sigma > 0.0, where, 'sigma (of the log) must be > 0')
             return stats.lognorm(s=sigma, scale=math.exp(mu))
+        if kind is Kind.BERNOULLI:
+            (probability,) = p
+            _require(0.0 <= probability <= 1.0, where, 'the probability must be within [0, 1]')
+            return stats.bernoulli(probability)
         low, mode, high = p
         _require(low < high and low <= mode <= high, where, 'need low <= mode <= high, low < high')
         return stats.triang(c=(mode - low) / (high - low), loc=low, scale=high - low)
@@ -144,6 +150,11 @@ class InputDistribution:
         below = 0.0 if spec.lower is None else float(frozen.cdf(spec.lower))
         # sf is accurate where the CDF is close to 1; 1 - sf(upper) is exactly 1 when it is 0.
         above = 0.0 if spec.upper is None else float(frozen.sf(spec.upper))
+        if self.kind is Kind.BERNOULLI:  # integers: a value at a bound has a probability
+            if spec.lower is not None and not spec.lower_open:
+                below = float(frozen.cdf(math.ceil(spec.lower) - 1))  # P(X < lower)
+            if spec.upper is not None and spec.upper_open:
+                above = float(frozen.sf(math.ceil(spec.upper) - 1))  # P(X >= upper)
         return below, 1.0 - above
 
     def ppf(self, unit_samples: np.ndarray) -> np.ndarray:

@@ -13,6 +13,13 @@ drops that have one. It writes ``loads.json``, ``loads.csv`` (every sample's inp
 outputs) and ``loads.png`` (one ``loads_<NAME>.png`` per output when there are several)
 under ``--out`` and prints a table.
 
+Failures (the configuration's ``failures``, :mod:`.config`): each drop draws each failure
+with its probability from its own generator, spawned from the study's seeded one (so the
+drops' inputs are those of the same study without failures, and a probability of 0 gives
+today's numbers to the bit); a drop that draws one is flown with the failure's inputs.
+``loads.json`` records each failure's probability and how many drops flew it, ``loads.csv``
+has a column per failure (1 for a drop that flew it).
+
 Memory: the batch integrates :data:`CHUNK_SIZE` drops at a time (a few MB); what grows with
 N is the sample itself, the varied inputs and the peak of every drop (8 bytes each, about
 40 MB for a million drops of three inputs), which the percentiles and the CSV need.
@@ -103,6 +110,13 @@ class DesignLoads:
     exceedance_probability: Optional[Interval]
     seconds: float
     outputs: dict[str, OutputStatistics] = field(default_factory=dict)
+    failure_names: tuple[str, ...] = ()
+    #: (N, F) 1.0 where a drop flew the failure of that column, else 0.0
+    failed: np.ndarray = field(default_factory=lambda: np.empty((0, 0)))
+
+    def flew(self, failure: str) -> np.ndarray:
+        """(N,) True for the drops that flew ``failure``."""
+        return self.failed[:, self.failure_names.index(failure)] == 1.0
 
     @property
     def samples(self) -> int:
@@ -134,15 +148,20 @@ def run_design_loads(
         limits[DEFAULT_OUTPUT] = limit_load_n
     started = time.perf_counter()
     rng = np.random.default_rng(seed)
+    # the failures' own stream: spawning leaves the inputs' stream as it is
+    failure_rng = rng.spawn(1)[0]
     x = np.empty((samples, len(config.names)))
+    failed = np.zeros((samples, len(config.failures)))
     columns = {name: np.empty(samples) for name in dict.fromkeys((*outputs, 'peak_time_s'))}
     columns.setdefault(DEFAULT_OUTPUT, np.empty(samples))
     for start in range(0, samples, CHUNK_SIZE):
         stop = min(start + CHUNK_SIZE, samples)
         x[start:stop] = config.sample(rng, stop - start)
+        failed[start:stop] = config.sample_failures(failure_rng, stop - start)
+        names, flown = config.flown(x[start:stop], failed[start:stop])
         values = drop_outputs(
-            x[start:stop],
-            names=config.names,
+            flown,
+            names=names,
             base=config.base,
             glide_duration_s=config.glide_duration_s,
             progress=progress,
@@ -170,6 +189,8 @@ def run_design_loads(
         exceedance_probability=peak.exceedance_probability,
         seconds=time.perf_counter() - started,
         outputs=statistics,
+        failure_names=config.failure_names,
+        failed=failed,
     )
 
 
@@ -319,6 +340,11 @@ def output_record(config: LoadsConfig, result: DesignLoads, output: str) -> dict
     out['inputs'] = {item.name: item.as_dict() for item in config.inputs}
     out['held'] = {k: v for k, v in config.base.as_dict().items() if k not in config.names}
     out['glide_duration_s'] = config.glide_duration_s
+    if config.failures:
+        out['failures'] = {
+            item.name: {**item.as_dict(), 'drops': int(result.flew(item.name).sum())}
+            for item in config.failures
+        }
     out['config'] = config.source
     return out
 
@@ -339,6 +365,12 @@ def format_table(result: DesignLoads) -> str:
             spec = OUTPUTS_BY_NAME[output]
             blocks.append(f'{output} ({spec.unit_label}): {spec.definition}')
         blocks.append(_output_table(result, output))
+    for name in result.failure_names:
+        flew = int(result.flew(name).sum())
+        blocks.append(
+            f'{name}: {flew} of {result.samples} drops flew it ({flew / result.samples:.3g});'
+            ' the figures above include them'
+        )
     return '\n'.join(blocks)
 
 
@@ -394,8 +426,9 @@ def _output_table(result: DesignLoads, output: str) -> str:
 def write_results(out: Path, config: LoadsConfig, result: DesignLoads) -> None:
     """Write loads.json, loads.csv and the figures into ``out`` (created if needed).
 
-    ``loads.csv``: every drop's varied inputs, then ``peak_force_n, peak_time_s`` (the
-    default output) or the outputs asked, a blank cell where a drop has no value. All or
+    ``loads.csv``: every drop's varied inputs, its failures (1 for one it flew, else 0), then
+    ``peak_force_n, peak_time_s`` (the default output) or the outputs asked, a blank cell
+    where a drop has no value. All or
     none: they are written to a hidden folder first (:func:`write_results_whole`).
     """
     write_results_whole(out, lambda folder: _write_files(folder, config, result))
@@ -412,8 +445,8 @@ def _write_files(out: Path, config: LoadsConfig, result: DesignLoads) -> None:
         columns = {'peak_force_n': result.peak_force_n, 'peak_time_s': result.peak_time_s}
     else:
         columns = {name: result.outputs[name].values for name in outputs}
-    header = ','.join([*result.names, *columns])
-    table = np.column_stack([result.inputs, *columns.values()])
+    header = ','.join([*result.names, *result.failure_names, *columns])
+    table = np.column_stack([result.inputs, result.failed, *columns.values()])
     with open(out / 'loads.csv', 'w', encoding='utf-8', newline='') as stream:
         stream.write(header + '\n')
         for start in range(0, len(table), CHUNK_SIZE):
@@ -468,7 +501,7 @@ def _run(args: argparse.Namespace) -> int:
     )
     # Per drop: its inputs, peak force and time, and the sorted copy of the statistics.
     where = '--samples' if args.samples is not None else f'{config.source}: samples ='
-    check_fits_in_memory(where, samples, 8 * (len(config.names) + 3))
+    check_fits_in_memory(where, samples, 8 * (len(config.names) + len(config.failures) + 3))
     seed = int_option(
         args.seed, '--seed', config.seed if config.seed is not None else DEFAULT_SEED, 0
     )
