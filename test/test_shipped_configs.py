@@ -56,6 +56,7 @@ def _conditions(path: Path) -> None:
 
 LOADERS = {
     'design_loads.yaml': _loads,
+    'design_loads_reefed.yaml': _loads,
     'foxglove_layout.json': _foxglove_layout,
     'landing_dispersion.yaml': _dispersion,
     'opening_node.yaml': _ros_params_file,
