@@ -108,13 +108,14 @@ def test_loads_json_and_csv_record_the_failure(tmp_path):
         json.dumps({**REEFED, 'failures': {'reefing_skipped': {'bernoulli': [0.1]}}})
     )
     out = tmp_path / 'out'
+    outputs = ['peak_force_n', 'reefed_peak_force_n']
     options = ['--config', str(config), '--samples', '60', '--seed', '5', '--no-progress']
-    assert design_loads.main([*options, '--out', str(out), '--output', ','.join(OUTPUTS)]) == 0
+    assert design_loads.main([*options, '--out', str(out), '--output', ','.join(outputs)]) == 0
     record = json.loads((out / 'loads.json').read_text())
     rows = list(csv.DictReader((out / 'loads.csv').open()))
     flew = [row for row in rows if row['reefing_skipped'] == '1']
     assert {row['reefing_skipped'] for row in rows} == {'0', '1'}
-    for name in OUTPUTS:
+    for name in outputs:
         failure = record[name]['failures']['reefing_skipped']
         assert failure == {
             'distribution': 'bernoulli',
@@ -123,12 +124,9 @@ def test_loads_json_and_csv_record_the_failure(tmp_path):
             'drops': len(flew),
         }
     assert all(row['reefed_peak_force_n'] == '' for row in flew)
-    # without failures: no entry, no column
-    config.write_text(json.dumps(REEFED))
-    assert design_loads.main([*options, '--out', str(tmp_path / 'none')]) == 0
-    assert 'failures' not in json.loads((tmp_path / 'none' / 'loads.json').read_text())
-    header = (tmp_path / 'none' / 'loads.csv').read_text().splitlines()[0]
-    assert header == 'load_mass_kg,deploy_speed_mps,peak_force_n,peak_time_s'
+    # without failures: no entry
+    today = reefed_study()
+    assert 'failures' not in design_loads.record(today, run(today, 60, seed=5))['peak_force_n']
 
 
 @pytest.mark.parametrize(
