@@ -16,6 +16,7 @@ from typing import Optional
 
 from ..flight_loop import Flight, FlightStep
 from ..model.guided import BrakeSchedule, GuidedInputs, GuidedSample
+from ..model.input_specs import DESCENT_MODEL_DEFAULT
 from ..model.parameters import OpeningInputs
 from ..sensors.landing import LandingSummary
 from ..sensors.settings import TelemetrySettings
@@ -80,16 +81,18 @@ def fly_guided(
     settings: Optional[TelemetrySettings] = None,
     control_rate_hz: float = 10.0,
     glide_duration_s: float = 600.0,
+    descent_model: str = DESCENT_MODEL_DEFAULT,
 ) -> GuidedFlightResult:
     """Fly one drop with ``controller`` in the loop at ``control_rate_hz``.
 
     ``where``: heading and air (the telemetry's heading and constant wind are taken from
     ``settings`` when ``where`` is None); ``settings``: deploy point, sensor noise and its seed,
-    the magnetic field, the target for the landing summary.
+    the magnetic field, the target for the landing summary; ``descent_model`` the plant's
+    (:func:`parafoil_sim.model.plant.make_plant`).
     """
     if not (math.isfinite(control_rate_hz) and control_rate_hz > 0.0):
         raise ValueError(f'control_rate_hz = {control_rate_hz} must be finite and > 0')
-    flight = Flight(inputs, settings, where)
+    flight = Flight(inputs, settings, where, descent_model=descent_model)
     end_s = inputs.t_f2_s + glide_duration_s
     period_s = 1.0 / control_rate_hz
     tick = 0

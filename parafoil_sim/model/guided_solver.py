@@ -25,6 +25,7 @@ from .dynamics import (
 from .guided import (
     BrakeSchedule,
     guided_force,
+    guided_slopes,
     GuidedInputs,
     GuidedSample,
     initial_state,
@@ -94,6 +95,19 @@ class GuidedFlight:
         y = tuple(float(x) for x in self.state(t_s))
         g = self.guided.constants(self.inputs)
         return guided_force(piece.stage, t_s, y, c, g, *piece.brakes)
+
+    def slopes(self, t_s: float) -> tuple:
+        """The state's rate at ``t_s``: ``d(v, theta, psi, h, E, N, phi, s)/dt``.
+
+        The right-hand side of :func:`.guided.guided_slopes` at :meth:`state`, in the wind
+        layer the state flies into (:func:`.guided.wind_layer`; a kink: the earlier piece).
+        """
+        piece = self._piece(t_s)
+        c = DropConstants.from_inputs(self.inputs)
+        y = tuple(float(x) for x in self.state(t_s))
+        g = self.guided.constants(self.inputs)
+        layer = wind_layer(y[3], -y[0] * math.sin(y[1]), g)
+        return tuple(guided_slopes(piece.stage, layer, t_s, y, c, g, *piece.brakes))
 
 
 def solve_guided(

@@ -22,7 +22,7 @@ from ..guidance.flight import fly_guided, navigation_settings
 from ..guided_files import read_brakes, read_wind_profile
 from ..model.guided import BrakeSchedule, GuidedInputs, WindProfile
 from ..model.guided_solver import GuidedFlight
-from ..model.input_specs import WIND_SPECS_BY_NAME
+from ..model.input_specs import DESCENT_MODEL_DEFAULT, WIND_SPECS_BY_NAME
 from ..model.parameters import InputError, OpeningInputs
 from ..model_options import add_spec_options, number
 from ..sensors.landing import landing_summary
@@ -105,15 +105,20 @@ def guided_brakes(
     position: TelemetrySettings,
     target: tuple[float, float],
     glide_duration_s: float,
+    descent_model: str = DESCENT_MODEL_DEFAULT,
 ) -> BrakeSchedule:
-    """The brakes the reference law commands on this drop, as a schedule (``--guided``)."""
+    """The brakes the reference law commands on this drop, as a schedule (``--guided``).
+
+    The law flies the plant of ``descent_model`` (:func:`parafoil_sim.model.plant.make_plant`).
+    """
     settings = dataclasses.replace(
         position, sensor_noise=True, target_latitude_deg=target[0], target_longitude_deg=target[1]
     )
     navigation = navigation_settings(settings, inputs)
     flight = fly_guided(
-        inputs, HomingController(navigation), where, settings, glide_duration_s=glide_duration_s
-    )
+        inputs, HomingController(navigation), where, settings,
+        glide_duration_s=glide_duration_s, descent_model=descent_model,
+    )  # fmt: skip
     return flight.commands
 
 

@@ -14,7 +14,7 @@ from ..model.solver import DropResult  # noqa: E402
 
 
 def plot_drop(
-    result: DropResult, path: Path, title: str = '', flight=None, outputs=None
+    result: DropResult, path: Path, title: str = '', flight=None, outputs=None, body=None
 ) -> Path:  # fmt: skip
     """Write a PNG of velocity, path angle and opening force against time.
 
@@ -24,11 +24,14 @@ def plot_drop(
     the ground track east and north of the deploy point, the landing point marked. With
     ``outputs`` (:class:`~parafoil_sim.model.outputs.DropOutputs`) of a drop with a snatch,
     the line force F_k + T is drawn over the snatch, its peak marked, in an inset of the
-    opening's force panel.
+    opening's force panel. With ``body`` (the rigid body's flight,
+    :class:`~parafoil_sim.offline.body_flight.PlantFlight`) the plan view is its load's ground
+    track and a fourth column shows the swing: pitch and roll, and the pitch and roll rates,
+    against time.
     """
     s = result.summary
-    columns = 2 if flight is None else 3
-    fig = plt.figure(figsize=(12 if flight is None else 17, 8.5))
+    columns = 2 if flight is None else 3 + (body is not None)
+    fig = plt.figure(figsize=(12 if flight is None else 17 + 5 * (body is not None), 8.5))
     grid = fig.add_gridspec(3, columns)
     axes = np.empty((3, 2), dtype=object)
     for col in range(2):
@@ -36,10 +39,16 @@ def plot_drop(
             shared = axes[0, col] if row else None
             axes[row, col] = fig.add_subplot(grid[row, col], sharex=shared)
     if flight is not None:
-        from .steering_plots import plan_view
+        from .steering_plots import draw_track, plan_view
 
         plan = fig.add_subplot(grid[:, 2])
-        plan_view(plan, flight, 'ground track')
+        if body is None:
+            plan_view(plan, flight, 'ground track')
+        else:
+            truths = [step.truth for step in body.steps]
+            east = [t.east_m for t in truths]
+            north = [t.north_m for t in truths]
+            draw_track(plan, east, north, body.landed, body.end_s, 'ground track of the load')
         plan.set_xlabel('east of the deploy point (m)')
         plan.set_ylabel('north (m)')
         plan.set_aspect('equal', adjustable='datalim')
@@ -91,11 +100,40 @@ def plot_drop(
         axes[2, col].set_xlabel('time since line stretch (s)')
     if outputs is not None and outputs.snatch_duration_s is not None:
         _snatch_inset(axes[2, 0], result, outputs)
+    if body is not None:
+        _swing_column(fig, grid, body, s.t_f2_s)
     axes[0, 0].set_title('opening')
     axes[0, 1].set_title('whole drop')
     fig.suptitle(title or _inputs_title(result))
     fig.tight_layout()
     return save_figure(fig, path)
+
+
+def _swing_column(fig, grid, body, t_f2_s: float) -> None:
+    """The rigid body's swing in the last column: pitch, roll and their rates against time."""
+    from .body_flight import BodyColumns
+
+    flown = [(float(st.sample.time_s), BodyColumns.of(st.sample)) for st in body.steps]
+    flown = [(t, c) for t, c in flown if c.pitch_deg is not None]  # the body, after t_f2
+    times = [t for t, _ in flown]
+    panels = (
+        (('pitch_deg', 'pitch'), ('roll_deg', 'roll')),
+        (('pitch_rate_radps', 'pitch rate q'), ('roll_rate_radps', 'roll rate p')),
+        (('angle_of_attack_deg', 'angle of attack'), ('sideslip_deg', 'sideslip')),
+    )
+    labels = ('attitude (deg)', 'body rate (rad/s)', 'at the canopy (deg)')
+    top = None
+    for row, (pair, label) in enumerate(zip(panels, labels, strict=True)):
+        ax = fig.add_subplot(grid[row, 3], sharex=top)
+        top = top or ax
+        for (name, legend), color in zip(pair, ('C0', 'C1'), strict=True):
+            ax.plot(times, [getattr(c, name) for _, c in flown], color=color, lw=1.2, label=legend)
+        ax.axvline(t_f2_s, color='0.5', ls='--', lw=0.8)
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc='upper right')
+    ax.set_xlabel('time since line stretch (s)')
+    top.set_title('rigid body: the swing')
 
 
 def _snatch_inset(ax, result: DropResult, outputs) -> None:

@@ -9,6 +9,7 @@ Beside the model's peak it prints Pflanz's hand estimate for the same inputs
 
 import argparse
 import json
+import math
 from pathlib import Path
 import sys
 from typing import Any, Optional, Sequence
@@ -19,13 +20,16 @@ from ..cli import ConfigError, ExitStatus, OneLineParser, refuse_existing_output
 from ..model import compiled
 from ..model.dynamics import snatch_tension_n, SnatchConstants, Stage
 from ..model.guided_solver import solve_guided
+from ..model.input_specs import check_descent_model, DESCENT_MODEL_DEFAULT, DESCENT_MODELS
 from ..model.parameters import GLIDE_DURATION_SPEC, InputError, OpeningInputs
 from ..model.solver import simulate_drop, SolverError
 from ..model.solver_outputs import solver_outputs
 from ..model.stepper import DropSample
 from ..model_options import add_input_options, input_overrides, number
 from ..result_files import jsonable, write_csv
+from ..sensors.landing import landing_summary
 from ..sensors.telemetry import Telemetry, TELEMETRY_COLUMNS
+from .body_flight import BODY_COLUMNS, BodyColumns, FinalMotion, fly_plant, PlantFlight
 from .conditions import load_conditions, run_conditions
 from .guided_options import (
     add_guided_options,
@@ -71,6 +75,14 @@ def build_parser() -> argparse.ArgumentParser:
     add_input_options(parser, 'model inputs (defaults: the validation case)')
     add_guided_options(parser)
     parser.add_argument(
+        '--descent-model',
+        type=str,
+        default=DESCENT_MODEL_DEFAULT,
+        metavar='NAME',
+        help=f'the descent after full opening, one of {", ".join(DESCENT_MODELS)} '
+        '(docs/rigid_body.md; default %(default)s)',
+    )
+    parser.add_argument(
         '--glide-duration-s',
         type=str,
         default=str(GLIDE_DURATION_SPEC.default),
@@ -106,14 +118,20 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         glide_s = _glide_duration(args.glide_duration_s)
+        rigid = check_descent_model(args.descent_model) == 'rigid_body'
         inputs = OpeningInputs.from_mapping(input_overrides(args))
         if args.conditions is not None:
+            if rigid:
+                raise UsageError(
+                    '--conditions tabulates the opening, the same in both descent models: '
+                    '--descent-model rigid_body is for one drop'
+                )
             conditions = load_conditions(args.conditions, inputs)
             refuse_existing_outputs([args.csv, *_group_plot_paths(args.plot, conditions)])
             return _run_table(args, conditions, glide_s)
         guided, brakes, position, target = guided_setup(args)
         if args.guided:  # the reference law's commands, flown again by the solver below
-            brakes = guided_brakes(inputs, guided, position, target, glide_s)
+            brakes = guided_brakes(inputs, guided, position, target, glide_s, args.descent_model)
         refuse_existing_outputs([args.csv, args.plot])
         # one drop: cheaper uncompiled than numba's start-up (the validation drop's guided
         # flight: 55 ms plain, against 0.6 s or more to load the compiled model)
@@ -121,6 +139,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         result = simulate_drop(inputs, glide_duration_s=glide_s, engine=plain)
         outputs = solver_outputs(result, glide_duration_s=glide_s)
         flight = solve_guided(inputs, guided, brakes, glide_s, engine=plain)
+        body = None
+        if rigid:  # the flight loop's plant, a tick on each row of the solver's output
+            body = fly_plant(
+                inputs, position, guided, brakes, glide_s, _output_step_s(result), 'rigid_body'
+            )
     except (InputError, UsageError, ConfigError) as error:
         print(f'{PROG}: error: {error}', file=sys.stderr)
         return ExitStatus.BAD_INPUT
@@ -134,20 +157,27 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         **outputs.as_dict(),
         **pflanz_estimate(inputs).as_dict(),
     }
-    if not _vertical_plane(brakes, guided):
-        summary.update(final_figures(flight))
-    summary.update(landing_keys(flight, telemetry, target))
+    if body is not None:
+        summary.update(_body_finals(body, target))
+    else:
+        if not _vertical_plane(brakes, guided):
+            summary.update(final_figures(flight))
+        summary.update(landing_keys(flight, telemetry, target))
+        summary.update(FinalMotion.of_point_mass(flight).as_dict())
     if args.json:
         print(json.dumps(jsonable({'inputs': inputs.as_dict(), **summary}), indent=2))
     else:
         print(summary_text(summary))
     if args.csv is not None:
-        write_csv(args.csv, *_series_rows(result, flight, telemetry, brakes, guided))
+        if body is not None:
+            write_csv(args.csv, *_body_rows(body))
+        else:
+            write_csv(args.csv, *_series_rows(result, flight, telemetry, brakes, guided))
         print(f'CSV written to {args.csv}', file=sys.stderr)
     if args.plot is not None:
         from .plots import plot_drop
 
-        plot_drop(result, args.plot, flight=flight, outputs=outputs)
+        plot_drop(result, args.plot, flight=flight, outputs=outputs, body=body)
         print(f'plot written to {args.plot}', file=sys.stderr)
     return ExitStatus.OK
 
@@ -156,6 +186,60 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 GUIDED_COLUMNS = ('heading_deg', 'bank_deg', 'left_brake', 'right_brake')
 #: The line force at the load, F_k + T with T the snatch's tension (docs/model.md), N.
 LINE_FORCE_COLUMN = 'line_force_n'
+#: Every column of ``--csv`` for one drop, in order (the body's: :mod:`.body_flight`).
+CSV_COLUMNS = (
+    SERIES_COLUMNS + TELEMETRY_COLUMNS + GUIDED_COLUMNS + (LINE_FORCE_COLUMN,) + BODY_COLUMNS
+)
+
+
+def _output_step_s(result) -> float:
+    """The solver's output step (the step of ``--csv``'s rows), s."""
+    return float(result.time_s[1] - result.time_s[0]) if len(result.time_s) > 1 else 0.005
+
+
+def _body_finals(body: PlantFlight, target) -> dict[str, Any]:
+    """The summary's end-of-drop keys from the rigid body's flight (rigid_body.md).
+
+    The ``final_*`` keys are the centre of mass O's, the heading its yaw; ``landing`` is the
+    load's (None for a drop that did not land).
+    """
+    final = body.final
+    landing = None
+    if body.landed:
+        landing = landing_summary(body.flight.telemetry, final, target).as_dict()
+    return {
+        'final_time_s': float(final.time_s),
+        'final_speed_mps': final.velocity_mps,
+        'final_path_angle_deg': math.degrees(final.path_angle_rad),
+        'final_altitude_m': final.altitude_m,
+        'landed': body.landed,
+        'landing': landing,
+        'final_heading_deg': math.degrees(final.yaw_rad) % 360.0,
+        'final_east_m': final.east_m,
+        'final_north_m': final.north_m,
+        **FinalMotion.of_body(final).as_dict(),
+    }
+
+
+def _body_rows(body: PlantFlight):
+    """Header and rows of ``--csv`` from the flight loop's ticks (the rigid body's drop).
+
+    Every column comes from the one flight: the state (O after full opening), the
+    instruments' truth at the load, the body's columns (empty up to full opening).
+    """
+    snatch = SnatchConstants.from_inputs(body.flight.inputs)
+    rows = []
+    for step in body.steps:
+        s, truth = step.sample, step.truth
+        t = float(s.time_s)
+        rows.append(
+            [t, s.velocity_mps, s.path_angle_rad, s.altitude_m, s.downrange_m,
+             s.acceleration_mps2, s.opening_force_n, int(s.stage),
+             *(getattr(truth, c) for c in TELEMETRY_COLUMNS), truth.heading_deg,
+             truth.bank_deg, truth.left_brake, truth.right_brake,
+             s.opening_force_n + snatch_tension_n(t, snatch), *BodyColumns.of(s).values()]
+        )  # fmt: skip
+    return CSV_COLUMNS, rows
 
 
 def _state(result, k: int) -> DropSample:
@@ -188,9 +272,10 @@ def _series_rows(result, flight, telemetry, brakes, guided):
     vertical_plane = _vertical_plane(brakes, guided)
     times = result.time_s
     if not vertical_plane:  # the guided flight's own window, on the solver's output step
-        step = float(result.time_s[1] - result.time_s[0]) if len(result.time_s) > 1 else 0.005
+        step = _output_step_s(result)
         times = sorted({*np.arange(0.0, flight.end_s, step).tolist(), flight.end_s})
-    header = SERIES_COLUMNS + TELEMETRY_COLUMNS + GUIDED_COLUMNS + (LINE_FORCE_COLUMN,)
+    header = CSV_COLUMNS
+    empty = BodyColumns().values()  # the point mass has no body of its own
     snatch = SnatchConstants.from_inputs(result.inputs)
     rows = []
     for k, t in enumerate(times):
@@ -205,7 +290,7 @@ def _series_rows(result, flight, telemetry, brakes, guided):
         rows.append(
             [*series, *(getattr(truth, c) for c in TELEMETRY_COLUMNS), truth.heading_deg,
              truth.bank_deg, truth.left_brake, truth.right_brake,
-             series[6] + snatch_tension_n(float(t), snatch)]
+             series[6] + snatch_tension_n(float(t), snatch), *empty]
         )  # fmt: skip
     return header, rows
 

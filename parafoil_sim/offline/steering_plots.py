@@ -28,13 +28,18 @@ def plan_view(ax, flight: GuidedFlight, label: str, samples: int = 600) -> None:
     """Draw a flight's ground track on ``ax`` (east, north, m), deploy and landing marked."""
     times = np.linspace(0.0, flight.end_s, samples)
     states = np.array([flight.state(t) for t in times])
-    (line,) = ax.plot(states[:, 4], states[:, 5], label=label)
+    draw_track(ax, states[:, 4], states[:, 5], flight.landed, flight.end_s, label)
+
+
+def draw_track(ax, east_m, north_m, landed: bool, end_s: float, label: str) -> None:
+    """Draw a ground track (east, north, m) on ``ax``, the deploy point and landing marked."""
+    (line,) = ax.plot(east_m, north_m, label=label)
     ax.plot(0.0, 0.0, 'k^')
-    if flight.landed:
-        ax.plot(states[-1, 4], states[-1, 5], 'o', color=line.get_color())
+    if landed:
+        ax.plot(east_m[-1], north_m[-1], 'o', color=line.get_color())
         ax.annotate(
-            f'landed {flight.end_s:.0f} s',
-            (states[-1, 4], states[-1, 5]),
+            f'landed {end_s:.0f} s',
+            (east_m[-1], north_m[-1]),
             textcoords='offset points',
             xytext=(6, -12),
             fontsize=8,
