@@ -22,6 +22,7 @@ from ..model.dynamics import snatch_tension_n, SnatchConstants, Stage
 from ..model.guided_solver import solve_guided
 from ..model.input_specs import check_descent_model, DESCENT_MODEL_DEFAULT, DESCENT_MODELS
 from ..model.parameters import GLIDE_DURATION_SPEC, InputError, OpeningInputs
+from ..model.rigid_stepper import RigidBodySample
 from ..model.solver import simulate_drop, SolverError
 from ..model.solver_outputs import solver_outputs
 from ..model.stepper import DropSample
@@ -144,10 +145,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             body = fly_plant(
                 inputs, position, guided, brakes, glide_s, _output_step_s(result), 'rigid_body'
             )
+            if not isinstance(body.final, RigidBodySample):
+                body = None  # landed while opening: the drop is the point mass's alone
     except (InputError, UsageError, ConfigError) as error:
         print(f'{PROG}: error: {error}', file=sys.stderr)
         return ExitStatus.BAD_INPUT
-    except SolverError as error:
+    except (SolverError, FloatingPointError) as error:
         print(f'{PROG}: solver failed: {error}', file=sys.stderr)
         return ExitStatus.FAILED
     telemetry = Telemetry(inputs, position, guided)

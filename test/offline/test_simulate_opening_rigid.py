@@ -213,11 +213,22 @@ def test_the_rigid_bodys_columns_are_filled_from_full_opening(rigid):
 
 
 def test_the_rigid_bodys_plot_adds_the_swing_beside_todays_panels(tmp_path, brakes):
-    plots = {}
-    for model in ('point_mass', 'rigid_body'):  # a short glide: the figure, not the flight
-        plots[model] = tmp_path / f'{model}.png'
-        argv = ['--brakes', brakes, '--glide-duration-s', 2, '--descent-model', model]
-        _main(*argv, '--plot', plots[model])
-    width, height = _png_size(plots['rigid_body'])
-    point_width, point_height = _png_size(plots['point_mass'])
-    assert height == point_height and width > point_width * 1.2  # a fourth column: the swing
+    plot = tmp_path / 'rigid.png'  # a short glide: the figure, not the flight
+    _main('--brakes', brakes, '--glide-duration-s', 2, '--descent-model', 'rigid_body',
+          '--plot', plot)  # fmt: skip
+    width, height = _png_size(plot)
+    # today's braked figure is three columns, 17 by 8.5 in (2:1): a fourth column widens it
+    assert width / height > 1.2 * 17.0 / 8.5
+
+
+def test_a_drop_that_lands_while_opening_is_the_point_mass_in_both_models(tmp_path):
+    # the body starts just after t_f2: a drop down before that never flies it
+    runs = {}
+    for model in ('point_mass', 'rigid_body'):
+        path = tmp_path / f'{model}.csv'
+        argv = ['--deploy-altitude-m', 5, '--descent-model', model, '--json', '--csv', path]
+        runs[model] = (json.loads(_main(*argv)), path.read_bytes())
+    assert runs['rigid_body'] == runs['point_mass']
+    summary = runs['rigid_body'][0]
+    assert summary['landed'] and summary['final_time_s'] < summary['t_f2_s']
+    assert all(summary[key] is None for key in BODY_KEYS)
