@@ -366,7 +366,7 @@ def test_simulate_opening_csv_has_the_telemetry_columns(tmp_path):
     assert set(TELEMETRY_COLUMNS) <= set(rows[0])
     m_w = INPUTS.load_mass_kg
     for row in rows[::50]:
-        value = {k: float(v) for k, v in row.items()}
+        value = {k: float(v) for k, v in row.items() if v != ''}  # the body's columns: empty
         # the path acceleration in the same row is the specific force plus gravity along v
         along = value['specific_force_x_mps2'] + G0_MPS2 * math.sin(value['path_angle_rad'])
         assert along == pytest.approx(value['acceleration_mps2'], rel=1e-6, abs=1e-6)
