@@ -24,21 +24,22 @@ def plot_drop(
     the ground track east and north of the deploy point, the landing point marked. With
     ``outputs`` (:class:`~parafoil_sim.model.outputs.DropOutputs`) of a drop with a snatch,
     the line force F_k + T is drawn over the snatch, its peak marked, in an inset of the
-    opening's force panel. With ``body`` (the rigid body's flight,
+    opening's force panel. With ``body`` instead of ``flight`` (the rigid body's flight,
     :class:`~parafoil_sim.offline.body_flight.PlantFlight`) the plan view is its load's ground
-    track and a fourth column shows the swing: pitch and roll, and the pitch and roll rates,
-    against time.
+    track and a fourth column shows the swing: pitch and roll, their rates, the angles of
+    attack and sideslip against time.
     """
     s = result.summary
-    columns = 2 if flight is None else 3 + (body is not None)
-    fig = plt.figure(figsize=(12 if flight is None else 17 + 5 * (body is not None), 8.5))
+    track = flight is not None or body is not None
+    columns = 2 if not track else 3 + (body is not None)
+    fig = plt.figure(figsize=(12 if not track else 17 + 5 * (body is not None), 8.5))
     grid = fig.add_gridspec(3, columns)
     axes = np.empty((3, 2), dtype=object)
     for col in range(2):
         for row in range(3):
             shared = axes[0, col] if row else None
             axes[row, col] = fig.add_subplot(grid[row, col], sharex=shared)
-    if flight is not None:
+    if track:
         from .steering_plots import draw_track, plan_view
 
         plan = fig.add_subplot(grid[:, 2])

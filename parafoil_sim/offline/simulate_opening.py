@@ -131,7 +131,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             refuse_existing_outputs([args.csv, *_group_plot_paths(args.plot, conditions)])
             return _run_table(args, conditions, glide_s)
         guided, brakes, position, target = guided_setup(args)
-        if args.guided:  # the reference law's commands, flown again by the solver below
+        if args.guided:  # the reference law's commands, flown again open loop below
             brakes = guided_brakes(inputs, guided, position, target, glide_s, args.descent_model)
         refuse_existing_outputs([args.csv, args.plot])
         # one drop: cheaper uncompiled than numba's start-up (the validation drop's guided
@@ -139,7 +139,6 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         plain = compiled.plain_python()
         result = simulate_drop(inputs, glide_duration_s=glide_s, engine=plain)
         outputs = solver_outputs(result, glide_duration_s=glide_s)
-        flight = solve_guided(inputs, guided, brakes, glide_s, engine=plain)
         body = None
         if rigid:  # the flight loop's plant, a tick on each row of the solver's output
             body = fly_plant(
@@ -147,6 +146,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             )
             if not isinstance(body.final, RigidBodySample):
                 body = None  # landed while opening: the drop is the point mass's alone
+        flight = None
+        if body is None:
+            flight = solve_guided(inputs, guided, brakes, glide_s, engine=plain)
     except (InputError, UsageError, ConfigError) as error:
         print(f'{PROG}: error: {error}', file=sys.stderr)
         return ExitStatus.BAD_INPUT
