@@ -15,6 +15,7 @@ import math
 from typing import NamedTuple, Optional
 
 from .model.guided import GuidedInputs, GuidedSample
+from .model.guided_stepper import GuidedStepper
 from .model.input_specs import DESCENT_MODEL_DEFAULT
 from .model.parameters import OpeningInputs
 from .model.plant import make_plant, Plant
@@ -66,6 +67,17 @@ class Flight:
         self.guided = self.settings.guided_inputs() if guided is None else guided
         self.plant: Plant = make_plant(inputs, self.guided, opening_step_s, descent_model)
         self.telemetry = Telemetry(inputs, self.settings, kinematics=self.plant.kinematics)
+
+    @property
+    def t_f2_s(self) -> float:
+        """End of filling as flown, s: a reefed drop's is infinite until disreef t_r1.
+
+        The point mass sets it at disreef from its airspeed there; the rigid body flies no
+        reefed drop (:func:`.model.plant.make_plant`), so its t_f2 is the inputs'.
+        """
+        if isinstance(self.plant, GuidedStepper):
+            return self.plant.t_f2_s
+        return self.inputs.t_f2_s
 
     def step(self, t_s: float, tick: int) -> FlightStep:
         """Advance to ``t_s`` and read the sensors there, with the noise of tick ``tick``.

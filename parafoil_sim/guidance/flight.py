@@ -90,13 +90,14 @@ def fly_guided(
     if not (math.isfinite(control_rate_hz) and control_rate_hz > 0.0):
         raise ValueError(f'control_rate_hz = {control_rate_hz} must be finite and > 0')
     flight = Flight(inputs, settings, where)
-    end_s = inputs.t_f2_s + glide_duration_s
+    end_s = flight.t_f2_s + glide_duration_s  # a reefed drop's: infinite until disreef
     period_s = 1.0 / control_rate_hz
     tick = 0
     sample = flight.plant.sample()
     rows: list[tuple[float, float, float]] = []
     while not flight.plant.landed and sample.time_s < end_s:
         step = flight.step(min(tick * period_s, end_s), tick)
+        end_s = flight.t_f2_s + glide_duration_s
         sample = step.sample
         command = controller.update(navigation_inputs(step))
         flight.plant.set_command(command.left, command.right)

@@ -3,9 +3,11 @@
 :class:`GuidedStepper` is to :mod:`.guided` what :class:`.stepper.OpeningStepper` is to
 :mod:`.dynamics`: fixed RK4 steps (:func:`.guided.guided_step_to_ground`, looped by
 :func:`.kernels.guided_advance`), never across t_f1, t_f2, a row of the wind profile or a
-change of command, ending exactly on the requested time or at touchdown. The engine is the
-compiled one by default (:func:`.compiled.engine`), the plain definition on request. Its
-steps and the switch to the glide's are :class:`.stepper.FixedStepper`'s.
+change of command, ending exactly on the requested time or at touchdown; a reefed drop also
+at t_r1 and t_d, going on from disreef with the times from its airspeed there
+(:func:`.dynamics.disreef_constants`; its t_f2 is known from then on, :attr:`t_f2_s`). The
+engine is the compiled one by default (:func:`.compiled.engine`), the plain definition on
+request. Its steps and the switch to the glide's are :class:`.stepper.FixedStepper`'s.
 """
 
 import math
@@ -38,7 +40,9 @@ def checked_command(left: float, right: float) -> tuple[float, float]:
 class GuidedStepper(FixedStepper):
     """Step one guided drop forward in simulated time with fixed RK4 steps.
 
-    Steps never cross t_f1 or t_f2 and end exactly on the requested time; the brake command
+    Steps never cross a kink (t_f1, t_r1, t_d, t_f2) and end exactly on the requested time; a
+    reefed drop's t_d and t_f2 are set at disreef t_r1 from the airspeed there, and its
+    :attr:`kinematics` go on with them. The brake command
     is held between calls of :meth:`advance_to` (so a change of command is a step boundary)
     and acts from full opening on. ``step_s`` and ``glide_step_s`` as in
     :class:`.stepper.OpeningStepper`. :attr:`kinematics` is the truth of its states, on the
@@ -53,15 +57,11 @@ class GuidedStepper(FixedStepper):
         engine: Optional[compiled.Engine] = None,
         glide_step_s: Optional[float] = None,
     ) -> None:
-        if inputs.reefing_drag_area_ratio > 0.0:  # its loop does not stop at disreef yet
-            raise InputError(
-                f'reefing_drag_area_ratio = {inputs.reefing_drag_area_ratio:g}: the guided'
-                ' stepper does not fly a reefed stage yet'
-            )
         super().__init__(inputs, step_s, glide_step_s)
         self.guided = guided or GuidedInputs()
         self._engine = compiled.engine() if engine is None else engine
         self._c = DropConstants.from_inputs(inputs)
+        self._t_f2_s = self._c.t_f2_s  # infinite until disreef with a reefed stage
         self._g = self.guided.constants(inputs)
         self.kinematics = PointMassKinematics(inputs, self.guided, self._c, self._g)
         self._y = initial_state(inputs, self.guided)
@@ -83,9 +83,12 @@ class GuidedStepper(FixedStepper):
             raise ValueError(f'target time {t_s} is not finite')
         left, right = self.command
         step_s = float(self.next_step_s())
-        self._t, self._y, self._landed, steps = self._engine.guided_advance(
+        self._t, self._y, self._landed, steps, c = self._engine.guided_advance(
             self._t, self._y, self._landed, float(t_s), step_s, self._c, self._g, left, right
         )
+        if math.isinf(self._t_f2_s) and math.isfinite(c.t_f2_s):  # a reefed drop at disreef
+            self._c, self._t_f2_s = c, c.t_f2_s  # its t_d and t_f2 from here on
+            self.kinematics.constants = c
         self.steps_taken += steps
         return self.sample()
 
@@ -114,20 +117,41 @@ def fly(
     """One guided drop with the stepper, open loop: samples every ``output_step_s``.
 
     Runs from line stretch to touchdown or ``t_f2 + glide_duration_s``; the brake schedule's
-    row times are step boundaries. Returns the samples, the last one at the end of the drop.
+    row times and the kinks are step boundaries. A reefed drop is flown to disreef t_r1 first,
+    where its t_f2 (and so the drop's end) is set. Returns the samples, the last one at the
+    end of the drop.
     """
     brakes = brakes or BrakeSchedule()
     stepper = GuidedStepper(inputs, guided, step_s, glide_step_s=glide_step_s)
-    end = inputs.t_f2_s + glide_duration_s
-    times = set(np.arange(0.0, end, output_step_s).tolist()) | {end, *brakes.time_s}
-    times |= {inputs.t_f1_s, inputs.t_f2_s}
     rows = dict(zip(brakes.time_s, zip(brakes.left, brakes.right, strict=True), strict=True))
-    samples = []
-    for t in sorted(x for x in times if x <= end):
+    samples: list[GuidedSample] = []
+
+    def times_to(end: float, kinks: set) -> list[float]:
+        times = set(np.arange(0.0, end, output_step_s).tolist()) | {end, *brakes.time_s}
+        return sorted(x for x in times | kinks if x <= end)
+
+    kinks = {inputs.t_f1_s}
+    start = -math.inf
+    if math.isinf(stepper.t_f2_s):  # a reefed drop: t_f2 is known at disreef
+        t_r1 = stepper.kinematics.constants.t_r1_s
+        kinks.add(t_r1)
+        if not _fly_through(stepper, times_to(t_r1, kinks), rows, samples):
+            return samples
+        start = t_r1
+        kinks.add(stepper.kinematics.constants.t_d_s)
+    kinks.add(stepper.t_f2_s)
+    end = stepper.t_f2_s + glide_duration_s
+    _fly_through(stepper, [t for t in times_to(end, kinks) if t > start], rows, samples)
+    return samples
+
+
+def _fly_through(stepper: GuidedStepper, times: list, rows: dict, samples: list) -> bool:
+    """Sample ``stepper`` at each of ``times``, commanding the rows; False once it landed."""
+    for t in times:
         sample = stepper.advance_to(t)
         if t in rows:
             stepper.set_command(*rows[t])
         samples.append(sample if t not in rows else stepper.sample())
         if stepper.landed:
-            break
-    return samples
+            return False
+    return True

@@ -585,18 +585,27 @@ RK_P = np.array(
 
 
 def guided_advance(t, y, landed, t_target, step_s, c, g, left, right):
-    """Advance one guided drop to ``t_target``: ``(t, y, landed, steps)``.
+    """Advance one guided drop to ``t_target``: ``(t, y, landed, steps, c)``.
 
-    RK4 steps of at most ``step_s`` (:func:`~.guided.guided_step_to_ground`), cut at t_f1 and
-    t_f2, at a row of the wind profile and at touchdown, ending exactly on ``t_target``; the
-    brakes ``(left, right)`` are held over the call.
+    RK4 steps of at most ``step_s`` (:func:`~.guided.guided_step_to_ground`), cut at every
+    kink (t_f1, t_r1, t_d, t_f2), at a row of the wind profile and at touchdown, ending exactly
+    on ``t_target``; the brakes ``(left, right)`` are held over the call. A reefed drop that
+    reaches disreef t_r1 goes on with the times from its airspeed there
+    (:func:`~.dynamics.disreef_constants`), as :func:`advance` does: the constants returned
+    are those from then on (``c`` itself without a reefed stage).
     """
     steps = 0
     while not landed and t < t_target:
+        if disreef_pending(c, t):
+            c = disreef_constants(c, y[0])
         stage = step_stage(t, c)
         end = t_target
         if stage == INITIAL_INFLATION:
             end = min(end, c.t_f1_s)
+        elif stage == REEFED:
+            end = min(end, c.t_r1_s)
+        elif stage == DISREEF:
+            end = min(end, c.t_d_s)
         elif stage == FILLING:
             end = min(end, c.t_f2_s)
         reach = end - t <= step_s
@@ -605,7 +614,9 @@ def guided_advance(t, y, landed, t_target, step_s, c, g, left, right):
         whole = taken == dt and not landed
         t = end if reach and whole else t + taken
         steps += 1
-    return t, y, landed, steps
+    if disreef_pending(c, t) and not landed:  # on disreef itself: the times from there on
+        c = disreef_constants(c, y[0])
+    return t, y, landed, steps, c
 
 
 def _rhs(stage, t, y, c, out):

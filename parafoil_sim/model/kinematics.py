@@ -100,7 +100,9 @@ class PointMassKinematics:
 
     ``constants`` and ``guided_constants`` are the drop's (``DropConstants.from_inputs``,
     ``GuidedInputs.constants``): the stepper that flies the drop passes its own, so they are
-    computed once per drop.
+    computed once per drop. :attr:`constants` is public: the stepper of a reefed drop sets it
+    at disreef to the constants as flown from there (:func:`.dynamics.disreef_constants`: its
+    t_d and t_f2; the laws before disreef do not read them).
     """
 
     def __init__(
@@ -112,7 +114,7 @@ class PointMassKinematics:
     ) -> None:
         self.inputs = inputs
         self.guided = guided
-        self._c = DropConstants.from_inputs(inputs) if constants is None else constants
+        self.constants = DropConstants.from_inputs(inputs) if constants is None else constants
         self._g = guided.constants(inputs) if guided_constants is None else guided_constants
         self._mass_kg = inputs.total_mass_kg
         heading = math.radians(guided.track_heading_deg)
@@ -154,7 +156,7 @@ class PointMassKinematics:
         """The truth at a :class:`GuidedSample` (or a vertical-plane :class:`DropSample`)."""
         if not isinstance(state, GuidedSample):
             state = self.guided_sample(state)
-        c, g = self._c, self._g
+        c, g = self.constants, self._g
         t, v, theta, h = state.time_s, state.velocity_mps, state.path_angle_rad, state.altitude_m
         psi, phi = state.heading_rad, state.bank_rad
         left, right = state.left_brake, state.right_brake

@@ -38,8 +38,20 @@ STEPS_PER_STAGE = 50
 
 
 def opening_step_s(inputs: OpeningInputs) -> float:
-    """The node's step during the opening: a fiftieth of the shorter stage, within limits, s."""
-    shortest = min(inputs.t_f1_s, inputs.t_f2_s - inputs.t_f1_s)
+    """The node's step during the opening: a fiftieth of the shortest stage, within limits, s.
+
+    With a reefed stage, whose disreef inflation and filling are timed by the speed at
+    disreef (unknown at deploy), those two count at the deploy speed, with the initial
+    inflation and the reefed stage (t_r).
+    """
+    if inputs.reefing_drag_area_ratio > 0.0:
+        c = DropConstants.from_inputs(inputs)
+        v_k = inputs.deploy_speed_mps
+        stages = (c.t_f1_s, c.t_r1_s - c.t_f1_s, c.disreef_length_m / v_k,
+                  c.filling_length_m / v_k)  # fmt: skip
+        shortest = min(stages)
+    else:
+        shortest = min(inputs.t_f1_s, inputs.t_f2_s - inputs.t_f1_s)
     return min(MAX_STEP_S, max(MIN_STEP_S, shortest / STEPS_PER_STAGE))
 
 
@@ -112,6 +124,11 @@ class FixedStepper:
         """True once the load reached the ground; the state then stays at touchdown."""
         return self._landed
 
+    @property
+    def t_f2_s(self) -> float:
+        """End of filling as flown, s: with a reefed stage infinite until disreef t_r1."""
+        return self._t_f2_s
+
     def next_step_s(self) -> float:
         """The largest step of the next advance: the glide's from full opening on, s."""
         if self.glide_step_s is not None and self._t >= self._t_f2_s:
@@ -164,11 +181,6 @@ class OpeningStepper(FixedStepper):
         self._snatch = SnatchConstants.from_inputs(inputs)
         self._y = initial_state(inputs.row())
         self._landed = self._engine.deployed_on_ground(self._y[2], self._y[1], self._c)
-
-    @property
-    def t_f2_s(self) -> float:
-        """End of filling as flown, s: with a reefed stage infinite until disreef t_r1."""
-        return self._t_f2_s
 
     @property
     def t_r1_s(self) -> float:

@@ -46,6 +46,7 @@ def warm_up(engine: Optional[Engine] = None) -> float:
     drop_outputs(np.array(row, dtype=float), glide_duration_s=0.1, engine=engine)  # every output
     warm_up_guided(engine)
     warm_up_snatch(engine)
+    warm_up_reefed(engine)
     warm_up_rigid_body(engine)
     return time.perf_counter() - start
 
@@ -59,6 +60,17 @@ def warm_up_snatch(engine: Optional[Engine] = None) -> None:
     inputs = OpeningInputs(parafoil_mass_kg=10.0, snatch_speed_mps=8.0)
     solver_outputs(simulate_drop(inputs, glide_duration_s=0.1, engine=engine), 0.1)
     OpeningStepper(inputs, engine=engine).snatch_tension_n()
+
+
+def warm_up_reefed(engine: Optional[Engine] = None) -> None:
+    """Load (or compile) the reefed stage's functions: a short reefed drop's outputs.
+
+    A drop without a reefed stage never calls the disreef's functions from the solver, so a
+    process that warmed up on one (the node's prediction worker) would load them within its
+    first reefed deploy's budget otherwise.
+    """
+    inputs = OpeningInputs(reefing_drag_area_ratio=0.1, reefing_duration_s=0.05)
+    solver_outputs(simulate_drop(inputs, glide_duration_s=0.1, engine=engine), 0.1)
 
 
 def warm_up_guided(engine: Optional[Engine] = None) -> None:

@@ -18,12 +18,20 @@ import numpy as np
 import oracle
 import pytest
 
-from parafoil_sim.model import compiled, dynamics, OpeningInputs, simulate_drop
+from parafoil_sim.model import compiled, dynamics, guided_stepper, OpeningInputs, simulate_drop
+from parafoil_sim.model.atmosphere import G0_MPS2
 from parafoil_sim.model.batch import drop_outputs, peak_forces
 from parafoil_sim.model.dynamics import Stage
+from parafoil_sim.model.guided import BrakeSchedule, GuidedInputs, WindProfile
+from parafoil_sim.model.guided_solver import solve_guided
+from parafoil_sim.model.guided_stepper import GuidedStepper
 from parafoil_sim.model.parameters import InputError
-from parafoil_sim.model.solver_outputs import solver_outputs
-from parafoil_sim.model.stepper import OpeningStepper
+from parafoil_sim.model.solver_outputs import (
+    DISREEF_PEAK_STAGES,
+    REEFED_PEAK_STAGES,
+    solver_outputs,
+)
+from parafoil_sim.model.stepper import OpeningStepper, phase_of
 
 REEFED = {'reefing_drag_area_ratio': 0.1, 'reefing_duration_s': 3.0}
 PEAKS = ('reefed_peak_force_n', 'reefed_peak_time_s', 'disreef_peak_force_n',
@@ -140,6 +148,137 @@ def test_stepper_agrees_with_the_oracle(name):
             if best[key] is None or here[0] > best[key][0]:
                 best[key] = here
     _check(name, best['peak'], best['reefed'], best['disreef'])
+
+
+def _guided_stepper_peaks(stepper, times):
+    """The largest opening force at ``times`` of a guided stepper, overall and in each pair."""
+    best = {'peak': None, 'reefed': None, 'disreef': None}
+    pairs = {'reefed': (Stage.INITIAL_INFLATION, Stage.REEFED),
+             'disreef': (Stage.DISREEF, Stage.FILLING)}  # fmt: skip
+    for t in sorted(times):
+        sample = stepper.advance_to(t)
+        if sample.landed and sample.time_s < t:
+            break
+        here = (sample.opening_force_n, sample.time_s)
+        for key in best:
+            if key != 'peak' and sample.stage not in pairs[key]:
+                continue
+            if best[key] is None or here[0] > best[key][0]:
+                best[key] = here
+    return best
+
+
+@pytest.mark.parametrize('name', CASES)
+def test_guided_stepper_agrees_with_the_oracle(name):
+    """The guided stepper (the node's plant) in still air, every ms and on the oracle's peak
+    times: its peaks and t_f2 (timed at disreef from its own airspeed) as the oracle's."""
+    inputs = OpeningInputs(**CASES[name])
+    expected = _oracle(name)
+    end = _solver(name)[0].summary.final_time_s
+    times = set(np.arange(0.0, end, 1e-3).tolist())
+    times |= {expected[k][1] for k in ('peak', 'reefed', 'disreef') if expected[k] is not None}
+    stepper = GuidedStepper(inputs, step_s=1e-3)
+    assert math.isinf(stepper.t_f2_s)  # unknown before disreef
+    best = _guided_stepper_peaks(stepper, times)
+    _check(name, best['peak'], best['reefed'], best['disreef'])
+    if expected['t_f2'] is None:  # landed while reefed
+        assert stepper.advance_to(end + 1.0).landed and math.isinf(stepper.t_f2_s)
+    else:
+        assert abs(stepper.t_f2_s - expected['t_f2']) <= TIME_S
+
+
+def test_guided_stepper_agrees_with_the_guided_solver_in_a_wind_profile():
+    """A reefed drop in a sheared wind with a brake schedule: the guided stepper's states, its
+    peaks and its t_f2 as the guided solver's (solve_ivp, rtol 1e-10)."""
+    inputs = OpeningInputs(**REEFED, deploy_altitude_m=900.0)
+    profile = WindProfile((0.0, 400.0, 800.0), (2.0, 6.0, 3.0), (1.0, -3.0, 4.0))
+    guided = GuidedInputs(track_heading_deg=30.0, wind_profile=profile)
+    brakes = BrakeSchedule((9.0, 14.0), (0.3, 0.0), (0.7, 0.5))
+    flight = solve_guided(inputs, guided, brakes, glide_duration_s=10.0)
+    samples = guided_stepper.fly(inputs, guided, brakes, 10.0, output_step_s=1e-3)
+    assert samples[-1].time_s == pytest.approx(flight.end_s, abs=1e-9)
+    assert abs(flight.constants.t_f2_s - (samples[-1].time_s - 10.0)) <= 1e-9
+    for sample in samples[::97]:
+        y = flight.state(sample.time_s)
+        assert sample.velocity_mps == pytest.approx(y[0], rel=1e-6), sample.time_s
+        assert sample.path_angle_rad == pytest.approx(y[1], abs=1e-6), sample.time_s
+        assert sample.heading_rad == pytest.approx(y[2], abs=1e-6), sample.time_s
+        assert sample.altitude_m == pytest.approx(y[3], abs=1e-3), sample.time_s
+        assert math.dist((sample.east_m, sample.north_m), y[4:6]) < 1e-2, sample.time_s
+        force = flight.force(sample.time_s)[1]
+        assert sample.opening_force_n == pytest.approx(force, rel=1e-6), sample.time_s
+    stages = [s.stage for s in samples]
+    changes = [b for a, b in zip(stages, stages[1:], strict=False) if a != b]
+    assert [stages[0], *changes] == list(Stage)
+    for key, pair in (('reefed', REEFED_PEAK_STAGES), ('disreef', DISREEF_PEAK_STAGES)):
+        best = max((s for s in samples if s.stage in pair), key=lambda s: s.opening_force_n)
+        grid = np.linspace(best.time_s - 2e-3, best.time_s + 2e-3, 401)
+        solved = max(flight.force(float(t))[1] for t in grid)
+        assert best.opening_force_n == pytest.approx(solved, rel=FORCE_REL), key
+
+
+def test_the_guided_stepper_flies_the_stages_in_order_and_its_truth_follows():
+    """Guided stepper: the five stages in order (t_f1 in reefed, t_r1 in disreef); from
+    disreef on its kinematics read the flown t_d and t_f2: in still air and level wings the
+    drag is M (g sin(theta) - dv/dt), in every stage."""
+    inputs = OpeningInputs(**REEFED)
+    stepper = GuidedStepper(inputs, step_s=1e-3)
+    seen, checked = [], set()
+    for t in np.arange(0.0, 9.0, 0.01):
+        sample = stepper.advance_to(float(t))
+        if not seen or seen[-1] != sample.stage:
+            seen.append(sample.stage)
+        truth = stepper.kinematics.at(sample)
+        drag = inputs.total_mass_kg * (
+            G0_MPS2 * math.sin(sample.path_angle_rad) - sample.acceleration_mps2
+        )
+        assert truth.drag_n == pytest.approx(drag, rel=1e-9, abs=1e-6), t
+        checked.add(sample.stage)
+    assert seen == list(Stage) and checked == set(Stage)
+    assert [str(phase_of(s, False)) for s in seen] == [
+        'initial_inflation',
+        'reefed',
+        'disreef',
+        'filling',
+        'gliding',
+    ]
+    fresh = GuidedStepper(inputs, step_s=1e-3)
+    assert fresh.advance_to(inputs.t_f1_s).stage == Stage.REEFED  # t_f1 belongs to reefed
+    t_r1 = _solver('validation, 10 % for 3 s')[0].segments[1].t_end_s
+    assert fresh.advance_to(t_r1).stage == Stage.DISREEF  # t_r1 to disreef
+    assert fresh.t_f2_s == pytest.approx(_oracle('validation, 10 % for 3 s')['t_f2'], abs=1e-9)
+
+
+def test_the_flight_loop_ends_a_reefed_drop_at_its_flown_t_f2():
+    """The one flight loop (node and offline closed loop): its t_f2 is infinite until disreef,
+    then the flown one; the closed loop ends the drop at t_f2 + the glide."""
+    from parafoil_sim.flight_loop import Flight
+    from parafoil_sim.guidance.flight import fly_guided
+    from parafoil_sim.guidance.homing import BrakeCommand
+
+    class Hold:
+        def update(self, readings):
+            return BrakeCommand(0.1, 0.2)
+
+    inputs = OpeningInputs(**REEFED)
+    t_f2 = _oracle('validation, 10 % for 3 s')['t_f2']
+    flight = Flight(inputs)
+    assert math.isinf(flight.t_f2_s)
+    flight.step(1.0, 0)
+    assert math.isinf(flight.t_f2_s)
+    flight.step(5.0, 1)
+    assert abs(flight.t_f2_s - t_f2) <= TIME_S
+    result = fly_guided(inputs, Hold(), glide_duration_s=2.0)
+    assert not result.final.landed
+    assert result.final.time_s == pytest.approx(flight.t_f2_s + 2.0, abs=1e-9)
+
+
+def test_the_rigid_body_refuses_a_reefed_drop():
+    """It starts from the point mass at the inputs' t_f2, infinite for a reefed drop."""
+    from parafoil_sim.model.plant import make_plant
+
+    with pytest.raises(InputError, match='the rigid body does not fly after a reefed stage'):
+        make_plant(OpeningInputs(**REEFED), GuidedInputs(), 1e-3, 'rigid_body')
 
 
 def test_the_oracle_resolves_its_own_peaks():
