@@ -138,7 +138,8 @@ PHASE = Topic(
     Source.STATUS,
     '',
     '',
-    'idle, initial_inflation, filling, gliding, landed, aborted; sent on change',
+    'idle, initial_inflation, reefed and disreef (a reefed drop), filling, gliding, landed,'
+    ' aborted; sent on change',
 )
 IMU = Topic(
     'imu',

@@ -9,7 +9,8 @@ ROS graph.
 Time
     The simulated time of a tick is ``(wall time since deploy) * real_time_factor``, from a
     monotonic clock, so late ticks never accumulate drift; the drop ends at
-    ``t_f2 + glide_duration_s`` or at touchdown, whichever comes first, and the last tick
+    ``t_f2 + glide_duration_s`` (a reefed drop's t_f2 as flown, known at disreef) or at
+    touchdown, whichever comes first, and the last tick
     publishes the state at exactly that end. The stamp of a tick is
     ``epoch + simulated time``, where ``epoch`` is the wall clock (ns since the Unix epoch) at
     deploy, moved later if needed so that stamps never run backwards from one drop to the next.
@@ -24,19 +25,22 @@ Ground track
 Phases
     ``idle`` (node started, or a drop reached the end of its glide), ``initial_inflation``
     (from deploy), ``filling`` (from t_f1), ``gliding`` (from t_f2), ``landed`` (touchdown) and
-    ``aborted`` (abort service, or a tick that failed). ``idle``, ``landed`` and ``aborted``
+    ``aborted`` (abort service, or a tick that failed); with a reefed stage ``reefed`` (from
+    t_f1) and ``disreef`` (from t_r1) come between the initial inflation and filling (from
+    t_d). ``idle``, ``landed`` and ``aborted``
     end a drop; the node then accepts the next deploy. A tick that crosses several phase
     boundaries at once reports each of them, in order.
 """
 
 from collections import deque
 from dataclasses import dataclass
+import math
 from typing import Optional
 
 from parafoil_sim.flight_loop import Flight
 from parafoil_sim.model.guided import GuidedSample
 from parafoil_sim.model.solver import simulate_drop
-from parafoil_sim.model.solver_outputs import snatch_outputs
+from parafoil_sim.model.solver_outputs import reefed_outputs, snatch_outputs
 from parafoil_sim.model.stepper import opening_step_s, Phase, PHASE_OF_STAGE
 from parafoil_sim.node.drop_settings import (
     ABORTED,
@@ -44,7 +48,6 @@ from parafoil_sim.node.drop_settings import (
     FINAL_PHASES,
     IDLE,
     LANDED,
-    OPENING_PHASES,
 )
 from parafoil_sim.sensors.landing import LandingSummary
 from parafoil_sim.sensors.telemetry import SensorReadings, TelemetrySample
@@ -63,7 +66,8 @@ class Prediction:
     peak_force_n: float
     peak_time_s: float
     t_f1_s: float
-    t_f2_s: float
+    #: None for a reefed drop that lands before disreef (its t_f2 is timed from there).
+    t_f2_s: Optional[float]
     landed: bool
     final_time_s: float
     #: The snatch at line stretch (docs/model.md): the model's peak tension and its time, the
@@ -71,16 +75,37 @@ class Prediction:
     snatch_force_n: Optional[float] = None
     snatch_time_s: Optional[float] = None
     peak_line_force_n: Optional[float] = None
+    #: The reefed stage (docs/model.md): the largest opening force of the initial inflation
+    #: and the reefed stage and its time, and of the disreef inflation and the filling (None
+    #: without a reefed stage; the disreef's too for a drop landed before disreef).
+    reefed_peak_force_n: Optional[float] = None
+    reefed_peak_time_s: Optional[float] = None
+    disreef_peak_force_n: Optional[float] = None
+    disreef_peak_time_s: Optional[float] = None
 
     def reply(self) -> str:
         """Return the deploy reply of the contract, e.g. ``deployed: peak opening force ...``.
 
-        With a snatch it goes on ``; snatch 21729.5 N at 3.94 ms; peak line force 23715.7 N``.
+        With a reefed stage it goes on ``; reefed peak 3677.1 N at 1.093 s; disreef peak
+        3798.3 N at 4.755 s`` (``t_f2 not reached`` and no disreef peak for a drop that
+        lands before disreef); then, with a snatch, ``; snatch 21729.5 N at 3.94 ms; peak
+        line force 23715.7 N``.
         """
+        t_f2 = 'not reached' if self.t_f2_s is None else f'{self.t_f2_s:.3f} s'
         text = (
             f'deployed: peak opening force {self.peak_force_n:.1f} N at {self.peak_time_s:.3f} s;'
-            f' t_f1 {self.t_f1_s:.3f} s; t_f2 {self.t_f2_s:.3f} s'
+            f' t_f1 {self.t_f1_s:.3f} s; t_f2 {t_f2}'
         )
+        if self.reefed_peak_force_n is not None:
+            text += (
+                f'; reefed peak {self.reefed_peak_force_n:.1f} N'
+                f' at {self.reefed_peak_time_s:.3f} s'
+            )
+        if self.disreef_peak_force_n is not None:
+            text += (
+                f'; disreef peak {self.disreef_peak_force_n:.1f} N'
+                f' at {self.disreef_peak_time_s:.3f} s'
+            )
         if self.snatch_force_n is not None:
             text += (
                 f'; snatch {self.snatch_force_n:.1f} N at {1000.0 * self.snatch_time_s:.2f} ms;'
@@ -109,12 +134,13 @@ def predict(settings: DropSettings) -> Prediction:
         peak_force_n=float(summary.peak_force_n),
         peak_time_s=float(summary.peak_time_s),
         t_f1_s=float(summary.t_f1_s),
-        t_f2_s=float(summary.t_f2_s),
+        t_f2_s=None if summary.t_f2_s is None else float(summary.t_f2_s),
         landed=bool(summary.landed),
         final_time_s=float(summary.final_time_s),
         snatch_force_n=snatch_force,
         snatch_time_s=snatch_time,
         peak_line_force_n=None if snatch_force is None else line_force,
+        **reefed_outputs(result),
     )
 
 
@@ -197,6 +223,8 @@ class DropSession:
         self.wall_start_s = wall_start_s
         self.epoch_ns = int(epoch_ns)
         self._end_time_s = settings.end_time_s  # read once: derived from the inputs (8 us)
+        self._phases = settings.opening_phases
+        self._t_r1_s = settings.inputs.constants.t_r1_s  # disreef (t_f1 without a reefed stage)
         self._flight = Flight(
             settings.inputs,
             settings.telemetry,
@@ -214,6 +242,15 @@ class DropSession:
         self.landing: Optional[LandingSummary] = None
         #: The ground track sent on ``path``.
         self.track = GroundTrack()
+
+    @property
+    def end_time_s(self) -> float:
+        """Simulated time at which the drop ends unless it lands first, s.
+
+        ``t_f2 + glide_duration_s`` with t_f2 as flown: a reefed drop's is infinite until the
+        tick that reaches disreef t_r1.
+        """
+        return self._end_time_s
 
     @property
     def time_s(self) -> float:
@@ -248,7 +285,14 @@ class DropSession:
         """
         if self.finished:
             raise RuntimeError('the drop has ended; start a new session')
-        step = self._flight.step(self.sim_time_s(wall_now_s), self.ticks)
+        t_s = self.sim_time_s(wall_now_s)
+        if self._end_time_s == math.inf and t_s > self._t_r1_s:  # reefed, past disreef
+            # its t_f2, and so the drop's end, is set at disreef: fly there first (a step
+            # boundary anyway), then hold the tick within the end
+            self._flight.plant.advance_to(self._t_r1_s)
+            self._end_time_s = self._flight.t_f2_s + self.settings.glide_duration_s
+            t_s = min(t_s, self._end_time_s)
+        step = self._flight.step(t_s, self.ticks)
         sample, telemetry = step.sample, step.truth
         time_s = float(sample.time_s)
         phases = self._new_phases(time_s, sample)
@@ -296,11 +340,13 @@ class DropSession:
         return ABORTED
 
     def _new_phases(self, time_s: float, sample: GuidedSample) -> tuple[Phase, ...]:
-        # The stage of the model at this time (t_f1 and t_f2 belong to filling), and every
-        # stage passed since the last tick, in order.
-        reached = OPENING_PHASES.index(PHASE_OF_STAGE[sample.stage])
-        passed = -1 if self._last_time_s is None else OPENING_PHASES.index(self.phase)
-        phases = list(OPENING_PHASES[passed + 1 : reached + 1])
+        # The stage of the model at this time (t_f1 and t_f2 belong to filling; with a
+        # reefed stage t_f1 to reefed, t_r1 to disreef), and every stage passed since the
+        # last tick, in order.
+        order = self._phases
+        reached = order.index(PHASE_OF_STAGE[sample.stage])
+        passed = -1 if self._last_time_s is None else order.index(self.phase)
+        phases = list(order[passed + 1 : reached + 1])
         if sample.landed:
             phases.append(LANDED)
         elif time_s >= self._end_time_s:

@@ -23,12 +23,17 @@ from parafoil_sim.sensors.settings import TelemetrySettings
 
 IDLE = Phase.IDLE
 INITIAL_INFLATION = Phase.INITIAL_INFLATION
+REEFED = Phase.REEFED
+DISREEF = Phase.DISREEF
 FILLING = Phase.FILLING
 GLIDING = Phase.GLIDING
 LANDED = Phase.LANDED
 ABORTED = Phase.ABORTED
 ACTIVE_PHASES = (INITIAL_INFLATION, FILLING, GLIDING)
+#: The phases of a drop in flight, in flight order: :data:`OPENING_PHASES` without a reefed
+#: stage, :data:`REEFED_OPENING_PHASES` with one (:attr:`DropSettings.opening_phases`).
 OPENING_PHASES = ACTIVE_PHASES
+REEFED_OPENING_PHASES = (INITIAL_INFLATION, REEFED, DISREEF, FILLING, GLIDING)
 FINAL_PHASES = (IDLE, LANDED, ABORTED)
 
 #: Numeric settings of the node, checked like the model inputs. With the model's bounds (the
@@ -91,11 +96,6 @@ class DropSettings:
         object.__setattr__(self, 'guided', self.telemetry.guided_inputs(self.wind_profile))
         for spec in SETTING_SPECS:
             object.__setattr__(self, spec.name, spec.check(getattr(self, spec.name)))
-        if self.inputs.reefing_drag_area_ratio > 0.0:  # its phases and its end: issue 30
-            raise InputError(
-                f'reefing_drag_area_ratio = {self.inputs.reefing_drag_area_ratio:g}: the node'
-                ' does not fly a reefed stage yet'
-            )
         if not isinstance(self.publish_clock, bool):
             raise InputError(f'publish_clock = {self.publish_clock!r} is not a bool')
         if not isinstance(self.frame_id, str) or not self.frame_id.strip():
@@ -124,8 +124,22 @@ class DropSettings:
         )
 
     @property
+    def reefed(self) -> bool:
+        """True for a drop with a reefed stage (``reefing_drag_area_ratio`` > 0)."""
+        return self.inputs.reefing_drag_area_ratio > 0.0
+
+    @property
+    def opening_phases(self) -> tuple[Phase, ...]:
+        """The phases of this drop in flight, in order (``reefed``, ``disreef`` if reefed)."""
+        return REEFED_OPENING_PHASES if self.reefed else OPENING_PHASES
+
+    @property
     def end_time_s(self) -> float:
-        """Simulated time at which the drop ends unless it lands first, s."""
+        """Simulated time at which the drop ends unless it lands first, s.
+
+        ``t_f2 + glide_duration_s``: infinite for a reefed drop, whose t_f2 is known only at
+        disreef (the session's :attr:`~.drop_session.DropSession.end_time_s` is the flown one).
+        """
         return self.inputs.t_f2_s + self.glide_duration_s
 
     @property

@@ -50,7 +50,9 @@ def drop_status(
     ignored brake commands. With the drop's deploy ``prediction``
     (:class:`~.drop_session.Prediction`) of a drop with a snatch, the model's snatch peak
     and its time and the peak line force follow (``snatch_force_n``, ``snatch_time_s``,
-    ``peak_line_force_n``).
+    ``peak_line_force_n``); of a reefed drop, its reefed and disreef peaks and their times
+    (``reefed_peak_force_n``, ``reefed_peak_time_s``, ``disreef_peak_force_n``,
+    ``disreef_peak_time_s``; the disreef's only for a drop that reaches disreef).
     """
     active = session is not None and not session.finished
     phase = IDLE if session is None else session.phase
@@ -80,6 +82,16 @@ def drop_status(
             ('snatch_force_n', f'{prediction.snatch_force_n:.3f}'),
             ('snatch_time_s', f'{prediction.snatch_time_s:.6f}'),
             ('peak_line_force_n', f'{prediction.peak_line_force_n:.3f}'),
+        )
+    if prediction is not None and prediction.reefed_peak_force_n is not None:
+        values += (
+            ('reefed_peak_force_n', f'{prediction.reefed_peak_force_n:.3f}'),
+            ('reefed_peak_time_s', f'{prediction.reefed_peak_time_s:.6f}'),
+        )
+    if prediction is not None and prediction.disreef_peak_force_n is not None:
+        values += (
+            ('disreef_peak_force_n', f'{prediction.disreef_peak_force_n:.3f}'),
+            ('disreef_peak_time_s', f'{prediction.disreef_peak_time_s:.6f}'),
         )
     landing = None if session is None else session.landing
     if landing is not None:

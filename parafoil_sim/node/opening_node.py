@@ -234,7 +234,7 @@ class OpeningNode(Node):
         session = self._session
         return (
             f'refused: a drop is active (phase {session.phase}, t = {session.time_s:.3f} s'
-            f' of {session.settings.end_time_s:.3f} s); call abort first'
+            f' of {session.end_time_s:.3f} s); call abort first'
         )
 
     def _deploy(self, values: Mapping[str, Any], commit=None) -> tuple[bool, str]:

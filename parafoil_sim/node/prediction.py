@@ -14,7 +14,7 @@ import multiprocessing
 from multiprocessing.connection import Connection
 from typing import Callable, Optional
 
-from parafoil_sim.model.warm_up import warm_up_snatch
+from parafoil_sim.model.warm_up import warm_up_reefed, warm_up_snatch
 from parafoil_sim.node.drop_session import predict, Prediction
 from parafoil_sim.node.drop_settings import DropSettings
 
@@ -31,10 +31,12 @@ class PredictionRefused(RuntimeError):
 
 
 def _serve(connection: Connection, function: Callable[[DropSettings], Prediction]) -> None:
-    # The worker: one warm-up prediction of the model (imports and caches), the snatch's
-    # functions (a drop without one never calls them), then one reply per request.
+    # The worker: one warm-up prediction of the model (imports and caches), the snatch's and
+    # the reefed stage's functions (a drop without them never calls them), then one reply per
+    # request.
     predict(DropSettings())
     warm_up_snatch()
+    warm_up_reefed()
     connection.send(('ready', None))
     while True:
         try:

@@ -201,9 +201,12 @@ def test_batch_refuses_or_ends(rows, glide_s):
 def test_node_drop_passes_every_phase_and_ends(values, glide_s):
     # The node's own loop, on a simulated wall clock at the fastest real-time factor.
     inputs = inputs_or_refusal(values)
-    if inputs is None or inputs.reefing_drag_area_ratio > 0.0:
-        return  # the node refuses a reefed stage until it flies one (issue 30)
+    if inputs is None:
+        return
     drop = DropSettings(inputs=inputs, glide_duration_s=glide_s, real_time_factor=100.0)
+    order = ['initial_inflation', 'filling', 'gliding']
+    if inputs.reefing_drag_area_ratio > 0.0:
+        order[1:1] = ['reefed', 'disreef']
     session = DropSession(drop, wall_start_s=0.0, epoch_ns=0)
     phases, wall_s = [], 0.0
     with budget():
@@ -211,9 +214,9 @@ def test_node_drop_passes_every_phase_and_ends(values, glide_s):
             phases.extend(session.tick(wall_s).phases)
             wall_s += drop.period_s
     if phases[-1] == 'landed':
-        assert phases[:-1] == ['initial_inflation', 'filling', 'gliding'][: len(phases) - 1]
+        assert phases[:-1] == order[: len(phases) - 1]
     else:
-        assert phases == ['initial_inflation', 'filling', 'gliding', 'idle']
+        assert phases == [*order, 'idle']
 
 
 def test_a_glide_of_zero_is_refused_naming_it():

@@ -5,6 +5,7 @@ import math
 
 from node_helpers import PUBLISHED_ANGLE_REL, PUBLISHED_REL
 import numpy as np
+import oracle
 from paths import REPO
 import pytest
 from rclpy.parameter import Parameter
@@ -309,3 +310,105 @@ def test_a_landing_is_summarised_for_the_log_and_diagnostics():
     values = dict(drop_status(session, wall, 1).values)
     assert float(values['landing_north_m']) == pytest.approx(landing.north_m, abs=1e-6)
     assert 'landed at t = ' in landing.text()
+
+
+#: A reefed drop (docs/model.md, "The reefed stage"): the validation case held 3 s at a tenth.
+REEFED = {'reefing_drag_area_ratio': 0.1, 'reefing_duration_s': 3.0}
+REEFED_PHASES = ['initial_inflation', 'reefed', 'disreef', 'filling', 'gliding']
+
+
+@pytest.fixture(scope='module')
+def reefed_reference():
+    from parafoil_sim.model.solver_outputs import solver_outputs
+
+    result = simulate_drop(OpeningInputs(**REEFED), glide_duration_s=1.0)
+    return result, solver_outputs(result, glide_duration_s=1.0)
+
+
+def test_a_reefed_drop_at_500_hz_passes_its_phases_in_order_and_its_peak(reefed_reference):
+    """Every phase in flight order, the largest force within 1 % of the solver's peak, the
+    states the offline trajectory's, the end at the flown t_f2 plus the glide."""
+    result, out = reefed_reference
+    settings = DropSettings(inputs=OpeningInputs(**REEFED), update_rate_hz=500.0,
+                            glide_duration_s=1.0)  # fmt: skip
+    assert settings.opening_phases == tuple(REEFED_PHASES)
+    session = DropSession(settings, 0.0, 0)
+    assert math.isinf(session.end_time_s)  # t_f2 unknown before disreef
+    phases, wall = [], 0.0
+    while not session.finished:
+        tick = session.tick(wall)
+        phases += tick.phases
+        t = tick.time_s
+        assert tick.sample.opening_force_n == pytest.approx(result.force_at(t), rel=1e-6), t
+        assert tick.sample.velocity_mps == pytest.approx(result.state_at(t)[0], rel=1e-6), t
+        wall += settings.period_s
+    assert phases == [*REEFED_PHASES, 'idle']
+    assert session.largest_force_n == pytest.approx(out.peak_force_n, rel=1e-2)
+    assert session.end_time_s == pytest.approx(result.summary.t_f2_s + 1.0, abs=1e-6)
+    assert tick.time_s == session.end_time_s
+
+
+def test_a_tick_across_disreef_ends_the_drop_at_its_flown_end(reefed_reference):
+    """One tick from the reefed stage past t_f2 + the glide: every phase, and the state at
+    exactly the end (the end is known only once the drop reaches disreef)."""
+    result, _ = reefed_reference
+    settings = DropSettings(inputs=OpeningInputs(**REEFED), real_time_factor=100.0,
+                            glide_duration_s=1.0)  # fmt: skip
+    session = DropSession(settings, 0.0, 0)
+    assert session.tick(0.0).phases == ('initial_inflation',)
+    assert session.tick(0.02).phases == ('reefed',)  # 2 s
+    tick = session.tick(0.5)  # 50 s simulated
+    assert tick.phases == ('disreef', 'filling', 'gliding', 'idle') and tick.finished
+    assert tick.time_s == pytest.approx(result.summary.t_f2_s + 1.0, abs=1e-6)
+
+
+def test_a_reefed_drop_landing_while_reefed_lands_with_its_phases():
+    inputs = OpeningInputs(reefing_drag_area_ratio=0.02, reefing_duration_s=20.0,
+                           deploy_altitude_m=150.0)  # fmt: skip
+    session = DropSession(DropSettings(inputs=inputs, real_time_factor=20.0), 0.0, 0)
+    phases, wall = [], 0.0
+    while not session.finished:
+        phases += session.tick(wall).phases
+        wall += 0.01
+    assert phases == ['initial_inflation', 'reefed', 'landed']
+    reference = simulate_drop(inputs)
+    assert session.time_s == pytest.approx(reference.summary.final_time_s, abs=1e-4)
+
+
+def test_the_reply_and_diagnostics_give_the_reefed_and_disreef_peaks(reefed_reference):
+    from parafoil_sim.node.health import drop_status
+
+    _, out = reefed_reference
+    plain = predict(DropSettings())
+    assert plain.reefed_peak_force_n is None and 'reefed' not in plain.reply()
+    assert 'reefed_peak_force_n' not in dict(drop_status(None, 0.0, 0, prediction=plain).values)
+    settings = DropSettings(inputs=OpeningInputs(**REEFED))
+    prediction = predict(settings)
+    assert prediction.reply() == (
+        f'deployed: peak opening force {out.peak_force_n:.1f} N at {out.peak_time_s:.3f} s;'
+        f' t_f1 {settings.inputs.t_f1_s:.3f} s; t_f2 {prediction.t_f2_s:.3f} s;'
+        f' reefed peak {out.reefed_peak_force_n:.1f} N at {out.reefed_peak_time_s:.3f} s;'
+        f' disreef peak {out.disreef_peak_force_n:.1f} N at {out.disreef_peak_time_s:.3f} s'
+    )
+    # against the oracle (test/oracle.py, its own RK4 of the law): 0.1 %, 1 ms
+    expected = oracle.reefed(REEFED, dt=1e-3, glide_s=1.0)
+    peaks = {
+        'reefed': (prediction.reefed_peak_force_n, prediction.reefed_peak_time_s),
+        'disreef': (prediction.disreef_peak_force_n, prediction.disreef_peak_time_s),
+    }
+    for key, (force, time) in peaks.items():
+        assert force == pytest.approx(expected[key][0], rel=1e-3), key
+        assert abs(time - expected[key][1]) <= 1e-3, key
+    assert abs(prediction.t_f2_s - expected['t_f2']) <= 1e-3
+    values = dict(drop_status(DropSession(settings, 0.0, 0), 0.0, 0, prediction=prediction).values)
+    assert float(values['reefed_peak_force_n']) == pytest.approx(out.reefed_peak_force_n)
+    assert float(values['reefed_peak_time_s']) == pytest.approx(out.reefed_peak_time_s)
+    assert float(values['disreef_peak_force_n']) == pytest.approx(out.disreef_peak_force_n)
+    assert float(values['disreef_peak_time_s']) == pytest.approx(out.disreef_peak_time_s)
+    landed = predict(DropSettings.from_values(
+        {'reefing_drag_area_ratio': 0.02, 'reefing_duration_s': 20.0, 'deploy_altitude_m': 150.0}
+    ))  # fmt: skip
+    assert landed.t_f2_s is None and landed.disreef_peak_force_n is None
+    assert 't_f2 not reached; reefed peak ' in landed.reply() and 'disreef' not in landed.reply()
+    values = dict(drop_status(None, 0.0, 0, prediction=landed).values)
+    assert 'reefed_peak_force_n' in values and 'disreef_peak_force_n' not in values
