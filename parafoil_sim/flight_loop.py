@@ -67,6 +67,11 @@ class Flight:
         self.plant: Plant = make_plant(inputs, self.guided, opening_step_s, descent_model)
         self.telemetry = Telemetry(inputs, self.settings, kinematics=self.plant.kinematics)
 
+    @property
+    def t_f2_s(self) -> float:
+        """End of filling as flown, s: a reefed drop's is infinite until disreef t_r1."""
+        return self.plant.t_f2_s
+
     def step(self, t_s: float, tick: int) -> FlightStep:
         """Advance to ``t_s`` and read the sensors there, with the noise of tick ``tick``.
 

@@ -168,6 +168,11 @@ class RigidBodyStepper:
         return self.opening.time_s if self._y is None else self._t
 
     @property
+    def t_f2_s(self) -> float:
+        """End of filling, s: the inputs' (the body flies no reefed drop, ``make_plant``)."""
+        return self.inputs.t_f2_s
+
+    @property
     def landed(self) -> bool:
         """True once the load reached the ground."""
         return self.opening.landed if self._y is None else self._landed
