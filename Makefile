@@ -78,8 +78,10 @@ live-clients: $(LIVE_BUNDLE) chromium
 # workers (one a core here): the tests that start ROS processes or measure rates, budgets and
 # races form one xdist group (test/suite_groups.py) and run one after another on one worker.
 TEST_WORKERS ?= 2
+# `python -P`: the tests import the installed package (whose model `make venv` compiled and
+# cached), not the source tree a plain `python -m` would put first on sys.path.
 test: $(STAMP) live-clients
-	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup test --ignore=test/cross_distro
+	$(BIN)/python -P -m pytest -q -n $(TEST_WORKERS) --dist loadgroup test --ignore=test/cross_distro
 
 # A Kilted node driven by the Jazzy client, a Jazzy node recorded by the Kilted recorder
 # (Fast DDS 2.14 and 3.2 on localhost). Each process starts with only PATH and the domain.
