@@ -30,6 +30,7 @@ setup(
             'sobol_study = parafoil_sim.study.sobol_study:main',
             'design_loads = parafoil_sim.loads.design_loads:main',
             'calibrate_opening = parafoil_sim.calibration.calibrate_opening:main',
+            'calibrate_descent = parafoil_sim.calibration.calibrate_descent:main',
             'live_view = parafoil_sim.live.live_view:main',
             'deploy_envelope = parafoil_sim.envelope.deploy_envelope:main',
             'homing_guidance = parafoil_sim.node.homing_guidance:main',

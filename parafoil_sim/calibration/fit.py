@@ -117,6 +117,22 @@ def trace_forces(inputs: OpeningInputs, time_s: np.ndarray) -> np.ndarray:
     return np.interp(time_s, result.time_s, result.opening_force_n)
 
 
+def input_bounds(names: Sequence[str], values: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The bounds of the model inputs ``names`` for a fit, as two arrays (lower, upper).
+
+    An open bound is kept by a margin of 1e-9 of the starting value's size (``values``).
+    """
+    lower, upper = [], []
+    for name in names:
+        spec = SPECS_BY_NAME[name]
+        lo = -np.inf if spec.lower is None else spec.lower
+        hi = np.inf if spec.upper is None else spec.upper
+        margin = 1e-9 * max(abs(values[name]), 1.0)
+        lower.append(lo + margin if spec.lower_open else lo)
+        upper.append(hi - margin if spec.upper_open else hi)
+    return np.array(lower), np.array(upper)
+
+
 class _Problem:
     """The fitted inputs as a vector: bounds, scales, and the model at a point."""
 
@@ -125,16 +141,7 @@ class _Problem:
         self.start = start
         values = start.as_dict()
         self.x0 = np.array([values[n] for n in names])
-        lower, upper = [], []
-        for name in names:
-            spec = SPECS_BY_NAME[name]
-            lo = -np.inf if spec.lower is None else spec.lower
-            hi = np.inf if spec.upper is None else spec.upper
-            # An open bound is kept by a margin of 1e-9 of the starting value's size.
-            margin = 1e-9 * max(abs(values[name]), 1.0)
-            lower.append(lo + margin if spec.lower_open else lo)
-            upper.append(hi - margin if spec.upper_open else hi)
-        self.lower, self.upper = np.array(lower), np.array(upper)
+        self.lower, self.upper = input_bounds(names, values)
         self.x0 = np.clip(self.x0, self.lower, self.upper)
         self.scale = np.where(self.x0 != 0.0, np.abs(self.x0), 1.0)
         self.evaluations = 0

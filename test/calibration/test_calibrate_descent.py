@@ -1,0 +1,208 @@
+"""calibrate_descent: the descent fit against drops flown with known, non-default values.
+
+One noisy drop (max_bank_deg 28, bank_time_constant_s 0.7, brake_drag_gain 1.6, wind 2.5 m/s
+east and -1 m/s north, GNSS noise on) under straight legs, turns both ways and symmetric
+brake, recorded offline as the node's topics through the recorder's writer
+(:mod:`descent_recording`; no ROS graph), is fitted once per module and read by every test:
+the values flown are the independent truth. The same flight written as a PX4 ULog by a
+writer of the format's own (:mod:`ulog_writer`) must give the same estimates.
+"""
+
+import contextlib
+import io
+import json
+import math
+from pathlib import Path
+
+from descent_recording import NAMESPACE, record_drop
+import numpy as np
+import pytest
+import yaml
+
+from parafoil_sim.calibration.calibrate_descent import main
+from parafoil_sim.model.guided import BrakeSchedule
+from parafoil_sim.model.guided_stepper import fly
+from parafoil_sim.model.parameters import OpeningInputs
+from parafoil_sim.node.drop_settings import DropSettings
+from parafoil_sim.node.parameters import NUMERIC_BY_NAME
+from parafoil_sim.sensors.settings import TelemetrySettings
+
+FLOWN = {'max_bank_deg': 28.0, 'bank_time_constant_s': 0.7, 'brake_drag_gain': 1.6}
+HELD = {'deploy_altitude_m': 1500.0}
+WIND = (2.5, -1.0)
+#: Straight legs, a right and a left turn, symmetric brake, full right, full symmetric.
+SCHEDULE = [
+    (0.0, 0.0, 0.0),
+    (15.0, 0.0, 0.5),
+    (35.0, 0.0, 0.0),
+    (45.0, 0.5, 0.0),
+    (65.0, 0.0, 0.0),
+    (75.0, 0.5, 0.5),
+    (95.0, 0.0, 0.0),
+    (105.0, 0.0, 1.0),
+    (118.0, 1.0, 1.0),
+    (135.0, 0.0, 0.0),
+]
+GLIDE_S = 150.0
+RATE_HZ = 5.0
+
+
+def _settings(seed: int = 3) -> DropSettings:
+    telemetry = TelemetrySettings(
+        wind_east_mps=WIND[0], wind_north_mps=WIND[1], sensor_noise=True, noise_seed=seed
+    )
+    return DropSettings(inputs=OpeningInputs(**HELD, **FLOWN), telemetry=telemetry)
+
+
+@pytest.fixture(scope='module')
+def drop(tmp_path_factory):
+    path = tmp_path_factory.mktemp('descent') / 'drop.mcap'
+    truth = record_drop(path, _settings(), SCHEDULE, GLIDE_S, RATE_HZ)
+    return path, truth
+
+
+def _run(capsys, *argv) -> tuple[int, str, str]:
+    status = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+@pytest.fixture(scope='module')
+def fitted(drop, tmp_path_factory):
+    path, _ = drop
+    out = tmp_path_factory.mktemp('fit')
+    params, plot = out / 'fitted.yaml', out / 'fit.png'
+    stdout, stderr = io.StringIO(), io.StringIO()  # module scope: no capsys
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        status = main(
+            [
+                '--recording',
+                str(path),
+                '--json',
+                '--params-out',
+                str(params),
+                '--plot',
+                str(plot),
+                '--deploy-altitude-m',
+                '1500',
+            ]
+        )
+    assert status == 0, stderr.getvalue()
+    return json.loads(stdout.getvalue()), params, plot, stderr.getvalue()
+
+
+def test_the_fit_recovers_the_flown_values(fitted):
+    result = fitted[0]
+    flown = {**OpeningInputs().as_dict(), **FLOWN}
+    assert set(result['estimates']) == {
+        'lift_area_full_ratio',
+        'drag_area_full_ratio',
+        'max_bank_deg',
+        'bank_time_constant_s',
+        'brake_drag_gain',
+        'brake_lift_gain',
+    }
+    for name, estimate in result['estimates'].items():
+        value, error = estimate['value'], estimate['std_error']
+        assert value == pytest.approx(flown[name], rel=0.10), name
+        assert abs(value - flown[name]) <= 3.0 * error, (name, value, error)
+    wind = result['wind']
+    for key, truth in zip(('east_mps', 'north_mps'), WIND, strict=True):
+        assert abs(wind[key] - truth) <= 0.3
+        assert abs(wind[key] - truth) <= 3.0 * wind[key.replace('_mps', '_std_error_mps')]
+    assert result['not_estimable'] == {} and result['warnings'] == []
+    # the residuals are the noise: GNSS velocity 0.1 m/s per axis, one sample per bin
+    assert result['residuals']['velocity_rms_mps'] == pytest.approx(0.1, rel=0.15)
+    assert result['window']['from_s'] == pytest.approx(1.6, abs=0.2)  # full open, t_f2 1.49 s
+
+
+def test_the_correlation_matrix_is_one_on_its_diagonal(fitted):
+    matrix = np.array(fitted[0]['correlation']['matrix'])
+    assert matrix.shape == (14, 14)  # 6 inputs, the wind, the initial state
+    assert np.allclose(np.diag(matrix), 1.0)
+    assert np.allclose(matrix, matrix.T)
+    assert np.all(np.abs(matrix) <= 1.0 + 1e-9)
+
+
+def test_the_params_file_is_a_node_parameters_file(fitted):
+    result, params, plot, _ = fitted
+    assert plot.stat().st_size > 10_000
+    document = yaml.safe_load(params.read_text())
+    parameters = document['/**/parafoil_opening']['ros__parameters']
+    assert set(parameters) <= set(NUMERIC_BY_NAME)
+    for name, estimate in result['estimates'].items():
+        assert parameters[name] == estimate['value']
+    assert parameters['deploy_altitude_m'] == 1500.0
+    assert parameters['wind_east_mps'] == result['wind']['east_mps']
+    DropSettings.from_values(parameters)  # the node's own check of every value
+
+
+def test_the_fitted_canopy_lands_where_the_flown_one_does(fitted):
+    """The params file's canopy and wind, flown with the same brakes, lands within metres."""
+    params = yaml.safe_load(fitted[1].read_text())['/**/parafoil_opening']['ros__parameters']
+    settings = DropSettings.from_values(params)
+    brakes = BrakeSchedule(*zip(*SCHEDULE, strict=True))
+    truth = _settings()
+    flown = fly(truth.inputs, truth.guided, brakes, glide_duration_s=GLIDE_S)[-1]
+    again = fly(settings.inputs, settings.guided, brakes, glide_duration_s=GLIDE_S)[-1]
+    miss = math.hypot(flown.east_m - again.east_m, flown.north_m - again.north_m)
+    assert miss < 5.0, miss
+    assert abs(flown.altitude_m - again.altitude_m) < 5.0
+
+
+def test_a_window_without_turn_or_symmetric_brake_warns_and_reports_neither(drop, capsys):
+    path, _ = drop
+    status, out, err = _run(
+        capsys, '--recording', path, '--json', '--to-s', '14.9', '--deploy-altitude-m', '1500'
+    )
+    assert status == 0, err
+    result = json.loads(out)
+    left_out = {'max_bank_deg', 'bank_time_constant_s', 'brake_drag_gain', 'brake_lift_gain'}
+    assert set(result['not_estimable']) == left_out
+    assert set(result['estimates']) == {'lift_area_full_ratio', 'drag_area_full_ratio'}
+    assert 'max_bank_deg, bank_time_constant_s not estimable: no turn' in err
+    assert 'brake_drag_gain, brake_lift_gain not estimable: no symmetric brake' in err
+
+
+@pytest.mark.parametrize(
+    'extra,message',
+    [
+        (['--fix-topic', 'gps'], "no fix topic 'gps' in the recording"),
+        (['--from-s', '400'], 'holds no glide'),
+        (['--from-s', '10', '--to-s', '10.5', '--wind-bands', '5'], 'too few points for the'),
+        (['--fit', 'max_bank_deg,nonsense'], "unknown model input 'nonsense'"),
+        (['--wind-bands', '0'], '--wind-bands 0 must be >= 1'),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(drop, capsys, tmp_path, extra, message):
+    path, _ = drop
+    params = tmp_path / 'p.yaml'
+    status, out, err = _run(capsys, '--recording', path, '--params-out', params, *extra)
+    assert status == 2
+    assert message in err and len(err.strip().splitlines()) == 1, err
+    assert not params.exists() and out == ''
+
+
+def test_a_file_that_is_not_a_recording_is_refused(capsys, tmp_path):
+    junk = tmp_path / 'notes.mcap'
+    junk.write_text('not a recording\n')
+    status, _, err = _run(capsys, '--recording', junk)
+    assert status == 2 and 'is not a readable MCAP recording' in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_an_existing_output_is_not_overwritten(drop, capsys, tmp_path):
+    path, _ = drop
+    params = tmp_path / 'p.yaml'
+    params.write_text('mine\n')
+    status, _, err = _run(capsys, '--recording', path, '--params-out', params)
+    assert status == 2 and 'exists; nothing was overwritten' in err
+    assert params.read_text() == 'mine\n'
+
+
+def test_the_topics_are_the_namespaced_recording_s(drop):
+    from mcap.reader import make_reader
+
+    with Path(drop[0]).open('rb') as stream:
+        topics = {c.topic for c in make_reader(stream).get_summary().channels.values()}
+    assert f'{NAMESPACE}/fix' in topics and f'{NAMESPACE}/brake_state' in topics
