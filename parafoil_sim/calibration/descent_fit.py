@@ -1,6 +1,6 @@
 """Fit the descent model and the wind to a recorded flight: weighted nonlinear least squares.
 
-The model is flown from the recorded state at the window's start with the recorded brakes
+The model is flown from the recorded state at the window's first bin with the recorded brakes
 (the plant's own equations: the point mass of :mod:`parafoil_sim.model.guided` stepped by
 the compiled engine's ``guided_advance``, or the rigid body of
 :mod:`parafoil_sim.model.rigid_body`), and compared with the recorded track: the fixes
@@ -11,7 +11,7 @@ bins of ``bin_s`` (:func:`.flight_log.observations`). The unknowns are
 - the wind: east and north, one pair (a constant wind) or one per altitude band (rows of the
   model's wind profile at the bands' centres, linear between);
 - the initial state: position (east, north, altitude) and ground velocity (east, north, up)
-  at the window's start, started from the first bins' values (a fix's noise at the start
+  at the first bin's time, started from the first bins' values (a fix's noise at the start
   would otherwise offset the whole track). The air velocity at the start is the ground
   velocity less the wind; the bank starts at the recorded roll when the log has one, else 0.
 
@@ -249,26 +249,25 @@ class _PointMassFlight:
 
     def __init__(
         self,
-        window: Window,
         brake_time_s: np.ndarray,
         brakes: np.ndarray,
         roll_rad: float,
         times_s: np.ndarray,
     ) -> None:
         self.engine = compiled.engine()
-        self.window = window
         self.roll_rad = roll_rad
-        # the events: output times and brake changes, in the window's seconds from its start
-        changes = brake_time_s[(brake_time_s > window.from_s) & (brake_time_s < window.to_s)]
-        self.times = np.unique(np.concatenate([times_s, changes])) - window.from_s
-        self.outputs = np.searchsorted(self.times, times_s - window.from_s)
+        # from the first output time (the initial state's) to the last; the events are the
+        # output times and the brake changes between, in seconds from the start
+        start, end = float(times_s[0]), float(times_s[-1])
+        inside = (brake_time_s > start) & (brake_time_s < end)
+        self.times = np.unique(np.concatenate([times_s, brake_time_s[inside]])) - start
+        self.outputs = np.searchsorted(self.times, times_s - start)
         self.commands = {
-            float(t - window.from_s): tuple(b)
-            for t, b in zip(brake_time_s, brakes, strict=True)
-            if window.from_s < t < window.to_s
+            float(t - start): tuple(b)
+            for t, b in zip(brake_time_s[inside], brakes[inside], strict=True)
         }
-        start = np.searchsorted(brake_time_s, window.from_s, side='right') - 1
-        self.first_command = tuple(brakes[start]) if start >= 0 else (0.0, 0.0)
+        first = np.searchsorted(brake_time_s, start, side='right') - 1
+        self.first_command = tuple(brakes[first]) if first >= 0 else (0.0, 0.0)
 
     def fly(self, inputs: OpeningInputs, wind: WindProfile, state: np.ndarray) -> np.ndarray:
         """Position (E, N, h) and ground velocity (E, N, up) at each output time, (n, 6)."""
@@ -310,7 +309,7 @@ class _PointMassFlight:
 class _Problem:
     """The unknowns as one vector: model inputs, wind rows, initial state."""
 
-    def __init__(self, model, names, start, held, obs, window, log, wind_bands):
+    def __init__(self, model, names, start, held, obs, log, wind_bands):
         self.model, self.names, self.start, self.obs = model, tuple(names), start, obs
         self.held = held
         alt = obs.position_enu_m[:, 2]
@@ -324,10 +323,11 @@ class _Problem:
         x_inputs = np.array([values[n] for n in self.names])
         lo_in, hi_in = input_bounds(self.names, values)
         n_wind = len(self.wind_altitudes)
-        pos0 = obs.position_enu_m[0]
-        vel0 = obs.velocity_enu_mps[0]
+        # the initial state as offsets from the first bins (so that the altitude, of order
+        # 1000 m, does not set the step tolerance of every unknown)
+        self.state_base = np.concatenate([obs.position_enu_m[0], obs.velocity_enu_mps[0]])
         self.x0 = np.concatenate(
-            [np.clip(x_inputs, lo_in, hi_in), np.zeros(2 * n_wind), pos0, vel0]
+            [np.clip(x_inputs, lo_in, hi_in), np.zeros(2 * n_wind), np.zeros(6)]
         )
         self.lower = np.concatenate(
             [lo_in, np.full(2 * n_wind, -WIND_LIMIT_MPS), np.full(6, -np.inf)]
@@ -343,11 +343,11 @@ class _Problem:
                 np.ones(3),
             ]
         )
-        roll = _roll_at(log, window.from_s)
         times = np.unique(np.concatenate([obs.position_time_s, obs.velocity_time_s]))
+        roll = _roll_at(log, float(times[0]))
         self.pos_index = np.searchsorted(times, obs.position_time_s)
         self.vel_index = np.searchsorted(times, obs.velocity_time_s)
-        self.flight = _PointMassFlight(window, log.brake_time_s, log.brakes, roll, times)
+        self.flight = _PointMassFlight(log.brake_time_s, log.brakes, roll, times)
         self.weights = np.array(NOMINAL_SCALES)
         self.evaluations = 0
 
@@ -371,7 +371,7 @@ class _Problem:
         return WindProfile(tuple(self.wind_altitudes), tuple(east), tuple(north))
 
     def track(self, x: np.ndarray) -> np.ndarray:
-        return self.flight.fly(self.inputs(x), self.wind(x), self.split(x)[3])
+        return self.flight.fly(self.inputs(x), self.wind(x), self.state_base + self.split(x)[3])
 
     def groups(self, x: np.ndarray) -> tuple[np.ndarray, ...]:
         """Raw residuals by group: horizontal, vertical position; horizontal, vertical velocity."""
@@ -419,7 +419,7 @@ def fit_descent(
     )
     ident = identifiability(model, names, in_window)
     fitted_names = [n for n in names if n not in ident.left_out]
-    problem = _Problem(model, fitted_names, start, held or {}, obs, window, log, wind_bands)
+    problem = _Problem(model, fitted_names, start, held or {}, obs, log, wind_bands)
     points = 3 * len(obs.position_time_s) + 3 * len(obs.velocity_time_s)
     if points <= problem.size:
         raise UsageError(
@@ -455,7 +455,9 @@ def fit_descent(
         for k in range(n_w)
     )
     initial = {
-        name: Estimate(float(state[k]), _finite(errors[n_in + 2 * n_w + k]))
+        name: Estimate(
+            float(problem.state_base[k] + state[k]), _finite(errors[n_in + 2 * n_w + k])
+        )
         for k, name in enumerate(STATE_NAMES)
     }
     with np.errstate(invalid='ignore', divide='ignore'):

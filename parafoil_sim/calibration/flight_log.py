@@ -147,7 +147,7 @@ def window_of(log: FlightLog, from_s: Optional[float], to_s: Optional[float]) ->
 
 @dataclass(frozen=True)
 class Observations:
-    """The log's measurements in the window, averaged over bins of ``bin_s``.
+    """The log's measurements in the window, averaged over bins of about ``bin_s``.
 
     White noise averages down over a bin; the model, evaluated at each bin's mean time,
     differs from its own average over a bin of 0.2 s by a_perp dt^2 / 24, 8 mm in a turn of
@@ -161,13 +161,18 @@ class Observations:
 
 
 def _binned(time_s: np.ndarray, values: np.ndarray, window: Window, bin_s: float):
+    """Means over bins of consecutive samples, as many as the median spacing puts in ``bin_s``.
+
+    Counted in samples, not cut at times: a sample on a bin's edge cannot fall on either side
+    by rounding (the same flight read from two formats gives the same bins).
+    """
     inside = window.holds(time_s)
     t, v = time_s[inside], values[inside]
-    if t.size == 0:
-        return t, v.reshape(0, 3)
-    bins = np.floor((t - window.from_s) / bin_s).astype(int)
-    edges = np.flatnonzero(np.diff(bins)) + 1
-    starts = np.concatenate([[0], edges])
+    if t.size < 2:
+        return t, v.reshape(-1, 3)
+    spacing = float(np.median(np.diff(t)))
+    each = max(1, int(round(bin_s / spacing))) if spacing > 0.0 else 1
+    starts = np.arange(0, t.size, each)
     counts = np.diff(np.concatenate([starts, [t.size]]))
     mean_t = np.add.reduceat(t, starts) / counts
     mean_v = np.add.reduceat(v, starts, axis=0) / counts[:, None]

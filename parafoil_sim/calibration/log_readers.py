@@ -230,8 +230,6 @@ def read_ulog(path: Path, brakes: UlogBrakes = UlogBrakes()) -> FlightLog:
     from pyulog import ULog
 
     path = Path(path)
-    if not path.is_file():
-        raise UsageError(f'{path}: no such file')
     fields = []
     for option, name in (('--ulog-left', brakes.left), ('--ulog-right', brakes.right)):
         match = _FIELD.match(name)
@@ -241,6 +239,8 @@ def read_ulog(path: Path, brakes: UlogBrakes = UlogBrakes()) -> FlightLog:
                 ' (e.g. actuator_servos.control[0])'
             )
         fields.append((match.group(1), match.group(2)))
+    if not path.is_file():
+        raise UsageError(f'{path}: no such file')
     try:
         ulog = ULog(str(path))
     except Exception as error:  # pyulog raises bare exceptions on a file that is not a ULog

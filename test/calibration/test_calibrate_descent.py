@@ -206,3 +206,106 @@ def test_the_topics_are_the_namespaced_recording_s(drop):
     with Path(drop[0]).open('rb') as stream:
         topics = {c.topic for c in make_reader(stream).get_summary().channels.values()}
     assert f'{NAMESPACE}/fix' in topics and f'{NAMESPACE}/brake_state' in topics
+
+
+# --- The same flight as a PX4 ULog ------------------------------------------------------
+
+
+def _quaternion_product(a, b):
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    )
+
+
+#: ENU to NED (x and y swapped, z flipped) and FLU to FRD: rotations by pi, (w, x, y, z).
+NED_FROM_ENU = (0.0, math.sqrt(0.5), math.sqrt(0.5), 0.0)
+FLU_FROM_FRD = (0.0, 1.0, 0.0, 0.0)
+
+
+def write_drop_as_ulog(mcap_path: Path, ulog_path: Path) -> None:
+    """The recording's fix, velocity, attitude and brakes as PX4 topics (times in us)."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from ulog_writer import Topic, write_ulog
+
+    gps = Topic(
+        'vehicle_gps_position',
+        [
+            ('uint64_t', 'timestamp'),
+            ('double', 'latitude_deg'),
+            ('double', 'longitude_deg'),
+            ('double', 'altitude_msl_m'),
+        ],
+    )
+    local = Topic(
+        'vehicle_local_position',
+        [('uint64_t', 'timestamp'), ('float', 'vx'), ('float', 'vy'), ('float', 'vz')],
+    )
+    attitude = Topic('vehicle_attitude', [('uint64_t', 'timestamp'), ('float[4]', 'q')])
+    servos = Topic('actuator_servos', [('uint64_t', 'timestamp'), ('float[8]', 'control')])
+    with mcap_path.open('rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _, channel, message, ros in reader.iter_decoded_messages():
+            us = message.log_time // 1000 - 1_699_999_000_000_000  # since the logger's boot
+            name = channel.topic.rsplit('/', 1)[-1]
+            if name == 'fix':
+                gps.add(us, ros.latitude, ros.longitude, ros.altitude)
+            elif name == 'fix_velocity':
+                v = ros.twist.twist.linear
+                local.add(us, v.y, v.x, -v.z)
+            elif name == 'imu':
+                o = ros.orientation
+                q = _quaternion_product(
+                    _quaternion_product(NED_FROM_ENU, (o.w, o.x, o.y, o.z)), FLU_FROM_FRD
+                )
+                attitude.add(us, *q)
+            elif name == 'brake_state':
+                left, right = ros.position
+                servos.add(us, 2.0 * left - 1.0, 2.0 * right - 1.0, *([0.0] * 6))
+    write_ulog(ulog_path, [gps, local, attitude, servos])
+
+
+def test_the_same_flight_as_a_ulog_gives_the_same_estimates(drop, fitted, capsys, tmp_path):
+    result = fitted[0]
+    ulog = tmp_path / 'drop.ulg'
+    write_drop_as_ulog(drop[0], ulog)
+    window = result['window']
+    status, out, err = _run(
+        capsys,
+        '--ulog',
+        ulog,
+        '--json',
+        '--from-s',
+        window['from_s'] - 0.01,
+        '--to-s',
+        window['to_s'] + 0.01,
+        '--deploy-altitude-m',
+        '1500',
+    )
+    assert status == 0, err
+    again = json.loads(out)
+    assert again['window']['duration_s'] == pytest.approx(window['duration_s'], abs=0.03)
+    for name, estimate in result['estimates'].items():
+        other = again['estimates'][name]
+        assert abs(other['value'] - estimate['value']) <= 0.01 * estimate['std_error'], name
+        assert other['std_error'] == pytest.approx(estimate['std_error'], rel=1e-3)
+    for key in ('east_mps', 'north_mps'):
+        assert again['wind'][key] == pytest.approx(result['wind'][key], abs=1e-4)
+
+
+def test_a_file_that_is_not_a_ulog_is_refused(capsys, tmp_path):
+    junk = tmp_path / 'flight.ulg'
+    junk.write_bytes(b'\x00' * 64)
+    status, _, err = _run(capsys, '--ulog', junk)
+    assert status == 2 and 'is not a readable ULog' in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_a_ulog_brake_field_that_is_not_an_actuator_is_refused(capsys, tmp_path):
+    status, _, err = _run(capsys, '--ulog', tmp_path / 'x.ulg', '--ulog-left', 'battery.v')
+    assert status == 2 and "--ulog-left 'battery.v': not a field of actuator_outputs" in err
