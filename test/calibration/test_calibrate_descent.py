@@ -309,3 +309,84 @@ def test_a_file_that_is_not_a_ulog_is_refused(capsys, tmp_path):
 def test_a_ulog_brake_field_that_is_not_an_actuator_is_refused(capsys, tmp_path):
     status, _, err = _run(capsys, '--ulog', tmp_path / 'x.ulg', '--ulog-left', 'battery.v')
     assert status == 2 and "--ulog-left 'battery.v': not a field of actuator_outputs" in err
+
+
+# --- The same flight as another system's rosbag2 folder ---------------------------------
+
+
+def write_drop_as_foreign_bag(mcap_path: Path, folder: Path) -> None:
+    """The recording under other names: TwistStamped velocity, Float64MultiArray brakes."""
+    from geometry_msgs.msg import TwistStamped
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rclpy.serialization import serialize_message
+    from recording_helpers import add_typed_channel
+    from sensor_msgs.msg import Imu, NavSatFix
+    from std_msgs.msg import Float64MultiArray
+
+    from parafoil_sim.recorder.mcap_file import McapRecording
+
+    folder.mkdir()
+    (folder / 'metadata.yaml').write_text('rosbag2_bagfile_information: {version: 9}\n')
+    rec = McapRecording(
+        str(folder / 'flight_0.mcap'), compression='none', chunk_size=1 << 20, fsync=False
+    )
+    kinds = {
+        'fix': ('/gps/fix', 'sensor_msgs/msg/NavSatFix'),
+        'fix_velocity': ('/gps/vel', 'geometry_msgs/msg/TwistStamped'),
+        'imu': ('/imu/data', 'sensor_msgs/msg/Imu'),
+        'brake_state': ('/servo/brakes', 'std_msgs/msg/Float64MultiArray'),
+    }
+    ids = {k: add_typed_channel(rec, topic, kind) for k, (topic, kind) in kinds.items()}
+    with mcap_path.open('rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _, channel, message, ros in reader.iter_decoded_messages():
+            name = channel.topic.rsplit('/', 1)[-1]
+            if name == 'fix':
+                out = NavSatFix(
+                    latitude=ros.latitude, longitude=ros.longitude, altitude=ros.altitude
+                )
+            elif name == 'fix_velocity':
+                out = TwistStamped()
+                out.twist.linear = ros.twist.twist.linear
+            elif name == 'imu':
+                out = Imu(orientation=ros.orientation)
+            elif name == 'brake_state':
+                out = Float64MultiArray(data=list(ros.position))
+            else:
+                continue
+            if hasattr(out, 'header'):
+                out.header.stamp = ros.header.stamp
+            rec.write(ids[name], message.log_time, message.log_time, serialize_message(out))
+    rec.close()
+
+
+def test_a_foreign_bag_with_standard_messages_reads_as_the_same_flight(drop, tmp_path):
+    """Other topic names and types, no phase: the same log, so the same estimates."""
+    from parafoil_sim.calibration.log_readers import read_mcap, TopicNames
+
+    folder = tmp_path / 'bag'
+    write_drop_as_foreign_bag(drop[0], folder)
+    names = TopicNames(fix='gps/fix', velocity='/gps/vel', imu='imu/data', brakes='brakes')
+    foreign, own = read_mcap(folder, names), read_mcap(drop[0])
+    for field in (
+        'fix_time_s',
+        'position_enu_m',
+        'velocity_time_s',
+        'velocity_enu_mps',
+        'brake_time_s',
+        'brakes',
+        'roll_time_s',
+        'roll_rad',
+    ):
+        assert np.array_equal(getattr(foreign, field), getattr(own, field)), field
+    assert own.glide_start_s == pytest.approx(1.6, abs=0.2)
+    assert foreign.glide_start_s is None and foreign.end_s is None  # no phase: the whole log
+
+
+def test_a_bag_folder_without_mcap_files_is_refused(capsys, tmp_path):
+    folder = tmp_path / 'bag'
+    folder.mkdir()
+    (folder / 'flight_0.db3').write_bytes(b'SQLite format 3\x00')
+    status, _, err = _run(capsys, '--recording', folder)
+    assert status == 2 and 'sqlite3 storage; convert it to MCAP first' in err
