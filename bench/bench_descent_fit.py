@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from parafoil_sim.calibration.descent_fit import DEFAULT_FIT, fit_descent, POINT_MASS
+from parafoil_sim.calibration.descent_fit import DEFAULT_FIT, fit_descent, FLIGHT_PLAN, POINT_MASS
 from parafoil_sim.calibration.flight_log import flight_log, window_of
 from parafoil_sim.flight_loop import Flight
 from parafoil_sim.model.parameters import OpeningInputs
@@ -26,18 +26,7 @@ from parafoil_sim.sensors.settings import TelemetrySettings
 
 FLOWN = dict(max_bank_deg=28.0, bank_time_constant_s=0.7, brake_drag_gain=1.6)
 HELD = dict(deploy_altitude_m=2500.0)
-LEG = [
-    (0.0, 0.0, 0.0),
-    (15.0, 0.0, 0.5),
-    (35.0, 0.0, 0.0),
-    (45.0, 0.5, 0.0),
-    (65.0, 0.0, 0.0),
-    (75.0, 0.5, 0.5),
-    (95.0, 0.0, 0.0),
-    (105.0, 0.0, 1.0),
-    (118.0, 1.0, 1.0),
-    (135.0, 0.0, 0.0),
-]
+LEG = list(FLIGHT_PLAN)
 SCHEDULE = LEG + [(t + 150.0, left, right) for t, left, right in LEG]
 GLIDE_S, RATE_HZ = 300.0, 5.0
 
@@ -69,6 +58,8 @@ def flown_log(seed: int):
                 r.altitude_m,
                 *r.velocity_enu_mps,
                 step.truth.bank_deg,
+                0.0,
+                step.truth.heading_deg,
             )
         )
         brakes.append((t, step.sample.left_brake, step.sample.right_brake))
@@ -89,7 +80,7 @@ def flown_log(seed: int):
         b[:, 0],
         b[:, 1:],
         f[:, 0],
-        np.radians(f[:, 7]),
+        np.radians(f[:, 7:10]),
         glide,
         None,
     )

@@ -33,7 +33,7 @@ from .descent_fit import (
     POINT_MASS,
     RIGID_BODY,
 )
-from .fit import check_fit_names
+from .fit import check_fit_names, not_converged_message
 from .flight_log import window_of
 from .log_readers import (
     DEFAULT_JOINTS,
@@ -212,11 +212,9 @@ def _run(args: argparse.Namespace) -> int:
     for warning in result.warnings:
         print(f'{PROG}: warning: {warning}', file=sys.stderr)
     if not result.converged:
-        best = ', '.join(f'{k} = {e.value:.6g}' for k, e in result.estimates.items())
+        best = {k: e.value for k, e in result.estimates.items()}
         print(
-            f'{PROG}: the fit did not converge: {result.message}; best point {best} '
-            f'after {result.evaluations} evaluations; no file written',
-            file=sys.stderr,
+            not_converged_message(PROG, result.message, best, result.evaluations), file=sys.stderr
         )
         return ExitStatus.FAILED
     if args.plot is not None:

@@ -19,7 +19,14 @@ from ..cli import ExitStatus, OneLineParser, refuse_existing_outputs, UsageError
 from ..model.parameters import InputError, OpeningInputs
 from ..model.solver import SolverError
 from ..model_options import add_input_options, input_overrides, number
-from .fit import DEFAULT_FIT, DEFAULT_MAX_EVALUATIONS, fit_peak, fit_trace, FitResult
+from .fit import (
+    DEFAULT_FIT,
+    DEFAULT_MAX_EVALUATIONS,
+    fit_peak,
+    fit_trace,
+    FitResult,
+    not_converged_message,
+)
 from .trace import DEFAULT_FORCE_COLUMN, DEFAULT_TIME_COLUMN, read_trace, Trace
 
 PROG = 'calibrate_opening'
@@ -94,11 +101,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     else:
         print(format_result(result))
     if not result.converged:
-        best = ', '.join(f'{k} = {v:.6g}' for k, v in result.fitted.items())
+        best = result.fitted
         print(
-            f'{PROG}: the fit did not converge: {result.message}; best point {best} '
-            f'after {result.evaluations} evaluations; no file written',
-            file=sys.stderr,
+            not_converged_message(PROG, result.message, best, result.evaluations), file=sys.stderr
         )
         return ExitStatus.FAILED
     if args.plot is not None:

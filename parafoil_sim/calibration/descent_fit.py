@@ -45,6 +45,13 @@ from ..model.dynamics import DropConstants, FULLY_OPEN
 from ..model.guided import GuidedInputs, WindProfile
 from ..model.input_specs import WIND_LIMIT_MPS
 from ..model.parameters import InputError, OpeningInputs
+from ..model.rigid_body import (
+    RigidConstants,
+    rotation,
+    TRUTH_LOAD_GROUND_VELOCITY,
+    TRUTH_LOAD_OFFSET,
+)
+from ..model.rigid_body import STATE_SIZE as RIGID_STATE_SIZE
 from ..model.stepper import GLIDE_STEP_S
 from .fit import input_bounds
 from .flight_log import FlightLog, Observations, observations, Window
@@ -73,6 +80,23 @@ BRAKE_INPUTS: dict[str, tuple[str, ...]] = {
     POINT_MASS: ('brake_drag_gain', 'brake_lift_gain'),
     RIGID_BODY: ('CLds', 'CDds'),
 }
+#: A flight plan that makes every input identifiable (docs/calibration.md), 150 s of glide:
+#: rows ``(time s, left, right)``, each held until the next (the tests and the benchmark fly
+#: it from line stretch, a command acting from full opening): straight,
+#: half right, straight, half left, straight, half symmetric, straight, full right, full
+#: symmetric, straight.
+FLIGHT_PLAN: tuple[tuple[float, float, float], ...] = (
+    (0.0, 0.0, 0.0),
+    (15.0, 0.0, 0.5),
+    (35.0, 0.0, 0.0),
+    (45.0, 0.5, 0.0),
+    (65.0, 0.0, 0.0),
+    (75.0, 0.5, 0.5),
+    (95.0, 0.0, 0.0),
+    (105.0, 0.0, 1.0),
+    (118.0, 1.0, 1.0),
+    (135.0, 0.0, 0.0),
+)
 #: Smallest |right - left| that counts as a turn in the window.
 TURN_MIN = 0.05
 #: Smallest min(left, right) that counts as a symmetric brake in the window.
@@ -244,21 +268,18 @@ def identifiability(model: str, names: Sequence[str], brakes: np.ndarray) -> Ide
     return Identifiability(left_out, tuple(warnings))
 
 
-class _PointMassFlight:
-    """The point mass flown from a state through the window with the recorded brakes."""
+class _Flight:
+    """A model flown from a state through the window with the recorded brakes (a base).
 
-    def __init__(
-        self,
-        brake_time_s: np.ndarray,
-        brakes: np.ndarray,
-        roll_rad: float,
-        times_s: np.ndarray,
-    ) -> None:
+    From the first output time (the initial state's) to the last; the events are the output
+    times and the brake changes between them, in seconds from the start.
+    """
+
+    def __init__(self, log: FlightLog, times_s: np.ndarray) -> None:
         self.engine = compiled.engine()
-        self.roll_rad = roll_rad
-        # from the first output time (the initial state's) to the last; the events are the
-        # output times and the brake changes between, in seconds from the start
+        brake_time_s, brakes = log.brake_time_s, log.brakes
         start, end = float(times_s[0]), float(times_s[-1])
+        self.attitude_rad, self.rates_frd_radps = log.attitude_at(start)
         inside = (brake_time_s > start) & (brake_time_s < end)
         self.times = np.unique(np.concatenate([times_s, brake_time_s[inside]])) - start
         self.outputs = np.searchsorted(self.times, times_s - start)
@@ -270,40 +291,104 @@ class _PointMassFlight:
         self.first_command = tuple(brakes[first]) if first >= 0 else (0.0, 0.0)
 
     def fly(self, inputs: OpeningInputs, wind: WindProfile, state: np.ndarray) -> np.ndarray:
-        """Position (E, N, h) and ground velocity (E, N, up) at each output time, (n, 6)."""
-        e = self.engine
-        c = DropConstants.from_inputs(inputs)
+        """Position (E, N, h) and ground velocity (E, N, up) at each output time, (n, 6).
+
+        ``state`` is the position and ground velocity (ENU) at the first output time.
+        """
         g = GuidedInputs(wind_profile=wind).constants(inputs)
         east, north, h, ve, vn, vu = (float(x) for x in state)
-        layer = e.wind_layer(h, vu, g)
-        we, wn, _, _ = e.wind_at(h, layer, g)
-        ae, an = ve - we, vn - wn
-        v = math.sqrt(ae * ae + an * an + vu * vu)
-        y = (
-            v,
-            math.atan2(-vu, math.hypot(ae, an)),
-            math.atan2(ae, an),
-            h,
-            east,
-            north,
-            self.roll_rad,
-            0.0,
-        )
-        t0 = c.t_f2_s + _GLIDE_OFFSET_S
-        t, landed = t0, False
+        we, wn, _, _ = self.engine.wind_at(h, self.engine.wind_layer(h, vu, g), g)
+        begin = self.start(inputs, g, (east, north, h), (ve - we, vn - wn, vu))
         left, right = self.first_command
         out = np.empty((len(self.times), 6))
         for k, tau in enumerate(self.times):
-            t, y, landed, _, c = e.guided_advance(
-                t, y, landed, t0 + tau, GLIDE_STEP_S, c, g, left, right
-            )
-            layer = e.wind_layer(y[3], -y[0] * math.sin(y[1]), g)
-            k_y = e.guided_slopes(FULLY_OPEN, layer, t, y, c, g, left, right)
-            out[k] = (y[4], y[5], y[3], k_y[4], k_y[5], k_y[3])
+            out[k] = self.advance(begin, float(tau), left, right)
             command = self.commands.get(float(tau))
             if command is not None:
                 left, right = command
         return out[self.outputs]
+
+
+class _PointMassFlight(_Flight):
+    """The point mass of guided_descent.md, its bank starting at the recorded roll."""
+
+    def start(self, inputs, g, position, air) -> float:
+        """Set the state from the position and the air velocity (ENU); the model's start time."""
+        self.c, self.g = DropConstants.from_inputs(inputs), g
+        ae, an, au = air
+        v = math.sqrt(ae * ae + an * an + au * au)
+        self.y = (
+            v,
+            math.atan2(-au, math.hypot(ae, an)),
+            math.atan2(ae, an),
+            position[2],
+            position[0],
+            position[1],
+            float(self.attitude_rad[0]),
+            0.0,
+        )
+        self.t, self.landed = self.c.t_f2_s + _GLIDE_OFFSET_S, False
+        return self.t
+
+    def advance(self, begin: float, tau: float, left: float, right: float) -> tuple:
+        """Fly to ``begin + tau``: position and ground velocity there."""
+        e, c, g = self.engine, self.c, self.g
+        self.t, self.y, self.landed, _, self.c = e.guided_advance(
+            self.t, self.y, self.landed, begin + tau, GLIDE_STEP_S, c, g, left, right
+        )
+        y = self.y
+        layer = e.wind_layer(y[3], -y[0] * math.sin(y[1]), g)
+        k = e.guided_slopes(FULLY_OPEN, layer, self.t, y, self.c, g, left, right)
+        return y[4], y[5], y[3], k[4], k[5], k[3]
+
+
+class _RigidBodyFlight(_Flight):
+    """The rigid body of rigid_body.md, from the recorded attitude and body rates.
+
+    The fixes and velocities are the load W's: the body's O starts W's offset above the
+    recorded position, its velocity through the air in body axes is the recorded ground
+    velocity less the wind, and the model's W is compared with the recording.
+    """
+
+    def start(self, inputs, g, position, air) -> float:
+        """Set the state from W's position and the air velocity (ENU); the start time, 0."""
+        e = self.engine
+        self.c, self.g = RigidConstants.from_inputs(inputs), g
+        phi, theta, psi = (float(a) for a in self.attitude_rad)
+        rot = rotation(phi, theta, psi)
+        north_v, east_v, down_v = air[1], air[0], -air[2]
+        y = np.zeros(RIGID_STATE_SIZE)
+        y[3], y[4], y[5] = phi, theta, psi
+        y[6] = rot[0] * north_v + rot[3] * east_v + rot[6] * down_v  # R' v, body axes
+        y[7] = rot[1] * north_v + rot[4] * east_v + rot[7] * down_v
+        y[8] = rot[2] * north_v + rot[5] * east_v + rot[8] * down_v
+        y[9:12] = self.rates_frd_radps
+        offset = e.rigid_truth(y, self.c, g, 0.0, 0.0)[TRUTH_LOAD_OFFSET]
+        y[0], y[1] = position[1] - offset[0], position[0] - offset[1]
+        y[2] = position[2] + offset[2]
+        self.y, self.t, self.landed = y, 0.0, False
+        return 0.0
+
+    def advance(self, begin: float, tau: float, left: float, right: float) -> tuple:
+        """Fly to ``tau``: W's position and ground velocity there."""
+        e, c, g = self.engine, self.c, self.g
+        self.t, self.y, self.landed, _ = e.rigid_advance(
+            self.t, self.y, self.landed, begin + tau, GLIDE_STEP_S, c, g, left, right
+        )
+        y = self.y
+        truth = e.rigid_truth(y, c, g, left, right)
+        offset, ground = truth[TRUTH_LOAD_OFFSET], truth[TRUTH_LOAD_GROUND_VELOCITY]
+        return (
+            y[1] + offset[1],
+            y[0] + offset[0],
+            y[2] - offset[2],
+            ground[1],
+            ground[0],
+            -ground[2],
+        )
+
+
+FLIGHTS = {POINT_MASS: _PointMassFlight, RIGID_BODY: _RigidBodyFlight}
 
 
 class _Problem:
@@ -344,10 +429,9 @@ class _Problem:
             ]
         )
         times = np.unique(np.concatenate([obs.position_time_s, obs.velocity_time_s]))
-        roll = _roll_at(log, float(times[0]))
         self.pos_index = np.searchsorted(times, obs.position_time_s)
         self.vel_index = np.searchsorted(times, obs.velocity_time_s)
-        self.flight = _PointMassFlight(log.brake_time_s, log.brakes, roll, times)
+        self.flight = FLIGHTS[model](log, times)
         self.weights = np.array(NOMINAL_SCALES)
         self.evaluations = 0
 
@@ -386,14 +470,6 @@ class _Problem:
         return np.concatenate([p / w for p, w in zip(parts, self.weights, strict=True)])
 
 
-def _roll_at(log: FlightLog, time_s: float) -> float:
-    """The recorded bank nearest ``time_s`` (within 0.5 s), else 0."""
-    if log.roll_time_s.size == 0:
-        return 0.0
-    k = int(np.argmin(np.abs(log.roll_time_s - time_s)))
-    return float(log.roll_rad[k]) if abs(log.roll_time_s[k] - time_s) <= 0.5 else 0.0
-
-
 def fit_descent(
     log: FlightLog,
     window: Window,
@@ -410,8 +486,6 @@ def fit_descent(
     ``start`` holds every input (the fixed ones and the fitted ones' starting values).
     Raises :class:`UsageError` for a window with too few points for the unknowns.
     """
-    if model != POINT_MASS:
-        raise UsageError(f'--model {model}: not available yet (point_mass only)')
     began = time.perf_counter()
     obs = observations(log, window, bin_s)
     in_window = log.brakes_at(

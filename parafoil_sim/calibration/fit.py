@@ -117,6 +117,15 @@ def trace_forces(inputs: OpeningInputs, time_s: np.ndarray) -> np.ndarray:
     return np.interp(time_s, result.time_s, result.opening_force_n)
 
 
+def not_converged_message(prog: str, message: str, best: dict, evaluations: int) -> str:
+    """The one line of a fit that did not converge: why, its best point, nothing written."""
+    point = ', '.join(f'{name} = {value:.6g}' for name, value in best.items())
+    return (
+        f'{prog}: the fit did not converge: {message}; best point {point} '
+        f'after {evaluations} evaluations; no file written'
+    )
+
+
 def input_bounds(names: Sequence[str], values: dict) -> tuple[np.ndarray, np.ndarray]:
     """The bounds of the model inputs ``names`` for a fit, as two arrays (lower, upper).
 

@@ -5,7 +5,8 @@ readers are :mod:`.log_readers`), a flight becomes one :class:`FlightLog`: times
 since the first fix, positions east, north of the first fix and the altitude (m, a local
 tangent plane, :class:`parafoil_sim.model.geodesy.LocalTangentPlane`), ground velocities
 east, north, up (m/s), the two brakes in [0, 1] as a step schedule, and, when the source
-says, the bank (rad), full opening and touchdown. Pure numpy.
+says, the attitude (roll, pitch, heading, rad) and body rates, full opening and touchdown.
+Pure numpy.
 """
 
 from dataclasses import dataclass
@@ -31,10 +32,19 @@ class FlightLog:
     velocity_enu_mps: np.ndarray  # (m, 3): east, north, up over ground
     brake_time_s: np.ndarray
     brakes: np.ndarray  # (k, 2): left, right, each holding until the next row
-    roll_time_s: np.ndarray  # may be empty
-    roll_rad: np.ndarray  # bank, positive right wing down
+    attitude_time_s: np.ndarray  # the IMU's times; may be empty
+    attitude_rad: np.ndarray  # (r, 3): roll, pitch (nose up), heading (clockwise from north)
+    rates_frd_radps: np.ndarray  # (r, 3): body rates p, q, r (forward, right, down)
     glide_start_s: Optional[float] = None  # full opening, when the log says
     end_s: Optional[float] = None  # touchdown or end of the drop, when the log says
+
+    def attitude_at(self, time_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """Attitude and body rates recorded nearest ``time_s`` (within 0.5 s), else zeros."""
+        if self.attitude_time_s.size:
+            k = int(np.argmin(np.abs(self.attitude_time_s - time_s)))
+            if abs(self.attitude_time_s[k] - time_s) <= 0.5:
+                return self.attitude_rad[k], self.rates_frd_radps[k]
+        return np.zeros(3), np.zeros(3)
 
     def brakes_at(self, time_s: np.ndarray) -> np.ndarray:
         """The brakes ``(left, right)`` held at each of ``time_s`` (zero before the first row)."""
@@ -55,8 +65,9 @@ def flight_log(
     velocity_enu_mps,
     brake_time_s,
     brakes,
-    roll_time_s=(),
-    roll_rad=(),
+    attitude_time_s=(),
+    attitude_rad=(),
+    rates_frd_radps=(),
     glide_start_s: Optional[float] = None,
     end_s: Optional[float] = None,
 ) -> FlightLog:
@@ -99,7 +110,11 @@ def flight_log(
         if np.max(np.abs(values[k] - values[keep[-1]])) > BRAKE_CHANGE:
             keep.append(k)
     zero = fix_t[0]
-    roll_t = np.asarray(roll_time_s, dtype=float)
+    attitude_t = np.asarray(attitude_time_s, dtype=float)
+    attitude = np.asarray(attitude_rad, dtype=float).reshape(-1, 3)
+    rates = np.asarray(rates_frd_radps, dtype=float).reshape(-1, 3)
+    if rates.shape != attitude.shape:  # a source without a gyro: rates unknown, taken as 0
+        rates = np.zeros_like(attitude)
     return FlightLog(
         source=source,
         fix_time_s=fix_t - zero,
@@ -108,8 +123,9 @@ def flight_log(
         velocity_enu_mps=velocity,
         brake_time_s=brake_t[keep] - zero,
         brakes=np.clip(values[keep], 0.0, 1.0),
-        roll_time_s=roll_t - zero,
-        roll_rad=np.asarray(roll_rad, dtype=float),
+        attitude_time_s=attitude_t - zero,
+        attitude_rad=attitude,
+        rates_frd_radps=rates,
         glide_start_s=None if glide_start_s is None else glide_start_s - zero,
         end_s=None if end_s is None else end_s - zero,
     )

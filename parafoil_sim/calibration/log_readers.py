@@ -4,7 +4,7 @@
   (``metadata.yaml`` beside ``.mcap`` files): standard messages, decoded by ``mcap_ros2``
   from the schemas the file embeds (no ROS installation needed): the fix
   (sensor_msgs/NavSatFix), the ground velocity (geometry_msgs/TwistWithCovarianceStamped or
-  TwistStamped, ENU in ``map``), the IMU (sensor_msgs/Imu, its orientation gives the bank),
+  TwistStamped, ENU in ``map``), the IMU (sensor_msgs/Imu: the attitude and body rates),
   the brakes (sensor_msgs/JointState by joint names, or std_msgs/Float64MultiArray
   ``[left, right]``) and, when present, the phase (std_msgs/String: ``gliding`` starts the
   default window, ``landed`` or ``idle`` ends it). A topic option names a topic exactly or by
@@ -13,8 +13,9 @@
   when it was.
 - **PX4 ULog** (``pyulog``): ``vehicle_gps_position`` or ``vehicle_global_position`` for the
   fix, ``vehicle_local_position`` (vx, vy, vz in NED) for the velocity, ``vehicle_attitude``
-  (q, FRD to NED) for the bank, and two fields of ``actuator_outputs`` or
-  ``actuator_servos`` for the brakes, mapped linearly from a range onto [0, 1].
+  (q, FRD to NED) for the attitude (the rates then taken as 0 at the start), and two fields
+  of ``actuator_outputs`` or ``actuator_servos`` for the brakes, mapped linearly from a
+  range onto [0, 1].
 
 Anything that is not such a recording, or lacks a topic, is a :class:`UsageError` naming it.
 """
@@ -59,9 +60,22 @@ class TopicNames:
     joints: tuple[str, str] = DEFAULT_JOINTS
 
 
-def bank_from_quaternion(x: float, y: float, z: float, w: float) -> float:
-    """Roll of a Z-Y-X rotation (the bank, positive right wing down in FLU and FRD), rad."""
-    return math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+def euler_zyx(w, x, y, z):
+    """Roll, pitch, yaw of a Z-Y-X rotation quaternion (arrays or floats), rad."""
+    roll = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2.0 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def attitude_of_flu_in_enu(w, x, y, z) -> tuple[float, float, float]:
+    """Roll, pitch (nose up), heading (clockwise from north) of a FLU body in ENU, rad.
+
+    The Z-Y-X angles of FLU in ENU are (roll, -pitch, pi/2 - heading): the node's
+    orientation is ``q_z(pi/2 - psi) q_y(theta) q_x(phi)``.
+    """
+    roll, pitch, yaw = euler_zyx(w, x, y, z)
+    return float(roll), float(-pitch), float(0.5 * math.pi - yaw)
 
 
 def _match(topics: Iterable[str], wanted: str, what: str, required: bool) -> Optional[str]:
@@ -140,9 +154,10 @@ def read_mcap(path: Path, names: TopicNames = TopicNames()) -> FlightLog:
                         v = twist.linear
                         vels.append((_stamp_s(ros, message.log_time), v.x, v.y, v.z))
                     elif channel.topic == topic['imu']:
-                        q = ros.orientation
-                        roll = bank_from_quaternion(q.x, q.y, q.z, q.w)
-                        rolls.append((_stamp_s(ros, message.log_time), roll))
+                        q, g = ros.orientation, ros.angular_velocity
+                        attitude = attitude_of_flu_in_enu(q.w, q.x, q.y, q.z)
+                        rates = (g.x, -g.y, -g.z)  # FLU to FRD
+                        rolls.append((_stamp_s(ros, message.log_time), *attitude, *rates))
                     elif channel.topic == topic['brakes']:
                         brakes.append(_brakes(ros, kind, message.log_time, names.joints))
                     else:
@@ -177,7 +192,7 @@ def _brakes(ros, kind: str, log_time_ns: int, joints: tuple[str, str]) -> tuple:
 def _assemble(source, fixes, vels, rolls, brakes, phases, fix_clock) -> FlightLog:
     fix = np.array(fixes, dtype=float).reshape(-1, 4)
     vel = np.array(vels, dtype=float).reshape(-1, 4)
-    roll = np.array(rolls, dtype=float).reshape(-1, 2)
+    imu = np.array(rolls, dtype=float).reshape(-1, 7)
     brake = np.array(brakes, dtype=float).reshape(-1, 3)
     glide_start = end = None
     if phases and fix_clock:
@@ -200,8 +215,9 @@ def _assemble(source, fixes, vels, rolls, brakes, phases, fix_clock) -> FlightLo
         vel[:, 1:],
         brake[:, 0],
         brake[:, 1:],
-        roll[:, 0],
-        roll[:, 1],
+        imu[:, 0],
+        imu[:, 1:4],
+        imu[:, 4:],
         glide_start,
         end,
     )
@@ -255,12 +271,12 @@ def read_ulog(path: Path, brakes: UlogBrakes = UlogBrakes()) -> FlightLog:
         raise UsageError(f'{path}: no vehicle_local_position (the velocity)')
     v = data['vehicle_local_position']
     velocity = np.column_stack([v['vy'], v['vx'], -np.asarray(v['vz'])])  # NED to ENU
-    roll_t, roll = np.array([]), np.array([])
-    if 'vehicle_attitude' in data:
+    attitude_t, attitude = np.array([]), np.zeros((0, 3))
+    if 'vehicle_attitude' in data:  # FRD in NED: the Z-Y-X angles are roll, pitch, heading
         a = data['vehicle_attitude']
-        w, x, y, z = (np.asarray(a[f'q[{k}]'], dtype=float) for k in range(4))
-        roll = np.arctan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-        roll_t = np.asarray(a['timestamp'], dtype=float) * 1e-6
+        q = (np.asarray(a[f'q[{k}]'], dtype=float) for k in range(4))
+        attitude = np.column_stack(euler_zyx(*q))
+        attitude_t = np.asarray(a['timestamp'], dtype=float) * 1e-6
     sides = []
     for (topic, name), option in zip(fields, ('--ulog-left', '--ulog-right'), strict=True):
         if topic not in data or name not in data[topic]:
@@ -283,8 +299,8 @@ def read_ulog(path: Path, brakes: UlogBrakes = UlogBrakes()) -> FlightLog:
         velocity,
         brake_t,
         np.column_stack([left[li], right[ri]]),
-        roll_t,
-        roll,
+        attitude_t,
+        attitude,
     )
 
 

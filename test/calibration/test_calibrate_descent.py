@@ -20,6 +20,7 @@ import pytest
 import yaml
 
 from parafoil_sim.calibration.calibrate_descent import main
+from parafoil_sim.calibration.descent_fit import DEFAULT_FIT, FLIGHT_PLAN, POINT_MASS
 from parafoil_sim.model.guided import BrakeSchedule
 from parafoil_sim.model.guided_stepper import fly
 from parafoil_sim.model.parameters import OpeningInputs
@@ -31,18 +32,7 @@ FLOWN = {'max_bank_deg': 28.0, 'bank_time_constant_s': 0.7, 'brake_drag_gain': 1
 HELD = {'deploy_altitude_m': 1500.0}
 WIND = (2.5, -1.0)
 #: Straight legs, a right and a left turn, symmetric brake, full right, full symmetric.
-SCHEDULE = [
-    (0.0, 0.0, 0.0),
-    (15.0, 0.0, 0.5),
-    (35.0, 0.0, 0.0),
-    (45.0, 0.5, 0.0),
-    (65.0, 0.0, 0.0),
-    (75.0, 0.5, 0.5),
-    (95.0, 0.0, 0.0),
-    (105.0, 0.0, 1.0),
-    (118.0, 1.0, 1.0),
-    (135.0, 0.0, 0.0),
-]
+SCHEDULE = list(FLIGHT_PLAN)
 GLIDE_S = 150.0
 RATE_HZ = 5.0
 
@@ -67,41 +57,38 @@ def _run(capsys, *argv) -> tuple[int, str, str]:
     return status, out, err
 
 
+def _fit_once(*argv) -> tuple[dict, str]:
+    """Run the tool in process (a module fixture has no capsys): its JSON and its stderr."""
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        status = main([str(a) for a in argv])
+    assert status == 0, stderr.getvalue()
+    return json.loads(stdout.getvalue()), stderr.getvalue()
+
+
 @pytest.fixture(scope='module')
 def fitted(drop, tmp_path_factory):
     path, _ = drop
     out = tmp_path_factory.mktemp('fit')
     params, plot = out / 'fitted.yaml', out / 'fit.png'
-    stdout, stderr = io.StringIO(), io.StringIO()  # module scope: no capsys
-    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
-        status = main(
-            [
-                '--recording',
-                str(path),
-                '--json',
-                '--params-out',
-                str(params),
-                '--plot',
-                str(plot),
-                '--deploy-altitude-m',
-                '1500',
-            ]
-        )
-    assert status == 0, stderr.getvalue()
-    return json.loads(stdout.getvalue()), params, plot, stderr.getvalue()
+    result, err = _fit_once(
+        '--recording',
+        path,
+        '--json',
+        '--params-out',
+        params,
+        '--plot',
+        plot,
+        '--deploy-altitude-m',
+        '1500',
+    )
+    return result, params, plot, err
 
 
 def test_the_fit_recovers_the_flown_values(fitted):
     result = fitted[0]
     flown = {**OpeningInputs().as_dict(), **FLOWN}
-    assert set(result['estimates']) == {
-        'lift_area_full_ratio',
-        'drag_area_full_ratio',
-        'max_bank_deg',
-        'bank_time_constant_s',
-        'brake_drag_gain',
-        'brake_lift_gain',
-    }
+    assert set(result['estimates']) == set(DEFAULT_FIT[POINT_MASS])
     for name, estimate in result['estimates'].items():
         value, error = estimate['value'], estimate['std_error']
         assert value == pytest.approx(flown[name], rel=0.10), name
@@ -350,7 +337,7 @@ def write_drop_as_foreign_bag(mcap_path: Path, folder: Path) -> None:
                 out = TwistStamped()
                 out.twist.linear = ros.twist.twist.linear
             elif name == 'imu':
-                out = Imu(orientation=ros.orientation)
+                out = Imu(orientation=ros.orientation, angular_velocity=ros.angular_velocity)
             elif name == 'brake_state':
                 out = Float64MultiArray(data=list(ros.position))
             else:
@@ -376,8 +363,9 @@ def test_a_foreign_bag_with_standard_messages_reads_as_the_same_flight(drop, tmp
         'velocity_enu_mps',
         'brake_time_s',
         'brakes',
-        'roll_time_s',
-        'roll_rad',
+        'attitude_time_s',
+        'attitude_rad',
+        'rates_frd_radps',
     ):
         assert np.array_equal(getattr(foreign, field), getattr(own, field)), field
     assert own.glide_start_s == pytest.approx(1.6, abs=0.2)
@@ -390,3 +378,37 @@ def test_a_bag_folder_without_mcap_files_is_refused(capsys, tmp_path):
     (folder / 'flight_0.db3').write_bytes(b'SQLite format 3\x00')
     status, _, err = _run(capsys, '--recording', folder)
     assert status == 2 and 'sqlite3 storage; convert it to MCAP first' in err
+
+
+# --- The rigid body ---------------------------------------------------------------------
+
+RIGID_FLOWN = {'Cnda': 0.02, 'CL0': 0.28}
+
+
+@pytest.fixture(scope='module')
+def rigid_fit(tmp_path_factory):
+    """A rigid-body drop (Cnda 0.02, CL0 0.28) flown offline, recorded and fitted once."""
+    path = tmp_path_factory.mktemp('rigid') / 'rigid.mcap'
+    telemetry = TelemetrySettings(
+        wind_east_mps=WIND[0], wind_north_mps=WIND[1], sensor_noise=True, noise_seed=3
+    )
+    settings = DropSettings(inputs=OpeningInputs(**HELD, **RIGID_FLOWN), telemetry=telemetry)
+    record_drop(path, settings, SCHEDULE, GLIDE_S, RATE_HZ, descent_model='rigid_body')
+    return _fit_once(
+        '--recording', path, '--model', 'rigid_body', '--json', '--deploy-altitude-m', '1500'
+    )
+
+
+def test_the_rigid_body_fit_recovers_the_flown_coefficients(rigid_fit):
+    result, err = rigid_fit
+    flown = {**OpeningInputs().as_dict(), **RIGID_FLOWN}
+    assert set(result['estimates']) == {'CL0', 'CD0', 'CLds', 'CDds', 'Cnda', 'Cnr'}
+    for name, estimate in result['estimates'].items():
+        value, error = estimate['value'], estimate['std_error']
+        assert value == pytest.approx(flown[name], rel=0.10), name
+        assert abs(value - flown[name]) <= 3.0 * error, (name, value, error)
+    for key, truth in zip(('east_mps', 'north_mps'), WIND, strict=True):
+        assert abs(result['wind'][key] - truth) <= 0.3
+    # the steady turn rate is set by Cnda / Cnr: the fit says how little tells them apart
+    assert 'Cnda and Cnr are correlated' in err
+    assert result['residuals']['velocity_rms_mps'] == pytest.approx(0.1, rel=0.15)
