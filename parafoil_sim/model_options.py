@@ -7,9 +7,10 @@ message (``load_mass_kg = 'two' is not a number``). Used by ``simulate_opening``
 """
 
 import argparse
-from typing import Any, Iterable
+from typing import Any, Iterable, Optional
 
 from .cli import option_name
+from .model.input_specs import DESCENT_MODELS
 from .model.parameters import INPUT_SPECS, InputError, InputSpec
 
 
@@ -44,3 +45,21 @@ def input_overrides(args: argparse.Namespace) -> dict[str, float]:
     """The model inputs given on the command line, as numbers (not yet bound-checked)."""
     given = {s.name: getattr(args, s.name) for s in INPUT_SPECS}
     return {name: number(name, text) for name, text in given.items() if text is not None}
+
+
+def add_descent_model_option(
+    parser: argparse.ArgumentParser, default: Optional[str], default_text: str
+) -> None:
+    """Add ``--descent-model NAME`` (checked later, by ``check_descent_model``).
+
+    ``default`` is the value when it is not given (None: the tool's configuration decides),
+    ``default_text`` what the help says of it.
+    """
+    parser.add_argument(
+        '--descent-model',
+        type=str,
+        default=default,
+        metavar='NAME',
+        help=f'the descent after full opening, one of {", ".join(DESCENT_MODELS)} '
+        f'(docs/rigid_body.md; default {default_text})',
+    )

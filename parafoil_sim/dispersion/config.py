@@ -8,6 +8,7 @@ One YAML file, in the distribution schema of every study (:mod:`parafoil_sim.dis
     control_rate_hz: 10.0
     glide_duration_s: 600.0
     sensor_noise: true
+    descent_model: point_mass    # or rigid_body (docs/rigid_body.md); --descent-model overrides
     telemetry:                   # the nominal drop: release point, heading, wind, target
       track_heading_deg: 0.0
       wind_east_mps: 2.0
@@ -52,7 +53,7 @@ from ..distributions import InputDistribution, parse_inputs, parse_scatter, Scat
 from ..guidance.controller import CONTROL_RATE_SPEC, load_controller_class
 from ..guided_files import read_wind_profile
 from ..model.guided import GuidedInputs, WindProfile
-from ..model.input_specs import InputSpec
+from ..model.input_specs import check_descent_model, DESCENT_MODEL_DEFAULT, InputSpec
 from ..model.parameters import GLIDE_DURATION_SPEC, InputError
 from ..sensors.settings import TELEMETRY_SPECS_BY_NAME, TelemetrySettings
 
@@ -94,6 +95,7 @@ _TOP_LEVEL_KEYS = {
     'control_rate_hz',
     'glide_duration_s',
     'sensor_noise',
+    'descent_model',
     'telemetry',
     'wind_profile',
     'scatter',
@@ -116,6 +118,8 @@ class DispersionConfig:
     control_rate_hz: float = CONTROL_RATE_SPEC.default
     glide_duration_s: float = DEFAULT_GLIDE_DURATION_S
     sensor_noise: bool = True
+    #: The plant both flights of a draw fly (:data:`.model.input_specs.DESCENT_MODELS`).
+    descent_model: str = DESCENT_MODEL_DEFAULT
     samples: Optional[int] = None
     seed: Optional[int] = None
     source: str = ''
@@ -191,12 +195,21 @@ def config_from_mapping(
         control_rate_hz=_checked(document, CONTROL_RATE_SPEC, CONTROL_RATE_SPEC.default),
         glide_duration_s=_checked(document, GLIDE_DURATION_SPEC, DEFAULT_GLIDE_DURATION_S),
         sensor_noise=sensor_noise,
+        descent_model=descent_model_of(document.get('descent_model', DESCENT_MODEL_DEFAULT)),
         samples=config_integer(
             document, 'samples', minimum=1, maximum=MAX_SAMPLES, why=MAX_SAMPLES_WHY
         ),
         seed=config_integer(document, 'seed', minimum=0),
         source=source,
     )
+
+
+def descent_model_of(value: Any) -> str:
+    """``value`` if it is a descent model, else :class:`ConfigError` naming the setting."""
+    try:
+        return check_descent_model(value)
+    except InputError as error:
+        raise ConfigError(str(error)) from None
 
 
 def _telemetry(raw: Any, sensor_noise: bool) -> TelemetrySettings:

@@ -4,7 +4,8 @@ Each draw is one drop: the model inputs of the draw, its wind (the nominal wind 
 scaled and turned), its release point and heading, and its own sensor-noise seed. The guided
 flight is :func:`parafoil_sim.guidance.flight.fly_guided` with a new controller of the
 configured class in the loop; the unguided one the guided solver with no brakes
-(:func:`parafoil_sim.model.guided_solver.solve_guided`, the same equations, brakes at zero).
+(:func:`parafoil_sim.model.guided_solver.solve_guided`, the same equations, brakes at zero;
+the rigid body's plant with no brakes when ``descent_model`` is ``rigid_body``).
 Both landing points are taken east and north of the target through the telemetry's local
 plane (:func:`parafoil_sim.sensors.landing.landing_summary`), so the guided one is exactly
 what a stack reading the fix would measure, without the noise.
@@ -23,6 +24,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from ..cli import ConfigError
+from ..flight_loop import Flight
 from ..guidance.controller import load_controller_class, one_line
 from ..guidance.flight import fly_guided, navigation_settings
 from ..model.geodesy import LocalTangentPlane
@@ -36,6 +38,8 @@ from .config import DispersionConfig, rotated, SCATTER_SPECS_BY_NAME
 
 #: Upper end (exclusive) of the per-draw sensor-noise seeds.
 NOISE_SEED_END = 2**63 - 1
+#: Longest advance of an unbraked plant in one call, s (each call ends exactly on its time).
+UNBRAKED_STEP_S = 1000.0
 
 
 @dataclass(frozen=True)
@@ -108,12 +112,33 @@ def en_of_target(landing: Optional[LandingSummary]) -> tuple[float, float]:
 
 
 def fly_unguided(config: DispersionConfig, drop: Drop) -> Optional[LandingSummary]:
-    """The drop with no brakes, by the guided solver; its landing, or None."""
+    """The drop with no brakes; its landing, or None.
+
+    By the guided solver for the point mass, by the flight loop's plant otherwise
+    (:func:`fly_plant_unbraked`).
+    """
+    if config.descent_model != 'point_mass':
+        return fly_plant_unbraked(config, drop)
     flight = solve_guided(drop.inputs, drop.where, glide_duration_s=config.glide_duration_s)
     if not flight.landed:
         return None
     telemetry = Telemetry(drop.inputs, drop.settings, drop.where)
     return landing_summary(telemetry, flight.sample(flight.end_s), config.target)
+
+
+def fly_plant_unbraked(config: DispersionConfig, drop: Drop) -> Optional[LandingSummary]:
+    """The drop with no brakes on the plant of ``config.descent_model``; its landing, or None.
+
+    Advanced to full opening plus the glide, in steps of at most :data:`UNBRAKED_STEP_S` while
+    the flown t_f2 is not known yet (a reefed drop's, until disreef).
+    """
+    flight = Flight(drop.inputs, drop.settings, drop.where, descent_model=config.descent_model)
+    plant = flight.plant
+    while not plant.landed and plant.time_s < plant.t_f2_s + config.glide_duration_s:
+        end_s = plant.t_f2_s + config.glide_duration_s  # a reefed drop's: infinite until disreef
+        plant.advance_to(min(plant.time_s + UNBRAKED_STEP_S, end_s))
+    sample = plant.sample()
+    return flight.landing(sample) if sample.landed else None
 
 
 class ControllerError(ConfigError):
@@ -158,7 +183,7 @@ def fly_with_controller(config: DispersionConfig, drop: Drop):
     :class:`ControllerError` when the controller raises (built or in ``update``) or commands
     what is not brakes in [0, 1].
     """
-    navigation = navigation_settings(drop.settings, drop.inputs)
+    navigation = navigation_settings(drop.settings, drop.inputs, config.descent_model)
     cls = load_controller_class(config.controller)
     try:
         controller = cls(navigation)
@@ -174,6 +199,7 @@ def fly_with_controller(config: DispersionConfig, drop: Drop):
             drop.settings,
             control_rate_hz=config.control_rate_hz,
             glide_duration_s=config.glide_duration_s,
+            descent_model=config.descent_model,
         )
     except InputError as error:
         # the drop's inputs, air and settings were checked on reading the configuration: what

@@ -15,6 +15,7 @@ one-line message and exit status 2 before anything is flown or written.
 """
 
 import argparse
+from dataclasses import replace
 import json
 import math
 import os
@@ -35,11 +36,13 @@ from ..cli import (
     run_tool,
     UsageError,
 )
+from ..model_options import add_descent_model_option
 from ..result_files import write_results_whole
 from .config import (
     default_config_path,
     DEFAULT_SAMPLES,
     DEFAULT_SEED,
+    descent_model_of,
     DispersionConfig,
     load_config,
     MAX_SAMPLES,
@@ -82,6 +85,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar='N',
         help='worker processes flying the draws (default 1; the landings are the same for any N)',
     )
+    add_descent_model_option(parser, None, "the config's descent_model, else point_mass")
     add_out_option(parser, DEFAULT_OUT_DIR)
     parser.add_argument(
         '--json', action='store_true', help='print landings.json instead of the table'
@@ -127,6 +131,7 @@ def record(
     out['control_rate_hz'] = config.control_rate_hz
     out['glide_duration_s'] = config.glide_duration_s
     out['sensor_noise'] = config.sensor_noise
+    out['descent_model'] = config.descent_model
     out['target'] = {
         'latitude_deg': config.target[0],
         'longitude_deg': config.target[1],
@@ -142,7 +147,9 @@ def record(
         'miss': 'distance from the target; percentiles by the order statistic x_(ceil(p N))',
         'guided': 'parafoil_sim.guidance.flight.fly_guided with the controller, sensor noise '
         'seeded per draw',
-        'unguided': 'parafoil_sim.model.guided_solver.solve_guided, brakes zero',
+        'unguided': 'parafoil_sim.model.guided_solver.solve_guided, brakes zero'
+        if config.descent_model == 'point_mass'
+        else 'parafoil_sim.flight_loop.Flight, brakes zero',
     }
     out['simulated_guided_flight_s'] = landings.flight_time_s
     out['seconds'] = seconds
@@ -241,6 +248,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     config = load_config(args.config if args.config is not None else default_config_path())
+    if args.descent_model is not None:
+        config = replace(config, descent_model=descent_model_of(args.descent_model))
     samples = int_option(
         args.samples,
         '--samples',

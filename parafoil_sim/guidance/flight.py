@@ -16,8 +16,9 @@ from typing import Optional
 
 from ..flight_loop import Flight, FlightStep
 from ..model.guided import BrakeSchedule, GuidedInputs, GuidedSample
-from ..model.input_specs import DESCENT_MODEL_DEFAULT
+from ..model.input_specs import check_descent_model, DESCENT_MODEL_DEFAULT
 from ..model.parameters import OpeningInputs
+from ..model.rigid_trim import rigid_trim
 from ..sensors.landing import LandingSummary
 from ..sensors.settings import TelemetrySettings
 from .controller import Controller
@@ -38,21 +39,31 @@ class GuidedFlightResult:
     commands: BrakeSchedule
 
 
-def navigation_settings(settings: TelemetrySettings, inputs: OpeningInputs) -> NavigationSettings:
+def navigation_settings(
+    settings: TelemetrySettings,
+    inputs: OpeningInputs,
+    descent_model: str = DESCENT_MODEL_DEFAULT,
+) -> NavigationSettings:
     """What the stack is told before the drop, from the drop's own settings.
 
     The target of ``settings`` on the drop's ground (``inputs.ground_altitude_m``: the law
-    takes its height from the barometer over the target) and the field the magnetometer reads.
+    takes its height from the barometer over the target), the field the magnetometer reads
+    and, on the rigid body, the canopy's trim angle of attack (its compass levels the field
+    by it: :class:`.navigation.NavigationSettings`), as a stack is told its canopy's rigging.
     """
     if settings.target is None:
         raise ValueError('a guided flight needs the target in its telemetry settings')
     latitude, longitude = settings.target
+    trim_deg = 0.0
+    if check_descent_model(descent_model) == 'rigid_body':
+        trim_deg = math.degrees(rigid_trim(inputs).angle_of_attack_rad)
     return NavigationSettings(
         target_latitude_deg=latitude,
         target_longitude_deg=longitude,
         target_altitude_m=inputs.ground_altitude_m,
         magnetic_declination_deg=settings.magnetic_declination_deg,
         magnetic_inclination_deg=settings.magnetic_inclination_deg,
+        trim_angle_of_attack_deg=trim_deg,
     )
 
 

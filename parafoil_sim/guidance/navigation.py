@@ -15,7 +15,13 @@ below the horizon by the inclination, which fixes phi; its horizontal direction 
 magnetic north. The filter takes theta from the GNSS sink over the estimated horizontal
 airspeed, ``atan2(-v_up, V)`` (the air path's angle when the air does not move vertically),
 and picks between the two roots with the course through the air, the GNSS velocity less the
-estimated wind.
+estimated wind. The body's x axis is along the air velocity on the point mass; a canopy that
+flies at an angle of attack (the rigid body, docs/rigid_body.md) has its nose that much above
+the air path, and the stack is told its trim angle of attack
+(:attr:`NavigationSettings.trim_angle_of_attack_deg`, 0 for the point mass): the pitch it
+levels by is the path angle less it. Levelled by the path angle, the rigid body's field
+(its nose some 17 deg higher than the path) had no root for most headings and the compass
+read one fixed heading.
 The stack is told the local field's declination and inclination (as a real one takes them
 from a magnetic model); the reading's own magnitude sets the scale.
 """
@@ -60,6 +66,10 @@ class NavigationSettings:
     target_altitude_m: float = 0.0
     magnetic_declination_deg: float = 0.0
     magnetic_inclination_deg: float = 60.0
+    #: Angle between the body's x axis and the velocity through the air in the steady glide,
+    #: deg, positive nose up (the canopy's rigging and trim): 0 on the point mass, whose body
+    #: axis is the air velocity; the rigid body's from :func:`.model.rigid_trim.rigid_trim`.
+    trim_angle_of_attack_deg: float = 0.0
 
 
 def compass_heading_rad(
@@ -102,6 +112,7 @@ class NavigationFilter:
         )
         self._declination = math.radians(settings.magnetic_declination_deg)
         self._inclination = math.radians(settings.magnetic_inclination_deg)
+        self._trim_aoa = math.radians(settings.trim_angle_of_attack_deg)
         self._air: Optional[tuple[float, float, float]] = None
 
     def set_air_estimate(self, airspeed_mps: float, wind_east_mps: float, wind_north_mps: float):
@@ -118,7 +129,11 @@ class NavigationFilter:
         path_angle = math.atan2(-r.velocity_up_mps, max(airspeed, 1e-3))
         course = math.atan2(r.velocity_east_mps - wind_e, r.velocity_north_mps - wind_n)
         heading, _ = compass_heading_rad(
-            r.magnetic_field_t, path_angle, self._inclination, self._declination, course
+            r.magnetic_field_t,
+            path_angle - self._trim_aoa,  # the nose's angle below the horizon
+            self._inclination,
+            self._declination,
+            course,
         )
         east, north = self._plane.en_m(r.latitude_deg, r.longitude_deg, r.altitude_m)
         height = pressure_altitude_m(r.static_pressure_pa) - self.settings.target_altitude_m

@@ -114,7 +114,7 @@ def guided_brakes(
     settings = dataclasses.replace(
         position, sensor_noise=True, target_latitude_deg=target[0], target_longitude_deg=target[1]
     )
-    navigation = navigation_settings(settings, inputs)
+    navigation = navigation_settings(settings, inputs, descent_model)
     flight = fly_guided(
         inputs, HomingController(navigation), where, settings,
         glide_duration_s=glide_duration_s, descent_model=descent_model,

@@ -20,13 +20,13 @@ from ..cli import ConfigError, ExitStatus, OneLineParser, refuse_existing_output
 from ..model import compiled
 from ..model.dynamics import snatch_tension_n, SnatchConstants, Stage
 from ..model.guided_solver import solve_guided
-from ..model.input_specs import check_descent_model, DESCENT_MODEL_DEFAULT, DESCENT_MODELS
+from ..model.input_specs import check_descent_model, DESCENT_MODEL_DEFAULT
 from ..model.parameters import GLIDE_DURATION_SPEC, InputError, OpeningInputs
 from ..model.rigid_stepper import RigidBodySample
 from ..model.solver import simulate_drop, SolverError
 from ..model.solver_outputs import solver_outputs
 from ..model.stepper import DropSample
-from ..model_options import add_input_options, input_overrides, number
+from ..model_options import add_descent_model_option, add_input_options, input_overrides, number
 from ..result_files import jsonable, write_csv
 from ..sensors.landing import landing_summary
 from ..sensors.telemetry import Telemetry, TELEMETRY_COLUMNS
@@ -75,14 +75,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_input_options(parser, 'model inputs (defaults: the validation case)')
     add_guided_options(parser)
-    parser.add_argument(
-        '--descent-model',
-        type=str,
-        default=DESCENT_MODEL_DEFAULT,
-        metavar='NAME',
-        help=f'the descent after full opening, one of {", ".join(DESCENT_MODELS)} '
-        '(docs/rigid_body.md; default %(default)s)',
-    )
+    add_descent_model_option(parser, DESCENT_MODEL_DEFAULT, DESCENT_MODEL_DEFAULT)
     parser.add_argument(
         '--glide-duration-s',
         type=str,

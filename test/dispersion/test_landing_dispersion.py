@@ -92,6 +92,7 @@ def rows(tmp_path: Path, out: str = 'out') -> list[dict]:
         ({'fixed': {'wing_span_m': 3.0}}, "'wing_span_m'"),
         ({'wind_profile': 'missing.csv'}, 'missing.csv'),
         ({'sensor_noise': 'yes'}, 'sensor_noise'),
+        ({'descent_model': 'six_dof'}, 'descent_model'),
     ],
 )
 def test_a_bad_configuration_is_refused_naming_the_entry(tmp_path, capsys, change, named):
@@ -109,19 +110,24 @@ def unguided_points(tmp_path: Path, out: str) -> np.ndarray:
     )
 
 
-def test_the_unguided_drift_is_the_turned_wind_times_one_flight_time(tmp_path):
+@pytest.mark.parametrize('descent_model', ['point_mass', 'rigid_body'])
+def test_the_unguided_drift_is_the_turned_wind_times_one_flight_time(tmp_path, descent_model):
     """In a uniform wind the motion through the air is the wind's free: a drop lands where it
     would in calm air, moved by the wind times the (same) flight time. So turned by r
     clockwise, a 3 m/s wind towards east moves every landing by one distance on the bearing
-    90 + r deg; and turning calm air changes nothing."""
+    90 + r deg; and turning calm air changes nothing. The rigid body (its plant, not the
+    guided solver) too: its air frame is inertial in a constant wind (rigid_body.md)."""
     scatter = {'wind_rotation_deg': {'uniform': [-180.0, 180.0]}}
     telemetry = dict(study()['telemetry'], wind_east_mps=0.0)
     calm = study(scatter=scatter, telemetry=telemetry, sensor_noise=False)
-    assert run(tmp_path, calm, 'calm')[0] == 0
+    model = ('--descent-model', descent_model)
+    assert run(tmp_path, calm, 'calm', *model)[0] == 0
     still = unguided_points(tmp_path, 'calm')
     assert np.ptp(still, axis=0).max() < 1e-6
     windy = study(scatter=scatter, telemetry=dict(telemetry, wind_east_mps=3.0))
-    assert run(tmp_path, windy, 'windy')[0] == 0
+    windy['descent_model'] = descent_model  # the config's key, as the option's
+    status, document = run(tmp_path, windy, 'windy')
+    assert status == 0 and document['descent_model'] == descent_model
     moved = unguided_points(tmp_path, 'windy') - still[0]
     turns = np.array([float(r['wind_rotation_deg']) for r in rows(tmp_path, 'windy')])
     distance = np.hypot(*moved.T)
@@ -214,6 +220,13 @@ def test_two_worker_processes_land_every_draw_where_one_does(tmp_path):
 def test_a_bad_jobs_count_is_refused(tmp_path, capsys, jobs):
     assert run(tmp_path, study(), 'out', '--jobs', jobs)[0] == 2
     assert '--jobs' in capsys.readouterr().err
+    assert not (tmp_path / 'out').exists()
+
+
+def test_a_bad_descent_model_option_is_refused(tmp_path, capsys):
+    assert run(tmp_path, study(), 'out', '--descent-model', 'six_dof')[0] == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "descent_model = 'six_dof'" in err, err
     assert not (tmp_path / 'out').exists()
 
 

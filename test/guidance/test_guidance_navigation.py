@@ -94,3 +94,34 @@ def test_filter_in_a_steady_turn():
     assert (nav.east_m, nav.north_m) == pytest.approx((east, north), abs=1e-6)
     assert nav.height_m == pytest.approx(h - 400.0, abs=1e-6)
     assert nav.gliding
+
+
+@pytest.mark.parametrize('heading_deg', [0.0, 90.0, 150.0, 270.0])
+def test_filter_levels_a_canopy_flying_at_its_trim_angle_of_attack(heading_deg):
+    """The rigid body's nose is its angle of attack above the air path (17 deg down, 18.3 deg
+    of angle of attack: 1.3 deg nose up): told its trim angle of attack, the filter reads the
+    heading; levelled by the path angle alone (the point mass's body) it was 3 to 64 deg off
+    at every heading but magnetic south, and read south for the headings around it (the
+    rigid body's 959 m mean miss)."""
+    plane = LocalTangentPlane(47.4, 8.5)
+    airspeed, path, aoa = 7.1, math.radians(16.95), 18.3
+    sink = airspeed * math.tan(path)
+    psi = math.radians(heading_deg)
+    from parafoil_sim.model.atmosphere import pressure_pa
+
+    lat, lon = plane.geodetic_deg(0.0, 0.0, 500.0)
+    readings = NavigationInputs(0.0, lat, lon, 500.0, airspeed * math.sin(psi),
+                                airspeed * math.cos(psi), -sink,
+                                field_body(psi, path - math.radians(aoa), 0.0),
+                                float(pressure_pa(500.0)), 'gliding')  # fmt: skip
+    errors = {}
+    for told in (aoa, 0.0):
+        settings = NavigationSettings(47.4, 8.5, magnetic_declination_deg=3.0,
+                                      magnetic_inclination_deg=63.5,
+                                      trim_angle_of_attack_deg=told)  # fmt: skip
+        nav_filter = NavigationFilter(settings)
+        nav_filter.set_air_estimate(airspeed, 0.0, 0.0)
+        heading = nav_filter.update(readings).heading_rad
+        errors[told] = abs(math.remainder(heading - psi, 2 * math.pi))
+    assert errors[aoa] < 1e-6
+    assert math.degrees(errors[0.0]) > 20.0

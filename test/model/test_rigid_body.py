@@ -22,6 +22,7 @@ from parafoil_sim.model.parameters import InputError
 from parafoil_sim.model.plant import make_plant
 from parafoil_sim.model.rigid_body import RigidConstants, TRUTH_RISER_FORCE
 from parafoil_sim.model.rigid_stepper import RigidBodySample, RigidBodyStepper
+from parafoil_sim.model.rigid_trim import rigid_trim
 from parafoil_sim.model.stepper import DEFAULT_STEP_S
 
 G = 9.80665  # m/s^2, standard gravity (3rd CGPM, 1901)
@@ -406,3 +407,25 @@ def test_the_loads_ground_velocity_is_the_rate_of_its_position_and_the_risers_ho
     riser = sample.truth[TRUTH_RISER_FORCE]
     assert riser == pytest.approx(body.load_mass * frd - drag, rel=1e-12)
     assert sample.opening_force_n == pytest.approx(np.linalg.norm(riser), rel=1e-12)
+
+
+# --- The trim (model/rigid_trim.py) ------------------------------------------------------
+
+
+def test_the_trim_is_where_the_oracle_settles():
+    # fsolve of the steady glide against the oracle's body, flown 90 s from off the trim:
+    # the angles hold at any mass, area and altitude, the speed goes as sqrt(loading / rho)
+    inputs = OpeningInputs()
+    trim = rigid_trim(inputs, altitude_m=1000.0)
+    x0 = np.zeros(12)
+    x0[2], x0[6], x0[8] = -2000.0, 7.0, 2.0
+    _, x, _, _ = rigid_body_oracle.fly(inputs.as_dict(), x0, 0.0, 90.0)
+    # to 3e-4 rad (0.02 deg): a body sinking into denser air is slowed, never quite steady
+    assert x[4] == pytest.approx(trim.pitch_rad, abs=3e-4)
+    assert math.atan2(x[8], x[6]) == pytest.approx(trim.angle_of_attack_rad, abs=3e-4)
+    rho_ratio = density(-x[2]) / density(1000.0)
+    assert np.linalg.norm(x[6:9]) * math.sqrt(rho_ratio) == pytest.approx(
+        trim.airspeed_mps, rel=1e-4
+    )
+    smaller = rigid_trim(OpeningInputs(load_mass_kg=100.0, canopy_area_m2=40.0), 5000.0)
+    assert smaller.path_angle_rad == pytest.approx(trim.path_angle_rad, abs=1e-9)
