@@ -14,7 +14,7 @@ from .guided import GuidedInputs, GuidedSample
 from .guided_stepper import GuidedStepper
 from .input_specs import check_descent_model, DESCENT_MODEL_DEFAULT
 from .kinematics import KinematicsSource
-from .parameters import InputError, OpeningInputs
+from .parameters import OpeningInputs
 from .rigid_stepper import RigidBodyStepper
 from .stepper import GLIDE_STEP_S
 
@@ -68,19 +68,9 @@ def make_plant(
     """The plant of one drop: steps of ``opening_step_s`` through the opening, then the glide's.
 
     The glide step is the stepper's (:data:`.stepper.GLIDE_STEP_S`); ``descent_model`` one of
-    :data:`.input_specs.DESCENT_MODELS`.
-
-    Raises
-    ------
-    InputError
-        A reefed drop with the rigid body (which starts from the point mass at the inputs'
-        t_f2, unknown before disreef).
+    :data:`.input_specs.DESCENT_MODELS`. The rigid body starts at the flown t_f2 (a reefed
+    drop's from its disreef on, :attr:`Plant.t_f2_s`).
     """
     if check_descent_model(descent_model) == 'rigid_body':
-        if inputs.reefing_drag_area_ratio > 0.0:  # it starts at inputs.t_f2_s, unknown then
-            raise InputError(
-                f'reefing_drag_area_ratio = {inputs.reefing_drag_area_ratio:g}: the rigid body'
-                ' does not fly after a reefed stage yet'
-            )
         return RigidBodyStepper(inputs, guided, step_s=opening_step_s, glide_step_s=GLIDE_STEP_S)
     return GuidedStepper(inputs, guided, step_s=opening_step_s, glide_step_s=GLIDE_STEP_S)

@@ -1,9 +1,10 @@
 """One rigid-body drop stepped in simulated time: the second plant of the flight loop.
 
 :class:`RigidBodyStepper` flies the opening as the point mass does (a
-:class:`.guided_stepper.GuidedStepper`, the paper's model) and, from just after full
-opening (t_f2 belongs to filling), the body of :mod:`.rigid_body` from the point mass's
-state at t_f2 (:func:`start_state`): fixed
+:class:`.guided_stepper.GuidedStepper`, the paper's model, a reefed stage included) and,
+from just after full opening as flown (t_f2 belongs to filling; a reefed drop's is known at
+disreef), the body of :mod:`.rigid_body` from the point mass's state at t_f2
+(:func:`start_state`): fixed
 RK4 steps (:func:`.rigid_body.rigid_advance`, compiled by :mod:`.compiled`), cut at a row of
 the wind profile and at touchdown of the load, ending exactly on the requested time. Its
 :attr:`~RigidBodyStepper.kinematics` is the truth the sensors read, from the body's own
@@ -169,8 +170,12 @@ class RigidBodyStepper:
 
     @property
     def t_f2_s(self) -> float:
-        """End of filling, s: the inputs' (the body flies no reefed drop, ``make_plant``)."""
-        return self.inputs.t_f2_s
+        """End of filling as flown, s: the point mass's; the body starts just after it.
+
+        A reefed drop's is infinite until disreef t_r1, its airspeed there then setting t_d and
+        t_f2.
+        """
+        return self.opening.t_f2_s
 
     @property
     def landed(self) -> bool:
@@ -191,9 +196,12 @@ class RigidBodyStepper:
         if not math.isfinite(t_s):
             raise ValueError(f'target time {t_s} is not finite')
         if self._y is None:
-            t_f2 = self.inputs.t_f2_s
             before = self.opening.steps_taken
-            self.opening.advance_to(min(float(t_s), t_f2))
+            if math.isinf(self.opening.t_f2_s):  # a reefed drop: t_f2 is known at disreef t_r1
+                self.opening.advance_to(min(float(t_s), self.opening.kinematics.constants.t_r1_s))
+            t_f2 = self.opening.t_f2_s
+            if not self.opening.landed:
+                self.opening.advance_to(min(float(t_s), t_f2))
             self.steps_taken += self.opening.steps_taken - before
             if self.opening.landed or float(t_s) <= t_f2:  # t_f2 itself belongs to filling
                 return self.opening.sample()

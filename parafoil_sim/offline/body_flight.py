@@ -16,8 +16,6 @@ from dataclasses import asdict, dataclass, fields
 import math
 from typing import Optional
 
-import numpy as np
-
 from ..flight_loop import Flight, FlightStep
 from ..model.guided import BrakeSchedule, GuidedInputs, GuidedSample
 from ..model.guided_solver import GuidedFlight
@@ -158,23 +156,31 @@ def fly_plant(
 
     Each row of the schedule is a tick of its own (the plant holds its command from there,
     acting from full opening); the steps kept are those on the grid ``0, output_step_s, ...``
-    before the end, and the last.
+    before the end, and the last. The end is the flown t_f2 plus the glide: a reefed drop's
+    is known from disreef on, so the ticks are taken one at a time.
     """
     flight = Flight(inputs, settings, guided, descent_model=descent_model)
-    end_s = inputs.t_f2_s + glide_duration_s
-    grid = [*np.arange(0.0, end_s, output_step_s).tolist(), end_s]
     rows = [row for row in zip(brakes.time_s, brakes.left, brakes.right, strict=True)]
-    stops = sorted({*grid, *(t for t, _, _ in rows if t < end_s)})
-    kept = set(grid)
     steps = []
     row = 0
-    for tick, t_s in enumerate(stops):
+    grid = 0  # the next point of the grid, grid * output_step_s
+    tick = 0
+    while True:
+        end_s = flight.t_f2_s + glide_duration_s
+        on_grid = grid * output_step_s
+        t_s = min(on_grid, end_s)
+        if row < len(rows) and rows[row][0] < t_s:
+            t_s = rows[row][0]  # a row's own tick, off the grid
         step = flight.step(t_s, tick)
+        tick += 1
         while row < len(rows) and rows[row][0] <= t_s:
             flight.plant.set_command(rows[row][1], rows[row][2])
             row += 1
-        if t_s in kept or flight.plant.landed:
+        kept = t_s == on_grid or t_s == end_s
+        if t_s == on_grid:
+            grid += 1
+        if kept or flight.plant.landed:
             steps.append(step)
-        if flight.plant.landed:
+        if flight.plant.landed or t_s >= flight.t_f2_s + glide_duration_s:
             break
     return PlantFlight(flight, tuple(steps))

@@ -273,12 +273,32 @@ def test_the_flight_loop_ends_a_reefed_drop_at_its_flown_t_f2():
     assert result.final.time_s == pytest.approx(flight.t_f2_s + 2.0, abs=1e-9)
 
 
-def test_the_rigid_body_refuses_a_reefed_drop():
-    """It starts from the point mass at the inputs' t_f2, infinite for a reefed drop."""
+def test_the_rigid_body_flies_after_a_reefed_stage():
+    """It starts at the flown t_f2 (known at disreef) from the point mass's state there, and
+    flies on as the rigid-body oracle does from that state (make_plant refused it before)."""
+    import rigid_body_oracle
+
     from parafoil_sim.model.plant import make_plant
 
-    with pytest.raises(InputError, match='the rigid body does not fly after a reefed stage'):
-        make_plant(OpeningInputs(**REEFED), GuidedInputs(), 1e-3, 'rigid_body')
+    inputs = OpeningInputs(**REEFED)
+    plant = make_plant(inputs, GuidedInputs(), 1e-3, 'rigid_body')
+    assert math.isinf(plant.t_f2_s)  # until disreef
+    point_mass = GuidedStepper(inputs, GuidedInputs(), 1e-3)
+    point_mass.advance_to(point_mass.kinematics.constants.t_r1_s)
+    t_f2 = point_mass.t_f2_s
+    assert abs(t_f2 - _oracle('validation, 10 % for 3 s')['t_f2']) <= TIME_S
+    at_f2 = point_mass.advance_to(t_f2)
+    assert plant.advance_to(t_f2) == at_f2  # the opening is the point mass's, to the bit
+    assert plant.t_f2_s == t_f2
+    end = plant.advance_to(t_f2 + 20.0)
+    v, theta = at_f2.velocity_mps, at_f2.path_angle_rad
+    x0 = np.zeros(12)
+    x0[:3] = at_f2.north_m, at_f2.east_m, -at_f2.altitude_m
+    x0[5], x0[6], x0[8] = at_f2.heading_rad, v * math.cos(theta), v * math.sin(theta)
+    _, x, _, _ = rigid_body_oracle.fly(inputs.as_dict(), x0, t_f2, t_f2 + 20.0)
+    assert not end.landed and end.time_s == t_f2 + 20.0
+    position = (end.north_m, end.east_m, -end.altitude_m)
+    assert np.max(np.abs(np.array(position) - x[:3])) < 1e-3  # the contract's 0.1 m, and less
 
 
 def test_the_oracle_resolves_its_own_peaks():
