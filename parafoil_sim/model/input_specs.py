@@ -99,7 +99,7 @@ def _spec(name, default, lower, upper, unit, description, lower_open=False, uppe
 #: Every model input, in the order of the paper's tables. Each bound has a physical reason
 #: (the comment above it) and together they keep every drop finite and computable: with the
 #: wing-loading bound below, the fastest rate of the equations, rho_0 v_k (CA)_D / M, stays
-#: below 400 /s (300 m/s, CD 2 on 2 kg/m^2) and each stage lasts 0.3 ms to 250 s, so every
+#: below 750 /s (300 m/s, CD 2 on 1 kg/m^2) and each stage lasts 0.3 ms to 250 s, so every
 #: drop ends (test/model/test_input_domain.py).
 INPUT_SPECS: tuple[InputSpec, ...] = (
     # 1 kg: the smallest payloads that ram-air parafoils carry (sondes, small drones); 20 t:
@@ -274,10 +274,12 @@ INPUT_SPECS: tuple[InputSpec, ...] = (
 )
 
 #: Wing loading (load_mass_kg + parafoil_mass_kg) / canopy_area_m2, kg/m^2: ram-air systems
-#: fly between about 3 (paragliders; the paper's case is 3.3) and 25 (heavy cargo); [2, 50]
-#: leaves margin both sides. The one bound on a combination of inputs: 1 kg under 2000 m^2
-#: falls at 6 cm/s, where the equations are stiff and the fixed-step engines diverge.
-WING_LOADING_BOUNDS_KGPM2 = (2.0, 50.0)
+#: fly between about 1.5 (Yakimenko's small airdrop system, 2.2 kg under 1.5 m^2, whose
+#: coefficients the rigid body takes; paragliders 3, the paper's case 3.3) and 25 (heavy
+#: cargo); [1, 50] leaves margin both sides. The one bound on a combination of inputs: 1 kg
+#: under 2000 m^2 falls at 6 cm/s, where the equations are stiff and the fixed-step engines
+#: diverge; at 1 kg/m^2 the glide is still some 4 m/s (test/model/test_input_domain.py).
+WING_LOADING_BOUNDS_KGPM2 = (1.0, 50.0)
 
 
 def check_wing_loading(total_mass_kg: Any, canopy_area_m2: Any) -> None:
