@@ -52,9 +52,12 @@ CASES = [
     ('validation', {}, 1e-3),
     *[(name, values, 2e-3) for name, values in _table3()],
     # the corners of the input box: heaviest load at the highest wing loading (50 kg/m^2),
-    # light loads at the lowest (2 kg/m^2), the smallest and the largest canopy
+    # light loads at the lowest (1 kg/m^2 since issue 26; 2 before), Yakimenko's small system
+    # (2.2 kg under 1.5 m^2), the smallest and the largest canopy
     ('heavy-20000kg', {'load_mass_kg': 20000.0, 'canopy_area_m2': 400.0}, 1e-3),
     ('light-20kg', {'load_mass_kg': 20.0, 'canopy_area_m2': 10.0}, 5e-4),
+    ('lightest-10kg-1kgpm2', {'load_mass_kg': 10.0, 'canopy_area_m2': 10.0}, 5e-4),
+    ('yakimenko-2.2kg', {'load_mass_kg': 2.2, 'canopy_area_m2': 1.5}, 5e-4),
     ('parafoil-2000kg', {'parafoil_mass_kg': 2000.0}, 1e-3),
     ('small-area-0.5m2', {'canopy_area_m2': 0.5, 'load_mass_kg': 10.0}, 1e-3),
     ('large-area-2000m2', {'canopy_area_m2': 2000.0, 'load_mass_kg': 4000.0}, 5e-4),

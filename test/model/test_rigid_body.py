@@ -7,7 +7,6 @@ from Yakimenko's small system.
 """
 
 import math
-import types
 
 import numpy as np
 from oracle import density
@@ -240,11 +239,9 @@ def test_the_swing_after_the_opening_shows_in_the_pitch_rate():
 
 
 def _yakimenko():
-    """The spec's defaults on 2.2 kg under 1.5 m^2 (1.47 kg/m^2: below the point mass's
-    wing-loading bound of 2, so built from the names, not as OpeningInputs)."""
-    values = OpeningInputs().as_dict()
-    values.update(load_mass_kg=2.2, parafoil_mass_kg=0.0, canopy_area_m2=1.5)
-    return RigidConstants.from_inputs(types.SimpleNamespace(**values))
+    """The spec's defaults on 2.2 kg under 1.5 m^2 (1.47 kg/m^2: inside the wing-loading
+    bound since issue 26, below its old 2)."""
+    return RigidConstants.from_inputs(OpeningInputs(load_mass_kg=2.2, canopy_area_m2=1.5))
 
 
 @pytest.fixture(scope='module')

@@ -165,11 +165,12 @@ def test_the_glide_bounds_themselves_are_accepted(venv_bin, tmp_path):
 
 
 def test_a_wing_loading_just_over_its_bound_shows_why():
-    """On main: ``= 50 kg/m^2 is outside [2, 50]``, a refusal that reads like a contradiction."""
+    """On main: ``= 50 kg/m^2 is outside [2, 50]``, a refusal that reads like a contradiction
+    (the lower bound is 1 since issue 26)."""
     area = 60.0
     mass = 50.00000000000001 * area
     assert mass / area > 50.0
-    with pytest.raises(InputError, match=r'= 50\.00000000000001 kg/m\^2 is outside \[2, 50\]'):
+    with pytest.raises(InputError, match=r'= 50\.00000000000001 kg/m\^2 is outside \[1, 50\]'):
         OpeningInputs(load_mass_kg=mass, canopy_area_m2=area)
 
 
