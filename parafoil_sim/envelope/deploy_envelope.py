@@ -31,6 +31,7 @@ from ..cli import (
     run_tool,
     UsageError,
 )
+from ..model.input_specs import check_descent_model, DESCENT_MODEL_DEFAULT
 from ..model.outputs import GLIDE_BAND_DEG
 from ..model.parameters import (
     DEFAULT_GLIDE_DURATION_S,
@@ -39,7 +40,7 @@ from ..model.parameters import (
     OpeningInputs,
     SPECS_BY_NAME,
 )
-from ..model_options import add_input_options, input_overrides, number
+from ..model_options import add_descent_model_option, add_input_options, input_overrides, number
 from ..result_files import write_csv, write_results_whole
 from .search import altitude_ladder_m, Envelope, find_envelope, TOLERANCE_M
 
@@ -109,6 +110,7 @@ def build_parser() -> argparse.ArgumentParser:
         help='simulated time after full opening in which the glide must settle, s, in '
         f'{GLIDE_DURATION_SPEC.bound_text()} (default %(default)s)',
     )
+    add_descent_model_option(parser, DESCENT_MODEL_DEFAULT, DESCENT_MODEL_DEFAULT)
     add_input_options(parser, 'model inputs held (defaults: the validation case)')
     add_out_option(parser, None)
     parser.add_argument('--no-progress', action='store_true', help='no progress bar on stderr')
@@ -139,9 +141,17 @@ def record(envelope: Envelope) -> dict:
         'glide_duration_s': envelope.glide_duration_s,
         'glide_band_deg': GLIDE_BAND_DEG,
         'tolerance_m': TOLERANCE_M,
+        'descent_model': envelope.descent_model,
         'criterion': 'lowest deploy altitude (plus margin_m) at which time_to_glide_s is '
         'defined: fully open and within glide_band_deg of atan((CA)_D,s / (CA)_L,s) from then '
-        'to the end of the glide window, above the ground (docs/outputs.md); null: no altitude '
+        'to the end of the glide window, above the ground (docs/outputs.md)'
+        + (
+            '; rigid_body: the path angle of the centre of mass through the air, about the '
+            "steady glide angle of the body's trim (docs/envelope.md)"
+            if envelope.descent_model == 'rigid_body'
+            else ''
+        )
+        + '; null: no altitude '
         f'up to {altitude_ladder_m(envelope.base.ground_altitude_m)[-1]:g} m does',
         'evaluations': envelope.evaluations,
         'seconds': envelope.seconds,
@@ -226,6 +236,7 @@ def _run(args: argparse.Namespace) -> int:
     )
     margin = MARGIN_SPEC.check(number(MARGIN_SPEC.name, args.margin_m))
     glide = GLIDE_DURATION_SPEC.check(number(GLIDE_DURATION_SPEC.name, args.glide_duration_s))
+    descent_model = check_descent_model(args.descent_model)
     refuse_results_dir(args.out, RESULT_FILES)
     cells = len(speeds) * len(angles) * len(masses)
     # a bound on the drops: every rung of the ladder, then a bisection of the widest bracket
@@ -245,6 +256,7 @@ def _run(args: argparse.Namespace) -> int:
             margin_m=margin,
             glide_duration_s=glide,
             progress=bar.update if bar is not None else None,
+            descent_model=descent_model,
         )
     finally:
         if bar is not None:

@@ -14,17 +14,28 @@ reaches the glide has none (None): its path angle does not settle within the gli
 The search assumes that reaching the glide does not come and go with the altitude: above the
 lowest altitude, the altitude lost to the glide changes only through the air density, a few
 per cent per kilometre. Pure: numpy and the model, no command-line or plotting code.
+
+With ``descent_model = rigid_body`` the glide after full opening is the rigid body's
+(:func:`rigid_glide_reached`): the same criterion on the path angle of its centre of mass
+through the air, about the steady glide angle of its trim (:func:`.model.rigid_trim.rigid_trim`),
+each drop flown on its plant (the batch flies the point mass only).
 """
 
 from dataclasses import dataclass
 import itertools
+import math
 import time
 from typing import Callable, Optional, Sequence
 
 import numpy as np
 
 from ..model.batch import drop_outputs
+from ..model.input_specs import check_descent_model, DESCENT_MODEL_DEFAULT
+from ..model.outputs import GLIDE_BAND_DEG
 from ..model.parameters import DEFAULT_GLIDE_DURATION_S, OpeningInputs, SPECS_BY_NAME
+from ..model.rigid_body import climb_rate_mps, load_altitude_m
+from ..model.rigid_stepper import RigidBodyStepper, start_state
+from ..model.rigid_trim import rigid_trim
 
 #: Width to which each altitude bracket is bisected, m.
 TOLERANCE_M = 0.5
@@ -66,6 +77,7 @@ class Envelope:
     glide_duration_s: float
     evaluations: int
     seconds: float
+    descent_model: str = DESCENT_MODEL_DEFAULT
 
     def altitude_grid(self, mass_kg: float) -> np.ndarray:
         """Minimum altitudes of one load mass as (angles, speeds), NaN where there is none."""
@@ -93,12 +105,35 @@ def altitude_ladder_m(ground_altitude_m: float = 0.0) -> tuple[float, ...]:
 
 
 def glide_reached(
-    rows: np.ndarray, altitudes_m: np.ndarray, base: OpeningInputs, glide_duration_s: float
+    rows: np.ndarray,
+    altitudes_m: np.ndarray,
+    base: OpeningInputs,
+    glide_duration_s: float,
+    descent_model: str = DESCENT_MODEL_DEFAULT,
 ) -> np.ndarray:
     """True for each drop (row: mass, speed, angle) that reaches its glide above the ground.
 
-    ``altitudes_m`` are above the ground (``base.ground_altitude_m``).
+    ``altitudes_m`` are above the ground (``base.ground_altitude_m``); the point mass's on the
+    batch, the rigid body's drop by drop (:func:`rigid_glide_reached`).
     """
+    if check_descent_model(descent_model) == 'rigid_body':
+        glide_rad = rigid_trim(base).path_angle_rad  # the same for every cell (its docstring)
+        return np.array(
+            [
+                rigid_glide_reached(
+                    base.replace(
+                        load_mass_kg=float(mass),
+                        deploy_speed_mps=float(speed),
+                        deploy_angle_deg=float(angle),
+                        deploy_altitude_m=base.ground_altitude_m + float(altitude),
+                    ),
+                    glide_rad,
+                    glide_duration_s,
+                )
+                for (mass, speed, angle), altitude in zip(rows, altitudes_m, strict=True)
+            ],
+            dtype=bool,
+        )
     x = np.column_stack([rows, base.ground_altitude_m + altitudes_m])
     outputs = drop_outputs(
         x,
@@ -110,6 +145,41 @@ def glide_reached(
     return ~outputs.undefined('time_to_glide_s')
 
 
+def rigid_glide_reached(inputs: OpeningInputs, glide_rad: float, glide_duration_s: float) -> bool:
+    """True if the rigid body of ``inputs`` reaches its glide above the ground.
+
+    The opening on the plant (:class:`.rigid_stepper.RigidBodyStepper`) to the flown t_f2 (a
+    drop that lands first does not reach it); from there the body with the ground taken away
+    (the criterion is of the flight, as the point mass's: docs/outputs.md), in its steps, to
+    the end of the window. t_g is the first step after the last one whose path angle (of O's
+    velocity through the air) lies more than GLIDE_BAND_DEG from ``glide_rad``; reached if
+    there is one and the load is above the ground there.
+    """
+    plant = RigidBodyStepper(inputs)
+    if math.isinf(plant.t_f2_s):  # a reefed drop: its t_f2 is known at disreef
+        plant.advance_to(plant.opening.kinematics.constants.t_r1_s)
+    sample = plant.advance_to(plant.t_f2_s)
+    if sample.landed:
+        return False
+    constants = plant.constants._replace(ground_altitude_m=-math.inf)
+    band = math.radians(GLIDE_BAND_DEG)
+    t, y, end_s = plant.t_f2_s, start_state(sample), plant.t_f2_s + glide_duration_s
+    step_s = plant.glide_step_s
+    load_at_glide_m = None  # W's altitude at t_g, None while the path angle is out of band
+    while t < end_s:
+        t, y, _, _ = plant.engine.rigid_advance(
+            t, y, False, min(t + step_s, end_s), step_s, constants, plant.guided_constants,
+            0.0, 0.0,
+        )  # fmt: skip
+        speed = math.sqrt(y[6] * y[6] + y[7] * y[7] + y[8] * y[8])
+        path = math.asin(min(max(-climb_rate_mps(y) / speed, -1.0), 1.0))
+        if abs(path - glide_rad) > band:
+            load_at_glide_m = None
+        elif load_at_glide_m is None:
+            load_at_glide_m = load_altitude_m(y, constants)
+    return load_at_glide_m is not None and load_at_glide_m > inputs.ground_altitude_m
+
+
 def find_envelope(
     speeds_mps: Sequence[float],
     angles_deg: Sequence[float],
@@ -118,12 +188,15 @@ def find_envelope(
     margin_m: float = 0.0,
     glide_duration_s: float = DEFAULT_GLIDE_DURATION_S,
     progress: Optional[Callable[[int], None]] = None,
+    descent_model: str = DESCENT_MODEL_DEFAULT,
 ) -> Envelope:
     """The lowest deploy altitude of every cell, plus ``margin_m``.
 
     The cells' inputs are checked first (:class:`.InputError` names the input and the cell).
-    ``progress`` is called with the number of drops of each batch run.
+    ``progress`` is called with the number of drops of each batch run; ``descent_model`` is
+    the glide's (:func:`glide_reached`).
     """
+    check_descent_model(descent_model)
     started = time.perf_counter()
     grid = list(itertools.product(masses_kg, speeds_mps, angles_deg))
     for mass, speed, angle in grid:  # every cell a valid drop (bounds, wing loading)
@@ -135,7 +208,7 @@ def find_envelope(
 
     def run(index, altitudes):
         nonlocal evaluations
-        reached = glide_reached(rows[index], altitudes, base, glide_duration_s)
+        reached = glide_reached(rows[index], altitudes, base, glide_duration_s, descent_model)
         evaluations += len(index)
         if progress is not None:
             progress(len(index))
@@ -175,4 +248,5 @@ def find_envelope(
         glide_duration_s=float(glide_duration_s),
         evaluations=evaluations,
         seconds=time.perf_counter() - started,
+        descent_model=descent_model,
     )

@@ -2,13 +2,19 @@
 
 import csv
 import json
+import math
 import os
 import subprocess
 
+import numpy as np
 from paths import REPO
 import pytest
+import rigid_body_oracle
 
 from parafoil_sim.envelope.search import find_envelope, TOLERANCE_M
+from parafoil_sim.model.guided import GuidedInputs
+from parafoil_sim.model.guided_stepper import GuidedStepper
+from parafoil_sim.model.outputs import GLIDE_BAND_DEG
 from parafoil_sim.model.parameters import OpeningInputs
 from parafoil_sim.model.solver import simulate_drop
 from parafoil_sim.model.solver_outputs import solver_outputs
@@ -58,6 +64,56 @@ def test_trends(envelope):
             assert at[(400.0, speed, angle)] > at[(200.0, speed, angle)]
             assert at[(200.0, 30.0, angle)] > at[(200.0, 50.0, angle)]
             assert at[(200.0, speed, 30.0)] > at[(200.0, speed, 0.0)]
+
+
+def oracle_path_angle(x: np.ndarray) -> np.ndarray:
+    """Path angle below the horizon of the oracle's states (columns), rad."""
+    out = []
+    for state in x.T:
+        velocity = rigid_body_oracle.euler_matrix(*state[3:6]) @ state[6:9]
+        out.append(math.asin(velocity[2] / np.linalg.norm(velocity)))
+    return np.array(out)
+
+
+def oracle_glide_entry_m(inputs: OpeningInputs, glide_rad: float, window_s: float) -> float:
+    """Height of the load above the ground where the oracle's body enters the band for good.
+
+    The opening is the point mass's (the guided stepper, held to its own oracle elsewhere);
+    from t_f2 the rigid-body oracle, continued below the ground, sampled every 0.5 ms.
+    """
+    at_f2 = GuidedStepper(inputs, GuidedInputs(), 1e-3).advance_to(inputs.t_f2_s)
+    assert not at_f2.landed
+    v, theta = at_f2.velocity_mps, at_f2.path_angle_rad
+    x0 = np.zeros(12)
+    x0[:3] = at_f2.north_m, at_f2.east_m, -at_f2.altitude_m
+    x0[5], x0[6], x0[8] = at_f2.heading_rad, v * math.cos(theta), v * math.sin(theta)
+    below = {**inputs.as_dict(), 'ground_altitude_m': -1000.0}
+    t_f2 = inputs.t_f2_s
+    _, _, pieces, body = rigid_body_oracle.fly(below, x0, t_f2, t_f2 + window_s)
+    times = np.linspace(t_f2, t_f2 + window_s, int(window_s / 5e-4) + 1)
+    x = pieces[0].sol(times)
+    outside = np.abs(oracle_path_angle(x) - glide_rad) > math.radians(GLIDE_BAND_DEG)
+    assert not outside[-1]
+    entry = np.flatnonzero(outside)[-1] + 1
+    return body.load_altitude(x[:, entry]) - inputs.ground_altitude_m
+
+
+def test_the_rigid_bodys_altitude_is_where_the_oracles_body_enters_its_glide():
+    """descent_model = rigid_body: the criterion on the body's path angle about its trim's.
+    The oracle's body, flown from the same full opening at the altitude found, enters the band
+    for good with its load less than the bracket (0.5 m) above the ground: its trim from its
+    own flight settled (120 s), its entry to 0.5 ms against the search's 20 ms steps."""
+    cell = find_envelope((40.0,), (15.0,), (200.0,), OpeningInputs(), descent_model='rigid_body')
+    (found,) = cell.cells
+    assert cell.descent_model == 'rigid_body' and found.min_altitude_m is not None
+    x0 = np.zeros(12)
+    x0[2], x0[6], x0[8] = -2000.0, 7.0, 2.0
+    _, settled, _, _ = rigid_body_oracle.fly(OpeningInputs().as_dict(), x0, 0.0, 120.0)
+    glide_rad = oracle_path_angle(settled[:, None])[0]
+    assert math.degrees(glide_rad) == pytest.approx(16.95, abs=0.01)  # docs/rigid_body.md
+    inputs = OpeningInputs(deploy_angle_deg=15.0, deploy_altitude_m=found.min_altitude_m)
+    # 20 ms steps of about 2.4 m/s of sink, the trims 0.02 deg apart: within 0.1 m of (0, 0.5]
+    assert -0.1 < oracle_glide_entry_m(inputs, glide_rad, 10.0) < TOLERANCE_M + 0.1
 
 
 def run(venv_bin, *args):
@@ -125,6 +181,7 @@ def test_unreachable_cells_are_null_and_blank(venv_bin, tmp_path):
         (('--deploy-speed-mps', '40'), 'use --deploy-speeds-mps'),
         (('--deploy-altitude-m', '40'), 'it is what the envelope finds'),
         (('--load-mass-kg', '100', '--load-masses-kg', '100,200'), 'not both'),
+        (('--descent-model', 'six_dof'), "descent_model = 'six_dof' is not one of"),
     ],
 )
 def test_bad_input_is_refused_with_nothing_written(venv_bin, tmp_path, args, message):
