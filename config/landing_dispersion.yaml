@@ -6,6 +6,7 @@ controller: parafoil_sim.guidance.controller:HomingController  # or your own mod
 control_rate_hz: 10.0
 glide_duration_s: 600.0
 sensor_noise: true
+descent_model: point_mass  # or rigid_body (docs/rigid_body.md); --descent-model overrides
 # The nominal drop: the release point (the node's default, PX4 SITL home), the heading, the
 # wind and the target, 420 m east and 430 m south of the release point.
 telemetry:
