@@ -119,12 +119,13 @@ def test_the_unguided_drift_is_the_turned_wind_times_one_flight_time(tmp_path, d
     guided solver) too: its air frame is inertial in a constant wind (rigid_body.md)."""
     scatter = {'wind_rotation_deg': {'uniform': [-180.0, 180.0]}}
     telemetry = dict(study()['telemetry'], wind_east_mps=0.0)
-    calm = study(scatter=scatter, telemetry=telemetry, sensor_noise=False)
+    samples = 6 if descent_model == 'point_mass' else 3  # three turns of the wind suffice
+    calm = study(scatter=scatter, telemetry=telemetry, sensor_noise=False, samples=samples)
     model = ('--descent-model', descent_model)
     assert run(tmp_path, calm, 'calm', *model)[0] == 0
     still = unguided_points(tmp_path, 'calm')
     assert np.ptp(still, axis=0).max() < 1e-6
-    windy = study(scatter=scatter, telemetry=dict(telemetry, wind_east_mps=3.0))
+    windy = study(scatter=scatter, telemetry=dict(telemetry, wind_east_mps=3.0), samples=samples)
     windy['descent_model'] = descent_model  # the config's key, as the option's
     status, document = run(tmp_path, windy, 'windy')
     assert status == 0 and document['descent_model'] == descent_model
