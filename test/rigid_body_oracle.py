@@ -6,8 +6,10 @@ time, ended by an event where the load reaches the ground. The density is the or
 (test/oracle.py, its own 1976 troposphere). Only a constant wind: the air frame is inertial.
 
 State ``x = (north, east, down, phi, theta, psi, u, v, w, p, q, r)``: the centre of mass O
-in world NED, the Z-Y-X Euler angles, the velocity through the air and the rates in body
-FRD. Inputs are a plain dict of the spec's names (``DEFAULTS``).
+in world NED, the Z-Y-X Euler angles (integrated as such: the oracle holds away from 90 deg
+of pitch), the velocity through the air and the rates in body FRD. Inputs are a plain dict
+of the spec's names (``DEFAULTS``). :func:`oracle_state` reads the package's state (its
+attitude a quaternion) into this one, by its own formulas.
 """
 
 import math
@@ -44,6 +46,78 @@ DEFAULTS = {
 
 RTOL = 1e-11
 ATOL = 1e-10
+
+
+def euler_rates(angles, omega):
+    """d(phi, theta, psi)/dt of the Z-Y-X angles at body rates ``omega = (p, q, r)``."""
+    phi, theta, _ = angles
+    p, q, r = omega
+    return np.array(
+        [
+            p + math.tan(theta) * (q * math.sin(phi) + r * math.cos(phi)),
+            q * math.cos(phi) - r * math.sin(phi),
+            (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta),
+        ]
+    )
+
+
+def quaternion_of_euler(phi, theta, psi):
+    """The unit quaternion (scalar first) of Rz(psi) Ry(theta) Rx(phi): the product of the
+    three turns' own quaternions, qz qy qx."""
+
+    def product(a, b):
+        return np.array(
+            [
+                a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+                a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+                a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+                a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
+            ]
+        )
+
+    qx = np.array([math.cos(phi / 2), math.sin(phi / 2), 0.0, 0.0])
+    qy = np.array([math.cos(theta / 2), 0.0, math.sin(theta / 2), 0.0])
+    qz = np.array([math.cos(psi / 2), 0.0, 0.0, math.sin(psi / 2)])
+    return product(product(qz, qy), qx)
+
+
+def quaternion_matrix(e):
+    """Body to world of a quaternion (scalar first), as the turn of v by e (0, v) e*."""
+    w, x, y, z = np.asarray(e, dtype=float) / np.linalg.norm(e)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def euler_of_matrix(rot):
+    """(phi, theta, psi) of a body-to-world rotation, Z-Y-X (pitch in [-pi/2, pi/2])."""
+    return np.array(
+        [
+            math.atan2(rot[2, 1], rot[2, 2]),
+            math.asin(max(-1.0, min(1.0, -rot[2, 0]))),
+            math.atan2(rot[1, 0], rot[0, 0]),
+        ]
+    )
+
+
+def oracle_state(y):
+    """The oracle's state ``x`` of the package's rigid-body state ``y``.
+
+    ``y = (north, east, h, e0, e1, e2, e3, u, v, w, p, q, r, s)`` (its attitude a quaternion,
+    rigid_body.md's interface) to ``x = (north, east, down, phi, theta, psi, u, ..., r)``.
+    """
+    y = np.asarray(y, dtype=float)
+    angles = euler_of_matrix(quaternion_matrix(y[3:7]))
+    return np.concatenate([y[:2], [-y[2]], angles, y[7:13]])
+
+
+def angle_difference(a, b):
+    """a - b, wrapped into [-pi, pi) (the oracle's yaw is not wrapped; the package's is)."""
+    return (np.asarray(a) - np.asarray(b) + math.pi) % (2 * math.pi) - math.pi
 
 
 def euler_matrix(phi, theta, psi):
@@ -155,16 +229,8 @@ class Body:
             [force - np.cross(om, p_lin), moment - np.cross(om, h_ang) - np.cross(va, p_lin)]
         )
         acc = np.linalg.solve(mass, rhs)
-        p, q, r = om
-        euler_rates = np.array(
-            [
-                p + math.tan(theta) * (q * math.sin(phi) + r * math.cos(phi)),
-                q * math.cos(phi) - r * math.sin(phi),
-                (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta),
-            ]
-        )
         pos = rot @ va + np.array([wind_ne[0], wind_ne[1], 0.0])
-        return np.concatenate([pos, euler_rates, acc])
+        return np.concatenate([pos, euler_rates(x[3:6], om), acc])
 
     def load_altitude(self, x):
         return -(x[2] + (euler_matrix(*x[3:6]) @ self.W)[2])

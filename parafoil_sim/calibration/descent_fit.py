@@ -46,6 +46,10 @@ from ..model.guided import GuidedInputs, WindProfile
 from ..model.input_specs import WIND_LIMIT_MPS
 from ..model.parameters import InputError, OpeningInputs
 from ..model.rigid_body import (
+    AIR_VELOCITY,
+    ATTITUDE,
+    attitude_quaternion,
+    BODY_RATES,
     RigidConstants,
     rotation,
     TRUTH_LOAD_GROUND_VELOCITY,
@@ -354,15 +358,17 @@ class _RigidBodyFlight(_Flight):
         """Set the state from W's position and the air velocity (ENU); the start time, 0."""
         e = self.engine
         self.c, self.g = RigidConstants.from_inputs(inputs), g
-        phi, theta, psi = (float(a) for a in self.attitude_rad)
-        rot = rotation(phi, theta, psi)
+        attitude = attitude_quaternion(*(float(a) for a in self.attitude_rad))
+        rot = rotation(*attitude)
         north_v, east_v, down_v = air[1], air[0], -air[2]
         y = np.zeros(RIGID_STATE_SIZE)
-        y[3], y[4], y[5] = phi, theta, psi
-        y[6] = rot[0] * north_v + rot[3] * east_v + rot[6] * down_v  # R' v, body axes
-        y[7] = rot[1] * north_v + rot[4] * east_v + rot[7] * down_v
-        y[8] = rot[2] * north_v + rot[5] * east_v + rot[8] * down_v
-        y[9:12] = self.rates_frd_radps
+        y[ATTITUDE] = attitude
+        y[AIR_VELOCITY] = (  # R' v, body axes
+            rot[0] * north_v + rot[3] * east_v + rot[6] * down_v,
+            rot[1] * north_v + rot[4] * east_v + rot[7] * down_v,
+            rot[2] * north_v + rot[5] * east_v + rot[8] * down_v,
+        )
+        y[BODY_RATES] = self.rates_frd_radps
         offset = e.rigid_truth(y, self.c, g, 0.0, 0.0)[TRUTH_LOAD_OFFSET]
         y[0], y[1] = position[1] - offset[0], position[0] - offset[1]
         y[2] = position[2] + offset[2]

@@ -33,7 +33,7 @@ from ..model.batch import drop_outputs
 from ..model.input_specs import check_descent_model, DESCENT_MODEL_DEFAULT
 from ..model.outputs import GLIDE_BAND_DEG
 from ..model.parameters import DEFAULT_GLIDE_DURATION_S, OpeningInputs, SPECS_BY_NAME
-from ..model.rigid_body import climb_rate_mps, load_altitude_m
+from ..model.rigid_body import AIR_VELOCITY, climb_rate_mps, load_altitude_m
 from ..model.rigid_stepper import RigidBodyStepper, start_state
 from ..model.rigid_trim import rigid_trim
 
@@ -171,7 +171,7 @@ def rigid_glide_reached(inputs: OpeningInputs, glide_rad: float, glide_duration_
             t, y, False, min(t + step_s, end_s), step_s, constants, plant.guided_constants,
             0.0, 0.0,
         )  # fmt: skip
-        speed = math.sqrt(y[6] * y[6] + y[7] * y[7] + y[8] * y[8])
+        speed = float(np.linalg.norm(y[AIR_VELOCITY]))
         path = math.asin(min(max(-climb_rate_mps(y) / speed, -1.0), 1.0))
         if abs(path - glide_rad) > band:
             load_at_glide_m = None

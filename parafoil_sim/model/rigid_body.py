@@ -7,13 +7,21 @@ velocity through the air ``(v cos(theta), 0, v sin(theta))`` in body axes, rates
 
 Frames
     World NED (x north, y east, z down) for the equations; body FRD at O. Attitude by the
-    Euler angles roll phi, pitch theta, yaw psi (Z-Y-X); ``R`` turns body into world.
+    unit quaternion ``e = (e0, e1, e2, e3)`` (scalar first, Hamilton's product) whose
+    rotation ``R`` (:func:`rotation`, the one rotation everything reads) turns body into
+    world: ``R x = e (x) (0, x) (x) e*``. The Z-Y-X Euler angles roll phi, pitch theta, yaw
+    psi of the spec and of every output are derived from ``R`` (:func:`euler_angles`); they
+    are never integrated, so the body flies through 90 deg of pitch (a loop) as through any
+    other attitude.
 
-State ``y`` (13 floats)
-    ``(north, east, h, phi, theta, psi, u, v, w, p, q, r, s)``: O's position from the deploy
-    point (m) and altitude h (m, up), the three angles (rad), the velocity through the air in
-    body axes ``v_a = (u, v, w)`` (m/s), the body rates ``omega = (p, q, r)`` (rad/s) and the
-    horizontal distance flown through the air s (m).
+State ``y`` (14 floats: :data:`STATE_SIZE`, the slices below)
+    ``(north, east, h, e0, e1, e2, e3, u, v, w, p, q, r, s)``: O's position from the deploy
+    point (m) and altitude h (m, up), the attitude quaternion, the velocity through the air
+    in body axes ``v_a = (u, v, w)`` (m/s), the body rates ``omega = (p, q, r)`` (rad/s) and
+    the horizontal distance flown through the air s (m). The quaternion's rate is
+    ``de/dt = e (x) (0, omega) / 2``; each RK4 step ends with ``e`` scaled back to unit norm
+    (the exact flow keeps the norm, RK4 only to its truncation), and ``R`` divides by
+    ``|e|^2`` so that it is a rotation at the steps' inner stages too.
 
 Geometry (from the inputs, by similarity with Yakimenko's small system)
     Span ``b = sqrt(aspect_ratio S)``, chord ``c = S / b``, mass ``m = m_w + m_s``; the
@@ -47,7 +55,7 @@ Wind
     inertial.
 
 Touchdown
-    When the load W reaches ``ground_altitude_m`` (h_W = h - cos(phi) cos(theta) W_z).
+    When the load W reaches ``ground_altitude_m`` (h_W = h - R_33 W_z).
 
 Like :mod:`.guided`, the functions of :data:`COMPILED` take floats, tuples and arrays, and
 :mod:`.compiled` compiles them from this very text; :mod:`.rigid_stepper` steps them.
@@ -62,8 +70,20 @@ from .atmosphere import density_at_kgpm3, G0_MPS2
 from .dynamics import reaches_ground, touchdown_fraction
 from .guided import crossed_row, wind_at, wind_layer
 
-#: Components of the state (north, east, h, phi, theta, psi, u, v, w, p, q, r, s).
-STATE_SIZE = 13
+#: Components of the state (north, east, h, e0, e1, e2, e3, u, v, w, p, q, r, s), and where
+#: each part lies (the compiled functions below index it by these numbers).
+STATE_SIZE = 14
+POSITION = slice(0, 3)  # north, east (m from the deploy point), h (m, up)
+ATTITUDE = slice(3, 7)  # the unit quaternion (e0, e1, e2, e3), world to body
+AIR_VELOCITY = slice(7, 10)  # v_a = (u, v, w) in body axes, m/s
+BODY_RATES = slice(10, 13)  # omega = (p, q, r) in body axes, rad/s
+DISTANCE = 13  # s, the horizontal distance flown through the air, m
+
+#: The local error a step may make, relative to the scale of each component (the velocity
+#: through the air to the airspeed, the rates to the airspeed over the span):
+#: :func:`rigid_step_error`. A step that makes more is halved, down to MIN_STEP_S (s).
+STEP_TOLERANCE = 1e-3
+MIN_STEP_S = 1e-6
 
 #: Inertia over m b^2 (Yakimenko's small system: 1.68, 0.80, 0.32, Ixz 0.09 kg m^2 on 2.2 kg
 #: and a 1.88 m span), rows x, y, z of the body.
@@ -157,16 +177,42 @@ def apparent_mass_per_density(span_m: float, chord_m: float, canopy_z_m: float) 
 # --- The equations ----------------------------------------------------------------------
 
 
-def rotation(phi, theta, psi):
-    """The body-to-world (NED) rotation of the Z-Y-X angles, by rows, as a 9-tuple."""
-    sf, cf = math.sin(phi), math.cos(phi)
-    st, ct = math.sin(theta), math.cos(theta)
-    sp, cp = math.sin(psi), math.cos(psi)
+def rotation(e0, e1, e2, e3):
+    """The body-to-world (NED) rotation of the quaternion ``e``, by rows, as a 9-tuple.
+
+    Divided by ``|e|^2``: a rotation for any ``e`` but zero (that of ``e / |e|``).
+    """
+    n = 1.0 / (e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3)
+    a, b, c, d = e0 * e0, e1 * e1, e2 * e2, e3 * e3
     return (
-        ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp,
-        ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp,
-        -st, sf * ct, cf * ct,
+        (a + b - c - d) * n, 2.0 * (e1 * e2 - e0 * e3) * n, 2.0 * (e1 * e3 + e0 * e2) * n,
+        2.0 * (e1 * e2 + e0 * e3) * n, (a - b + c - d) * n, 2.0 * (e2 * e3 - e0 * e1) * n,
+        2.0 * (e1 * e3 - e0 * e2) * n, 2.0 * (e2 * e3 + e0 * e1) * n, (a - b - c + d) * n,
     )  # fmt: skip
+
+
+def euler_angles(rot):
+    """The Z-Y-X angles ``(phi, theta, psi)`` of a rotation (:func:`rotation`'s 9-tuple), rad.
+
+    Roll phi and yaw psi in (-pi, pi], pitch theta in [-pi/2, pi/2]: ``R = Rz(psi) Ry(theta)
+    Rx(phi)``. At 90 deg of pitch only ``phi - psi`` (or ``phi + psi``) is defined: the
+    angles then returned are one such pair (an output's singularity, not the state's).
+    """
+    sin_theta = min(max(-rot[6], -1.0), 1.0)
+    return math.atan2(rot[7], rot[8]), math.asin(sin_theta), math.atan2(rot[3], rot[0])
+
+
+def attitude_quaternion(phi, theta, psi):
+    """The unit quaternion ``(e0, e1, e2, e3)`` of the Z-Y-X angles (rad)."""
+    cf, sf = math.cos(0.5 * phi), math.sin(0.5 * phi)
+    ct, st = math.cos(0.5 * theta), math.sin(0.5 * theta)
+    cp, sp = math.cos(0.5 * psi), math.sin(0.5 * psi)
+    return (
+        cf * ct * cp + sf * st * sp,
+        sf * ct * cp - cf * st * sp,
+        cf * st * cp + sf * ct * sp,
+        cf * ct * sp - sf * st * cp,
+    )
 
 
 def body_loads(y, rho, c, left, right):
@@ -175,7 +221,7 @@ def body_loads(y, rho, c, left, right):
     ``F`` and ``M_O`` (about O) in body axes as 3-tuples: the canopy's force and moment at
     P and the load's drag at W (no gravity, no shear); lift and drag of the canopy, N.
     """
-    u, v, w, p, q, r = y[6], y[7], y[8], y[9], y[10], y[11]
+    u, v, w, p, q, r = y[7], y[8], y[9], y[10], y[11], y[12]
     pz, wz = c.canopy_z_m, c.load_z_m
     delta_s, delta_a = 0.5 * (left + right), right - left
     # v_P = v_a + omega x P, omega x (0, 0, z) = (q z, -p z, 0)
@@ -233,13 +279,13 @@ def solve6(a, b):
 
 
 def rigid_slopes(layer, y, c, g, left, right):
-    """The right-hand side: the time derivative of the state ``y`` (a 13-array).
+    """The right-hand side: the time derivative of the state ``y`` (a 14-array).
 
     ``layer`` is the wind profile's layer that holds over the step (:func:`.guided.wind_layer`).
     """
-    phi, theta, psi = y[3], y[4], y[5]
-    u, v, w, p, q, r = y[6], y[7], y[8], y[9], y[10], y[11]
-    rot = rotation(phi, theta, psi)
+    e0, e1, e2, e3 = y[3], y[4], y[5], y[6]
+    u, v, w, p, q, r = y[7], y[8], y[9], y[10], y[11], y[12]
+    rot = rotation(e0, e1, e2, e3)
     rho = density_at_kgpm3(y[2])
     force, moment, _, _, _, _ = body_loads(y, rho, c, left, right)
     dn_air = rot[0] * u + rot[1] * v + rot[2] * w
@@ -264,52 +310,95 @@ def rigid_slopes(layer, y, c, g, left, right):
     rhs[4] = moment[1] - (r * hx - p * hz) - (w * px - u * pz)
     rhs[5] = moment[2] - (p * hy - q * hx) - (u * py - v * px)
     accel = solve6(mass, rhs)
-    sf, cf = math.sin(phi), math.cos(phi)
-    ct, tt = math.cos(theta), math.tan(theta)
-    out = np.empty(13)
+    out = np.empty(14)
     out[0] = dn_air + w_n
     out[1] = de_air + w_e
     out[2] = dh
-    out[3] = p + (q * sf + r * cf) * tt
-    out[4] = q * cf - r * sf
-    out[5] = (q * sf + r * cf) / ct
-    out[6:12] = accel
-    out[12] = math.sqrt(dn_air * dn_air + de_air * de_air)
+    # de/dt = e (x) (0, omega) / 2
+    out[3] = -0.5 * (e1 * p + e2 * q + e3 * r)
+    out[4] = 0.5 * (e0 * p + e2 * r - e3 * q)
+    out[5] = 0.5 * (e0 * q + e3 * p - e1 * r)
+    out[6] = 0.5 * (e0 * r + e1 * q - e2 * p)
+    out[7:13] = accel
+    out[13] = math.sqrt(dn_air * dn_air + de_air * de_air)
     return out
 
 
 def load_altitude_m(y, c):
-    """Altitude of the load W, m: ``h - cos(phi) cos(theta) W_z``."""
-    return y[2] - math.cos(y[3]) * math.cos(y[4]) * c.load_z_m
+    """Altitude of the load W, m: ``h - R_33 W_z``."""
+    rot = rotation(y[3], y[4], y[5], y[6])
+    return y[2] - rot[8] * c.load_z_m
 
 
 def climb_rate_mps(y):
     """dh/dt of O through the air: ``-(R v_a)_down``."""
-    sf, cf = math.sin(y[3]), math.cos(y[3])
-    st, ct = math.sin(y[4]), math.cos(y[4])
-    return st * y[6] - sf * ct * y[7] - cf * ct * y[8]
+    rot = rotation(y[3], y[4], y[5], y[6])
+    return -(rot[6] * y[7] + rot[7] * y[8] + rot[8] * y[9])
 
 
-def rigid_rk4_step(y, dt_s, c, g, left, right):
-    """One classical Runge-Kutta step from ``y``, the wind layer the step starts in held."""
+def rigid_rk4_stages(y, dt_s, c, g, left, right):
+    """One classical Runge-Kutta step from ``y``: ``(y1, k4, layer)``.
+
+    The wind layer the step starts in is held; the quaternion is scaled back to unit norm at
+    the end of the step. ``k4`` (the last stage's slopes) and the layer serve
+    :func:`rigid_step_error`.
+    """
     half = 0.5 * dt_s
     layer = wind_layer(y[2], climb_rate_mps(y), g)
     k1 = rigid_slopes(layer, y, c, g, left, right)
     k2 = rigid_slopes(layer, y + half * k1, c, g, left, right)
     k3 = rigid_slopes(layer, y + half * k2, c, g, left, right)
     k4 = rigid_slopes(layer, y + dt_s * k3, c, g, left, right)
-    return y + (dt_s / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+    y1 = y + (dt_s / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+    norm = math.sqrt(y1[3] * y1[3] + y1[4] * y1[4] + y1[5] * y1[5] + y1[6] * y1[6])
+    for i in range(3, 7):
+        y1[i] = y1[i] / norm
+    return y1, k4, layer
+
+
+def rigid_rk4_step(y, dt_s, c, g, left, right):
+    """One classical Runge-Kutta step from ``y`` (:func:`rigid_rk4_stages`): the new state."""
+    return rigid_rk4_stages(y, dt_s, c, g, left, right)[0]
+
+
+def rigid_step_error(y1, k4, layer, dt_s, c, g, left, right):
+    """The step's local error over its tolerance (at most 1: the step is kept).
+
+    The embedded third-order estimate of the classical step, ``dt (k4 - f(y1)) / 6`` (the
+    step taken again with its last stage's slopes at the end point instead of at the
+    predictor), on the velocity through the air and the rates: each component over
+    :data:`STEP_TOLERANCE` times its scale, the airspeed for the velocity and the airspeed
+    over the span for the rates (the rate at which the air crosses the canopy). Not finite
+    where the step is not.
+    """
+    k5 = rigid_slopes(layer, y1, c, g, left, right)
+    speed = math.sqrt(y1[7] * y1[7] + y1[8] * y1[8] + y1[9] * y1[9])
+    scale = STEP_TOLERANCE * max(speed, 1e-3)
+    error = 0.0
+    for i in range(7, 13):
+        if i == 10:
+            scale = scale / c.span_m
+        error = max(error, abs(dt_s * (k4[i] - k5[i]) / 6.0) / scale)
+    return error
 
 
 def rigid_step_to_ground(y, dt_s, c, g, left, right):
     """One RK4 step, ended at touchdown of W or at a wind-profile row: ``(y, dt, landed)``.
 
+    The step is first halved until its local error is within its tolerance
+    (:func:`rigid_step_error`; down to :data:`MIN_STEP_S`): only the violent swing of a light
+    canopy at a high dynamic pressure asks for it, every step of a glide is taken whole.
     Where W's altitude, taken as linear over the step, reaches the ground, the step is taken
     again to there (up to three times, by secant: W then lies on the ground to rounding); a step
     that crosses a row of the wind profile is cut at the row the same way on O's altitude.
     """
     ground = c.ground_altitude_m
-    y1 = rigid_rk4_step(y, dt_s, c, g, left, right)
+    y1, k4, layer = rigid_rk4_stages(y, dt_s, c, g, left, right)
+    while (
+        dt_s > MIN_STEP_S and not rigid_step_error(y1, k4, layer, dt_s, c, g, left, right) <= 1.0
+    ):
+        dt_s = 0.5 * dt_s
+        y1, k4, layer = rigid_rk4_stages(y, dt_s, c, g, left, right)
     h0, h1 = load_altitude_m(y, c), load_altitude_m(y1, c)
     if reaches_ground(h0, h1, ground):
         for _ in range(3):  # secant on the step's length, from its start
@@ -345,13 +434,13 @@ def rigid_advance(t, y, landed, t_target, step_s, c, g, left, right):
 
 
 #: Where :func:`rigid_truth` puts each quantity (slices of its array).
-TRUTH_SLOPES = slice(0, 13)
-TRUTH_ALPHA, TRUTH_BETA, TRUTH_LIFT, TRUTH_DRAG = 13, 14, 15, 16
-TRUTH_SPECIFIC_FORCE = slice(17, 20)
-TRUTH_RISER_FORCE = slice(20, 23)
-TRUTH_LOAD_OFFSET = slice(23, 26)
-TRUTH_LOAD_GROUND_VELOCITY = slice(26, 29)
-TRUTH_SIZE = 29
+TRUTH_SLOPES = slice(0, 14)
+TRUTH_ALPHA, TRUTH_BETA, TRUTH_LIFT, TRUTH_DRAG = 14, 15, 16, 17
+TRUTH_SPECIFIC_FORCE = slice(18, 21)
+TRUTH_RISER_FORCE = slice(21, 24)
+TRUTH_LOAD_OFFSET = slice(24, 27)
+TRUTH_LOAD_GROUND_VELOCITY = slice(27, 30)
+TRUTH_SIZE = 30
 
 
 def rigid_truth(y, c, g, left, right):
@@ -366,9 +455,9 @@ def rigid_truth(y, c, g, left, right):
     k = rigid_slopes(layer, y, c, g, left, right)
     rho = density_at_kgpm3(y[2])
     _, _, alpha, beta, lift, drag = body_loads(y, rho, c, left, right)
-    rot = rotation(y[3], y[4], y[5])
-    u, v, w, p, q, r = y[6], y[7], y[8], y[9], y[10], y[11]
-    du, dv, dw, dp, dq = k[6], k[7], k[8], k[9], k[10]
+    rot = rotation(y[3], y[4], y[5], y[6])
+    u, v, w, p, q, r = y[7], y[8], y[9], y[10], y[11], y[12]
+    du, dv, dw, dp, dq = k[7], k[8], k[9], k[10], k[11]
     _, _, dwe_dh, dwn_dh = wind_at(y[2], layer, g)
     a_n, a_e = dwn_dh * k[2], dwe_dh * k[2]
     # O over ground, body axes: dv_a/dt + omega x v_a + R' dw/dt
@@ -386,19 +475,19 @@ def rigid_truth(y, c, g, left, right):
     drag_w = -0.5 * rho * c.load_drag_area_m2 * math.sqrt(uw * uw + vw * vw + ww * ww)
     w_e, w_n, _, _ = wind_at(y[2], layer, g)
     out = np.empty(TRUTH_SIZE)
-    out[0:13] = k
-    out[13], out[14], out[15], out[16] = alpha, beta, lift, drag
-    out[17], out[18], out[19] = fx, fy, fz
+    out[0:14] = k
+    out[14], out[15], out[16], out[17] = alpha, beta, lift, drag
+    out[18], out[19], out[20] = fx, fy, fz
     m_w = c.load_mass_kg
-    out[20], out[21], out[22] = (
+    out[21], out[22], out[23] = (
         m_w * fx - drag_w * uw,
         m_w * fy - drag_w * vw,
         m_w * fz - drag_w * ww,
     )
-    out[23], out[24], out[25] = rot[2] * z, rot[5] * z, rot[8] * z
-    out[26] = rot[0] * uw + rot[1] * vw + rot[2] * ww + w_n
-    out[27] = rot[3] * uw + rot[4] * vw + rot[5] * ww + w_e
-    out[28] = rot[6] * uw + rot[7] * vw + rot[8] * ww
+    out[24], out[25], out[26] = rot[2] * z, rot[5] * z, rot[8] * z
+    out[27] = rot[0] * uw + rot[1] * vw + rot[2] * ww + w_n
+    out[28] = rot[3] * uw + rot[4] * vw + rot[5] * ww + w_e
+    out[29] = rot[6] * uw + rot[7] * vw + rot[8] * ww
     return out
 
 
@@ -410,7 +499,9 @@ COMPILED = (
     'rigid_slopes',
     'load_altitude_m',
     'climb_rate_mps',
+    'rigid_rk4_stages',
     'rigid_rk4_step',
+    'rigid_step_error',
     'rigid_step_to_ground',
     'rigid_advance',
     'rigid_truth',

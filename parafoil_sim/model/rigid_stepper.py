@@ -8,7 +8,8 @@ disreef), the body of :mod:`.rigid_body` from the point mass's state at t_f2
 RK4 steps (:func:`.rigid_body.rigid_advance`, compiled by :mod:`.compiled`), cut at a row of
 the wind profile and at touchdown of the load, ending exactly on the requested time. Its
 :attr:`~RigidBodyStepper.kinematics` is the truth the sensors read, from the body's own
-state: at the load W, orientation and rates the body's (``parafoil`` is the body, FLU).
+state: at the load W, orientation and rates the body's (``parafoil`` is the body, FLU),
+both read from the one rotation of the state's quaternion (:func:`.rigid_body.rotation`).
 """
 
 from dataclasses import dataclass
@@ -21,9 +22,15 @@ from . import compiled
 from .dynamics import FULLY_OPEN, Stage
 from .guided import GuidedInputs, GuidedSample
 from .guided_stepper import checked_command, GuidedStepper
-from .kinematics import body_axes, in_body, Kinematics, orientation_xyzw, PointMassKinematics
+from .kinematics import in_body, Kinematics, PointMassKinematics
 from .parameters import OpeningInputs
 from .rigid_body import (
+    AIR_VELOCITY,
+    ATTITUDE,
+    attitude_quaternion,
+    BODY_RATES,
+    DISTANCE,
+    euler_angles,
     RigidConstants,
     rotation,
     STATE_SIZE,
@@ -45,32 +52,55 @@ class RigidBodySample(GuidedSample):
     ``velocity_mps``, ``path_angle_rad``, ``heading_rad`` are those of O's velocity through
     the air, ``bank_rad`` the roll, ``acceleration_mps2`` the rate of the airspeed and
     ``opening_force_n`` the magnitude of the force the risers put on the load.
-    ``body_state`` is the 13 components of :mod:`.rigid_body`, ``truth`` what the sensors
-    read there (:func:`.rigid_body.rigid_truth`).
+    ``body_state`` is the 14 components of :mod:`.rigid_body` (its attitude a quaternion:
+    :data:`.rigid_body.ATTITUDE`), ``truth`` what the sensors read there
+    (:func:`.rigid_body.rigid_truth`). The Euler angles are derived from the quaternion's
+    rotation (:func:`.rigid_body.euler_angles`).
     """
 
     body_state: tuple = ()
     truth: tuple = ()  # rigid_body.rigid_truth at the state: the TRUTH_* slices
 
     @property
+    def rotation(self) -> tuple:
+        """The body-to-world (NED) rotation, by rows (:func:`.rigid_body.rotation`)."""
+        return rotation(*self.body_state[ATTITUDE])
+
+    @property
+    def euler_rad(self) -> tuple[float, float, float]:
+        """``(phi, theta, psi)``: roll, pitch, yaw (Z-Y-X), rad."""
+        return euler_angles(self.rotation)
+
+    @property
     def roll_rad(self) -> float:
-        """Roll phi, rad, positive right wing down."""
-        return self.body_state[3]
+        """Roll phi, rad, positive right wing down, in (-pi, pi]."""
+        return self.euler_rad[0]
 
     @property
     def pitch_rad(self) -> float:
-        """Pitch theta, rad, positive nose up."""
-        return self.body_state[4]
+        """Pitch theta, rad, positive nose up, in [-pi/2, pi/2]."""
+        return self.euler_rad[1]
 
     @property
     def yaw_rad(self) -> float:
-        """Yaw psi, rad, clockwise from north."""
-        return self.body_state[5]
+        """Yaw psi, rad, clockwise from north, in (-pi, pi]."""
+        return self.euler_rad[2]
+
+    @property
+    def yaw_rate_radps(self) -> float:
+        """D psi / dt, rad/s: ``(q sin(phi) + r cos(phi)) / cos(theta)`` (Z-Y-X kinematics).
+
+        An output: the state turns by its quaternion. At 90 deg of pitch the yaw has no rate
+        (the angle itself is not defined there).
+        """
+        phi, theta, _ = self.euler_rad
+        _, q, r = self.body_rates_radps
+        return (q * math.sin(phi) + r * math.cos(phi)) / math.cos(theta)
 
     @property
     def body_rates_radps(self) -> tuple[float, float, float]:
         """``(p, q, r)`` in body axes (FRD), rad/s."""
-        return tuple(self.body_state[9:12])
+        return tuple(self.body_state[BODY_RATES])
 
 
 def start_state(sample: GuidedSample) -> np.ndarray:
@@ -82,10 +112,34 @@ def start_state(sample: GuidedSample) -> np.ndarray:
     v, theta = sample.velocity_mps, sample.path_angle_rad
     y = np.zeros(STATE_SIZE)
     y[0], y[1], y[2] = sample.north_m, sample.east_m, sample.altitude_m
-    y[5] = sample.heading_rad
-    y[6], y[8] = v * math.cos(theta), v * math.sin(theta)
-    y[12] = sample.downrange_m
+    y[ATTITUDE] = attitude_quaternion(0.0, 0.0, sample.heading_rad)
+    y[AIR_VELOCITY] = v * math.cos(theta), 0.0, v * math.sin(theta)
+    y[DISTANCE] = sample.downrange_m
     return y
+
+
+def map_axes(rot) -> tuple:
+    """The ``parafoil`` axes (FLU) as ``map`` (ENU) unit vectors, from the body-to-NED ``R``.
+
+    The columns of R are the body's FRD axes in NED: x as it is, y and z reversed (FLU), each
+    written east, north, up.
+    """
+    return (
+        (rot[3], rot[0], -rot[6]),
+        (-rot[4], -rot[1], rot[7]),
+        (-rot[5], -rot[2], rot[8]),
+    )
+
+
+def map_orientation_xyzw(attitude) -> tuple[float, float, float, float]:
+    """Quaternion ``(x, y, z, w)`` of ``parafoil`` in ``map``, from the state's quaternion.
+
+    ``q_map = q_ENU<-NED (x) e (x) q_FRD<-FLU``: the two constant turns are half turns, about
+    ``(1, 1, 0) / sqrt 2`` (NED to ENU) and about x (FLU to FRD).
+    """
+    e0, e1, e2, e3 = attitude
+    k = math.sqrt(0.5) / math.sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3)
+    return (k * (e1 + e2), k * (e1 - e2), k * (e0 - e3), k * (e0 + e3))
 
 
 def flu(vector) -> tuple[float, float, float]:
@@ -109,16 +163,18 @@ class RigidBodyKinematics:
         if not isinstance(state, RigidBodySample):
             return self._point_mass.at(state)
         y, k = state.body_state, state.truth
-        phi, theta, psi = y[3], y[4], y[5]
+        rot = state.rotation
+        phi, _, psi = euler_angles(rot)
+        p, q, r = state.body_rates_radps
         offset, ground = k[TRUTH_LOAD_OFFSET], k[TRUTH_LOAD_GROUND_VELOCITY]
-        axes = body_axes(psi, -theta, phi)
+        axes = map_axes(rot)
         ground_enu = (ground[1], ground[0], -ground[2])
         return Kinematics(
             state.time_s,
             k[TRUTH_DRAG],
             k[TRUTH_LIFT],
             flu(k[TRUTH_SPECIFIC_FORCE]),
-            (y[9], -y[10], -y[11]),
+            (p, -q, -r),
             y[1] + offset[1],
             y[0] + offset[0],
             y[2] - offset[2],
@@ -126,7 +182,7 @@ class RigidBodyKinematics:
             ground_enu,
             math.degrees(psi) % 360.0,
             math.degrees(phi),
-            orientation_xyzw(psi, -theta, phi),
+            map_orientation_xyzw(y[ATTITUDE]),
             axes,
             state.left_brake,
             state.right_brake,
@@ -184,7 +240,7 @@ class RigidBodyStepper:
 
     @property
     def state(self) -> Optional[np.ndarray]:
-        """The body's state (13 components), None before full opening."""
+        """The body's state (14 components), None before full opening."""
         return None if self._y is None else self._y.copy()
 
     def set_command(self, left: float, right: float) -> None:
@@ -224,15 +280,16 @@ class RigidBodyStepper:
         truth = tuple(
             self.engine.rigid_truth(y, self.constants, self.guided_constants, left, right)
         )
-        rot = rotation(y[3], y[4], y[5])
+        rot = rotation(*y[ATTITUDE])
+        u, v, w = y[AIR_VELOCITY]
         air = (
-            rot[0] * y[6] + rot[1] * y[7] + rot[2] * y[8],
-            rot[3] * y[6] + rot[4] * y[7] + rot[5] * y[8],
-            rot[6] * y[6] + rot[7] * y[7] + rot[8] * y[8],
+            rot[0] * u + rot[1] * v + rot[2] * w,
+            rot[3] * u + rot[4] * v + rot[5] * w,
+            rot[6] * u + rot[7] * v + rot[8] * w,
         )
         speed = math.sqrt(air[0] ** 2 + air[1] ** 2 + air[2] ** 2)
-        slopes = truth[TRUTH_SLOPES]
-        accel = (y[6] * slopes[6] + y[7] * slopes[7] + y[8] * slopes[8]) / speed
+        du, dv, dw = truth[TRUTH_SLOPES][AIR_VELOCITY]
+        accel = (u * du + v * dv + w * dw) / speed
         riser = truth[TRUTH_RISER_FORCE]
         return RigidBodySample(
             time_s=self._t,
@@ -242,8 +299,8 @@ class RigidBodyStepper:
             altitude_m=float(y[2]),
             east_m=float(y[1]),
             north_m=float(y[0]),
-            bank_rad=float(y[3]),
-            downrange_m=float(y[12]),
+            bank_rad=euler_angles(rot)[0],
+            downrange_m=float(y[DISTANCE]),
             acceleration_mps2=accel,
             opening_force_n=math.sqrt(riser[0] ** 2 + riser[1] ** 2 + riser[2] ** 2),
             stage=Stage(FULLY_OPEN),

@@ -23,7 +23,15 @@ from scipy.optimize import fsolve
 from .atmosphere import density_at_kgpm3, G0_MPS2
 from .guided import GuidedInputs, wind_layer
 from .parameters import OpeningInputs
-from .rigid_body import rigid_slopes, RigidConstants, STATE_SIZE
+from .rigid_body import (
+    AIR_VELOCITY,
+    ATTITUDE,
+    attitude_quaternion,
+    BODY_RATES,
+    rigid_slopes,
+    RigidConstants,
+    STATE_SIZE,
+)
 
 
 class RigidTrim(NamedTuple):
@@ -55,12 +63,14 @@ def rigid_trim(inputs: OpeningInputs, altitude_m: float = 0.0) -> RigidTrim:
     def state(x: np.ndarray) -> np.ndarray:
         y = np.zeros(STATE_SIZE)
         y[2] = altitude_m
-        y[4], y[6], y[8] = x[0], x[1], x[2]
+        y[ATTITUDE] = attitude_quaternion(0.0, x[0], 0.0)
+        y[AIR_VELOCITY] = x[1], 0.0, x[2]
         return y
 
     def residual(x: np.ndarray) -> np.ndarray:
         k = rigid_slopes(layer, state(x), constants, guided, 0.0, 0.0)
-        return np.array((k[6], k[8], k[10])) / np.array((G0_MPS2, G0_MPS2, 1.0))
+        du, _, dw = k[AIR_VELOCITY]
+        return np.array((du, dw, k[BODY_RATES][1])) / np.array((G0_MPS2, G0_MPS2, 1.0))
 
     guess = np.array((0.0, first_speed * math.cos(0.3), first_speed * math.sin(0.3)))
     x, _, found, message = fsolve(residual, guess, full_output=True, xtol=1e-12)

@@ -98,12 +98,12 @@ class FinalMotion:
     @classmethod
     def of_body(cls, sample: RigidBodySample) -> 'FinalMotion':
         """At a state of the rigid body, from the rate of its state (O, rigid_body.md)."""
-        k = sample.truth[TRUTH_SLOPES]  # (north, east, h, phi, theta, psi, ...) per s
+        k = sample.truth[TRUTH_SLOPES]  # (north, east, h, ...) per s
         body = BodyColumns.of(sample)
         return cls(
             body.roll_deg,
             body.pitch_deg,
-            float(k[5]),
+            float(sample.yaw_rate_radps),
             math.hypot(float(k[0]), float(k[1])),
             float(k[2]),
             body.angle_of_attack_deg,

@@ -7,6 +7,7 @@ the three engines, through its public function only, must then either refuse the
 an :class:`InputError` that names an input, or finish the drop within :data:`BUDGET_S` of wall
 time with finite numbers: the solver (``simulate_drop``), the stepper (``OpeningStepper``
 advanced to the end of the window with the node's steps) and the batch (``peak_forces``).
+The rigid body (``RigidBodyStepper``) must land, finite, under a held brake command.
 
 The budget is a hang detector, not a timing: some 20 times the slowest drop of the box seen on
 this shared machine under load (about 3 s: a batch chunk of stiff drops, or a 300 s opening
@@ -33,6 +34,7 @@ from parafoil_sim.model.parameters import (
     SPECS_BY_NAME,
     WING_LOADING_BOUNDS_KGPM2,
 )
+from parafoil_sim.model.rigid_stepper import RigidBodyStepper
 from parafoil_sim.model.solver import simulate_drop
 from parafoil_sim.model.stepper import GLIDE_STEP_S, opening_step_s, OpeningStepper
 from parafoil_sim.node.drop_session import DropSession
@@ -217,6 +219,23 @@ def test_node_drop_passes_every_phase_and_ends(values, glide_s):
         assert phases[:-1] == order[: len(phases) - 1]
     else:
         assert phases == [*order, 'idle']
+
+
+@engine_settings(25)
+@given(values=INPUTS, left=st.floats(0.0, 1.0), right=st.floats(0.0, 1.0))
+def test_rigid_body_drop_lands_finite(values, left, right):
+    # Flown to the ground under a held brake command, however violent its swing after full
+    # opening (issue 26: a body that turned over ended non-finite with Euler angles).
+    inputs = inputs_or_refusal(values)
+    if inputs is None:
+        return
+    stepper = RigidBodyStepper(inputs)
+    stepper.set_command(left, right)
+    with budget():
+        sample = stepper.advance_to(1e6)  # long past the slowest drop's touchdown
+    assert sample.landed
+    assert finite(sample.velocity_mps, sample.altitude_m, sample.east_m, sample.north_m)
+    assert finite(sample.opening_force_n, getattr(sample, 'body_state', ()))
 
 
 def test_a_glide_of_zero_is_refused_naming_it():

@@ -58,7 +58,7 @@ def oracle_flight(values, schedule, duration_s):
     start = RigidBodyStepper(inputs)
     start.advance_to(inputs.t_f2_s + 1e-9)  # the switch to the body
     y0, t0 = start.state, start.time_s
-    x0 = np.concatenate([y0[:2], [-y0[2]], y0[3:12]])
+    x0 = rigid_body_oracle.oracle_state(y0)
     rows = [(inputs.t_f2_s + t, left, right) for t, left, right in schedule]
     t, x, _, body = rigid_body_oracle.fly(values, x0, t0, inputs.t_f2_s + duration_s, rows)
     return stepper, end, (t, x, body)
@@ -83,8 +83,10 @@ def test_stepper_agrees_with_the_oracle_after_two_minutes(two_minutes):
     assert end.time_s == pytest.approx(t, abs=1e-9) and not end.landed
     position = np.array([y[0], y[1], -y[2]])
     assert np.max(np.abs(position - x[:3])) < 0.1  # the contract; measured 6e-7 and 1e-6 m
-    assert np.max(np.abs(y[3:6] - x[3:6])) < 1e-6
-    assert np.max(np.abs(y[6:12] - x[6:12])) < 1e-6
+    # the Euler angles of the body's quaternion against the oracle's integrated ones
+    angles = rigid_body_oracle.oracle_state(y)[3:6]
+    assert np.max(np.abs(rigid_body_oracle.angle_difference(angles, x[3:6]))) < 1e-6
+    assert np.max(np.abs(y[7:13] - x[6:12])) < 1e-6
 
 
 def test_the_load_lands_where_the_oracle_lands_it():
@@ -111,11 +113,11 @@ def test_the_body_starts_from_the_point_mass_at_full_opening():
     assert before == point.advance_to(t2)  # the opening is the point mass's, to the bit
     assert rigid.state is None
     rigid.advance_to(t2 + 1e-12)  # the first step of the body
-    y = rigid.state
+    x = rigid_body_oracle.oracle_state(rigid.state)  # the Euler angles of the quaternion
     v, theta = before.velocity_mps, before.path_angle_rad
-    expected = [before.north_m, before.east_m, before.altitude_m, 0.0, 0.0, before.heading_rad]
+    expected = [before.north_m, before.east_m, -before.altitude_m, 0.0, 0.0, before.heading_rad]
     expected += [v * math.cos(theta), 0.0, v * math.sin(theta), 0.0, 0.0, 0.0]
-    assert y[:12] == pytest.approx(expected, abs=1e-6)
+    assert x == pytest.approx(expected, abs=1e-6)
 
 
 def _stripped(gravity=True):
@@ -133,13 +135,14 @@ def test_momentum_is_conserved_without_aerodynamics_and_gravity():
     plain = compiled.build({'density_at_kgpm3': lambda h: rho}, cache=False, python=True)
     c = _stripped(gravity=False)
     g = GuidedInputs().constants(OpeningInputs())
-    y = np.array([0.0, 0.0, 500.0, 0.2, -0.1, 0.7, 8.0, 1.0, 3.0, 0.3, -0.2, 0.4, 0.0])
+    attitude = rigid_body_oracle.quaternion_of_euler(0.2, -0.1, 0.7)
+    y = np.array([0.0, 0.0, 500.0, *attitude, 8.0, 1.0, 3.0, 0.3, -0.2, 0.4, 0.0])
     mass = c.rigid_mass + rho * c.apparent_per_density
     assert np.ptp(np.diag(mass)[:3]) > 1.0  # the apparent mass makes the body anisotropic
 
     def momenta(y):
-        rot = rigid_body_oracle.euler_matrix(*y[3:6])
-        mom = mass @ y[6:12]
+        rot = rigid_body_oracle.quaternion_matrix(y[3:7])
+        mom = mass @ y[7:13]
         linear = rot @ mom[:3]
         position = np.array([y[0], y[1], -y[2]])
         return linear, rot @ mom[3:] + np.cross(position, linear)
@@ -158,7 +161,7 @@ def test_momentum_is_conserved_without_aerodynamics_and_gravity():
     assert max(errors[1]) < 1e-6  # measured 1.7e-7 after 10 s of tumbling
     # what is left is RK4's truncation (fourth order), not the equations: 16 times less
     assert errors[0][0] / errors[1][0] > 12.0 and errors[0][1] / errors[1][1] > 12.0
-    assert np.ptp(y1[9:12] - y[9:12]) > 0.5  # the body did tumble
+    assert np.ptp(y1[10:13] - y[10:13]) > 0.5  # the body did tumble
 
 
 def test_a_constant_wind_moves_the_ground_track_by_w_t_and_nothing_else():
@@ -177,7 +180,8 @@ def test_a_left_brake_schedule_flies_the_mirror_of_the_right_one():
     inputs = OpeningInputs()
     right = np.array(fly_stepper(inputs, duration_s=60.0)[1].body_state)
     left = np.array(fly_stepper(inputs, duration_s=60.0, mirror=True)[1].body_state)
-    flip = np.array([1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1])  # heading 0: east, roll, yaw
+    # heading 0: east; the quaternion's e1 and e3 (roll and yaw); v; p and r
+    flip = np.array([1, -1, 1, 1, -1, 1, -1, 1, -1, 1, -1, 1, -1, 1])
     assert np.max(np.abs(left - flip * right)) < 1e-9
     assert abs(right[1]) > 10.0  # it did turn
 
@@ -195,18 +199,21 @@ def test_a_steady_turn_obeys_the_kinematics_of_a_turn(steady_turn, engine):
     y = steady_turn.state
     c, g = steady_turn.constants, steady_turn.guided_constants
     k = engine.rigid_slopes(-1, y, c, g, 0.0, 1.0)
-    assert np.max(np.abs(k[3:5])) < 1e-4 and np.max(np.abs(k[9:12])) < 1e-4  # steady
-    phi, theta, yaw_rate = y[3], y[4], k[5]
+    # the Euler angles of the body's quaternion and their rates (the oracle's kinematics)
+    angles, omega = rigid_body_oracle.oracle_state(y)[3:6], y[10:13]
+    euler_rates = rigid_body_oracle.euler_rates(angles, omega)
+    assert np.max(np.abs(euler_rates[:2])) < 1e-4 and np.max(np.abs(k[10:13])) < 1e-4  # steady
+    phi, theta, yaw_rate = angles[0], angles[1], euler_rates[2]
     assert yaw_rate > 0.02  # a right turn
     # the body turns about the vertical at the yaw rate: omega = yaw_rate R' (0, 0, 1)
     expected = yaw_rate * np.array(
         [-math.sin(theta), math.sin(phi) * math.cos(theta), math.cos(phi) * math.cos(theta)]
     )
-    assert y[9:12] == pytest.approx(expected, rel=1e-3, abs=2e-5)
+    assert omega == pytest.approx(expected, rel=1e-3, abs=2e-5)
     # the horizontal velocity turns with it: centripetal acceleration yaw_rate * V_h
-    rot = rigid_body_oracle.euler_matrix(*y[3:6])
-    velocity = rot @ y[6:9]
-    accel = rot @ (k[6:9] + np.cross(y[9:12], y[6:9]))
+    rot = rigid_body_oracle.quaternion_matrix(y[3:7])
+    velocity = rot @ y[7:10]
+    accel = rot @ (k[7:10] + np.cross(omega, y[7:10]))
     assert math.hypot(*accel[:2]) == pytest.approx(yaw_rate * math.hypot(*velocity[:2]), rel=1e-3)
 
 
@@ -214,15 +221,16 @@ def test_zero_brakes_settle_to_a_trim_and_stay():
     inputs = OpeningInputs()
     stepper, sample = fly_stepper(inputs, schedule=(), duration_s=80.0)
     y80, rho80 = stepper.state, density(stepper.state[2])
-    y110 = stepper.advance_to(stepper.time_s + 30.0).body_state
+    y110 = np.array(stepper.advance_to(stepper.time_s + 30.0).body_state)
     rho110 = density(y110[2])
-    assert np.max(np.abs(y80[9:12])) < 1e-6  # no rates
-    assert y110[4] == pytest.approx(y80[4], abs=1e-6)  # the same pitch
-    assert math.atan2(y110[8], y110[6]) == pytest.approx(math.atan2(y80[8], y80[6]), abs=1e-6)
+    x80, x110 = rigid_body_oracle.oracle_state(y80), rigid_body_oracle.oracle_state(y110)
+    assert np.max(np.abs(y80[10:13])) < 1e-6  # no rates
+    assert x110[4] == pytest.approx(x80[4], abs=1e-6)  # the same pitch
+    assert math.atan2(y110[9], y110[7]) == pytest.approx(math.atan2(y80[9], y80[7]), abs=1e-6)
     # the same dynamic pressure: the trim's speed goes as 1 / sqrt(rho)
-    speed80, speed110 = np.linalg.norm(y80[6:9]), np.linalg.norm(y110[6:9])
+    speed80, speed110 = np.linalg.norm(y80[7:10]), np.linalg.norm(y110[7:10])
     assert rho110 * speed110**2 == pytest.approx(rho80 * speed80**2, rel=1e-4)
-    assert y80[3] == 0.0 and y80[5] == 0.0  # wings level on the heading
+    assert x80[3] == 0.0 and x80[5] == 0.0  # wings level on the heading
 
 
 def test_the_swing_after_the_opening_shows_in_the_pitch_rate():
@@ -250,15 +258,11 @@ def yakimenko_trims(engine):
     c = _yakimenko()
     g = GuidedInputs().constants(OpeningInputs())
     c = c._replace(ground_altitude_m=-1000.0)
-    y = np.zeros(13)
-    y[2], y[6], y[8] = 100.0, 4.7, 1.4
+    y = np.zeros(14)
+    y[2], y[3], y[7], y[9] = 100.0, 1.0, 4.7, 1.4  # level: the quaternion (1, 0, 0, 0)
     _, glide, _, _ = engine.rigid_advance(0.0, y, False, 60.0, 0.01, c, g, 0.0, 0.0)
     _, turn, _, _ = engine.rigid_advance(60.0, glide.copy(), False, 120.0, 0.01, c, g, 0.0, 1.0)
-    return (
-        glide,
-        engine.rigid_slopes(-1, glide, c, g, 0.0, 0.0),
-        engine.rigid_slopes(-1, turn, c, g, 0.0, 1.0),
-    )
+    return glide, engine.rigid_slopes(-1, glide, c, g, 0.0, 0.0), turn
 
 
 def test_yakimenko_glides_near_4_7_mps_and_sinks_near_1_4_mps(yakimenko_trims):
@@ -269,8 +273,10 @@ def test_yakimenko_glides_near_4_7_mps_and_sinks_near_1_4_mps(yakimenko_trims):
 
 
 def test_yakimenko_turns_near_0_22_radps_at_full_asymmetric_brake(yakimenko_trims):
-    _, _, k = yakimenko_trims
-    assert k[5] == pytest.approx(0.22, rel=0.05)  # measured 0.216
+    _, _, turn = yakimenko_trims
+    angles = rigid_body_oracle.oracle_state(turn)[3:6]
+    yaw_rate = rigid_body_oracle.euler_rates(angles, turn[10:13])[2]
+    assert yaw_rate == pytest.approx(0.22, rel=0.05)  # measured 0.216
 
 
 # --- The plant's seam ------------------------------------------------------------------
@@ -296,7 +302,7 @@ def test_the_truth_is_the_bodys_at_the_load():
     stepper, end = fly_stepper(inputs)
     k = stepper.kinematics.at(end)
     y = np.array(end.body_state)
-    rot = rigid_body_oracle.euler_matrix(*y[3:6])
+    rot = rigid_body_oracle.quaternion_matrix(y[3:7])
     c = stepper.constants
     w_ned = np.array([y[0], y[1], -y[2]]) + rot @ np.array([0.0, 0.0, c.load_z_m])
     assert (k.north_m, k.east_m, k.altitude_m) == pytest.approx(
@@ -314,8 +320,8 @@ def test_the_truth_is_the_bodys_at_the_load():
         ]
     )
     assert quat == pytest.approx(enu, abs=1e-12)
-    assert k.body_rate_radps == pytest.approx((y[9], -y[10], -y[11]), abs=1e-15)
-    assert k.bank_deg == pytest.approx(math.degrees(y[3]))
+    assert k.body_rate_radps == pytest.approx((y[10], -y[11], -y[12]), abs=1e-15)
+    assert k.bank_deg == pytest.approx(math.degrees(rigid_body_oracle.oracle_state(y)[3]))
 
 
 def test_the_specific_force_is_the_loads_acceleration_less_gravity():
@@ -360,19 +366,19 @@ def test_through_a_wind_gradient_newtons_law_holds_in_the_ground_frame():
     h = 1e-3
 
     def ground_velocity(y):
-        rot = rigid_body_oracle.euler_matrix(*y[3:6])
+        rot = rigid_body_oracle.quaternion_matrix(y[3:7])
         east = np.interp(y[2], profile.altitudes_m, profile.east_mps)
         north = np.interp(y[2], profile.altitudes_m, profile.north_mps)
-        return rot @ y[6:9] + np.array([north, east, 0.0])
+        return rot @ y[7:10] + np.array([north, east, 0.0])
 
     y0 = np.array(stepper.sample().body_state)
     y1 = np.array(stepper.advance_to(stepper.time_s + h).body_state)
     y2 = np.array(stepper.advance_to(stepper.time_s + h).body_state)
     assert 300.0 < y1[2] < 600.0  # in the gradient
     accel = (ground_velocity(y2) - ground_velocity(y0)) / (2 * h)
-    x1 = np.concatenate([y1[:2], [-y1[2]], y1[3:12]])
+    x1 = rigid_body_oracle.oracle_state(y1)
     force, _ = body.loads(x1, density(y1[2]), 0.1, 0.9)
-    rot = rigid_body_oracle.euler_matrix(*y1[3:6])
+    rot = rigid_body_oracle.euler_matrix(*x1[3:6])
     expected = rot @ force / body.mass + np.array([0.0, 0.0, G])
     assert accel == pytest.approx(expected, abs=1e-4)
     gradient = np.hypot(-16.0, 11.0) / 300.0  # |dw/dh| between the rows at 300 and 600 m
@@ -398,7 +404,7 @@ def test_the_loads_ground_velocity_is_the_rate_of_its_position_and_the_risers_ho
     # the risers: m_w (a_W - g) less the load's own drag (the oracle's), in body axes
     y = np.array(sample.body_state)
     body = rigid_body_oracle.Body({})
-    v_w = y[6:9] + np.cross(y[9:12], body.W)
+    v_w = y[7:10] + np.cross(y[10:13], body.W)
     drag = -0.5 * density(y[2]) * body.load_drag_area * np.linalg.norm(v_w) * v_w
     frd = np.array(middle.specific_force_mps2) * np.array([1.0, -1.0, -1.0])
     riser = sample.truth[TRUTH_RISER_FORCE]
@@ -426,3 +432,52 @@ def test_the_trim_is_where_the_oracle_settles():
     )
     smaller = rigid_trim(OpeningInputs(load_mass_kg=100.0, canopy_area_m2=40.0), 5000.0)
     assert smaller.path_angle_rad == pytest.approx(trim.path_angle_rad, abs=1e-9)
+
+
+# --- The attitude: a unit quaternion, singularity-free (issue 26, continued) ---------------
+
+
+def test_a_constant_pitch_rate_loops_the_body_by_omega_t(engine):
+    # Aerodynamics, gravity and apparent mass off, the body spun about its y axis (a principal
+    # axis: Ixy = Iyz = 0): the rate stays constant and the attitude is R0 Ry(q t) in closed
+    # form, through 90 deg of pitch (where Z-Y-X Euler rates are singular) and over the top.
+    c = _stripped(gravity=False)._replace(apparent_per_density=np.zeros((6, 6)))
+    g = GuidedInputs().constants(OpeningInputs())
+    rate, duration = 0.9, 10.0  # 9 rad: past a full loop
+    start = rigid_body_oracle.quaternion_of_euler(0.3, 0.2, -1.1)
+    y = np.array([0.0, 0.0, 500.0, *start, 6.0, -1.0, 2.0, 0.0, rate, 0.0, 0.0])
+    t, norms, turned = 0.0, [], []
+    while t < duration:
+        t, y, _, _ = engine.rigid_advance(t, y, False, t + 0.5, 0.01, c, g, 0.0, 0.0)
+        norms.append(np.linalg.norm(y[3:7]))
+        c_t, s_t = math.cos(rate * t), math.sin(rate * t)
+        expected = rigid_body_oracle.quaternion_matrix(start) @ np.array(
+            [[c_t, 0.0, s_t], [0.0, 1.0, 0.0], [-s_t, 0.0, c_t]]
+        )
+        turned.append(np.max(np.abs(rigid_body_oracle.quaternion_matrix(y[3:7]) - expected)))
+    assert max(turned) < 1e-8  # RK4's truncation over 1000 steps of 0.009 rad
+    assert np.max(np.abs(np.array(norms) - 1.0)) < 1e-15
+    assert y[10:13] == pytest.approx((0.0, rate, 0.0), abs=1e-12)  # the rate held
+
+
+def test_the_fast_deployment_of_the_issue_loops_and_lands_finite():
+    # 295 m/s straight down at 20 km, a 7 kg load under 1.5 m^2, full right brake: the body
+    # starts level at full opening with the air coming from below and turns over. With
+    # Euler angles and whole 20 ms steps the state was not finite one tick after t_f2.
+    inputs = OpeningInputs(
+        aspect_ratio=2.6154, line_length_ratio=0.5676, payload_drag_area_ratio=0.4275,
+        deploy_speed_mps=294.5787, deploy_angle_deg=90.0, apparent_mass=0.0,
+        canopy_area_m2=1.5334, load_mass_kg=6.9119, deploy_altitude_m=20000.0,
+    )  # fmt: skip
+    flight = Flight(inputs, descent_model='rigid_body')
+    flight.plant.set_command(0.0, 1.0)
+    upside_down, t, tick = False, 0.0, 0
+    while not flight.plant.landed:
+        t += 0.01 if t < inputs.t_f2_s + 1.0 else 20.0
+        step = flight.step(t, tick)  # raises FloatingPointError on a state not finite
+        tick += 1
+        if isinstance(step.sample, RigidBodySample):
+            upside_down = upside_down or step.sample.rotation[8] < 0.0  # body z up
+    assert upside_down  # it did turn over
+    assert step.truth.altitude_m == pytest.approx(inputs.ground_altitude_m, abs=1e-6)
+    assert all(math.isfinite(x) for x in step.sample.body_state)
