@@ -221,8 +221,25 @@ def test_node_drop_passes_every_phase_and_ends(values, glide_s):
         assert phases == [*order, 'idle']
 
 
-@engine_settings(25)
-@given(values=INPUTS, left=st.floats(0.0, 1.0), right=st.floats(0.0, 1.0))
+@st.composite
+def rigid_drops(draw):
+    """A flying point of the box with the checks on combinations met (most then fly): the
+    apparent mass 0 or 1, the ground not above the deploy point, no snatch without a canopy
+    mass, a reefed stage only where its ratio lies between the initial and spread ones."""
+    values = draw(flying())
+    values['apparent_mass'] = draw(st.sampled_from([0.0, 1.0]))
+    values['ground_altitude_m'] = min(values['ground_altitude_m'], values['deploy_altitude_m'])
+    if values['parafoil_mass_kg'] == 0.0:
+        values['snatch_speed_mps'] = 0.0
+    ratio = values['reefing_drag_area_ratio']
+    low, high = values['drag_area_initial_ratio'], values['drag_area_spread_ratio']
+    if not (low < ratio < high and values['reefing_duration_s'] > 0.0):
+        values['reefing_drag_area_ratio'] = values['reefing_duration_s'] = 0.0
+    return values
+
+
+@engine_settings(30)
+@given(values=rigid_drops(), left=st.floats(0.0, 1.0), right=st.floats(0.0, 1.0))
 def test_rigid_body_drop_lands_finite(values, left, right):
     # Flown to the ground under a held brake command, however violent its swing after full
     # opening (issue 26: a body that turned over ended non-finite with Euler angles).
