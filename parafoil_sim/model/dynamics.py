@@ -363,16 +363,13 @@ def state_force_n(stage, t_s, u_mps, w_mps, h_m, c):
 
 
 def step_stage(t_s, c):
-    """Stage whose law governs a step that starts at ``t_s`` (a step never crosses a kink)."""
-    if t_s < c.t_f1_s:
-        return INITIAL_INFLATION
-    if t_s < c.t_r1_s:
-        return REEFED
-    if t_s < c.t_d_s:
-        return DISREEF
-    if t_s < c.t_f2_s:
-        return FILLING
-    return FULLY_OPEN
+    """Stage whose law governs a step that starts at ``t_s`` (a step never crosses a kink).
+
+    That of :func:`stage_at`, but for t_f2 itself: a step from t_f2 is the glide's.
+    """
+    if t_s >= c.t_f2_s:
+        return FULLY_OPEN
+    return stage_at(t_s, c)
 
 
 def deployed_on_ground(h_m, w_mps, c):

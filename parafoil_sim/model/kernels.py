@@ -37,6 +37,7 @@ from .dynamics import (
     snatch_summary,
     snatch_tension_n,
     stage_at,
+    stage_end_s,
     STAGE_ORDER,
     state_force_n,
     step_stage,
@@ -599,15 +600,8 @@ def guided_advance(t, y, landed, t_target, step_s, c, g, left, right):
         if disreef_pending(c, t):
             c = disreef_constants(c, y[0])
         stage = step_stage(t, c)
-        end = t_target
-        if stage == INITIAL_INFLATION:
-            end = min(end, c.t_f1_s)
-        elif stage == REEFED:
-            end = min(end, c.t_r1_s)
-        elif stage == DISREEF:
-            end = min(end, c.t_d_s)
-        elif stage == FILLING:
-            end = min(end, c.t_f2_s)
+        # the stage's end (the glide has none of its own: an infinite one)
+        end = min(t_target, stage_end_s(stage, c, math.inf))
         reach = end - t <= step_s
         dt = end - t if reach else step_s
         y, taken, landed = guided_step_to_ground(stage, t, y, dt, c, g, left, right)
