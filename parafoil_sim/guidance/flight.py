@@ -18,6 +18,7 @@ from ..flight_loop import Flight, FlightStep
 from ..model.guided import BrakeSchedule, GuidedInputs, GuidedSample
 from ..model.input_specs import DESCENT_MODEL_DEFAULT
 from ..model.parameters import OpeningInputs
+from ..model.stepper import drop_times
 from ..sensors.landing import LandingSummary
 from ..sensors.settings import TelemetrySettings
 from .controller import Controller
@@ -93,14 +94,11 @@ def fly_guided(
     if not (math.isfinite(control_rate_hz) and control_rate_hz > 0.0):
         raise ValueError(f'control_rate_hz = {control_rate_hz} must be finite and > 0')
     flight = Flight(inputs, settings, where, descent_model=descent_model)
-    end_s = flight.t_f2_s + glide_duration_s  # a reefed drop's: infinite until disreef
-    period_s = 1.0 / control_rate_hz
     tick = 0
     sample = flight.plant.sample()
     rows: list[tuple[float, float, float]] = []
-    while not flight.plant.landed and sample.time_s < end_s:
-        step = flight.step(min(tick * period_s, end_s), tick)
-        end_s = flight.t_f2_s + glide_duration_s
+    for t_s, _ in drop_times(flight.plant, glide_duration_s, 1.0 / control_rate_hz):
+        step = flight.step(t_s, tick)
         sample = step.sample
         command = controller.update(navigation_inputs(step))
         flight.plant.set_command(command.left, command.right)

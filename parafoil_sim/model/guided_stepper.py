@@ -13,14 +13,12 @@ request. Its steps and the switch to the glide's are :class:`.stepper.FixedStepp
 import math
 from typing import Optional
 
-import numpy as np
-
 from . import compiled
 from .dynamics import deployed_on_ground, DropConstants, FULLY_OPEN, stage_at
 from .guided import BrakeSchedule, GuidedInputs, GuidedSample, initial_state
 from .kinematics import PointMassKinematics
 from .parameters import InputError, OpeningInputs
-from .stepper import DEFAULT_STEP_S, FixedStepper, GLIDE_STEP_S
+from .stepper import DEFAULT_STEP_S, drop_times, FixedStepper, GLIDE_STEP_S
 
 
 def checked_command(left: float, right: float) -> tuple[float, float]:
@@ -117,41 +115,22 @@ def fly(
     """One guided drop with the stepper, open loop: samples every ``output_step_s``.
 
     Runs from line stretch to touchdown or ``t_f2 + glide_duration_s``; the brake schedule's
-    row times and the kinks are step boundaries. A reefed drop is flown to disreef t_r1 first,
-    where its t_f2 (and so the drop's end) is set. Returns the samples, the last one at the
-    end of the drop.
+    row times and the kinks are step boundaries and samples. A reefed drop reaches disreef
+    t_r1 (a kink) before its end is known; its t_f2 is set there (the times and the end:
+    :func:`.stepper.drop_times`). Returns the samples, the last one at the end of the drop.
     """
     brakes = brakes or BrakeSchedule()
     stepper = GuidedStepper(inputs, guided, step_s, glide_step_s=glide_step_s)
     rows = dict(zip(brakes.time_s, zip(brakes.left, brakes.right, strict=True), strict=True))
     samples: list[GuidedSample] = []
 
-    def times_to(end: float, kinks: set) -> list[float]:
-        times = set(np.arange(0.0, end, output_step_s).tolist()) | {end, *brakes.time_s}
-        return sorted(x for x in times | kinks if x <= end)
+    def kinks() -> tuple[float, ...]:
+        c = stepper.kinematics.constants
+        return c.t_f1_s, c.t_r1_s, c.t_d_s, c.t_f2_s
 
-    kinks = {inputs.t_f1_s}
-    start = -math.inf
-    if math.isinf(stepper.t_f2_s):  # a reefed drop: t_f2 is known at disreef
-        t_r1 = stepper.kinematics.constants.t_r1_s
-        kinks.add(t_r1)
-        if not _fly_through(stepper, times_to(t_r1, kinks), rows, samples):
-            return samples
-        start = t_r1
-        kinks.add(stepper.kinematics.constants.t_d_s)
-    kinks.add(stepper.t_f2_s)
-    end = stepper.t_f2_s + glide_duration_s
-    _fly_through(stepper, [t for t in times_to(end, kinks) if t > start], rows, samples)
-    return samples
-
-
-def _fly_through(stepper: GuidedStepper, times: list, rows: dict, samples: list) -> bool:
-    """Sample ``stepper`` at each of ``times``, commanding the rows; False once it landed."""
-    for t in times:
+    for t, _ in drop_times(stepper, glide_duration_s, output_step_s, rows, kinks):
         sample = stepper.advance_to(t)
         if t in rows:
             stepper.set_command(*rows[t])
         samples.append(sample if t not in rows else stepper.sample())
-        if stepper.landed:
-            return False
-    return True
+    return samples

@@ -16,15 +16,15 @@ from .input_specs import check_descent_model, DESCENT_MODEL_DEFAULT
 from .kinematics import KinematicsSource
 from .parameters import InputError, OpeningInputs
 from .rigid_stepper import RigidBodyStepper
-from .stepper import GLIDE_STEP_S
+from .stepper import Flown, GLIDE_STEP_S
 
 
-class Plant(Protocol):
+class Plant(Flown, Protocol):
     """A drop stepped in simulated time under a held brake command.
 
     ``advance_to`` moves the state to a later time (exactly, or to touchdown), holding
     :attr:`command` (acting from full opening); ``kinematics`` gives the truth the sensors
-    read at any of its samples.
+    read at any of its samples; ``landed`` and ``t_f2_s`` as :class:`.stepper.Flown`.
     """
 
     inputs: OpeningInputs
@@ -34,16 +34,6 @@ class Plant(Protocol):
     @property
     def time_s(self) -> float:
         """Simulated time of the current state, s."""
-        ...
-
-    @property
-    def landed(self) -> bool:
-        """True once the load reached the ground."""
-        ...
-
-    @property
-    def t_f2_s(self) -> float:
-        """End of filling as flown, s: a reefed drop's is infinite until disreef t_r1."""
         ...
 
     def set_command(self, left: float, right: float) -> None:

@@ -17,7 +17,7 @@ each stage of the model, as the node publishes it and the guidance reads it.
 from dataclasses import dataclass
 import enum
 import math
-from typing import Optional
+from typing import Callable, Iterable, Iterator, NamedTuple, Optional, Protocol
 
 from . import compiled
 from .dynamics import DropConstants, initial_state, SnatchConstants, Stage
@@ -134,6 +134,66 @@ class FixedStepper:
         if self.glide_step_s is not None and self._t >= self._t_f2_s:
             return self.glide_step_s
         return self.step_s
+
+
+class Flown(Protocol):
+    """What :func:`drop_times` reads of a plant (each stepper, the rigid body's too).
+
+    Part of every plant's interface (:class:`.plant.Plant`).
+    """
+
+    @property
+    def landed(self) -> bool:
+        """True once the load reached the ground."""
+
+    @property
+    def t_f2_s(self) -> float:
+        """End of filling as flown, s: a reefed drop's is infinite until disreef t_r1."""
+
+
+class DropTime(NamedTuple):
+    """A time to advance a drop to; ``on_grid`` for one of the grid's or the drop's end."""
+
+    time_s: float
+    on_grid: bool
+
+
+def drop_times(
+    plant: Flown,
+    glide_duration_s: float,
+    every_s: float,
+    stops: Iterable[float] = (),
+    kinks: Callable[[], Iterable[float]] = tuple,
+) -> Iterator[DropTime]:
+    """The times to advance ``plant`` to, in order, until it lands or its drop ends.
+
+    The one rule of a drop's end, for every loop that flies one offline: the end is t_f2 +
+    ``glide_duration_s`` with t_f2 as flown (``plant.t_f2_s``), read again before each time,
+    so a reefed drop's is infinite until disreef t_r1 and set there. The times are the grid
+    0, ``every_s``, 2 ``every_s``, ... before the end, the end, and each of ``stops`` and of
+    ``kinks()`` (read again too: a reefed drop's t_d and t_f2 are known at disreef) up to
+    the end. The caller advances the plant to each time before it draws the next; a plant
+    that has passed its end (a reefed drop whose step crossed disreef and the end set there)
+    ends the times too.
+    """
+    stops = sorted(set(stops))
+    k = s = 0
+    last = -math.inf
+    while not plant.landed:
+        end = plant.t_f2_s + glide_duration_s
+        if last >= end:
+            return
+        while k * every_s <= last:
+            k += 1
+        while s < len(stops) and stops[s] <= last:
+            s += 1
+        grid = k * every_s
+        t = min(grid, end)
+        if s < len(stops):
+            t = min(t, stops[s])
+        t = min((x for x in kinks() if last < x < t), default=t)
+        yield DropTime(t, t == grid or t == end)
+        last = t
 
 
 @dataclass(frozen=True)

@@ -16,14 +16,13 @@ from dataclasses import asdict, dataclass, fields
 import math
 from typing import Optional
 
-import numpy as np
-
 from ..flight_loop import Flight, FlightStep
 from ..model.guided import BrakeSchedule, GuidedInputs, GuidedSample
 from ..model.guided_solver import GuidedFlight
 from ..model.parameters import OpeningInputs
 from ..model.rigid_body import TRUTH_ALPHA, TRUTH_BETA, TRUTH_SLOPES
 from ..model.rigid_stepper import RigidBodySample
+from ..model.stepper import drop_times
 from ..sensors.settings import TelemetrySettings
 
 
@@ -161,20 +160,15 @@ def fly_plant(
     before the end, and the last.
     """
     flight = Flight(inputs, settings, guided, descent_model=descent_model)
-    end_s = inputs.t_f2_s + glide_duration_s
-    grid = [*np.arange(0.0, end_s, output_step_s).tolist(), end_s]
     rows = [row for row in zip(brakes.time_s, brakes.left, brakes.right, strict=True)]
-    stops = sorted({*grid, *(t for t, _, _ in rows if t < end_s)})
-    kept = set(grid)
+    times = drop_times(flight.plant, glide_duration_s, output_step_s, brakes.time_s)
     steps = []
     row = 0
-    for tick, t_s in enumerate(stops):
+    for tick, (t_s, on_grid) in enumerate(times):
         step = flight.step(t_s, tick)
         while row < len(rows) and rows[row][0] <= t_s:
             flight.plant.set_command(rows[row][1], rows[row][2])
             row += 1
-        if t_s in kept or flight.plant.landed:
+        if on_grid or flight.plant.landed:
             steps.append(step)
-        if flight.plant.landed:
-            break
     return PlantFlight(flight, tuple(steps))
