@@ -1,10 +1,12 @@
 """What every figure of the package shares: matplotlib's Agg backend, and saving a figure whole.
 
 The tools that draw with pyplot (``simulate_opening``, ``calibrate_opening``,
-``design_loads``) import it, so they draw headless and never leave half a PNG.
+``design_loads``, the docs' figure scripts) import it, so they draw headless and never leave
+half a PNG.
 """
 
 from pathlib import Path
+from typing import Sequence
 
 import matplotlib
 
@@ -20,3 +22,10 @@ def save_figure(fig, path: Path) -> Path:
     plt.close(fig)
     tmp.replace(path)
     return path
+
+
+def figure_directory(argv: Sequence[str], default: str = 'docs/img') -> Path:
+    """The directory a figure script writes into: its one argument (default ``docs/img``)."""
+    directory = Path(argv[0] if argv else default)
+    directory.mkdir(parents=True, exist_ok=True)
+    return directory

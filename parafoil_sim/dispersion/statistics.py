@@ -17,7 +17,7 @@ sigma sqrt(2 ln 2) = 1.1774 sigma and CEP90 = sigma sqrt(2 ln 10) = 2.1460 sigma
 hold the estimates to these).
 """
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from fractions import Fraction
 
 import numpy as np
@@ -46,14 +46,7 @@ class LandingStatistics:
     def as_dict(self) -> dict:
         """The JSON form: ``fraction_within_m`` keyed by the radius as a string."""
         return {
-            'samples': self.samples,
-            'cep50_m': self.cep50_m,
-            'cep90_m': self.cep90_m,
-            'miss_median_m': self.miss_median_m,
-            'miss_p90_m': self.miss_p90_m,
-            'miss_max_m': self.miss_max_m,
-            'mean_east_m': self.mean_east_m,
-            'mean_north_m': self.mean_north_m,
+            **asdict(self),
             'fraction_within_m': {str(r): f for r, f in self.fraction_within_m.items()},
         }
 

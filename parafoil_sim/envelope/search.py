@@ -16,7 +16,7 @@ lowest altitude, the altitude lost to the glide changes only through the air den
 per cent per kilometre. Pure: numpy and the model, no command-line or plotting code.
 """
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 import itertools
 import time
 from typing import Callable, Optional, Sequence
@@ -45,12 +45,7 @@ class EnvelopeCell:
 
     def as_dict(self) -> dict:
         """The cell as ``envelope.json`` writes it."""
-        return {
-            'deploy_speed_mps': self.deploy_speed_mps,
-            'deploy_angle_deg': self.deploy_angle_deg,
-            'load_mass_kg': self.load_mass_kg,
-            'min_altitude_m': self.min_altitude_m,
-        }
+        return asdict(self)
 
 
 @dataclass(frozen=True)

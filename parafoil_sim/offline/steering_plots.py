@@ -11,6 +11,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from ..figures import figure_directory, plt, save_figure
 from ..model.guided import BrakeSchedule, GuidedInputs, WindProfile
 from ..model.guided_solver import GuidedFlight, solve_guided
 from ..model.parameters import OpeningInputs
@@ -48,11 +49,6 @@ def draw_track(ax, east_m, north_m, landed: bool, end_s: float, label: str) -> N
 
 def plot_open_loop_turn(path: Path, inputs: Optional[OpeningInputs] = None) -> Path:
     """The figure of docs/steering.md."""
-    import matplotlib
-
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
     inputs = inputs or OpeningInputs(deploy_altitude_m=600.0)
     calm = solve_guided(inputs, GuidedInputs(), SCHEDULE, 600.0)
     windy = solve_guided(inputs, GuidedInputs(wind_profile=PROFILE), SCHEDULE, 600.0)
@@ -81,16 +77,12 @@ def plot_open_loop_turn(path: Path, inputs: Optional[OpeningInputs] = None) -> P
     bx.grid(True, alpha=0.3)
     bx.legend(loc='best', fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Write the figure into the directory given (default docs/img)."""
-    args = list(sys.argv[1:] if argv is None else argv)
-    out = Path(args[0] if args else 'docs/img')
-    out.mkdir(parents=True, exist_ok=True)
+    out = figure_directory(sys.argv[1:] if argv is None else argv)
     print(plot_open_loop_turn(out / 'steering_open_loop_turn.png'))
     return 0
 

@@ -6,10 +6,12 @@ beside the paper's opening force, through the opening of the validation drop.
 Both from the model's stepper and :class:`parafoil_sim.sensors.telemetry.Telemetry` (no ROS).
 """
 
+import math
 from pathlib import Path
 import sys
 from typing import Optional, Sequence
 
+from ..figures import figure_directory, plt, save_figure
 from ..model.atmosphere import G0_MPS2
 from ..model.parameters import OpeningInputs
 from ..model.stepper import OpeningStepper
@@ -34,11 +36,6 @@ def _series(inputs: OpeningInputs, settings: TelemetrySettings, end_s: float, ev
 
 def plot_opening(path: Path, inputs: Optional[OpeningInputs] = None) -> Path:
     """Specific force and the two forces through the opening (0 to 3 s)."""
-    import matplotlib
-
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
     inputs = inputs or OpeningInputs()
     rows = _series(inputs, TelemetrySettings(), 3.0, 1e-3)
     t = [s.time_s for s, _ in rows]
@@ -61,9 +58,7 @@ def plot_opening(path: Path, inputs: Optional[OpeningInputs] = None) -> Path:
             ax.text(kink, ax.get_ylim()[1], f' {name}', va='top', fontsize=8, color='grey')
     fig.suptitle('validation drop: what the IMU and a riser load cell see')
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 WINDS = (
@@ -78,13 +73,6 @@ WINDS = (
 
 def plot_wind_map(path: Path, glide_s: float = 120.0) -> Path:
     """The fix track (longitude, latitude) of a drop and glide in still air and in wind."""
-    import math
-
-    import matplotlib
-
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
     inputs = OpeningInputs()
     fig, ax = plt.subplots(figsize=(8, 7))
     for label, settings in WINDS:
@@ -105,16 +93,12 @@ def plot_wind_map(path: Path, glide_s: float = 120.0) -> Path:
         '\nthe wind moves the ground track, not the forces'
     )
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
     """Write both figures into the directory given (default docs/img)."""
-    args = list(sys.argv[1:] if argv is None else argv)
-    directory = Path(args[0] if args else 'docs/img')
-    directory.mkdir(parents=True, exist_ok=True)
+    directory = figure_directory(sys.argv[1:] if argv is None else argv)
     for written in (
         plot_opening(directory / 'telemetry_opening.png'),
         plot_wind_map(directory / 'telemetry_wind_map.png'),
