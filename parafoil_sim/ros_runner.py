@@ -21,6 +21,9 @@ they share is written here once:
   bad input at start (:class:`~parafoil_sim.cli.UsageError` and the program's ``refused``
   errors); any other status by :class:`NodeExit` (the recorder's full disk, 4; a failed
   write, 1).
+- **The ready line** of an executable that subscribes (:class:`ReadyLine`: ``live_view``,
+  ``recorder``): ``ready: ...`` on stdout once every topic has a matched publisher, a
+  warning when one is lost.
 """
 
 import contextlib
@@ -191,3 +194,30 @@ def _spin(program: Program, stop: threading.Event) -> int:
         executor.shutdown()
         node.destroy_node()
     return ExitStatus.OK
+
+
+class ReadyLine:
+    """Whether every topic of a subscribing node has a matched publisher, said when it changes.
+
+    ``ready: every topic has a matched publisher (N topics); <where>`` on stdout (flushed: the
+    tests and launch files wait for it) when the last topic gains one, and ``not ready: no
+    publisher of <topics> (a ready line follows when one matches)`` as the node's warning when
+    one loses it. ``where`` says what the node does with them (``serving <url>``).
+    """
+
+    def __init__(self, node: Node) -> None:
+        self.node = node
+        self.ready = False
+
+    def update(self, missing: Sequence[str], topics: int, where: str) -> None:
+        """Take the topics without a matched publisher now, of ``topics`` in all."""
+        if not missing and not self.ready:
+            self.ready = True
+            print(f'ready: every topic has a matched publisher ({topics} topics); {where}',
+                  flush=True)  # fmt: skip
+        elif missing and self.ready:
+            self.ready = False
+            self.node.get_logger().warning(
+                f'not ready: no publisher of {", ".join(missing)} (a ready line follows when '
+                'one matches)'
+            )

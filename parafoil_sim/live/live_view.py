@@ -31,7 +31,7 @@ from .. import message_definitions
 from ..cli import UsageError
 from ..ros_compat import publisher_count
 from ..ros_parameters import Declaration, declare_parameters, parameter_value
-from ..ros_runner import Program, run
+from ..ros_runner import Program, ReadyLine, run
 from .channels import default_latched, default_names, default_types, live_topics, LiveTopic
 from .server import (
     DEFAULT_BACKLOG,
@@ -168,7 +168,7 @@ class LiveView(Node):
             name=f'parafoil_sim {self.get_fully_qualified_name()}',
         )
         self._subscribed = [self._subscribe(topic) for topic in resolved]
-        self._ready = False
+        self._ready = ReadyLine(self)
         self._graph_timer = self.create_timer(GRAPH_PERIOD_S, self._check_graph)
         if not is_loopback(host):
             self.get_logger().warning(
@@ -211,16 +211,7 @@ class LiveView(Node):
                 self.get_logger().info(f'{entry.topic.name}: {matched} matched publisher(s)')
                 entry.matched = matched
         missing = [e.topic.name for e in self._subscribed if not e.matched]
-        if not missing and not self._ready:
-            self._ready = True
-            print(
-                f'ready: every topic has a matched publisher ({len(self._subscribed)} topics); '
-                f'serving {self.server.url}',
-                flush=True,
-            )
-        elif missing and self._ready:
-            self._ready = False
-            self.get_logger().warning(f'not ready: no publisher of {", ".join(missing)}')
+        self._ready.update(missing, len(self._subscribed), f'serving {self.server.url}')
 
     def close(self) -> None:
         """Stop the server (its clients are disconnected) and the graph check."""

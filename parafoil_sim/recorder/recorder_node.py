@@ -37,7 +37,7 @@ from .. import message_definitions
 from ..cli import ExitStatus, UsageError
 from ..ros_compat import publisher_count, rewrite_overrides, ros_distro
 from ..ros_parameters import Declaration, declare_parameters, parameter_value
-from ..ros_runner import NodeExit, Program, run
+from ..ros_runner import NodeExit, Program, ReadyLine, run
 from . import settings
 from .mcap_file import McapRecording, RecordingWriteError
 from .recover import recover_main
@@ -352,7 +352,7 @@ class Recorder(Node):
         for topic in self._topics.values():
             self._recording.add_schema(topic.type_name, topic.definition)
             self._subscribe(topic, topic.qos)
-        self._ready = False
+        self._ready = ReadyLine(self)
         self._flush_timer = self.create_timer(flush_period, self._recording.flush)
         self._graph_timer = self.create_timer(GRAPH_PERIOD_S, self._check_graph)
         self.get_logger().info(
@@ -414,19 +414,7 @@ class Recorder(Node):
                     self.get_logger().info(f'{topic.name}: {matched} matched publisher(s)')
                 topic.matched = matched
         missing = [t.name for t in self._topics.values() if not t.matched]
-        if not missing and not self._ready:
-            self._ready = True
-            print(
-                f'ready: every topic has a matched publisher ({len(self._topics)} topics); '
-                f'recording to {self.path}',
-                flush=True,
-            )
-        elif missing and self._ready:
-            self._ready = False
-            self.get_logger().warning(
-                f'not ready: no publisher of {", ".join(missing)} (a ready line follows when '
-                'one matches)'
-            )
+        self._ready.update(missing, len(self._topics), f'recording to {self.path}')
 
     def _confirm_offers(self, topic: _Topic) -> None:
         """Warn of publishers of another type; relax a request that an offer cannot match."""
