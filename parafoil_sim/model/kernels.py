@@ -739,11 +739,11 @@ def _grow3(a, cap):
     return out
 
 
-def segment_series(stage, t_olds, hs, y_olds, qs, t_start, t_end, times, c, out):
-    """State, path acceleration and force at ``times`` of one stage into ``out`` (6, M).
+def segment_states(t_olds, hs, y_olds, qs, t_start, t_end, times, out):
+    """State ``(u, w, h, x)`` at ``times`` of one stage into rows 0 to 3 of ``out`` (>= 4, M).
 
-    Rows of ``out``: u, w, h, x, dv/dt, F_k; times are clipped to the stage. The step that
-    holds each time is found by walking forward from the previous one (times are sorted).
+    Times are clipped to the stage. The step that holds each time is found by walking
+    forward from the previous one (times are sorted).
     """
     n = t_olds.shape[0]
     y = np.empty(4)
@@ -757,9 +757,20 @@ def segment_series(stage, t_olds, hs, y_olds, qs, t_start, t_end, times, c, out)
         if n > 0:
             x = (t - t_olds[j]) / hs[j] if hs[j] > 0.0 else 0.0
             dense_state(t_olds[j], hs[j], y_olds[j], qs[j], x, y)
-        accel, force = state_force_n(stage, t, y[0], y[1], y[2], c)
         for i in range(4):
             out[i, m] = y[i]
+
+
+def segment_series(stage, t_olds, hs, y_olds, qs, t_start, t_end, times, c, out):
+    """State, path acceleration and force at ``times`` of one stage into ``out`` (6, M).
+
+    Rows of ``out``: u, w, h, x (:func:`segment_states`), dv/dt, F_k; times are clipped to
+    the stage.
+    """
+    segment_states(t_olds, hs, y_olds, qs, t_start, t_end, times, out)
+    for m in range(times.shape[0]):
+        t = min(max(times[m], t_start), t_end)
+        accel, force = state_force_n(stage, t, out[0, m], out[1, m], out[2, m], c)
         out[4, m] = accel
         out[5, m] = force
 
@@ -831,6 +842,7 @@ COMPILED = (
     '_grow2',
     '_grow3',
     'integrate_stage',
+    'segment_states',
     'segment_series',
     'segment_peak',
 )

@@ -12,6 +12,7 @@ then a golden-section search to 1e-9 s), well below 0.1 % in force and 1 ms in t
 """
 
 from dataclasses import asdict, dataclass, field
+import functools
 import math
 from typing import Optional
 
@@ -95,23 +96,25 @@ class Segment:
         constants = self._constants if constants is None else constants
         times = np.atleast_1d(np.asarray(t_s, dtype=float))
         out = np.empty((6, len(times)))
-        self.engine.segment_series(
-            int(self.stage),
-            self.step_start_s,
-            self.step_s,
-            self.step_state,
-            self.step_dense,
-            self.t_start_s,
-            self.t_end_s,
-            times,
-            constants,
-            out,
-        )
+        self.engine.segment_series(int(self.stage), *self.dense_output, times, constants, out)
+        return out
+
+    @property
+    def dense_output(self) -> tuple:
+        """Step starts, lengths, states, coefficients and the span, in the kernels' order."""
+        return (self.step_start_s, self.step_s, self.step_state, self.step_dense, self.t_start_s,
+                self.t_end_s)  # fmt: skip
+
+    def states(self, t_s) -> np.ndarray:
+        """Rows ``(u, w, h, x)`` at the times ``t_s`` (clipped to the segment), no forces."""
+        times = np.atleast_1d(np.asarray(t_s, dtype=float))
+        out = np.empty((4, len(times)))
+        self.engine.segment_states(*self.dense_output, times, out)
         return out
 
     def state(self, t_s):
         """State rows ``(v, theta, h, x)`` at ``t_s`` (float or array) inside the segment."""
-        u, w, h, x, _, _ = self.evaluate(t_s, self._constants)
+        u, w, h, x = self.states(t_s)
         state = np.array([np.hypot(u, w), np.arctan2(w, u), h, x])
         return state[:, 0] if np.ndim(t_s) == 0 else state
 
@@ -131,23 +134,48 @@ class Segment:
     engine: Optional[compiled.Engine] = field(default=None, repr=False, compare=False)
 
 
+class _Column:
+    """A column of a drop's time series: evaluated on the dense output when first read.
+
+    The columns are read together (:meth:`DropResult.columns`, once a result), so a caller
+    that reads only the summary (``simulate_opening --json``) never evaluates them.
+    """
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name = name
+
+    def __get__(self, result: Optional['DropResult'], owner=None) -> np.ndarray:
+        return self if result is None else result.columns[self.name]
+
+
 @dataclass(frozen=True)
 class DropResult:
-    """Time series and summary figures of one drop."""
+    """Time series and summary figures of one drop.
+
+    ``time_s`` is the series' grid; the columns on it (``velocity_mps``, ``path_angle_rad``,
+    ``altitude_m``, ``downrange_m``, ``acceleration_mps2``, ``opening_force_n``, ``stage``)
+    are evaluated on the segments' dense output when first read.
+    """
 
     inputs: OpeningInputs
     time_s: np.ndarray
-    velocity_mps: np.ndarray
-    path_angle_rad: np.ndarray
-    altitude_m: np.ndarray
-    downrange_m: np.ndarray
-    acceleration_mps2: np.ndarray
-    opening_force_n: np.ndarray
-    stage: np.ndarray
     summary: DropSummary
     segments: tuple = field(repr=False, default=())
     #: ``(t, F)`` of the largest opening force of each segment, in their order.
     segment_peaks: tuple = field(repr=False, default=())
+
+    velocity_mps = _Column()
+    path_angle_rad = _Column()
+    altitude_m = _Column()
+    downrange_m = _Column()
+    acceleration_mps2 = _Column()
+    opening_force_n = _Column()
+    stage = _Column()
+
+    @functools.cached_property
+    def columns(self) -> dict[str, np.ndarray]:
+        """The time series on ``time_s``, by column name (evaluated once)."""
+        return _series(self.segments, self.time_s)
 
     def state_at(self, t_s: float) -> np.ndarray:
         """Accurate state ``(v, theta, h, x)`` at any time of the window (dense output)."""
@@ -203,10 +231,9 @@ def simulate_drop(
             ]
         )
     )
-    columns = _series(segments, grid)
     summary = _summary(inputs, flown, segments, peak_time, peak_force)
     return DropResult(
-        inputs=inputs, summary=summary, segments=tuple(segments), segment_peaks=peaks, **columns
+        inputs=inputs, time_s=grid, summary=summary, segments=tuple(segments), segment_peaks=peaks
     )
 
 
@@ -264,12 +291,7 @@ def _segment_peaks(segments, engine) -> tuple:
         else:
             t_s, f_n = engine.segment_peak(
                 int(s.stage),
-                s.step_start_s,
-                s.step_s,
-                s.step_state,
-                s.step_dense,
-                s.t_start_s,
-                s.t_end_s,
+                *s.dense_output,
                 constants,
                 _PEAK_GRID_POINTS,
                 1e-9 * max(1.0, s.t_end_s),
@@ -308,7 +330,6 @@ def _series(segments, grid) -> dict:
         start = stop
     u, w, h, x, accel, force = np.concatenate(parts, axis=1)
     return {
-        'time_s': grid,
         'velocity_mps': np.hypot(u, w),
         'path_angle_rad': np.arctan2(w, u),
         'altitude_m': h,

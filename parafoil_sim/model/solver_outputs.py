@@ -130,18 +130,18 @@ def _peak_riser_force(segments) -> float:
     for s in segments:
         c = s.constants
         if s.t_end_s <= s.t_start_s:
-            rows = s.evaluate(s.t_start_s, c)
+            rows = s.states(s.t_start_s)
             best = max(best, _riser_force_n(s.engine, int(s.stage), s.t_start_s, rows[:, 0], c))
             continue
         times = np.linspace(s.t_start_s, s.t_end_s, _PEAK_GRID_POINTS)
-        rows = s.evaluate(times, c)
+        rows = s.states(times)
         forces = [
             _riser_force_n(s.engine, int(s.stage), t, rows[:, k], c) for k, t in enumerate(times)
         ]
         i = int(np.argmax(forces))
 
         def riser(t, s=s, c=c):
-            return _riser_force_n(s.engine, int(s.stage), t, s.evaluate(t, c)[:, 0], c)
+            return _riser_force_n(s.engine, int(s.stage), t, s.states(t)[:, 0], c)
 
         lo, hi = times[max(i - 1, 0)], times[min(i + 1, len(times) - 1)]
         best = max(best, forces[i], _golden_max(riser, lo, hi, 1e-9 * max(1.0, s.t_end_s)))
@@ -214,7 +214,7 @@ def _stays_in_band_below_ground(inputs, c, segments, window_end_s) -> bool:
     last = segments[-1]
     engine = last.engine
     t = last.t_end_s
-    y = last.evaluate(t, c)[:4, 0]
+    y = last.states(t)[:, 0]
     if _band_excess_rad(inputs, math.atan2(y[1], y[0])) > 0.0:
         return False
     for stage in Stage:
