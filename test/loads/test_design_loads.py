@@ -8,6 +8,7 @@ import math
 import os
 import subprocess
 
+from design_loads_refusals import assert_config_refused
 import numpy as np
 from paths import REPO
 import pytest
@@ -204,14 +205,7 @@ def test_same_seed_same_sample():
     ],
 )
 def test_bad_config_is_refused_with_exit_2_and_nothing_written(tmp_path, capsys, document, needle):
-    config = tmp_path / 'bad.yaml'
-    config.write_text(json.dumps(document))  # JSON is YAML
-    out = tmp_path / 'out'
-    code = design_loads.main(['--config', str(config), '--out', str(out), '--samples', '100'])
-    assert code == 2
-    error = capsys.readouterr().err
-    assert needle in error and error.count('\n') == 1, error
-    assert not out.exists()
+    assert_config_refused(tmp_path, capsys, document, needle)
 
 
 def test_outside_probability_is_named():

@@ -3,6 +3,7 @@
 import csv
 import json
 
+from design_loads_refusals import assert_config_refused
 import numpy as np
 import pytest
 from scipy import stats
@@ -148,14 +149,7 @@ def test_bad_failures_are_refused_with_exit_2_and_nothing_written(
     document = {**REEFED, 'failures': failures}
     if fixed is not None:
         document['fixed'] = fixed
-    config = tmp_path / 'bad.yaml'
-    config.write_text(json.dumps(document))
-    out = tmp_path / 'out'
-    code = design_loads.main(['--config', str(config), '--out', str(out), '--samples', '100'])
-    assert code == 2
-    error = capsys.readouterr().err
-    assert needle in error and error.count('\n') == 1, error
-    assert not out.exists()
+    assert_config_refused(tmp_path, capsys, document, needle)
 
 
 def test_a_varied_reefed_stage_may_be_skipped():

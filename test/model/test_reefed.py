@@ -133,25 +133,12 @@ def test_stepper_agrees_with_the_oracle(name):
     end = _solver(name)[0].summary.final_time_s
     times = set(np.arange(0.0, end, 1e-3).tolist())
     times |= {expected[k][1] for k in ('peak', 'reefed', 'disreef') if expected[k] is not None}
-    stepper = OpeningStepper(inputs, step_s=1e-3)
-    best = {'peak': None, 'reefed': None, 'disreef': None}
-    pairs = {'reefed': (Stage.INITIAL_INFLATION, Stage.REEFED),
-             'disreef': (Stage.DISREEF, Stage.FILLING)}  # fmt: skip
-    for t in sorted(times):
-        sample = stepper.advance_to(t)
-        if sample.landed and sample.time_s < t:
-            break
-        here = (sample.opening_force_n, sample.time_s)
-        for key in best:
-            if key != 'peak' and sample.stage not in pairs[key]:
-                continue
-            if best[key] is None or here[0] > best[key][0]:
-                best[key] = here
+    best = _stepper_peaks(OpeningStepper(inputs, step_s=1e-3), times)
     _check(name, best['peak'], best['reefed'], best['disreef'])
 
 
-def _guided_stepper_peaks(stepper, times):
-    """The largest opening force at ``times`` of a guided stepper, overall and in each pair."""
+def _stepper_peaks(stepper, times):
+    """The largest opening force at ``times`` of a stepper, overall and in each pair."""
     best = {'peak': None, 'reefed': None, 'disreef': None}
     pairs = {'reefed': (Stage.INITIAL_INFLATION, Stage.REEFED),
              'disreef': (Stage.DISREEF, Stage.FILLING)}  # fmt: skip
@@ -179,7 +166,7 @@ def test_guided_stepper_agrees_with_the_oracle(name):
     times |= {expected[k][1] for k in ('peak', 'reefed', 'disreef') if expected[k] is not None}
     stepper = GuidedStepper(inputs, step_s=1e-3)
     assert math.isinf(stepper.t_f2_s)  # unknown before disreef
-    best = _guided_stepper_peaks(stepper, times)
+    best = _stepper_peaks(stepper, times)
     _check(name, best['peak'], best['reefed'], best['disreef'])
     if expected['t_f2'] is None:  # landed while reefed
         assert stepper.advance_to(end + 1.0).landed and math.isinf(stepper.t_f2_s)
@@ -234,7 +221,15 @@ def test_the_guided_stepper_flies_the_stages_in_order_and_its_truth_follows():
         )
         assert truth.drag_n == pytest.approx(drag, rel=1e-9, abs=1e-6), t
         checked.add(sample.stage)
-    assert seen == list(Stage) and checked == set(Stage)
+    assert checked == set(Stage)
+    t_r1 = _solver('validation, 10 % for 3 s')[0].segments[1].t_end_s
+    _check_stage_order(seen, GuidedStepper(inputs, step_s=1e-3), t_r1)
+
+
+def _check_stage_order(seen, fresh, t_r1_s):
+    """The stages ``seen`` in flight order with their phases; a ``fresh`` stepper's kinks."""
+    assert seen == [Stage.INITIAL_INFLATION, Stage.REEFED, Stage.DISREEF, Stage.FILLING,
+                    Stage.FULLY_OPEN]  # fmt: skip
     assert [str(phase_of(s, False)) for s in seen] == [
         'initial_inflation',
         'reefed',
@@ -242,10 +237,9 @@ def test_the_guided_stepper_flies_the_stages_in_order_and_its_truth_follows():
         'filling',
         'gliding',
     ]
-    fresh = GuidedStepper(inputs, step_s=1e-3)
+    inputs = fresh.inputs
     assert fresh.advance_to(inputs.t_f1_s).stage == Stage.REEFED  # t_f1 belongs to reefed
-    t_r1 = _solver('validation, 10 % for 3 s')[0].segments[1].t_end_s
-    assert fresh.advance_to(t_r1).stage == Stage.DISREEF  # t_r1 to disreef
+    assert fresh.advance_to(t_r1_s).stage == Stage.DISREEF  # t_r1 to disreef
     assert fresh.t_f2_s == pytest.approx(_oracle('validation, 10 % for 3 s')['t_f2'], abs=1e-9)
 
 
@@ -292,8 +286,6 @@ def test_the_oracle_resolves_its_own_peaks():
 
 def test_the_stages_come_in_order_with_their_phases():
     """Stepper: initial inflation, reefed from t_f1, disreef from t_r1, filling, gliding."""
-    from parafoil_sim.model.stepper import phase_of
-
     inputs = OpeningInputs(**REEFED)
     stepper = OpeningStepper(inputs, step_s=1e-3)
     seen = []
@@ -301,19 +293,8 @@ def test_the_stages_come_in_order_with_their_phases():
         stage = stepper.advance_to(float(t)).stage
         if not seen or seen[-1] != stage:
             seen.append(stage)
-    assert seen == [Stage.INITIAL_INFLATION, Stage.REEFED, Stage.DISREEF, Stage.FILLING,
-                    Stage.FULLY_OPEN]  # fmt: skip
-    assert [str(phase_of(s, False)) for s in seen] == [
-        'initial_inflation',
-        'reefed',
-        'disreef',
-        'filling',
-        'gliding',
-    ]
     fresh = OpeningStepper(inputs, step_s=1e-3)
-    assert fresh.advance_to(inputs.t_f1_s).stage == Stage.REEFED  # t_f1 belongs to reefed
-    assert fresh.advance_to(fresh.t_r1_s).stage == Stage.DISREEF  # t_r1 to disreef
-    assert fresh.t_f2_s == pytest.approx(_oracle('validation, 10 % for 3 s')['t_f2'], abs=1e-9)
+    _check_stage_order(seen, fresh, fresh.t_r1_s)
 
 
 def test_a_vanishing_reefed_stage_is_the_unreefed_law_with_r_a_as_spread_area():
