@@ -22,6 +22,8 @@ from .solver import DropResult, SolverError, stage_peak
 
 #: Spacing of the grid on which the glide band is searched before the entry is refined, s.
 _SEARCH_STEP_S = 0.002
+#: Grid times evaluated together when the grid is read back from the end of the window.
+_SCAN_CHUNK = 256
 #: Points per stage on which the riser force's peak is searched before a golden section.
 _PEAK_GRID_POINTS = 512
 
@@ -181,18 +183,32 @@ def _glide_time(inputs, c, segments, end_s, glide_duration_s) -> Optional[float]
     segment = glide[0]
     count = max(int(math.ceil((segment.t_end_s - t_f2) / _SEARCH_STEP_S)), 1)
     times = np.linspace(t_f2, segment.t_end_s, count + 1)
-    excess = _band_excess_rad(inputs, segment.state(times)[1])
-    if excess[-1] > 0.0:
+    k = _last_outside(lambda chunk: _band_excess_rad(inputs, segment.state(chunk)[1]), times)
+    if k == len(times) - 1:
         return None  # out of the band at the end of the window: no glide in it
-    outside = np.flatnonzero(excess > 0.0)
-    if outside.size == 0:
+    if k is None:
         return t_f2
-    k = int(outside[-1])
 
     def band(t):
         return float(_band_excess_rad(inputs, segment.state(t)[1]))
 
     return float(_bisect_root(band, float(times[k]), float(times[k + 1])))
+
+
+def _last_outside(excess, times: np.ndarray) -> Optional[int]:
+    """The last index of ``times`` at which ``excess`` (of an array of times) is > 0, or None.
+
+    Read back from the end, :data:`_SCAN_CHUNK` times at a time: a drop is evaluated only
+    from the end of its window back to its last time out of the band.
+    """
+    stop = len(times)
+    while stop > 0:
+        start = max(stop - _SCAN_CHUNK, 0)
+        outside = np.flatnonzero(excess(times[start:stop]) > 0.0)
+        if outside.size:
+            return start + int(outside[-1])
+        stop = start
+    return None
 
 
 def _bisect_root(function, lo: float, hi: float) -> float:
