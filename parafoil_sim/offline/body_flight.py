@@ -157,7 +157,8 @@ def fly_plant(
 
     Each row of the schedule is a tick of its own (the plant holds its command from there,
     acting from full opening); the steps kept are those on the grid ``0, output_step_s, ...``
-    before the end, and the last.
+    before the end, and the last. The end is the flown t_f2 plus the glide
+    (:func:`.model.stepper.drop_times`): a reefed drop's is known from disreef on.
     """
     flight = Flight(inputs, settings, guided, descent_model=descent_model)
     rows = [row for row in zip(brakes.time_s, brakes.left, brakes.right, strict=True)]
