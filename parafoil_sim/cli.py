@@ -82,6 +82,18 @@ def read_yaml_file(path: Path, what: str) -> Any:
         raise ConfigError(f'{path} is not valid YAML: {_yaml_problem(error)}') from None
 
 
+def load_config_file(path: Path, what: str, build: Callable[[Any], Any]) -> Any:
+    """The configuration ``build(document)`` makes of the YAML file ``path`` (``what`` it is).
+
+    Every refusal (:class:`ConfigError`) names the file first: ``path: entry ...``.
+    """
+    document = read_yaml_file(Path(path), what)
+    try:
+        return build(document)
+    except ConfigError as error:
+        raise ConfigError(f'{path}: {error}') from None
+
+
 def _yaml_problem(error: Exception) -> str:
     """One line for a PyYAML error: the problem and where (its own text spans 4 to 11 lines)."""
     problem = getattr(error, 'problem', None)

@@ -6,9 +6,14 @@ homing_guidance, deploy, an rclpy context), or that measures rates, CPU budgets 
 declares ``pytestmark = ROS_GRAPH``: all of those run one after another on one worker, never
 beside each other, while the other worker runs the pure tests. ``test/test_suite_layout.py``
 fails when such a module does not declare it.
+
+A module that starts a Dask cluster of its own (``dask scheduler``, ``dask worker``: no ROS)
+declares ``pytestmark = DASK_CLUSTER``, so that its tests share one cluster on one worker.
 """
 
 import pytest
 
 #: One group for every test that starts ROS processes or checks rates, budgets and races.
 ROS_GRAPH = pytest.mark.xdist_group('ros_graph')
+#: The tests of one module that share a Dask cluster of processes (test/test_cli_studies.py).
+DASK_CLUSTER = pytest.mark.xdist_group('dask_cluster')

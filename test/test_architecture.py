@@ -310,9 +310,9 @@ def test_the_floor_check_finds_a_crossing():
 
 #: The one module that sets SIGINT and SIGTERM handlers for the executables.
 RUNNER = 'parafoil_sim.ros_runner'
-#: Not an executable: the worker processes of landing_dispersion --jobs ignore SIGINT, so that
-#: Ctrl-C reaches the parent alone (an offline tool's pool, no ROS).
-SIGNAL_EXCEPTIONS = {'parafoil_sim.dispersion.flights'}
+#: None since issue 27: landing_dispersion's pool of processes (whose workers ignored SIGINT)
+#: is Dask's now (parafoil_sim.cli_studies).
+SIGNAL_EXCEPTIONS: set = set()
 
 
 def signal_handler_calls(source: str) -> list[str]:

@@ -45,7 +45,7 @@ from ..cli import (
     config_integer,
     ConfigError,
     installed_config_path,
-    read_yaml_file,
+    load_config_file,
     refuse_unknown_keys,
 )
 from ..distributions import InputDistribution, parse_inputs, parse_scatter, Scatter
@@ -148,11 +148,11 @@ def default_config_path() -> Path:
 
 def load_config(path: Path) -> DispersionConfig:
     """Read and check a configuration, or raise :class:`ConfigError` naming the entry."""
-    document = read_yaml_file(Path(path), 'landing-dispersion configuration')
-    try:
-        return config_from_mapping(document, source=str(path), folder=Path(path).parent)
-    except ConfigError as error:
-        raise ConfigError(f'{path}: {error}') from None
+    return load_config_file(
+        path,
+        'landing-dispersion configuration',
+        lambda document: config_from_mapping(document, source=str(path), folder=Path(path).parent),
+    )
 
 
 def config_from_mapping(

@@ -10,19 +10,16 @@ plane (:func:`parafoil_sim.sensors.landing.landing_summary`), so the guided one 
 what a stack reading the fix would measure, without the noise.
 """
 
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
-from functools import partial
 import math
-import multiprocessing
 import numbers
 import reprlib
-import signal
 from typing import Callable, Optional
 
 import numpy as np
 
 from ..cli import ConfigError
+from ..cli_studies import RunPlace, StudyRunner
 from ..guidance.controller import load_controller_class, one_line
 from ..guidance.flight import fly_guided, navigation_settings
 from ..model.geodesy import LocalTangentPlane
@@ -195,45 +192,42 @@ def fly_draw(config: DispersionConfig, row: np.ndarray, noise_seed: int) -> tupl
     return (*en_of_target(guided.landing), *en_of_target(unguided), guided.final.time_s)
 
 
-def _ignore_sigint() -> None:
-    """A worker leaves Ctrl-C to the parent, which stops the pool and says so once."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+def fly_chunk(
+    config: DispersionConfig,
+    rows: np.ndarray,
+    noise_seeds: np.ndarray,
+    progress: Optional[Callable[[int], None]] = None,
+) -> np.ndarray:
+    """The draws ``rows`` with their ``noise_seeds`` flown (:func:`fly_draw`): (n, 5).
+
+    One chunk of a study, wherever it runs (:class:`~parafoil_sim.cli_studies.StudyRunner`);
+    ``progress(1)`` after each draw when given.
+    """
+    out = np.empty((len(rows), 5))
+    for k, (row, noise_seed) in enumerate(zip(rows, noise_seeds, strict=True)):
+        out[k] = fly_draw(config, row, int(noise_seed))
+        if progress is not None:
+            progress(1)
+    return out
 
 
 def fly_draws(
-    config: DispersionConfig,
-    samples: int,
-    seed: int,
-    progress: Optional[Callable[[int], None]] = None,
-    jobs: int = 1,
+    config: DispersionConfig, samples: int, seed: int, runner: Optional[StudyRunner] = None
 ) -> Landings:
     """Draw ``samples`` drops from ``config`` with ``seed``; fly each guided and unguided.
 
     The draws come first (every column, then the noise seeds) from one generator, so the
-    same seed and count always give the same draws. With ``jobs`` > 1 the draws are flown by
-    that many worker processes (started fresh, ``spawn``); each draw depends only on its row
-    and seed, so the landings are the same for any ``jobs``.
+    same seed and count always give the same draws. They are flown in chunks by ``runner``
+    (default: here, in chunks of one study); each draw depends only on its row and seed, so
+    the landings are the same wherever and in whatever chunks they are flown.
     """
     rng = np.random.default_rng(seed)
     draws = config.sample(rng, samples)
     noise_seeds = rng.integers(0, NOISE_SEED_END, size=samples)
-    flights = (partial(fly_draw, config), draws, [int(s) for s in noise_seeds])
-    points = np.full((samples, 4), math.nan)
+    runner = StudyRunner(RunPlace(chunk_size=max(samples, 1))) if runner is None else runner
+    chunks = runner.map(fly_chunk, (config,), (draws, noise_seeds), samples)
+    points = np.concatenate(chunks) if chunks else np.empty((0, 5))
     flown_s = 0.0
-    if jobs == 1:
-        results = map(*flights)
-        pool = None
-    else:
-        context = multiprocessing.get_context('spawn')
-        pool = ProcessPoolExecutor(jobs, mp_context=context, initializer=_ignore_sigint)
-        results = pool.map(*flights)
-    try:
-        for k, result in enumerate(results):
-            points[k] = result[:4]
-            flown_s += result[4]
-            if progress is not None:
-                progress(1)
-    finally:
-        if pool is not None:
-            pool.shutdown(wait=True, cancel_futures=True)
-    return Landings(draws, noise_seeds, *points.T, flight_time_s=flown_s)
+    for time_s in points[:, 4]:  # summed in draw order, as one process always did
+        flown_s += float(time_s)
+    return Landings(draws, noise_seeds, *points[:, :4].T, flight_time_s=flown_s)

@@ -10,14 +10,15 @@ both landing points and misses) and ``landings.png`` (plan view) under ``--out``
 a table. A drop that does not land within ``glide_duration_s`` has no landing point: it is
 counted (``not_landed``) and the statistics are those of the others.
 
-Bad input (configuration, options, an output directory that already holds results) gives a
-one-line message and exit status 2 before anything is flown or written.
+The draws are flown in this process or on a Dask cluster (``--scheduler``, ``--cluster``,
+``--jobs``: :mod:`parafoil_sim.cli_studies`), to the same files. Bad input (configuration,
+options, an output directory that already holds results) gives a one-line message and exit
+status 2 before anything is flown or written.
 """
 
 import argparse
 import json
 import math
-import os
 from pathlib import Path
 import sys
 import time
@@ -25,16 +26,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..cli import (
-    add_out_option,
-    ExitStatus,
-    int_option,
-    OneLineParser,
-    progress_bar,
-    refuse_results_dir,
-    run_tool,
-    UsageError,
-)
+from ..cli import ExitStatus, refuse_results_dir, run_tool
+from ..cli_studies import add_run_options, run_place, samples_and_seed, study_parser, StudyRunner
 from ..result_files import write_results_whole
 from .config import (
     default_config_path,
@@ -48,45 +41,33 @@ from .config import (
 from .flights import fly_draws, Landings
 from .statistics import landing_statistics, LandingStatistics, RADII_M
 
+#: The two flights of every draw, in the columns of landings.csv and the keys of landings.json.
+MODES = ('guided', 'unguided')
 PROG = 'landing_dispersion'
 DEFAULT_OUT_DIR = 'landing_dispersion_results'
 RESULT_FILES = ('landings.json', 'landings.csv', 'landings.png')
-MODES = ('guided', 'unguided')
-#: Most worker processes: four per core (more only queue for the cores).
-MAX_JOBS = 4 * (os.cpu_count() or 1)
+#: Draws per task on a cluster: a few seconds of flight each, a few tasks per worker.
+CHUNK_SIZE = 8
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The command line of ``landing_dispersion``."""
-    parser = OneLineParser(
-        prog=PROG,
-        description='Monte Carlo of landings: every draw flown with the guidance controller '
-        'and without brakes; CEP, miss percentiles and the share within 25 to 250 m of the '
-        'target. Writes landings.json, landings.csv, landings.png to --out, prints the table.',
+    parser = study_parser(
+        PROG,
+        'Monte Carlo of landings: every draw flown with the guidance controller and without '
+        'brakes; CEP, miss percentiles and the share within 25 to 250 m of the target. Writes '
+        'landings.json, landings.csv, landings.png to --out, prints the table.',
+        'the study (YAML); default: the installed config/landing_dispersion.yaml',
+        f'draws N (default: config, else {DEFAULT_SAMPLES})',
+        f'sampling seed (default: config, else {DEFAULT_SEED})',
     )
-    parser.add_argument(
-        '--config',
-        type=Path,
-        default=None,
-        help='the study (YAML); default: the installed config/landing_dispersion.yaml',
+    add_run_options(
+        parser,
+        DEFAULT_OUT_DIR,
+        CHUNK_SIZE,
+        json_help='print landings.json instead of the table',
+        jobs_alias=True,
     )
-    parser.add_argument(
-        '--samples', default=None, help=f'draws N (default: config, else {DEFAULT_SAMPLES})'
-    )
-    parser.add_argument(
-        '--seed', default=None, help=f'sampling seed (default: config, else {DEFAULT_SEED})'
-    )
-    parser.add_argument(
-        '--jobs',
-        default='1',
-        metavar='N',
-        help='worker processes flying the draws (default 1; the landings are the same for any N)',
-    )
-    add_out_option(parser, DEFAULT_OUT_DIR)
-    parser.add_argument(
-        '--json', action='store_true', help='print landings.json instead of the table'
-    )
-    parser.add_argument('--no-progress', action='store_true', help='no progress bar on stderr')
     return parser
 
 
@@ -195,43 +176,36 @@ def write_results(
 
     All three or none: they are written to a hidden folder first (:func:`write_results_whole`).
     """
-    write_results_whole(
-        out, lambda folder: _write_files(folder, config, landings, statistics, document)
-    )
-
-
-def _write_files(
-    out: Path,
-    config: DispersionConfig,
-    landings: Landings,
-    statistics: dict[str, Optional[LandingStatistics]],
-    document: dict,
-) -> None:
     from .plots import landings_figure
 
-    (out / 'landings.json').write_text(json.dumps(document, indent=2) + '\n', encoding='utf-8')
-    header = ['draw', *config.names, 'noise_seed']
-    columns = []
-    for mode in MODES:
-        east = getattr(landings, f'{mode}_east_m')
-        north = getattr(landings, f'{mode}_north_m')
-        header += [f'{mode}_east_m', f'{mode}_north_m', f'{mode}_miss_m']
-        columns += [east, north, np.hypot(east, north)]
-    with open(out / 'landings.csv', 'w', encoding='utf-8', newline='') as stream:
-        stream.write(','.join(header) + '\n')
-        for k in range(landings.samples):
-            cells = [str(k), *(f'{v:.9g}' for v in landings.draws[k])]
-            cells.append(str(int(landings.noise_seeds[k])))
-            cells += ['' if math.isnan(c[k]) else f'{c[k]:.9g}' for c in columns]
-            stream.write(','.join(cells) + '\n')
-    drawn = {m: points(landings, m) for m in MODES if statistics[m] is not None}
-    landings_figure(
-        drawn,
-        {m: s for m, s in statistics.items() if s is not None},
-        out / 'landings.png',
-        f'{landings.samples} draws, controller {config.controller.rsplit(":", 1)[-1]}'
-        f' at {config.control_rate_hz:g} Hz: {Path(config.source).name}',
-    )
+    def write(folder: Path) -> None:
+        (folder / 'landings.json').write_text(
+            json.dumps(document, indent=2) + '\n', encoding='utf-8'
+        )
+        header = ['draw', *config.names, 'noise_seed']
+        columns = []
+        for mode in MODES:
+            east = getattr(landings, f'{mode}_east_m')
+            north = getattr(landings, f'{mode}_north_m')
+            header += [f'{mode}_east_m', f'{mode}_north_m', f'{mode}_miss_m']
+            columns += [east, north, np.hypot(east, north)]
+        with open(folder / 'landings.csv', 'w', encoding='utf-8', newline='') as stream:
+            stream.write(','.join(header) + '\n')
+            for k in range(landings.samples):
+                cells = [str(k), *(f'{v:.9g}' for v in landings.draws[k])]
+                cells.append(str(int(landings.noise_seeds[k])))
+                cells += ['' if math.isnan(c[k]) else f'{c[k]:.9g}' for c in columns]
+                stream.write(','.join(cells) + '\n')
+        drawn = {m: points(landings, m) for m in MODES if statistics[m] is not None}
+        landings_figure(
+            drawn,
+            {m: s for m, s in statistics.items() if s is not None},
+            folder / 'landings.png',
+            f'{landings.samples} draws, controller {config.controller.rsplit(":", 1)[-1]}'
+            f' at {config.control_rate_hz:g} Hz: {Path(config.source).name}',
+        )
+
+    write_results_whole(out, write)
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
@@ -241,28 +215,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     config = load_config(args.config if args.config is not None else default_config_path())
-    samples = int_option(
-        args.samples,
-        '--samples',
-        config.samples if config.samples is not None else DEFAULT_SAMPLES,
-        1,
-        MAX_SAMPLES,
-        MAX_SAMPLES_WHY,
+    samples, seed = samples_and_seed(
+        args, config, DEFAULT_SAMPLES, DEFAULT_SEED, 1, MAX_SAMPLES, MAX_SAMPLES_WHY
     )
-    seed = int_option(
-        args.seed, '--seed', config.seed if config.seed is not None else DEFAULT_SEED, 0
-    )
-    jobs = int_option(args.jobs, '--jobs', 1, 1)
-    if jobs > MAX_JOBS:
-        raise UsageError(f'--jobs {jobs}: at most {MAX_JOBS} (4 per core)')
+    place = run_place(args)
     refuse_results_dir(args.out, RESULT_FILES)
-    bar = progress_bar(samples, PROG, disabled=args.no_progress)
     started = time.perf_counter()
-    try:
-        landings = fly_draws(config, samples, seed, bar.update if bar is not None else None, jobs)
-    finally:
-        if bar is not None:
-            bar.close()
+    with StudyRunner(place, PROG, samples, args.no_progress) as runner:
+        landings = fly_draws(config, samples, seed, runner)
     seconds = time.perf_counter() - started
     statistics = statistics_of(landings)
     document = record(config, landings, statistics, seed, seconds)

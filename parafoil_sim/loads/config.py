@@ -40,7 +40,7 @@ from ..cli import (
     config_integer,
     ConfigError,
     installed_config_path,
-    read_yaml_file,
+    load_config_file,
     refuse_unknown_keys,
 )
 from ..distributions import (
@@ -163,11 +163,11 @@ def default_config_path(name: str = 'design_loads.yaml') -> Path:
 
 def load_config(path: Path) -> LoadsConfig:
     """Read and check a design-load configuration, or raise :class:`ConfigError`."""
-    document = read_yaml_file(Path(path), 'design-load configuration')
-    try:
-        return config_from_mapping(document, source=str(path))
-    except ConfigError as error:
-        raise ConfigError(f'{path}: {error}') from None
+    return load_config_file(
+        path,
+        'design-load configuration',
+        lambda document: config_from_mapping(document, source=str(path)),
+    )
 
 
 def config_from_mapping(document: Any, source: str = '') -> LoadsConfig:

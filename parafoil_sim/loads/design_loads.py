@@ -24,8 +24,10 @@ Memory: the batch integrates :data:`CHUNK_SIZE` drops at a time (a few MB); what
 N is the sample itself, the varied inputs and the peak of every drop (8 bytes each, about
 40 MB for a million drops of three inputs), which the percentiles and the CSV need.
 
-Bad input (configuration, options, an output directory that already holds results) gives a
-one-line message and exit status 2 before anything is computed or written.
+Where the drops are evaluated: in this process, or on a Dask cluster (``--scheduler``,
+``--cluster``, :mod:`parafoil_sim.cli_studies`), the same numbers. Bad input (configuration,
+options, an output directory that already holds results, a scheduler that does not answer)
+is refused in one line, exit status 2, before anything is computed or written.
 """
 
 import argparse
@@ -40,18 +42,23 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from ..cli import (
-    add_out_option,
     check_fits_in_memory,
     ExitStatus,
-    int_option,
-    OneLineParser,
-    progress_bar,
     refuse_results_dir,
     run_tool,
     UsageError,
 )
+from ..cli_studies import (
+    add_run_options,
+    run_place,
+    RunPlace,
+    samples_and_seed,
+    study_parser,
+    StudyRunner,
+)
 from ..model.batch import drop_outputs
 from ..model.outputs import OUTPUTS_BY_NAME, parse_output_names
+from ..model.parameters import OpeningInputs
 from ..result_files import write_results_whole
 from .config import default_config_path, load_config, LoadsConfig
 from .statistics import (
@@ -129,14 +136,16 @@ def run_design_loads(
     samples: int,
     seed: int,
     limit_load_n: Optional[float] = None,
-    progress: Optional[Callable[[int], None]] = None,
     outputs: Sequence[str] = (DEFAULT_OUTPUT,),
     limits: Optional[dict[str, float]] = None,
+    runner: Optional[StudyRunner] = None,
 ) -> DesignLoads:
     """Draw ``samples`` drops from ``config`` with ``seed`` and compute the statistics.
 
     ``outputs``: the drop outputs studied; ``limits``: a limit per output (``limit_load_n``
-    is the one of ``peak_force_n``).
+    is the one of ``peak_force_n``). The drops are drawn here, :data:`CHUNK_SIZE` at a time
+    from one generator, and evaluated in chunks by ``runner`` (default: here); each drop's
+    outputs depend on its row alone, so the results are the same wherever they ran.
     """
     if samples < MIN_TOLERANCE_SAMPLES:
         raise UsageError(
@@ -152,23 +161,16 @@ def run_design_loads(
     failure_rng = rng.spawn(1)[0]
     x = np.empty((samples, len(config.names)))
     failed = np.zeros((samples, len(config.failures)))
-    columns = {name: np.empty(samples) for name in dict.fromkeys((*outputs, 'peak_time_s'))}
-    columns.setdefault(DEFAULT_OUTPUT, np.empty(samples))
     for start in range(0, samples, CHUNK_SIZE):
         stop = min(start + CHUNK_SIZE, samples)
         x[start:stop] = config.sample(rng, stop - start)
         failed[start:stop] = config.sample_failures(failure_rng, stop - start)
-        names, flown = config.flown(x[start:stop], failed[start:stop])
-        values = drop_outputs(
-            flown,
-            names=names,
-            base=config.base,
-            glide_duration_s=config.glide_duration_s,
-            progress=progress,
-            outputs=tuple(columns),
-        )
-        for name, column in columns.items():
-            column[start:stop] = values.column(name)
+    names, flown = config.flown(x, failed)
+    wanted = tuple(dict.fromkeys((*outputs, 'peak_time_s', DEFAULT_OUTPUT)))
+    runner = StudyRunner(RunPlace(chunk_size=CHUNK_SIZE)) if runner is None else runner
+    settings = (names, config.base, config.glide_duration_s, wanted)
+    values = np.concatenate(runner.map(evaluate_chunk, settings, (flown,), samples), axis=1)
+    columns = dict(zip(wanted, values, strict=True))
     force = columns[DEFAULT_OUTPUT]
     statistics = {
         name: output_statistics(name, columns[name], limits.get(name)) for name in outputs
@@ -192,6 +194,29 @@ def run_design_loads(
         failure_names=config.failure_names,
         failed=failed,
     )
+
+
+def evaluate_chunk(
+    names: Sequence[str],
+    base: OpeningInputs,
+    glide_duration_s: float,
+    outputs: Sequence[str],
+    rows: np.ndarray,
+    progress: Optional[Callable[[int], None]] = None,
+) -> np.ndarray:
+    """The ``outputs`` of the drops ``rows`` (columns ``names``), one row each: (O, n).
+
+    One chunk of a study, wherever it runs (:class:`~parafoil_sim.cli_studies.StudyRunner`).
+    """
+    values = drop_outputs(
+        rows,
+        names=names,
+        base=base,
+        glide_duration_s=glide_duration_s,
+        progress=progress,
+        outputs=tuple(outputs),
+    )
+    return np.stack([values.column(name) for name in outputs])
 
 
 def output_statistics(name: str, values: np.ndarray, limit: Optional[float]) -> OutputStatistics:
@@ -219,29 +244,14 @@ def output_statistics(name: str, values: np.ndarray, limit: Optional[float]) -> 
 
 def build_parser() -> argparse.ArgumentParser:
     """The command line of ``design_loads``."""
-    parser = OneLineParser(
-        prog=PROG,
-        description='Monte Carlo of the maximum opening force over input distributions: '
-        'percentiles, the 95/95 tolerance bound, the probability of exceeding a limit load. '
-        'Writes loads.json, loads.csv, loads.png to --out and prints the table.',
-    )
-    parser.add_argument(
-        '--config',
-        type=Path,
-        default=None,
-        help='input distributions (YAML); default: the installed config/design_loads.yaml',
-    )
-    parser.add_argument(
-        '--samples',
-        type=str,
-        default=None,
-        help=f'drops N (default: config, else {DEFAULT_SAMPLES})',
-    )
-    parser.add_argument(
-        '--seed',
-        type=str,
-        default=None,
-        help=f'sampling seed (default: config, else {DEFAULT_SEED})',
+    parser = study_parser(
+        PROG,
+        'Monte Carlo of the maximum opening force over input distributions: percentiles, the '
+        '95/95 tolerance bound, the probability of exceeding a limit load. Writes loads.json, '
+        'loads.csv, loads.png to --out and prints the table.',
+        'input distributions (YAML); default: the installed config/design_loads.yaml',
+        f'drops N (default: config, else {DEFAULT_SAMPLES})',
+        f'sampling seed (default: config, else {DEFAULT_SEED})',
     )
     parser.add_argument(
         '--limit-load-n',
@@ -263,11 +273,9 @@ def build_parser() -> argparse.ArgumentParser:
         metavar='NAME=VALUE',
         help='a limit of an output in its unit, for its exceedance probability (repeatable)',
     )
-    add_out_option(parser, DEFAULT_OUT_DIR)
-    parser.add_argument(
-        '--json', action='store_true', help='print loads.json instead of the table'
+    add_run_options(
+        parser, DEFAULT_OUT_DIR, CHUNK_SIZE, json_help='print loads.json instead of the table'
     )
-    parser.add_argument('--no-progress', action='store_true', help='no progress bar on stderr')
     return parser
 
 
@@ -493,18 +501,12 @@ def parse_limits(texts: Sequence[str], outputs: Sequence[str]) -> dict[str, floa
 
 def _run(args: argparse.Namespace) -> int:
     config = load_config(args.config if args.config is not None else default_config_path())
-    samples = int_option(
-        args.samples,
-        '--samples',
-        config.samples if config.samples is not None else DEFAULT_SAMPLES,
-        MIN_TOLERANCE_SAMPLES,
+    samples, seed = samples_and_seed(
+        args, config, DEFAULT_SAMPLES, DEFAULT_SEED, MIN_TOLERANCE_SAMPLES
     )
     # Per drop: its inputs, peak force and time, and the sorted copy of the statistics.
     where = '--samples' if args.samples is not None else f'{config.source}: samples ='
     check_fits_in_memory(where, samples, 8 * (len(config.names) + len(config.failures) + 3))
-    seed = int_option(
-        args.seed, '--seed', config.seed if config.seed is not None else DEFAULT_SEED, 0
-    )
     limit = config.limit_load_n
     if args.limit_load_n is not None:
         try:
@@ -524,20 +526,12 @@ def _run(args: argparse.Namespace) -> int:
         if DEFAULT_OUTPUT in limits and args.limit_load_n is not None:
             raise UsageError('give the peak force limit once: --limit-load-n or --limit')
         limits.setdefault(DEFAULT_OUTPUT, limit)
+    place = run_place(args)
     refuse_results_dir(args.out, RESULT_FILES, ('loads_*.png',))
-    bar = progress_bar(samples, PROG, disabled=args.no_progress)
-    try:
+    with StudyRunner(place, PROG, samples, args.no_progress) as runner:
         result = run_design_loads(
-            config,
-            samples,
-            seed,
-            progress=bar.update if bar is not None else None,
-            outputs=outputs,
-            limits=limits,
+            config, samples, seed, outputs=outputs, limits=limits, runner=runner
         )
-    finally:
-        if bar is not None:
-            bar.close()
     write_results(args.out, config, result)
     if args.json:
         print(json.dumps(record(config, result), indent=2))

@@ -30,16 +30,15 @@ from typing import Optional, Sequence
 import numpy as np
 
 from ..cli import (
-    add_out_option,
     check_fits_in_memory,
     ExitStatus,
     int_option,
-    OneLineParser,
     progress_bar,
     refuse_results_dir,
     run_tool,
     UsageError,
 )
+from ..cli_studies import add_output_options, study_parser
 from ..model.batch import BatchOutputs, drop_outputs, peak_forces
 from ..model.outputs import GLIDE_OUTPUTS, OUTPUTS_BY_NAME, parse_output_names
 from ..result_files import write_results_whole
@@ -63,26 +62,15 @@ DEFAULT_OUTPUT = 'peak_force_n'
 
 def build_parser() -> argparse.ArgumentParser:
     """The command line of ``sobol_study``."""
-    parser = OneLineParser(
-        prog=PROG,
-        description=(
-            'Sobol global sensitivity study of the maximum opening force (paper Section 3). '
-            'Writes indices.json, indices.csv, indices.png (and convergence.json, '
-            'convergence.png) to --out and prints the table.'
-        ),
+    parser = study_parser(
+        PROG,
+        'Sobol global sensitivity study of the maximum opening force (paper Section 3). '
+        'Writes indices.json, indices.csv, indices.png (and convergence.json, '
+        'convergence.png) to --out and prints the table.',
+        'study bounds (YAML); default: the installed config/sobol.yaml (Table 4)',
+        'base samples N (a power of two for saltelli); default from the config',
+        'sampling seed (default: config)',
     )
-    parser.add_argument(
-        '--config',
-        type=Path,
-        default=None,
-        help='study bounds (YAML); default: the installed config/sobol.yaml (Table 4)',
-    )
-    parser.add_argument(
-        '--samples',
-        default=None,
-        help='base samples N (a power of two for saltelli); default from the config',
-    )
-    parser.add_argument('--seed', default=None, help='sampling seed (default: config)')
     parser.add_argument(
         '--second-order', action='store_true', help='also estimate S2 (saltelli only)'
     )
@@ -106,10 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar='N1,N2,...',
         help='also run the study at each N and write convergence.json/.png (Fig. 10)',
     )
-    add_out_option(parser, DEFAULT_OUT_DIR)
-    parser.add_argument(
-        '--no-progress', action='store_true', help='no progress bar on stderr for long runs'
-    )
+    add_output_options(parser, DEFAULT_OUT_DIR)
     return parser
 
 

@@ -22,7 +22,7 @@ from ..cli import (
     config_integer,
     ConfigError,
     installed_config_path,
-    read_yaml_file,
+    load_config_file,
     refuse_unknown_keys,
 )
 from ..distributions import parse_scatter, Scatter, ScatterStudy
@@ -69,11 +69,9 @@ def load_config(path: str | Path) -> StudyConfig:
         If the file cannot be read or parsed, or any entry is invalid.
     """
     path = Path(path)
-    data = read_yaml_file(path, 'study configuration')
-    try:
-        return config_from_mapping(data, source=str(path))
-    except ConfigError as error:
-        raise ConfigError(f'{path}: {error}') from None
+    return load_config_file(
+        path, 'study configuration', lambda data: config_from_mapping(data, source=str(path))
+    )
 
 
 def config_from_mapping(data: Any, source: str = '') -> StudyConfig:
