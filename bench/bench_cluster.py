@@ -4,10 +4,10 @@
    ``--landing-samples`` draws (default 1000) on a 2-worker ``LocalCluster`` (one thread
    each) started here, the tool run as ``--scheduler`` on it: the study's wall time, the
    cluster's start, each worker's peak memory (max RSS, read on the worker), and the cost of
-   a chunk from the scheduler's task stream (compute time of each task). From that cost, the
-   projected time of 100 000 draws on 10 and 100 workers like these: ceil(chunks / workers)
-   chunks one after another, plus the start measured here (a planner's cluster is
-   running already: the projection is the compute alone, and the start apart).
+   a chunk: its wall time from the scheduler's task stream (compute time of each task) and
+   the workers' CPU time over the chunks. From each, the projected time of 100 000 draws on
+   10 and 100 workers: ceil(chunks / workers) chunks one after another on each (the compute
+   alone; a planner's cluster is running already, and the start is printed apart).
 2. ``design_loads`` on the shipped ``config/design_loads.yaml``, ``--loads-samples`` drops
    (default 1 000 000) in this process against ``--cluster local:2``, the installed command
    in a child process each (wall time of the whole command; the same loads.csv checked).
@@ -33,11 +33,12 @@ PROJECTED_WORKERS = (10, 100)
 MIB = 1 << 20
 
 
-def peak_rss_bytes() -> int:
-    """This process's peak resident memory (run on each worker)."""
+def peak_rss_and_cpu() -> tuple[int, float]:
+    """This process's peak resident memory, bytes, and CPU time, s (run on each worker)."""
     import resource
 
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_maxrss * 1024, usage.ru_utime + usage.ru_stime
 
 
 def landing_on_local_cluster(samples: int, workers: int) -> dict:
@@ -55,17 +56,18 @@ def landing_on_local_cluster(samples: int, workers: int) -> dict:
     client = Client(cluster)
     client.wait_for_workers(workers)
     start_s = time.perf_counter() - started
+    before = {worker: cpu for worker, (_, cpu) in client.run(peak_rss_and_cpu).items()}
     try:
         with tempfile.TemporaryDirectory() as tmp, get_task_stream(client) as stream:
             t0 = time.perf_counter()
             status = landing_dispersion.main(
                 ['--samples', str(samples), '--scheduler', cluster.scheduler_address,
-                 '--out', str(Path(tmp) / 'out'), '--no-progress', '--json']
+                 '--out', str(Path(tmp) / 'out'), '--no-progress']
             )  # fmt: skip
             wall_s = time.perf_counter() - t0
         if status != 0:
             raise SystemExit(f'landing_dispersion exited {status}')
-        rss = client.run(peak_rss_bytes)
+        usage = client.run(peak_rss_and_cpu)
     finally:
         client.close()
         cluster.close()
@@ -73,7 +75,13 @@ def landing_on_local_cluster(samples: int, workers: int) -> dict:
         sum(s['stop'] - s['start'] for s in task['startstops'] if s['action'] == 'compute')
         for task in stream.data
     ]
-    return {'start_s': start_s, 'wall_s': wall_s, 'rss': rss, 'chunks': chunks}
+    return {
+        'start_s': start_s,
+        'wall_s': wall_s,
+        'rss': {worker: rss for worker, (rss, _) in usage.items()},
+        'cpu_s': {worker: cpu - before[worker] for worker, (_, cpu) in usage.items()},
+        'chunks': chunks,
+    }
 
 
 def design_loads_command(samples: int, out: Path, *extra: str) -> float:
@@ -113,12 +121,18 @@ def main() -> int:
         f'{statistics.median(run["chunks"]):.2f} s, longest {max(run["chunks"]):.2f} s), '
         f'{chunk_s / CHUNK_SIZE:.3f} s a draw'
     )
+    cpu_chunk_s = sum(run['cpu_s'].values()) / len(run['chunks'])
+    print(
+        f'  CPU time of the workers: {cpu_chunk_s:.2f} s a chunk ({cpu_chunk_s / CHUNK_SIZE:.3f}'
+        ' s a draw; the wall time above over it: the share of a core each worker had)'
+    )
     chunks = math.ceil(PROJECTED_DRAWS / CHUNK_SIZE)
     for workers in PROJECTED_WORKERS:
-        projected = math.ceil(chunks / workers) * chunk_s
+        rounds = math.ceil(chunks / workers)
         print(
-            f'  projected {PROJECTED_DRAWS} draws on {workers} such workers: '
-            f'{projected:.0f} s ({projected / 60:.1f} min) of compute'
+            f'  projected {PROJECTED_DRAWS} draws on {workers} workers: {rounds} chunks each,'
+            f' {rounds * chunk_s / 60:.1f} min at the wall time of a chunk here,'
+            f' {rounds * cpu_chunk_s / 60:.1f} min on a core of its own'
         )
     print(f'design_loads, {args.loads_samples} drops of the shipped study:')
     with tempfile.TemporaryDirectory() as tmp:

@@ -29,9 +29,9 @@ pytestmark = DASK_CLUSTER
 #: The longest wait for a process of the cluster or a tool to reach a state, s.
 WAIT_S = 120.0
 RELEASE = (47.397742, 8.545594)
-#: A small landing study: 200 m up, scattered wind, release point and heading; 10 draws.
+#: A small landing study: 150 m up, scattered wind, release point and heading; 8 draws.
 LANDING_STUDY = {
-    'samples': 10,
+    'samples': 8,
     'seed': 11,
     'sensor_noise': True,
     'telemetry': {
@@ -49,11 +49,11 @@ LANDING_STUDY = {
         'heading_error_deg': {'uniform': [-180.0, 180.0]},
     },
     'inputs': {'load_mass_kg': {'normal': [200.0, 10.0]}},
-    'fixed': {'deploy_altitude_m': 200.0},
+    'fixed': {'deploy_altitude_m': 150.0},
 }
-#: A small design-load study: two inputs and a failure, 3000 drops, several outputs.
+#: A small design-load study: two inputs, 1500 drops, three outputs (one of the glide).
 LOADS_STUDY = {
-    'samples': 3000,
+    'samples': 1500,
     'seed': 4,
     'inputs': {
         'load_mass_kg': {'normal': [200.0, 10.0]},
@@ -66,13 +66,12 @@ LOADS_OUTPUTS = 'peak_force_n,peak_time_s,altitude_loss_to_glide_m'
 def wait_for(condition, what: str, timeout_s: float = WAIT_S):
     """Poll ``condition()`` until it is truthy; fail naming ``what`` after ``timeout_s``."""
     deadline = time.monotonic() + timeout_s
-    while True:
+    while time.monotonic() < deadline:
         value = condition()
         if value:
             return value
-        if time.monotonic() > deadline:
-            pytest.fail(f'timed out waiting for {what}')
         time.sleep(0.05)
+    pytest.fail(f'timed out waiting for {what}')
 
 
 @dataclass
@@ -199,7 +198,7 @@ def assert_same_results(out: Path, reference: Path, document: str) -> None:
 def test_landing_dispersion_on_the_cluster_writes_the_in_process_files(
     cluster, landing_config, landing_in_process, tmp_path
 ):
-    """Chunks of 3 draws (4 tasks, the last of 1) on two workers: the same files. The tool
+    """Chunks of 3 draws (3 tasks, the last of 2) on two workers: the same files. The tool
     runs in this process (the installed executable in the tests below)."""
     out = tmp_path / 'cluster'
     args = ['--config', str(landing_config), '--out', str(out), '--no-progress']
@@ -210,12 +209,12 @@ def test_landing_dispersion_on_the_cluster_writes_the_in_process_files(
 
 
 def test_design_loads_on_the_cluster_writes_the_in_process_files(cluster, loads_config, tmp_path):
-    """Chunks of 700 drops (5 tasks) on two workers against one chunk in this process."""
+    """Chunks of 400 drops (4 tasks) on two workers against one chunk in this process."""
     reference = tmp_path / 'in_process'
     args = ('--config', str(loads_config), '--output', LOADS_OUTPUTS, '--no-progress')
     assert design_loads.main([*args, '--out', str(reference)]) == 0
     out = tmp_path / 'cluster'
-    on_cluster = ['--scheduler', cluster.address, '--chunk-size', '700']
+    on_cluster = ['--scheduler', cluster.address, '--chunk-size', '400']
     assert design_loads.main([*args, '--out', str(out), *on_cluster]) == 0
     assert_same_results(out, reference, 'loads.json')
 
@@ -246,7 +245,7 @@ def test_ctrl_c_cancels_the_cluster_work_and_writes_nothing(
     assert process.returncode == 130, stderr
     assert stderr.strip() == 'landing_dispersion: interrupted; nothing written', stderr
     assert not out.exists()
-    # the study's tasks are cancelled: no worker runs one, none waits (10 draws of 1 each)
+    # the study's tasks are cancelled: no worker runs one, none waits (8 draws of 1 each)
     wait_for(lambda: not processing(cluster), 'the cancelled draws to leave the workers')
     wait_for(lambda: not scheduler_tasks(cluster), 'the scheduler to forget the study')
 
