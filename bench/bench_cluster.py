@@ -134,6 +134,8 @@ def main() -> int:
             f' {rounds * chunk_s / 60:.1f} min at the wall time of a chunk here,'
             f' {rounds * cpu_chunk_s / 60:.1f} min on a core of its own'
         )
+    if not args.loads_samples:
+        return 0  # --loads-samples 0: the landing study alone
     print(f'design_loads, {args.loads_samples} drops of the shipped study:')
     with tempfile.TemporaryDirectory() as tmp:
         alone = design_loads_command(args.loads_samples, Path(tmp) / 'alone')
