@@ -21,7 +21,7 @@ through the air, about the steady glide angle of its trim (:func:`.model.rigid_t
 each drop flown on its plant (the batch flies the point mass only).
 """
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 import itertools
 import math
 import time
@@ -56,12 +56,7 @@ class EnvelopeCell:
 
     def as_dict(self) -> dict:
         """The cell as ``envelope.json`` writes it."""
-        return {
-            'deploy_speed_mps': self.deploy_speed_mps,
-            'deploy_angle_deg': self.deploy_angle_deg,
-            'load_mass_kg': self.load_mass_kg,
-            'min_altitude_m': self.min_altitude_m,
-        }
+        return asdict(self)
 
 
 @dataclass(frozen=True)

@@ -37,6 +37,7 @@ from .dynamics import (
     snatch_summary,
     snatch_tension_n,
     stage_at,
+    stage_end_s,
     STAGE_ORDER,
     state_force_n,
     step_stage,
@@ -599,15 +600,8 @@ def guided_advance(t, y, landed, t_target, step_s, c, g, left, right):
         if disreef_pending(c, t):
             c = disreef_constants(c, y[0])
         stage = step_stage(t, c)
-        end = t_target
-        if stage == INITIAL_INFLATION:
-            end = min(end, c.t_f1_s)
-        elif stage == REEFED:
-            end = min(end, c.t_r1_s)
-        elif stage == DISREEF:
-            end = min(end, c.t_d_s)
-        elif stage == FILLING:
-            end = min(end, c.t_f2_s)
+        # the stage's end (the glide has none of its own: an infinite one)
+        end = min(t_target, stage_end_s(stage, c, math.inf))
         reach = end - t <= step_s
         dt = end - t if reach else step_s
         y, taken, landed = guided_step_to_ground(stage, t, y, dt, c, g, left, right)
@@ -745,11 +739,11 @@ def _grow3(a, cap):
     return out
 
 
-def segment_series(stage, t_olds, hs, y_olds, qs, t_start, t_end, times, c, out):
-    """State, path acceleration and force at ``times`` of one stage into ``out`` (6, M).
+def segment_states(t_olds, hs, y_olds, qs, t_start, t_end, times, out):
+    """State ``(u, w, h, x)`` at ``times`` of one stage into rows 0 to 3 of ``out`` (>= 4, M).
 
-    Rows of ``out``: u, w, h, x, dv/dt, F_k; times are clipped to the stage. The step that
-    holds each time is found by walking forward from the previous one (times are sorted).
+    Times are clipped to the stage. The step that holds each time is found by walking
+    forward from the previous one (times are sorted).
     """
     n = t_olds.shape[0]
     y = np.empty(4)
@@ -763,9 +757,20 @@ def segment_series(stage, t_olds, hs, y_olds, qs, t_start, t_end, times, c, out)
         if n > 0:
             x = (t - t_olds[j]) / hs[j] if hs[j] > 0.0 else 0.0
             dense_state(t_olds[j], hs[j], y_olds[j], qs[j], x, y)
-        accel, force = state_force_n(stage, t, y[0], y[1], y[2], c)
         for i in range(4):
             out[i, m] = y[i]
+
+
+def segment_series(stage, t_olds, hs, y_olds, qs, t_start, t_end, times, c, out):
+    """State, path acceleration and force at ``times`` of one stage into ``out`` (6, M).
+
+    Rows of ``out``: u, w, h, x (:func:`segment_states`), dv/dt, F_k; times are clipped to
+    the stage.
+    """
+    segment_states(t_olds, hs, y_olds, qs, t_start, t_end, times, out)
+    for m in range(times.shape[0]):
+        t = min(max(times[m], t_start), t_end)
+        accel, force = state_force_n(stage, t, out[0, m], out[1, m], out[2, m], c)
         out[4, m] = accel
         out[5, m] = force
 
@@ -837,6 +842,7 @@ COMPILED = (
     '_grow2',
     '_grow3',
     'integrate_stage',
+    'segment_states',
     'segment_series',
     'segment_peak',
 )

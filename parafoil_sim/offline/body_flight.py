@@ -22,6 +22,7 @@ from ..model.guided_solver import GuidedFlight
 from ..model.parameters import OpeningInputs
 from ..model.rigid_body import TRUTH_ALPHA, TRUTH_BETA, TRUTH_SLOPES
 from ..model.rigid_stepper import RigidBodySample
+from ..model.stepper import drop_times
 from ..sensors.settings import TelemetrySettings
 
 
@@ -156,31 +157,19 @@ def fly_plant(
 
     Each row of the schedule is a tick of its own (the plant holds its command from there,
     acting from full opening); the steps kept are those on the grid ``0, output_step_s, ...``
-    before the end, and the last. The end is the flown t_f2 plus the glide: a reefed drop's
-    is known from disreef on, so the ticks are taken one at a time.
+    before the end, and the last. The end is the flown t_f2 plus the glide
+    (:func:`.model.stepper.drop_times`): a reefed drop's is known from disreef on.
     """
     flight = Flight(inputs, settings, guided, descent_model=descent_model)
     rows = [row for row in zip(brakes.time_s, brakes.left, brakes.right, strict=True)]
+    times = drop_times(flight.plant, glide_duration_s, output_step_s, brakes.time_s)
     steps = []
     row = 0
-    grid = 0  # the next point of the grid, grid * output_step_s
-    tick = 0
-    while True:
-        end_s = flight.t_f2_s + glide_duration_s
-        on_grid = grid * output_step_s
-        t_s = min(on_grid, end_s)
-        if row < len(rows) and rows[row][0] < t_s:
-            t_s = rows[row][0]  # a row's own tick, off the grid
+    for tick, (t_s, on_grid) in enumerate(times):
         step = flight.step(t_s, tick)
-        tick += 1
         while row < len(rows) and rows[row][0] <= t_s:
             flight.plant.set_command(rows[row][1], rows[row][2])
             row += 1
-        kept = t_s == on_grid or t_s == end_s
-        if t_s == on_grid:
-            grid += 1
-        if kept or flight.plant.landed:
+        if on_grid or flight.plant.landed:
             steps.append(step)
-        if flight.plant.landed or t_s >= flight.t_f2_s + glide_duration_s:
-            break
     return PlantFlight(flight, tuple(steps))
