@@ -390,16 +390,21 @@ def rigid_step_to_ground(y, dt_s, c, g, left, right):
     canopy at a high dynamic pressure asks for it, every step of a glide is taken whole.
     Where W's altitude, taken as linear over the step, reaches the ground, the step is taken
     again to there (up to three times, by secant: W then lies on the ground to rounding); a step
-    that crosses a row of the wind profile is cut at the row the same way on O's altitude.
+    that crosses a row of the wind profile is cut at the row the same way on O's altitude. A
+    body whose load starts below the ground (the point mass's opening ended within W_z of it,
+    O at its position) has landed there, at once: no step is taken.
     """
     ground = c.ground_altitude_m
+    h0 = load_altitude_m(y, c)
+    if h0 < ground:  # started with its load below the ground (O within W_z of it): landed
+        return y, 0.0, True
     y1, k4, layer = rigid_rk4_stages(y, dt_s, c, g, left, right)
     while (
         dt_s > MIN_STEP_S and not rigid_step_error(y1, k4, layer, dt_s, c, g, left, right) <= 1.0
     ):
         dt_s = 0.5 * dt_s
         y1, k4, layer = rigid_rk4_stages(y, dt_s, c, g, left, right)
-    h0, h1 = load_altitude_m(y, c), load_altitude_m(y1, c)
+    h1 = load_altitude_m(y1, c)
     if reaches_ground(h0, h1, ground):
         for _ in range(3):  # secant on the step's length, from its start
             dt_s = dt_s * touchdown_fraction(h0, h1, ground)

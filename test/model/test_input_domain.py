@@ -21,7 +21,7 @@ import os
 import signal
 import subprocess
 
-from hypothesis import event, given, HealthCheck, Phase, settings
+from hypothesis import event, example, given, HealthCheck, Phase, settings
 from hypothesis import strategies as st
 import numpy as np
 import pytest
@@ -238,8 +238,57 @@ def rigid_drops(draw):
     return values
 
 
+#: Found by the test below (100 examples): full opening 1 m above the ground, the load (4 m
+#: below O on an 81 m span) under it; the body flew underground for ever.
+UNDERGROUND_START = {
+    'CLa': 2.2631283789199,
+    'Cm0': -2.225073858507203e-309,
+    'canopy_area_m2': 1314.680868716731,
+    'drag_area_spread_ratio': 2.0,
+    'payload_drag_area_ratio': 0.8604619697955769,
+    'parafoil_mass_kg': 1999.9999999999998,
+    'deploy_speed_mps': 300.0,
+    'Clda': 0.02460434575206419,
+    'Cnr': -1.49,
+    'reefing_duration_s': 0.0,
+    'aspect_ratio': 5.0,
+    'inflation_exponent': 0.5042963072898232,
+    'brake_lift_gain': 0.0,
+    'ground_altitude_m': 0.0,
+    'CYb': -2.0,
+    'line_damping_ratio': 0.2492758013542362,
+    'load_mass_kg': 1.0,
+    'CDa2': 0.0,
+    'lift_area_full_ratio': 1.4651002683391348,
+    'apparent_mass': 1.0,
+    'lambda_filling': 0.1,
+    'Clp': -3.4685164815946052,
+    'CLds': -0.4005126554007793,
+    'max_bank_deg': 37.526734870741514,
+    'bank_time_constant_s': 0.05,
+    'drag_area_initial_ratio': 0.1,
+    'CD0': 0.43915721250981177,
+    'line_stiffness_n_per_m': 72665503.82209115,
+    'lambda_disreef': 0.5,
+    'CL0': -0.5,
+    'CDds': 0.8255153038158596,
+    'Cnda': 0.1,
+    'deploy_altitude_m': 0.0,
+    'brake_drag_gain': 0.0,
+    'lambda_initial': 0.5,
+    'reefing_drag_area_ratio': 0.0,
+    'Cmq': -7.319759129310032,
+    'snatch_speed_mps': 0.0,
+    'Cma': -4.690746749720867,
+    'line_length_ratio': 1.2795251557841005,
+    'drag_area_full_ratio': 0.33530660020631564,
+    'deploy_angle_deg': -11.494570069741613,
+}
+
+
 @engine_settings(30)
 @given(values=rigid_drops(), left=st.floats(0.0, 1.0), right=st.floats(0.0, 1.0))
+@example(values=UNDERGROUND_START, left=0.0, right=0.9924547709963094)
 def test_rigid_body_drop_lands_finite(values, left, right):
     # Flown to the ground under a held brake command, however violent its swing after full
     # opening (issue 26: a body that turned over ended non-finite with Euler angles).
