@@ -83,6 +83,18 @@ class Kinematics(NamedTuple):
     body_axes: tuple[Vector, Vector, Vector]
     left_brake: float
     right_brake: float
+    #: The force the risers put on the load, N (the load's mass times the specific force at
+    #: the load, less the load's own aerodynamic force: zero for the point mass, whose load
+    #: rides the system's acceleration with its drag lumped into the system's).
+    riser_force_n: Vector
+    #: The centre of mass O (the odometry's): ground position ``(east, north, altitude)``
+    #: and velocity over ground in ``parafoil``; the point mass's are its one point's.
+    centre_enu_m: Vector
+    centre_ground_velocity_mps: Vector
+    #: Angle of attack and sideslip at the canopy, rad (rigid_body.md); None for the point
+    #: mass, which flies no attitude of its own.
+    angle_of_attack_rad: Optional[float]
+    sideslip_rad: Optional[float]
 
 
 class KinematicsSource(Protocol):
@@ -117,6 +129,7 @@ class PointMassKinematics:
         self.constants = DropConstants.from_inputs(inputs) if constants is None else constants
         self._g = guided.constants(inputs) if guided_constants is None else guided_constants
         self._mass_kg = inputs.total_mass_kg
+        self._load_kg = inputs.load_mass_kg
         heading = math.radians(guided.track_heading_deg)
         self._sin_psi, self._cos_psi = math.sin(heading), math.cos(heading)
 
@@ -180,6 +193,7 @@ class PointMassKinematics:
         axes = body_axes(psi, theta, phi)
         wind = (w_e, w_n, 0.0)  # in parafoil: the airspeed along x plus the wind's components
         ground_body = (v + dot(axes[0], wind), dot(axes[1], wind), dot(axes[2], wind))
+        m_w = self._load_kg
         return Kinematics(  # by position (a tick's cost): the fields in their order
             t,
             drag_n,
@@ -197,6 +211,11 @@ class PointMassKinematics:
             axes,
             left,
             right,
+            (m_w * -drag, 0.0, m_w * lift),
+            (state.east_m, state.north_m, h),
+            ground_body,
+            None,
+            None,
         )
 
 

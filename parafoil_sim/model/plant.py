@@ -59,6 +59,25 @@ class Plant(Protocol):
         ...
 
 
+def check_plant(inputs: OpeningInputs, descent_model: str) -> str:
+    """Return ``descent_model`` if :func:`make_plant` flies it with ``inputs``, else raise.
+
+    Raises
+    ------
+    InputError
+        ``descent_model`` is not one of :data:`.input_specs.DESCENT_MODELS`, or a reefed
+        drop with the rigid body (which starts from the point mass at the inputs' t_f2,
+        unknown before disreef).
+    """
+    if check_descent_model(descent_model) == 'rigid_body':
+        if inputs.reefing_drag_area_ratio > 0.0:  # it starts at inputs.t_f2_s, unknown then
+            raise InputError(
+                f'reefing_drag_area_ratio = {inputs.reefing_drag_area_ratio:g}: the rigid body'
+                ' does not fly after a reefed stage yet'
+            )
+    return descent_model
+
+
 def make_plant(
     inputs: OpeningInputs,
     guided: GuidedInputs,
@@ -73,14 +92,8 @@ def make_plant(
     Raises
     ------
     InputError
-        A reefed drop with the rigid body (which starts from the point mass at the inputs'
-        t_f2, unknown before disreef).
+        As :func:`check_plant`.
     """
-    if check_descent_model(descent_model) == 'rigid_body':
-        if inputs.reefing_drag_area_ratio > 0.0:  # it starts at inputs.t_f2_s, unknown then
-            raise InputError(
-                f'reefing_drag_area_ratio = {inputs.reefing_drag_area_ratio:g}: the rigid body'
-                ' does not fly after a reefed stage yet'
-            )
+    if check_plant(inputs, descent_model) == 'rigid_body':
         return RigidBodyStepper(inputs, guided, step_s=opening_step_s, glide_step_s=GLIDE_STEP_S)
     return GuidedStepper(inputs, guided, step_s=opening_step_s, glide_step_s=GLIDE_STEP_S)

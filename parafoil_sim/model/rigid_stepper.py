@@ -26,6 +26,8 @@ from .rigid_body import (
     RigidConstants,
     rotation,
     STATE_SIZE,
+    TRUTH_ALPHA,
+    TRUTH_BETA,
     TRUTH_DRAG,
     TRUTH_LIFT,
     TRUTH_LOAD_GROUND_VELOCITY,
@@ -104,7 +106,11 @@ class RigidBodyKinematics:
         self._point_mass = point_mass
 
     def at(self, state) -> Kinematics:
-        """The truth at one of the plant's samples (W's position, the body's attitude)."""
+        """The truth at one of the plant's samples (W's position, the body's attitude).
+
+        The riser force is the truth's ``m_w (a_W - g) - F_W``; the centre of mass O's
+        position is the state's, its velocity over ground the rate of that position.
+        """
         if not isinstance(state, RigidBodySample):
             return self._point_mass.at(state)
         y, k = state.body_state, state.truth
@@ -112,6 +118,7 @@ class RigidBodyKinematics:
         offset, ground = k[TRUTH_LOAD_OFFSET], k[TRUTH_LOAD_GROUND_VELOCITY]
         axes = body_axes(psi, -theta, phi)
         ground_enu = (ground[1], ground[0], -ground[2])
+        centre_enu = (k[1], k[0], k[2])  # the slopes of O's north, east and h: over ground
         return Kinematics(
             state.time_s,
             k[TRUTH_DRAG],
@@ -129,6 +136,11 @@ class RigidBodyKinematics:
             axes,
             state.left_brake,
             state.right_brake,
+            flu(k[TRUTH_RISER_FORCE]),
+            (y[1], y[0], y[2]),
+            in_body(axes, centre_enu),
+            k[TRUTH_ALPHA],
+            k[TRUTH_BETA],
         )
 
 

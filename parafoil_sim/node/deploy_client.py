@@ -41,8 +41,9 @@ from std_srvs.srv import Trigger
 
 from parafoil_sim import topics
 from parafoil_sim.cli import ExitStatus, OneLineParser, option_name, UsageError
+from parafoil_sim.model.input_specs import DESCENT_MODELS
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError, InputSpec
-from parafoil_sim.node.drop_settings import FINAL_PHASES, IDLE, LANDED
+from parafoil_sim.node.drop_settings import DESCENT_MODEL, FINAL_PHASES, IDLE, LANDED
 from parafoil_sim.node.parameters import NUMERIC_SPECS
 from parafoil_sim.node.services import ABORT, DEPLOY_WITH_PARAMETERS, service_qos
 from parafoil_sim.ros_compat import (
@@ -116,35 +117,34 @@ def timeout(text: str) -> float:
     return value
 
 
-def checked(spec: InputSpec) -> Callable[[str], float]:
-    """Argument type of one option: a number within the bound of ``spec``.
+def number_type(
+    spec: InputSpec, check: Callable[[InputSpec, float], float]
+) -> Callable[[str], float]:
+    """Argument type of one option of ``spec``: a number ``check(spec, value)`` accepts.
 
-    Anything else is refused with the model's message (:meth:`InputSpec.check`).
+    Anything else is refused with the check's message (an :class:`InputError`) or as not a
+    number.
     """
 
     def parse(text: str) -> float:
         try:
-            return spec.check(float(text))
+            return check(spec, float(text))
         except ValueError as error:  # InputError is one
             message = str(error) if isinstance(error, InputError) else f'{text!r} is not a number'
             raise argparse.ArgumentTypeError(message) from None
 
     parse.__name__ = spec.name
     return parse
+
+
+def checked(spec: InputSpec) -> Callable[[str], float]:
+    """Argument type of one option: a number within the bound of ``spec`` (the model's check)."""
+    return number_type(spec, InputSpec.check)
 
 
 def target_coordinate(spec: InputSpec) -> Callable[[str], float]:
     """Argument type of a target option: ``nan`` (no target) or a number within its bound."""
-
-    def parse(text: str) -> float:
-        try:
-            return check_target_value(spec, float(text))
-        except ValueError as error:  # InputError is one
-            message = str(error) if isinstance(error, InputError) else f'{text!r} is not a number'
-            raise argparse.ArgumentTypeError(message) from None
-
-    parse.__name__ = spec.name
-    return parse
+    return number_type(spec, check_target_value)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -178,6 +178,12 @@ def build_parser() -> argparse.ArgumentParser:
             help=f'{spec.description}, {spec.unit_label}, allowed'
             f' {spec.with_unit(spec.bound_text())} or nan; set both',
         )
+    parser.add_argument(
+        option_name(DESCENT_MODEL),
+        dest=DESCENT_MODEL,
+        choices=DESCENT_MODELS,
+        help='the descent after full opening (a node setting, kept by --defaults)',
+    )
     parser.add_argument(
         '--defaults',
         action='store_true',
@@ -393,18 +399,15 @@ class DeployClient(Node):
         self.phases.clear()
         self.landings.clear()
 
-    def deploy(self, values: dict[str, float]) -> str:
+    def deploy(self, values: dict[str, float | str]) -> str:
         """Set ``values`` and deploy in one call; return the reply or raise :class:`DeployError`.
 
-        The node sets every value and starts the drop, or refuses and changes nothing.
+        The node sets every value (a float a double parameter, a str a string one) and starts
+        the drop, or refuses and changes nothing.
         """
         request = SetParametersAtomically.Request(
             parameters=[
-                Parameter(
-                    name=name,
-                    value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value),
-                )
-                for name, value in values.items()
+                Parameter(name=name, value=parameter_value(v)) for name, v in values.items()
             ]
         )
         name = node_namespace_of(self.target) + DEPLOY_WITH_PARAMETERS
@@ -475,13 +478,24 @@ class DeployClient(Node):
             self.landings.append(summary)
 
 
-def requested_values(options: argparse.Namespace) -> dict[str, float]:
+def parameter_value(value: float | str) -> ParameterValue:
+    """The message of one parameter value: a string for a str, a double otherwise."""
+    if isinstance(value, str):
+        return ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+    return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+
+
+def requested_values(options: argparse.Namespace) -> dict[str, float | str]:
     """The parameters the command sets: the defaults with ``--defaults``, then the options."""
-    values = {s.name: float(s.default) for s in INPUT_SPECS} if options.defaults else {}
+    values: dict[str, float | str] = (
+        {s.name: float(s.default) for s in INPUT_SPECS} if options.defaults else {}
+    )
     for spec in (*NUMERIC_SPECS, *TARGET_SPECS):
         value = getattr(options, spec.name)
         if value is not None:
             values[spec.name] = value
+    if options.descent_model is not None:
+        values[DESCENT_MODEL] = options.descent_model
     return values
 
 

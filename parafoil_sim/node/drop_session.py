@@ -230,6 +230,7 @@ class DropSession:
             settings.telemetry,
             settings.guided,
             opening_step_s=opening_step_s(settings.inputs),
+            descent_model=settings.descent_model,
         )
         self._recent_wall_s: deque[float] = deque()
         self.late_ticks = 0
@@ -242,6 +243,8 @@ class DropSession:
         self.landing: Optional[LandingSummary] = None
         #: The ground track sent on ``path``.
         self.track = GroundTrack()
+        #: The instruments' truth at the last tick (None before the first).
+        self.telemetry: Optional[TelemetrySample] = None
 
     @property
     def end_time_s(self) -> float:
@@ -298,6 +301,7 @@ class DropSession:
         phases = self._new_phases(time_s, sample)
         self._count_tick(wall_now_s)
         self._last_time_s = time_s
+        self.telemetry = telemetry
         self.ticks += 1
         self.largest_force_n = max(self.largest_force_n, sample.opening_force_n)
         if phases:
@@ -306,7 +310,8 @@ class DropSession:
             self.landing = self._flight.landing(sample)
         self.finished = self.phase in FINAL_PHASES
         stamp_ns = self.stamp_ns(time_s)
-        position = (telemetry.map_x_m, telemetry.map_y_m, float(sample.altitude_m))
+        x, y, z = telemetry.odometry_position_m  # the centre of mass, as the odometry
+        position = (float(x), float(y), float(z))
         point = TrackPoint(time_s, stamp_ns, position, tuple(telemetry.orientation_xyzw))
         self.track.offer(point, self.finished)
         path_due = self.track.due(wall_now_s, self.finished)

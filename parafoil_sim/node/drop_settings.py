@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 from parafoil_sim.model.guided import GuidedInputs, WindProfile
+from parafoil_sim.model.input_specs import DESCENT_MODEL_DEFAULT
 from parafoil_sim.model.parameters import (
     GLIDE_DURATION_SPEC,
     InputError,
@@ -18,6 +19,7 @@ from parafoil_sim.model.parameters import (
     OpeningInputs,
     SPECS_BY_NAME,
 )
+from parafoil_sim.model.plant import check_plant
 from parafoil_sim.model.stepper import Phase
 from parafoil_sim.sensors.settings import TelemetrySettings
 
@@ -49,6 +51,9 @@ SETTING_SPECS: tuple[InputSpec, ...] = (
 )
 SETTINGS_BY_NAME: dict[str, InputSpec] = {spec.name: spec for spec in SETTING_SPECS}
 PUBLISH_CLOCK_DEFAULT = False
+#: The node's ``descent_model`` parameter: the plant after full opening, one of
+#: :data:`~parafoil_sim.model.input_specs.DESCENT_MODELS` (the model's setting, one name).
+DESCENT_MODEL = 'descent_model'
 FRAME_ID_DEFAULT = 'map'
 CHILD_FRAME_ID = 'parafoil'
 #: The node parameters of the wind profile (double arrays, empty by default: the constant
@@ -88,6 +93,9 @@ class DropSettings:
     #: constant wind are the telemetry settings' (one parameter each), brakes and ground
     #: model inputs.
     wind_profile: WindProfile = field(default_factory=WindProfile)
+    #: The plant after full opening (:func:`parafoil_sim.model.plant.make_plant`):
+    #: ``point_mass`` or ``rigid_body``.
+    descent_model: str = DESCENT_MODEL_DEFAULT
     #: The heading and air of the drop, built from the above (``TelemetrySettings``'s one
     #: builder).
     guided: GuidedInputs = field(init=False)
@@ -100,6 +108,7 @@ class DropSettings:
             raise InputError(f'publish_clock = {self.publish_clock!r} is not a bool')
         if not isinstance(self.frame_id, str) or not self.frame_id.strip():
             raise InputError(f'frame_id = {self.frame_id!r} must be a non-empty string')
+        check_plant(self.inputs, self.descent_model)
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any]) -> 'DropSettings':
@@ -113,7 +122,7 @@ class DropSettings:
         model = {name: values[name] for name in SPECS_BY_NAME if name in values}
         own = {
             name: values[name]
-            for name in (*SETTINGS_BY_NAME, 'publish_clock', 'frame_id')
+            for name in (*SETTINGS_BY_NAME, 'publish_clock', 'frame_id', DESCENT_MODEL)
             if name in values
         }
         return cls(

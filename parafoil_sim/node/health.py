@@ -52,7 +52,10 @@ def drop_status(
     and its time and the peak line force follow (``snatch_force_n``, ``snatch_time_s``,
     ``peak_line_force_n``); of a reefed drop, its reefed and disreef peaks and their times
     (``reefed_peak_force_n``, ``reefed_peak_time_s``, ``disreef_peak_force_n``,
-    ``disreef_peak_time_s``; the disreef's only for a drop that reaches disreef).
+    ``disreef_peak_time_s``; the disreef's only for a drop that reaches disreef). With the
+    rigid body flying (after full opening), the angle of attack and the sideslip at the
+    canopy at the last tick, deg (``angle_of_attack_deg``, ``sideslip_deg``; absent for the
+    point mass, which has no attitude of its own, and before full opening).
     """
     active = session is not None and not session.finished
     phase = IDLE if session is None else session.phase
@@ -92,6 +95,12 @@ def drop_status(
         values += (
             ('disreef_peak_force_n', f'{prediction.disreef_peak_force_n:.3f}'),
             ('disreef_peak_time_s', f'{prediction.disreef_peak_time_s:.6f}'),
+        )
+    truth = None if session is None else session.telemetry
+    if truth is not None and truth.angle_of_attack_deg is not None:
+        values += (
+            ('angle_of_attack_deg', f'{truth.angle_of_attack_deg:.4f}'),
+            ('sideslip_deg', f'{truth.sideslip_deg:.4f}'),
         )
     landing = None if session is None else session.landing
     if landing is not None:

@@ -27,9 +27,15 @@ from typing import Any, Iterable, Mapping, Optional
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.parameter import Parameter
 
+from parafoil_sim.model.input_specs import (
+    check_descent_model,
+    DESCENT_MODEL_DEFAULT,
+    DESCENT_MODELS,
+)
 from parafoil_sim.model.parameters import INPUT_SPECS, InputError, InputSpec
 from parafoil_sim.node.drop_settings import (
     CHILD_FRAME_ID,
+    DESCENT_MODEL,
     FRAME_ID_DEFAULT,
     PUBLISH_CLOCK_DEFAULT,
     SETTING_SPECS,
@@ -138,6 +144,19 @@ def declarations() -> list[Declaration]:
                 type=ParameterType.PARAMETER_STRING,
                 description=f'odometry frame (ENU: x east, y north, z altitude); child frame '
                 f'{CHILD_FRAME_ID!r}',
+            ),
+        )
+    )
+    result.append(
+        Declaration(
+            DESCENT_MODEL,
+            DESCENT_MODEL_DEFAULT,
+            ParameterDescriptor(
+                name=DESCENT_MODEL,
+                type=ParameterType.PARAMETER_STRING,
+                description='the descent after full opening: the point mass of the guided'
+                ' descent or the six-degree-of-freedom rigid body (docs/rigid_body.md)',
+                additional_constraints=f'one of {", ".join(DESCENT_MODELS)}',
             ),
         )
     )
@@ -258,6 +277,11 @@ def refusal(parameters: Iterable[Parameter]) -> Optional[str]:
                 return reason
         elif parameter.name == 'frame_id' and not (isinstance(value, str) and value.strip()):
             return f'frame_id = {value!r} must be a non-empty string'
+        elif parameter.name == DESCENT_MODEL:
+            try:
+                check_descent_model(value)
+            except InputError as error:
+                return str(error)
     return None
 
 

@@ -123,19 +123,12 @@ class TickMessages:
         self.stamp.sec, self.stamp.nanosec = divmod(tick.stamp_ns, 1_000_000_000)
         odometry = self.odometry
         pose = odometry.pose.pose
-        pose.position.x, pose.position.y, pose.position.z = (
-            truth.map_x_m,
-            truth.map_y_m,
-            sample.altitude_m,
-        )
+        # the centre of mass (the rigid body's O, the point mass's one point)
+        pose.position.x, pose.position.y, pose.position.z = truth.odometry_position_m
         q = pose.orientation
         q.x, q.y, q.z, q.w = truth.orientation_xyzw
         linear = odometry.twist.twist.linear  # over ground, in the child frame
-        linear.x, linear.y, linear.z = (
-            truth.ground_velocity_x_mps,
-            truth.ground_velocity_y_mps,
-            truth.ground_velocity_z_mps,
-        )
+        linear.x, linear.y, linear.z = truth.odometry_velocity_mps
         angular = odometry.twist.twist.angular  # body rates, in the child frame
         angular.x, angular.y, angular.z = (
             truth.body_rate_x_radps,
@@ -151,7 +144,11 @@ class TickMessages:
         a.x, a.y, a.z = sensors.accel_mps2
         g.x, g.y, g.z = sensors.gyro_radps
         force = self.riser_force.wrench.force
-        force.x, force.z = truth.riser_force_x_n, truth.riser_force_z_n
+        force.x, force.y, force.z = (
+            truth.riser_force_x_n,
+            truth.riser_force_y_n,
+            truth.riser_force_z_n,
+        )
         self.static_pressure.fluid_pressure = sensors.static_pressure_pa
         fix = self.fix
         fix.latitude, fix.longitude, fix.altitude = (

@@ -8,13 +8,19 @@ orientation, ground position and velocity); :meth:`Telemetry.readings` adds the 
 ``simulate_opening --csv`` writes them as columns. Frames as in
 :mod:`parafoil_sim.model.kinematics`.
 
+The instruments sit on the load: the point mass's one point, the rigid body's load W
+(rigid_body.md, "End, sensors and outputs"); which plant flies is the kinematics' business,
+not the sensors'. The odometry is the centre of mass's (the point mass's one point).
+
 IMU
-    The accelerometer reads the specific force, the gyro the body rate (in ``parafoil``).
+    The accelerometer reads the specific force at the load (``a_W - g``), the gyro the body
+    rate (in ``parafoil``); three components each.
 
 Riser load
-    The force the risers put on the load: the load's mass times the specific force (the
-    point mass: the load rides the system's acceleration, and its own drag is part of the
-    system's).
+    The force the risers put on the load, the plant's (:attr:`Kinematics.riser_force_n`):
+    the load's mass times its specific force less its own aerodynamic force (the point
+    mass: the load rides the system's acceleration, and its own drag is part of the
+    system's, so m_w f), scaled by the snatch's tension at line stretch.
 
 Barometer
     The static pressure of the 1976 atmosphere at the load's altitude.
@@ -49,12 +55,15 @@ from .settings import TelemetrySettings
 class TelemetrySample:
     """The instruments' truth at one state (no noise). Vectors are in ``parafoil``.
 
-    ``specific_force_*`` and ``riser_force_*`` have no y component (drag along -x, lift
-    along z of the banked body); ``east_m``, ``north_m`` are the ground position from the
-    deploy point (with wind drift), ``map_x_m``, ``map_y_m`` the same in ``map`` (ENU: the
-    same numbers); ``ground_velocity_x/y/z`` is the velocity over ground (air velocity plus
-    wind) in ``parafoil``, the odometry's twist, and ``ground_velocity_east/north/up`` the
-    same in ``map``; ``orientation_xyzw`` is ``parafoil`` in ``map``.
+    The point mass's ``specific_force_*`` and ``riser_force_*`` have no y component (drag
+    along -x, lift along z of the banked body); ``east_m``, ``north_m`` are the ground
+    position from the deploy point (with wind drift), ``map_x_m``, ``map_y_m`` the same in
+    ``map`` (ENU: the same numbers); ``ground_velocity_x/y/z`` is the velocity over ground
+    (air velocity plus wind) in ``parafoil`` and ``ground_velocity_east/north/up`` the same
+    in ``map`` (the GNSS velocity); ``orientation_xyzw`` is ``parafoil`` in ``map``. Position
+    and velocity are the load's; the odometry's (the centre of mass) are
+    ``odometry_position_m`` and ``odometry_velocity_mps``, the same numbers for the point
+    mass.
     """
 
     time_s: float
@@ -88,6 +97,18 @@ class TelemetrySample:
     right_brake: float = 0.0
     #: What a magnetometer on the load reads, in ``parafoil``, uT.
     magnetic_field_ut: tuple = (0.0, 0.0, 0.0)
+    #: The y components of the specific force and the riser force (the rigid body's
+    #: sideslip and swing; zero for the point mass).
+    specific_force_y_mps2: float = 0.0
+    riser_force_y_n: float = 0.0
+    #: The odometry: the centre of mass's position in ``map`` (x east, y north, z altitude)
+    #: and velocity over ground in ``parafoil`` (the point mass's: its one point's).
+    odometry_position_m: tuple = (0.0, 0.0, 0.0)
+    odometry_velocity_mps: tuple = (0.0, 0.0, 0.0)
+    #: Angle of attack and sideslip at the canopy, deg (the rigid body's; None for the
+    #: point mass).
+    angle_of_attack_deg: Optional[float] = None
+    sideslip_deg: Optional[float] = None
 
     @property
     def ground_velocity_enu_mps(self) -> tuple[float, float, float]:
@@ -100,13 +121,15 @@ class TelemetrySample:
 
     @property
     def specific_force_mps2(self) -> float:
-        """|f| = sqrt(D^2 + L^2) / M, m/s^2."""
-        return math.hypot(self.specific_force_x_mps2, self.specific_force_z_mps2)
+        """|f|, m/s^2 (the point mass's: sqrt(D^2 + L^2) / M)."""
+        return math.hypot(
+            self.specific_force_x_mps2, self.specific_force_y_mps2, self.specific_force_z_mps2
+        )
 
     @property
     def riser_force_n(self) -> float:
-        """|riser force| = m_w |f|, N."""
-        return math.hypot(self.riser_force_x_n, self.riser_force_z_n)
+        """|riser force|, N (the point mass's: m_w |f|)."""
+        return math.hypot(self.riser_force_x_n, self.riser_force_y_n, self.riser_force_z_n)
 
 
 #: The telemetry columns of ``simulate_opening --csv`` (fields of :class:`TelemetrySample`).
@@ -197,7 +220,9 @@ class Telemetry:
     def sample(self, state) -> TelemetrySample:
         """The telemetry truth at one state of the plant (a guided or vertical-plane sample)."""
         k = self.kinematics.at(state)
-        fx, _, fz = k.specific_force_mps2
+        fx, fy, fz = k.specific_force_mps2
+        rx, ry, rz = k.riser_force_n
+        alpha, beta = k.angle_of_attack_rad, k.sideslip_rad
         east, north, h = k.east_m, k.north_m, k.altitude_m
         lat, lon = self.geodetic_deg(east, north, h)
         # the snatch's tension adds along the risers (1 exactly without one, or after it)
@@ -212,8 +237,8 @@ class Telemetry:
             specific_force_x_mps2=fx,
             specific_force_z_mps2=fz,
             body_rate_y_radps=k.body_rate_radps[1],
-            riser_force_x_n=self._load_kg * fx * riser_scale,
-            riser_force_z_n=self._load_kg * fz * riser_scale,
+            riser_force_x_n=rx * riser_scale,
+            riser_force_z_n=rz * riser_scale,
             static_pressure_pa=float(pressure_pa(float(h))),
             east_m=east,
             north_m=north,
@@ -236,6 +261,12 @@ class Telemetry:
             left_brake=k.left_brake,
             right_brake=k.right_brake,
             magnetic_field_ut=in_body(k.body_axes, self._field_enu_ut),
+            specific_force_y_mps2=fy,
+            riser_force_y_n=ry * riser_scale,
+            odometry_position_m=k.centre_enu_m,
+            odometry_velocity_mps=k.centre_ground_velocity_mps,
+            angle_of_attack_deg=None if alpha is None else math.degrees(alpha),
+            sideslip_deg=None if beta is None else math.degrees(beta),
         )
 
     def geodetic_deg(self, east_m: float, north_m: float, altitude_m: float):
@@ -252,12 +283,13 @@ class Telemetry:
 
     def readings(self, truth: TelemetrySample, tick_index: int) -> SensorReadings:
         """What the sensors report at tick ``tick_index``: the truth, plus noise when on."""
-        fx, fz = truth.specific_force_x_mps2, truth.specific_force_z_mps2
+        fx, fy = truth.specific_force_x_mps2, truth.specific_force_y_mps2
+        fz = truth.specific_force_z_mps2
         rates = (truth.body_rate_x_radps, truth.body_rate_y_radps, truth.body_rate_z_radps)
         noise = self.noise(tick_index)
         if noise is None:
             return SensorReadings(
-                (fx, 0.0, fz),
+                (fx, fy, fz),
                 rates,
                 truth.static_pressure_pa,
                 truth.latitude_deg,
@@ -271,7 +303,7 @@ class Telemetry:
             truth.east_m + noise.east_m, truth.north_m + noise.north_m, truth.altitude_m
         )
         return SensorReadings(
-            (fx + a[0], a[1], fz + a[2]),
+            (fx + a[0], fy + a[1], fz + a[2]),
             (rates[0] + g[0], rates[1] + g[1], rates[2] + g[2]),
             truth.static_pressure_pa + noise.pressure_pa,
             lat,
