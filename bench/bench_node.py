@@ -5,6 +5,9 @@ the same run, each as its own process:
 
 - ``node``: the installed ``opening_node`` (``-p update_rate_hz:=R``), the validation drop at
   real time (11.49 s simulated);
+- ``node_rigid``: the same drop with ``-p descent_model:=rigid_body``: the rigid body flies
+  the 10 s after full opening (docs/rigid_body.md); its CPU against ``node``'s is the rigid
+  body's cost in the node (target at most 1.3 times);
 - ``node_guided``: the same, with the installed ``homing_guidance`` beside it (10 Hz, a
   target 360 m away) steering the drop from full open: the node's CPU with its brake
   commands coming in, and the guidance node's own;
@@ -26,7 +29,7 @@ the subscriber is ready to call deploy until it has seen the end. Figures are me
 repeats.
 
 Run: ``make bench`` (all bench/bench_*.py) or ``.venv/bin/python bench/bench_node.py
-[--repeats N] [--rates 100,1000] [--json FILE]``.
+[--repeats N] [--rates 100,1000] [--kinds node,node_rigid,...] [--json FILE]``.
 """
 
 import argparse
@@ -43,10 +46,22 @@ import time
 
 NS_PREFIX = '/bench'
 CLK_TCK = os.sysconf('SC_CLK_TCK')
-KINDS = ('node', 'node_guided', 'bare', 'bare_single')
+KINDS = ('node', 'node_rigid', 'node_guided', 'bare', 'bare_single')
+#: The kinds that run the installed opening_node, and the parameters each adds.
+NODE_KINDS = {
+    'node': [],
+    'node_rigid': ['-p', 'descent_model:=rigid_body'],
+    'node_guided': [],
+}
 #: Where node_guided's homing_guidance steers: 300 m east, 200 m north of the deploy point.
 GUIDED_TARGET_EN_M = (300.0, 200.0)
-TARGET = {'rate_100': 0.99, 'rate_1000': 0.95, 'p99_ratio': 1.5, 'cpu_ratio': 1.5}
+TARGET = {
+    'rate_100': 0.99,
+    'rate_1000': 0.95,
+    'p99_ratio': 1.5,
+    'cpu_ratio': 1.5,
+    'rigid_cpu_ratio': 1.3,
+}
 
 
 # ---------------------------------------------------------------------------------- roles
@@ -206,7 +221,7 @@ def measure(kind: str, rate_hz: float, duration_s: float, bin_dir: Path) -> dict
     """
     namespace = f'{NS_PREFIX}_{kind}_{int(rate_hz)}_{os.getpid()}'
     companion = guidance_command(bin_dir, namespace) if kind == 'node_guided' else None
-    if kind in ('node', 'node_guided'):
+    if kind in NODE_KINDS:
         command = [
             str(bin_dir / 'opening_node'),
             '--ros-args',
@@ -214,6 +229,7 @@ def measure(kind: str, rate_hz: float, duration_s: float, bin_dir: Path) -> dict
             f'__ns:={namespace}',
             '-p',
             f'update_rate_hz:={rate_hz}',
+            *NODE_KINDS[kind],
         ]
     else:
         executor = 'single' if kind == 'bare_single' else 'events'
@@ -281,11 +297,26 @@ def report_targets(summary: dict, rates) -> None:
     """Print the node against the bare publisher for each rate, and each target met or not.
 
     ``summary`` holds the medians ``node_<rate>`` and ``bare_<rate>`` (rate_hz, gap_p99_ms,
-    cpu_s) of one run, so every figure is a ratio measured side by side.
+    cpu_s) of one run, so every figure is a ratio measured side by side; each comparison is
+    printed when both of its kinds ran (``--kinds``).
     """
     print('\nagainst the targets:')
     for rate in rates:
-        node, bare = summary[f'node_{int(rate)}'], summary[f'bare_{int(rate)}']
+        node = summary.get(f'node_{int(rate)}')
+        rigid = summary.get(f'node_rigid_{int(rate)}')
+        if node is not None and rigid is not None:
+            share, cpu = rigid['rate_hz'] / rate, rigid['cpu_s'] / node['cpu_s']
+            need = TARGET['rate_100'] if rate <= 100 else TARGET['rate_1000']
+            print(
+                f'  {rate:.0f} Hz, rigid body vs point mass: rate {100 * share:.1f} % (need >='
+                f' {100 * need:.0f} %: {"met" if share >= need else "NOT met"}); CPU'
+                f' {rigid["cpu_s"]:.2f} s vs {node["cpu_s"]:.2f} s per drop, {cpu:.2f} x'
+                f' (target <= {TARGET["rigid_cpu_ratio"]:g}:'
+                f' {"met" if cpu <= TARGET["rigid_cpu_ratio"] else "NOT met"})'
+            )
+        bare = summary.get(f'bare_{int(rate)}')
+        if node is None or bare is None:
+            continue
         need = TARGET['rate_100'] if rate <= 100 else TARGET['rate_1000']
         share = node['rate_hz'] / rate
         p99 = node['gap_p99_ms'] / bare['gap_p99_ms']
@@ -296,7 +327,9 @@ def report_targets(summary: dict, rates) -> None:
             f' ({"met" if p99 <= TARGET["p99_ratio"] else "NOT met"}); CPU {cpu:.2f} x bare'
             f' ({"met" if cpu <= TARGET["cpu_ratio"] else "NOT met"})'
         )
-        guided = summary[f'node_guided_{int(rate)}']
+        guided = summary.get(f'node_guided_{int(rate)}')
+        if guided is None:
+            continue
         print(
             f'  {rate:.0f} Hz, node steered by homing_guidance: rate'
             f' {100 * guided["rate_hz"] / rate:.1f} %, p99 gap'
@@ -321,10 +354,11 @@ def orchestrate(options: argparse.Namespace) -> int:
     duration_s = OpeningInputs().t_f2_s + 10.0  # the validation drop at real time
     bin_dir = Path(sys.executable).parent
     rates = [float(r) for r in options.rates.split(',')]
-    runs = {(kind, rate): [] for rate in rates for kind in KINDS}
+    kinds = [k for k in KINDS if k in options.kinds.split(',')]
+    runs = {(kind, rate): [] for rate in rates for kind in kinds}
     for repeat in range(options.repeats):
         for rate in rates:
-            for kind in KINDS:
+            for kind in kinds:
                 run = measure(kind, rate, duration_s, bin_dir)
                 runs[kind, rate].append(run)
                 print(
@@ -344,7 +378,7 @@ def orchestrate(options: argparse.Namespace) -> int:
     print('| --- | --- | --- | --- | --- | --- | --- |')
     summary = {}
     for rate in rates:
-        for kind in KINDS:
+        for kind in kinds:
             r = runs[kind, rate]
             figures = {k: median_of(r, k) for k in ('rate_hz', 'gap_median_ms', 'gap_p99_ms')}
             figures['cpu_s'] = median_of(r, 'cpu_s')
@@ -373,6 +407,9 @@ def main() -> int:
     parser.add_argument('--repeats', type=int, default=3)
     parser.add_argument('--rates', default='100,1000')
     parser.add_argument('--executor', choices=('events', 'single'), default='events')
+    parser.add_argument(
+        '--kinds', default=','.join(KINDS), help='the publishers to run (default: all)'
+    )
     parser.add_argument('--json', help='write every run and the summary to this file')
     options = parser.parse_args()
     if options.role == 'bare':
