@@ -30,6 +30,12 @@ repeats.
 
 Run: ``make bench`` (all bench/bench_*.py) or ``.venv/bin/python bench/bench_node.py
 [--repeats N] [--rates 100,1000] [--kinds node,node_rigid,...] [--json FILE]``.
+
+``--role ticks`` measures instead, in this process and without ROS, the CPU of one tick of
+the node's drop (``DropSession.tick`` and ``TickMessages.fill``: the plant, the sensors, the
+messages' fields) for each descent model at each rate, a 30 s glide from 2000 m, the median
+of ``--repeats`` drops: the part of the node's tick the descent model changes (publishing the
+messages costs both models the same).
 """
 
 import argparse
@@ -307,12 +313,15 @@ def report_targets(summary: dict, rates) -> None:
         if node is not None and rigid is not None:
             share, cpu = rigid['rate_hz'] / rate, rigid['cpu_s'] / node['cpu_s']
             need = TARGET['rate_100'] if rate <= 100 else TARGET['rate_1000']
+            per_tick = rigid['cpu_ms_per_tick'] / node['cpu_ms_per_tick']
             print(
                 f'  {rate:.0f} Hz, rigid body vs point mass: rate {100 * share:.1f} % (need >='
                 f' {100 * need:.0f} %: {"met" if share >= need else "NOT met"}); CPU'
                 f' {rigid["cpu_s"]:.2f} s vs {node["cpu_s"]:.2f} s per drop, {cpu:.2f} x'
                 f' (target <= {TARGET["rigid_cpu_ratio"]:g}:'
-                f' {"met" if cpu <= TARGET["rigid_cpu_ratio"] else "NOT met"})'
+                f' {"met" if cpu <= TARGET["rigid_cpu_ratio"] else "NOT met"}); per tick'
+                f' {rigid["cpu_ms_per_tick"]:.3f} ms vs {node["cpu_ms_per_tick"]:.3f} ms,'
+                f' {per_tick:.2f} x (a node short of its rate ticks less per drop)'
             )
         bare = summary.get(f'bare_{int(rate)}')
         if node is None or bare is None:
@@ -337,6 +346,40 @@ def report_targets(summary: dict, rates) -> None:
             f' {guided["cpu_s"] / bare["cpu_s"]:.2f} x bare ({guided["cpu_s"] / node["cpu_s"]:.2f}'
             f' x the unsteered node); homing_guidance itself {guided["guidance_cpu_s"]:.2f} s'
         )
+
+
+def run_ticks(rates, repeats: int) -> int:
+    """CPU per tick of the node's drop without ROS, each descent model (``--role ticks``)."""
+    from parafoil_sim.model.warm_up import warm_up
+    from parafoil_sim.node.drop_session import DropSession
+    from parafoil_sim.node.drop_settings import DropSettings
+    from parafoil_sim.node.telemetry_messages import TickMessages
+
+    warm_up()
+
+    def drop_us_per_tick(model: str, rate_hz: float) -> float:
+        values = {'descent_model': model, 'update_rate_hz': rate_hz}
+        settings = DropSettings.from_values(
+            {**values, 'deploy_altitude_m': 2000.0, 'glide_duration_s': 30.0}
+        )
+        session, messages = DropSession(settings, 0.0, 0), TickMessages('bench')
+        wall_s, ticks = 0.0, 0
+        start = time.process_time()
+        while not session.finished:
+            messages.fill(session.tick(wall_s), settings)
+            ticks += 1
+            wall_s += 1.0 / rate_hz
+        return 1e6 * (time.process_time() - start) / ticks
+
+    print('| rate | point mass us/tick | rigid body us/tick | rigid / point mass |')
+    print('| --- | --- | --- | --- |')
+    for rate in rates:
+        point, rigid = (
+            statistics.median(drop_us_per_tick(model, rate) for _ in range(repeats))
+            for model in ('point_mass', 'rigid_body')
+        )
+        print(f'| {rate:.0f} Hz | {point:.1f} | {rigid:.1f} | {rigid / point:.2f} |')
+    return 0
 
 
 def median_of(runs: list, key: str) -> float:
@@ -382,6 +425,9 @@ def orchestrate(options: argparse.Namespace) -> int:
             r = runs[kind, rate]
             figures = {k: median_of(r, k) for k in ('rate_hz', 'gap_median_ms', 'gap_p99_ms')}
             figures['cpu_s'] = median_of(r, 'cpu_s')
+            figures['cpu_ms_per_tick'] = statistics.median(
+                1e3 * run['cpu_s'] / run['messages'] for run in r
+            )
             if kind == 'node_guided':
                 figures['guidance_cpu_s'] = median_of(r, 'guidance_cpu_s')
             summary[f'{kind}_{int(rate)}'] = figures
@@ -400,7 +446,7 @@ def orchestrate(options: argparse.Namespace) -> int:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--role', choices=('orchestrator', 'bare', 'subscriber'))
+    parser.add_argument('--role', choices=('orchestrator', 'bare', 'subscriber', 'ticks'))
     parser.add_argument('--ns', default=NS_PREFIX)
     parser.add_argument('--rate', type=float, default=100.0)
     parser.add_argument('--duration', type=float, default=11.49)
@@ -414,6 +460,8 @@ def main() -> int:
     options = parser.parse_args()
     if options.role == 'bare':
         return run_bare(options.ns, options.rate, options.duration, options.executor)
+    if options.role == 'ticks':
+        return run_ticks([float(r) for r in options.rates.split(',')], options.repeats)
     if options.role == 'subscriber':
         return run_subscriber(options.ns, timeout_s=options.duration + 60.0)
     return orchestrate(options)

@@ -60,6 +60,8 @@
     glide_duration_s: 10.0  # s, [0.1, 3600]
     publish_clock: false
     frame_id: map
+    # The descent after full opening: point_mass or rigid_body (docs/node.md, "Rigid-body mode")
+    descent_model: point_mass
     # Telemetry for a GNC stack (imu, riser_force, static_pressure, fix): deploy point (PX4
     # SITL home), heading through the air, constant wind (moves the ground position only)
     # and seeded sensor noise (off by default; standard deviations below).
