@@ -20,10 +20,9 @@ from the tick before the one that shows it), and the same commands are flown off
 """
 
 import math
-import signal
 
 from diagnostic_msgs.msg import DiagnosticArray
-from node_helpers import DATA_QOS, deploy_while_spinning, node_in, stamp_ns, watching
+from node_helpers import DATA_QOS, deploy_while_spinning, node_and_graph, stamp_ns
 import numpy as np
 import pytest
 from rclpy.duration import Duration
@@ -61,70 +60,63 @@ PITCH_RATE_TOLERANCE_RADPS = 1e-5
 COMPARED_S = 30.0
 
 
-@pytest.fixture(scope='module')
-def node(venv_bin, tmp_path_factory):
-    with node_in(venv_bin, tmp_path_factory.mktemp('rigid'), NS, signal.SIGINT) as process:
-        process.wait_ready()
-        yield process
+node, graph = node_and_graph(NS, 'rigid')
 
 
 @pytest.fixture(scope='module')
-def drop(node, venv_bin):
+def drop(graph, venv_bin):
     """The drop's messages: odometry, imu, fix, brake_state, diagnostics, the landing."""
-    with watching(NS, 'rigid_test') as graph:
-        rec = graph.recording
-        imu, fix, brakes, diagnostics, landings = [], [], [], [], []
-        subscribe = graph.node.create_subscription
-        subscribe(Imu, f'{NS}/imu', imu.append, DATA_QOS)
-        subscribe(NavSatFix, f'{NS}/fix', fix.append, DATA_QOS)
-        subscribe(JointState, f'{NS}/brake_state', brakes.append, DATA_QOS)
-        subscribe(
-            DiagnosticArray,
-            '/diagnostics',
-            diagnostics.append,
-            topics.qos_profile(topics.DIAGNOSTICS.qos),
-        )
-        subscribe(
-            DiagnosticArray,
-            f'{NS}/{topics.LANDING.name}',
-            landings.append,
-            topics.qos_profile(topics.LANDING.qos),
-        )
-        publisher = graph.node.create_publisher(
-            Float64MultiArray, f'{NS}/brake_command', topics.qos_profile(topics.BRAKE_COMMAND.qos)
-        )
-        assert graph.spin_until(lambda: publisher.get_subscription_count() > 0, 10.0)
-        assert graph.spin_until(
-            lambda: all(s.get_publisher_count() > 0 for s in graph.node.subscriptions), 10.0
-        )
-        rec.clear()
-        options = [f'--{name.replace("_", "-")}={value!r}' for name, value in DROP.items()]
-        done = deploy_while_spinning(
-            graph, venv_bin, '--node', NODE, '--descent-model', 'rigid_body', *options
-        )
-        assert done.returncode == 0, done.stderr
-        settings = DropSettings.from_values({**DROP, 'descent_model': 'rigid_body'})
-        t_f2 = settings.inputs.t_f2_s
+    rec = graph.recording
+    imu, fix, brakes, diagnostics, landings = [], [], [], [], []
+    subscribe = graph.node.create_subscription
+    subscribe(Imu, f'{NS}/imu', imu.append, DATA_QOS)
+    subscribe(NavSatFix, f'{NS}/fix', fix.append, DATA_QOS)
+    subscribe(JointState, f'{NS}/brake_state', brakes.append, DATA_QOS)
+    subscribe(
+        DiagnosticArray,
+        '/diagnostics',
+        diagnostics.append,
+        topics.qos_profile(topics.DIAGNOSTICS.qos),
+    )
+    subscribe(
+        DiagnosticArray,
+        f'{NS}/{topics.LANDING.name}',
+        landings.append,
+        topics.qos_profile(topics.LANDING.qos),
+    )
+    publisher = graph.node.create_publisher(
+        Float64MultiArray, f'{NS}/brake_command', topics.qos_profile(topics.BRAKE_COMMAND.qos)
+    )
+    assert graph.spin_until(lambda: publisher.get_subscription_count() > 0, 10.0)
+    assert graph.spin_until(
+        lambda: all(s.get_publisher_count() > 0 for s in graph.node.subscriptions), 10.0
+    )
+    rec.clear()
+    options = [f'--{name.replace("_", "-")}={value!r}' for name, value in DROP.items()]
+    done = deploy_while_spinning(
+        graph, venv_bin, '--node', NODE, '--descent-model', 'rigid_body', *options
+    )
+    assert done.returncode == 0, done.stderr
+    settings = DropSettings.from_values({**DROP, 'descent_model': 'rigid_body'})
+    t_f2 = settings.inputs.t_f2_s
 
-        def simulated_s() -> float:
-            odometry = rec.odometry
-            if len(odometry) < 2:
-                return 0.0
-            return 1e-9 * (
-                stamp_ns(odometry[-1].header.stamp) - stamp_ns(odometry[0].header.stamp)
-            )
+    def simulated_s() -> float:
+        odometry = rec.odometry
+        if len(odometry) < 2:
+            return 0.0
+        return 1e-9 * (stamp_ns(odometry[-1].header.stamp) - stamp_ns(odometry[0].header.stamp))
 
-        for after_s, command in COMMANDS.items():
-            assert graph.spin_until(lambda a=after_s: simulated_s() > t_f2 + a, 30.0), rec.phases
-            publisher.publish(Float64MultiArray(data=list(command)))
-            assert publisher.wait_for_all_acked(Duration(seconds=5.0))
-        assert graph.spin_until(lambda: 'landed' in rec.phases, 60.0), rec.phases
-        assert graph.spin_until(
-            lambda: len(rec.odometry) == len(imu) == len(fix) == len(brakes) and landings, 10.0
-        )
-        seen = len(diagnostics)
-        graph.spin_until(lambda: len(diagnostics) > seen, 3.0)  # one after the landing
-        yield settings, rec, imu, fix, brakes, diagnostics, landings[-1]
+    for after_s, command in COMMANDS.items():
+        assert graph.spin_until(lambda a=after_s: simulated_s() > t_f2 + a, 30.0), rec.phases
+        publisher.publish(Float64MultiArray(data=list(command)))
+        assert publisher.wait_for_all_acked(Duration(seconds=5.0))
+    assert graph.spin_until(lambda: 'landed' in rec.phases, 60.0), rec.phases
+    assert graph.spin_until(
+        lambda: len(rec.odometry) == len(imu) == len(fix) == len(brakes) and landings, 10.0
+    )
+    seen = len(diagnostics)
+    graph.spin_until(lambda: len(diagnostics) > seen, 3.0)  # one after the landing
+    yield settings, rec, imu, fix, brakes, diagnostics, landings[-1]
 
 
 def times_s(messages) -> np.ndarray:
