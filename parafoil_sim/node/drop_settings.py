@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 from parafoil_sim.model.guided import GuidedInputs, WindProfile
-from parafoil_sim.model.input_specs import DESCENT_MODEL_DEFAULT
+from parafoil_sim.model.input_specs import check_descent_model, DESCENT_MODEL_DEFAULT
 from parafoil_sim.model.parameters import (
     GLIDE_DURATION_SPEC,
     InputError,
@@ -19,7 +19,6 @@ from parafoil_sim.model.parameters import (
     OpeningInputs,
     SPECS_BY_NAME,
 )
-from parafoil_sim.model.plant import check_plant
 from parafoil_sim.model.stepper import Phase
 from parafoil_sim.sensors.settings import TelemetrySettings
 
@@ -108,7 +107,7 @@ class DropSettings:
             raise InputError(f'publish_clock = {self.publish_clock!r} is not a bool')
         if not isinstance(self.frame_id, str) or not self.frame_id.strip():
             raise InputError(f'frame_id = {self.frame_id!r} must be a non-empty string')
-        check_plant(self.inputs, self.descent_model)
+        check_descent_model(self.descent_model)
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any]) -> 'DropSettings':

@@ -28,11 +28,12 @@ def test_the_setting_defaults_to_the_point_mass_and_refuses_other_names():
     assert refusal([Parameter('descent_model', value='rigid_body')]) is None
 
 
-def test_a_reefed_rigid_body_is_refused_at_deploy():
-    reefed = {'reefing_drag_area_ratio': 0.1, 'reefing_duration_s': 3.0}
-    DropSettings.from_values(reefed)  # the point mass flies it
-    with pytest.raises(InputError, match='the rigid body does not fly after a reefed stage'):
-        DropSettings.from_values({**reefed, 'descent_model': 'rigid_body'})
+def test_a_reefed_rigid_body_flies_in_the_node():
+    reefed = {**RIGID, 'reefing_drag_area_ratio': 0.1, 'reefing_duration_s': 3.0}
+    session, ticks = session_ticks(reefed)
+    assert session.phase == 'idle' and isinstance(ticks[-1].sample, RigidBodySample)
+    assert ticks[-1].time_s == pytest.approx(session.end_time_s)  # flown t_f2 + the glide
+    assert dict(drop_status(session, 100.0, 1).values)['angle_of_attack_deg']
 
 
 def test_deploy_sends_the_descent_model_as_a_string_parameter():
