@@ -5,6 +5,9 @@ the same run, each as its own process:
 
 - ``node``: the installed ``opening_node`` (``-p update_rate_hz:=R``), the validation drop at
   real time (11.49 s simulated);
+- ``node_rigid``: the same drop with ``-p descent_model:=rigid_body``: the rigid body flies
+  the 10 s after full opening (docs/rigid_body.md); its CPU against ``node``'s is the rigid
+  body's cost in the node (target at most 1.3 times);
 - ``node_guided``: the same, with the installed ``homing_guidance`` beside it (10 Hz, a
   target 360 m away) steering the drop from full open: the node's CPU with its brake
   commands coming in, and the guidance node's own;
@@ -26,7 +29,13 @@ the subscriber is ready to call deploy until it has seen the end. Figures are me
 repeats.
 
 Run: ``make bench`` (all bench/bench_*.py) or ``.venv/bin/python bench/bench_node.py
-[--repeats N] [--rates 100,1000] [--json FILE]``.
+[--repeats N] [--rates 100,1000] [--kinds node,node_rigid,...] [--json FILE]``.
+
+``--role ticks`` measures instead, in this process and without ROS, the CPU of one tick of
+the node's drop (``DropSession.tick`` and ``TickMessages.fill``: the plant, the sensors, the
+messages' fields) for each descent model at each rate, a 30 s glide from 2000 m, the median
+of ``--repeats`` drops: the part of the node's tick the descent model changes (publishing the
+messages costs both models the same).
 """
 
 import argparse
@@ -43,10 +52,22 @@ import time
 
 NS_PREFIX = '/bench'
 CLK_TCK = os.sysconf('SC_CLK_TCK')
-KINDS = ('node', 'node_guided', 'bare', 'bare_single')
+KINDS = ('node', 'node_rigid', 'node_guided', 'bare', 'bare_single')
+#: The kinds that run the installed opening_node, and the parameters each adds.
+NODE_KINDS = {
+    'node': [],
+    'node_rigid': ['-p', 'descent_model:=rigid_body'],
+    'node_guided': [],
+}
 #: Where node_guided's homing_guidance steers: 300 m east, 200 m north of the deploy point.
 GUIDED_TARGET_EN_M = (300.0, 200.0)
-TARGET = {'rate_100': 0.99, 'rate_1000': 0.95, 'p99_ratio': 1.5, 'cpu_ratio': 1.5}
+TARGET = {
+    'rate_100': 0.99,
+    'rate_1000': 0.95,
+    'p99_ratio': 1.5,
+    'cpu_ratio': 1.5,
+    'rigid_cpu_ratio': 1.3,
+}
 
 
 # ---------------------------------------------------------------------------------- roles
@@ -206,7 +227,7 @@ def measure(kind: str, rate_hz: float, duration_s: float, bin_dir: Path) -> dict
     """
     namespace = f'{NS_PREFIX}_{kind}_{int(rate_hz)}_{os.getpid()}'
     companion = guidance_command(bin_dir, namespace) if kind == 'node_guided' else None
-    if kind in ('node', 'node_guided'):
+    if kind in NODE_KINDS:
         command = [
             str(bin_dir / 'opening_node'),
             '--ros-args',
@@ -214,6 +235,7 @@ def measure(kind: str, rate_hz: float, duration_s: float, bin_dir: Path) -> dict
             f'__ns:={namespace}',
             '-p',
             f'update_rate_hz:={rate_hz}',
+            *NODE_KINDS[kind],
         ]
     else:
         executor = 'single' if kind == 'bare_single' else 'events'
@@ -281,11 +303,29 @@ def report_targets(summary: dict, rates) -> None:
     """Print the node against the bare publisher for each rate, and each target met or not.
 
     ``summary`` holds the medians ``node_<rate>`` and ``bare_<rate>`` (rate_hz, gap_p99_ms,
-    cpu_s) of one run, so every figure is a ratio measured side by side.
+    cpu_s) of one run, so every figure is a ratio measured side by side; each comparison is
+    printed when both of its kinds ran (``--kinds``).
     """
     print('\nagainst the targets:')
     for rate in rates:
-        node, bare = summary[f'node_{int(rate)}'], summary[f'bare_{int(rate)}']
+        node = summary.get(f'node_{int(rate)}')
+        rigid = summary.get(f'node_rigid_{int(rate)}')
+        if node is not None and rigid is not None:
+            share, cpu = rigid['rate_hz'] / rate, rigid['cpu_s'] / node['cpu_s']
+            need = TARGET['rate_100'] if rate <= 100 else TARGET['rate_1000']
+            per_tick = rigid['cpu_ms_per_tick'] / node['cpu_ms_per_tick']
+            print(
+                f'  {rate:.0f} Hz, rigid body vs point mass: rate {100 * share:.1f} % (need >='
+                f' {100 * need:.0f} %: {"met" if share >= need else "NOT met"}); CPU'
+                f' {rigid["cpu_s"]:.2f} s vs {node["cpu_s"]:.2f} s per drop, {cpu:.2f} x'
+                f' (target <= {TARGET["rigid_cpu_ratio"]:g}:'
+                f' {"met" if cpu <= TARGET["rigid_cpu_ratio"] else "NOT met"}); per tick'
+                f' {rigid["cpu_ms_per_tick"]:.3f} ms vs {node["cpu_ms_per_tick"]:.3f} ms,'
+                f' {per_tick:.2f} x (a node short of its rate ticks less per drop)'
+            )
+        bare = summary.get(f'bare_{int(rate)}')
+        if node is None or bare is None:
+            continue
         need = TARGET['rate_100'] if rate <= 100 else TARGET['rate_1000']
         share = node['rate_hz'] / rate
         p99 = node['gap_p99_ms'] / bare['gap_p99_ms']
@@ -296,7 +336,9 @@ def report_targets(summary: dict, rates) -> None:
             f' ({"met" if p99 <= TARGET["p99_ratio"] else "NOT met"}); CPU {cpu:.2f} x bare'
             f' ({"met" if cpu <= TARGET["cpu_ratio"] else "NOT met"})'
         )
-        guided = summary[f'node_guided_{int(rate)}']
+        guided = summary.get(f'node_guided_{int(rate)}')
+        if guided is None:
+            continue
         print(
             f'  {rate:.0f} Hz, node steered by homing_guidance: rate'
             f' {100 * guided["rate_hz"] / rate:.1f} %, p99 gap'
@@ -304,6 +346,40 @@ def report_targets(summary: dict, rates) -> None:
             f' {guided["cpu_s"] / bare["cpu_s"]:.2f} x bare ({guided["cpu_s"] / node["cpu_s"]:.2f}'
             f' x the unsteered node); homing_guidance itself {guided["guidance_cpu_s"]:.2f} s'
         )
+
+
+def run_ticks(rates, repeats: int) -> int:
+    """CPU per tick of the node's drop without ROS, each descent model (``--role ticks``)."""
+    from parafoil_sim.model.warm_up import warm_up
+    from parafoil_sim.node.drop_session import DropSession
+    from parafoil_sim.node.drop_settings import DropSettings
+    from parafoil_sim.node.telemetry_messages import TickMessages
+
+    warm_up()
+
+    def drop_us_per_tick(model: str, rate_hz: float) -> float:
+        values = {'descent_model': model, 'update_rate_hz': rate_hz}
+        settings = DropSettings.from_values(
+            {**values, 'deploy_altitude_m': 2000.0, 'glide_duration_s': 30.0}
+        )
+        session, messages = DropSession(settings, 0.0, 0), TickMessages('bench')
+        wall_s, ticks = 0.0, 0
+        start = time.process_time()
+        while not session.finished:
+            messages.fill(session.tick(wall_s), settings)
+            ticks += 1
+            wall_s += 1.0 / rate_hz
+        return 1e6 * (time.process_time() - start) / ticks
+
+    print('| rate | point mass us/tick | rigid body us/tick | rigid / point mass |')
+    print('| --- | --- | --- | --- |')
+    for rate in rates:
+        point, rigid = (
+            statistics.median(drop_us_per_tick(model, rate) for _ in range(repeats))
+            for model in ('point_mass', 'rigid_body')
+        )
+        print(f'| {rate:.0f} Hz | {point:.1f} | {rigid:.1f} | {rigid / point:.2f} |')
+    return 0
 
 
 def median_of(runs: list, key: str) -> float:
@@ -321,10 +397,11 @@ def orchestrate(options: argparse.Namespace) -> int:
     duration_s = OpeningInputs().t_f2_s + 10.0  # the validation drop at real time
     bin_dir = Path(sys.executable).parent
     rates = [float(r) for r in options.rates.split(',')]
-    runs = {(kind, rate): [] for rate in rates for kind in KINDS}
+    kinds = [k for k in KINDS if k in options.kinds.split(',')]
+    runs = {(kind, rate): [] for rate in rates for kind in kinds}
     for repeat in range(options.repeats):
         for rate in rates:
-            for kind in KINDS:
+            for kind in kinds:
                 run = measure(kind, rate, duration_s, bin_dir)
                 runs[kind, rate].append(run)
                 print(
@@ -344,10 +421,13 @@ def orchestrate(options: argparse.Namespace) -> int:
     print('| --- | --- | --- | --- | --- | --- | --- |')
     summary = {}
     for rate in rates:
-        for kind in KINDS:
+        for kind in kinds:
             r = runs[kind, rate]
             figures = {k: median_of(r, k) for k in ('rate_hz', 'gap_median_ms', 'gap_p99_ms')}
             figures['cpu_s'] = median_of(r, 'cpu_s')
+            figures['cpu_ms_per_tick'] = statistics.median(
+                1e3 * run['cpu_s'] / run['messages'] for run in r
+            )
             if kind == 'node_guided':
                 figures['guidance_cpu_s'] = median_of(r, 'guidance_cpu_s')
             summary[f'{kind}_{int(rate)}'] = figures
@@ -366,17 +446,22 @@ def orchestrate(options: argparse.Namespace) -> int:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--role', choices=('orchestrator', 'bare', 'subscriber'))
+    parser.add_argument('--role', choices=('orchestrator', 'bare', 'subscriber', 'ticks'))
     parser.add_argument('--ns', default=NS_PREFIX)
     parser.add_argument('--rate', type=float, default=100.0)
     parser.add_argument('--duration', type=float, default=11.49)
     parser.add_argument('--repeats', type=int, default=3)
     parser.add_argument('--rates', default='100,1000')
     parser.add_argument('--executor', choices=('events', 'single'), default='events')
+    parser.add_argument(
+        '--kinds', default=','.join(KINDS), help='the publishers to run (default: all)'
+    )
     parser.add_argument('--json', help='write every run and the summary to this file')
     options = parser.parse_args()
     if options.role == 'bare':
         return run_bare(options.ns, options.rate, options.duration, options.executor)
+    if options.role == 'ticks':
+        return run_ticks([float(r) for r in options.rates.split(',')], options.repeats)
     if options.role == 'subscriber':
         return run_subscriber(options.ns, timeout_s=options.duration + 60.0)
     return orchestrate(options)
