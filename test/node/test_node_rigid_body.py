@@ -185,7 +185,7 @@ def test_the_imu_pitch_rate_swings_after_the_opening_as_the_oracle_does(drop):
     start = RigidBodyStepper(inputs, settings.guided, step_s=opening_step_s(inputs))  # node's
     start.advance_to(inputs.t_f2_s + 1e-9)  # the body's first state: the point mass's
     y0 = start.state
-    x0 = np.concatenate([y0[:2], [-y0[2]], y0[3:12]])
+    x0 = rigid_body_oracle.oracle_state(y0)
     schedule = schedule_of(brakes)
     rows = list(zip(schedule.time_s, schedule.left, schedule.right, strict=True))
     values = {name: getattr(inputs, name) for name in rigid_body_oracle.DEFAULTS}

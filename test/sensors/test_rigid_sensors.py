@@ -53,7 +53,7 @@ def case():
     telemetry = Telemetry(inputs, settings, guided, kinematics=stepper.kinematics)
     truth = telemetry.sample(sample)
     y = np.array(sample.body_state)
-    x = np.concatenate([y[:2], [-y[2]], y[3:12]])  # the oracle's state: NED
+    x = rigid_body_oracle.oracle_state(y)  # the oracle's state: NED, Euler angles
     body = rigid_body_oracle.Body(VALUES)
     return telemetry, truth, telemetry.readings(truth, 0), x, body, settings
 
