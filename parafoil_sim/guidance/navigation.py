@@ -33,6 +33,7 @@ from typing import Optional
 
 from ..model.atmosphere import pressure_altitude_m, pressure_pa
 from ..model.geodesy import LocalTangentPlane
+from ..model.input_specs import InputSpec
 from ..model.stepper import Phase
 from ..sensors.settings import TELEMETRY_SPECS_BY_NAME
 from .homing import Navigation, wrap_rad
@@ -57,6 +58,20 @@ class NavigationInputs:
     phase: str
 
 
+#: The canopy's trim angle of attack the stack is told (NavigationSettings and the
+#: ``homing_guidance`` node's parameter): its compass levels the field by the path angle less
+#: it. 0 for the point mass; a rigid body's is its steady glide's
+#: (``simulate_opening --descent-model rigid_body --json``: ``final_angle_of_attack_deg``).
+TRIM_ANGLE_OF_ATTACK_SPEC = InputSpec(
+    'trim_angle_of_attack_deg',
+    0.0,
+    -45.0,
+    45.0,
+    'deg',
+    "the canopy's trim angle of attack, nose up (0 for the point mass)",
+)
+
+
 @dataclass(frozen=True)
 class NavigationSettings:
     """What the stack knows beforehand: the target and the local magnetic field."""
@@ -69,7 +84,7 @@ class NavigationSettings:
     #: Angle between the body's x axis and the velocity through the air in the steady glide,
     #: deg, positive nose up (the canopy's rigging and trim): 0 on the point mass, whose body
     #: axis is the air velocity; the rigid body's from :func:`.model.rigid_trim.rigid_trim`.
-    trim_angle_of_attack_deg: float = 0.0
+    trim_angle_of_attack_deg: float = TRIM_ANGLE_OF_ATTACK_SPEC.default
 
 
 def compass_heading_rad(

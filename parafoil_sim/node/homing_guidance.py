@@ -21,7 +21,12 @@ from parafoil_sim import topics
 from parafoil_sim.cli import UsageError
 from parafoil_sim.guidance.controller import CONTROL_RATE_SPEC, HomingController
 from parafoil_sim.guidance.homing import GAIN_SPECS, HomingGains
-from parafoil_sim.guidance.navigation import GLIDING, NavigationSettings, SensorGate
+from parafoil_sim.guidance.navigation import (
+    GLIDING,
+    NavigationSettings,
+    SensorGate,
+    TRIM_ANGLE_OF_ATTACK_SPEC,
+)
 from parafoil_sim.model.parameters import InputError, InputSpec
 from parafoil_sim.node.parameters import numeric_declaration
 from parafoil_sim.ros_parameters import declare_parameters
@@ -56,6 +61,7 @@ SETTING_SPECS: tuple[InputSpec, ...] = (
     # simulated magnetometer reads, as a real one takes it from a magnetic model)
     TELEMETRY_SPECS_BY_NAME['magnetic_declination_deg'],
     TELEMETRY_SPECS_BY_NAME['magnetic_inclination_deg'],
+    TRIM_ANGLE_OF_ATTACK_SPEC,  # the rigid body's compass levelling (docs/guidance.md)
     CONTROL_RATE_SPEC,  # the offline tools' bound; read at start (its timer), read only
 )
 #: Parameters read once, at start: a change at run time is refused (rclpy's read-only reason).
@@ -131,6 +137,7 @@ class HomingGuidanceNode(Node):
             target_altitude_m=self._value('target_altitude_m'),
             magnetic_declination_deg=self._value('magnetic_declination_deg'),
             magnetic_inclination_deg=self._value('magnetic_inclination_deg'),
+            trim_angle_of_attack_deg=self._value(TRIM_ANGLE_OF_ATTACK_SPEC.name),
         )
         gains = HomingGains(**{spec.name: self._value(spec.name) for spec in GAIN_SPECS})
         return HomingController(settings, gains)

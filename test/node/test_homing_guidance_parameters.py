@@ -79,3 +79,13 @@ def test_the_rate_bound_and_the_default_target_are_stated_once():
     assert PARAMETERS_BY_NAME['control_rate_hz'] is DISPERSION_RATE_SPEC
     assert PARAMETERS_BY_NAME['target_latitude_deg'].default == DEPLOY_LATITUDE_DEFAULT_DEG
     assert PARAMETERS_BY_NAME['target_longitude_deg'].default == DEPLOY_LONGITUDE_DEFAULT_DEG
+
+
+def test_the_canopys_trim_is_a_parameter_refused_out_of_its_bound(venv_bin):
+    """Issue 26: the rigid body's stack is told its trim angle of attack; 60 deg is refused."""
+    spec = PARAMETERS_BY_NAME['trim_angle_of_attack_deg']
+    assert (spec.default, spec.lower, spec.upper) == (0.0, -45.0, 45.0)
+    done = _run(venv_bin, 'trim_angle_of_attack_deg:=60.0')
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and 'trim_angle_of_attack_deg' in lines[0], done.stderr
