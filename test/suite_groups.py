@@ -9,6 +9,10 @@ fails when such a module does not declare it.
 
 A module that starts a Dask cluster of its own (``dask scheduler``, ``dask worker``: no ROS)
 declares ``pytestmark = DASK_CLUSTER``, so that its tests share one cluster on one worker.
+
+A module whose module-scoped fixtures are long computations (fits, recordings) declares
+``pytestmark = shared_fixtures(__name__)``: its tests run on one worker, so each fixture is
+computed once, not once per worker that happens to get one of its tests.
 """
 
 import pytest
@@ -17,3 +21,8 @@ import pytest
 ROS_GRAPH = pytest.mark.xdist_group('ros_graph')
 #: The tests of one module that share a Dask cluster of processes (test/test_cli_studies.py).
 DASK_CLUSTER = pytest.mark.xdist_group('dask_cluster')
+
+
+def shared_fixtures(module: str) -> pytest.MarkDecorator:
+    """The group of one module's tests that share its expensive module fixtures."""
+    return pytest.mark.xdist_group(f'fixtures:{module}')

@@ -17,6 +17,7 @@ from pathlib import Path
 from descent_recording import NAMESPACE, record_drop
 import numpy as np
 import pytest
+from suite_groups import shared_fixtures
 import yaml
 
 from parafoil_sim.calibration.calibrate_descent import main
@@ -27,6 +28,9 @@ from parafoil_sim.model.parameters import OpeningInputs
 from parafoil_sim.node.drop_settings import DropSettings
 from parafoil_sim.node.parameters import NUMERIC_BY_NAME
 from parafoil_sim.sensors.settings import TelemetrySettings
+
+#: The recording and the fits are module fixtures of tens of seconds: computed once.
+pytestmark = shared_fixtures(__name__)
 
 FLOWN = {'max_bank_deg': 28.0, 'bank_time_constant_s': 0.7, 'brake_drag_gain': 1.6}
 HELD = {'deploy_altitude_m': 1500.0}

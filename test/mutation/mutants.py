@@ -244,8 +244,8 @@ MUTANTS = (
     _m(
         'step-at-t_f2-filling',
         DYN,
-        '    if t_s < c.t_f2_s:\n        return FILLING\n',
-        '    if t_s <= c.t_f2_s:\n        return FILLING\n',
+        '    if t_s >= c.t_f2_s:\n        return FULLY_OPEN\n',
+        '    if t_s > c.t_f2_s:\n        return FULLY_OPEN\n',
         'the step starting exactly at t_f2 takes the filling law (clipped at fraction 1 it'
         ' gives the fully-open areas, so only the kink spy sees it)',
     ),
