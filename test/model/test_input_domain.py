@@ -7,6 +7,7 @@ the three engines, through its public function only, must then either refuse the
 an :class:`InputError` that names an input, or finish the drop within :data:`BUDGET_S` of wall
 time with finite numbers: the solver (``simulate_drop``), the stepper (``OpeningStepper``
 advanced to the end of the window with the node's steps) and the batch (``peak_forces``).
+The rigid body (``RigidBodyStepper``) must land, finite, under a held brake command.
 
 The budget is a hang detector, not a timing: some 20 times the slowest drop of the box seen on
 this shared machine under load (about 3 s: a batch chunk of stiff drops, or a 300 s opening
@@ -20,7 +21,7 @@ import os
 import signal
 import subprocess
 
-from hypothesis import event, given, HealthCheck, Phase, settings
+from hypothesis import event, example, given, HealthCheck, Phase, settings
 from hypothesis import strategies as st
 import numpy as np
 import pytest
@@ -33,6 +34,7 @@ from parafoil_sim.model.parameters import (
     SPECS_BY_NAME,
     WING_LOADING_BOUNDS_KGPM2,
 )
+from parafoil_sim.model.rigid_stepper import RigidBodyStepper
 from parafoil_sim.model.solver import simulate_drop
 from parafoil_sim.model.stepper import GLIDE_STEP_S, opening_step_s, OpeningStepper
 from parafoil_sim.node.drop_session import DropSession
@@ -217,6 +219,89 @@ def test_node_drop_passes_every_phase_and_ends(values, glide_s):
         assert phases[:-1] == order[: len(phases) - 1]
     else:
         assert phases == [*order, 'idle']
+
+
+@st.composite
+def rigid_drops(draw):
+    """A flying point of the box with the checks on combinations met (most then fly): the
+    apparent mass 0 or 1, the ground not above the deploy point, no snatch without a canopy
+    mass, a reefed stage only where its ratio lies between the initial and spread ones."""
+    values = draw(flying())
+    values['apparent_mass'] = draw(st.sampled_from([0.0, 1.0]))
+    values['ground_altitude_m'] = min(values['ground_altitude_m'], values['deploy_altitude_m'])
+    if values['parafoil_mass_kg'] == 0.0:
+        values['snatch_speed_mps'] = 0.0
+    ratio = values['reefing_drag_area_ratio']
+    low, high = values['drag_area_initial_ratio'], values['drag_area_spread_ratio']
+    if not (low < ratio < high and values['reefing_duration_s'] > 0.0):
+        values['reefing_drag_area_ratio'] = values['reefing_duration_s'] = 0.0
+    return values
+
+
+#: Found by the test below (100 examples): full opening 1 m above the ground, the load (4 m
+#: below O on an 81 m span) under it; the body flew underground for ever.
+UNDERGROUND_START = {
+    'CLa': 2.2631283789199,
+    'Cm0': -2.225073858507203e-309,
+    'canopy_area_m2': 1314.680868716731,
+    'drag_area_spread_ratio': 2.0,
+    'payload_drag_area_ratio': 0.8604619697955769,
+    'parafoil_mass_kg': 1999.9999999999998,
+    'deploy_speed_mps': 300.0,
+    'Clda': 0.02460434575206419,
+    'Cnr': -1.49,
+    'reefing_duration_s': 0.0,
+    'aspect_ratio': 5.0,
+    'inflation_exponent': 0.5042963072898232,
+    'brake_lift_gain': 0.0,
+    'ground_altitude_m': 0.0,
+    'CYb': -2.0,
+    'line_damping_ratio': 0.2492758013542362,
+    'load_mass_kg': 1.0,
+    'CDa2': 0.0,
+    'lift_area_full_ratio': 1.4651002683391348,
+    'apparent_mass': 1.0,
+    'lambda_filling': 0.1,
+    'Clp': -3.4685164815946052,
+    'CLds': -0.4005126554007793,
+    'max_bank_deg': 37.526734870741514,
+    'bank_time_constant_s': 0.05,
+    'drag_area_initial_ratio': 0.1,
+    'CD0': 0.43915721250981177,
+    'line_stiffness_n_per_m': 72665503.82209115,
+    'lambda_disreef': 0.5,
+    'CL0': -0.5,
+    'CDds': 0.8255153038158596,
+    'Cnda': 0.1,
+    'deploy_altitude_m': 0.0,
+    'brake_drag_gain': 0.0,
+    'lambda_initial': 0.5,
+    'reefing_drag_area_ratio': 0.0,
+    'Cmq': -7.319759129310032,
+    'snatch_speed_mps': 0.0,
+    'Cma': -4.690746749720867,
+    'line_length_ratio': 1.2795251557841005,
+    'drag_area_full_ratio': 0.33530660020631564,
+    'deploy_angle_deg': -11.494570069741613,
+}
+
+
+@engine_settings(30)
+@given(values=rigid_drops(), left=st.floats(0.0, 1.0), right=st.floats(0.0, 1.0))
+@example(values=UNDERGROUND_START, left=0.0, right=0.9924547709963094)
+def test_rigid_body_drop_lands_finite(values, left, right):
+    # Flown to the ground under a held brake command, however violent its swing after full
+    # opening (issue 26: a body that turned over ended non-finite with Euler angles).
+    inputs = inputs_or_refusal(values)
+    if inputs is None:
+        return
+    stepper = RigidBodyStepper(inputs)
+    stepper.set_command(left, right)
+    with budget():
+        sample = stepper.advance_to(1e6)  # long past the slowest drop's touchdown
+    assert sample.landed
+    assert finite(sample.velocity_mps, sample.altitude_m, sample.east_m, sample.north_m)
+    assert finite(sample.opening_force_n, getattr(sample, 'body_state', ()))
 
 
 def test_a_glide_of_zero_is_refused_naming_it():
