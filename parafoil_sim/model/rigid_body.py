@@ -81,9 +81,9 @@ DISTANCE = 13  # s, the horizontal distance flown through the air, m
 
 #: The local error a step may make, relative to the scale of each component (the velocity
 #: through the air to the airspeed, the rates to the airspeed over the span):
-#: :func:`rigid_step_error`. A step that makes more is halved, down to MIN_STEP_S (s).
+#: :func:`rigid_step_error`. A step that makes more is halved, down to HALVING_FLOOR_S (s).
 STEP_TOLERANCE = 1e-3
-MIN_STEP_S = 1e-6
+HALVING_FLOOR_S = 1e-6
 
 #: Inertia over m b^2 (Yakimenko's small system: 1.68, 0.80, 0.32, Ixz 0.09 kg m^2 on 2.2 kg
 #: and a 1.88 m span), rows x, y, z of the body.
@@ -386,7 +386,7 @@ def rigid_step_to_ground(y, dt_s, c, g, left, right):
     """One RK4 step, ended at touchdown of W or at a wind-profile row: ``(y, dt, landed)``.
 
     The step is first halved until its local error is within its tolerance
-    (:func:`rigid_step_error`; down to :data:`MIN_STEP_S`): only the violent swing of a light
+    (:func:`rigid_step_error`; down to :data:`HALVING_FLOOR_S`): only the violent swing of a light
     canopy at a high dynamic pressure asks for it, every step of a glide is taken whole.
     Where W's altitude, taken as linear over the step, reaches the ground, the step is taken
     again to there (up to three times, by secant: W then lies on the ground to rounding); a step
@@ -400,7 +400,8 @@ def rigid_step_to_ground(y, dt_s, c, g, left, right):
         return y, 0.0, True
     y1, k4, layer = rigid_rk4_stages(y, dt_s, c, g, left, right)
     while (
-        dt_s > MIN_STEP_S and not rigid_step_error(y1, k4, layer, dt_s, c, g, left, right) <= 1.0
+        dt_s > HALVING_FLOOR_S
+        and not rigid_step_error(y1, k4, layer, dt_s, c, g, left, right) <= 1.0
     ):
         dt_s = 0.5 * dt_s
         y1, k4, layer = rigid_rk4_stages(y, dt_s, c, g, left, right)
