@@ -183,9 +183,11 @@ class LiveView(Node):
         self._check_graph()
 
     def _subscribe(self, topic: LiveTopic) -> _Subscribed:
+        # A latched topic's reader keeps HISTORY_DEPTH too: the writer keeps 1 for late joiners,
+        # but a reader of depth 1 loses a phase when the next comes before it is taken.
         qos = QoSProfile(
             history=HistoryPolicy.KEEP_LAST,
-            depth=1 if topic.latched else HISTORY_DEPTH,
+            depth=HISTORY_DEPTH,
             reliability=ReliabilityPolicy.RELIABLE,
             durability=DurabilityPolicy.TRANSIENT_LOCAL
             if topic.latched
