@@ -36,6 +36,7 @@ import rclpy
 from rclpy.exceptions import NameValidationException
 from rclpy.executors import Executor, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
 from rclpy.validate_namespace import validate_namespace
 from rclpy.validate_node_name import validate_node_name
@@ -72,6 +73,24 @@ def fast_executor() -> Executor:
     except ImportError:  # Humble
         return SingleThreadedExecutor()
     return EventsExecutor()
+
+
+def reader_qos(transient_local: bool, depth: int) -> QoSProfile:
+    """The QoS a reader of the node's topics asks for (the recorder, the live view).
+
+    Reliable, keep last ``depth`` (the reader's queue, whatever the writer keeps: a reader of
+    depth 1 loses a latched phase when the next comes before it is taken); transient local for
+    a latched topic (its last message, published before the reader started, arrives), volatile
+    otherwise (a transient-local request would not match a volatile publisher).
+    """
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL
+        if transient_local
+        else DurabilityPolicy.VOLATILE,
+    )
 
 
 def publisher_count(node: Any, subscription: Any) -> int:

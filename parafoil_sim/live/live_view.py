@@ -24,12 +24,11 @@ from typing import Any, Callable, Optional
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.subscription import Subscription
 
 from .. import message_definitions
 from ..cli import UsageError
-from ..ros_compat import publisher_count
+from ..ros_compat import publisher_count, reader_qos
 from ..ros_parameters import Declaration, declare_parameters, parameter_value
 from ..ros_runner import Program, ReadyLine, run
 from .channels import default_latched, default_names, default_types, live_topics, LiveTopic
@@ -183,16 +182,7 @@ class LiveView(Node):
         self._check_graph()
 
     def _subscribe(self, topic: LiveTopic) -> _Subscribed:
-        # A latched topic's reader keeps HISTORY_DEPTH too: the writer keeps 1 for late joiners,
-        # but a reader of depth 1 loses a phase when the next comes before it is taken.
-        qos = QoSProfile(
-            history=HistoryPolicy.KEEP_LAST,
-            depth=HISTORY_DEPTH,
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL
-            if topic.latched
-            else DurabilityPolicy.VOLATILE,
-        )
+        qos = reader_qos(topic.latched, HISTORY_DEPTH)
         subscription = self.create_subscription(
             message_definitions.message_class(topic.type_name),
             topic.name,

@@ -35,7 +35,7 @@ from rclpy.topic_endpoint_info import TopicEndpointInfo
 
 from .. import message_definitions
 from ..cli import ExitStatus, UsageError
-from ..ros_compat import publisher_count, rewrite_overrides, ros_distro
+from ..ros_compat import publisher_count, reader_qos, rewrite_overrides, ros_distro
 from ..ros_parameters import Declaration, declare_parameters, parameter_value
 from ..ros_runner import NodeExit, Program, ReadyLine, run
 from . import settings
@@ -222,23 +222,6 @@ def qos_yaml(qos: QoSProfile) -> dict[str, Any]:
     )
 
 
-def requested_qos(transient_local: bool, depth: int) -> QoSProfile:
-    """The QoS the recorder asks for at start: reliable, keep last ``depth``.
-
-    Transient local for a latched topic (so its last message, published before the recorder
-    started, arrives), volatile otherwise (a transient-local request would not match a
-    volatile publisher).
-    """
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=depth,
-        reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL
-        if transient_local
-        else DurabilityPolicy.VOLATILE,
-    )
-
-
 def compatible_qos(requested: QoSProfile, offers: list[QoSProfile]) -> QoSProfile:
     """The request relaxed just enough to match every offer (as rosbag2 adapts its request).
 
@@ -274,7 +257,7 @@ class Recorder(Node):
     """Subscribes to its topics at start with raw=True and writes what arrives to one MCAP file.
 
     Every configured topic is subscribed at start with its configured type and QoS
-    (:func:`requested_qos`); a check every :data:`GRAPH_PERIOD_S` then only confirms what DDS
+    (:func:`.ros_compat.reader_qos`); a check every :data:`GRAPH_PERIOD_S` then confirms what DDS
     matched: it counts each subscription's matched publishers, prints ``ready:`` on stdout when
     every topic has one, and relaxes a subscription whose request a publisher cannot match
     (:func:`compatible_qos`), with a warning. A topic's channel is made at its first message and
@@ -337,7 +320,7 @@ class Recorder(Node):
                     message_definitions.message_definition(parsed),
                     message_definitions.type_hash(parsed),
                     message_definitions.message_class(parsed),
-                    requested_qos(name in latched, self._depth),
+                    reader_qos(name in latched, self._depth),
                 )
             except message_definitions.UnknownMessageType as error:
                 raise RecorderConfigError(f"parameter 'types' (topic '{name}'): {error}") from None
