@@ -73,7 +73,8 @@ from .statistics import (
 
 PROG = 'design_loads'
 DEFAULT_OUT_DIR = 'design_loads_results'
-RESULT_FILES = ('loads.json', 'loads.csv', 'loads.png')
+DATA_FILES = ('loads.json', 'loads.csv')
+RESULT_FILES = (*DATA_FILES, 'loads.png')
 DEFAULT_OUTPUT = 'peak_force_n'
 DEFAULT_SAMPLES = 100_000
 DEFAULT_SEED = 0
@@ -416,8 +417,8 @@ def _output_table(result: DesignLoads, output: str) -> str:
         f = stats.undefined_fraction
         lines.append(
             f'no value: {stats.undefined} of {n} drops ({f.value:.3g}, 95% interval '
-            f'[{f.ci95_low:.3g}, {f.ci95_high:.3g}]) land before it is defined or do not '
-            'settle in the glide window; the figures above are of the others'
+            f'[{f.ci95_low:.3g}, {f.ci95_high:.3g}]) have none (its definition above says '
+            'when); the figures above are of the others'
         )
     moments = 'no drop has a value'
     if len(defined) > 1:
@@ -465,9 +466,15 @@ def _write_files(out: Path, config: LoadsConfig, result: DesignLoads) -> None:
             cells = np.char.mod('%.9g', chunk)
             cells[np.isnan(chunk)] = ''
             stream.writelines(','.join(row) + '\n' for row in cells)
-    for output in outputs:
-        name = 'loads.png' if len(outputs) == 1 else f'loads_{output}.png'
+    for output, name in zip(outputs, figure_names(outputs), strict=True):
         loads_figure(result, out / name, output)
+
+
+def figure_names(outputs: Sequence[str]) -> tuple[str, ...]:
+    """The figure of each output: ``loads.png`` for one, ``loads_<output>.png`` for several."""
+    if len(outputs) == 1:
+        return ('loads.png',)
+    return tuple(f'loads_{output}.png' for output in outputs)
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
@@ -537,7 +544,8 @@ def _run(args: argparse.Namespace) -> int:
         print(json.dumps(record(config, result), indent=2))
     else:
         print(format_table(result))
-        print(f'wrote {args.out}/ ({", ".join(RESULT_FILES)})')
+        written = (*DATA_FILES, *figure_names(list(result.outputs)))
+        print(f'wrote {args.out}/ ({", ".join(written)})')
     return ExitStatus.OK
 
 

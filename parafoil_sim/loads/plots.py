@@ -14,7 +14,8 @@ from ..figures import save_figure  # noqa: E402
 def loads_figure(result, path: Path, output: str = 'peak_force_n') -> Path:
     """Histogram (left) and exceedance curve (right) with percentiles, 95/95 and limit marked.
 
-    The peak force in kN; any other output in its own unit, over the drops that have a value.
+    The peak force in kN; any other output in its own unit, over the drops that have a value;
+    when none has (a snatch output of drops without a snatch), the figure says so.
     """
     from ..model.outputs import OUTPUTS_BY_NAME
 
@@ -25,6 +26,8 @@ def loads_figure(result, path: Path, output: str = 'peak_force_n') -> Path:
     else:
         scale, unit, what = 1.0, spec.unit_label, output
     values = stats.defined / scale
+    if not len(values):
+        return _no_value_figure(result, path, output, spec.definition)
     fig, (hist, cdf) = plt.subplots(1, 2, figsize=(13, 4.8))
     hist.hist(
         values,
@@ -86,4 +89,21 @@ def loads_figure(result, path: Path, output: str = 'peak_force_n') -> Path:
     missing = f' ({stats.undefined} without a value not shown)' if stats.undefined else ''
     fig.suptitle(f'{what}, N = {n} drops{missing}, seed {result.seed}: ' + ', '.join(result.names))
     fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def _no_value_figure(result, path: Path, output: str, definition: str) -> Path:
+    """The figure of an output no drop of the study has: what it is and why it is empty."""
+    n = result.outputs[output].undefined
+    fig, ax = plt.subplots(figsize=(13, 4.8))
+    ax.axis('off')
+    ax.text(
+        0.5,
+        0.5,
+        f'{output}: none of the {n} drops has a value\n({definition})',
+        ha='center',
+        va='center',
+        wrap=True,
+    )
+    fig.suptitle(f'{output}, N = {n} drops, seed {result.seed}: ' + ', '.join(result.names))
     return save_figure(fig, path)

@@ -76,6 +76,19 @@ def test_undefined_drops_are_their_own_fraction(low_drops):
     assert record['altitude_loss_opening_m']['undefined'] < blank
 
 
+def test_an_output_no_drop_has_is_written_and_drawn_as_such(tmp_path):
+    """The shipped case has no snatch: its snatch force is undefined for every drop."""
+    out = tmp_path / 'out'
+    status = design_loads.main(
+        ['--samples', '60', '--seed', '2', '--out', str(out), '--output',
+         'peak_force_n,snatch_force_n', '--no-progress']
+    )  # fmt: skip
+    assert status == 0
+    snatch = json.loads((out / 'loads.json').read_text())['snatch_force_n']
+    assert snatch['undefined'] == 60 and snatch['undefined_fraction']['value'] == 1.0
+    assert (out / 'loads_snatch_force_n.png').read_bytes()[:4] == b'\x89PNG'
+
+
 @pytest.mark.parametrize(
     ('args', 'message'),
     [
