@@ -39,6 +39,13 @@ class ExitStatus(enum.IntEnum):
     INTERRUPTED = 130
 
 
+class StudyFailed(RuntimeError):
+    """A study that could not finish for a reason outside its input (its cluster's workers died).
+
+    Printed as one line, exit status 1 (:attr:`ExitStatus.FAILED`); nothing is written.
+    """
+
+
 class UsageError(ValueError):
     """Bad input on a command line: printed as one line, exit status 2."""
 
@@ -131,7 +138,8 @@ def run_tool(
 
     Bad input (:class:`UsageError`, :class:`ConfigError`, a model input's ``InputError``)
     prints ``prog: error: why`` and gives exit 2; Ctrl-C prints that nothing was written and
-    gives 130. The tools write their results only at the end, so both leave nothing behind.
+    gives 130; a study that could not finish (:class:`StudyFailed`) prints why and gives 1.
+    The tools write their results only at the end, so none of these leaves anything behind.
     """
     from .model.input_specs import InputError
 
@@ -143,6 +151,9 @@ def run_tool(
     except KeyboardInterrupt:
         print(f'{prog}: interrupted; nothing written', file=sys.stderr)
         return ExitStatus.INTERRUPTED
+    except StudyFailed as error:
+        print(f'{prog}: failed: {error}; nothing written', file=sys.stderr)
+        return ExitStatus.FAILED
 
 
 def int_option(

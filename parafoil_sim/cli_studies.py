@@ -17,7 +17,10 @@ as tasks (the function named by its module, the study's settings and the chunk's
 worker lost mid-study has its tasks run again by the scheduler on the others, and a task that
 raised is retried :data:`RETRIES` times (a refusal of the study, which would only raise again,
 is not). The progress bar counts the draws of the chunks done. Ctrl-C cancels the cluster's
-tasks and closes what was started here; nothing is written.
+tasks and closes what was started here; nothing is written. A chunk whose worker died more
+often than the scheduler allows (``distributed.scheduler.allowed-failures``, Dask's
+``KilledWorker``: a worker out of memory, or killed each time) ends the study in one line,
+exit status 1, nothing written (:class:`~.cli.StudyFailed`).
 
 Bad options (both ``--scheduler`` and ``--cluster``, a ``--cluster`` that is not ``local:N``,
 a scheduler that does not answer) are refused in one line, exit status 2, before anything is
@@ -33,7 +36,15 @@ import re
 import socket
 from typing import Any, Callable, Optional, Sequence
 
-from .cli import add_out_option, ConfigError, int_option, OneLineParser, progress_bar, UsageError
+from .cli import (
+    add_out_option,
+    ConfigError,
+    int_option,
+    OneLineParser,
+    progress_bar,
+    StudyFailed,
+    UsageError,
+)
 
 #: Most worker processes of ``--cluster local:N``: four per core (more only queue for them).
 MAX_LOCAL_WORKERS = 4 * (os.cpu_count() or 1)
@@ -305,7 +316,7 @@ class StudyRunner:
         return self._map_on_cluster(function, common, columns, bounds)
 
     def _map_on_cluster(self, function, common, columns, bounds) -> list:
-        from distributed import as_completed
+        from distributed import as_completed, KilledWorker
 
         client = self._client
         futures = [
@@ -325,7 +336,15 @@ class StudyRunner:
         try:
             for future in as_completed(futures):
                 k = index[future.key]
-                result = future.result()
+                try:
+                    result = future.result()
+                except KilledWorker:
+                    start, stop = bounds[k]
+                    raise StudyFailed(
+                        f'the chunk of draws {start} to {stop - 1} lost its worker process more'
+                        ' often than the scheduler allows (KilledWorker: out of memory, or'
+                        ' killed?)'
+                    ) from None
                 if isinstance(result, _Refused):
                     raise result.error
                 results[k] = result

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import json
 import os
 from pathlib import Path
+import re
 import signal
 import socket
 import subprocess
@@ -272,6 +273,30 @@ def test_a_worker_killed_mid_study_the_study_completes_with_the_same_files(
     stdout, stderr = process.communicate(timeout=WAIT_S)
     assert process.returncode == 0, stderr
     assert_same_results(out, landing_in_process, 'landings.json')
+
+
+def test_a_chunk_that_kills_its_worker_ends_the_study_in_one_line(capsys):
+    """KilledWorker (here at the first death: no failure allowed): exit 1, one line."""
+    import dask
+
+    from parafoil_sim.cli import run_tool
+    from parafoil_sim.cli_studies import RunPlace, StudyRunner
+
+    def study(_args) -> int:
+        with StudyRunner(RunPlace(local_workers=1, chunk_size=2)) as runner:
+            runner.map(lambda *_: os._exit(3), (), (list(range(4)),), 4)
+        return 0
+
+    with dask.config.set({'distributed.scheduler.allowed-failures': 0}):
+        assert run_tool('landing_dispersion', study, None) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    # either chunk may be the first to have lost its worker
+    assert re.fullmatch(
+        r'landing_dispersion: failed: the chunk of draws (0 to 1|2 to 3) lost its worker process'
+        r' .*\(KilledWorker: .*\); nothing written',
+        err[0],
+    ), err[0]
 
 
 # ------------------------------------------------------------------------------ refusals
