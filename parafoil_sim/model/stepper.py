@@ -151,6 +151,15 @@ class Flown(Protocol):
         """End of filling as flown, s: a reefed drop's is infinite until disreef t_r1."""
 
 
+def drop_end_s(plant: Flown, glide_duration_s: float) -> float:
+    """The one rule of a drop's end: t_f2 as flown plus ``glide_duration_s``, s.
+
+    A reefed drop's is infinite until disreef t_r1 (its t_f2 is set there). Read by
+    :func:`drop_times` offline and by the node's ``DropSession`` on the wall clock.
+    """
+    return plant.t_f2_s + glide_duration_s
+
+
 class DropTime(NamedTuple):
     """A time to advance a drop to; ``on_grid`` for one of the grid's or the drop's end."""
 
@@ -167,9 +176,8 @@ def drop_times(
 ) -> Iterator[DropTime]:
     """The times to advance ``plant`` to, in order, until it lands or its drop ends.
 
-    The one rule of a drop's end, for every loop that flies one offline: the end is t_f2 +
-    ``glide_duration_s`` with t_f2 as flown (``plant.t_f2_s``), read again before each time,
-    so a reefed drop's is infinite until disreef t_r1 and set there. The times are the grid
+    The drop's end is :func:`drop_end_s`, read again before each time, so a reefed drop's
+    is infinite until disreef t_r1 and set there. The times are the grid
     0, ``every_s``, 2 ``every_s``, ... before the end, the end, and each of ``stops`` and of
     ``kinks()`` (read again too: a reefed drop's t_d and t_f2 are known at disreef) up to
     the end. The caller advances the plant to each time before it draws the next; a plant
@@ -180,7 +188,7 @@ def drop_times(
     k = s = 0
     last = -math.inf
     while not plant.landed:
-        end = plant.t_f2_s + glide_duration_s
+        end = drop_end_s(plant, glide_duration_s)
         if last >= end:
             return
         while k * every_s <= last:

@@ -41,7 +41,7 @@ from parafoil_sim.flight_loop import Flight
 from parafoil_sim.model.guided import GuidedSample
 from parafoil_sim.model.solver import simulate_drop
 from parafoil_sim.model.solver_outputs import reefed_outputs, snatch_outputs
-from parafoil_sim.model.stepper import opening_step_s, Phase, PHASE_OF_STAGE
+from parafoil_sim.model.stepper import drop_end_s, opening_step_s, Phase, PHASE_OF_STAGE
 from parafoil_sim.node.drop_settings import (
     ABORTED,
     DropSettings,
@@ -222,7 +222,6 @@ class DropSession:
         self.settings = settings
         self.wall_start_s = wall_start_s
         self.epoch_ns = int(epoch_ns)
-        self._end_time_s = settings.end_time_s  # read once: derived from the inputs (8 us)
         self._phases = settings.opening_phases
         self._t_r1_s = settings.inputs.constants.t_r1_s  # disreef (t_f1 without a reefed stage)
         self._flight = Flight(
@@ -232,6 +231,8 @@ class DropSession:
             opening_step_s=opening_step_s(settings.inputs),
             descent_model=settings.descent_model,
         )
+        # read once (derived from the inputs, 8 us), and again at a reefed drop's disreef
+        self._end_time_s = drop_end_s(self._flight.plant, settings.glide_duration_s)
         self._recent_wall_s: deque[float] = deque()
         self.late_ticks = 0
         self._last_time_s: Optional[float] = None
@@ -293,7 +294,7 @@ class DropSession:
             # its t_f2, and so the drop's end, is set at disreef: fly there first (a step
             # boundary anyway), then hold the tick within the end
             self._flight.plant.advance_to(self._t_r1_s)
-            self._end_time_s = self._flight.t_f2_s + self.settings.glide_duration_s
+            self._end_time_s = drop_end_s(self._flight.plant, self.settings.glide_duration_s)
             t_s = min(t_s, self._end_time_s)
         step = self._flight.step(t_s, self.ticks)
         sample, telemetry = step.sample, step.truth
