@@ -127,9 +127,10 @@ ODOMETRY = Topic(
     Source.TRUTH,
     ODOMETRY_FRAME,
     'm, m/s',
-    'position over ground (ENU: x east, y north of the deploy point, z altitude, with wind'
-    ' drift), orientation of `parafoil` (heading, path angle, bank); twist over ground and'
-    ' body rates in `parafoil`',
+    'position over ground of the centre of mass (ENU: x east, y north of the deploy point, z'
+    ' altitude, with wind drift; the point mass: its one point), orientation of `parafoil`'
+    ' (the point mass: heading, path angle, bank; the rigid body: its attitude); twist over'
+    ' ground and body rates in `parafoil`',
 )
 PHASE = Topic(
     'phase',
@@ -148,8 +149,8 @@ IMU = Topic(
     Source.SENSOR,
     BODY_FRAME,
     'm/s^2, rad/s',
-    'specific force (aerodynamic force / M) and three-axis body rate in the banked body frame,'
-    ' orientation of the odometry',
+    'specific force at the load, a - g (the point mass: aerodynamic force / M), and'
+    ' three-axis body rate in the body frame, orientation of the odometry',
 )
 RISER_FORCE = Topic(
     'riser_force',
@@ -158,7 +159,8 @@ RISER_FORCE = Topic(
     Source.TRUTH,
     BODY_FRAME,
     'N',
-    'force of the risers on the load, m_w x specific force; torque zero',
+    'force of the risers on the load, m_w (a - g) less its own drag (the point mass: m_w x'
+    ' specific force), with the snatch tension at line stretch; torque zero',
 )
 STATIC_PRESSURE = Topic(
     'static_pressure',
