@@ -32,7 +32,7 @@ import math
 from typing import Optional
 
 from ..model.atmosphere import pressure_altitude_m, pressure_pa
-from ..model.geodesy import LocalTangentPlane
+from ..model.geodesy import LocalTangentPlane, plane_en_m
 from ..model.input_specs import InputSpec
 from ..model.stepper import Phase
 from ..sensors.settings import TELEMETRY_SPECS_BY_NAME
@@ -98,7 +98,8 @@ def compass_heading_rad(
     angle theta (about y), its vertical component is ``-sin(theta) B_x + cos(theta) (sin(phi)
     B_y + cos(phi) B_z) = -|B| sin(I)``, which phi solves twice; each root's levelled field
     gives a heading, ``atan2(B_y, B_x) + D``, and the one nearer ``heading_hint_rad`` (the
-    course through the air that the GNSS velocity and the wind estimate give) is taken.
+    course through the air that the GNSS velocity and the wind estimate give) is taken (on a
+    tie the smaller heading, then the smaller bank).
     """
     bx, by, bz = field_body
     magnitude = math.sqrt(bx * bx + by * by + bz * bz)
@@ -106,52 +107,118 @@ def compass_heading_rad(
     k = (-magnitude * math.sin(inclination_rad) + sin_t * bx) / cos_t
     rho, alpha = math.hypot(by, bz), math.atan2(by, bz)
     spread = math.acos(min(max(k / rho, -1.0), 1.0)) if rho > 0.0 else 0.0
-    candidates = []
-    for bank in (wrap_rad(alpha + spread), wrap_rad(alpha - spread)):
-        c, s = math.cos(bank), math.sin(bank)
-        ly, lz = c * by - s * bz, s * by + c * bz
-        lx = cos_t * bx + sin_t * lz
-        heading = wrap_rad(math.atan2(ly, lx) + declination_rad) % (2.0 * math.pi)
-        candidates.append((abs(wrap_rad(heading - heading_hint_rad)), heading, bank))
-    _, heading, bank = min(candidates)
+    bank = wrap_rad(alpha + spread)
+    heading = levelled_heading_rad(bx, by, bz, bank, cos_t, sin_t, declination_rad)
+    error = abs(wrap_rad(heading - heading_hint_rad))
+    other_bank = wrap_rad(alpha - spread)
+    other = levelled_heading_rad(bx, by, bz, other_bank, cos_t, sin_t, declination_rad)
+    other_error = abs(wrap_rad(other - heading_hint_rad))
+    if other_error < error or (
+        other_error == error and (other < heading or (other == heading and other_bank < bank))
+    ):
+        return other, other_bank
     return heading, bank
 
 
+def levelled_heading_rad(bx, by, bz, bank_rad, cos_path, sin_path, declination_rad):
+    """The heading, in [0, 2 pi), of field ``(bx, by, bz)`` levelled by a bank and a path angle."""
+    c, s = math.cos(bank_rad), math.sin(bank_rad)
+    ly, lz = c * by - s * bz, s * by + c * bz
+    lx = cos_path * bx + sin_path * lz
+    return wrap_rad(math.atan2(ly, lx) + declination_rad) % (2.0 * math.pi)
+
+
+# The filter's tick on floats (as the law's, homing.py): the settings as a vector, the air
+# estimate the law hands it as a state vector, each laid out by a tuple of names.
+
+#: What the filter is told, as :func:`navigation_tick` reads it (:func:`navigation_config`):
+#: the target's plane (:meth:`~parafoil_sim.model.geodesy.LocalTangentPlane.en_constants`),
+#: the field, the trim angle of attack and the target's elevation.
+NAVIGATION_CONFIG = ('target_latitude_deg', 'target_longitude_deg', 'meridian_m', 'prime_m',
+                     'cos_latitude', 'declination_rad', 'inclination_rad', 'trim_aoa_rad',
+                     'target_altitude_m')  # fmt: skip
+(N_LATITUDE, N_LONGITUDE, N_MERIDIAN, N_PRIME, N_COS_LATITUDE, N_DECLINATION, N_INCLINATION,
+ N_TRIM_AOA, N_TARGET_ALTITUDE) = range(len(NAVIGATION_CONFIG))  # fmt: skip
+#: The air estimate (:meth:`NavigationFilter.set_air_estimate`; ``has_air`` 1 once given).
+AIR_STATE = ('has_air', 'airspeed_mps', 'wind_east_mps', 'wind_north_mps')
+A_HAS_AIR, A_AIRSPEED, A_WIND_EAST, A_WIND_NORTH = range(len(AIR_STATE))
+
+#: The functions a batch compiles (numba), callees first.
+COMPILED = ('levelled_heading_rad', 'compass_heading_rad', 'set_air', 'navigation_tick')
+
+
+def navigation_config(settings: NavigationSettings) -> tuple[float, ...]:
+    """The settings as :func:`navigation_tick` reads them (:data:`NAVIGATION_CONFIG`)."""
+    plane = LocalTangentPlane(settings.target_latitude_deg, settings.target_longitude_deg)
+    return (
+        *plane.en_constants,
+        math.radians(settings.magnetic_declination_deg),
+        math.radians(settings.magnetic_inclination_deg),
+        math.radians(settings.trim_angle_of_attack_deg),
+        float(settings.target_altitude_m),
+    )
+
+
+def set_air(air, airspeed_mps, wind_east_mps, wind_north_mps) -> None:
+    """Keep an air estimate in ``air`` (:data:`AIR_STATE`) for the next ticks."""
+    air[A_HAS_AIR] = 1.0
+    air[A_AIRSPEED], air[A_WIND_EAST], air[A_WIND_NORTH] = (
+        airspeed_mps, wind_east_mps, wind_north_mps
+    )  # fmt: skip
+
+
+def navigation_tick(air, config, latitude_deg, longitude_deg, altitude_m, velocity_east_mps,
+                    velocity_north_mps, velocity_up_mps, field_t, static_pressure_pa):  # fmt: skip
+    """The filter at one tick (the module's docstring): ``(east, north, height, heading)``.
+
+    ``air`` is :data:`AIR_STATE`, ``config`` :func:`navigation_config`'s, the rest
+    :class:`NavigationInputs`' fields (``field_t`` the magnetometer's three).
+    """
+    ve, vn, vu = velocity_east_mps, velocity_north_mps, velocity_up_mps
+    if air[A_HAS_AIR] != 0.0:
+        airspeed, wind_e, wind_n = air[A_AIRSPEED], air[A_WIND_EAST], air[A_WIND_NORTH]
+    else:
+        airspeed, wind_e, wind_n = math.hypot(ve, vn), 0.0, 0.0
+    path_angle = math.atan2(-vu, max(airspeed, 1e-3))
+    course = math.atan2(ve - wind_e, vn - wind_n)
+    heading, _ = compass_heading_rad(
+        field_t,
+        path_angle - config[N_TRIM_AOA],  # the nose's angle below the horizon
+        config[N_INCLINATION],
+        config[N_DECLINATION],
+        course,
+    )
+    east, north = plane_en_m(
+        config[N_LATITUDE], config[N_LONGITUDE], config[N_MERIDIAN], config[N_PRIME],
+        config[N_COS_LATITUDE], latitude_deg, longitude_deg, altitude_m,
+    )  # fmt: skip
+    height = pressure_altitude_m(static_pressure_pa) - config[N_TARGET_ALTITUDE]
+    return east, north, height, heading
+
+
 class NavigationFilter:
-    """Sensor readings in, :class:`~.homing.Navigation` out (see the module's docstring)."""
+    """Sensor readings in, :class:`~.homing.Navigation` out (see the module's docstring).
+
+    :func:`navigation_tick` on this filter's :attr:`config` and :attr:`air`.
+    """
 
     def __init__(self, settings: NavigationSettings):
         self.settings = settings
-        self._plane = LocalTangentPlane(
-            settings.target_latitude_deg, settings.target_longitude_deg
-        )
-        self._declination = math.radians(settings.magnetic_declination_deg)
-        self._inclination = math.radians(settings.magnetic_inclination_deg)
-        self._trim_aoa = math.radians(settings.trim_angle_of_attack_deg)
-        self._air: Optional[tuple[float, float, float]] = None
+        self.config = navigation_config(settings)
+        #: :data:`AIR_STATE`: the law's last estimate, or none yet.
+        self.air = [0.0] * len(AIR_STATE)
 
     def set_air_estimate(self, airspeed_mps: float, wind_east_mps: float, wind_north_mps: float):
         """The law's estimate of the horizontal airspeed and the wind, for the next ticks."""
-        self._air = (airspeed_mps, wind_east_mps, wind_north_mps)
+        set_air(self.air, airspeed_mps, wind_east_mps, wind_north_mps)
 
     def update(self, r: NavigationInputs) -> Navigation:
         """The navigation estimate at this tick."""
-        airspeed, wind_e, wind_n = self._air or (
-            math.hypot(r.velocity_east_mps, r.velocity_north_mps),
-            0.0,
-            0.0,
-        )
-        path_angle = math.atan2(-r.velocity_up_mps, max(airspeed, 1e-3))
-        course = math.atan2(r.velocity_east_mps - wind_e, r.velocity_north_mps - wind_n)
-        heading, _ = compass_heading_rad(
-            r.magnetic_field_t,
-            path_angle - self._trim_aoa,  # the nose's angle below the horizon
-            self._inclination,
-            self._declination,
-            course,
-        )
-        east, north = self._plane.en_m(r.latitude_deg, r.longitude_deg, r.altitude_m)
-        height = pressure_altitude_m(r.static_pressure_pa) - self.settings.target_altitude_m
+        east, north, height, heading = navigation_tick(
+            self.air, self.config, r.latitude_deg, r.longitude_deg, r.altitude_m,
+            r.velocity_east_mps, r.velocity_north_mps, r.velocity_up_mps, r.magnetic_field_t,
+            r.static_pressure_pa,
+        )  # fmt: skip
         return Navigation(
             time_s=r.time_s,
             east_m=east,

@@ -45,8 +45,25 @@ class LocalTangentPlane:
 
     def en_m(self, latitude_deg: float, longitude_deg: float, altitude_m: float):
         """East and north of a geodetic point from the origin, m (geodetic_deg inverted)."""
-        north = math.radians(latitude_deg - self.latitude_deg) * (self._meridian_m + altitude_m)
-        east = math.radians(longitude_deg - self.longitude_deg) * (
-            (self._prime_m + altitude_m) * self._cos_lat
-        )
-        return east, north
+        return plane_en_m(*self.en_constants, latitude_deg, longitude_deg, altitude_m)
+
+    @property
+    def en_constants(self) -> tuple[float, float, float, float, float]:
+        """The plane as the floats :func:`plane_en_m` takes: origin (deg), radii (m), cos lat."""
+        return (self.latitude_deg, self.longitude_deg, self._meridian_m, self._prime_m,
+                self._cos_lat)  # fmt: skip
+
+
+def plane_en_m(
+    origin_latitude_deg: float, origin_longitude_deg: float, meridian_m: float, prime_m: float,
+    cos_latitude: float, latitude_deg: float, longitude_deg: float, altitude_m: float,
+) -> tuple[float, float]:  # fmt: skip
+    """:meth:`LocalTangentPlane.en_m` on floats (:attr:`~LocalTangentPlane.en_constants`).
+
+    A function of floats only, so that the guidance's batch can compile it (numba).
+    """
+    north = math.radians(latitude_deg - origin_latitude_deg) * (meridian_m + altitude_m)
+    east = math.radians(longitude_deg - origin_longitude_deg) * (
+        (prime_m + altitude_m) * cos_latitude
+    )
+    return east, north
