@@ -66,14 +66,9 @@ def recorded():
     flights = []
     for k, (east, north, wind_e, wind_n, plant, _) in enumerate(FLIGHTS):
         lat, lon = Telemetry(INPUTS, TelemetrySettings()).geodetic_deg(east, north, 0.0)
-        settings = TelemetrySettings(
-            sensor_noise=True,
-            noise_seed=k,
-            wind_east_mps=wind_e,
-            wind_north_mps=wind_n,
-            target_latitude_deg=lat,
-            target_longitude_deg=lon,
-        )
+        settings = TelemetrySettings(sensor_noise=True, noise_seed=k, wind_east_mps=wind_e,
+                                     wind_north_mps=wind_n, target_latitude_deg=lat,
+                                     target_longitude_deg=lon)  # fmt: skip
         navigation = navigation_settings(settings, INPUTS, plant)
         recording = Recording(HomingController(navigation))
         result = fly_guided(INPUTS, recording, settings=settings, descent_model=plant)
