@@ -10,6 +10,7 @@ navigation filter and the homing law, one tick at a time, and many flights at on
 
 import importlib
 import sys
+import time
 from typing import Optional, Protocol, Sequence
 
 import numpy as np
@@ -212,10 +213,11 @@ class HomingBatch:
         n = len(r.flights)
         left, right = np.empty(n), np.empty(n)
         self._longest, notices = self._engine.batch_tick(
-            np.asarray(r.flights, dtype=np.int64), float(r.time_s), _column(r.latitude_deg),
+            np.ascontiguousarray(r.flights, dtype=np.int64), float(r.time_s),
+            _column(r.latitude_deg),
             _column(r.longitude_deg), _column(r.altitude_m), _column(r.velocity_east_mps),
             _column(r.velocity_north_mps), _column(r.velocity_up_mps),
-            np.asarray(r.magnetic_field_t, dtype=float).reshape(n, 3),
+            _column(r.magnetic_field_t).reshape(n, 3),
             _column(r.static_pressure_pa), np.asarray(r.phase) == GLIDING, self.air,
             self.config, self.law, self.wind, self.ring, self.gains, left, right,
         )  # fmt: skip
@@ -256,7 +258,26 @@ class HomingBatch:
 
 
 def _column(values) -> np.ndarray:
-    return np.asarray(values, dtype=float)
+    """Floats, contiguous: the one layout the compiled tick is compiled (and cached) for."""
+    return np.ascontiguousarray(values, dtype=float)
+
+
+def warm_up_batch() -> float:
+    """Compile (or load from the cache) :class:`HomingBatch`'s code; the seconds it took.
+
+    One tick of one flight, and a ring grown: what ``make venv`` runs once per install, so
+    that a study's first batch only loads the machine code.
+    """
+    start = time.perf_counter()
+    batch = HomingController.batch([NavigationSettings(0.0, 0.0)])
+    one = np.ones(1)
+    for tick in range(RING_START_SAMPLES + 1):  # one more than a ring starts with: it grows
+        batch.update_batch(
+            NavigationBatch(0.1 * tick, np.zeros(1, dtype=np.int64), 0.0 * one, 0.0 * one,
+                            0.0 * one, 8.0 * one, one, -3.0 * one, np.full((1, 3), 3e-5),
+                            1e5 * one, np.array([GLIDING]))
+        )  # fmt: skip
+    return time.perf_counter() - start
 
 
 def load_controller_class(spec: str) -> type:

@@ -15,6 +15,8 @@ The batch is the same functions compiled, with a correctly rounded ``math.hypot`
 
 import dataclasses
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -169,3 +171,28 @@ def test_the_compiled_hypot_is_pythons():
     hypot = compiled.build(COMPILED_SOURCES).correctly_rounded_hypot
     wrong = [(a, b) for a, b in pairs if hypot(a, b) != math.hypot(a, b)]
     assert wrong == []
+
+
+#: A fresh interpreter starts the node's module, flies a one-flight tick, then builds a batch:
+#: numba after each step (it must come with the batch only).
+ONE_FLIGHT_THEN_BATCH = """
+import sys
+import parafoil_sim.node.homing_guidance
+from parafoil_sim.guidance.controller import HomingController
+from parafoil_sim.guidance.navigation import NavigationInputs, NavigationSettings
+settings = NavigationSettings(47.4, 8.5)
+controller = HomingController(settings)
+controller.update(NavigationInputs(0.0, 47.4, 8.5, 500.0, 8.0, 1.0, -3.0, (3e-5, 0.0, -2e-5),
+                                   95000.0, 'gliding'))
+print('numba' in sys.modules)
+HomingController.batch([settings])
+print('numba' in sys.modules)
+"""
+
+
+def test_the_one_flight_path_never_imports_numba():
+    """The node and fly_guided run the plain functions: numba's 0.6 s import is the batch's."""
+    done = subprocess.run(
+        [sys.executable, '-c', ONE_FLIGHT_THEN_BATCH], capture_output=True, text=True, check=True
+    )
+    assert done.stdout.split() == ['False', 'True']
