@@ -45,8 +45,8 @@ $(STAMP): $(REQS_STAMP) $(SOURCES)
 	rm -rf build *.egg-info
 	$(BIN)/python -P -c 'from parafoil_sim.model.warm_up import warm_up; \
 		print(f"parafoil_sim: model compiled and cached in {warm_up():.1f} s")'  # once per install
-	$(BIN)/python -P -c 'from parafoil_sim.guidance.controller import warm_up_batch; \
-		print(f"parafoil_sim: batch law compiled and cached in {warm_up_batch():.1f} s")'
+	$(BIN)/python -P -c 'from parafoil_sim.guidance.controller import warm_up_homing_batch; \
+		print(f"parafoil_sim: batch law compiled and cached in {warm_up_homing_batch():.1f} s")'
 	touch $(STAMP)
 
 demo: $(STAMP)

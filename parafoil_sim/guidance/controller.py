@@ -262,7 +262,7 @@ def _column(values) -> np.ndarray:
     return np.ascontiguousarray(values, dtype=float)
 
 
-def warm_up_batch() -> float:
+def warm_up_homing_batch() -> float:
     """Compile (or load from the cache) :class:`HomingBatch`'s code; the seconds it took.
 
     One tick of one flight, and a ring grown: what ``make venv`` runs once per install, so
