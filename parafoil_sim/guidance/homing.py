@@ -3,7 +3,10 @@
 A pure class, no ROS: :class:`HomingGuidance` takes what a stack knows at one control tick
 (:class:`Navigation`: position and height relative to the target, ground velocity, compass
 heading) and returns the two brake positions (:class:`BrakeCommand`). The node
-``homing_guidance`` wraps it, and the offline guided flights call the very same class.
+``homing_guidance`` wraps it, and the offline guided flights call the very same class. Its
+tick is written once, as functions of floats and per-flight state vectors
+(:func:`wind_tick`, :func:`homing_tick`): the class calls them as Python, a batch of many
+flights compiled (:meth:`.controller.HomingController.batch`).
 
 The law, in the air mass (docs/guidance.md gives the reasoning):
 
