@@ -142,7 +142,7 @@ def _specialised(compiled, overrides, jit, prange) -> dict:
     call each other's copies; a qualified name of their own keeps their cache apart.
     """
     copies = {}
-    for copy, (names, constants) in kernels.SPECIALISED.items():
+    for copy, (names, constants) in _copies(compiled):
         namespace = dict(vars(kernels))
         namespace.update(compiled)
         namespace.update(overrides)
@@ -153,6 +153,19 @@ def _specialised(compiled, overrides, jit, prange) -> dict:
             clone.__qualname__ = f'{name}__{copy}'
             namespace[name] = jit(clone, parallel=name in kernels.PARALLEL)
         copies[copy] = namespace[names[-1]]
+    return copies
+
+
+def _copies(compiled) -> list:
+    """The copies to build: :data:`.kernels.SPECIALISED`'s, then :data:`.kernels.REBOUND`'s.
+
+    A rebound copy is one function with some of its callees bound to other functions (each
+    its own compiled self), as a specialised copy has constants frozen.
+    """
+    copies = list(kernels.SPECIALISED.items())
+    for copy, (name, bound) in kernels.REBOUND.items():
+        functions = {callee: compiled[target] for callee, target in bound.items()}
+        copies.append((copy, ((name,), functions)))
     return copies
 
 

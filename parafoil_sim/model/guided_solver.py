@@ -1,20 +1,21 @@
-"""One guided drop solved accurately: :func:`.guided.guided_slopes` by scipy's solve_ivp.
+"""One guided drop solved accurately: :func:`.guided.guided_slopes` by adaptive Dormand-Prince.
 
 The flight is cut into smooth pieces, each its own initial value problem: the stages of the
 inflation law (kinks at t_f1 and t_f2; with a reefed stage at t_r1 and t_d too, t_d and t_f2
 from the airspeed at disreef, :func:`.dynamics.disreef_constants`), every change of the
 brake schedule after full opening, and every altitude row of a wind profile (where the
 shear jumps; found as an event and restarted from). Each piece is integrated by
-Dormand-Prince 8(5,3) at rtol 1e-10 with dense output, and touchdown at
-``ground_altitude_m`` is a terminal event.
+Dormand-Prince 5(4) at rtol 1e-10 with its dense output, the opening solver's integrator
+(:func:`.kernels.integrate_stage`) compiled on the guided equations
+(``integrate_guided``, :data:`.kernels.REBOUND`); touchdown at ``ground_altitude_m`` and
+the profile's rows end a piece at the root of h on the dense output.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import math
 from typing import Callable, Optional
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from . import compiled
 from .dynamics import (
@@ -43,6 +44,30 @@ from .solver import SolverError
 _RTOL = 1e-10
 #: v (m/s), theta, psi (rad), h, E, N (m), phi (rad), s (m).
 _ATOL = np.array([1e-9, 1e-12, 1e-12, 1e-8, 1e-8, 1e-8, 1e-12, 1e-8])
+_MAX_STEPS = 2_000_000
+
+
+@dataclass(frozen=True)
+class DenseOutput:
+    """A piece's dense output: its Dormand-Prince steps, evaluated by ``engine``."""
+
+    step_start_s: np.ndarray = field(repr=False)
+    step_s: np.ndarray = field(repr=False)
+    step_state: np.ndarray = field(repr=False)
+    step_dense: np.ndarray = field(repr=False)
+    t_start_s: float
+    t_end_s: float
+    engine: compiled.Engine = field(repr=False, compare=False)
+
+    def __call__(self, t_s) -> np.ndarray:
+        """The state at ``t_s`` (float: shape (8,); array: (8, M)), clipped to the piece."""
+        times = np.atleast_1d(np.asarray(t_s, dtype=float))
+        out = np.empty((STATE_SIZE, len(times)))
+        self.engine.segment_states(
+            self.step_start_s, self.step_s, self.step_state, self.step_dense,
+            self.t_start_s, self.t_end_s, times, out,
+        )  # fmt: skip
+        return out[:, 0] if np.ndim(t_s) == 0 else out
 
 
 @dataclass(frozen=True)
@@ -127,13 +152,14 @@ def solve_guided(
 ) -> GuidedFlight:
     """Solve one guided drop from line stretch to touchdown or ``t_f2 + glide_duration_s``.
 
-    The right-hand side is ``engine``'s :func:`.guided.guided_slopes`: the compiled one by
-    default, :func:`.compiled.plain_python` for the definition as written.
+    The integrator and the right-hand side are ``engine``'s (``integrate_guided`` on
+    :func:`.guided.guided_slopes`): the compiled ones by default,
+    :func:`.compiled.plain_python` for the definitions as written.
 
     Raises
     ------
     SolverError
-        If solve_ivp does not succeed on a piece.
+        If the integrator fails on a piece (too many steps, or a step too small).
     """
     if not (math.isfinite(glide_duration_s) and glide_duration_s >= 0.0):
         raise ValueError(f'glide_duration_s = {glide_duration_s} must be finite and >= 0')
@@ -143,7 +169,6 @@ def solve_guided(
     c = DropConstants.from_inputs(inputs)
     g = guided.constants(inputs)
     y = np.array(initial_state(inputs, guided))
-    ground = c.ground_altitude_m
     if deployed_on_ground(y[3], math.sin(y[1]), c):
         piece = GuidedPiece(INITIAL_INFLATION, 0.0, 0.0, (0.0, 0.0), None, tuple(y))
         return GuidedFlight(inputs, guided, (piece,), True)
@@ -156,7 +181,6 @@ def solve_guided(
                 held = (left, right)
         return held
 
-    altitudes = g.profile_altitudes_m if len(g.profile_altitudes_m) > 1 else ()
     pieces = []
 
     def spans():
@@ -176,54 +200,25 @@ def solve_guided(
         yield from ((FULLY_OPEN, a, b) for a, b in zip(edges[:-1], edges[1:], strict=True))
 
     for stage, t0, t1 in spans():
-        skip = -1  # the profile row the previous piece ended on
         brakes_now = command(t0) if stage == FULLY_OPEN else (0.0, 0.0)
         while t0 < t1:
-            events = [_crossing(ground, terminal=True, direction=-1)]
-            rows_watched = [k for k in range(len(altitudes)) if k != skip]
-            events += [_crossing(altitudes[k], terminal=True) for k in rows_watched]
             layer = wind_layer(y[3], -y[0] * math.sin(y[1]), g)
-            solution = solve_ivp(
-                _rhs(engine, stage, layer, c, g, brakes_now),
-                (t0, t1),
-                y,
-                method='DOP853',
-                rtol=_RTOL,
-                atol=_ATOL,
-                dense_output=True,
-                events=events,
+            n, t_old, h, y_old, q, t_final, y_final, event = engine.integrate_guided(
+                int(stage), t0, t1, y, (layer, c, g, *brakes_now), _RTOL, _ATOL, _MAX_STEPS
             )
-            if not solution.success:
-                raise SolverError(f'integration failed at t = {t0:.6f} s: {solution.message}')
-            t_end = float(solution.t[-1])
-            y = solution.y[:, -1].copy()
-            pieces.append(GuidedPiece(stage, t0, t_end, brakes_now, solution.sol, tuple(y)))
-            if solution.status == 1:
-                if len(solution.t_events[0]):
-                    return GuidedFlight(inputs, guided, tuple(pieces), True, c)
-                fired = next(i for i in range(1, len(events)) if len(solution.t_events[i]))
-                skip = rows_watched[fired - 1]
-                y[3] = altitudes[skip]
+            if n < 0:
+                reason = 'too many steps' if n == -1 else 'step size too small'
+                raise SolverError(f'integration failed at t = {t0:.6f} s: {reason}')
+            t_end = float(t_final)
+            dense = DenseOutput(t_old[:n], h[:n], y_old[:n], q[:n], t0, t_end, engine)
+            y = y_final.copy()
+            pieces.append(GuidedPiece(stage, t0, t_end, brakes_now, dense, tuple(y)))
+            if event == 0:
+                return GuidedFlight(inputs, guided, tuple(pieces), True, c)
+            if event > 0:  # on a row of the wind profile: the next layer's law from here
+                y[3] = g.profile_altitudes_m[event - 1]
             t0 = t_end
     return GuidedFlight(inputs, guided, tuple(pieces), False, c)
-
-
-def _rhs(engine, stage, layer, c, g, brakes):
-    slopes = engine.guided_slopes
-
-    def rhs(t_s, y):
-        return slopes(stage, layer, t_s, tuple(y.tolist()), c, g, *brakes)
-
-    return rhs
-
-
-def _crossing(level_m, terminal, direction=0):
-    def event(t_s, y):
-        return y[3] - level_m
-
-    event.terminal = terminal
-    event.direction = direction
-    return event
 
 
 __all__ = ['GuidedFlight', 'GuidedPiece', 'solve_guided', 'STATE_SIZE']

@@ -43,7 +43,7 @@ from .dynamics import (
     step_stage,
     step_start,
 )
-from .guided import guided_step_to_ground
+from .guided import crossed_row, guided_slopes, guided_step_to_ground
 
 prange = range  # numba.prange once compiled
 
@@ -618,48 +618,65 @@ def _rhs(stage, t, y, c, out):
     out[0], out[1], out[2], out[3] = k[0], k[1], k[2], k[3]
 
 
+def _event_after(y_old, y_new, c):
+    """The event a step from ``y_old`` to ``y_new`` reaches: 0 touchdown, -1 none."""
+    return 0 if reaches_ground(y_old[2], y_new[2], c.ground_altitude_m) else -1
+
+
+def _event_value(y_old, y, event, c):
+    """Where ``y`` lies from ``event``'s level: positive on the step's start side (above)."""
+    return y[2] - c.ground_altitude_m
+
+
 def dense_state(t_old, h, y_old, q, x, out):
     """State at fraction ``x`` of a step from its dense-output coefficients, into ``out``."""
-    for i in range(4):
+    for i in range(y_old.shape[0]):
         out[i] = y_old[i] + h * x * (q[i, 0] + x * (q[i, 1] + x * (q[i, 2] + x * q[i, 3])))
 
 
 def integrate_stage(stage, t0, t_end, y0, c, rtol, atol, max_steps):
-    """Dormand-Prince 5(4) from ``t0`` to ``t_end`` within ``stage``, ended at touchdown.
+    """Dormand-Prince 5(4) from ``t0`` to ``t_end`` within ``stage``, ended by an event.
 
-    Returns ``(n, t_old, h, y_old, q, t_final, y_final, touched)``: the n accepted steps
-    (start time, length, start state, dense coefficients) and the final state. A step in
-    which h crosses 0 downwards ends the stage at the root of its dense output.
+    Returns ``(n, t_old, h, y_old, q, t_final, y_final, event)``: the n accepted steps
+    (start time, length, start state, dense coefficients), the final state and the event that
+    ended the integration (-1: none, it reached ``t_end``). The right-hand side is
+    ``_rhs(stage, t, y, c, out)`` and the events ``_event_after`` (which event a step
+    reaches, -1 for none) and ``_event_value`` (its sign changes at the event): as written,
+    the opening's slopes of state ``(u, w, h, x)`` and touchdown, a step in which h crosses
+    ``c.ground_altitude_m`` downwards ending the stage at the root of its dense output.
+    :mod:`.compiled` compiles this same function again with the guided equations in their
+    place (:data:`REBOUND`). ``n`` is -1 after ``max_steps`` steps, -2 for a step too small.
     """
+    size = y0.shape[0]
     cap = 256
     t_olds = np.empty(cap)
     hs = np.empty(cap)
-    y_olds = np.empty((cap, 4))
-    qs = np.empty((cap, 4, 4))
-    k = np.empty((7, 4))
+    y_olds = np.empty((cap, size))
+    qs = np.empty((cap, size, 4))
+    k = np.empty((7, size))
     y = y0.copy()
-    y_new = np.empty(4)
-    y_stage = np.empty(4)
+    y_new = np.empty(size)
+    y_stage = np.empty(size)
     t = t0
     _rhs(stage, t, y, c, k[0])
     span = t_end - t0
     h_abs = min(1e-3, span)
     n = 0
-    touched = False
-    while t < t_end and not touched:
+    event = -1
+    while t < t_end and event < 0:
         if n >= max_steps:
-            return -1, t_olds, hs, y_olds, qs, t, y, touched
+            return -1, t_olds, hs, y_olds, qs, t, y, event
         rejected = False
         while True:
             h = min(h_abs, t_end - t)
             for s in range(1, 6):
-                for i in range(4):
+                for i in range(size):
                     acc = 0.0
                     for j in range(s):
                         acc += RK_A[s, j] * k[j, i]
                     y_stage[i] = y[i] + h * acc
                 _rhs(stage, t + RK_C[s] * h, y_stage, c, k[s])
-            for i in range(4):
+            for i in range(size):
                 acc = 0.0
                 for j in range(6):
                     acc += RK_B[j] * k[j, i]
@@ -667,13 +684,13 @@ def integrate_stage(stage, t0, t_end, y0, c, rtol, atol, max_steps):
             t_new = t + h if h < t_end - t else t_end
             _rhs(stage, t_new, y_new, c, k[6])
             norm = 0.0
-            for i in range(4):
+            for i in range(size):
                 err = 0.0
                 for j in range(7):
                     err += RK_E[j] * k[j, i]
                 scale = atol[i] + max(abs(y[i]), abs(y_new[i])) * rtol
                 norm += (h * err / scale) ** 2
-            norm = math.sqrt(norm / 4.0)
+            norm = math.sqrt(norm / size)
             if norm < 1.0:
                 factor = 10.0 if norm == 0.0 else min(10.0, 0.9 * norm**-0.2)
                 if rejected:
@@ -683,7 +700,7 @@ def integrate_stage(stage, t0, t_end, y0, c, rtol, atol, max_steps):
             h_abs = h * max(0.2, 0.9 * norm**-0.2)
             rejected = True
             if h_abs < 1e-14 * max(1.0, abs(t)):
-                return -2, t_olds, hs, y_olds, qs, t, y, touched
+                return -2, t_olds, hs, y_olds, qs, t, y, event
         if n == cap:
             cap *= 2
             t_olds = _grow1(t_olds, cap)
@@ -692,33 +709,33 @@ def integrate_stage(stage, t0, t_end, y0, c, rtol, atol, max_steps):
             qs = _grow3(qs, cap)
         t_olds[n] = t
         hs[n] = h
-        for i in range(4):
+        for i in range(size):
             y_olds[n, i] = y[i]
             for m in range(4):
                 acc = 0.0
                 for j in range(7):
                     acc += k[j, i] * RK_P[j, m]
                 qs[n, i, m] = acc
-        if reaches_ground(y[2], y_new[2], c.ground_altitude_m):  # touchdown: root, dense output
+        event = _event_after(y, y_new, c)
+        if event >= 0:  # the event's root on the dense output
             lo, hi = 0.0, 1.0
             for _ in range(200):
                 mid = 0.5 * (lo + hi)
                 if mid <= lo or mid >= hi:
                     break
                 dense_state(t, h, y, qs[n], mid, y_stage)
-                if y_stage[2] > c.ground_altitude_m:
+                if _event_value(y, y_stage, event, c) > 0.0:
                     lo = mid
                 else:
                     hi = mid
             dense_state(t, h, y, qs[n], hi, y_new)
             t_new = t + hi * h
-            touched = True
         n += 1
         t = t_new
-        for i in range(4):
+        for i in range(size):
             y[i] = y_new[i]
             k[0, i] = k[6, i]
-    return n, t_olds, hs, y_olds, qs, t, y, touched
+    return n, t_olds, hs, y_olds, qs, t, y, event
 
 
 def _grow1(a, cap):
@@ -740,13 +757,14 @@ def _grow3(a, cap):
 
 
 def segment_states(t_olds, hs, y_olds, qs, t_start, t_end, times, out):
-    """State ``(u, w, h, x)`` at ``times`` of one stage into rows 0 to 3 of ``out`` (>= 4, M).
+    """State at ``times`` of one stage into its first rows of ``out`` (the opening's 4 of >= 4).
 
     Times are clipped to the stage. The step that holds each time is found by walking
     forward from the previous one (times are sorted).
     """
     n = t_olds.shape[0]
-    y = np.empty(4)
+    size = y_olds.shape[1]
+    y = np.empty(size)
     j = 0
     for m in range(times.shape[0]):
         t = min(max(times[m], t_start), t_end)
@@ -757,7 +775,7 @@ def segment_states(t_olds, hs, y_olds, qs, t_start, t_end, times, out):
         if n > 0:
             x = (t - t_olds[j]) / hs[j] if hs[j] > 0.0 else 0.0
             dense_state(t_olds[j], hs[j], y_olds[j], qs[j], x, y)
-        for i in range(4):
+        for i in range(size):
             out[i, m] = y[i]
 
 
@@ -837,6 +855,8 @@ COMPILED = (
     'batch_outputs',
     'guided_advance',
     '_rhs',
+    '_event_after',
+    '_event_value',
     'dense_state',
     '_grow1',
     '_grow2',
@@ -855,5 +875,66 @@ SPECIALISED = {
     'batch_peaks': (
         ('stage_run_outputs', 'drop_outputs', 'batch_outputs'),
         {'FOLLOWS_RISER': False, 'FOLLOWS_GLIDE': False, 'FOLLOWS_LINE': False},
+    ),
+}
+
+
+# ---------------------------------------------------------------------------------------
+# The guided solver: :func:`integrate_stage` compiled again with the guided equations
+# (:func:`~.guided.guided_slopes`) and their events in place of the opening's (REBOUND).
+
+
+def guided_rhs(stage, t, y, p, out):
+    """The slopes of ``y = (v, theta, psi, h, E, N, phi, s)`` into ``out``.
+
+    ``p = (layer, c, g, left, right)``: the wind profile's layer, the drop's and the guided
+    constants and the brakes, held over the integration (:func:`~.guided.guided_slopes`).
+    """
+    layer, c, g, left, right = p
+    state = (y[0], y[1], y[2], y[3], y[4], y[5], y[6], y[7])
+    k = guided_slopes(stage, layer, t, state, c, g, left, right)
+    for i in range(8):
+        out[i] = k[i]
+
+
+def guided_event_after(y_old, y_new, p):
+    """The event a step reaches first: 0 touchdown, ``k + 1`` profile row k, -1 none.
+
+    Touchdown where h goes down to or through ``ground_altitude_m``; a row of the wind
+    profile (two rows or more) where h crosses it strictly (:func:`~.guided.crossed_row`:
+    a step that starts on a row does not end there again); of both, the one nearer the
+    step's start altitude (a row on the ground: touchdown).
+    """
+    c, g = p[1], p[2]
+    h0, h1 = y_old[3], y_new[3]
+    event, gap = -1, math.inf
+    if reaches_ground(h0, h1, c.ground_altitude_m):
+        event, gap = 0, h0 - c.ground_altitude_m
+    row = crossed_row(h0, h1, g)
+    if row >= 0 and abs(h0 - g.profile_altitudes_m[row]) < gap:
+        event = row + 1
+    return event
+
+
+def guided_event_value(y_old, y, event, p):
+    """Altitude of ``y`` from ``event``'s level, positive on the side the step started on."""
+    if event == 0:
+        return y[3] - p[1].ground_altitude_m
+    level = p[2].profile_altitudes_m[event - 1]
+    return y[3] - level if y_old[3] > level else level - y[3]
+
+
+COMPILED += ('guided_rhs', 'guided_event_after', 'guided_event_value')
+#: Copies of a function compiled from its same source with some of the functions it calls
+#: bound to others: name of the copy -> (the function copied, {name called: name bound}).
+#: ``integrate_guided`` is :func:`integrate_stage` on the guided equations and events.
+REBOUND = {
+    'integrate_guided': (
+        'integrate_stage',
+        {
+            '_rhs': 'guided_rhs',
+            '_event_after': 'guided_event_after',
+            '_event_value': 'guided_event_value',
+        },
     ),
 }

@@ -249,7 +249,7 @@ def _integrate_stages(inputs, constants, glide_duration_s, engine) -> list:
         t_end = engine.stage_end_s(int(stage), constants, glide_duration_s)
         if t_end <= t:
             continue
-        n, t_old, h, y_old, q, t_final, y_final, touched = engine.integrate_stage(
+        n, t_old, h, y_old, q, t_final, y_final, event = engine.integrate_stage(
             int(stage), t, t_end, y, constants, _RTOL, _ATOL, _MAX_STEPS
         )
         if n < 0:
@@ -261,7 +261,7 @@ def _integrate_stages(inputs, constants, glide_duration_s, engine) -> list:
             )
         )
         t, y = float(t_final), y_final
-        if touched:
+        if event >= 0:  # touchdown
             break
     return segments
 

@@ -546,8 +546,8 @@ MUTANTS = (
     _m(
         'solver-error-norm-loose',
         KER,
-        'norm = math.sqrt(norm / 4.0)',
-        'norm = math.sqrt(norm / 400.0)',
+        'norm = math.sqrt(norm / size)',
+        'norm = math.sqrt(norm / (100.0 * size))',
         'Dormand-Prince error norm ten times too small (tolerance 10x loose)',
     ),
     _m(
@@ -567,8 +567,8 @@ MUTANTS = (
     _m(
         'solver-touchdown-missed',
         KER,
-        'if reaches_ground(y[2], y_new[2], c.ground_altitude_m):',
-        'if False:',
+        'return 0 if reaches_ground(y_old[2], y_new[2], c.ground_altitude_m) else -1',
+        'return -1',
         'the solver never detects touchdown',
     ),
     _m(
