@@ -15,9 +15,10 @@ import numpy as np
 import oracle
 import pytest
 
-from parafoil_sim.model import guided, guided_stepper, OpeningInputs, simulate_drop
+from parafoil_sim.model import guided, guided_solver, guided_stepper, OpeningInputs, simulate_drop
 from parafoil_sim.model.guided_solver import solve_guided
 from parafoil_sim.model.parameters import SPECS_BY_NAME
+from parafoil_sim.model.solver import SolverError
 from parafoil_sim.model.stepper import OpeningStepper
 
 LANDING_M = 0.5
@@ -100,6 +101,32 @@ def test_solver_flies_the_oracles_flight(case):
     flight = solve_guided(*_package_inputs(values, profile), _schedule(), 600.0)
     assert flight.landed
     _check_flight(flight.state, flight.end_s, reference)
+
+
+def test_solver_holds_its_accuracy_against_the_oracle(case):
+    """The compiled Dormand-Prince 5(4) at rtol 1e-10 (docs/steering.md): speed to 1e-8
+    relative, angles to 1e-8 rad, altitude to 1e-6 m, the ground position to 1e-5 m on the
+    dense output at any time, touchdown to 1e-8 s and 1e-6 m (measured: 3e-10, 3e-10 rad,
+    2e-9 m, 4e-7 m between steps, 2e-10 s and 4e-9 m); the oracle's own error is below
+    them (rtol 1e-12)."""
+    values, profile, reference = case
+    flight = solve_guided(*_package_inputs(values, profile), _schedule(), 600.0)
+    assert flight.landed
+    assert flight.end_s == pytest.approx(reference.end_s, abs=1e-8)
+    assert math.dist(flight.state(flight.end_s)[4:6], reference.final()[4:6]) < 1e-6
+    for t in np.linspace(0.0, reference.end_s, 201)[:-1]:
+        y, ref = flight.state(t), reference.state(t)
+        assert y[0] == pytest.approx(ref[0], rel=1e-8), t
+        assert (y[1], y[2], y[6]) == pytest.approx((ref[1], ref[2], ref[6]), abs=1e-8), t
+        assert y[3] == pytest.approx(ref[3], abs=1e-6), t
+        assert math.dist(y[4:6], ref[4:6]) < 1e-5, t
+
+
+def test_a_failed_integration_is_a_solver_error(monkeypatch):
+    """The integrator's failure (here: its step budget spent) stops the flight, named."""
+    monkeypatch.setattr(guided_solver, '_MAX_STEPS', 5)
+    with pytest.raises(SolverError, match=r'integration failed at t = 0\.000000 s: too many'):
+        solve_guided(*_package_inputs({}, None), _schedule(), 600.0)
 
 
 def test_stepper_flies_the_oracles_flight(case):
