@@ -5,7 +5,10 @@ Nothing is rewritten for speed. Each function named in ``dynamics.COMPILED``,
 own code object, in a namespace where the functions it calls are their compiled selves
 (and ``prange`` is numba's), so the compiled model is the Python definition, evaluated by
 LLVM. A specialised copy (``kernels.SPECIALISED``: the batch's peak-only loop) is the same
-code compiled again with some module constants frozen, never a second text. ``cache=True``
+code compiled again with some module constants frozen, never a second text; a rebound copy
+(``kernels.REBOUND``: the guided solver's ``integrate_guided``) the same code compiled again
+with some of the functions it calls bound to others (the guided equations in place of the
+opening's). ``cache=True``
 keeps the machine code next to the sources (or in numba's user cache when that is not
 writable), so a command pays the compilation once per install and afterwards only loads it.
 

@@ -106,8 +106,8 @@ def test_solver_flies_the_oracles_flight(case):
 def test_solver_holds_its_accuracy_against_the_oracle(case):
     """The compiled Dormand-Prince 5(4) at rtol 1e-10 (docs/steering.md): speed to 1e-8
     relative, angles to 1e-8 rad, altitude to 1e-6 m, the ground position to 1e-5 m on the
-    dense output at any time, touchdown to 1e-8 s and 1e-6 m (measured: 3e-10, 3e-10 rad,
-    2e-9 m, 4e-7 m between steps, 2e-10 s and 4e-9 m); the oracle's own error is below
+    dense output at any time, touchdown to 1e-8 s and 1e-6 m (measured: 2e-10, 2e-10 rad,
+    2e-9 m, 4e-7 m between steps, 2e-10 s and 3e-9 m); the oracle's own error is below
     them (rtol 1e-12)."""
     values, profile, reference = case
     flight = solve_guided(*_package_inputs(values, profile), _schedule(), 600.0)
