@@ -167,11 +167,15 @@ class GroundTrack:
         self.points: list[TrackPoint] = []
         self._last_sent_wall_s: Optional[float] = None
 
-    def offer(self, point: TrackPoint, last: bool) -> None:
-        """Keep ``point`` if it is the first, the last, or PATH_SPACING_S after the kept one."""
+    def keeps(self, time_s: float, last: bool) -> bool:
+        """True if a point at ``time_s`` is kept: first, last, or PATH_SPACING_S on."""
         points = self.points
-        if not points or last or point.time_s - points[-1].time_s >= PATH_SPACING_S:
-            points.append(point)
+        return not points or last or time_s - points[-1].time_s >= PATH_SPACING_S
+
+    def offer(self, point: TrackPoint, last: bool) -> None:
+        """Keep ``point`` if :meth:`keeps` says so."""
+        if self.keeps(point.time_s, last):
+            self.points.append(point)
 
     def due(self, wall_now_s: float, last: bool) -> bool:
         """True when ``path`` is sent at this tick: PATH_PERIOD_S after the last one, or last."""
@@ -236,6 +240,7 @@ class DropSession:
         self.late_ticks = 0
         self._last_time_s: Optional[float] = None
         self.phase = IDLE
+        self._stage = None  # the model's stage at the last tick
         self.finished = False
         self.ticks = 0
         self.largest_force_n = 0.0
@@ -298,7 +303,11 @@ class DropSession:
         step = self._flight.step(t_s, self.ticks)
         sample, telemetry = step.sample, step.truth
         time_s = float(sample.time_s)
-        phases = self._new_phases(time_s, sample)
+        if sample.stage == self._stage and not sample.landed and time_s < self._end_time_s:
+            phases = ()  # the stage of the last tick, whose phase is the current one
+        else:
+            phases = self._new_phases(time_s, sample)
+            self._stage = sample.stage
         self._count_tick(wall_now_s)
         self._last_time_s = time_s
         self.telemetry = telemetry
@@ -310,10 +319,11 @@ class DropSession:
             self.landing = self._flight.landing(sample)
         self.finished = self.phase in FINAL_PHASES
         stamp_ns = self.stamp_ns(time_s)
-        x, y, z = telemetry.odometry_position_m  # the centre of mass, as the odometry
-        position = (float(x), float(y), float(z))
-        point = TrackPoint(time_s, stamp_ns, position, tuple(telemetry.orientation_xyzw))
-        self.track.offer(point, self.finished)
+        if self.track.keeps(time_s, self.finished):  # a pose of the ground track
+            x, y, z = telemetry.odometry_position_m  # the centre of mass, as the odometry
+            position = (float(x), float(y), float(z))
+            point = TrackPoint(time_s, stamp_ns, position, tuple(telemetry.orientation_xyzw))
+            self.track.offer(point, self.finished)
         path_due = self.track.due(wall_now_s, self.finished)
         return Tick(
             sample, stamp_ns, phases, self.finished, telemetry, step.readings, path_due=path_due

@@ -114,54 +114,59 @@ class TickMessages:
         self.ordered = tuple(by_topic[t] for t in topics.TICK_TOPICS)
         self._hardware_id = hardware_id
         self._settings: DropSettings | None = None
+        # The fields refilled at every tick, looked up once (each step of a path such as
+        # odometry.pose.pose.position is a Python property call; at 1000 Hz they show).
+        pose, twist = self.odometry.pose.pose, self.odometry.twist.twist
+        self._position, self._orientation = pose.position, pose.orientation
+        self._linear, self._angular = twist.linear, twist.angular  # in the child frame
+        self.imu.orientation = self._orientation  # the odometry's, one object
+        self._accel = self.imu.linear_acceleration
+        self._gyro = self.imu.angular_velocity
+        self._force = self.riser_force.wrench.force
+        self._ground_velocity = self.fix_velocity.twist.twist.linear
+        self._field = self.mag.magnetic_field
+        self._brakes = self.brake_state.position
 
     def fill(self, tick: Tick, settings: DropSettings) -> tuple:
         """Copy one tick into the messages; return them in the order of TICK_TOPICS."""
         if settings is not self._settings:
             self._configure(settings)
         sample, truth, sensors = tick.sample, tick.telemetry, tick.sensors
-        self.stamp.sec, self.stamp.nanosec = divmod(tick.stamp_ns, 1_000_000_000)
-        odometry = self.odometry
-        pose = odometry.pose.pose
+        stamp = self.stamp
+        stamp.sec, stamp.nanosec = divmod(tick.stamp_ns, 1_000_000_000)
         # the centre of mass (the rigid body's O, the point mass's one point)
-        pose.position.x, pose.position.y, pose.position.z = truth.odometry_position_m
-        q = pose.orientation
+        position = self._position
+        position.x, position.y, position.z = truth.odometry_position_m
+        q = self._orientation  # also the imu's
         q.x, q.y, q.z, q.w = truth.orientation_xyzw
-        linear = odometry.twist.twist.linear  # over ground, in the child frame
+        linear = self._linear  # over ground, in the child frame
         linear.x, linear.y, linear.z = truth.odometry_velocity_mps
-        angular = odometry.twist.twist.angular  # body rates, in the child frame
-        angular.x, angular.y, angular.z = (
-            truth.body_rate_x_radps,
-            truth.body_rate_y_radps,
-            truth.body_rate_z_radps,
-        )
+        angular = self._angular  # body rates, in the child frame
+        angular.x = truth.body_rate_x_radps
+        angular.y = truth.body_rate_y_radps
+        angular.z = truth.body_rate_z_radps
         self.velocity.data = sample.velocity_mps
         self.trajectory_angle.data = sample.path_angle_rad
         self.opening_force.data = sample.opening_force_n
-        imu = self.imu
-        imu.orientation = q
-        a, g = imu.linear_acceleration, imu.angular_velocity
+        a, g = self._accel, self._gyro
         a.x, a.y, a.z = sensors.accel_mps2
         g.x, g.y, g.z = sensors.gyro_radps
-        force = self.riser_force.wrench.force
-        force.x, force.y, force.z = (
-            truth.riser_force_x_n,
-            truth.riser_force_y_n,
-            truth.riser_force_z_n,
-        )
+        force = self._force
+        force.x = truth.riser_force_x_n
+        force.y = truth.riser_force_y_n
+        force.z = truth.riser_force_z_n
         self.static_pressure.fluid_pressure = sensors.static_pressure_pa
         fix = self.fix
-        fix.latitude, fix.longitude, fix.altitude = (
-            sensors.latitude_deg,
-            sensors.longitude_deg,
-            sensors.altitude_m,
-        )
-        velocity = self.fix_velocity.twist.twist.linear
+        fix.latitude = sensors.latitude_deg
+        fix.longitude = sensors.longitude_deg
+        fix.altitude = sensors.altitude_m
+        velocity = self._ground_velocity
         velocity.x, velocity.y, velocity.z = sensors.velocity_enu_mps
-        field = self.mag.magnetic_field
-        field.x, field.y, field.z = (TESLA_PER_UT * b for b in sensors.magnetic_field_ut)
-        position = self.brake_state.position
-        position[0], position[1] = sample.left_brake, sample.right_brake
+        field = self._field
+        b_x, b_y, b_z = sensors.magnetic_field_ut
+        field.x, field.y, field.z = TESLA_PER_UT * b_x, TESLA_PER_UT * b_y, TESLA_PER_UT * b_z
+        brakes = self._brakes
+        brakes[0], brakes[1] = sample.left_brake, sample.right_brake
         return self.ordered
 
     def fill_path(self, track: GroundTrack) -> Path:
