@@ -5,7 +5,10 @@ Nothing is rewritten for speed. Each function named in ``dynamics.COMPILED``,
 own code object, in a namespace where the functions it calls are their compiled selves
 (and ``prange`` is numba's), so the compiled model is the Python definition, evaluated by
 LLVM. A specialised copy (``kernels.SPECIALISED``: the batch's peak-only loop) is the same
-code compiled again with some module constants frozen, never a second text. ``cache=True``
+code compiled again with some module constants frozen, never a second text; a rebound copy
+(``kernels.REBOUND``: the guided solver's ``integrate_guided``) the same code compiled again
+with some of the functions it calls bound to others (the guided equations in place of the
+opening's). ``cache=True``
 keeps the machine code next to the sources (or in numba's user cache when that is not
 writable), so a command pays the compilation once per install and afterwards only loads it.
 
@@ -142,7 +145,7 @@ def _specialised(compiled, overrides, jit, prange) -> dict:
     call each other's copies; a qualified name of their own keeps their cache apart.
     """
     copies = {}
-    for copy, (names, constants) in kernels.SPECIALISED.items():
+    for copy, (names, constants) in _copies(compiled):
         namespace = dict(vars(kernels))
         namespace.update(compiled)
         namespace.update(overrides)
@@ -153,6 +156,19 @@ def _specialised(compiled, overrides, jit, prange) -> dict:
             clone.__qualname__ = f'{name}__{copy}'
             namespace[name] = jit(clone, parallel=name in kernels.PARALLEL)
         copies[copy] = namespace[names[-1]]
+    return copies
+
+
+def _copies(compiled) -> list:
+    """The copies to build: :data:`.kernels.SPECIALISED`'s, then :data:`.kernels.REBOUND`'s.
+
+    A rebound copy is one function with some of its callees bound to other functions (each
+    its own compiled self), as a specialised copy has constants frozen.
+    """
+    copies = list(kernels.SPECIALISED.items())
+    for copy, (name, bound) in kernels.REBOUND.items():
+        functions = {callee: compiled[target] for callee, target in bound.items()}
+        copies.append((copy, ((name,), functions)))
     return copies
 
 
