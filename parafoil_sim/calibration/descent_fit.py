@@ -14,6 +14,9 @@ bins of ``bin_s`` (:func:`.flight_log.observations`). The unknowns are
   at the first bin's time, started from the first bins' values (a fix's noise at the start
   would otherwise offset the whole track). The air velocity at the start is the ground
   velocity less the wind; the bank starts at the recorded roll when the log has one, else 0.
+  The rigid body's attitude is the recorded one; its body rates are unknowns too, started
+  from the gyro's: one noisy sample (0.005 rad/s on the node) whose yaw-rate error would
+  turn into a heading kept for the rest of the glide (nothing restores a parafoil's heading).
 
 Two passes of ``scipy.optimize.least_squares`` (trust region reflective, finite-difference
 Jacobian): the first weighs each group of residuals (horizontal and vertical position,
@@ -114,8 +117,24 @@ DEFAULT_MAX_EVALUATIONS = 2000
 DIFF_STEP = 1e-6
 #: The first pass's nominal scales: position m (horizontal, vertical), velocity m/s (same).
 NOMINAL_SCALES = (1.0, 1.0, 0.1, 0.1)
-#: Names of the initial-state unknowns.
-STATE_NAMES = ('east_m', 'north_m', 'altitude_m', 'east_mps', 'north_mps', 'up_mps')
+#: Names of the initial-state unknowns, by model: position and ground velocity; for the
+#: rigid body also its body rates (forward, right, down), started from the gyro's.
+STATE_NAMES: dict[str, tuple[str, ...]] = {
+    POINT_MASS: ('east_m', 'north_m', 'altitude_m', 'east_mps', 'north_mps', 'up_mps'),
+    RIGID_BODY: (
+        'east_m',
+        'north_m',
+        'altitude_m',
+        'east_mps',
+        'north_mps',
+        'up_mps',
+        'p_radps',
+        'q_radps',
+        'r_radps',
+    ),
+}
+#: Scale of each initial-state unknown: 10 m, 1 m/s, 0.01 rad/s (the gyro's noise is 0.005).
+STATE_SCALES = {'m': 10.0, 'mps': 1.0, 'radps': 0.01}
 #: The model time of the window's start after t_f2, s: the glide's law holds from t_f2 on.
 _GLIDE_OFFSET_S = 1.0
 
@@ -297,12 +316,13 @@ class _Flight:
     def fly(self, inputs: OpeningInputs, wind: WindProfile, state: np.ndarray) -> np.ndarray:
         """Position (E, N, h) and ground velocity (E, N, up) at each output time, (n, 6).
 
-        ``state`` is the position and ground velocity (ENU) at the first output time.
+        ``state`` is the position and ground velocity (ENU) at the first output time, then
+        the model's own (:data:`STATE_NAMES`).
         """
         g = GuidedInputs(wind_profile=wind).constants(inputs)
-        east, north, h, ve, vn, vu = (float(x) for x in state)
+        east, north, h, ve, vn, vu = (float(x) for x in state[:6])
         we, wn, _, _ = self.engine.wind_at(h, self.engine.wind_layer(h, vu, g), g)
-        begin = self.start(inputs, g, (east, north, h), (ve - we, vn - wn, vu))
+        begin = self.start(inputs, g, (east, north, h), (ve - we, vn - wn, vu), state[6:])
         left, right = self.first_command
         out = np.empty((len(self.times), 6))
         for k, tau in enumerate(self.times):
@@ -316,7 +336,7 @@ class _Flight:
 class _PointMassFlight(_Flight):
     """The point mass of guided_descent.md, its bank starting at the recorded roll."""
 
-    def start(self, inputs, g, position, air) -> float:
+    def start(self, inputs, g, position, air, rest) -> float:
         """Set the state from the position and the air velocity (ENU); the model's start time."""
         self.c, self.g = DropConstants.from_inputs(inputs), g
         ae, an, au = air
@@ -354,8 +374,11 @@ class _RigidBodyFlight(_Flight):
     velocity less the wind, and the model's W is compared with the recording.
     """
 
-    def start(self, inputs, g, position, air) -> float:
-        """Set the state from W's position and the air velocity (ENU); the start time, 0."""
+    def start(self, inputs, g, position, air, rates) -> float:
+        """Set the state from W's position, the air velocity (ENU) and the body rates (FRD).
+
+        Returns the start time, 0.
+        """
         e = self.engine
         self.c, self.g = RigidConstants.from_inputs(inputs), g
         attitude = attitude_quaternion(*(float(a) for a in self.attitude_rad))
@@ -368,7 +391,7 @@ class _RigidBodyFlight(_Flight):
             rot[1] * north_v + rot[4] * east_v + rot[7] * down_v,
             rot[2] * north_v + rot[5] * east_v + rot[8] * down_v,
         )
-        y[BODY_RATES] = self.rates_frd_radps
+        y[BODY_RATES] = rates
         offset = e.rigid_truth(y, self.c, g, 0.0, 0.0)[TRUTH_LOAD_OFFSET]
         y[0], y[1] = position[1] - offset[0], position[0] - offset[1]
         y[2] = position[2] + offset[2]
@@ -414,30 +437,34 @@ class _Problem:
         x_inputs = np.array([values[n] for n in self.names])
         lo_in, hi_in = input_bounds(self.names, values)
         n_wind = len(self.wind_altitudes)
+        times = np.unique(np.concatenate([obs.position_time_s, obs.velocity_time_s]))
+        self.pos_index = np.searchsorted(times, obs.position_time_s)
+        self.vel_index = np.searchsorted(times, obs.velocity_time_s)
+        self.flight = FLIGHTS[model](log, times)
         # the initial state as offsets from the first bins (so that the altitude, of order
         # 1000 m, does not set the step tolerance of every unknown)
-        self.state_base = np.concatenate([obs.position_enu_m[0], obs.velocity_enu_mps[0]])
+        self.state_names = STATE_NAMES[model]
+        n_state = len(self.state_names)
+        base = [obs.position_enu_m[0], obs.velocity_enu_mps[0]]
+        if model == RIGID_BODY:  # the gyro at the start: one noisy sample, so fitted from it
+            base.append(self.flight.rates_frd_radps)
+        self.state_base = np.concatenate(base)
         self.x0 = np.concatenate(
-            [np.clip(x_inputs, lo_in, hi_in), np.zeros(2 * n_wind), np.zeros(6)]
+            [np.clip(x_inputs, lo_in, hi_in), np.zeros(2 * n_wind), np.zeros(n_state)]
         )
         self.lower = np.concatenate(
-            [lo_in, np.full(2 * n_wind, -WIND_LIMIT_MPS), np.full(6, -np.inf)]
+            [lo_in, np.full(2 * n_wind, -WIND_LIMIT_MPS), np.full(n_state, -np.inf)]
         )
         self.upper = np.concatenate(
-            [hi_in, np.full(2 * n_wind, WIND_LIMIT_MPS), np.full(6, np.inf)]
+            [hi_in, np.full(2 * n_wind, WIND_LIMIT_MPS), np.full(n_state, np.inf)]
         )
         self.scale = np.concatenate(
             [
                 np.where(x_inputs != 0.0, np.abs(x_inputs), 1.0),
                 np.ones(2 * n_wind),
-                np.full(3, 10.0),
-                np.ones(3),
+                [STATE_SCALES[n.rsplit('_', 1)[1]] for n in self.state_names],
             ]
         )
-        times = np.unique(np.concatenate([obs.position_time_s, obs.velocity_time_s]))
-        self.pos_index = np.searchsorted(times, obs.position_time_s)
-        self.vel_index = np.searchsorted(times, obs.velocity_time_s)
-        self.flight = FLIGHTS[model](log, times)
         self.weights = np.array(NOMINAL_SCALES)
         self.evaluations = 0
 
@@ -522,7 +549,8 @@ def fit_descent(
     errors = np.sqrt(np.where(np.diag(covariance) >= 0.0, np.diag(covariance), np.nan))
     fitted_inputs = problem.inputs(result.x)
     values = fitted_inputs.as_dict()
-    all_names = [*fitted_names, *_wind_names(problem), *(f'initial_{n}' for n in STATE_NAMES)]
+    state_names = problem.state_names
+    all_names = [*fitted_names, *_wind_names(problem), *(f'initial_{n}' for n in state_names)]
     estimates = {n: Estimate(values[n], _finite(errors[k])) for k, n in enumerate(fitted_names)}
     _, east, north, state = problem.split(result.x)
     n_in, n_w = len(fitted_names), len(east)
@@ -538,7 +566,7 @@ def fit_descent(
         name: Estimate(
             float(problem.state_base[k] + state[k]), _finite(errors[n_in + 2 * n_w + k])
         )
-        for k, name in enumerate(STATE_NAMES)
+        for k, name in enumerate(state_names)
     }
     with np.errstate(invalid='ignore', divide='ignore'):
         correlation = covariance / np.outer(errors, errors)

@@ -55,6 +55,24 @@ class FlightLog:
         return held
 
 
+def acting_brakes(time_s, brakes) -> tuple[np.ndarray, np.ndarray]:
+    """The step schedule of brake samples that each show the brakes of the step ending there.
+
+    The node's ``brake_state`` shows at each tick the brakes that acted over the step that
+    ends at that tick: a command the node takes between ticks k - 1 and k acts from tick
+    k - 1 on and is first shown at tick k. So each sample's values act from the sample
+    before it (the first sample's, before it: dropped unless it is the only one). Rows
+    sorted by time: ``(times, values)``, values ``(n, 2)``.
+    """
+    t = np.asarray(time_s, dtype=float)
+    values = np.asarray(brakes, dtype=float).reshape(-1, 2)
+    order = np.argsort(t, kind='stable')
+    t, values = t[order], values[order]
+    if t.size < 2:
+        return t, values
+    return t[:-1], values[1:]
+
+
 def flight_log(
     source: str,
     fix_time_s,

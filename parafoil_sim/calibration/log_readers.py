@@ -6,11 +6,12 @@
   (sensor_msgs/NavSatFix), the ground velocity (geometry_msgs/TwistWithCovarianceStamped or
   TwistStamped, ENU in ``map``), the IMU (sensor_msgs/Imu: the attitude and body rates),
   the brakes (sensor_msgs/JointState by joint names, or std_msgs/Float64MultiArray
-  ``[left, right]``) and, when present, the phase (std_msgs/String: ``gliding`` starts the
-  default window, ``landed`` or ``idle`` ends it). A topic option names a topic exactly or by
-  its last segments (``fix`` matches ``/parafoil/fix``). Times are the headers' stamps; the
-  phase, which has no header, is put on the stamps' clock through the fixes received about
-  when it was.
+  ``[left, right]``; each sample shows the brakes that acted since the sample before it, as
+  the node's ``brake_state`` does: :func:`.flight_log.acting_brakes`) and, when present,
+  the phase (std_msgs/String: ``gliding`` starts the default window, ``landed`` or ``idle``
+  ends it). A topic option names a topic exactly or by its last segments (``fix`` matches
+  ``/parafoil/fix``). Times are the headers' stamps; the phase, which has no header, is put
+  on the stamps' clock through the fixes received about when it was.
 - **PX4 ULog** (``pyulog``): ``vehicle_gps_position`` or ``vehicle_global_position`` for the
   fix, ``vehicle_local_position`` (vx, vy, vz in NED) for the velocity, ``vehicle_attitude``
   (q, FRD to NED) for the attitude (the rates then taken as 0 at the start), and two fields
@@ -29,7 +30,7 @@ from typing import Iterable, Optional
 import numpy as np
 
 from ..cli import UsageError
-from .flight_log import flight_log, FlightLog
+from .flight_log import acting_brakes, flight_log, FlightLog
 
 #: Default topic names: the project's (topics.py), matched by their last segment.
 DEFAULT_TOPICS = {
@@ -205,6 +206,7 @@ def _assemble(source, fixes, vels, rolls, brakes, phases, fix_clock) -> FlightLo
                 glide_start = stamp
             elif phase in END_PHASES and glide_start is not None and end is None:
                 end = stamp
+    brake_time_s, brakes = acting_brakes(brake[:, 0], brake[:, 1:])
     return flight_log(
         source,
         fix[:, 0],
@@ -213,8 +215,8 @@ def _assemble(source, fixes, vels, rolls, brakes, phases, fix_clock) -> FlightLo
         fix[:, 3],
         vel[:, 0],
         vel[:, 1:],
-        brake[:, 0],
-        brake[:, 1:],
+        brake_time_s,
+        brakes,
         imu[:, 0],
         imu[:, 1:4],
         imu[:, 4:],

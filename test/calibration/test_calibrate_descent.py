@@ -1,11 +1,22 @@
-"""calibrate_descent: the descent fit against drops flown with known, non-default values.
+"""calibrate_descent: the descent fit against drops the installed node flew and recorded.
 
-One noisy drop (max_bank_deg 28, bank_time_constant_s 0.7, brake_drag_gain 1.6, wind 2.5 m/s
-east and -1 m/s north, GNSS noise on) under straight legs, turns both ways and symmetric
-brake, recorded offline as the node's topics through the recorder's writer
-(:mod:`descent_recording`; no ROS graph), is fitted once per module and read by every test:
-the values flown are the independent truth. The same flight written as a PX4 ULog by a
-writer of the format's own (:mod:`ulog_writer`) must give the same estimates.
+One installed ``opening_node`` flies two noisy drops (GNSS noise on, a wind of 2.5 m/s east
+and -1 m/s north) under straight legs, turns both ways and symmetric brake, commanded by the
+test on ``brake_command`` at the schedule's simulated times (:mod:`descent_flights`), each
+recorded by the installed ``recorder``: the point mass with max_bank_deg 28,
+bank_time_constant_s 0.7, brake_drag_gain 1.6, and the rigid body with Cnda 0.02, CL0 0.28.
+Each recording is fitted once per module and read by every test: the values flown are the
+independent truth. The point mass's written params file then starts a second node
+(``--params-file``), which flies the same schedule: it must land where the true canopy does
+with the brakes it flew. The same flight written as a PX4 ULog by a writer of the format's
+own (:mod:`ulog_writer`) must give the same estimates.
+
+The node runs at real_time_factor 20 and update_rate_hz 200: a tick every 0.1 s of simulated
+time (10 Hz of GNSS, two samples a fit bin of 0.2 s), a 150 s glide in 7.5 s of wall time.
+The node keeps 200 Hz and the recorder records every tick here; a late tick only spaces the
+samples wider, and the fit takes each brake change from the tick before the one that shows
+it (the node's rule, :func:`parafoil_sim.calibration.flight_log.acting_brakes`), so no rate
+biases it. 500 Hz at factor 50 ran at 85 Hz on this loaded machine (ticks 0.6 s apart).
 """
 
 import contextlib
@@ -13,46 +24,106 @@ import io
 import json
 import math
 from pathlib import Path
+import signal
 
-from descent_recording import NAMESPACE, record_drop
+from descent_flights import Flown, Pilot
+from node_helpers import NodeProcess
 import numpy as np
 import pytest
-from suite_groups import shared_fixtures
+from suite_groups import ROS_GRAPH
 import yaml
 
 from parafoil_sim.calibration.calibrate_descent import main
 from parafoil_sim.calibration.descent_fit import DEFAULT_FIT, FLIGHT_PLAN, POINT_MASS
-from parafoil_sim.model.guided import BrakeSchedule
+from parafoil_sim.calibration.log_readers import read_mcap
 from parafoil_sim.model.guided_stepper import fly
 from parafoil_sim.model.parameters import OpeningInputs
 from parafoil_sim.node.drop_settings import DropSettings
 from parafoil_sim.node.parameters import NUMERIC_BY_NAME
 from parafoil_sim.sensors.settings import TelemetrySettings
 
-#: The recording and the fits are module fixtures of tens of seconds: computed once.
-pytestmark = shared_fixtures(__name__)
+#: Two node starts, two recorder starts and three drops; the fits are module fixtures.
+pytestmark = ROS_GRAPH
 
+NS = '/descent'
+FITTED_NS = '/fitted'
 FLOWN = {'max_bank_deg': 28.0, 'bank_time_constant_s': 0.7, 'brake_drag_gain': 1.6}
+RIGID_FLOWN = {'Cnda': 0.02, 'CL0': 0.28}
 HELD = {'deploy_altitude_m': 1500.0}
 WIND = (2.5, -1.0)
 #: Straight legs, a right and a left turn, symmetric brake, full right, full symmetric.
 SCHEDULE = list(FLIGHT_PLAN)
 GLIDE_S = 150.0
-RATE_HZ = 5.0
+#: Simulated seconds per wall second, and ticks per wall second: a tick each 0.1 s simulated.
+RATE = {'real_time_factor': 20.0, 'update_rate_hz': 200.0}
+NOISE = {'sensor_noise': True, 'noise_seed': 3}
+#: The GNSS velocity noise per axis and sample (the node's default), m/s.
+VELOCITY_NOISE_MPS = 0.1
 
 
-def _settings(seed: int = 3) -> DropSettings:
-    telemetry = TelemetrySettings(
-        wind_east_mps=WIND[0], wind_north_mps=WIND[1], sensor_noise=True, noise_seed=seed
-    )
-    return DropSettings(inputs=OpeningInputs(**HELD, **FLOWN), telemetry=telemetry)
+def _settings(flown: dict) -> DropSettings:
+    telemetry = TelemetrySettings(wind_east_mps=WIND[0], wind_north_mps=WIND[1])
+    return DropSettings(inputs=OpeningInputs(**HELD, **flown), telemetry=telemetry)
+
+
+def _values(flown: dict, **node: object) -> dict:
+    """The node's parameters of a drop: ``flown``, the other drop's inputs at their defaults."""
+    defaults = OpeningInputs().as_dict()
+    values = {name: defaults[name] for name in (*FLOWN, *RIGID_FLOWN)}
+    wind = {'wind_east_mps': WIND[0], 'wind_north_mps': WIND[1]}
+    return {**values, **HELD, **flown, **wind, **NOISE, **RATE, **node}
 
 
 @pytest.fixture(scope='module')
-def drop(tmp_path_factory):
-    path = tmp_path_factory.mktemp('descent') / 'drop.mcap'
-    truth = record_drop(path, _settings(), SCHEDULE, GLIDE_S, RATE_HZ)
-    return path, truth
+def flights(venv_bin, tmp_path_factory) -> dict[str, Flown]:
+    """The point-mass and the rigid-body drop, flown by one node, each recorded."""
+    directory = tmp_path_factory.mktemp('descent')
+    node = NodeProcess(venv_bin, directory, '-r', f'__ns:={NS}')
+    try:
+        node.wait_ready()
+        pilot = Pilot(NS, 'descent_test')
+        try:
+            return {
+                'point_mass': pilot.fly(
+                    SCHEDULE,
+                    _settings(FLOWN).inputs,
+                    GLIDE_S,
+                    record_to=(venv_bin, directory / 'point_mass'),
+                    **_values(FLOWN, descent_model='point_mass'),
+                ),
+                'rigid_body': pilot.fly(
+                    SCHEDULE,
+                    _settings(RIGID_FLOWN).inputs,
+                    GLIDE_S,
+                    record_to=(venv_bin, directory / 'rigid_body'),
+                    **_values(RIGID_FLOWN, descent_model='rigid_body'),
+                ),
+            }
+        finally:
+            pilot.close()
+    finally:
+        assert node.stop(signal.SIGINT) == 0, node.output()
+
+
+@pytest.fixture(scope='module')
+def drop(flights):
+    flown = flights['point_mass']
+    return flown.recording, flown
+
+
+def _glide_start_candidates(path: Path) -> np.ndarray:
+    """The first two fixes at or after full opening (t_f2), in the log's seconds.
+
+    The phase ``gliding`` goes with the tick that passes t_f2, after its fix; the reader puts
+    it on the first fix received at or after it: that tick's or the next.
+    """
+    fixes = read_mcap(path).fix_time_s
+    return fixes[fixes >= _settings(FLOWN).inputs.t_f2_s][:2]
+
+
+def _samples_per_bin(path: Path) -> int:
+    """The fixes each 0.2 s bin of the fit averages (as flight_log counts them)."""
+    return max(1, round(0.2 / float(np.median(np.diff(read_mcap(path).velocity_time_s)))))
 
 
 def _run(capsys, *argv) -> tuple[int, str, str]:
@@ -89,7 +160,7 @@ def fitted(drop, tmp_path_factory):
     return result, params, plot, err
 
 
-def test_the_fit_recovers_the_flown_values(fitted):
+def test_the_fit_recovers_the_flown_values(drop, fitted):
     result = fitted[0]
     flown = {**OpeningInputs().as_dict(), **FLOWN}
     assert set(result['estimates']) == set(DEFAULT_FIT[POINT_MASS])
@@ -102,9 +173,11 @@ def test_the_fit_recovers_the_flown_values(fitted):
         assert abs(wind[key] - truth) <= 0.3
         assert abs(wind[key] - truth) <= 3.0 * wind[key.replace('_mps', '_std_error_mps')]
     assert result['not_estimable'] == {} and result['warnings'] == []
-    # the residuals are the noise: GNSS velocity 0.1 m/s per axis, one sample per bin
-    assert result['residuals']['velocity_rms_mps'] == pytest.approx(0.1, rel=0.15)
-    assert result['window']['from_s'] == pytest.approx(1.6, abs=0.2)  # full open, t_f2 1.49 s
+    # the residuals are the noise: GNSS velocity 0.1 m/s per axis, averaged over a bin
+    noise = VELOCITY_NOISE_MPS / math.sqrt(_samples_per_bin(drop[0]))
+    assert result['residuals']['velocity_rms_mps'] == pytest.approx(noise, rel=0.15)
+    # the window starts at full open (t_f2 1.49 s): the tick that passes it, or the next
+    assert np.any(np.abs(_glide_start_candidates(drop[0]) - result['window']['from_s']) < 1e-9)
 
 
 def test_the_correlation_matrix_is_one_on_its_diagonal(fitted):
@@ -128,17 +201,69 @@ def test_the_params_file_is_a_node_parameters_file(fitted):
     DropSettings.from_values(parameters)  # the node's own check of every value
 
 
-def test_the_fitted_canopy_lands_where_the_flown_one_does(fitted):
-    """The params file's canopy and wind, flown with the same brakes, lands within metres."""
-    params = yaml.safe_load(fitted[1].read_text())['/**/parafoil_opening']['ros__parameters']
-    settings = DropSettings.from_values(params)
-    brakes = BrakeSchedule(*zip(*SCHEDULE, strict=True))
-    truth = _settings()
-    flown = fly(truth.inputs, truth.guided, brakes, glide_duration_s=GLIDE_S)[-1]
-    again = fly(settings.inputs, settings.guided, brakes, glide_duration_s=GLIDE_S)[-1]
-    miss = math.hypot(flown.east_m - again.east_m, flown.north_m - again.north_m)
+@pytest.fixture(scope='module')
+def fitted_node(venv_bin, fitted, tmp_path_factory):
+    """The installed node started on the written params file; the drop it flies.
+
+    The same schedule, commanded the same way; the brakes act at the ticks of this drop, a
+    few hundredths of a second from those of the recorded one, which is a few metres at
+    the end (heading kept 0.01 s longer in a turn of 0.25 rad/s, over 100 s at 10 m/s).
+    """
+    params = fitted[1]
+    written = yaml.safe_load(params.read_text())['/**/parafoil_opening']['ros__parameters']
+    node = NodeProcess(
+        venv_bin,
+        tmp_path_factory.mktemp('fitted'),
+        '-r',
+        f'__ns:={FITTED_NS}',
+        '--params-file',
+        str(params),
+    )
+    try:
+        node.wait_ready()
+        pilot = Pilot(FITTED_NS, 'fitted_test')
+        try:
+            read_back = pilot.graph.get_parameters(f'{FITTED_NS}/parafoil_opening', *written)
+            settings = DropSettings.from_values(written)
+            flown = pilot.fly(SCHEDULE, settings.inputs, GLIDE_S, **RATE)
+        finally:
+            pilot.close()
+    finally:
+        assert node.stop(signal.SIGTERM) == 0, node.output()
+    return written, read_back, flown
+
+
+def test_the_node_takes_the_written_params_file(fitted_node):
+    written, read_back, _ = fitted_node
+    assert {'lift_area_full_ratio', 'drag_area_full_ratio', 'wind_east_mps'} <= set(written)
+    assert read_back == written
+
+
+def _end_of(flown: dict, brakes) -> tuple[float, float, float]:
+    """Where the true canopy and wind, flown offline with ``brakes``, end the drop."""
+    truth = _settings(flown)
+    end = fly(truth.inputs, truth.guided, brakes, glide_duration_s=GLIDE_S)[-1]
+    return end.east_m, end.north_m, end.altitude_m
+
+
+def test_the_recorded_drop_is_the_true_canopy_flown_with_its_brakes(drop):
+    """The node's recorded drop ends where the model of the values flown does (docs/node.md:
+    the published state is the offline model's to 2e-8 relative), with the brakes as they
+    acted: so the true canopy with another drop's brakes is what that drop is compared with."""
+    flown = drop[1]
+    assert flown.end_time_s == pytest.approx(_settings(FLOWN).inputs.t_f2_s + GLIDE_S, abs=1e-6)
+    expected = _end_of(FLOWN, flown.brakes)
+    assert flown.end_enu_m == pytest.approx(expected, abs=0.01)
+
+
+def test_the_params_file_flies_the_fitted_canopy_where_the_flown_one_lands(fitted_node):
+    """The node on the params file, with the same brakes (as they acted in its drop) and the
+    same wind, ends within metres of where the true canopy does."""
+    _, _, flown = fitted_node
+    east, north, altitude = _end_of(FLOWN, flown.brakes)
+    miss = math.hypot(flown.end_enu_m[0] - east, flown.end_enu_m[1] - north)
     assert miss < 5.0, miss
-    assert abs(flown.altitude_m - again.altitude_m) < 5.0
+    assert abs(flown.end_enu_m[2] - altitude) < 5.0
 
 
 def test_a_window_without_turn_or_symmetric_brake_warns_and_reports_neither(drop, capsys):
@@ -196,7 +321,25 @@ def test_the_topics_are_the_namespaced_recording_s(drop):
 
     with Path(drop[0]).open('rb') as stream:
         topics = {c.topic for c in make_reader(stream).get_summary().channels.values()}
-    assert f'{NAMESPACE}/fix' in topics and f'{NAMESPACE}/brake_state' in topics
+    assert f'{NS}/fix' in topics and f'{NS}/brake_state' in topics
+    # the recording holds the drop from its first tick (t = 0: the deploy point), so the
+    # log's seconds (since the first fix) are the drop's simulated seconds
+    odometry = next(m for m in _decoded(drop[0]) if m[0] == 'odometry')[1]
+    position = odometry.pose.pose.position
+    assert (position.x, position.y, position.z) == (0.0, 0.0, HELD['deploy_altitude_m'])
+
+
+def _decoded(mcap_path: Path):
+    """``(last segment of the topic, message, header stamp ns)`` of a recording, in order."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from node_helpers import stamp_ns
+
+    with mcap_path.open('rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for _, channel, _, ros in reader.iter_decoded_messages():
+            stamp = stamp_ns(ros.header.stamp) if hasattr(ros, 'header') else None
+            yield channel.topic.rsplit('/', 1)[-1], ros, stamp
 
 
 # --- The same flight as a PX4 ULog ------------------------------------------------------
@@ -219,9 +362,12 @@ FLU_FROM_FRD = (0.0, 1.0, 0.0, 0.0)
 
 
 def write_drop_as_ulog(mcap_path: Path, ulog_path: Path) -> None:
-    """The recording's fix, velocity, attitude and brakes as PX4 topics (times in us)."""
-    from mcap.reader import make_reader
-    from mcap_ros2.decoder import DecoderFactory
+    """The recording's fix, velocity, attitude and brakes as PX4 topics (times in us).
+
+    Times are the messages' stamps (the node's simulated clock), from a boot 1 s before the
+    first. A PX4 servo output holds from its timestamp; a brake_state shows the brakes that
+    acted since the tick before: so each one's values are written at the stamp before it.
+    """
     from ulog_writer import Topic, write_ulog
 
     gps = Topic(
@@ -239,25 +385,29 @@ def write_drop_as_ulog(mcap_path: Path, ulog_path: Path) -> None:
     )
     attitude = Topic('vehicle_attitude', [('uint64_t', 'timestamp'), ('float[4]', 'q')])
     servos = Topic('actuator_servos', [('uint64_t', 'timestamp'), ('float[8]', 'control')])
-    with mcap_path.open('rb') as stream:
-        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
-        for _, channel, message, ros in reader.iter_decoded_messages():
-            us = message.log_time // 1000 - 1_699_999_000_000_000  # since the logger's boot
-            name = channel.topic.rsplit('/', 1)[-1]
-            if name == 'fix':
-                gps.add(us, ros.latitude, ros.longitude, ros.altitude)
-            elif name == 'fix_velocity':
-                v = ros.twist.twist.linear
-                local.add(us, v.y, v.x, -v.z)
-            elif name == 'imu':
-                o = ros.orientation
-                q = _quaternion_product(
-                    _quaternion_product(NED_FROM_ENU, (o.w, o.x, o.y, o.z)), FLU_FROM_FRD
-                )
-                attitude.add(us, *q)
-            elif name == 'brake_state':
-                left, right = ros.position
-                servos.add(us, 2.0 * left - 1.0, 2.0 * right - 1.0, *([0.0] * 6))
+    boot_ns, brake_us = None, None
+    for name, ros, stamp in _decoded(mcap_path):
+        if stamp is None:
+            continue
+        if boot_ns is None:
+            boot_ns = stamp - 1_000_000_000
+        us = (stamp - boot_ns) // 1000
+        if name == 'fix':
+            gps.add(us, ros.latitude, ros.longitude, ros.altitude)
+        elif name == 'fix_velocity':
+            v = ros.twist.twist.linear
+            local.add(us, v.y, v.x, -v.z)
+        elif name == 'imu':
+            o = ros.orientation
+            q = _quaternion_product(
+                _quaternion_product(NED_FROM_ENU, (o.w, o.x, o.y, o.z)), FLU_FROM_FRD
+            )
+            attitude.add(us, *q)
+        elif name == 'brake_state':
+            left, right = ros.position
+            if brake_us is not None:
+                servos.add(brake_us, 2.0 * left - 1.0, 2.0 * right - 1.0, *([0.0] * 6))
+            brake_us = us
     write_ulog(ulog_path, [gps, local, attitude, servos])
 
 
@@ -306,10 +456,12 @@ def test_a_ulog_brake_field_that_is_not_an_actuator_is_refused(capsys, tmp_path)
 
 
 def write_drop_as_foreign_bag(mcap_path: Path, folder: Path) -> None:
-    """The recording under other names: TwistStamped velocity, Float64MultiArray brakes."""
+    """The recording under other names: TwistStamped velocity, Float64MultiArray brakes.
+
+    Logged at their stamps, as a system that runs in real time logs them (the header-less
+    brakes are read at their log time).
+    """
     from geometry_msgs.msg import TwistStamped
-    from mcap.reader import make_reader
-    from mcap_ros2.decoder import DecoderFactory
     from rclpy.serialization import serialize_message
     from recording_helpers import add_typed_channel
     from sensor_msgs.msg import Imu, NavSatFix
@@ -329,32 +481,27 @@ def write_drop_as_foreign_bag(mcap_path: Path, folder: Path) -> None:
         'brake_state': ('/servo/brakes', 'std_msgs/msg/Float64MultiArray'),
     }
     ids = {k: add_typed_channel(rec, topic, kind) for k, (topic, kind) in kinds.items()}
-    with mcap_path.open('rb') as stream:
-        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
-        for _, channel, message, ros in reader.iter_decoded_messages():
-            name = channel.topic.rsplit('/', 1)[-1]
-            if name == 'fix':
-                out = NavSatFix(
-                    latitude=ros.latitude, longitude=ros.longitude, altitude=ros.altitude
-                )
-            elif name == 'fix_velocity':
-                out = TwistStamped()
-                out.twist.linear = ros.twist.twist.linear
-            elif name == 'imu':
-                out = Imu(orientation=ros.orientation, angular_velocity=ros.angular_velocity)
-            elif name == 'brake_state':
-                out = Float64MultiArray(data=list(ros.position))
-            else:
-                continue
-            if hasattr(out, 'header'):
-                out.header.stamp = ros.header.stamp
-            rec.write(ids[name], message.log_time, message.log_time, serialize_message(out))
+    for name, ros, stamp in _decoded(mcap_path):
+        if name == 'fix':
+            out = NavSatFix(latitude=ros.latitude, longitude=ros.longitude, altitude=ros.altitude)
+        elif name == 'fix_velocity':
+            out = TwistStamped()
+            out.twist.linear = ros.twist.twist.linear
+        elif name == 'imu':
+            out = Imu(orientation=ros.orientation, angular_velocity=ros.angular_velocity)
+        elif name == 'brake_state':
+            out = Float64MultiArray(data=list(ros.position))
+        else:
+            continue
+        if hasattr(out, 'header'):
+            out.header.stamp = ros.header.stamp
+        rec.write(ids[name], stamp, stamp, serialize_message(out))
     rec.close()
 
 
 def test_a_foreign_bag_with_standard_messages_reads_as_the_same_flight(drop, tmp_path):
     """Other topic names and types, no phase: the same log, so the same estimates."""
-    from parafoil_sim.calibration.log_readers import read_mcap, TopicNames
+    from parafoil_sim.calibration.log_readers import TopicNames
 
     folder = tmp_path / 'bag'
     write_drop_as_foreign_bag(drop[0], folder)
@@ -372,7 +519,7 @@ def test_a_foreign_bag_with_standard_messages_reads_as_the_same_flight(drop, tmp
         'rates_frd_radps',
     ):
         assert np.array_equal(getattr(foreign, field), getattr(own, field)), field
-    assert own.glide_start_s == pytest.approx(1.6, abs=0.2)
+    assert np.any(np.abs(_glide_start_candidates(drop[0]) - own.glide_start_s) < 1e-9)
     assert foreign.glide_start_s is None and foreign.end_s is None  # no phase: the whole log
 
 
@@ -386,33 +533,30 @@ def test_a_bag_folder_without_mcap_files_is_refused(capsys, tmp_path):
 
 # --- The rigid body ---------------------------------------------------------------------
 
-RIGID_FLOWN = {'Cnda': 0.02, 'CL0': 0.28}
-
 
 @pytest.fixture(scope='module')
-def rigid_fit(tmp_path_factory):
-    """A rigid-body drop (Cnda 0.02, CL0 0.28) flown offline, recorded and fitted once."""
-    path = tmp_path_factory.mktemp('rigid') / 'rigid.mcap'
-    telemetry = TelemetrySettings(
-        wind_east_mps=WIND[0], wind_north_mps=WIND[1], sensor_noise=True, noise_seed=3
-    )
-    settings = DropSettings(inputs=OpeningInputs(**HELD, **RIGID_FLOWN), telemetry=telemetry)
-    record_drop(path, settings, SCHEDULE, GLIDE_S, RATE_HZ, descent_model='rigid_body')
-    return _fit_once(
+def rigid_fit(flights):
+    """The node's rigid-body drop (Cnda 0.02, CL0 0.28), fitted once; and its recording."""
+    path = flights['rigid_body'].recording
+    result, err = _fit_once(
         '--recording', path, '--model', 'rigid_body', '--json', '--deploy-altitude-m', '1500'
     )
+    return result, err, path
 
 
 def test_the_rigid_body_fit_recovers_the_flown_coefficients(rigid_fit):
-    result, err = rigid_fit
+    result, err, path = rigid_fit
     flown = {**OpeningInputs().as_dict(), **RIGID_FLOWN}
     assert set(result['estimates']) == {'CL0', 'CD0', 'CLds', 'CDds', 'Cnda', 'Cnr'}
     for name, estimate in result['estimates'].items():
         value, error = estimate['value'], estimate['std_error']
         assert value == pytest.approx(flown[name], rel=0.10), name
         assert abs(value - flown[name]) <= 3.0 * error, (name, value, error)
+    wind = result['wind']
     for key, truth in zip(('east_mps', 'north_mps'), WIND, strict=True):
-        assert abs(result['wind'][key] - truth) <= 0.3
+        assert abs(wind[key] - truth) <= 0.3
+        assert abs(wind[key] - truth) <= 3.0 * wind[key.replace('_mps', '_std_error_mps')]
     # the steady turn rate is set by Cnda / Cnr: the fit says how little tells them apart
     assert 'Cnda and Cnr are correlated' in err
-    assert result['residuals']['velocity_rms_mps'] == pytest.approx(0.1, rel=0.15)
+    noise = VELOCITY_NOISE_MPS / math.sqrt(_samples_per_bin(path))
+    assert result['residuals']['velocity_rms_mps'] == pytest.approx(noise, rel=0.15)
