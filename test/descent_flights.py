@@ -172,18 +172,37 @@ class Pilot:
             assert graph.spin_until(
                 lambda: 'idle' in self.phases and self._time_s() >= end_s - 1e-6, timeout_s
             ), (self.phases, self._time_s())
-            ended = len(self.odometry)
-            # every brake_state of the drop (one a tick, as the odometry)
-            assert graph.spin_until(lambda: len(self.brake_states) >= ended, 10.0)
+            last_ns = stamp_ns(self.odometry[-1].header.stamp)
+            # the last tick's brake_state too
+            assert graph.spin_until(
+                lambda: stamp_ns(self.brake_states[-1].header.stamp) >= last_ns, 10.0
+            )
             recording = recorder.finish() if recorder is not None else None
         finally:
             if recorder is not None:
                 recorder.kill()
-        epoch = stamp_ns(self.odometry[0].header.stamp)
-        times = [(stamp_ns(m.header.stamp) - epoch) * 1e-9 for m in self.brake_states]
-        positions = [tuple(m.position) for m in self.brake_states]
-        acting_s, acting = acting_brakes(times, positions)
-        keep = [0] + [k for k in range(1, len(acting)) if tuple(acting[k]) != tuple(acting[k - 1])]
-        brakes = BrakeSchedule(acting_s[keep], acting[keep, 0], acting[keep, 1])
         last = self.odometry[-1].pose.pose.position
-        return Flown(recording, brakes, (last.x, last.y, last.z), self._time_s(), len(times))
+        return Flown(
+            recording,
+            self._acting_brakes(),
+            (last.x, last.y, last.z),
+            self._time_s(),
+            len(self.brake_states),
+        )
+
+    def _acting_brakes(self) -> BrakeSchedule:
+        """The drop's brakes as they acted, in simulated seconds from deploy.
+
+        The ticks are those of either stream (a message lost on one is rarely lost on
+        both); a tick without its brake_state holds the brakes of the one before.
+        """
+        epoch = stamp_ns(self.odometry[0].header.stamp)
+        shown = {stamp_ns(m.header.stamp): tuple(m.position) for m in self.brake_states}
+        ticks = sorted(set(shown) | {stamp_ns(m.header.stamp) for m in self.odometry})
+        held, series = (0.0, 0.0), []
+        for tick in ticks:
+            held = shown.get(tick, held)
+            series.append(held)
+        times_s, values = acting_brakes([(t - epoch) * 1e-9 for t in ticks], series)
+        keep = [0] + [k for k in range(1, len(values)) if tuple(values[k]) != tuple(values[k - 1])]
+        return BrakeSchedule(times_s[keep], values[keep, 0], values[keep, 1])
