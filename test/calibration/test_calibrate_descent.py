@@ -56,6 +56,9 @@ SCHEDULE = list(FLIGHT_PLAN)
 GLIDE_S = 150.0
 #: Simulated seconds per wall second, and ticks per wall second: a tick each 0.1 s simulated.
 RATE = {'real_time_factor': 20.0, 'update_rate_hz': 200.0}
+#: The params file's drop, compared at its end only: at the largest factor (1.5 s of wall
+#: time; the state at a tick is the model's whatever the ticks' spacing, docs/node.md).
+FASTEST = {'real_time_factor': 100.0, 'update_rate_hz': 200.0}
 NOISE = {'sensor_noise': True, 'noise_seed': 3}
 #: The GNSS velocity noise per axis and sample (the node's default), m/s.
 VELOCITY_NOISE_MPS = 0.1
@@ -205,9 +208,9 @@ def test_the_params_file_is_a_node_parameters_file(fitted):
 def fitted_node(venv_bin, fitted, tmp_path_factory):
     """The installed node started on the written params file; the drop it flies.
 
-    The same schedule, commanded the same way; the brakes act at the ticks of this drop, a
-    few hundredths of a second from those of the recorded one, which is a few metres at
-    the end (heading kept 0.01 s longer in a turn of 0.25 rad/s, over 100 s at 10 m/s).
+    The same schedule, commanded the same way; the brakes act at the ticks of this drop,
+    tenths of a second from those of the recorded one (80 m apart at the end on one run):
+    so the drop is compared with the true canopy flown with its own brakes as they acted.
     """
     params = fitted[1]
     written = yaml.safe_load(params.read_text())['/**/parafoil_opening']['ros__parameters']
@@ -225,7 +228,7 @@ def fitted_node(venv_bin, fitted, tmp_path_factory):
         try:
             read_back = pilot.graph.get_parameters(f'{FITTED_NS}/parafoil_opening', *written)
             settings = DropSettings.from_values(written)
-            flown = pilot.fly(SCHEDULE, settings.inputs, GLIDE_S, **RATE)
+            flown = pilot.fly(SCHEDULE, settings.inputs, GLIDE_S, **FASTEST)
         finally:
             pilot.close()
     finally:
