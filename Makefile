@@ -43,8 +43,8 @@ $(STAMP): $(REQS_STAMP) $(SOURCES)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps \
 		--no-build-isolation --force-reinstall .
 	rm -rf build *.egg-info
-	$(BIN)/python -P -c 'from parafoil_sim.model.warm_up import warm_up; \
-		print(f"parafoil_sim: model compiled and cached in {warm_up():.1f} s")'  # once per install
+	$(BIN)/python -P -c 'from parafoil_sim.model.warm_up import warm_up, warm_up_fleet; \
+		print(f"parafoil_sim: model compiled and cached in {warm_up() + warm_up_fleet():.1f} s")'
 	touch $(STAMP)
 
 demo: $(STAMP)

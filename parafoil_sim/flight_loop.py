@@ -24,6 +24,11 @@ from .sensors.settings import TelemetrySettings
 from .sensors.telemetry import SensorReadings, Telemetry, TelemetrySample
 
 
+def not_finite(time_s: float) -> FloatingPointError:
+    """The refusal of a state that is not finite at ``time_s`` (a runner then ends the drop)."""
+    return FloatingPointError(f'the model state is not finite at t = {float(time_s):.6f} s')
+
+
 class FlightStep(NamedTuple):
     """One tick of a flight: the state, the instruments' truth, what the sensors report."""
 
@@ -83,9 +88,7 @@ class Flight:
         sample = self.plant.advance_to(t_s)
         state = (sample.velocity_mps, sample.path_angle_rad, sample.altitude_m)
         if not all(math.isfinite(x) for x in (*state, sample.opening_force_n)):
-            raise FloatingPointError(
-                f'the model state is not finite at t = {float(sample.time_s):.6f} s'
-            )
+            raise not_finite(sample.time_s)
         truth = self.telemetry.sample(sample)
         readings = self.telemetry.readings(truth, tick)
         return FlightStep(sample, truth, readings, phase_of(sample.stage, sample.landed))

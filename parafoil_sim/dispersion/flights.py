@@ -22,8 +22,10 @@ import numpy as np
 from ..cli import ConfigError
 from ..cli_studies import RunPlace, StudyRunner
 from ..flight_loop import Flight
+from ..guidance.batch import batch_of, BatchController, NavigationBatch
 from ..guidance.controller import load_controller_class, one_line
 from ..guidance.flight import fly_guided, navigation_settings
+from ..guidance.lockstep import fly_lockstep
 from ..model.geodesy import LocalTangentPlane
 from ..model.guided import GuidedInputs, WindProfile
 from ..model.guided_solver import solve_guided
@@ -214,8 +216,75 @@ def fly_draw(config: DispersionConfig, row: np.ndarray, noise_seed: int) -> tupl
     """
     drop = drop_of(config, row, noise_seed)
     guided = fly_with_controller(config, drop)
+    return draw_points(config, drop, guided.landing, guided.final.time_s)
+
+
+def draw_points(
+    config: DispersionConfig, drop: Drop, guided: Optional[LandingSummary], guided_end_s: float
+) -> tuple[float, ...]:
+    """The row of :func:`fly_draw` of a drop whose guided flight is flown: its twin flown now."""
     unguided = fly_unguided(config, drop)
-    return (*en_of_target(guided.landing), *en_of_target(unguided), guided.final.time_s)
+    return (*en_of_target(guided), *en_of_target(unguided), guided_end_s)
+
+
+class CheckedBatch:
+    """A controller class's batch whose failures are named: what it raised or returned."""
+
+    def __init__(self, spec: str, batch: BatchController) -> None:
+        self.spec = spec
+        self.batch = batch
+
+    def update_batch(self, readings: NavigationBatch) -> tuple[np.ndarray, np.ndarray]:
+        """The batch's brakes; :class:`ControllerError` if it raises or gives no brakes."""
+        try:
+            result = self.batch.update_batch(readings)
+        except Exception as error:  # the user's code: whatever it raises stops the study
+            raise ControllerError(
+                f'controller {self.spec}: update_batch() raised {one_line(error)}'
+            ) from None
+        try:
+            left, right = (np.asarray(side, dtype=float) for side in result)
+            if left.shape != right.shape or left.shape != (len(readings),):
+                raise ValueError
+        except (TypeError, ValueError):
+            raise ControllerError(
+                f'controller {self.spec}: update_batch() returned {reprlib.repr(result)}, not'
+                f' brakes (two arrays, left and right, of {len(readings)} numbers)'
+            ) from None
+        return left, right
+
+
+def fly_batch(config: DispersionConfig, drops: list[Drop], cls: type) -> Optional[list]:
+    """The guided flights of ``drops`` in lockstep, if ``cls`` offers ``batch``; else None.
+
+    Each :class:`~parafoil_sim.guidance.lockstep.LockstepResult` is the flight
+    :func:`fly_with_controller` gives the drop alone (:mod:`parafoil_sim.guidance.lockstep`).
+    :class:`ControllerError` as there, naming ``batch`` or ``update_batch``.
+    """
+    navigation = [navigation_settings(d.settings, d.inputs, config.descent_model) for d in drops]
+    try:
+        batch = batch_of(cls, navigation)
+    except Exception as error:  # the user's code
+        raise ControllerError(
+            f'controller {config.controller}: {cls.__name__}.batch(settings) raised'
+            f' {one_line(error)}'
+        ) from None
+    if batch is None:
+        return None
+    flights = [
+        Flight(d.inputs, d.settings, d.where, descent_model=config.descent_model) for d in drops
+    ]
+    try:
+        return fly_lockstep(
+            flights,
+            CheckedBatch(config.controller, batch),
+            control_rate_hz=config.control_rate_hz,
+            glide_duration_s=config.glide_duration_s,
+        )
+    except InputError as error:  # the command, as in fly_with_controller
+        raise ControllerError(
+            f'controller {config.controller}: its command was refused: {error}'
+        ) from None
 
 
 def fly_chunk(
@@ -227,11 +296,16 @@ def fly_chunk(
     """The draws ``rows`` with their ``noise_seeds`` flown (:func:`fly_draw`): (n, 5).
 
     One chunk of a study, wherever it runs (:class:`~parafoil_sim.cli_studies.StudyRunner`);
-    ``progress(1)`` after each draw when given.
+    ``progress(1)`` after each draw when given. When the controller's class offers ``batch``
+    (:func:`~parafoil_sim.guidance.batch.batch_of`) the chunk's guided flights are flown in
+    lockstep (:func:`fly_batch`), each then with its unguided twin; else one draw at a time.
     """
     out = np.empty((len(rows), 5))
-    for k, (row, noise_seed) in enumerate(zip(rows, noise_seeds, strict=True)):
-        out[k] = fly_draw(config, row, int(noise_seed))
+    drops = [drop_of(config, row, int(seed)) for row, seed in zip(rows, noise_seeds, strict=True)]
+    guided = fly_batch(config, drops, load_controller_class(config.controller)) if drops else None
+    for k, drop in enumerate(drops):
+        result = fly_with_controller(config, drop) if guided is None else guided[k]
+        out[k] = draw_points(config, drop, result.landing, result.final.time_s)
         if progress is not None:
             progress(1)
     return out

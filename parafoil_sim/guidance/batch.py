@@ -38,7 +38,9 @@ class NavigationBatch:
     Every array has one row per flight in :attr:`flights` (the indices of the flights, as
     given to ``batch``); ``magnetic_field_t`` is (n, 3), the others (n,). ``time_s`` is the
     tick's simulated time, the same for every flight in lockstep; ``phase`` the published
-    phase of each (:class:`~parafoil_sim.model.stepper.Phase` values).
+    phase of each (:class:`~parafoil_sim.model.stepper.Phase` values). ``state_time_s``, when
+    given, is each flight's own time (n,): the tick's but at a flight's last tick, its
+    touchdown or the end of its glide, as the one-flight loop reads it then.
     """
 
     time_s: float
@@ -52,14 +54,16 @@ class NavigationBatch:
     magnetic_field_t: np.ndarray
     static_pressure_pa: np.ndarray
     phase: np.ndarray
+    state_time_s: Optional[np.ndarray] = None
 
     def __len__(self) -> int:
         return len(self.flights)
 
     def inputs(self, row: int) -> NavigationInputs:
         """The one-flight readings of row ``row`` (not flight index: ``flights[row]``)."""
+        time_s = self.time_s if self.state_time_s is None else float(self.state_time_s[row])
         return NavigationInputs(
-            time_s=self.time_s,
+            time_s=time_s,
             latitude_deg=float(self.latitude_deg[row]),
             longitude_deg=float(self.longitude_deg[row]),
             altitude_m=float(self.altitude_m[row]),

@@ -31,13 +31,18 @@ def temperature_k(altitude_m):
     return np.where(h < TROPOPAUSE_M, T0_K - LAPSE_KPM * h, T_TROPOPAUSE_K)
 
 
+def pressure_at_pa(altitude_m):
+    """Static pressure, Pa, at one altitude (float): :func:`pressure_pa`'s law, compiled too."""
+    if altitude_m < TROPOPAUSE_M:
+        ratio = max(T0_K - LAPSE_KPM * altitude_m, 1.0) / T0_K
+        return P0_PA * ratio**_EXPONENT
+    return P_TROPOPAUSE_PA * math.exp(-(altitude_m - TROPOPAUSE_M) / _SCALE_HEIGHT_M)
+
+
 def pressure_pa(altitude_m):
     """Static pressure, Pa, at ``altitude_m`` (float in, float out; array in, array out)."""
     if isinstance(altitude_m, float | int):  # the node's path: numpy costs 20 us per call
-        if altitude_m < TROPOPAUSE_M:
-            ratio = max(T0_K - LAPSE_KPM * altitude_m, 1.0) / T0_K
-            return P0_PA * ratio**_EXPONENT
-        return P_TROPOPAUSE_PA * math.exp(-(altitude_m - TROPOPAUSE_M) / _SCALE_HEIGHT_M)
+        return pressure_at_pa(altitude_m)
     h = np.asarray(altitude_m, dtype=float)
     troposphere = P0_PA * (np.maximum(T0_K - LAPSE_KPM * h, 1.0) / T0_K) ** _EXPONENT
     stratosphere = P_TROPOPAUSE_PA * np.exp(-(h - TROPOPAUSE_M) / _SCALE_HEIGHT_M)

@@ -23,7 +23,7 @@ from pathlib import Path
 import sys
 import types
 
-from . import atmosphere, dynamics, guided, input_specs, kernels, rigid_body
+from . import atmosphere, dynamics, fleet, guided, input_specs, kernels, kinematics, rigid_body
 
 
 def _import_numba():
@@ -55,6 +55,7 @@ def cache_dir() -> Path:
     ``~/.cache/parafoil_sim``.
     """
     sources = (atmosphere, input_specs, dynamics, guided, kernels, rigid_body)
+    sources += (kinematics, fleet)
     sources += (sys.modules[__name__],)
     digest = hashlib.sha256(b''.join(Path(m.__file__).read_bytes() for m in sources))
     name = f'numba-{digest.hexdigest()[:16]}'
@@ -110,17 +111,21 @@ def build(overrides=None, cache=True, python=False) -> Engine:
     finally:
         if cache and not python:
             numba.config.CACHE_DIR = previous
+    # what the fleet's kernels take a sequence of per-drop constants as (:mod:`.fleet`)
+    compiled['sequence'] = list if python else _typed_list
     return Engine(**compiled)
 
 
 def _compile_all(compiled, overrides, jit, prange) -> None:
     # module, the functions it compiles, those run in parallel, those inlined into callers
     for module, names, parallel, inlined in (
-        (atmosphere, ('density_at_kgpm3', 'density_near_kgpm3'), (), ()),
+        (atmosphere, ('density_at_kgpm3', 'density_near_kgpm3', 'pressure_at_pa'), (), ()),
         (dynamics, dynamics.COMPILED, (), dynamics.INLINED),
         (guided, guided.COMPILED, (), ()),
         (kernels, kernels.COMPILED, kernels.PARALLEL, ()),
         (rigid_body, rigid_body.COMPILED, (), ()),
+        (kinematics, kinematics.COMPILED, (), ()),
+        (fleet, fleet.COMPILED, (), ()),
     ):
         namespace = dict(vars(module))
         namespace.update(compiled)
@@ -132,6 +137,13 @@ def _compile_all(compiled, overrides, jit, prange) -> None:
                 clone, parallel=name in parallel, inline=name in inlined
             )
     compiled.update(_specialised(compiled, overrides, jit, prange))
+
+
+def _typed_list(items):
+    """A numba typed list of ``items`` (the per-drop constants the fleet's kernels take)."""
+    from numba.typed import List
+
+    return List(items)
 
 
 def _specialised(compiled, overrides, jit, prange) -> dict:
@@ -175,5 +187,8 @@ def plain_python() -> Engine:
     functions.update({name: getattr(guided, name) for name in guided.COMPILED})
     functions.update({name: getattr(kernels, name) for name in kernels.COMPILED})
     functions.update({name: getattr(rigid_body, name) for name in rigid_body.COMPILED})
+    functions.update({name: getattr(kinematics, name) for name in kinematics.COMPILED})
+    functions.update({name: getattr(fleet, name) for name in fleet.COMPILED})
+    functions['sequence'] = list
     functions.update(_specialised(functions, {}, lambda function, parallel=False: function, range))
     return Engine(**functions)

@@ -29,19 +29,22 @@ class LocalTangentPlane:
         object.__setattr__(self, '_meridian_m', WGS84_A_M * (1.0 - WGS84_E2) / w**1.5)
         object.__setattr__(self, '_prime_m', WGS84_A_M / math.sqrt(w))
         object.__setattr__(self, '_cos_lat', math.cos(math.radians(self.latitude_deg)))
+        constants = (self.latitude_deg, self.longitude_deg, self._meridian_m, self._prime_m)
+        object.__setattr__(self, '_constants', (*constants, self._cos_lat))
 
     @property
     def radii_m(self) -> tuple[float, float]:
         """Meridian and prime-vertical radii of curvature at the origin, m."""
         return self._meridian_m, self._prime_m
 
+    @property
+    def constants(self) -> tuple[float, float, float, float, float]:
+        """What :func:`geodetic_deg` takes of the plane: origin, radii, cos(latitude)."""
+        return self._constants
+
     def geodetic_deg(self, east_m: float, north_m: float, altitude_m: float):
         """Latitude and longitude, deg, of a point ``east_m``, ``north_m`` from the origin."""
-        lat = self.latitude_deg + math.degrees(north_m / (self._meridian_m + altitude_m))
-        lon = self.longitude_deg + math.degrees(
-            east_m / ((self._prime_m + altitude_m) * self._cos_lat)
-        )
-        return lat, lon
+        return geodetic_deg(*self._constants, east_m, north_m, altitude_m)
 
     def en_m(self, latitude_deg: float, longitude_deg: float, altitude_m: float):
         """East and north of a geodetic point from the origin, m (geodetic_deg inverted)."""
@@ -50,3 +53,20 @@ class LocalTangentPlane:
             (self._prime_m + altitude_m) * self._cos_lat
         )
         return east, north
+
+
+#: Degrees per radian: x * DEG_PER_RAD is math.degrees(x) to the bit, and takes arrays too.
+DEG_PER_RAD = 180.0 / math.pi
+
+
+def geodetic_deg(latitude_deg, longitude_deg, meridian_m, prime_m, cos_lat, east_m, north_m,
+                 altitude_m):  # fmt: skip
+    """Latitude and longitude, deg, of ``east_m``, ``north_m`` from an origin (floats or arrays).
+
+    The origin's ``latitude_deg``, ``longitude_deg``, its radii of curvature and the cosine
+    of its latitude (:attr:`LocalTangentPlane.constants`): so that many planes (one a drop)
+    take one call of arrays.
+    """
+    lat = latitude_deg + DEG_PER_RAD * (north_m / (meridian_m + altitude_m))
+    lon = longitude_deg + DEG_PER_RAD * (east_m / ((prime_m + altitude_m) * cos_lat))
+    return lat, lon

@@ -71,6 +71,20 @@ class GuidedStepper(FixedStepper):
         """The state ``(v, theta, psi, h, E, N, phi, s)``."""
         return self._y
 
+    @property
+    def guided_constants(self):
+        """The drop's :class:`.guided.GuidedConstants` (what the equations take of its air)."""
+        return self._g
+
+    def restore(self, t_s: float, state: tuple, landed: bool) -> None:
+        """Take the state ``(v, theta, psi, h, E, N, phi, s)`` at ``t_s`` back, flown elsewhere.
+
+        The lockstep loop (:mod:`parafoil_sim.guidance.lockstep`) flies the glide of many
+        drops with this stepper's kernel (:func:`.kernels.guided_advance`) and hands the last
+        state back, for the sample and the landing.
+        """
+        self._t, self._y, self._landed = float(t_s), tuple(float(x) for x in state), bool(landed)
+
     def set_command(self, left: float, right: float) -> None:
         """Hold the brake command ``(left, right)``, each in [0, 1], from the current time."""
         self.command = checked_command(left, right)

@@ -54,7 +54,6 @@ from .guided import (
     wind_layer,
 )
 from .parameters import OpeningInputs
-from .stepper import DropSample
 
 Vector = tuple[float, float, float]
 
@@ -140,8 +139,11 @@ class PointMassKinematics:
         north = downrange_m * self._cos_psi + g.wind_north_mps * time_s
         return east, north
 
-    def guided_sample(self, state: DropSample) -> GuidedSample:
+    def guided_sample(self, state) -> GuidedSample:
         """A vertical-plane state (the opening's solver and stepper) as a guided one.
+
+        ``state`` a :class:`.stepper.DropSample` (not imported: the stepper imports the
+        compiled engine, which compiles this module).
 
         Heading ``track_heading_deg``, no bank, no brakes, the ground position the air track
         plus the constant wind's drift.
@@ -189,7 +191,7 @@ class PointMassKinematics:
         rate_y = dtheta * cos_f - dpsi * cos_t * sin_f
         rate_z = -dtheta * sin_f - dpsi * cos_t * cos_f
         w_e, w_n, _, _ = wind_at(float(h), layer, g)
-        ground = (v * cos_t * sin_p + w_e, v * cos_t * cos_p + w_n, -v * sin_t)
+        ground = ground_velocity_enu_mps(v, sin_t, cos_t, sin_p, cos_p, w_e, w_n)
         axes = body_axes(psi, theta, phi)
         wind = (w_e, w_n, 0.0)  # in parafoil: the airspeed along x plus the wind's components
         ground_body = (v + dot(axes[0], wind), dot(axes[1], wind), dot(axes[2], wind))
@@ -250,10 +252,31 @@ def body_axes(heading_rad: float, path_angle_rad: float, bank_rad: float) -> tup
     x = (cos_t * sin_p, cos_t * cos_p, -sin_t)
     up_normal = (sin_t * sin_p, sin_t * cos_p, cos_t)
     right = (cos_p, -sin_p, 0.0)
-    z = tuple(cos_f * up_normal[i] + sin_f * right[i] for i in range(3))
-    right_wing = tuple(-sin_f * up_normal[i] + cos_f * right[i] for i in range(3))
-    y = tuple(-component for component in right_wing)
+    z = (
+        cos_f * up_normal[0] + sin_f * right[0],
+        cos_f * up_normal[1] + sin_f * right[1],
+        cos_f * up_normal[2] + sin_f * right[2],
+    )
+    # y = z cross x: minus the right wing, -sin(phi) up_normal + cos(phi) right
+    y = (
+        -(-sin_f * up_normal[0] + cos_f * right[0]),
+        -(-sin_f * up_normal[1] + cos_f * right[1]),
+        -(-sin_f * up_normal[2] + cos_f * right[2]),
+    )
     return x, y, z
+
+
+def ground_velocity_enu_mps(v, sin_theta, cos_theta, sin_psi, cos_psi, wind_east, wind_north):
+    """The point mass's velocity over ground in ``map``: its air velocity plus the wind, m/s.
+
+    ``v`` along the heading psi and the path angle theta (given by their sines and cosines),
+    the wind ``(w_E, w_N)`` at the altitude (the module's docstring, "Ground velocity").
+    """
+    return (
+        v * cos_theta * sin_psi + wind_east,
+        v * cos_theta * cos_psi + wind_north,
+        -v * sin_theta,
+    )
 
 
 def dot(a, b) -> float:
@@ -264,3 +287,8 @@ def dot(a, b) -> float:
 def in_body(axes: tuple, vector_enu: tuple) -> Vector:
     """An ENU vector's components along the ``parafoil`` axes (:func:`body_axes`)."""
     return (dot(axes[0], vector_enu), dot(axes[1], vector_enu), dot(axes[2], vector_enu))
+
+
+#: The functions :mod:`.compiled` compiles (after :mod:`.rigid_body`'s), in calling order:
+#: the truth the lockstep loop reads of many drops (:mod:`.fleet`) is this module's.
+COMPILED = ('dot', 'in_body', 'body_axes', 'ground_velocity_enu_mps')

@@ -497,6 +497,36 @@ def rigid_truth(y, c, g, left, right):
     return out
 
 
+#: The first index of the load's offset and of its ground velocity in the truth.
+LOAD_OFFSET_AT = TRUTH_LOAD_OFFSET.start
+LOAD_GROUND_VELOCITY_AT = TRUTH_LOAD_GROUND_VELOCITY.start
+
+
+def load_position_enu_m(y, truth):
+    """The load W's east, north and altitude, m: O's (state ``y``) plus W's offset (``truth``)."""
+    at = LOAD_OFFSET_AT
+    return y[1] + truth[at + 1], y[0] + truth[at], y[2] - truth[at + 2]
+
+
+def load_ground_velocity_enu_mps(truth):
+    """The load W's velocity over ground in ``map`` (east, north, up), m/s, from the truth."""
+    at = LOAD_GROUND_VELOCITY_AT
+    return truth[at + 1], truth[at], -truth[at + 2]
+
+
+def map_axes(rot):
+    """The ``parafoil`` axes (FLU) as ``map`` (ENU) unit vectors, from the body-to-NED ``R``.
+
+    The columns of R are the body's FRD axes in NED: x as it is, y and z reversed (FLU), each
+    written east, north, up.
+    """
+    return (
+        (rot[3], rot[0], -rot[6]),
+        (-rot[4], -rot[1], rot[7]),
+        (-rot[5], -rot[2], rot[8]),
+    )
+
+
 #: The functions :mod:`.compiled` compiles (after :mod:`.guided`'s), in calling order.
 COMPILED = (
     'rotation',
@@ -511,4 +541,7 @@ COMPILED = (
     'rigid_step_to_ground',
     'rigid_advance',
     'rigid_truth',
+    'load_position_enu_m',
+    'load_ground_velocity_enu_mps',
+    'map_axes',
 )

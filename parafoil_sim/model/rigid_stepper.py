@@ -31,6 +31,9 @@ from .rigid_body import (
     BODY_RATES,
     DISTANCE,
     euler_angles,
+    load_ground_velocity_enu_mps,
+    load_position_enu_m,
+    map_axes,
     RigidConstants,
     rotation,
     STATE_SIZE,
@@ -38,8 +41,6 @@ from .rigid_body import (
     TRUTH_BETA,
     TRUTH_DRAG,
     TRUTH_LIFT,
-    TRUTH_LOAD_GROUND_VELOCITY,
-    TRUTH_LOAD_OFFSET,
     TRUTH_RISER_FORCE,
     TRUTH_SLOPES,
     TRUTH_SPECIFIC_FORCE,
@@ -120,19 +121,6 @@ def start_state(sample: GuidedSample) -> np.ndarray:
     return y
 
 
-def map_axes(rot) -> tuple:
-    """The ``parafoil`` axes (FLU) as ``map`` (ENU) unit vectors, from the body-to-NED ``R``.
-
-    The columns of R are the body's FRD axes in NED: x as it is, y and z reversed (FLU), each
-    written east, north, up.
-    """
-    return (
-        (rot[3], rot[0], -rot[6]),
-        (-rot[4], -rot[1], rot[7]),
-        (-rot[5], -rot[2], rot[8]),
-    )
-
-
 def map_orientation_xyzw(attitude) -> tuple[float, float, float, float]:
     """Quaternion ``(x, y, z, w)`` of ``parafoil`` in ``map``, from the state's quaternion.
 
@@ -172,9 +160,9 @@ class RigidBodyKinematics:
         rot = state.rotation
         phi, _, psi = euler_angles(rot)
         p, q, r = state.body_rates_radps
-        offset, ground = k[TRUTH_LOAD_OFFSET], k[TRUTH_LOAD_GROUND_VELOCITY]
         axes = map_axes(rot)
-        ground_enu = (ground[1], ground[0], -ground[2])
+        east, north, h = load_position_enu_m(y, k)
+        ground_enu = load_ground_velocity_enu_mps(k)
         centre_enu = (k[1], k[0], k[2])  # the slopes of O's north, east and h: over ground
         return Kinematics(
             state.time_s,
@@ -182,9 +170,9 @@ class RigidBodyKinematics:
             k[TRUTH_LIFT],
             flu(k[TRUTH_SPECIFIC_FORCE]),
             (p, -q, -r),
-            y[1] + offset[1],
-            y[0] + offset[0],
-            y[2] - offset[2],
+            east,
+            north,
+            h,
             in_body(axes, ground_enu),
             ground_enu,
             math.degrees(psi) % 360.0,
@@ -254,6 +242,17 @@ class RigidBodyStepper:
     def state(self) -> Optional[np.ndarray]:
         """The body's state (14 components), None before full opening."""
         return None if self._y is None else self._y.copy()
+
+    def restore(self, t_s: float, state: np.ndarray, landed: bool) -> None:
+        """Take the body's state (14 components) at ``t_s`` back, flown elsewhere.
+
+        The lockstep loop (:mod:`parafoil_sim.guidance.lockstep`) flies the bodies of many
+        drops with this stepper's kernel (:func:`.rigid_body.rigid_advance`) once each has
+        started (:attr:`state` not None) and hands the last state back.
+        """
+        if self._y is None:
+            raise ValueError('the body has not started: nothing to restore')
+        self._t, self._y, self._landed = float(t_s), np.array(state, dtype=float), bool(landed)
 
     def set_command(self, left: float, right: float) -> None:
         """Hold the brake command ``(left, right)``, each in [0, 1], from the current time."""

@@ -11,6 +11,7 @@ from typing import Optional
 
 import numpy as np
 
+from . import compiled, fleet
 from .batch import drop_outputs, PAPER_STUDY_INPUTS, peak_forces
 from .compiled import Engine
 from .guided import BrakeSchedule, GuidedInputs, WindProfile
@@ -20,7 +21,7 @@ from .parameters import OpeningInputs
 from .rigid_stepper import RigidBodyStepper
 from .solver import simulate_drop
 from .solver_outputs import solver_outputs
-from .stepper import OpeningStepper
+from .stepper import GLIDE_STEP_S, OpeningStepper
 
 
 def warm_up_batch(engine: Optional[Engine] = None) -> None:
@@ -100,3 +101,31 @@ def warm_up_rigid_body(engine: Optional[Engine] = None) -> None:
     stepper.set_command(0.2, 0.4)
     stepper.advance_to(inputs.t_f2_s + 0.1)
     stepper.kinematics.at(stepper.sample())
+
+
+def warm_up_fleet(engine: Optional[Engine] = None) -> float:
+    """Load (or compile) the lockstep loop's kernels (:mod:`.fleet`); seconds taken.
+
+    One glide tick of each plant. Only the study tools' lockstep loop calls them (not the
+    node: :func:`warm_up` leaves them out), so ``make venv`` warms them up apart.
+    """
+    start = time.perf_counter()
+    engine = compiled.engine() if engine is None else engine
+    inputs = OpeningInputs()
+    where = GuidedInputs(wind_profile=WindProfile((0.0, 600.0), (1.0, 2.0), (0.0, 1.0)))
+    point_mass = GuidedStepper(inputs, where, engine=engine)
+    rigid = RigidBodyStepper(inputs, where, engine=engine)
+    for plant, c, kernel in (
+        (point_mass, point_mass.kinematics.constants, engine.point_mass_ticks),
+        (rigid, rigid.constants, engine.rigid_ticks),
+    ):
+        plant.advance_to(inputs.t_f2_s + 0.1)
+        out = np.empty((1, fleet.TRUTH_COLUMNS))
+        kernel(
+            np.zeros(1, dtype=np.int64), np.array([plant.time_s]),
+            np.array([plant.state], dtype=float), np.zeros(1, dtype=bool),
+            np.array([plant.time_s + 0.1]), GLIDE_STEP_S, engine.sequence([c]),
+            engine.sequence([plant.guided_constants]), np.zeros(1), np.zeros(1), np.ones((1, 3)),
+            out,
+        )  # fmt: skip
+    return time.perf_counter() - start

@@ -11,6 +11,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+#: Where each instrument's noise lies among a tick's sixteen numbers (:class:`SensorNoise`):
+#: accelerometer 0 to 2, gyro 3 to 5, then these.
+PRESSURE, EAST, NORTH, UP = 6, 7, 8, 9
+VELOCITY_EAST, VELOCITY_NORTH, VELOCITY_UP = 10, 11, 12
+FIELD_X, FIELD_Y, FIELD_Z = 13, 14, 15
+
 
 @dataclass(frozen=True)
 class NoiseSigmas:
@@ -37,6 +43,24 @@ class NoiseDraw:
     up_m: float
     velocity_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
     magnetic_field_ut: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    @classmethod
+    def of(cls, n) -> 'NoiseDraw':
+        """The draw of a tick's sixteen scaled numbers ``n``.
+
+        ``n`` a list, or sixteen rows of arrays: many drops' draws at once, each field then an
+        array.
+        """
+        return cls(
+            accel_mps2=(n[0], n[1], n[2]),
+            gyro_radps=(n[3], n[4], n[5]),
+            pressure_pa=n[PRESSURE],
+            east_m=n[EAST],
+            north_m=n[NORTH],
+            up_m=n[UP],
+            velocity_mps=(n[VELOCITY_EAST], n[VELOCITY_NORTH], n[VELOCITY_UP]),
+            magnetic_field_ut=(n[FIELD_X], n[FIELD_Y], n[FIELD_Z]),
+        )
 
 
 class SensorNoise:
@@ -80,16 +104,11 @@ class SensorNoise:
         self._bits.state = self._state
         return self._generator.standard_normal(self.COUNT)
 
+    @property
+    def scale(self) -> np.ndarray:
+        """The sixteen standard deviations, in the order of the numbers (a copy)."""
+        return self._scale.copy()
+
     def draw(self, tick_index: int) -> NoiseDraw:
         """The scaled noise of one tick."""
-        n = (self.standard_normals(tick_index) * self._scale).tolist()
-        return NoiseDraw(
-            accel_mps2=(n[0], n[1], n[2]),
-            gyro_radps=(n[3], n[4], n[5]),
-            pressure_pa=n[6],
-            east_m=n[7],
-            north_m=n[8],
-            up_m=n[9],
-            velocity_mps=(n[10], n[11], n[12]),
-            magnetic_field_ut=(n[13], n[14], n[15]),
-        )
+        return NoiseDraw.of((self.standard_normals(tick_index) * self._scale).tolist())

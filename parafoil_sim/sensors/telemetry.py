@@ -39,7 +39,7 @@ Magnetometer
 
 from dataclasses import dataclass
 import math
-from typing import Optional
+from typing import Callable, Optional
 
 from ..model.atmosphere import pressure_pa
 from ..model.dynamics import snatch_tension_n, SnatchConstants
@@ -217,6 +217,21 @@ class Telemetry:
         """True when the sensor topics carry noise."""
         return self._noise is not None
 
+    @property
+    def sensor_noise(self) -> Optional[SensorNoise]:
+        """The drop's noise generator (None when sensor_noise is off)."""
+        return self._noise
+
+    @property
+    def plane(self) -> LocalTangentPlane:
+        """The local plane about the deploy point that places the fix."""
+        return self._plane
+
+    @property
+    def field_enu_ut(self) -> tuple[float, float, float]:
+        """The local field the magnetometer reads, in ``map``, uT."""
+        return self._field_enu_ut
+
     def sample(self, state) -> TelemetrySample:
         """The telemetry truth at one state of the plant (a guided or vertical-plane sample)."""
         k = self.kinematics.at(state)
@@ -299,19 +314,55 @@ class Telemetry:
                 truth.magnetic_field_ut,
             )
         a, g = noise.accel_mps2, noise.gyro_radps
-        lat, lon = self.geodetic_deg(
-            truth.east_m + noise.east_m, truth.north_m + noise.north_m, truth.altitude_m
+        lat, lon, altitude, pressure, velocity, field = navigation_readings(
+            self.geodetic_deg,
+            truth.east_m,
+            truth.north_m,
+            truth.altitude_m,
+            truth.static_pressure_pa,
+            truth.ground_velocity_enu_mps,
+            truth.magnetic_field_ut,
+            noise,
         )
         return SensorReadings(
             (fx + a[0], fy + a[1], fz + a[2]),
             (rates[0] + g[0], rates[1] + g[1], rates[2] + g[2]),
-            truth.static_pressure_pa + noise.pressure_pa,
+            pressure,
             lat,
             lon,
-            truth.altitude_m + noise.up_m,
-            _add(truth.ground_velocity_enu_mps, noise.velocity_mps),
-            _add(truth.magnetic_field_ut, noise.magnetic_field_ut),
+            altitude,
+            velocity,
+            field,
         )
+
+
+def navigation_readings(
+    geodetic_deg: Callable,
+    east_m,
+    north_m,
+    altitude_m,
+    static_pressure_pa,
+    velocity_enu_mps: tuple,
+    magnetic_field_ut: tuple,
+    noise: NoiseDraw,
+) -> tuple:
+    """What the GNSS, barometer and magnetometer report: the truth plus the tick's noise.
+
+    ``(latitude, longitude, altitude, static pressure, velocity ENU, field)``: the fix is the
+    truth's east and north plus their noise placed by ``geodetic_deg`` (the telemetry's
+    local plane), the others the truth plus their noise. Floats for one drop
+    (:meth:`Telemetry.readings`), or arrays of many drops and their draws
+    (:meth:`.noise.NoiseDraw.of`): the lockstep loop's.
+    """
+    lat, lon = geodetic_deg(east_m + noise.east_m, north_m + noise.north_m, altitude_m)
+    return (
+        lat,
+        lon,
+        altitude_m + noise.up_m,
+        static_pressure_pa + noise.pressure_pa,
+        _add(velocity_enu_mps, noise.velocity_mps),
+        _add(magnetic_field_ut, noise.magnetic_field_ut),
+    )
 
 
 def _add(a, b) -> tuple[float, float, float]:
