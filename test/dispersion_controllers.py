@@ -1,5 +1,16 @@
-"""A user's controller for test_landing_dispersion, named ``dispersion_controllers:FullLeft``."""
+"""Users' controllers for the dispersion tests, named ``dispersion_controllers:FullLeft`` etc.
 
+``FullLeft`` flies one drop at a time; ``BatchedHoming`` and the failing ``Batch*`` offer
+``batch``, so ``landing_dispersion`` flies them on its lockstep fast path.
+"""
+
+import math
+import types
+
+import numpy as np
+
+from parafoil_sim.guidance.batch import OneAtATime
+from parafoil_sim.guidance.controller import HomingController
 from parafoil_sim.guidance.homing import BrakeCommand
 
 
@@ -11,3 +22,47 @@ class FullLeft:
 
     def update(self, readings) -> BrakeCommand:
         return BrakeCommand(1.0, 0.0)
+
+
+class BatchedHoming(HomingController):
+    """The reference controller offering ``batch``: the one-flight controllers in lockstep.
+
+    ``landing_dispersion`` flies it on the fast path (the lockstep loop), which must land each
+    draw where the reference controller lands it one flight at a time.
+    """
+
+    @classmethod
+    def batch(cls, settings):
+        return OneAtATime([HomingController(s) for s in settings])
+
+
+class _Held:
+    def __init__(self, left: float, right: float) -> None:
+        self.left, self.right = left, right
+
+    def update_batch(self, readings):
+        return np.full(len(readings), self.left), np.full(len(readings), self.right)
+
+
+class BatchOutOfRange(BatchedHoming):
+    """A batch whose left brake is 1.5: the lockstep loop refuses it."""
+
+    @classmethod
+    def batch(cls, settings):
+        return _Held(1.5, 0.0)
+
+
+class BatchNaN(BatchedHoming):
+    """A batch whose right brake is NaN."""
+
+    @classmethod
+    def batch(cls, settings):
+        return _Held(0.0, math.nan)
+
+
+class BatchReturnsNone(BatchedHoming):
+    """A batch whose update_batch returns None: not brakes."""
+
+    @classmethod
+    def batch(cls, settings):
+        return types.SimpleNamespace(update_batch=lambda readings: None)
