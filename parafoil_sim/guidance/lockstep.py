@@ -222,10 +222,11 @@ def fly_lockstep(
             checked_command(float(left[row]), float(right[row]))  # raises, naming the side
         ticks[active] += 1
         for cls, glide in glides.items():
-            held = gliding & kind[cls][active]
-            rows = active[held]
-            glide.left[rows], glide.right[rows] = left[held], right[held]
+            rows = active[gliding & kind[cls][active]]
             flying[rows] = ~glide.landed[rows] & (glide.t[rows] < end_s[rows])
+            # the brakes held to the next tick; a drop that ends keeps those of its last step
+            held = gliding & kind[cls][active] & flying[active]
+            glide.left[active[held]], glide.right[active[held]] = left[held], right[held]
         for row in np.flatnonzero(~gliding):
             i = active[row]
             plant = flights[i].plant
@@ -241,6 +242,7 @@ def fly_lockstep(
         sample = last[i]
         if in_glide[i]:
             glide = glides[type(f.plant)]
+            f.plant.set_command(glide.left[i], glide.right[i])  # those of its last step
             f.plant.restore(glide.t[i], glide.y[i], glide.landed[i])
             sample = f.plant.sample()
         landing = f.landing(sample) if sample.landed else None

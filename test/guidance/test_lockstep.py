@@ -5,10 +5,11 @@ model/fleet.py, their readings by the telemetry's own functions); with the one-f
 controllers in it (``OneAtATime``) each drop must be the flight ``fly_guided`` flies alone:
 the same landing (the docs promise 0.5 m; the same tick times, steps and noise give the same
 bits here), the same final time and tick count. The draws are the default
-``landing_dispersion`` study's (noise on), with a reefed drop, one that lands during its
-opening and one just after. Then: a batch's results do not depend on which drops share it,
-and a bad command of a batch is refused by ``landing_dispersion`` in one line, nothing
-written.
+``landing_dispersion`` study's (noise on; released at 250 m, not 1000, for the suite's
+time), with a reefed drop, one that lands during its opening and one just after. Then: a
+batch's results do not depend on which drops share it, a glide ends at its own t_f2 plus
+the glide's duration, and a bad command of a batch is refused by ``landing_dispersion`` in
+one line, nothing written.
 """
 
 from dataclasses import replace
@@ -29,6 +30,8 @@ from parafoil_sim.guidance.lockstep import fly_lockstep
 #: The landing the lockstep loop promises against the one-flight loop, m (docs/dispersion.md).
 LANDING_TOLERANCE_M = 0.5
 DRAWS = {'point_mass': 5, 'rigid_body': 3}
+#: The draws released this high (the study's 1000 m: the same flights, four times longer).
+RELEASE_M = 250.0
 
 
 def drops_of(descent_model: str) -> tuple:
@@ -39,6 +42,7 @@ def drops_of(descent_model: str) -> tuple:
     draws = config.sample(rng, count)
     seeds = rng.integers(0, NOISE_SEED_END, size=count)
     drops = [drop_of(config, row, int(seed)) for row, seed in zip(draws, seeds, strict=True)]
+    drops = [replace(d, inputs=d.inputs.replace(deploy_altitude_m=RELEASE_M)) for d in drops]
     reefed = drops[0].inputs.replace(reefing_drag_area_ratio=0.15, reefing_duration_s=1.5)
     low = drops[1].inputs.replace(deploy_altitude_m=4.0)  # lands in its opening
     short = drops[1].inputs.replace(deploy_altitude_m=12.0)  # lands a second after it
@@ -53,30 +57,35 @@ def one_flight_controllers(config, drops) -> list:
     ]
 
 
-def lockstep(config, drops) -> list:
+def lockstep(config, drops, glide_duration_s=None) -> list:
     flights = [Flight(d.inputs, d.settings, d.where, descent_model=config.descent_model)
                for d in drops]  # fmt: skip
     controller = OneAtATime(one_flight_controllers(config, drops))
-    return fly_lockstep(flights, controller, config.control_rate_hz, config.glide_duration_s)
+    glide_s = config.glide_duration_s if glide_duration_s is None else glide_duration_s
+    return fly_lockstep(flights, controller, config.control_rate_hz, glide_s)
+
+
+def alone(config, drops, glide_duration_s=None) -> list:
+    glide_s = config.glide_duration_s if glide_duration_s is None else glide_duration_s
+    return [
+        fly_guided(d.inputs, c, d.where, d.settings, config.control_rate_hz, glide_s,
+                   config.descent_model)
+        for d, c in zip(drops, one_flight_controllers(config, drops), strict=True)
+    ]  # fmt: skip
 
 
 @pytest.fixture(scope='module', params=sorted(DRAWS))
 def flown(request):
     """Each drop flown alone by fly_guided and all together in lockstep."""
     config, drops = drops_of(request.param)
-    alone = [
-        fly_guided(d.inputs, c, d.where, d.settings, config.control_rate_hz,
-                   config.glide_duration_s, config.descent_model)
-        for d, c in zip(drops, one_flight_controllers(config, drops), strict=True)
-    ]  # fmt: skip
-    return config, drops, alone, lockstep(config, drops)
+    return config, drops, alone(config, drops), lockstep(config, drops)
 
 
 def test_each_drop_lands_where_it_lands_alone(flown):
-    config, drops, alone, together = flown
+    config, drops, one_by_one, together = flown
     assert len(together) == len(drops)
     differences = []
-    for one, many in zip(alone, together, strict=True):
+    for one, many in zip(one_by_one, together, strict=True):
         assert many.final.time_s == one.final.time_s
         assert many.control_ticks == one.control_ticks
         assert (many.landing is None) == (one.landing is None)
@@ -91,8 +100,8 @@ def test_each_drop_lands_where_it_lands_alone(flown):
 
 
 def test_the_drops_include_a_reefed_one_and_landings_in_and_after_the_opening(flown):
-    config, drops, alone, _ = flown
-    reefed, low, short = alone[-3:]
+    config, drops, one_by_one, _ = flown
+    reefed, low, short = one_by_one[-3:]
     assert drops[-3].inputs.reefing_drag_area_ratio > 0.0 and reefed.landing is not None
     assert low.landing is not None and low.final.time_s < drops[-2].inputs.t_f2_s
     t_f2 = drops[-1].inputs.t_f2_s
@@ -105,6 +114,15 @@ def test_a_drop_flies_the_same_whichever_drops_share_its_batch(flown):
     split = lockstep(config, drops[:1]) + lockstep(config, drops[1:3])
     for a, b in zip(split, together[:3], strict=True):
         assert a.final == b.final and a.landing == b.landing
+
+
+def test_a_glide_ends_at_its_own_full_opening_plus_the_glide_duration(flown):
+    """Cut short, the flights end in the air, each at its t_f2 + 3 s: the same states."""
+    config, drops, _, _ = flown
+    some = [drops[0], drops[-3]]  # the reefed one's t_f2 is known only at its disreef
+    for one, many in zip(alone(config, some, 3.0), lockstep(config, some, 3.0), strict=True):
+        assert one.landing is None and many.landing is None
+        assert many.final == one.final and many.control_ticks == one.control_ticks
 
 
 # ------------------------------------------------------------------------ refusals
