@@ -192,10 +192,16 @@ def main() -> int:
               for name in runs}  # fmt: skip
     results = runs['lockstep, OneAtATime(HomingController)']()
     ticks = sum(r.control_ticks for r in results)
+    singles = runs['one-flight loop (fly_guided)']()
+    east = np.array([r.landing.east_m for r in results[: len(slow)]])
+    north = np.array([r.landing.north_m for r in results[: len(slow)]])
+    moved = np.hypot(east - [r.landing.east_m for r in singles],
+                     north - [r.landing.north_m for r in singles]).max()  # fmt: skip
     times = time_interleaved(runs, args.rounds)
     rate = {name: counts[name] / statistics.median(t) for name, t in times.items()}
     print(f'{config.descent_model}: {len(drops)} draws ({ticks} flight-ticks) in lockstep,'
-          f' {len(slow)} one at a time; medians of {args.rounds} rounds')  # fmt: skip
+          f' {len(slow)} one at a time; medians of {args.rounds} rounds; the lockstep'
+          f" landings within {moved:.3g} m of the one-flight loop's")  # fmt: skip
     for name, t in times.items():
         per_tick = statistics.median(t) / (ticks * counts[name] / len(drops)) * 1e6
         print(f'  {name:42} {rate[name]:8.1f} flights/s  ({per_tick:6.1f} us per flight-tick)')
@@ -207,11 +213,10 @@ def main() -> int:
         build = exported_build(args.baseline_commit)
         child = baseline_one_flight(build, len(slow), args.rounds)
         rate_b = len(slow) / statistics.median(child['seconds'])
-        east = np.array([r.landing.east_m for r in results[: len(slow)]])
-        north = np.array([r.landing.north_m for r in results[: len(slow)]])
-        moved = np.hypot(east - child['east'], north - child['north']).max()
+        moved = np.hypot(east - child['east'], north - child['north'])
         print(f'  {args.baseline_commit} one-flight loop: {rate_b:.1f} flights/s; lockstep'
-              f' landings within {moved:.3g} m of its')  # fmt: skip
+              f' landings {np.median(moved):.3g} m (median) from its, at most {moved.max():.3g}'
+              ' m (the law and the model changed since)')  # fmt: skip
         for name in runs:
             if name.startswith('lockstep'):
                 print(f'  {name:42} {rate[name] / rate_b:6.1f}x {args.baseline_commit}')

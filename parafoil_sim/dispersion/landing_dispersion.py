@@ -49,8 +49,11 @@ MODES = ('guided', 'unguided')
 PROG = 'landing_dispersion'
 DEFAULT_OUT_DIR = 'landing_dispersion_results'
 RESULT_FILES = ('landings.json', 'landings.csv', 'landings.png')
-#: Draws per task on a cluster: a few seconds of flight each, a few tasks per worker.
-CHUNK_SIZE = 8
+#: Draws per chunk (a task on a cluster; in process, one lockstep batch when the controller
+#: offers ``batch``): the lockstep loop's cost of a tick is shared by the chunk's flights
+#: (docs/dispersion.md, "The fast path": 8 draws cost well over twice 64 a flight-tick), and
+#: 64 draws are some seconds of computing, a few tasks per worker for a thousand draws.
+CHUNK_SIZE = 64
 
 
 def build_parser() -> argparse.ArgumentParser:
