@@ -149,6 +149,17 @@ class ControllerError(ConfigError):
     """
 
 
+def users_call(spec: str, what: str, call: Callable, *arguments):
+    """``call(*arguments)`` of the user's code; :class:`ControllerError` naming ``what``.
+
+    The study stops in one line: ``controller SPEC: WHAT raised Error: message``.
+    """
+    try:
+        return call(*arguments)
+    except Exception as error:  # the user's code: whatever it raises stops the study
+        raise ControllerError(f'controller {spec}: {what} raised {one_line(error)}') from None
+
+
 class CheckedController:
     """A user's controller whose failures are named: what it raised, or what it returned."""
 
@@ -158,12 +169,7 @@ class CheckedController:
 
     def update(self, readings):
         """The controller's command; :class:`ControllerError` if it raises or gives no brakes."""
-        try:
-            command = self.controller.update(readings)
-        except Exception as error:  # the user's code: whatever it raises stops the study
-            raise ControllerError(
-                f'controller {self.spec}: update() raised {one_line(error)}'
-            ) from None
+        command = users_call(self.spec, 'update()', self.controller.update, readings)
         if not all(_is_number(getattr(command, side, None)) for side in ('left', 'right')):
             raise ControllerError(
                 f'controller {self.spec}: update() returned {reprlib.repr(command)}, not'
@@ -184,12 +190,7 @@ def fly_with_controller(config: DispersionConfig, drop: Drop):
     """
     navigation = navigation_settings(drop.settings, drop.inputs, config.descent_model)
     cls = load_controller_class(config.controller)
-    try:
-        controller = cls(navigation)
-    except Exception as error:  # the user's code
-        raise ControllerError(
-            f'controller {config.controller}: {cls.__name__}(settings) raised {one_line(error)}'
-        ) from None
+    controller = users_call(config.controller, f'{cls.__name__}(settings)', cls, navigation)
     try:
         return fly_guided(
             drop.inputs,
@@ -236,12 +237,7 @@ class CheckedBatch:
 
     def update_batch(self, readings: NavigationBatch) -> tuple[np.ndarray, np.ndarray]:
         """The batch's brakes; :class:`ControllerError` if it raises or gives no brakes."""
-        try:
-            result = self.batch.update_batch(readings)
-        except Exception as error:  # the user's code: whatever it raises stops the study
-            raise ControllerError(
-                f'controller {self.spec}: update_batch() raised {one_line(error)}'
-            ) from None
+        result = users_call(self.spec, 'update_batch()', self.batch.update_batch, readings)
         try:
             left, right = (np.asarray(side, dtype=float) for side in result)
             if left.shape != right.shape or left.shape != (len(readings),):
@@ -262,13 +258,8 @@ def fly_batch(config: DispersionConfig, drops: list[Drop], cls: type) -> Optiona
     :class:`ControllerError` as there, naming ``batch`` or ``update_batch``.
     """
     navigation = [navigation_settings(d.settings, d.inputs, config.descent_model) for d in drops]
-    try:
-        batch = batch_of(cls, navigation)
-    except Exception as error:  # the user's code
-        raise ControllerError(
-            f'controller {config.controller}: {cls.__name__}.batch(settings) raised'
-            f' {one_line(error)}'
-        ) from None
+    batch = users_call(config.controller, f'{cls.__name__}.batch(settings)', batch_of, cls,
+                       navigation)  # fmt: skip
     if batch is None:
         return None
     flights = [
