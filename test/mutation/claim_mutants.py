@@ -21,15 +21,15 @@ CLAIM_MUTANTS = (
     _m(
         'fix-latitude-prime-vertical-radius',
         TEL,
-        'math.degrees(north_m / (self._meridian_m + altitude_m))',
-        'math.degrees(north_m / (self._prime_m + altitude_m))',
+        'DEG_PER_RAD * (north_m / (meridian_m + altitude_m))',
+        'DEG_PER_RAD * (north_m / (prime_m + altitude_m))',
         'latitude from the prime-vertical radius, not the meridian radius: 0.4 m off (issue 17)',
     ),
     _m(
         'fix-radius-without-altitude',
         TEL,
-        'math.degrees(north_m / (self._meridian_m + altitude_m))',
-        'math.degrees(north_m / self._meridian_m)',
+        'DEG_PER_RAD * (north_m / (meridian_m + altitude_m))',
+        'DEG_PER_RAD * (north_m / meridian_m)',
         'latitude on the ellipsoid, the 530 m altitude left out of the radius: 22 mm off',
     ),
     _m(
