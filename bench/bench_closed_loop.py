@@ -188,7 +188,18 @@ def main() -> int:
         runs['lockstep, HomingController.batch'] = lockstep_run(
             config, drops, HomingController.batch
         )
-    counts = {name: (len(slow) if name.startswith(('one', 'unguided')) else len(drops))
+    baseline_s: list = []  # b466207's one-flight loop, a child round between ours
+    compare = config.descent_model == 'point_mass' and bool(args.baseline_commit)
+    if compare:
+        build = exported_build(args.baseline_commit)
+        child: dict = {}
+
+        def baseline_round():
+            child.update(baseline_one_flight(build, len(slow), 1))
+            baseline_s.extend(child['seconds'])
+
+        runs[f'{args.baseline_commit} one-flight loop (its venv)'] = baseline_round
+    counts = {name: (len(drops) if name.startswith('lockstep') else len(slow))
               for name in runs}  # fmt: skip
     results = runs['lockstep, OneAtATime(HomingController)']()
     ticks = sum(r.control_ticks for r in results)
@@ -198,6 +209,8 @@ def main() -> int:
     moved = np.hypot(east - [r.landing.east_m for r in singles],
                      north - [r.landing.north_m for r in singles]).max()  # fmt: skip
     times = time_interleaved(runs, args.rounds)
+    if compare:  # the child's own timing of its flights, not its start (the first: a warm-up)
+        times[f'{args.baseline_commit} one-flight loop (its venv)'] = baseline_s[1:]
     rate = {name: counts[name] / statistics.median(t) for name, t in times.items()}
     print(f'{config.descent_model}: {len(drops)} draws ({ticks} flight-ticks) in lockstep,'
           f' {len(slow)} one at a time; medians of {args.rounds} rounds; the lockstep'
@@ -209,14 +222,12 @@ def main() -> int:
     for name in runs:
         if name.startswith('lockstep'):
             print(f'  {name:42} {rate[name] / base:6.1f}x the one-flight loop of this build')
-    if config.descent_model == 'point_mass' and args.baseline_commit:
-        build = exported_build(args.baseline_commit)
-        child = baseline_one_flight(build, len(slow), args.rounds)
-        rate_b = len(slow) / statistics.median(child['seconds'])
+    if compare:
+        rate_b = rate[f'{args.baseline_commit} one-flight loop (its venv)']
         moved = np.hypot(east - child['east'], north - child['north'])
-        print(f'  {args.baseline_commit} one-flight loop: {rate_b:.1f} flights/s; lockstep'
-              f' landings {np.median(moved):.3g} m (median) from its, at most {moved.max():.3g}'
-              ' m (the law and the model changed since)')  # fmt: skip
+        print(f'  lockstep landings {np.median(moved):.3g} m (median) from those of'
+              f' {args.baseline_commit}, at most {moved.max():.3g} m (its law and sensors changed'
+              ' since)')  # fmt: skip
         for name in runs:
             if name.startswith('lockstep'):
                 print(f'  {name:42} {rate[name] / rate_b:6.1f}x {args.baseline_commit}')
