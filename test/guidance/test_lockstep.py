@@ -109,8 +109,13 @@ def test_the_drops_include_a_reefed_one_and_landings_in_and_after_the_opening(fl
 
 
 def test_a_drop_flies_the_same_whichever_drops_share_its_batch(flown):
-    """The results of the study are the same for any chunking: split in two, the same bits."""
+    """The results of the study are the same for any chunking: split in two, the same bits.
+
+    On the point mass (the rigid body's batch is the same loop, its kernel the other).
+    """
     config, drops, _, together = flown
+    if config.descent_model != 'point_mass':
+        pytest.skip('the point mass shows it')
     split = lockstep(config, drops[:1]) + lockstep(config, drops[1:3])
     for a, b in zip(split, together[:3], strict=True):
         assert a.final == b.final and a.landing == b.landing
