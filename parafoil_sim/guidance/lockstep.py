@@ -191,8 +191,9 @@ def fly_lockstep(
     flying = np.array([not f.plant.landed for f in flights], dtype=bool)
     ticks = np.zeros(n, dtype=int)
     last = [f.plant.sample() for f in flights]  # each drop's last sample, while not glided
-    noises: list[Optional[SensorNoise]] = [f.telemetry.sensor_noise for f in flights]
-    scale = np.array([np.zeros(SensorNoise.COUNT) if s is None else s.scale for s in noises])
+    generators = [f.telemetry.sensor_noise for f in flights]
+    scale = np.array([np.zeros(SensorNoise.COUNT) if s is None else s.scale for s in generators])
+    noises = [None if s is None else s.standard_normals for s in generators]
     planes = np.array([f.telemetry.plane.constants for f in flights]).T
     field = np.array([f.telemetry.field_enu_ut for f in flights], dtype=float)
     normals = np.zeros((n, SensorNoise.COUNT))
@@ -256,9 +257,9 @@ def _glide_readings(glide, rows, targets, field, normals, noises, scale, planes,
     bad = np.flatnonzero(truth[:, fleet.FINITE] == 0.0)
     if len(bad):
         raise not_finite(glide.t[rows[bad[0]]])
-    for i in rows:
-        if noises[i] is not None:
-            normals[i] = noises[i].standard_normals(tick)
+    noisy = [i for i in rows.tolist() if noises[i] is not None]
+    if noisy:  # each drop's generator moved to this tick (its bound standard_normals)
+        normals[noisy] = [noises[i](tick) for i in noisy]
     noise = NoiseDraw.of((normals[rows] * scale[rows]).T)
     plane = planes[:, rows]
 
