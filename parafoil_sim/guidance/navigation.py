@@ -132,7 +132,7 @@ def levelled_heading_rad(bx, by, bz, bank_rad, cos_path, sin_path, declination_r
 # estimate the law hands it as a state vector, each laid out by a tuple of names.
 
 #: What the filter is told, as :func:`navigation_tick` reads it (:func:`navigation_config`):
-#: the target's plane (:meth:`~parafoil_sim.model.geodesy.LocalTangentPlane.en_constants`),
+#: the target's plane (:meth:`~parafoil_sim.model.geodesy.LocalTangentPlane.constants`),
 #: the field, the trim angle of attack and the target's elevation.
 NAVIGATION_CONFIG = ('target_latitude_deg', 'target_longitude_deg', 'meridian_m', 'prime_m',
                      'cos_latitude', 'declination_rad', 'inclination_rad', 'trim_aoa_rad',
@@ -151,7 +151,7 @@ def navigation_config(settings: NavigationSettings) -> tuple[float, ...]:
     """The settings as :func:`navigation_tick` reads them (:data:`NAVIGATION_CONFIG`)."""
     plane = LocalTangentPlane(settings.target_latitude_deg, settings.target_longitude_deg)
     return (
-        *plane.en_constants,
+        *plane.constants,
         math.radians(settings.magnetic_declination_deg),
         math.radians(settings.magnetic_inclination_deg),
         math.radians(settings.trim_angle_of_attack_deg),
