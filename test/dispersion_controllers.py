@@ -1,7 +1,8 @@
 """Users' controllers for the dispersion tests, named ``dispersion_controllers:FullLeft`` etc.
 
-``FullLeft`` flies one drop at a time; ``BatchedHoming`` and the failing ``Batch*`` offer
-``batch``, so ``landing_dispersion`` flies them on its lockstep fast path.
+``FullLeft`` and ``OneFlightHoming`` fly one drop at a time; ``BatchedHoming`` and the
+failing ``Batch*`` offer ``batch``, so ``landing_dispersion`` flies them on its lockstep fast
+path (as it flies the reference ``HomingController``, whose ``batch`` is its compiled law).
 """
 
 import math
@@ -22,6 +23,13 @@ class FullLeft:
 
     def update(self, readings) -> BrakeCommand:
         return BrakeCommand(1.0, 0.0)
+
+
+class OneFlightHoming(HomingController):
+    """The reference controller without ``batch``: ``landing_dispersion`` flies it one draw at
+    a time (``fly_guided``), the path every user's one-flight controller takes."""
+
+    batch = None
 
 
 class BatchedHoming(HomingController):

@@ -57,10 +57,15 @@ def one_flight_controllers(config, drops) -> list:
     ]
 
 
-def lockstep(config, drops, glide_duration_s=None) -> list:
+def lockstep(config, drops, glide_duration_s=None, batch_law=False) -> list:
+    """The drops in lockstep with the one-flight controllers, or the reference's own batch."""
     flights = [Flight(d.inputs, d.settings, d.where, descent_model=config.descent_model)
                for d in drops]  # fmt: skip
-    controller = OneAtATime(one_flight_controllers(config, drops))
+    if batch_law:
+        settings = [navigation_settings(d.settings, d.inputs, config.descent_model) for d in drops]
+        controller = HomingController.batch(settings)
+    else:
+        controller = OneAtATime(one_flight_controllers(config, drops))
     glide_s = config.glide_duration_s if glide_duration_s is None else glide_duration_s
     return fly_lockstep(flights, controller, config.control_rate_hz, glide_s)
 
@@ -81,8 +86,14 @@ def flown(request):
     return config, drops, alone(config, drops), lockstep(config, drops)
 
 
-def test_each_drop_lands_where_it_lands_alone(flown):
+@pytest.mark.parametrize('batch_law', [False, True], ids=['one-flight controllers', 'batch law'])
+def test_each_drop_lands_where_it_lands_alone(flown, batch_law):
+    """With the one-flight controllers in lockstep, and with the reference law's own batch
+    (``HomingController.batch``: the same law compiled), the path ``landing_dispersion``
+    takes for the reference controller."""
     config, drops, one_by_one, together = flown
+    if batch_law:
+        together = lockstep(config, drops, batch_law=True)
     assert len(together) == len(drops)
     differences = []
     for one, many in zip(one_by_one, together, strict=True):
@@ -174,13 +185,13 @@ def test_a_bad_batch_command_is_refused_in_one_line_and_nothing_written(
 
 
 def test_landing_dispersion_takes_the_fast_path_to_the_same_landings(tmp_path):
-    """A class with ``batch`` (the reference law's one-flight controllers in lockstep) gives
-    landings.csv within the promised 0.5 m of the reference class flown one draw at a time,
+    """The reference controller (its ``batch``, the fast path) gives landings.csv within the
+    promised 0.5 m of the same law flown one draw at a time (a subclass without ``batch``),
     the unguided twins the very same."""
     tables = {}
     for name, controller in (
-        ('slow', 'parafoil_sim.guidance.controller:HomingController'),
-        ('fast', 'dispersion_controllers:BatchedHoming'),
+        ('slow', 'dispersion_controllers:OneFlightHoming'),
+        ('fast', 'parafoil_sim.guidance.controller:HomingController'),
     ):
         path = small_study(tmp_path, controller)
         args = ['--config', str(path), '--out', str(tmp_path / name), '--no-progress']
