@@ -97,7 +97,9 @@ def batch_tick(flights, time_s, latitude_deg, longitude_deg, altitude_m, velocit
                config, law, wind, ring, gains, left, right):  # fmt: skip
     """:func:`controller_tick` for each row of a tick's readings, into ``left`` and ``right``.
 
-    Row ``r`` is flight ``flights[r]``, whose states are row ``flights[r]`` of ``air``,
+    Row ``r`` is flight ``flights[r]`` at its own time ``time_s[r]`` (the tick's, or at a
+    flight's last tick its touchdown: ``NavigationBatch.state_time_s``), whose states are
+    row ``flights[r]`` of ``air``,
     ``config``, ``law``, ``wind`` and ``ring``. Returns the most samples a window holds after
     the tick and how many notices were raised.
     """
@@ -106,7 +108,7 @@ def batch_tick(flights, time_s, latitude_deg, longitude_deg, altitude_m, velocit
     for row in range(len(flights)):
         f = flights[row]
         left[row], right[row] = controller_tick(
-            air[f], config[f], law[f], wind[f], ring[f], gains, time_s, latitude_deg[row],
+            air[f], config[f], law[f], wind[f], ring[f], gains, time_s[row], latitude_deg[row],
             longitude_deg[row], altitude_m[row], velocity_east_mps[row],
             velocity_north_mps[row], velocity_up_mps[row],
             (field_t[row, 0], field_t[row, 1], field_t[row, 2]), static_pressure_pa[row],
@@ -212,8 +214,10 @@ class HomingBatch:
         r = readings
         n = len(r.flights)
         left, right = np.empty(n), np.empty(n)
+        # each flight's own time, as its one-flight controller reads it (NavigationBatch.inputs)
+        times_s = np.full(n, float(r.time_s)) if r.state_time_s is None else r.state_time_s
         self._longest, notices = self._engine.batch_tick(
-            np.ascontiguousarray(r.flights, dtype=np.int64), float(r.time_s),
+            np.ascontiguousarray(r.flights, dtype=np.int64), _column(times_s),
             _column(r.latitude_deg),
             _column(r.longitude_deg), _column(r.altitude_m), _column(r.velocity_east_mps),
             _column(r.velocity_north_mps), _column(r.velocity_up_mps),

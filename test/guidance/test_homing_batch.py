@@ -92,10 +92,11 @@ def lockstep(recorded, delays, cuts):
         yield NavigationBatch(
             time_s=tick * dt,
             flights=np.array([k for k, _ in rows]),
+            state_time_s=np.array([r.time_s for _, r in rows]),  # each flight's own time
             **{
                 field.name: np.array([getattr(r, field.name) for _, r in rows])
                 for field in dataclasses.fields(NavigationBatch)
-                if field.name not in ('time_s', 'flights')
+                if field.name not in ('time_s', 'flights', 'state_time_s')
             },
         )
 
