@@ -29,7 +29,11 @@ pytestmark = ROS_GRAPH
 
 NS = '/gyro'
 NODE = f'{NS}/parafoil_opening'
-RTF = 2.0
+#: Simulated seconds per wall second, and ticks per wall second: a tick every 20 ms of
+#: simulated time (the spacing the differences below are taken over), 15 s of wall time for
+#: the drop's 60 s glide.
+RTF = 4.0
+RATE_HZ = 200.0
 GLIDE_S = 60.0  # the three holds (30 s) and the latency of each command, with room
 #: Commands sent after full open, each once its predecessor is in effect: right, left, none.
 COMMANDS = ((0.0, 0.7), (0.7, 0.0), (0.0, 0.0))
@@ -92,6 +96,7 @@ def turned(node):
         result = graph.set_parameters(
             NODE,
             real_time_factor=RTF,
+            update_rate_hz=RATE_HZ,
             glide_duration_s=GLIDE_S,
             deploy_altitude_m=2000.0,
             sensor_noise=False,
