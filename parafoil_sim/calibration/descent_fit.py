@@ -44,7 +44,7 @@ from scipy.optimize import least_squares
 
 from ..cli import UsageError
 from ..model import compiled
-from ..model.dynamics import DropConstants, FULLY_OPEN
+from ..model.dynamics import DropConstants
 from ..model.guided import GuidedInputs, WindProfile
 from ..model.input_specs import WIND_LIMIT_MPS
 from ..model.parameters import InputError, OpeningInputs
@@ -55,7 +55,6 @@ from ..model.rigid_body import (
     BODY_RATES,
     RigidConstants,
     rotation,
-    TRUTH_LOAD_GROUND_VELOCITY,
     TRUTH_LOAD_OFFSET,
 )
 from ..model.rigid_body import STATE_SIZE as RIGID_STATE_SIZE
@@ -306,30 +305,31 @@ class _Flight:
         inside = (brake_time_s > start) & (brake_time_s < end)
         self.times = np.unique(np.concatenate([times_s, brake_time_s[inside]])) - start
         self.outputs = np.searchsorted(self.times, times_s - start)
-        self.commands = {
+        commands = {
             float(t - start): tuple(b)
             for t, b in zip(brake_time_s[inside], brakes[inside], strict=True)
         }
         first = np.searchsorted(brake_time_s, start, side='right') - 1
-        self.first_command = tuple(brakes[first]) if first >= 0 else (0.0, 0.0)
+        command = tuple(brakes[first]) if first >= 0 else (0.0, 0.0)
+        # the brakes held over the leg to each event: a command acts from its time on
+        self.left, self.right = np.empty(len(self.times)), np.empty(len(self.times))
+        for k, tau in enumerate(self.times):
+            self.left[k], self.right[k] = command
+            command = commands.get(float(tau), command)
 
     def fly(self, inputs: OpeningInputs, wind: WindProfile, state: np.ndarray) -> np.ndarray:
         """Position (E, N, h) and ground velocity (E, N, up) at each output time, (n, 6).
 
         ``state`` is the position and ground velocity (ENU) at the first output time, then
-        the model's own (:data:`STATE_NAMES`).
+        the model's own (:data:`STATE_NAMES`). The flight through the events is one compiled
+        call (:func:`.fleet.point_mass_track`, :func:`.fleet.rigid_track`).
         """
         g = GuidedInputs(wind_profile=wind).constants(inputs)
         east, north, h, ve, vn, vu = (float(x) for x in state[:6])
         we, wn, _, _ = self.engine.wind_at(h, self.engine.wind_layer(h, vu, g), g)
         begin = self.start(inputs, g, (east, north, h), (ve - we, vn - wn, vu), state[6:])
-        left, right = self.first_command
         out = np.empty((len(self.times), 6))
-        for k, tau in enumerate(self.times):
-            out[k] = self.advance(begin, float(tau), left, right)
-            command = self.commands.get(float(tau))
-            if command is not None:
-                left, right = command
+        self.track(begin + self.times, out)
         return out[self.outputs]
 
 
@@ -351,19 +351,14 @@ class _PointMassFlight(_Flight):
             float(self.attitude_rad[0]),
             0.0,
         )
-        self.t, self.landed = self.c.t_f2_s + _GLIDE_OFFSET_S, False
+        self.t = self.c.t_f2_s + _GLIDE_OFFSET_S
         return self.t
 
-    def advance(self, begin: float, tau: float, left: float, right: float) -> tuple:
-        """Fly to ``begin + tau``: position and ground velocity there."""
-        e, c, g = self.engine, self.c, self.g
-        self.t, self.y, self.landed, _, self.c = e.guided_advance(
-            self.t, self.y, self.landed, begin + tau, GLIDE_STEP_S, c, g, left, right
+    def track(self, targets: np.ndarray, out: np.ndarray) -> None:
+        """Fly through ``targets`` (model time, s): position and ground velocity to ``out``."""
+        self.engine.point_mass_track(
+            self.t, self.y, self.c, self.g, targets, self.left, self.right, GLIDE_STEP_S, out
         )
-        y = self.y
-        layer = e.wind_layer(y[3], -y[0] * math.sin(y[1]), g)
-        k = e.guided_slopes(FULLY_OPEN, layer, self.t, y, self.c, g, left, right)
-        return y[4], y[5], y[3], k[4], k[5], k[3]
 
 
 class _RigidBodyFlight(_Flight):
@@ -395,25 +390,13 @@ class _RigidBodyFlight(_Flight):
         offset = e.rigid_truth(y, self.c, g, 0.0, 0.0)[TRUTH_LOAD_OFFSET]
         y[0], y[1] = position[1] - offset[0], position[0] - offset[1]
         y[2] = position[2] + offset[2]
-        self.y, self.t, self.landed = y, 0.0, False
+        self.y, self.t = y, 0.0
         return 0.0
 
-    def advance(self, begin: float, tau: float, left: float, right: float) -> tuple:
-        """Fly to ``tau``: W's position and ground velocity there."""
-        e, c, g = self.engine, self.c, self.g
-        self.t, self.y, self.landed, _ = e.rigid_advance(
-            self.t, self.y, self.landed, begin + tau, GLIDE_STEP_S, c, g, left, right
-        )
-        y = self.y
-        truth = e.rigid_truth(y, c, g, left, right)
-        offset, ground = truth[TRUTH_LOAD_OFFSET], truth[TRUTH_LOAD_GROUND_VELOCITY]
-        return (
-            y[1] + offset[1],
-            y[0] + offset[0],
-            y[2] - offset[2],
-            ground[1],
-            ground[0],
-            -ground[2],
+    def track(self, targets: np.ndarray, out: np.ndarray) -> None:
+        """Fly through ``targets`` (s): W's position and ground velocity to ``out``."""
+        self.engine.rigid_track(
+            self.t, self.y, self.c, self.g, targets, self.left, self.right, GLIDE_STEP_S, out
         )
 
 

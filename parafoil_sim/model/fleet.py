@@ -20,7 +20,7 @@ import math
 
 from .atmosphere import pressure_at_pa
 from .dynamics import FULLY_OPEN, stage_at
-from .guided import guided_force, wind_at, wind_layer
+from .guided import guided_force, guided_slopes, wind_at, wind_layer
 from .kernels import guided_advance
 from .kinematics import body_axes, ground_velocity_enu_mps, in_body
 from .rigid_body import (
@@ -121,5 +121,43 @@ def rigid_ticks(flights, t, y, landed, targets, step_s, cs, gs, left, right, fie
                     axes, field, FULLY_OPEN, finite)  # fmt: skip
 
 
+def point_mass_track(t, y, c, g, targets, left, right, step_s, out):
+    """Fly one point-mass drop through ``targets`` (s, rising): its track to ``out`` (n, 6).
+
+    Leg ``k`` ends on ``targets[k]`` with the brakes ``left[k]``, ``right[k]`` held over it
+    (:func:`.kernels.guided_advance`, steps of at most ``step_s``); row ``k`` of ``out`` is the
+    load's east, north and altitude (m) and its velocity over ground (east, north, up, m/s:
+    the slopes of the position, :func:`.guided.guided_slopes`, fully open) there. The fit's
+    model (:mod:`parafoil_sim.calibration.descent_fit`), in one call a flight.
+    """
+    landed = False
+    for k in range(targets.shape[0]):
+        t, y, landed, _, c = guided_advance(t, y, landed, targets[k], step_s, c, g, left[k],
+                                            right[k])  # fmt: skip
+        layer = wind_layer(y[3], -y[0] * math.sin(y[1]), g)
+        slopes = guided_slopes(FULLY_OPEN, layer, t, y, c, g, left[k], right[k])
+        out[k, EAST], out[k, NORTH], out[k, ALTITUDE] = y[4], y[5], y[3]
+        out[k, VELOCITY_EAST], out[k, VELOCITY_NORTH] = slopes[4], slopes[5]
+        out[k, VELOCITY_UP] = slopes[3]
+
+
+def rigid_track(t, y, c, g, targets, left, right, step_s, out):
+    """Fly one rigid body through ``targets`` as :func:`point_mass_track`: the load W's track.
+
+    Each leg is :func:`.rigid_body.rigid_advance`'s; row ``k`` of ``out`` is W's position
+    and velocity over ground (:func:`.rigid_body.rigid_truth` with the leg's brakes) there.
+    """
+    landed = False
+    for k in range(targets.shape[0]):
+        t, y, landed, _ = rigid_advance(t, y, landed, targets[k], step_s, c, g, left[k],
+                                        right[k])  # fmt: skip
+        truth = rigid_truth(y, c, g, left[k], right[k])
+        position = load_position_enu_m(y, truth)
+        ground = load_ground_velocity_enu_mps(truth)
+        out[k, EAST], out[k, NORTH], out[k, ALTITUDE] = position[0], position[1], position[2]
+        out[k, VELOCITY_EAST], out[k, VELOCITY_NORTH] = ground[0], ground[1]
+        out[k, VELOCITY_UP] = ground[2]
+
+
 #: The functions :mod:`.compiled` compiles (after :mod:`.kinematics`'), in calling order.
-COMPILED = ('write_truth', 'point_mass_ticks', 'rigid_ticks')
+COMPILED = ('write_truth', 'point_mass_ticks', 'rigid_ticks', 'point_mass_track', 'rigid_track')
