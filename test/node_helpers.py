@@ -193,6 +193,7 @@ class Graph:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.recording = Recording()
+        self._clients: dict = {}
 
     def close(self) -> None:
         self.executor.shutdown()
@@ -208,15 +209,19 @@ class Graph:
         return True
 
     def call(self, srv_type, name: str, request=None, timeout_s: float = 10.0):
-        client = self.node.create_client(srv_type, name)
-        try:
-            assert client.wait_for_service(timeout_sec=timeout_s), f'no service {name}'
-            future = client.call_async(srv_type.Request() if request is None else request)
-            self.executor.spin_until_future_complete(future, timeout_sec=timeout_s)
-            assert future.done(), f'{name} did not reply within {timeout_s} s'
-            return future.result()
-        finally:
-            self.node.destroy_client(client)
+        """Call service ``name`` and wait for its reply.
+
+        One client a service for the graph's life: a new client is matched with the server
+        anew by discovery, tens of milliseconds a call where a test makes hundreds.
+        """
+        client = self._clients.get((srv_type, name))
+        if client is None:
+            client = self._clients[(srv_type, name)] = self.node.create_client(srv_type, name)
+        assert client.wait_for_service(timeout_sec=timeout_s), f'no service {name}'
+        future = client.call_async(srv_type.Request() if request is None else request)
+        self.executor.spin_until_future_complete(future, timeout_sec=timeout_s)
+        assert future.done(), f'{name} did not reply within {timeout_s} s'
+        return future.result()
 
     def trigger(self, name: str, timeout_s: float = 10.0) -> Trigger.Response:
         return self.call(Trigger, name, timeout_s=timeout_s)
