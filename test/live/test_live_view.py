@@ -26,7 +26,7 @@ import threading
 import time
 from typing import Any, Callable, Iterator
 
-from node_helpers import Graph, node_in, start_deploy
+from node_helpers import Graph, node_in, stamp_ns, start_deploy
 from paths import REPO, TEST_DIR
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -37,6 +37,7 @@ from parafoil_sim import message_definitions, topics
 from parafoil_sim.cli import ExitStatus, installed_config_path
 from parafoil_sim.live.channels import live_topics
 from parafoil_sim.live.server import websocket_url
+from parafoil_sim.node.drop_settings import DropSettings
 
 pytestmark = ROS_GRAPH
 
@@ -131,6 +132,12 @@ class JsClient(Process):
         self.send('stop')
         self.proc.wait(timeout=20)
         return summary
+
+
+def odometry_stamp_ns(data: bytes) -> int:
+    """The stamp of a raw odometry message, ns."""
+    message = deserialize_message(data, SERVED[f'{NS}/odometry'].message_class())
+    return stamp_ns(message.header.stamp)
 
 
 class Counter:
@@ -341,9 +348,15 @@ def drop(venv_bin, live, work):
         screenshot = work / 'page.png'
         browser.screenshot(screenshot)
         counter.spin_until(lambda: counter.phases()[-1] in ('idle', 'aborted'), 30.0, 'the end')
-        # The last tick's messages may arrive after the phase (one DDS reader each).
+        # The last tick's messages may arrive after the phase (one DDS reader each): wait for
+        # the odometry of the drop's end (the node's defaults: t_f2 + the glide) and as many
+        # messages on every tick topic. Equal counts alone held once two ticks short (Kilted).
+        end_ns = odometry_stamp_ns(odometry[0]) + round(DropSettings().end_time_s * 1e9)
         counter.spin_until(
-            lambda: {len(counter.received[name]) for name in TICK_NAMES} == {len(odometry)},
+            lambda: (
+                odometry_stamp_ns(odometry[-1]) == end_ns
+                and {len(counter.received[name]) for name in TICK_NAMES} == {len(odometry)}
+            ),
             10.0,
             "the last tick at the test's subscriber",
         )
