@@ -1,7 +1,7 @@
 """The guidance's functions of floats compiled: numba, as the model's (:mod:`..model.compiled`).
 
 Nothing is rewritten for speed. Each function named is compiled from its own code object
-(the model's ``_rebind``), in a namespace where the functions it calls are their compiled
+(the model's ``compiled.rebind``), in a namespace where the functions it calls are their compiled
 selves, so the compiled tick is the Python definition the one-flight classes run, evaluated by
 LLVM. The machine code is cached (``cache=True``) in a folder keyed by a hash of every source
 the compiled code reads, beside the model's (numba checks a cached function only against its
@@ -98,10 +98,10 @@ def build(sources: Sources) -> model_compiled.Engine:
     folder = cache_dir(sources)
     if folder in _BUILT:
         return _BUILT[folder]
-    numba = model_compiled._import_numba()
+    numba = model_compiled.import_numba()
 
     def jit(function, namespace):
-        clone = model_compiled._rebind(function, namespace)
+        clone = model_compiled.rebind(function, namespace)
         return numba.njit(cache=True, error_model='numpy')(clone)
 
     previous = numba.config.CACHE_DIR

@@ -29,7 +29,7 @@ import types
 from . import atmosphere, dynamics, fleet, guided, input_specs, kernels, kinematics, rigid_body
 
 
-def _import_numba():
+def import_numba():
     """numba, imported when the first compiled engine is built (a plain one never needs it)."""
     import numba
 
@@ -74,7 +74,12 @@ def cache_dir() -> Path:
     return fallback / name
 
 
-def _rebind(function, namespace):
+def rebind(function, namespace):
+    """``function``'s own code object in ``namespace`` (where its callees are compiled).
+
+    The one way a definition is compiled here, and by the guidance's batch
+    (:mod:`parafoil_sim.guidance.compiled`).
+    """
     clone = types.FunctionType(
         function.__code__, namespace, function.__name__, function.__defaults__
     )
@@ -95,7 +100,7 @@ def build(overrides=None, cache=True, python=False) -> Engine:
 
         prange = range
     else:
-        numba = _import_numba()
+        numba = import_numba()
 
         def jit(function, parallel=False, inline=False):
             return numba.njit(
@@ -135,7 +140,7 @@ def _compile_all(compiled, overrides, jit, prange) -> None:
         namespace.update(overrides)
         namespace['prange'] = prange
         for name in names:
-            clone = _rebind(getattr(module, name), namespace)
+            clone = rebind(getattr(module, name), namespace)
             namespace[name] = compiled[name] = jit(
                 clone, parallel=name in parallel, inline=name in inlined
             )
@@ -164,7 +169,7 @@ def _specialised(compiled, overrides, jit, prange) -> dict:
         namespace.update(constants)
         namespace['prange'] = prange
         for name in names:
-            clone = _rebind(getattr(kernels, name), namespace)
+            clone = rebind(getattr(kernels, name), namespace)
             clone.__qualname__ = f'{name}__{copy}'
             namespace[name] = jit(clone, parallel=name in kernels.PARALLEL)
         copies[copy] = namespace[names[-1]]
