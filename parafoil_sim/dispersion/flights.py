@@ -30,6 +30,7 @@ from ..model.geodesy import LocalTangentPlane
 from ..model.guided import GuidedInputs, WindProfile
 from ..model.guided_solver import solve_guided
 from ..model.parameters import InputError, OpeningInputs
+from ..model.stepper import drop_end_s
 from ..sensors.landing import landing_summary, LandingSummary
 from ..sensors.settings import TelemetrySettings
 from ..sensors.telemetry import Telemetry
@@ -133,8 +134,8 @@ def fly_plant_unbraked(config: DispersionConfig, drop: Drop) -> Optional[Landing
     """
     flight = Flight(drop.inputs, drop.settings, drop.where, descent_model=config.descent_model)
     plant = flight.plant
-    while not plant.landed and plant.time_s < plant.t_f2_s + config.glide_duration_s:
-        end_s = plant.t_f2_s + config.glide_duration_s  # a reefed drop's: infinite until disreef
+    while not plant.landed and plant.time_s < drop_end_s(plant, config.glide_duration_s):
+        end_s = drop_end_s(plant, config.glide_duration_s)  # a reefed drop's: infinite first
         plant.advance_to(min(plant.time_s + UNBRAKED_STEP_S, end_s))
     sample = plant.sample()
     return flight.landing(sample) if sample.landed else None

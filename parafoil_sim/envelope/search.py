@@ -36,6 +36,7 @@ from ..model.parameters import DEFAULT_GLIDE_DURATION_S, OpeningInputs, SPECS_BY
 from ..model.rigid_body import AIR_VELOCITY, climb_rate_mps, load_altitude_m
 from ..model.rigid_stepper import RigidBodyStepper, start_state
 from ..model.rigid_trim import rigid_trim
+from ..model.stepper import drop_end_s
 
 #: Width to which each altitude bracket is bisected, m.
 TOLERANCE_M = 0.5
@@ -158,7 +159,7 @@ def rigid_glide_reached(inputs: OpeningInputs, glide_rad: float, glide_duration_
         return False
     constants = plant.constants._replace(ground_altitude_m=-math.inf)
     band = math.radians(GLIDE_BAND_DEG)
-    t, y, end_s = plant.t_f2_s, start_state(sample), plant.t_f2_s + glide_duration_s
+    t, y, end_s = plant.t_f2_s, start_state(sample), drop_end_s(plant, glide_duration_s)
     step_s = plant.glide_step_s
     load_at_glide_m = None  # W's altitude at t_g, None while the path angle is out of band
     while t < end_s:

@@ -38,7 +38,7 @@ from ..model.geodesy import geodetic_deg
 from ..model.guided import GuidedSample
 from ..model.guided_stepper import checked_command, GuidedStepper
 from ..model.rigid_stepper import RigidBodyStepper
-from ..model.stepper import Phase, PHASE_OF_STAGE
+from ..model.stepper import drop_end_s, Phase, PHASE_OF_STAGE
 from ..sensors.landing import LandingSummary
 from ..sensors.noise import NoiseDraw, SensorNoise
 from ..sensors.telemetry import navigation_readings
@@ -187,7 +187,7 @@ def fly_lockstep(
     glides = _glides_of(engine, flights)
     kind = {cls: np.array([isinstance(f.plant, cls) for f in flights]) for cls in glides}
     in_glide = np.zeros(n, dtype=bool)
-    end_s = np.full(n, math.inf)  # of the drops in their glide: t_f2 + glide_duration_s
+    end_s = np.full(n, math.inf)  # of the drops in their glide: drop_end_s
     flying = np.array([not f.plant.landed for f in flights], dtype=bool)
     ticks = np.zeros(n, dtype=int)
     last = [f.plant.sample() for f in flights]  # each drop's last sample, while not glided
@@ -206,7 +206,7 @@ def fly_lockstep(
         opening = active[~gliding]
         for i in opening:
             plant = flights[i].plant
-            step = flights[i].step(min(grid_s, plant.t_f2_s + glide_duration_s), tick)
+            step = flights[i].step(min(grid_s, drop_end_s(plant, glide_duration_s)), tick)
             last[i] = step.sample
             readings.set_one(i, step)
         for cls, glide in glides.items():
@@ -232,11 +232,11 @@ def fly_lockstep(
             i = active[row]
             plant = flights[i].plant
             plant.set_command(float(left[row]), float(right[row]))
-            flying[i] = not plant.landed and plant.time_s < plant.t_f2_s + glide_duration_s
+            flying[i] = not plant.landed and plant.time_s < drop_end_s(plant, glide_duration_s)
             if flying[i] and _in_glide(plant):
                 glides[type(plant)].take(i, plant, _constants(plant), plant.state)
                 in_glide[i] = True
-                end_s[i] = plant.t_f2_s + glide_duration_s
+                end_s[i] = drop_end_s(plant, glide_duration_s)
         tick += 1
     results = []
     for i, f in enumerate(flights):
