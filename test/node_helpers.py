@@ -12,10 +12,12 @@ import os
 from pathlib import Path
 import signal
 import subprocess
+import tempfile
 import time
 from typing import Any, Callable, Iterator, Optional
 
 from nav_msgs.msg import Odometry
+import numpy as np
 import pytest
 from rcl_interfaces.msg import Parameter, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters, SetParametersAtomically
@@ -124,14 +126,64 @@ def run_deploy(venv_bin: str, *args: str, timeout_s: float = 20.0) -> subprocess
     )
 
 
-def start_deploy(venv_bin: str, *args: str) -> subprocess.Popen:
+class DeployCommand:
+    """The installed ``deploy`` started in the background, its output going to files.
+
+    Files, not pipes: a pipe nobody reads while the test spins fills (64 KiB) and blocks the
+    command at its next write, a command that never returns. Python's fault handler is on,
+    so :meth:`stacks` can show what a command still running past its bound is doing.
+    """
+
+    def __init__(self, venv_bin: str, *args: str) -> None:
+        self._out = tempfile.TemporaryFile('w+')
+        self._err = tempfile.TemporaryFile('w+')
+        self.process = subprocess.Popen(
+            [os.path.join(venv_bin, 'deploy'), *args],
+            stdout=self._out,
+            stderr=self._err,
+            text=True,
+            env={**os.environ, 'PYTHONFAULTHANDLER': '1'},
+        )
+        self.args, self.pid = self.process.args, self.process.pid
+
+    @property
+    def returncode(self) -> Optional[int]:
+        return self.process.returncode
+
+    def poll(self) -> Optional[int]:
+        return self.process.poll()
+
+    def send_signal(self, sig: int) -> None:
+        self.process.send_signal(sig)
+
+    def kill(self) -> None:
+        self.process.kill()
+
+    def communicate(self, timeout: float) -> tuple[str, str]:
+        """Wait for the end (``subprocess.TimeoutExpired`` past ``timeout`` s); its output."""
+        self.process.wait(timeout=timeout)
+        return tuple(self._read(f) for f in (self._out, self._err))
+
+    @staticmethod
+    def _read(file) -> str:
+        file.seek(0)
+        return file.read()
+
+    def stacks(self) -> str:
+        """What the command is doing: SIGABRT, and the fault handler prints every thread's
+        stack to stderr before the process dies."""
+        self.send_signal(signal.SIGABRT)
+        try:
+            _, err = self.communicate(timeout=10.0)
+        except subprocess.TimeoutExpired:
+            self.kill()
+            return f'pid {self.pid}: no stack within 10 s of SIGABRT'
+        return f'pid {self.pid} {self.args[1:]}:\n{err}'
+
+
+def start_deploy(venv_bin: str, *args: str) -> DeployCommand:
     """Start the installed ``deploy`` executable without waiting."""
-    return subprocess.Popen(
-        [os.path.join(venv_bin, 'deploy'), *args],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    return DeployCommand(venv_bin, *args)
 
 
 def deploy_while_spinning(graph: 'Graph', venv_bin: str, *args: str, timeout_s: float = 30.0):
@@ -163,6 +215,26 @@ class Recording:
         """Empty every list in place (the subscriptions hold them)."""
         for values in (*self.floats.values(), self.odometry, self.phases, self.clock_ns):
             values.clear()
+
+    def complete(self) -> bool:
+        """Every float topic holds one message per odometry message (more than one).
+
+        Every tick publishes odometry and the float topics together, then a drop's end its
+        phase: the phase may arrive before the last tick's floats (other topics).
+        """
+        counts = {len(values) for values in self.floats.values()}
+        return counts == {len(self.odometry)} and len(self.odometry) > 1
+
+    def paired(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """The simulated time of each tick and each float topic's values, tick by tick.
+
+        The odometry stamp is the deploy epoch plus the simulated time and a drop's first
+        message is its state at t = 0, so ``stamp_i - stamp_0`` is the time of tick i; the
+        i-th message of every topic belongs to tick i.
+        """
+        assert self.complete(), {k: len(v) for k, v in self.floats.items()}
+        stamps = np.array([stamp_ns(m.header.stamp) for m in self.odometry])
+        return (stamps - stamps[0]) * 1e-9, {k: np.array(v) for k, v in self.floats.items()}
 
 
 def stamp_ns(stamp: Any) -> int:
@@ -206,6 +278,29 @@ class Graph:
             if time.monotonic() > end:
                 return False
             self.executor.spin_once(timeout_sec=0.01)
+        return True
+
+    def settle(self, quiet_s: float = 0.2, timeout_s: float = 10.0) -> bool:
+        """Spin until nothing has arrived for ``quiet_s``; False if that took ``timeout_s``.
+
+        A drop's last messages may arrive after its final phase (other topics; a loaded
+        machine delivers them late): a test that clears the recording for the next drop
+        settles first, or they land in that drop's.
+        """
+        rec = self.recording
+
+        def received() -> int:
+            lists = (*rec.floats.values(), rec.odometry, rec.phases, rec.clock_ns)
+            return sum(len(values) for values in lists)
+
+        end = time.monotonic() + timeout_s
+        count, since = received(), time.monotonic()
+        while (now := time.monotonic()) - since < quiet_s:
+            if now > end:
+                return False
+            self.executor.spin_once(timeout_sec=0.01)
+            if received() != count:
+                count, since = received(), time.monotonic()
         return True
 
     def call(self, srv_type, name: str, request=None, timeout_s: float = 10.0):

@@ -114,7 +114,10 @@ def test_concurrent_deploy_commands_leave_exactly_the_accepted_values(graph, ven
             finished = graph.spin_until(
                 lambda cs=commands: all(c.poll() is not None for c in cs), 180.0
             )
-            assert finished, 'a deploy command did not return'
+            if not finished:
+                running = [c for c in commands if c.poll() is None]
+                stacks = '\n'.join(c.stacks() for c in running)
+                pytest.fail(f'{len(running)} deploy commands did not return:\n{stacks}')
             outputs = [c.communicate(timeout=5.0) for c in commands]
             statuses = [c.returncode for c in commands]
             # Exit 3: a command that found no service within 60 s (load averages past 30 on

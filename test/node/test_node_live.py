@@ -50,14 +50,8 @@ def validation_drop(venv_bin, node, graph):
     # The last tick publishes the end of the drop on every topic, then the phase: wait until
     # every topic holds as many messages as odometry and the end has arrived (reliable
     # delivery may repair a lost sample late).
-    graph.spin_until(lambda: 'idle' in rec.phases and all_topics_complete(rec), 10.0)
+    graph.spin_until(lambda: 'idle' in rec.phases and rec.complete(), 10.0)
     return client.returncode, out, err, rec
-
-
-def all_topics_complete(rec) -> bool:
-    """Every float topic holds one message per odometry message, the last at the drop's end."""
-    counts = {len(values) for values in rec.floats.values()}
-    return counts == {len(rec.odometry)} and len(rec.odometry) > 1
 
 
 @pytest.fixture(scope='module')
@@ -86,19 +80,9 @@ def test_phases_arrive_in_order(validation_drop):
     assert rec.phases == ['initial_inflation', 'filling', 'gliding', 'idle']
 
 
-def paired(rec):
-    stamps = np.array([stamp_ns(m.header.stamp) for m in rec.odometry])
-    times = (stamps - stamps[0]) * 1e-9
-    n = len(stamps)
-    assert all(len(values) == n for values in rec.floats.values()), {
-        k: len(v) for k, v in rec.floats.items()
-    }
-    return times, {k: np.array(v) for k, v in rec.floats.items()}
-
-
 def test_published_values_equal_the_offline_trajectory(validation_drop, reference):
     rec = validation_drop[3]
-    times, floats = paired(rec)
+    times, floats = rec.paired()
     odometry_speed = np.array([m.twist.twist.linear.x for m in rec.odometry])
     # the pairing is right: in still air the ground velocity along body x is the airspeed
     np.testing.assert_allclose(odometry_speed, floats['velocity'], rtol=1e-14)
@@ -118,10 +102,19 @@ def test_published_values_equal_the_offline_trajectory(validation_drop, referenc
     assert times[-1] == pytest.approx(reference.summary.final_time_s, abs=1e-6)
 
 
-def test_largest_published_force_is_the_predicted_peak(validation_drop, reference):
-    forces = validation_drop[3].floats['opening_force']
-    assert max(forces) == pytest.approx(reference.summary.peak_force_n, rel=0.01)
-    assert max(forces) <= reference.summary.peak_force_n * (1 + 1e-6)
+def test_largest_published_force_is_the_model_force_at_its_tick(validation_drop, reference):
+    """The largest force published is the largest of the model's forces at the published
+    ticks, and none exceeds the predicted peak.
+
+    How close it comes to the peak is the ticks' spacing around it: at 5x real time and
+    100 Hz, 50 ms of simulated time, 0.3 % short at worst; a tick late on a loaded machine is
+    not made up, and one 18 ms late at the peak left it 1 % short in CI. Not asserted here:
+    that is the machine, not the node.
+    """
+    times, floats = validation_drop[3].paired()
+    at_ticks = np.array([reference.force_at(t) for t in times])
+    assert floats['opening_force'].max() == pytest.approx(at_ticks.max(), rel=PUBLISHED_REL)
+    assert floats['opening_force'].max() <= reference.summary.peak_force_n * (1 + 1e-6)
 
 
 def test_every_published_tick_arrived_from_t0_to_the_end(validation_drop, reference):
@@ -132,7 +125,7 @@ def test_every_published_tick_arrived_from_t0_to_the_end(validation_drop, refere
     one message per stamp, in order, none twice. Rates and gaps are measured in
     bench/bench_node.py, not here.
     """
-    times, floats = paired(validation_drop[3])
+    times, floats = validation_drop[3].paired()
     assert times[0] == 0.0
     assert times[-1] == pytest.approx(reference.summary.final_time_s, abs=1e-6)
     assert np.all(np.diff(times) > 0.0)

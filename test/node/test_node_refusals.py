@@ -8,7 +8,8 @@ import math
 import re
 import signal
 
-from node_helpers import Graph, node_and_graph, stamp_ns
+from node_helpers import Graph, node_and_graph, PUBLISHED_REL, stamp_ns
+import numpy as np
 import pytest
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import DescribeParameters, GetParameterTypes
@@ -167,24 +168,37 @@ def peak_of(reply) -> float:
 
 
 def test_parameter_changes_during_a_drop_apply_to_the_next(graph):
+    """A load set while a drop flies: that drop keeps its 200 kg, the next one has 400 kg.
+
+    Each drop's published force is compared tick by tick with the model's (the odometry
+    stamps give each tick's simulated time), not its largest sample with the peak: that
+    depends on the ticks' spacing around the peak, which a loaded machine stretches.
+    """
     rec = graph.recording
-    assert graph.set_parameters(NODE, glide_duration_s=0.3, real_time_factor=5.0).result.successful
-    rec.clear()
-    first = peak_of(graph.trigger(f'{NS}/deploy'))
-    assert graph.set_parameters(NODE, load_mass_kg=400.0).result.successful
-    assert graph.spin_until(lambda: rec.phases[-1:] == ['idle'], 10.0), rec.phases
-    first_published = max(rec.floats['opening_force'])
-    rec.clear()
-    second = peak_of(graph.trigger(f'{NS}/deploy'))
-    assert graph.spin_until(lambda: rec.phases[-1:] == ['idle'], 10.0), rec.phases
+    light = simulate_drop(OpeningInputs(), glide_duration_s=0.3)
     heavy = simulate_drop(OpeningInputs(load_mass_kg=400.0), glide_duration_s=0.3)
-    assert first == pytest.approx(8655.0, abs=0.05)
-    assert second == pytest.approx(heavy.summary.peak_force_n, abs=0.05)
-    assert first_published == pytest.approx(first, rel=0.01)
-    assert max(rec.floats['opening_force']) == pytest.approx(second, rel=0.01)
-    restored = graph.set_parameters(
-        NODE, load_mass_kg=200.0, glide_duration_s=10.0, real_time_factor=1.0
-    )
+    assert graph.set_parameters(NODE, glide_duration_s=0.3, real_time_factor=5.0).result.successful
+    try:
+        for model, during in ((light, {'load_mass_kg': 400.0}), (heavy, {})):
+            assert graph.settle()  # the last drop's messages in, before they are cleared
+            rec.clear()
+            reply = graph.trigger(f'{NS}/deploy')
+            if during:
+                assert graph.set_parameters(NODE, **during).result.successful
+            assert graph.spin_until(lambda: rec.phases[-1:] == ['idle'] and rec.complete(), 10.0)
+            assert peak_of(reply) == pytest.approx(model.summary.peak_force_n, abs=0.05)
+            times, floats = rec.paired()
+            assert times[-1] == pytest.approx(model.summary.final_time_s, abs=1e-6)
+            np.testing.assert_allclose(
+                floats['opening_force'],
+                [model.force_at(t) for t in times],
+                rtol=PUBLISHED_REL,
+            )
+        assert light.summary.peak_force_n == pytest.approx(8655.0, abs=0.05)  # the validation
+    finally:
+        restored = graph.set_parameters(
+            NODE, load_mass_kg=200.0, glide_duration_s=10.0, real_time_factor=1.0
+        )
     assert restored.result.successful
 
 
