@@ -11,7 +11,7 @@ Tables 1 and 2). This module imports no other module of the model, so that the e
 from collections import namedtuple
 from dataclasses import dataclass
 import math
-from typing import Any, Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
 
@@ -282,6 +282,18 @@ INPUT_SPECS: tuple[InputSpec, ...] = (
 WING_LOADING_BOUNDS_KGPM2 = (1.0, 50.0)
 
 
+def _refuse_first(bad: np.ndarray, message: Callable[[int], str]) -> None:
+    """Raise :class:`InputError` with ``message(row)`` for the first True row of ``bad``.
+
+    The message is prefixed ``row k: `` where ``bad`` holds more than one drop; nothing is
+    raised where no row is bad. The one refusal of every ``check_*`` on floats or arrays.
+    """
+    if bad.any():
+        row = int(np.argmax(bad))
+        where = f'row {row}: ' if bad.size > 1 else ''
+        raise InputError(where + message(row))
+
+
 def check_wing_loading(total_mass_kg: Any, canopy_area_m2: Any) -> None:
     """Raise :class:`InputError` naming the inputs if a wing loading is outside its bounds.
 
@@ -291,17 +303,16 @@ def check_wing_loading(total_mass_kg: Any, canopy_area_m2: Any) -> None:
     area = np.atleast_1d(np.asarray(canopy_area_m2, dtype=float))
     loading = mass / area
     lower, upper = WING_LOADING_BOUNDS_KGPM2
-    bad = ~((loading >= lower) & (loading <= upper))
-    if bad.any():
-        row = int(np.argmax(bad))
-        where = f'row {row}: ' if loading.size > 1 else ''
-        raise InputError(
-            f'{where}wing loading (load_mass_kg + parafoil_mass_kg) / canopy_area_m2 = '
+    _refuse_first(
+        ~((loading >= lower) & (loading <= upper)),
+        lambda row: (
+            'wing loading (load_mass_kg + parafoil_mass_kg) / canopy_area_m2 = '
             f'{float(np.broadcast_to(mass, loading.shape)[row]):g} kg / '
             f'{float(np.broadcast_to(area, loading.shape)[row]):g} m^2 = '
             f'{shown(float(loading[row]), lower, upper)} '
             f'kg/m^2 is outside [{lower:g}, {upper:g}] kg/m^2'
-        )
+        ),
+    )
 
 
 def check_ground_below_deploy(ground_altitude_m: Any, deploy_altitude_m: Any) -> None:
@@ -312,13 +323,13 @@ def check_ground_below_deploy(ground_altitude_m: Any, deploy_altitude_m: Any) ->
     ground = np.atleast_1d(np.asarray(ground_altitude_m, dtype=float))
     deploy = np.atleast_1d(np.asarray(deploy_altitude_m, dtype=float))
     bad = ~(ground <= deploy)
-    if bad.any():
-        row = int(np.argmax(bad))
-        where = f'row {row}: ' if bad.size > 1 else ''
-        raise InputError(
-            f'{where}ground_altitude_m = {float(np.broadcast_to(ground, bad.shape)[row]):g} m'
+    _refuse_first(
+        bad,
+        lambda row: (
+            f'ground_altitude_m = {float(np.broadcast_to(ground, bad.shape)[row]):g} m'
             f' is above deploy_altitude_m = {float(np.broadcast_to(deploy, bad.shape)[row]):g} m'
-        )
+        ),
+    )
 
 
 def check_snatch_mass(snatch_speed_mps: Any, parafoil_mass_kg: Any) -> None:
@@ -329,13 +340,13 @@ def check_snatch_mass(snatch_speed_mps: Any, parafoil_mass_kg: Any) -> None:
     speed = np.atleast_1d(np.asarray(snatch_speed_mps, dtype=float))
     mass = np.atleast_1d(np.asarray(parafoil_mass_kg, dtype=float))
     bad = (speed > 0.0) & ~(mass > 0.0)
-    if bad.any():
-        row = int(np.argmax(bad))
-        where = f'row {row}: ' if bad.size > 1 else ''
-        raise InputError(
-            f'{where}snatch_speed_mps = {float(np.broadcast_to(speed, bad.shape)[row]):g} m/s'
+    _refuse_first(
+        bad,
+        lambda row: (
+            f'snatch_speed_mps = {float(np.broadcast_to(speed, bad.shape)[row]):g} m/s'
             ' needs a canopy mass: parafoil_mass_kg must be > 0'
-        )
+        ),
+    )
 
 
 def check_apparent_mass(apparent_mass: Any) -> None:
@@ -344,11 +355,10 @@ def check_apparent_mass(apparent_mass: Any) -> None:
     Takes floats or arrays (one element per drop; the message names the first bad row).
     """
     value = np.atleast_1d(np.asarray(apparent_mass, dtype=float))
-    bad = ~((value == 0.0) | (value == 1.0))
-    if bad.any():
-        row = int(np.argmax(bad))
-        where = f'row {row}: ' if bad.size > 1 else ''
-        raise InputError(f'{where}apparent_mass = {float(value[row]):g} must be 0 or 1')
+    _refuse_first(
+        ~((value == 0.0) | (value == 1.0)),
+        lambda row: f'apparent_mass = {float(value[row]):g} must be 0 or 1',
+    )
 
 
 #: The descent after full opening (rigid_body.md): the point mass of the guided descent (the
@@ -405,10 +415,7 @@ def check_reefing(ratio: Any, duration_s: Any, initial_ratio: Any, spread_ratio:
         ),
     )
     for bad, message in problems:
-        if bad.any():
-            row = int(np.argmax(bad))
-            where = f'row {row}: ' if bad.size > 1 else ''
-            raise InputError(where + message(row))
+        _refuse_first(bad, message)
 
 
 SPECS_BY_NAME: dict[str, InputSpec] = {spec.name: spec for spec in INPUT_SPECS}
