@@ -25,7 +25,7 @@ runs on ``batch_peaks``, the same loop compiled with nothing else followed.
 
 from dataclasses import dataclass
 import math
-from typing import Callable, Optional, Sequence
+from typing import Callable, Iterator, Optional, Sequence
 
 import numpy as np
 
@@ -185,19 +185,35 @@ def peak_forces(
     """
     base = OpeningInputs() if base is None else base
     x = checked_samples(samples, names, base)
-    names = list(names)
     out = np.empty((2, len(x)))
     engine = compiled.engine() if engine is None else engine
-    step = max(int(chunk_size), 1)
-    for start in range(0, len(x), step):
-        stop = min(start + step, len(x))
-        rows = np.empty((stop - start, len(INPUT_ORDER)))  # every input, in the specs' order
-        for k, name in enumerate(INPUT_ORDER):
-            rows[:, k] = x[start:stop, names.index(name)] if name in names else getattr(base, name)
-        out[:, start:stop] = _peaks(engine, rows, glide_duration_s)
+    for start, stop in _chunks(len(x), chunk_size):
+        out[:, start:stop] = _peaks(
+            engine, _input_rows(x[start:stop], names, base), glide_duration_s
+        )
         if progress is not None:
             progress(stop - start)
     return BatchPeaks(peak_force_n=out[0].copy(), peak_time_s=out[1].copy())
+
+
+def _chunks(count: int, chunk_size: int) -> Iterator[tuple[int, int]]:
+    """``(start, stop)`` of each chunk of ``chunk_size`` drops (at least 1) of ``count``."""
+    step = max(int(chunk_size), 1)
+    for start in range(0, count, step):
+        yield start, min(start + step, count)
+
+
+def _input_rows(x: np.ndarray, names: Sequence[str], base: OpeningInputs) -> np.ndarray:
+    """Every input of the drops of ``x`` (columns ``names``), in the specs' order.
+
+    An input that is no column of ``x`` takes ``base``'s value: one row per drop, read by
+    :data:`.input_specs.COLUMN` in the kernels.
+    """
+    names = list(names)
+    rows = np.empty((len(x), len(INPUT_ORDER)))
+    for k, name in enumerate(INPUT_ORDER):
+        rows[:, k] = x[:, names.index(name)] if name in names else getattr(base, name)
+    return rows
 
 
 #: The kernels' grid and refinement settings, in their argument order (after the glide
@@ -302,18 +318,13 @@ def drop_outputs(
     line = any(name in LINE_OUTPUTS for name in outputs)
     base = OpeningInputs() if base is None else base
     x = checked_samples(samples, names, base)
-    names = list(names)
     raw = np.empty((_KERNEL_ROWS, len(x)))
     engine = compiled.engine() if engine is None else engine
-    rows = np.empty((len(x), len(INPUT_ORDER)))  # every input, in the specs' order
-    for k, name in enumerate(INPUT_ORDER):
-        rows[:, k] = x[:, names.index(name)] if name in names else getattr(base, name)
-    step = max(int(chunk_size), 1)
+    rows = _input_rows(x, names, base)
     peak_only = set(outputs) <= set(PEAK_OUTPUTS)
     if peak_only:
         raw[2:] = math.nan
-    for start in range(0, len(x), step):
-        stop = min(start + step, len(x))
+    for start, stop in _chunks(len(x), chunk_size):
         if peak_only:
             raw[:2, start:stop] = _peaks(engine, rows[start:stop], glide_duration_s)
             if progress is not None:

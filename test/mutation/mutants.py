@@ -638,7 +638,7 @@ MUTANTS = (
     _m(
         'batch-columns-ignored',
         BAT,
-        'rows[:, k] = x[start:stop, names.index(name)] if name in names else getattr(base, name)',
+        'rows[:, k] = x[:, names.index(name)] if name in names else getattr(base, name)',
         'rows[:, k] = getattr(base, name)',
         'batch: every drop is the base case',
     ),
