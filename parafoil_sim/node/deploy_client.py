@@ -160,24 +160,20 @@ def build_parser() -> argparse.ArgumentParser:
         ' --node names another node than the one serving the deploy; 3 no node, or no answer'
         ' within --timeout-s; 130 interrupted (SIGINT, SIGTERM).',
     )
-    for spec in NUMERIC_SPECS:
-        parser.add_argument(
-            option_name(spec.name),
-            dest=spec.name,
-            type=checked(spec),
-            metavar='X',
-            help=f'{spec.description}, {spec.unit_label}, allowed'
-            f' {spec.with_unit(spec.bound_text())}',
-        )
-    for spec in TARGET_SPECS:
-        parser.add_argument(
-            option_name(spec.name),
-            dest=spec.name,
-            type=target_coordinate(spec),
-            metavar='X',
-            help=f'{spec.description}, {spec.unit_label}, allowed'
-            f' {spec.with_unit(spec.bound_text())} or nan; set both',
-        )
+    # One option per numeric parameter; a target coordinate also takes nan (no target).
+    for specs, argument_type, also in (
+        (NUMERIC_SPECS, checked, ''),
+        (TARGET_SPECS, target_coordinate, ' or nan; set both'),
+    ):
+        for spec in specs:
+            parser.add_argument(
+                option_name(spec.name),
+                dest=spec.name,
+                type=argument_type(spec),
+                metavar='X',
+                help=f'{spec.description}, {spec.unit_label}, allowed'
+                f' {spec.with_unit(spec.bound_text())}{also}',
+            )
     parser.add_argument(
         option_name(DESCENT_MODEL),
         dest=DESCENT_MODEL,
