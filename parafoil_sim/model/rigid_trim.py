@@ -18,7 +18,6 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy.optimize import fsolve
 
 from .atmosphere import density_at_kgpm3, G0_MPS2
 from .guided import GuidedInputs, wind_layer
@@ -53,6 +52,11 @@ def rigid_trim(inputs: OpeningInputs, altitude_m: float = 0.0) -> RigidTrim:
     ValueError
         No trim found (the solve did not converge to a glide).
     """
+    # scipy.optimize imported where the trim is solved, not with the module: a command that
+    # can fly the rigid body (simulate_opening) but does not (its default) would pay 0.3 s
+    # or more of import for nothing
+    from scipy.optimize import fsolve
+
     constants = RigidConstants.from_inputs(inputs)
     guided = GuidedInputs().constants(inputs)
     layer = wind_layer(altitude_m, 0.0, guided)

@@ -249,21 +249,37 @@ def _integrate_stages(inputs, constants, glide_duration_s, engine) -> list:
         t_end = engine.stage_end_s(int(stage), constants, glide_duration_s)
         if t_end <= t:
             continue
-        n, t_old, h, y_old, q, t_final, y_final, event = engine.integrate_stage(
-            int(stage), t, t_end, y, constants, _RTOL, _ATOL, _MAX_STEPS
-        )
-        if n < 0:
-            reason = 'too many steps' if n == -1 else 'step size too small'
-            raise SolverError(f'integration failed in stage {stage.name.lower()}: {reason}')
-        segments.append(
-            Segment(
-                stage, t, float(t_final), t_old[:n], h[:n], y_old[:n], q[:n], constants, engine
-            )
-        )
-        t, y = float(t_final), y_final
+        segment, y, event = integrate_piece(stage, t, t_end, y, constants, engine)
+        segments.append(segment)
+        t = segment.t_end_s
         if event >= 0:  # touchdown
             break
     return segments
+
+
+def integrate_piece(stage, t_s, t_end_s, y, constants, engine) -> tuple:
+    """One stage from ``t_s`` to ``t_end_s`` (or touchdown): ``(segment, y_final, event)``.
+
+    Dormand-Prince 5(4) at the solver's tolerance (:func:`.kernels.integrate_stage`) on
+    ``engine``; ``y`` is the state ``(u, w, h, x)`` at ``t_s``; ``event`` 0 at touchdown, -1
+    at ``t_end_s``.
+
+    Raises
+    ------
+    SolverError
+        If the integrator fails (too many steps, or a step too small).
+    """
+    n, t_old, h, y_old, q, t_final, y_final, event = engine.integrate_stage(
+        int(stage), t_s, t_end_s, y, constants, _RTOL, _ATOL, _MAX_STEPS
+    )
+    if n < 0:
+        reason = 'too many steps' if n == -1 else 'step size too small'
+        name = Stage(stage).name.lower()
+        raise SolverError(f'integration failed in stage {name}: {reason}')
+    segment = Segment(
+        Stage(stage), t_s, float(t_final), t_old[:n], h[:n], y_old[:n], q[:n], constants, engine
+    )
+    return segment, y_final, event
 
 
 def _segment(stage, t_s, t_end_s, y, constants, engine) -> Segment:

@@ -2,23 +2,23 @@
 
 The peaks come from the dense output of each stage (a grid, then a golden section to 1e-9 s),
 the glide time is the root, on the dense output, of the last entry into the glide band. A
-drop that landed before the end of its window is continued below the ground (scipy's DOP853
-on the same equations, rtol 1e-10) only to see whether its path angle stays in the band: the
-glide criterion is a property of the flight (docs/outputs.md).
+drop that landed before the end of its window is continued below the ground (the solver's
+own Dormand-Prince 5(4), :func:`.kernels.integrate_stage`, at its rtol 1e-10, on the same
+equations with no ground) only to see whether its path angle stays in the band: the glide
+criterion is a property of the flight (docs/outputs.md).
 """
 
 import math
 from typing import Optional, Sequence
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .atmosphere import density_at_kgpm3
 from .dynamics import DropConstants, glide_path_angle_rad, initial_state, SnatchConstants, Stage
 from .kernels import SNATCH_STEPS
 from .outputs import DropOutputs, GLIDE_BAND_DEG
 from .parameters import DEFAULT_GLIDE_DURATION_S, OpeningInputs
-from .solver import DropResult, SolverError, stage_peak
+from .solver import DropResult, integrate_piece, stage_peak
 
 #: Spacing of the grid on which the glide band is searched before the entry is refined, s.
 _SEARCH_STEP_S = 0.002
@@ -42,8 +42,9 @@ def solver_outputs(
     The outputs are evaluated by the engine that solved the drop (compiled or plain).
     Peaks come from the dense output (a grid, then a golden section to 1e-9 s); the glide
     time is the root, on the dense output, of the last entry into the band. A drop that
-    landed before the end of the window is continued below the ground (scipy's DOP853 on the
-    same equations, rtol 1e-10) only to see whether its path angle stays in the band.
+    landed before the end of the window is continued below the ground (the solver's own
+    integrator and tolerance, on the same equations with no ground) only to see whether its
+    path angle stays in the band.
     """
     inputs = result.inputs
     summary = result.summary
@@ -225,7 +226,9 @@ def _bisect_root(function, lo: float, hi: float) -> float:
 def _stays_in_band_below_ground(inputs, c, segments, window_end_s) -> bool:
     """Whether a landed drop, continued below the ground to the end of its window, stays in band.
 
-    Stage by stage on the same equations (:func:`~.dynamics.slopes`), DOP853 at rtol 1e-10.
+    Stage by stage on the same equations, by the solver's own integrator at its tolerance
+    (:func:`.solver.integrate_piece`), with no ground: the constants' ground altitude is
+    -inf, so no step ends at touchdown.
     """
     last = segments[-1]
     engine = last.engine
@@ -233,22 +236,15 @@ def _stays_in_band_below_ground(inputs, c, segments, window_end_s) -> bool:
     y = last.states(t)[:, 0]
     if _band_excess_rad(inputs, math.atan2(y[1], y[0])) > 0.0:
         return False
+    no_ground = c._replace(ground_altitude_m=-math.inf)
     for stage in Stage:
         stage_end = window_end_s if stage == Stage.FULLY_OPEN else c.stage_end_s(stage, 0.0)
         if stage_end <= t:
             continue
-
-        def rhs(t_s, state, stage=int(stage)):
-            return engine.slopes(stage, t_s, state[0], state[1], state[2], c)
-
-        solution = solve_ivp(
-            rhs, (t, stage_end), y, method='DOP853', rtol=1e-10, atol=1e-8, dense_output=True
-        )
-        if not solution.success:
-            raise SolverError(f'continuation below the ground failed: {solution.message}')
+        piece, y, _ = integrate_piece(stage, t, stage_end, y, no_ground, engine)
         count = max(int(math.ceil((stage_end - t) / _SEARCH_STEP_S)), 1)
-        u, w = solution.sol(np.linspace(t, stage_end, count + 1))[:2]
+        u, w = piece.states(np.linspace(t, stage_end, count + 1))[:2]
         if np.any(_band_excess_rad(inputs, np.arctan2(w, u)) > 0.0):
             return False
-        t, y = stage_end, solution.y[:, -1]
+        t = stage_end
     return True

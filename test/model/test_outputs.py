@@ -214,6 +214,23 @@ def test_a_drop_that_lands_first_has_no_glide():
     assert short.time_to_glide_s is None  # still swinging at the end of the window
 
 
+def test_a_drop_that_lands_after_its_glide_keeps_it(validation_case):
+    """The validation drop over a ground at 500 m: it lands at about 8 s, after its glide
+    (t_g about 6.6 s) and before the end of its window (t_f2 + 10 s, about 11.5 s).
+
+    Continued below the ground (the solver's own integrator, with no ground) its path angle
+    stays in the band: the glide time is the oracle's, whose flight over a ground at 0 m is
+    that continuation, and the altitude lost to it too.
+    """
+    landed = solver_outputs(simulate_drop(OpeningInputs(ground_altitude_m=500.0)))
+    _, result, outputs, fine = validation_case
+    assert not result.summary.landed
+    t_g, h_g = _oracle_glide(fine, GLIDE_ANGLE_DEG, fine.drop.t_f2)
+    assert landed.time_to_glide_s == pytest.approx(t_g, abs=1e-4)
+    assert landed.altitude_loss_to_glide_m == pytest.approx(530.0 - h_g, abs=1e-3)
+    assert landed.time_to_glide_s == pytest.approx(outputs.time_to_glide_s, abs=1e-8)
+
+
 def test_simulate_opening_json_prints_every_output(venv_bin):
     """The installed executable: every output, null where the drop lands first."""
     import json
