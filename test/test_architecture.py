@@ -436,12 +436,19 @@ def test_columns_follow_the_spec_list():
     assert [field for field in OpeningInputs.__dataclass_fields__] == list(INPUT_ORDER)
 
 
-# The ROS executables that fly nothing start without the solvers: scipy.integrate cost
-# ``deploy`` 0.8 of its 2.7 s when it came in through node/drop_session.py (issue 25). Each
-# module is imported in a fresh interpreter; the check is shown to find the import by the
-# node, which does need the solver.
-SOLVER_MODULE = 'scipy.integrate'
-WITHOUT_SOLVER = ('parafoil_sim.node.deploy_client', 'parafoil_sim.node.homing_guidance')
+# The commands that fly one drop or nothing start without scipy: scipy.integrate cost
+# ``deploy`` 0.8 of its 2.7 s when it came in through node/drop_session.py (issue 25), and
+# scipy.integrate and scipy.optimize (the continuation below the ground, the rigid body's
+# trim) 0.3 to 0.8 s of ``simulate_opening``'s 0.7 s (issue 25, stop 29). Each module is
+# imported in a fresh interpreter; the check is shown to find the import by the studies'
+# distributions, which do need it.
+SCIPY = 'scipy'
+WITHOUT_SCIPY = (
+    'parafoil_sim.node.deploy_client',
+    'parafoil_sim.node.homing_guidance',
+    'parafoil_sim.node.opening_node',
+    'parafoil_sim.offline.simulate_opening',
+)
 
 
 def imports_in_a_fresh_interpreter(module: str) -> set:
@@ -454,10 +461,10 @@ def imports_in_a_fresh_interpreter(module: str) -> set:
     return set(done.stdout.split())
 
 
-@pytest.mark.parametrize('module', WITHOUT_SOLVER)
-def test_clients_import_no_solver(module):
-    assert SOLVER_MODULE not in imports_in_a_fresh_interpreter(module)
+@pytest.mark.parametrize('module', WITHOUT_SCIPY)
+def test_one_drop_commands_import_no_scipy(module):
+    assert SCIPY not in imports_in_a_fresh_interpreter(module)
 
 
-def test_the_solver_import_check_finds_the_node_s():
-    assert SOLVER_MODULE in imports_in_a_fresh_interpreter('parafoil_sim.node.opening_node')
+def test_the_scipy_import_check_finds_the_distributions_s():
+    assert SCIPY in imports_in_a_fresh_interpreter('parafoil_sim.distributions')
