@@ -257,7 +257,14 @@ def _integrate_stages(inputs, constants, glide_duration_s, engine) -> list:
     return segments
 
 
-def integrate_piece(stage, t_s, t_end_s, y, constants, engine) -> tuple:
+def integrate_piece(
+    stage: int,
+    t_s: float,
+    t_end_s: float,
+    y: np.ndarray,
+    constants: DropConstants,
+    engine: compiled.Engine,
+) -> tuple[Segment, np.ndarray, int]:
     """One stage from ``t_s`` to ``t_end_s`` (or touchdown): ``(segment, y_final, event)``.
 
     Dormand-Prince 5(4) at the solver's tolerance (:func:`.kernels.integrate_stage`) on
