@@ -14,9 +14,9 @@ import math
 from typing import Optional
 
 from . import compiled
-from .dynamics import deployed_on_ground, DropConstants, FULLY_OPEN, stage_at
+from .dynamics import deployed_on_ground, DropConstants, stage_at
 from .guided import BrakeSchedule, GuidedInputs, GuidedSample, initial_state
-from .kinematics import PointMassKinematics
+from .kinematics import acting_brakes, PointMassKinematics
 from .parameters import InputError, OpeningInputs
 from .stepper import DEFAULT_STEP_S, drop_times, FixedStepper, GLIDE_STEP_S
 
@@ -93,28 +93,35 @@ class GuidedStepper(FixedStepper):
         """Advance the state to simulated time ``t_s`` (not before the current time)."""
         if not math.isfinite(t_s):
             raise ValueError(f'target time {t_s} is not finite')
+        return self._tick(float(t_s))
+
+    def brakes_in_effect(self) -> tuple[float, float]:
+        """The brakes acting now: zero before full opening, the command after."""
+        return acting_brakes(stage_at(self._t, self._c), *self.command)
+
+    def sample(self) -> GuidedSample:
+        """The current state with its acceleration, opening force and brakes."""
+        return self._tick(self._t)
+
+    def _tick(self, t_s: float) -> GuidedSample:
+        # one compiled call (kinematics.guided_tick): the advance, then the sample's
+        # acceleration, force and brakes, and its truth, which the kinematics hold for it
         left, right = self.command
-        step_s = float(self.next_step_s())
-        self._t, self._y, self._landed, steps, c = self._engine.guided_advance(
-            self._t, self._y, self._landed, float(t_s), step_s, self._c, self._g, left, right
-        )
+        self._t, self._y, self._landed, steps, c, stage, *brakes, accel, force, truth = (
+            self._engine.guided_tick(
+                self._t, self._y, self._landed, t_s, float(self.next_step_s()), self._c,
+                self._g, left, right,
+            )
+        )  # fmt: skip
         if math.isinf(self._t_f2_s) and math.isfinite(c.t_f2_s):  # a reefed drop at disreef
             self._c, self._t_f2_s = c, c.t_f2_s  # its t_d and t_f2 from here on
             self.kinematics.constants = c
         self.steps_taken += steps
-        return self.sample()
-
-    def brakes_in_effect(self) -> tuple[float, float]:
-        """The brakes acting now: zero before full opening, the command after."""
-        return self.command if stage_at(self._t, self._c) == FULLY_OPEN else (0.0, 0.0)
-
-    def sample(self) -> GuidedSample:
-        """The current state with its acceleration, opening force and brakes."""
-        c, g, t, y = self._c, self._g, self._t, self._y
-        stage = stage_at(t, c)
-        left, right = self.brakes_in_effect()
-        accel, force = self._engine.guided_force(stage, t, y, c, g, left, right)
-        return GuidedSample.from_state(t, y, accel, force, stage, self._landed, (left, right))
+        sample = GuidedSample.from_state(
+            self._t, self._y, accel, force, stage, self._landed, tuple(brakes)
+        )
+        self.kinematics.remember(sample, truth)
+        return sample
 
 
 def fly(

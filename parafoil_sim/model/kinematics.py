@@ -43,9 +43,10 @@ Ground velocity
 import math
 from typing import NamedTuple, Optional, Protocol
 
-from .dynamics import aero_forces_n, DropConstants
+from .dynamics import aero_forces_n, DropConstants, FULLY_OPEN, stage_at
 from .guided import (
     brake_effect,
+    guided_force,
     guided_slopes,
     GuidedConstants,
     GuidedInputs,
@@ -53,6 +54,7 @@ from .guided import (
     wind_at,
     wind_layer,
 )
+from .kernels import guided_advance
 from .parameters import OpeningInputs
 
 Vector = tuple[float, float, float]
@@ -131,6 +133,7 @@ class PointMassKinematics:
         self._load_kg = inputs.load_mass_kg
         heading = math.radians(guided.track_heading_deg)
         self._sin_psi, self._cos_psi = math.sin(heading), math.cos(heading)
+        self._remembered: Optional[tuple] = None  # (sample, its truth): remember()
 
     def ground_en_m(self, time_s: float, downrange_m: float) -> tuple[float, float]:
         """East and north of the load from the deploy point, m: air track plus wind drift."""
@@ -167,49 +170,48 @@ class PointMassKinematics:
             right_brake=0.0,
         )
 
+    def remember(self, state: GuidedSample, truth: tuple) -> None:
+        """Hold ``truth``, :func:`point_mass_truth` at ``state``, for :meth:`at` of that sample.
+
+        The stepper computes it in the call that flies to ``state`` (:func:`guided_tick`),
+        on the constants it then gives :attr:`constants`: :meth:`at` of that very sample takes
+        it instead of computing it again (the same function of the same numbers).
+        """
+        self._remembered = (state, truth)
+
     def at(self, state) -> Kinematics:
         """The truth at a :class:`GuidedSample` (or a vertical-plane :class:`DropSample`)."""
         if not isinstance(state, GuidedSample):
             state = self.guided_sample(state)
-        c, g = self.constants, self._g
-        t, v, theta, h = state.time_s, state.velocity_mps, state.path_angle_rad, state.altitude_m
-        psi, phi = state.heading_rad, state.bank_rad
-        left, right = state.left_brake, state.right_brake
-        stage = int(state.stage)
-        _, drag_factor, lift_factor = brake_effect(stage, left, right, g)
-        u, w = v * math.cos(theta), v * math.sin(theta)
-        drag_n, lift_n = aero_forces_n(stage, t, u, w, float(h), c)
-        drag_n, lift_n = drag_n * drag_factor, lift_n * lift_factor
+        remembered = self._remembered
+        h, left, right = state.altitude_m, state.left_brake, state.right_brake
+        if remembered is not None and remembered[0] is state:
+            truth = remembered[1]
+        else:
+            y = (
+                state.velocity_mps, state.path_angle_rad, state.heading_rad, float(h),
+                state.east_m, state.north_m, state.bank_rad, state.downrange_m,
+            )  # fmt: skip
+            truth = point_mass_truth(
+                int(state.stage), state.time_s, y, self.constants, self._g, left, right
+            )
+        drag_n, lift_n, rates, ground, axes, ground_body, orientation = truth
         drag, lift = drag_n / self._mass_kg, lift_n / self._mass_kg
-        y = (v, theta, psi, float(h), state.east_m, state.north_m, phi, state.downrange_m)
-        layer = wind_layer(float(h), -v * math.sin(theta), g)
-        _, dtheta, dpsi, _, _, _, dphi, _ = guided_slopes(stage, layer, t, y, c, g, left, right)
-        sin_t, cos_t = math.sin(theta), math.cos(theta)
-        sin_f, cos_f = math.sin(phi), math.cos(phi)
-        sin_p, cos_p = math.sin(psi), math.cos(psi)
-        rate_x = dphi + dpsi * sin_t
-        rate_y = dtheta * cos_f - dpsi * cos_t * sin_f
-        rate_z = -dtheta * sin_f - dpsi * cos_t * cos_f
-        w_e, w_n, _, _ = wind_at(float(h), layer, g)
-        ground = ground_velocity_enu_mps(v, sin_t, cos_t, sin_p, cos_p, w_e, w_n)
-        axes = body_axes(psi, theta, phi)
-        wind = (w_e, w_n, 0.0)  # in parafoil: the airspeed along x plus the wind's components
-        ground_body = (v + dot(axes[0], wind), dot(axes[1], wind), dot(axes[2], wind))
         m_w = self._load_kg
         return Kinematics(  # by position (a tick's cost): the fields in their order
-            t,
+            state.time_s,
             drag_n,
             lift_n,
             (-drag, 0.0, lift),
-            (rate_x, rate_y, rate_z),
+            rates,
             state.east_m,
             state.north_m,
             h,
             ground_body,
             ground,
-            math.degrees(psi) % 360.0,
-            math.degrees(phi),
-            orientation_xyzw(psi, theta, phi),
+            math.degrees(state.heading_rad) % 360.0,
+            math.degrees(state.bank_rad),
+            orientation,
             axes,
             left,
             right,
@@ -219,6 +221,67 @@ class PointMassKinematics:
             None,
             None,
         )
+
+
+def acting_brakes(stage, left, right):
+    """The brakes acting in ``stage`` under the command ``(left, right)``.
+
+    None before full opening, the command from then on.
+    """
+    if stage != FULLY_OPEN:
+        return 0.0, 0.0
+    return left, right
+
+
+def point_mass_truth(stage, t_s, y, c, g, left, right):
+    """The numbers of the point mass's truth at ``y = (v, theta, psi, h, E, N, phi, s)``.
+
+    ``(drag_n, lift_n, body rate, ground velocity ENU, body axes, ground velocity in
+    parafoil, orientation_xyzw)`` in ``stage``, with the brakes ``(left, right)`` acting
+    (:func:`acting_brakes`): what :meth:`PointMassKinematics.at` is made of (the module's
+    docstring). A function of floats and the drop's constants, so that the stepper's one
+    compiled call a tick computes it (:func:`guided_tick`).
+    """
+    v, theta, psi, h, phi = y[0], y[1], y[2], y[3], y[6]
+    _, drag_factor, lift_factor = brake_effect(stage, left, right, g)
+    u, w = v * math.cos(theta), v * math.sin(theta)
+    drag_n, lift_n = aero_forces_n(stage, t_s, u, w, h, c)
+    drag_n, lift_n = drag_n * drag_factor, lift_n * lift_factor
+    layer = wind_layer(h, -v * math.sin(theta), g)
+    slopes = guided_slopes(stage, layer, t_s, y, c, g, left, right)
+    dtheta, dpsi, dphi = slopes[1], slopes[2], slopes[6]
+    sin_t, cos_t = math.sin(theta), math.cos(theta)
+    sin_f, cos_f = math.sin(phi), math.cos(phi)
+    sin_p, cos_p = math.sin(psi), math.cos(psi)
+    rate_x = dphi + dpsi * sin_t
+    rate_y = dtheta * cos_f - dpsi * cos_t * sin_f
+    rate_z = -dtheta * sin_f - dpsi * cos_t * cos_f
+    w_e, w_n, _, _ = wind_at(h, layer, g)
+    ground = ground_velocity_enu_mps(v, sin_t, cos_t, sin_p, cos_p, w_e, w_n)
+    axes = body_axes(psi, theta, phi)
+    wind = (w_e, w_n, 0.0)  # in parafoil: the airspeed along x plus the wind's components
+    ground_body = (v + dot(axes[0], wind), dot(axes[1], wind), dot(axes[2], wind))
+    orientation = orientation_xyzw(psi, theta, phi)
+    return drag_n, lift_n, (rate_x, rate_y, rate_z), ground, axes, ground_body, orientation
+
+
+def guided_tick(t, y, landed, t_target, step_s, c, g, left, right):
+    """One tick of the point mass in one call: advance, then the sample's figures and truth.
+
+    :func:`.kernels.guided_advance` to ``t_target`` under the command ``(left, right)``; then
+    at the state reached its stage (:func:`.dynamics.stage_at`), the brakes acting there
+    (:func:`acting_brakes`), its acceleration and opening force (:func:`.guided.guided_force`)
+    and its truth (:func:`point_mass_truth`). ``(t, y, landed, steps, c, stage, left, right,
+    accel, force, truth)``, ``c`` the constants from then on (a reefed drop's change at
+    disreef). :class:`.guided_stepper.GuidedStepper`'s one compiled call a tick: each call
+    unpacks the drop's constants anew (some 8 us a call), so there is one.
+    """
+    t, y, landed, steps, c = guided_advance(t, y, landed, t_target, step_s, c, g, left, right)
+    stage = stage_at(t, c)
+    left, right = acting_brakes(stage, left, right)
+    accel, force = guided_force(stage, t, y, c, g, left, right)
+    truth = point_mass_truth(stage, t, y, c, g, left, right)
+    return t, y, landed, steps, c, stage, left, right, accel, force, truth
 
 
 def orientation_xyzw(heading_rad: float, path_angle_rad: float, bank_rad: float) -> tuple:
@@ -291,4 +354,5 @@ def in_body(axes: tuple, vector_enu: tuple) -> Vector:
 
 #: The functions :mod:`.compiled` compiles (after :mod:`.rigid_body`'s), in calling order:
 #: the truth the lockstep loop reads of many drops (:mod:`.fleet`) is this module's.
-COMPILED = ('dot', 'in_body', 'body_axes', 'ground_velocity_enu_mps')
+COMPILED = ('dot', 'in_body', 'body_axes', 'ground_velocity_enu_mps', 'orientation_xyzw')
+COMPILED += ('acting_brakes', 'point_mass_truth', 'guided_tick')
