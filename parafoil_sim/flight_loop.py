@@ -86,8 +86,13 @@ class Flight:
             The state is not finite (a runner then ends the drop).
         """
         sample = self.plant.advance_to(t_s)
-        state = (sample.velocity_mps, sample.path_angle_rad, sample.altitude_m)
-        if not all(math.isfinite(x) for x in (*state, sample.opening_force_n)):
+        isfinite = math.isfinite
+        if not (
+            isfinite(sample.velocity_mps)
+            and isfinite(sample.path_angle_rad)
+            and isfinite(sample.altitude_m)
+            and isfinite(sample.opening_force_n)
+        ):
             raise not_finite(sample.time_s)
         truth = self.telemetry.sample(sample)
         readings = self.telemetry.readings(truth, tick)

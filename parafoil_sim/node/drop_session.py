@@ -35,7 +35,7 @@ Phases
 from collections import deque
 from dataclasses import dataclass
 import math
-from typing import Optional
+from typing import NamedTuple, Optional
 
 from parafoil_sim.flight_loop import Flight
 from parafoil_sim.model.guided import GuidedSample
@@ -186,12 +186,12 @@ class GroundTrack:
         return True
 
 
-@dataclass(frozen=True)
-class Tick:
+class Tick(NamedTuple):
     """What one tick publishes: the state, its stamp, new phases, and whether the drop ended.
 
     ``telemetry`` is the instruments' truth at the state; ``sensors`` what the sensors report
-    (the truth plus this tick's noise when sensor_noise is on).
+    (the truth plus this tick's noise when sensor_noise is on). A named tuple: one is built
+    per tick.
     """
 
     sample: GuidedSample

@@ -37,9 +37,8 @@ Magnetometer
     banked ``parafoil`` frame (the rows of the body axes dotted into it).
 """
 
-from dataclasses import dataclass
 import math
-from typing import Callable, Optional
+from typing import Callable, NamedTuple, Optional
 
 from ..model.atmosphere import pressure_pa
 from ..model.dynamics import snatch_tension_n, SnatchConstants
@@ -51,8 +50,7 @@ from .noise import NoiseDraw, NoiseSigmas, SensorNoise
 from .settings import TelemetrySettings
 
 
-@dataclass(frozen=True)
-class TelemetrySample:
+class TelemetrySample(NamedTuple):
     """The instruments' truth at one state (no noise). Vectors are in ``parafoil``.
 
     The point mass's ``specific_force_*`` and ``riser_force_*`` have no y component (drag
@@ -63,7 +61,8 @@ class TelemetrySample:
     in ``map`` (the GNSS velocity); ``orientation_xyzw`` is ``parafoil`` in ``map``. Position
     and velocity are the load's; the odometry's (the centre of mass) are
     ``odometry_position_m`` and ``odometry_velocity_mps``, the same numbers for the point
-    mass.
+    mass. A named tuple, as :class:`~parafoil_sim.model.kinematics.Kinematics`: one is built
+    per tick (a frozen dataclass of these 36 fields cost some 6 us to build, at 1000 Hz).
     """
 
     time_s: float
@@ -147,9 +146,11 @@ TELEMETRY_COLUMNS: tuple[str, ...] = (
 )
 
 
-@dataclass(frozen=True)
-class SensorReadings:
-    """What the imu, barometer and GNSS report at one tick (noisy when sensor_noise is on)."""
+class SensorReadings(NamedTuple):
+    """What the imu, barometer and GNSS report at one tick (noisy when sensor_noise is on).
+
+    A named tuple, as :class:`TelemetrySample`: one is built per tick.
+    """
 
     accel_mps2: tuple[float, float, float]
     gyro_radps: tuple[float, float, float]
