@@ -8,6 +8,7 @@ never has noise.
 """
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -31,9 +32,11 @@ class NoiseSigmas:
     magnetic_ut: float = 0.0
 
 
-@dataclass(frozen=True)
-class NoiseDraw:
-    """The noise of one tick, already scaled: add it to the truth."""
+class NoiseDraw(NamedTuple):
+    """The noise of one tick, already scaled: add it to the truth.
+
+    A named tuple, as the telemetry's samples: one is built per tick of a noisy drop.
+    """
 
     accel_mps2: tuple[float, float, float]
     gyro_radps: tuple[float, float, float]
