@@ -106,7 +106,10 @@ def test_concurrent_deploy_commands_leave_exactly_the_accepted_values(graph, ven
                 '--deploy-speed-mps',
                 f'{30.0 + i:g}',
                 '--timeout-s',
-                '60',  # 16 processes start on two cores: discovery takes a while
+                # A command finds the service within seconds or not at all: on Kilted, quiet
+                # machine, one or two of 16 never matched it in 60 s (exit 3) while the rest
+                # were answered within 0.2 s of the accepted one; 30 s is ample either way.
+                '30',
             )
             for i, mass in enumerate(masses)
         ]
@@ -120,8 +123,9 @@ def test_concurrent_deploy_commands_leave_exactly_the_accepted_values(graph, ven
                 pytest.fail(f'{len(running)} deploy commands did not return:\n{stacks}')
             outputs = [c.communicate(timeout=5.0) for c in commands]
             statuses = [c.returncode for c in commands]
-            # Exit 3: a command that found no service within 60 s (load averages past 30 on
-            # two cores); it changed nothing either way (one atomic call or none).
+            # Exit 3: a command that found no service within its 30 s (above; and load
+            # averages past 30 on two cores); it changed nothing either way (one atomic call
+            # or none).
             assert statuses.count(0) == 1, [err for _, err in outputs]
             assert set(statuses) <= {0, 1, 3}, [err for _, err in outputs]
             assert statuses.count(1) >= 8, [err for _, err in outputs]
