@@ -211,10 +211,17 @@ class Recording:
         self.phases: list[str] = []
         self.clock_ns: list[int] = []
 
+    def _lists(self) -> tuple[list, ...]:
+        return (*self.floats.values(), self.odometry, self.phases, self.clock_ns)
+
     def clear(self) -> None:
         """Empty every list in place (the subscriptions hold them)."""
-        for values in (*self.floats.values(), self.odometry, self.phases, self.clock_ns):
+        for values in self._lists():
             values.clear()
+
+    def received(self) -> int:
+        """How many messages of every topic the recording holds."""
+        return sum(len(values) for values in self._lists())
 
     def complete(self) -> bool:
         """Every float topic holds one message per odometry message (more than one).
@@ -287,12 +294,7 @@ class Graph:
         machine delivers them late): a test that clears the recording for the next drop
         settles first, or they land in that drop's.
         """
-        rec = self.recording
-
-        def received() -> int:
-            lists = (*rec.floats.values(), rec.odometry, rec.phases, rec.clock_ns)
-            return sum(len(values) for values in lists)
-
+        received = self.recording.received
         end = time.monotonic() + timeout_s
         count, since = received(), time.monotonic()
         while (now := time.monotonic()) - since < quiet_s:
