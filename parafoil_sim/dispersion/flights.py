@@ -134,8 +134,9 @@ def fly_plant_unbraked(config: DispersionConfig, drop: Drop) -> Optional[Landing
     """
     flight = Flight(drop.inputs, drop.settings, drop.where, descent_model=config.descent_model)
     plant = flight.plant
-    while not plant.landed and plant.time_s < drop_end_s(plant, config.glide_duration_s):
-        end_s = drop_end_s(plant, config.glide_duration_s)  # a reefed drop's: infinite first
+    glide_s = config.glide_duration_s
+    # a reefed drop's end is infinite until disreef: read again each step
+    while not plant.landed and plant.time_s < (end_s := drop_end_s(plant, glide_s)):
         plant.advance_to(min(plant.time_s + UNBRAKED_STEP_S, end_s))
     sample = plant.sample()
     return flight.landing(sample) if sample.landed else None

@@ -232,11 +232,12 @@ def fly_lockstep(
             i = active[row]
             plant = flights[i].plant
             plant.set_command(float(left[row]), float(right[row]))
-            flying[i] = not plant.landed and plant.time_s < drop_end_s(plant, glide_duration_s)
+            end = drop_end_s(plant, glide_duration_s)
+            flying[i] = not plant.landed and plant.time_s < end
             if flying[i] and _in_glide(plant):
                 glides[type(plant)].take(i, plant, _constants(plant), plant.state)
                 in_glide[i] = True
-                end_s[i] = drop_end_s(plant, glide_duration_s)
+                end_s[i] = end
         tick += 1
     results = []
     for i, f in enumerate(flights):
