@@ -13,8 +13,9 @@ opening). Each drop is the same flight as alone:
 - From then on its plant's state is flown by the compiled kernels of
   :mod:`parafoil_sim.model.fleet` for all such drops in one call a tick (the steppers' own
   loops at their glide step), which also give what the navigation instruments read there
-  (the one-flight truth's functions); this tick's noise of each drop
-  (:meth:`~parafoil_sim.sensors.noise.SensorNoise.standard_normals` of its seed) is added
+  (the one-flight truth's functions); this tick's noise of all the noisy ones, drawn in one
+  call (:func:`~parafoil_sim.sensors.noise.tick_normals`: each drop's numbers those of
+  :meth:`~parafoil_sim.sensors.noise.SensorNoise.standard_normals` of its seed), is added
   by the telemetry's own :func:`~parafoil_sim.sensors.telemetry.navigation_readings`. At
   touchdown or the end the state is handed back to the drop's plant, whose sample and
   landing summary are the result.
@@ -40,7 +41,7 @@ from ..model.guided_stepper import checked_command, GuidedStepper
 from ..model.rigid_stepper import RigidBodyStepper
 from ..model.stepper import drop_end_s, Phase, PHASE_OF_STAGE
 from ..sensors.landing import LandingSummary
-from ..sensors.noise import NoiseDraw, SensorNoise
+from ..sensors.noise import NoiseDraw, SensorNoise, tick_normals
 from ..sensors.telemetry import navigation_readings
 from .batch import BatchController, NavigationBatch
 from .flight import MICROTESLA_T, navigation_inputs
@@ -193,7 +194,8 @@ def fly_lockstep(
     last = [f.plant.sample() for f in flights]  # each drop's last sample, while not glided
     generators = [f.telemetry.sensor_noise for f in flights]
     scale = np.array([np.zeros(SensorNoise.COUNT) if s is None else s.scale for s in generators])
-    noises = [None if s is None else s.standard_normals for s in generators]
+    keys = np.array([(0, 0) if s is None else s.key for s in generators], dtype=np.uint64)
+    noisy = np.array([s is not None for s in generators], dtype=bool)
     planes = np.array([f.telemetry.plane.constants for f in flights]).T
     field = np.array([f.telemetry.field_enu_ut for f in flights], dtype=float)
     normals = np.zeros((n, SensorNoise.COUNT))
@@ -213,7 +215,7 @@ def fly_lockstep(
             rows = active[gliding & kind[cls][active]]
             if len(rows):
                 _glide_readings(glide, rows, np.minimum(grid_s, end_s[rows]), field, normals,
-                                noises, scale, planes, tick, readings)  # fmt: skip
+                                keys, noisy, scale, planes, tick, readings)  # fmt: skip
         left, right = controller.update_batch(readings.batch(grid_s, active))
         left, right = np.asarray(left, dtype=float), np.asarray(right, dtype=float)
         brakes = np.isfinite(left) & np.isfinite(right)
@@ -252,15 +254,16 @@ def fly_lockstep(
     return results
 
 
-def _glide_readings(glide, rows, targets, field, normals, noises, scale, planes, tick, readings):
+def _glide_readings(glide, rows, targets, field, normals, keys, noisy, scale, planes, tick,
+                    readings):  # fmt: skip
     """Advance the gliding drops ``rows`` to ``targets`` and set their readings at ``tick``."""
     truth = glide.advance(rows, targets, field)
     bad = np.flatnonzero(truth[:, fleet.FINITE] == 0.0)
     if len(bad):
         raise not_finite(glide.t[rows[bad[0]]])
-    noisy = [i for i in rows.tolist() if noises[i] is not None]
-    if noisy:  # each drop's generator moved to this tick (its bound standard_normals)
-        normals[noisy] = [noises[i](tick) for i in noisy]
+    noisy_rows = rows[noisy[rows]]
+    if len(noisy_rows):  # the noisy drops' numbers of this tick, in one call
+        tick_normals(keys, noisy_rows, tick, normals, glide.engine)
     noise = NoiseDraw.of((normals[rows] * scale[rows]).T)
     plane = planes[:, rows]
 

@@ -16,6 +16,8 @@
 - :mod:`.plant`: the plant the one flight loop steps (:mod:`parafoil_sim.flight_loop`).
 - :mod:`.geodesy`: the local tangent plane on WGS 84, the package's only Earth radii.
 - :mod:`.batch`: many drops at once, in parallel, for the Sobol study.
+- :mod:`.philox_normals`: numpy's Philox standard normals of many streams, compiled (the
+  sensor noise's numbers, :mod:`parafoil_sim.sensors.noise`).
 - :mod:`.warm_up`: loads every engine once, before a process needs them.
 """
 

@@ -1,7 +1,8 @@
 """The one definition compiled: numba over :mod:`.dynamics` and the engines' loops.
 
 Nothing is rewritten for speed. Each function named in ``dynamics.COMPILED``,
-``guided.COMPILED``, ``kernels.COMPILED`` and ``rigid_body.COMPILED`` is compiled from its
+``guided.COMPILED``, ``kernels.COMPILED``, ``rigid_body.COMPILED`` (and those of
+``kinematics``, ``fleet`` and ``philox_normals``) is compiled from its
 own code object, in a namespace where the functions it calls are their compiled selves
 (and ``prange`` is numba's), so the compiled model is the Python definition, evaluated by
 LLVM. A specialised copy (``kernels.SPECIALISED``: the batch's peak-only loop) is the same
@@ -26,7 +27,17 @@ from pathlib import Path
 import sys
 import types
 
-from . import atmosphere, dynamics, fleet, guided, input_specs, kernels, kinematics, rigid_body
+from . import (
+    atmosphere,
+    dynamics,
+    fleet,
+    guided,
+    input_specs,
+    kernels,
+    kinematics,
+    philox_normals,
+    rigid_body,
+)
 
 
 def import_numba():
@@ -58,7 +69,7 @@ def cache_dir() -> Path:
     ``~/.cache/parafoil_sim``.
     """
     sources = (atmosphere, input_specs, dynamics, guided, kernels, rigid_body)
-    sources += (kinematics, fleet)
+    sources += (kinematics, fleet, philox_normals)
     sources += (sys.modules[__name__],)
     digest = hashlib.sha256(b''.join(Path(m.__file__).read_bytes() for m in sources))
     name = f'numba-{digest.hexdigest()[:16]}'
@@ -134,6 +145,7 @@ def _compile_all(compiled, overrides, jit, prange) -> None:
         (rigid_body, rigid_body.COMPILED, (), ()),
         (kinematics, kinematics.COMPILED, (), ()),
         (fleet, fleet.COMPILED, (), ()),
+        (philox_normals, philox_normals.COMPILED, (), ()),
     ):
         namespace = dict(vars(module))
         namespace.update(compiled)
@@ -210,6 +222,7 @@ def plain_python() -> Engine:
     functions.update({name: getattr(rigid_body, name) for name in rigid_body.COMPILED})
     functions.update({name: getattr(kinematics, name) for name in kinematics.COMPILED})
     functions.update({name: getattr(fleet, name) for name in fleet.COMPILED})
+    functions.update({name: getattr(philox_normals, name) for name in philox_normals.COMPILED})
     functions['sequence'] = list
     functions.update(_specialised(functions, {}, lambda function, parallel=False: function, range))
     return Engine(**functions)

@@ -49,6 +49,7 @@ def warm_up(engine: Optional[Engine] = None) -> float:
     warm_up_snatch(engine)
     warm_up_reefed(engine)
     warm_up_rigid_body(engine)
+    warm_up_noise(engine)
     return time.perf_counter() - start
 
 
@@ -101,6 +102,13 @@ def warm_up_rigid_body(engine: Optional[Engine] = None) -> None:
     stepper.set_command(0.2, 0.4)
     stepper.advance_to(inputs.t_f2_s + 0.1)
     stepper.kinematics.at(stepper.sample())
+
+
+def warm_up_noise(engine: Optional[Engine] = None) -> None:
+    """Load (or compile) the sensor noise's generator (:mod:`.philox_normals`): one stream."""
+    engine = compiled.engine() if engine is None else engine
+    keys, rows = np.zeros((1, 2), dtype=np.uint64), np.zeros(1, dtype=np.int64)
+    engine.philox_normals(keys, rows, np.zeros(4, dtype=np.uint64), np.empty((1, 1)))
 
 
 def warm_up_fleet(engine: Optional[Engine] = None) -> float:

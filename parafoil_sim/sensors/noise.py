@@ -5,12 +5,19 @@ accelerometer, gyro, pressure, GNSS position and velocity and the magnetometer, 
 counter-based generator (Philox) keyed by ``noise_seed`` with the tick index as counter: the
 same seed and the same tick give the same numbers, whatever the timing. Truth (riser force)
 never has noise.
+
+The numbers are numpy's (``Generator(Philox(...)).standard_normal``, to the bit), drawn by
+the compiled :func:`parafoil_sim.model.philox_normals.philox_normals`: one call a tick for
+one drop (:meth:`SensorNoise.standard_normals`) or for many (:func:`tick_normals`, the
+lockstep loop's).
 """
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Optional
 
 import numpy as np
+
+from ..model import compiled
 
 #: Where each instrument's noise lies among a tick's sixteen numbers (:class:`SensorNoise`):
 #: accelerometer 0 to 2, gyro 3 to 5, then these.
@@ -66,6 +73,40 @@ class NoiseDraw(NamedTuple):
         )
 
 
+#: The largest seed plus one: a Philox key is two 64-bit words.
+SEED_END = 2**128
+_LOW_WORD = 2**64 - 1
+_FIRST_ROW = np.zeros(1, dtype=np.int64)
+
+
+def seed_key(seed: int) -> tuple[int, int]:
+    """The Philox key of ``seed`` (its two 64-bit words, the low one first), as numpy's."""
+    if not 0 <= seed < SEED_END:
+        raise ValueError(f'seed = {seed} must be in [0, 2^128)')
+    return seed & _LOW_WORD, seed >> 64
+
+
+def tick_normals(
+    keys: np.ndarray,
+    rows: np.ndarray,
+    tick_index: int,
+    out: np.ndarray,
+    engine: Optional[compiled.Engine] = None,
+) -> None:
+    """Rows ``rows`` of ``out``: the standard normals of tick ``tick_index``, one call.
+
+    Row ``i`` of ``out`` (n, :attr:`SensorNoise.COUNT` float) takes the numbers of the seed
+    whose key is row ``i`` of ``keys`` (n, 2 uint64, :func:`seed_key`), as
+    :meth:`SensorNoise.standard_normals` of that seed; ``rows`` int64. ``engine`` the
+    generator's (default the compiled one).
+    """
+    if tick_index < 0:
+        raise ValueError(f'tick_index = {tick_index} must be >= 0')
+    counter = np.array([0, 0, tick_index, 0], dtype=np.uint64)
+    engine = compiled.engine() if engine is None else engine
+    engine.philox_normals(keys, rows, counter, out)
+
+
 class SensorNoise:
     """White Gaussian noise keyed by (seed, tick index), independent of timing.
 
@@ -88,24 +129,22 @@ class SensorNoise:
             + [sigmas.velocity_mps] * 3
             + [sigmas.magnetic_ut] * 3
         )
-        self._bits = np.random.Philox(key=self.seed)
-        self._generator = np.random.Generator(self._bits)
-        state = self._bits.state
-        # An empty buffer (buffer_pos 4): the first draw after a move uses the new counter.
-        self._state = {**state, 'buffer_pos': 4, 'has_uint32': 0, 'uinteger': 0}
-        self._state['state'] = dict(state['state'])
+        self._key = np.array([seed_key(self.seed)], dtype=np.uint64)
+
+    @property
+    def key(self) -> np.ndarray:
+        """The seed's Philox key as a row of :func:`tick_normals`' ``keys`` (a copy)."""
+        return self._key[0].copy()
 
     def standard_normals(self, tick_index: int) -> np.ndarray:
         """The sixteen unscaled standard normals of one tick.
 
-        The same numbers as ``Generator(Philox(key=seed, counter=tick_index << 128))``; the
-        one generator is moved to that counter instead (12 us, not 46 us, per tick).
+        The same numbers as ``Generator(Philox(key=seed, counter=tick_index << 128))
+        .standard_normal(16)`` (:func:`tick_normals` for this seed alone).
         """
-        if tick_index < 0:
-            raise ValueError(f'tick_index = {tick_index} must be >= 0')
-        self._state['state']['counter'] = np.array([0, 0, tick_index, 0], dtype=np.uint64)
-        self._bits.state = self._state
-        return self._generator.standard_normal(self.COUNT)
+        out = np.empty((1, self.COUNT))
+        tick_normals(self._key, _FIRST_ROW, tick_index, out)
+        return out[0]
 
     @property
     def scale(self) -> np.ndarray:
