@@ -102,7 +102,8 @@ def tick_normals(
     """
     if tick_index < 0:
         raise ValueError(f'tick_index = {tick_index} must be >= 0')
-    counter = np.array([0, 0, tick_index, 0], dtype=np.uint64)
+    counter = np.zeros(4, dtype=np.uint64)
+    counter[2] = tick_index  # the tick is the third word: tick_index << 128
     engine = compiled.engine() if engine is None else engine
     engine.philox_normals(keys, rows, counter, out)
 
