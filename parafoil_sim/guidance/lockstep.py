@@ -205,33 +205,35 @@ def fly_lockstep(
         grid_s = tick * every_s
         active = np.flatnonzero(flying)
         gliding = in_glide[active]
-        opening = active[~gliding]
+        opening_rows = np.flatnonzero(~gliding)  # rows of active, and their drops
+        opening = active[opening_rows]
         for i in opening:
             plant = flights[i].plant
             step = flights[i].step(min(grid_s, drop_end_s(plant, glide_duration_s)), tick)
             last[i] = step.sample
             readings.set_one(i, step)
+        kinds = []  # each plant kind's gliding drops: a mask of active's rows, their numbers
         for cls, glide in glides.items():
-            rows = active[gliding & kind[cls][active]]
+            mine = gliding & kind[cls][active]
+            kinds.append((glide, mine, active[mine]))
+        for glide, _, rows in kinds:
             if len(rows):
                 _glide_readings(glide, rows, np.minimum(grid_s, end_s[rows]), field, normals,
                                 keys, noisy, scale, planes, tick, readings)  # fmt: skip
         left, right = controller.update_batch(readings.batch(grid_s, active))
         left, right = np.asarray(left, dtype=float), np.asarray(right, dtype=float)
-        brakes = np.isfinite(left) & np.isfinite(right)
-        brakes &= (left >= 0.0) & (left <= 1.0) & (right >= 0.0) & (right <= 1.0)
+        # in [0, 1] (NaN and infinities are not)
+        brakes = (left >= 0.0) & (left <= 1.0) & (right >= 0.0) & (right <= 1.0)
         if not brakes.all():
             row = int(np.flatnonzero(~brakes)[0])
             checked_command(float(left[row]), float(right[row]))  # raises, naming the side
         ticks[active] += 1
-        for cls, glide in glides.items():
-            rows = active[gliding & kind[cls][active]]
+        for glide, mine, rows in kinds:
             flying[rows] = ~glide.landed[rows] & (glide.t[rows] < end_s[rows])
             # the brakes held to the next tick; a drop that ends keeps those of its last step
-            held = gliding & kind[cls][active] & flying[active]
+            held = mine & flying[active]
             glide.left[active[held]], glide.right[active[held]] = left[held], right[held]
-        for row in np.flatnonzero(~gliding):
-            i = active[row]
+        for row, i in zip(opening_rows.tolist(), opening.tolist(), strict=True):
             plant = flights[i].plant
             plant.set_command(float(left[row]), float(right[row]))
             end = drop_end_s(plant, glide_duration_s)
@@ -258,9 +260,9 @@ def _glide_readings(glide, rows, targets, field, normals, keys, noisy, scale, pl
                     readings):  # fmt: skip
     """Advance the gliding drops ``rows`` to ``targets`` and set their readings at ``tick``."""
     truth = glide.advance(rows, targets, field)
-    bad = np.flatnonzero(truth[:, fleet.FINITE] == 0.0)
-    if len(bad):
-        raise not_finite(glide.t[rows[bad[0]]])
+    finite = truth[:, fleet.FINITE]
+    if not finite.all():
+        raise not_finite(glide.t[rows[np.flatnonzero(finite == 0.0)[0]]])
     noisy_rows = rows[noisy[rows]]
     if len(noisy_rows):  # the noisy drops' numbers of this tick, in one call
         tick_normals(keys, noisy_rows, tick, normals, glide.engine)
