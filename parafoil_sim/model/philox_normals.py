@@ -24,7 +24,10 @@ correctly rounded one: exp(-x_38^2 / 2), whose exact value lies 0.0017 ulp from 
 between two doubles, was rounded up where a correctly rounded exp (this machine's) rounds
 down; and every layer below depends on it through the recursion. :data:`NEAR_TIES` names it
 and the construction rounds it as numpy's did (the test checks that it is such a near tie,
-and that without it 37 layers' widths would differ by up to 76 ulp).
+and that without it the 37 layers below take other widths, by up to 76 ulp, and some of
+numpy's numbers are missed). Every other f(x_i) is the correctly rounded exp (the test holds
+them to 60-digit decimals): the platform's ``math.exp`` and ``math.log`` (glibc's here) build
+numpy's table.
 """
 
 import math
