@@ -316,9 +316,21 @@ class Graph:
             client = self._clients[(srv_type, name)] = self.node.create_client(srv_type, name)
         assert client.wait_for_service(timeout_sec=timeout_s), f'no service {name}'
         future = client.call_async(srv_type.Request() if request is None else request)
-        self.executor.spin_until_future_complete(future, timeout_sec=timeout_s)
-        assert future.done(), f'{name} did not reply within {timeout_s} s'
-        return future.result()
+        reply = self.answer(future, timeout_s)
+        assert reply is not None, f'{name} did not reply within {timeout_s} s'
+        return reply
+
+    def answer(self, future, timeout_s: float):
+        """The result of ``future`` (a service call's), spinning until it is done; None if it
+        is not within ``timeout_s``.
+
+        Not the executor's ``spin_until_future_complete``: that adds a done callback to the
+        future at each of its turns and runs a task for each, and a reply that took 25 ms took
+        500 turns, a core's worth of Python beside the node the test waits on (the 293 calls of
+        test_node_refusals' non-atomic case: 9.1 s, now 1.1 s).
+        """
+        self.spin_until(future.done, timeout_s)
+        return future.result() if future.done() else None
 
     def trigger(self, name: str, timeout_s: float = 10.0) -> Trigger.Response:
         return self.call(Trigger, name, timeout_s=timeout_s)

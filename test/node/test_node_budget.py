@@ -111,22 +111,17 @@ def test_wedging_inputs_of_the_issue_are_refused_when_set(slow_node):
         assert parameter in result.reason or 'range' in result.reason, result.reason
 
 
-def answer(graph, future, timeout_s):
-    graph.executor.spin_until_future_complete(future, timeout_sec=timeout_s)
-    return future.result() if future.done() else None
-
-
 def test_abort_is_answered_within_1_s_of_a_slow_deploy(slow_node):
     graph, node, name, deploy, abort = slow_node
     assert graph.set_parameters(name, **SLOW_BUT_VALID).result.successful
     deployed = deploy.call_async(Trigger.Request())
     sent = time.monotonic()
     aborted = abort.call_async(Trigger.Request())  # queued behind the deploy's prediction
-    reply = answer(graph, aborted, 10.0)
+    reply = graph.answer(aborted, 10.0)
     latency = time.monotonic() - sent
     print(f'abort answered {latency:.3f} s after it was sent behind a slow deploy')
     assert reply is not None and latency < ANSWER_WITHIN_S, (latency, node.output())
-    deploy_reply = answer(graph, deployed, 10.0)
+    deploy_reply = graph.answer(deployed, 10.0)
     assert deploy_reply is not None
     if deploy_reply.success:  # the prediction fitted its budget: the abort ended the drop
         assert reply.success and reply.message.startswith('aborted at t = '), reply.message
