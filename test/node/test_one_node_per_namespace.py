@@ -22,6 +22,9 @@ def test_second_node_in_a_namespace_exits_2_naming_the_first(venv_bin, tmp_path)
         deploy = graph.node.create_client(Trigger, f'{ns}/deploy')
         assert deploy.wait_for_service(timeout_sec=20.0), first.output()
         second = NodeProcess(venv_bin, tmp_path / 'second', '-r', f'__ns:={ns}', twin_watch_s=None)
+        # A node in another namespace, started beside the second: its watch for a twin sees
+        # the first and the second, neither in its namespace.
+        other = NodeProcess(venv_bin, tmp_path / 'other', '-r', f'__ns:={ns}_b', twin_watch_s=None)
         assert second.process.wait(timeout=30.0) == 2, second.output()
         message = second.stderr().strip()
         assert message == (
@@ -29,10 +32,9 @@ def test_second_node_in_a_namespace_exits_2_naming_the_first(venv_bin, tmp_path)
             ' per namespace (start this one in another namespace: --ros-args -r __ns:=/other)'
         ), message
         assert 'ready:' not in second.output()
-        # The first still answers, alone; a node in another namespace starts.
+        # The first still answers, alone; the node in another namespace starts.
         assert first.alive()
         assert graph.trigger(f'{ns}/abort').message.startswith('refused: no drop is active')
-        other = NodeProcess(venv_bin, tmp_path / 'other', '-r', f'__ns:={ns}_b', twin_watch_s=None)
         abort_b = graph.node.create_client(Trigger, f'{ns}_b/abort')
         assert abort_b.wait_for_service(timeout_sec=20.0), other.output()
         assert other.alive()
