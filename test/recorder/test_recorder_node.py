@@ -25,6 +25,7 @@ from mcap.records import Channel, Message
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 from mcap_structure import check as check_structure
+from node_helpers import SUITE_TWIN_WATCH_S
 from paths import TEST_DIR
 import pytest
 from rosbags.highlevel import AnyReader
@@ -517,13 +518,19 @@ def drop_ended(messages: list[tuple[str, bytes]]) -> bool:
     return any(b'gliding' in a and b'idle' in b for a, b in zip(phases, phases[1:], strict=False))
 
 
-@pytest.mark.parametrize('run', range(3))
-def test_a_deploy_after_ready_is_recorded_from_t0(procs, tmp_path, venv_bin, run):
+#: The node's watch for a twin in each run: its default (5 s, the node's publishers come up
+#: well after the recorder's readers) once, then none (the node's and the recorder's
+#: endpoints come up together, as the suite starts its nodes: node_helpers).
+WATCHES = (None, SUITE_TWIN_WATCH_S, SUITE_TWIN_WATCH_S)
+
+
+@pytest.mark.parametrize('twin_watch_s', WATCHES, ids=['default-watch', 'no-watch', 'no-watch-2'])
+def test_a_deploy_after_ready_is_recorded_from_t0(procs, tmp_path, venv_bin, twin_watch_s):
     """Recorder and node started together, deploy as soon as `ready:`: the drop from t = 0."""
-    ns = ['--ros-args', '-r', f'__ns:={NS}']
-    node = procs.spawn(
-        'node', [os.path.join(venv_bin, 'opening_node'), *ns, '-p', 'glide_duration_s:=0.5']
-    )
+    ns = ['--ros-args', '-r', f'__ns:={NS}', '-p', 'glide_duration_s:=0.5']
+    if twin_watch_s is not None:
+        ns += ['-p', f'twin_watch_s:={twin_watch_s!r}']
+    node = procs.spawn('node', [os.path.join(venv_bin, 'opening_node'), *ns])
     rec = procs.spawn('recorder', recorder_cmd(venv_bin, tmp_path / 'logs'))
     procs.wait_ready(rec, timeout=60)
     deploy = subprocess.run(
