@@ -117,7 +117,9 @@ def turned(node):
             assert graph.spin_until(
                 lambda s=since: stamp_ns(brakes[-1].header.stamp) - s > HOLD_S * 1e9, 30.0
             )
-        assert graph.spin_until(lambda: rec.phases[-1:] == ['idle'], 30.0), rec.phases
+        # the three holds flown: the rest of the glide would be more of the straight one
+        assert graph.trigger(f'{NS}/abort').success
+        assert graph.spin_until(lambda: rec.phases[-1:] == ['aborted'], 30.0), rec.phases
         assert graph.spin_until(lambda: len(brakes) == len(imus) and imus, 10.0)
         yield imus, brakes
 
