@@ -23,8 +23,10 @@ import contextlib
 import io
 import json
 import math
+import os
 from pathlib import Path
 import signal
+import subprocess
 
 from descent_flights import Flown, Pilot
 from node_helpers import NodeProcess
@@ -109,7 +111,29 @@ def flights(venv_bin, tmp_path_factory) -> dict[str, Flown]:
 
 
 @pytest.fixture(scope='module')
-def drop(flights):
+def rigid_fitting(venv_bin, flights, tmp_path_factory):
+    """The installed ``calibrate_descent`` fitting the rigid-body drop, started, not awaited.
+
+    The fit is half a minute of computation: started with the module's first test (``drop``
+    asks for it), it runs while the point-mass tests do, and :func:`rigid_fit`, for the last
+    test, waits for it. Its output goes to files (a pipe nobody reads would fill).
+    """
+    out = tmp_path_factory.mktemp('rigid_fit')
+    path = flights['rigid_body'].recording
+    command = [os.path.join(venv_bin, 'calibrate_descent'), '--recording', str(path)]
+    command += ['--model', 'rigid_body', '--json', '--deploy-altitude-m', '1500']
+    with open(out / 'fit.json', 'w') as stdout, open(out / 'fit.err', 'w') as stderr:
+        process = subprocess.Popen(command, stdout=stdout, stderr=stderr)
+    try:
+        yield process, out, path
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait(timeout=10.0)
+
+
+@pytest.fixture(scope='module')
+def drop(flights, rigid_fitting):
     flown = flights['point_mass']
     return flown.recording, flown
 
@@ -538,13 +562,13 @@ def test_a_bag_folder_without_mcap_files_is_refused(capsys, tmp_path):
 
 
 @pytest.fixture(scope='module')
-def rigid_fit(flights):
+def rigid_fit(rigid_fitting):
     """The node's rigid-body drop (Cnda 0.02, CL0 0.28), fitted once; and its recording."""
-    path = flights['rigid_body'].recording
-    result, err = _fit_once(
-        '--recording', path, '--model', 'rigid_body', '--json', '--deploy-altitude-m', '1500'
-    )
-    return result, err, path
+    process, out, path = rigid_fitting
+    status = process.wait(timeout=600.0)
+    err = (out / 'fit.err').read_text()
+    assert status == 0, err
+    return json.loads((out / 'fit.json').read_text()), err, path
 
 
 def test_the_rigid_body_fit_recovers_the_flown_coefficients(rigid_fit):
