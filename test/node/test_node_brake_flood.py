@@ -132,9 +132,8 @@ def flood(graph, node, kinds: str):
     """Deploy, flood during the glide, abort during the flood; return the figures."""
     rec = graph.recording
     rec.clear()
-    reply = graph.trigger(f'{NS}/deploy')
-    assert reply.success, reply.message
-    assert graph.spin_until(lambda: 'gliding' in rec.phases, 60.0), rec.phases
+    # The sources start (four rclpy processes: seconds) while the drop opens; they send
+    # nothing before their 'go', sent during the glide.
     sources = [
         subprocess.Popen(
             [
@@ -156,6 +155,9 @@ def flood(graph, node, kinds: str):
         for _ in range(SOURCES)
     ]
     try:
+        reply = graph.trigger(f'{NS}/deploy')
+        assert reply.success, reply.message
+        assert graph.spin_until(lambda: 'gliding' in rec.phases, 60.0), rec.phases
         for source in sources:
             assert source.stdout.readline().strip() == 'MATCHED'
         graph.spin_until(lambda: False, 1.0)  # one diagnostics period of the quiet glide
