@@ -1,7 +1,10 @@
 """Out of process: the installed opening_node and recorder, two drops, read back from the MCAP.
 
-A short warm-up drop first (10x real time, no glide), not checked: a recorder that has just
-subscribed can miss the first messages while the node's writers match it. Drop A: 200 Hz, 2x
+Short warm-up drops first (10x real time, no glide), not checked: a recorder that has just
+subscribed can miss the first messages while the node's writers match it (its ``ready`` is
+the recorder's side of the match; the node's side can come seconds later when a discovery
+message is lost and resent), so warm-ups are flown until the file, read while it is written,
+holds one from its first tick on every tick topic. Drop A: 200 Hz, 2x
 real time, a track of 30 degrees and a wind, no noise. Drop B: 1 kHz, real time, sensor noise
 on. The recorder records its defaults (the whole topic contract); the checks read the file with
 mcap + mcap_ros2 (embedded schemas only) and with rosbags. The i-th opening_force message (no
@@ -16,8 +19,12 @@ import os
 from pathlib import Path
 import signal
 import subprocess
+import time
 
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 from node_helpers import Graph, NodeProcess, PHASE_QOS, stamp_ns
 import numpy as np
@@ -28,6 +35,7 @@ from sensor_msgs.msg import NavSatFix
 from sensor_oracles import CLAIMED_FIX_ERROR_M, drag_lift_over_mass, enu_m
 from std_msgs.msg import String
 from suite_groups import ROS_GRAPH
+import zstandard
 
 from parafoil_sim import topics
 from parafoil_sim.model.atmosphere import G0_MPS2, pressure_pa
@@ -126,6 +134,98 @@ class Drops:
         return result
 
 
+def flushed_messages(path: Path) -> dict[str, list]:
+    """The messages of ``path`` decoded by topic, read while the recorder writes it.
+
+    The recorder flushes its chunks every 0.5 s; a file still being written ends in a partial
+    record (no footer yet, maybe half a chunk): what comes before it is what was flushed.
+    """
+    schemas: dict[int, Schema] = {}
+    decoders: dict[int, object] = {}
+    by_topic: dict[str, list] = defaultdict(list)
+    factory = DecoderFactory()
+    with open(path, 'rb') as f:
+        try:
+            for record in StreamReader(f).records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    decoders[record.id] = (
+                        record.topic,
+                        factory.decoder_for(record.message_encoding, schemas[record.schema_id]),
+                    )
+                elif isinstance(record, Message):
+                    topic, decode = decoders[record.channel_id]
+                    by_topic[topic].append(decode(record.data))
+        except (McapError, EOFError, ValueError, zstandard.ZstdError):
+            pass  # the partial record at the end
+    return by_topic
+
+
+class WarmUpRecorded:
+    """True once the file holds a warm-up deployed after ``since_ns`` from its first tick on.
+
+    Every tick topic: the stamped ones hold the odometry's first stamp of that warm-up (the
+    exact state at t = 0), the three without a header one more message of that state than
+    before the warm-up. The file is read at most every 0.25 s.
+    """
+
+    def __init__(self, path: Path, since_ns: int, starts_before: dict[str, int]) -> None:
+        self.path, self.since_ns, self.starts_before = path, since_ns, starts_before
+        self.next_read_s = 0.0
+
+    def __call__(self) -> bool:
+        if time.monotonic() < self.next_read_s:
+            return False
+        self.next_read_s = time.monotonic() + 0.25
+        recorded = flushed_messages(self.path)
+        starts = zero_state_counts(recorded)
+        if any(starts[name] <= self.starts_before[name] for name in self.starts_before):
+            return False
+        first = GuidedStepper(INPUTS).sample()
+        at_zero = [
+            stamp_ns(m.header.stamp)
+            for m in recorded[relative(topics.ODOMETRY)]
+            if stamp_ns(m.header.stamp) >= self.since_ns
+            and (m.pose.pose.position.x, m.pose.pose.position.z) == (0.0, first.altitude_m)
+        ]
+        if not at_zero:
+            return False
+        return all(
+            any(stamp_ns(m.header.stamp) == at_zero[-1] for m in recorded[relative(topic)])
+            for topic in topics.TICK_TOPICS
+            if topic not in ZERO_STATE
+        )
+
+
+def zero_state_counts(recorded: dict[str, list]) -> dict[str, int]:
+    """How many messages of each headerless tick topic hold the state at t = 0."""
+    first = GuidedStepper(INPUTS).sample()
+    values = {
+        topics.VELOCITY: first.velocity_mps,
+        topics.TRAJECTORY_ANGLE: first.path_angle_rad,
+        topics.OPENING_FORCE: first.opening_force_n,
+    }
+    return {
+        t.name: sum(m.data == value for m in recorded[relative(t)]) for t, value in values.items()
+    }
+
+
+#: The tick topics without a header: a drop's start is the message holding the t = 0 state.
+ZERO_STATE = (topics.VELOCITY, topics.TRAJECTORY_ANGLE, topics.OPENING_FORCE)
+
+
+def fly(graph: Graph, phases: list[str], values: dict) -> None:
+    """One drop of the node with ``values`` set, from idle to idle."""
+    assert graph.spin_until(lambda: phases and phases[-1] == 'idle', 20.0), phases
+    ended = len(phases) + 1
+    result = graph.set_parameters(NODE, **values)
+    assert result.result.successful, result.result.reason
+    reply = graph.trigger(f'{NS}/deploy')
+    assert reply.success, reply.message
+    assert graph.spin_until(lambda n=ended: 'idle' in phases[n:], 30.0), phases
+
+
 @pytest.fixture(scope='module')
 def recording(venv_bin, tmp_path_factory) -> Drops:
     directory = tmp_path_factory.mktemp('telemetry')
@@ -156,14 +256,17 @@ def recording(venv_bin, tmp_path_factory) -> Drops:
             lambda: any(line.startswith('ready:') for line in log.read_text().splitlines()),
             20.0,
         ), log.read_text()
-        for values in (WARM_UP, DROP_A, DROP_B):
-            assert graph.spin_until(lambda: phases and phases[-1] == 'idle', 20.0), phases
-            ended = len(phases) + 1
-            result = graph.set_parameters(NODE, **values)
-            assert result.result.successful, result.result.reason
-            reply = graph.trigger(f'{NS}/deploy')
-            assert reply.success, reply.message
-            assert graph.spin_until(lambda n=ended: 'idle' in phases[n:], 30.0), phases
+        path = next((directory / 'logs').glob('*.mcap'))
+        warm_ups = 0
+        while True:  # warm-ups until one is in the file from its first tick (bounded below)
+            warm_ups += 1
+            assert warm_ups <= 10, 'ten warm-up drops and none recorded from its first tick'
+            since = WarmUpRecorded(path, time.time_ns(), zero_state_counts(flushed_messages(path)))
+            fly(graph, phases, WARM_UP)
+            if graph.spin_until(since, 5.0):
+                break
+        for values in (DROP_A, DROP_B):
+            fly(graph, phases, values)
         seen = len(diagnostics)
         assert graph.spin_until(lambda: len(diagnostics) >= seen + 2, 5.0)  # 1 Hz when idle too
     finally:
