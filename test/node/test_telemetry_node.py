@@ -13,6 +13,7 @@ connection each, and the file holds every message (counts checked).
 """
 
 from collections import defaultdict
+import functools
 import json
 import math
 import os
@@ -79,6 +80,26 @@ def relative(topic: topics.Topic) -> str:
     return topic.name if topic.name.startswith('/') else f'{NS}/{topic.name}'
 
 
+@functools.cache
+def zero_state() -> DropSample:
+    """The state at t = 0 of every drop here (computed at first use, not at collection)."""
+    return GuidedStepper(INPUTS).sample()
+
+
+#: Where a drop starts on the topics it is split by: the message holding the state at t = 0
+#: (the same inputs give the same first values). The three without a header, then odometry.
+AT_ZERO = {
+    topics.VELOCITY: lambda m: m.data == zero_state().velocity_mps,
+    topics.TRAJECTORY_ANGLE: lambda m: m.data == zero_state().path_angle_rad,
+    topics.OPENING_FORCE: lambda m: m.data == zero_state().opening_force_n,
+    topics.ODOMETRY: lambda m: (
+        (m.pose.pose.position.x, m.pose.pose.position.z) == (0.0, zero_state().altitude_m)
+    ),
+}
+#: The tick topics without a header: a drop's start is the message holding the t = 0 state.
+ZERO_STATE = (topics.VELOCITY, topics.TRAJECTORY_ANGLE, topics.OPENING_FORCE)
+
+
 class Drops:
     """The decoded recording, message lists by topic in file order, split by drop."""
 
@@ -104,17 +125,8 @@ class Drops:
         follow drop A's directly: at 2x real time drop A's stamps ran ahead of the wall clock,
         and stamps never run backwards.)
         """
-        first = GuidedStepper(INPUTS).sample()
-        at_zero = {
-            topics.VELOCITY: lambda m: m.data == first.velocity_mps,
-            topics.TRAJECTORY_ANGLE: lambda m: m.data == first.path_angle_rad,
-            topics.OPENING_FORCE: lambda m: m.data == first.opening_force_n,
-            topics.ODOMETRY: lambda m: (
-                (m.pose.pose.position.x, m.pose.pose.position.z) == (0.0, first.altitude_m)
-            ),
-        }
         result, epochs = {}, []
-        for topic, starts_here in at_zero.items():
+        for topic, starts_here in AT_ZERO.items():
             messages = self.topic(topic)
             starts = [i for i, m in enumerate(messages) if starts_here(m)][-2:]
             assert len(starts) == 2, f'{topic.name}: expected two drops after the warm-up'
@@ -182,12 +194,10 @@ class WarmUpRecorded:
         starts = zero_state_counts(recorded)
         if any(starts[name] <= self.starts_before[name] for name in self.starts_before):
             return False
-        first = GuidedStepper(INPUTS).sample()
         at_zero = [
             stamp_ns(m.header.stamp)
             for m in recorded[relative(topics.ODOMETRY)]
-            if stamp_ns(m.header.stamp) >= self.since_ns
-            and (m.pose.pose.position.x, m.pose.pose.position.z) == (0.0, first.altitude_m)
+            if stamp_ns(m.header.stamp) >= self.since_ns and AT_ZERO[topics.ODOMETRY](m)
         ]
         if not at_zero:
             return False
@@ -200,19 +210,7 @@ class WarmUpRecorded:
 
 def zero_state_counts(recorded: dict[str, list]) -> dict[str, int]:
     """How many messages of each headerless tick topic hold the state at t = 0."""
-    first = GuidedStepper(INPUTS).sample()
-    values = {
-        topics.VELOCITY: first.velocity_mps,
-        topics.TRAJECTORY_ANGLE: first.path_angle_rad,
-        topics.OPENING_FORCE: first.opening_force_n,
-    }
-    return {
-        t.name: sum(m.data == value for m in recorded[relative(t)]) for t, value in values.items()
-    }
-
-
-#: The tick topics without a header: a drop's start is the message holding the t = 0 state.
-ZERO_STATE = (topics.VELOCITY, topics.TRAJECTORY_ANGLE, topics.OPENING_FORCE)
+    return {t.name: sum(map(AT_ZERO[t], recorded[relative(t)])) for t in ZERO_STATE}
 
 
 def fly(graph: Graph, phases: list[str], values: dict) -> None:
