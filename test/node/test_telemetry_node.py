@@ -103,8 +103,9 @@ ZERO_STATE = (topics.VELOCITY, topics.TRAJECTORY_ANGLE, topics.OPENING_FORCE)
 class Drops:
     """The decoded recording, message lists by topic in file order, split by drop."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, drops_flown: int) -> None:
         self.path = path
+        self.drops_flown = drops_flown  # the warm-ups and drops A and B, counted by the test
         self.schemas: dict[str, str] = {}
         self.by_topic: dict[str, list] = defaultdict(list)
         with open(path, 'rb') as f:
@@ -275,7 +276,7 @@ def recording(venv_bin, tmp_path_factory) -> Drops:
     assert recorder.returncode == 0, log.read_text()
     files = sorted((directory / 'logs').glob('*.mcap'))
     assert len(files) == 1
-    return Drops(files[0])
+    return Drops(files[0], warm_ups + 2)
 
 
 def test_every_topic_is_recorded_with_its_contract_type(recording):
@@ -451,7 +452,8 @@ def test_diagnostics_at_1_hz_with_the_drop_status(recording):
         'late_ticks',
         'drops_completed',
     }
-    assert values[-1]['drops_completed'] == '3'
+    # the fixture flies warm-ups until one is recorded from its first tick, then A and B
+    assert values[-1]['drops_completed'] == str(recording.drops_flown)
     running = [v for v in values if v['phase'] != 'idle']
     assert running, 'no status while a drop ran'
     stamps = [stamp_ns(a.header.stamp) for a in arrays]
