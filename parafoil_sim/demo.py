@@ -202,8 +202,9 @@ def _plot_track(path: Path, plot_path: Path) -> Path:
 def _watch_for_ready(recorder: subprocess.Popen) -> threading.Event:
     """Echo the recorder's stdout; the event is set at its first line beginning ``ready:``.
 
-    The recorder prints that line when every topic it records has a matched publisher: from
-    then on, what the node publishes is recorded (docs/recorder.md).
+    The recorder prints that line when every topic it records has a matched publisher and the
+    node's latched phase has arrived: from then on, what the node publishes is recorded
+    (docs/recorder.md).
     """
     ready = threading.Event()
 

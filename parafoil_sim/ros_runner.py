@@ -22,8 +22,8 @@ they share is written here once:
   errors); any other status by :class:`NodeExit` (the recorder's full disk, 4; a failed
   write, 1).
 - **The ready line** of an executable that subscribes (:class:`ReadyLine`: ``live_view``,
-  ``recorder``): ``ready: ...`` on stdout once every topic has a matched publisher, a
-  warning when one is lost.
+  ``recorder``): ``ready: ...`` on stdout once every topic has a matched publisher (the
+  recorder also waits for its latched topics' messages), a warning when one is lost.
 """
 
 import contextlib
@@ -202,22 +202,41 @@ class ReadyLine:
     ``ready: every topic has a matched publisher (N topics); <where>`` on stdout (flushed: the
     tests and launch files wait for it) when the last topic gains one, and ``not ready: no
     publisher of <topics> (a ready line follows when one matches)`` as the node's warning when
-    one loses it. ``where`` says what the node does with them (``serving <url>``).
+    one loses it. ``where`` says what the node does with them (``serving <url>``). A node may
+    also hold the line back for topics whose publishers matched but whose latched message has
+    not arrived (the recorder: docs/recorder.md); that wait is logged once each time its topics
+    change.
     """
 
     def __init__(self, node: Node) -> None:
         self.node = node
         self.ready = False
+        self._awaiting: tuple[str, ...] = ()
 
-    def update(self, missing: Sequence[str], topics: int, where: str) -> None:
-        """Take the topics without a matched publisher now, of ``topics`` in all."""
-        if not missing and not self.ready:
+    def update(
+        self, missing: Sequence[str], topics: int, where: str, awaiting: Sequence[str] = ()
+    ) -> None:
+        """Take the topics without a matched publisher now, of ``topics`` in all.
+
+        ``awaiting``: topics with a matched publisher whose latched message has not arrived.
+        """
+        if missing:
+            if self.ready:
+                self.node.get_logger().warning(
+                    f'not ready: no publisher of {", ".join(missing)} (a ready line follows '
+                    'when one matches)'
+                )
+            self.ready = False
+            awaiting = ()
+        elif awaiting:
+            if tuple(awaiting) != self._awaiting:
+                self.node.get_logger().info(
+                    f'every topic has a matched publisher; waiting for the latched message of '
+                    f'{", ".join(awaiting)} (it comes once the publisher has matched this '
+                    "node's subscriptions too)"
+                )
+        elif not self.ready:
             self.ready = True
             print(f'ready: every topic has a matched publisher ({topics} topics); {where}',
                   flush=True)  # fmt: skip
-        elif missing and self.ready:
-            self.ready = False
-            self.node.get_logger().warning(
-                f'not ready: no publisher of {", ".join(missing)} (a ready line follows when '
-                'one matches)'
-            )
+        self._awaiting = tuple(awaiting)

@@ -5,7 +5,9 @@
 Publishes, for i in 0..count-1: velocity = i, trajectory_angle = i / 1000, opening_force =
 2 i, odometry with pose.position.x = i and header.stamp = i ms, and phase = 'p<k>' every 100
 messages (transient local, depth 1), with the node's QoS (reliable, keep last 10), paced like
-the node (a late tick is not followed by a catch-up burst). Waits for ``--wait-subscribers``
+the node (a late tick is not followed by a catch-up burst). Like the node's phase, the latched
+topics' first message ('p0') is published at start, before any subscriber is known (with
+``--latched-on-go``: with the others, after the go). Waits for ``--wait-subscribers``
 matched subscriptions on every topic (its side of the match), prints ``MATCHED``, and with
 ``--go-on-stdin`` waits for a line on stdin (the test sends it when the recorder says
 ``ready:``, its side of the match); then prints ``START <ns>``, ``SENT <i> <ns>`` every 100
@@ -72,6 +74,7 @@ def main() -> int:
     parser.add_argument('--wait-timeout', type=float, default=10.0)
     parser.add_argument('--linger', type=float, default=-1.0, help='s; < 0: until a signal')
     parser.add_argument('--go-on-stdin', action='store_true')
+    parser.add_argument('--latched-on-go', action='store_true', help="'p0' after the go")
     parser.add_argument('--best-effort', action='store_true', help='offer best effort')
     parser.add_argument('--ack-timeout', type=float, default=20.0)
     args = parser.parse_args(remove_ros_args(sys.argv)[1:])
@@ -97,6 +100,11 @@ def main() -> int:
         t: node.create_publisher(TYPES[t], t, latched if t in LATCHED else reliable)
         for t in topics
     }
+    counts = dict.fromkeys(topics, 0)
+    early = [] if args.latched_on_go else [t for t in topics if t in LATCHED]
+    for topic in early:
+        pubs[topic].publish(values(topic, 0))
+        counts[topic] += 1
     deadline = time.monotonic() + args.wait_timeout
     while any(p.get_subscription_count() < args.wait_subscribers for p in pubs.values()):
         if time.monotonic() > deadline or stop:
@@ -108,7 +116,6 @@ def main() -> int:
         print('NO GO: stdin closed', flush=True)
         return 1
 
-    counts = dict.fromkeys(topics, 0)
     period = 1.0 / args.rate
     print(f'START {time.time_ns()}', flush=True)
     target = time.monotonic()
@@ -120,7 +127,7 @@ def main() -> int:
         if delay > 0:
             time.sleep(delay)
         for topic, pub in pubs.items():
-            if topic in LATCHED and i % 100:
+            if topic in LATCHED and (i % 100 or (i == 0 and topic in early)):
                 continue
             pub.publish(values(topic, i))
             counts[topic] += 1

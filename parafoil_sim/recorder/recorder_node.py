@@ -5,7 +5,8 @@ SIGKILL or power loss into a complete, indexed one (see :mod:`.recover`).
 
 It subscribes to every configured topic at start, with the configured type and QoS, so a
 publisher is recorded from the moment DDS matches it; a line beginning ``ready:`` on stdout
-says that every topic has a matched publisher (again after a topic lost its publishers and a
+says that every topic has a matched publisher and every latched topic's message has arrived,
+so a message published after it is recorded (again after a topic lost its publishers and a
 late one matched). Everything else it says goes to the log (stderr).
 
 Exit statuses (:class:`parafoil_sim.cli.ExitStatus`): 0 after SIGINT or SIGTERM with the file
@@ -72,6 +73,12 @@ class _Topic:
     known: int = 0  # publishers in the graph, of any type
     warned: set[str] = field(default_factory=set)
     take_all: Callable[[], None] | None = None  # takes what the subscription has queued
+    heard: bool = False  # a message arrived since the topic last had no matched publisher
+
+    @property
+    def latched(self) -> bool:
+        """Subscribed transient local now (a relaxed subscription is volatile)."""
+        return self.qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
 
 
 def parameter_type(setting: settings.Setting) -> ParameterType:
@@ -259,10 +266,10 @@ class Recorder(Node):
     Every configured topic is subscribed at start with its configured type and QoS
     (:func:`.ros_compat.reader_qos`); a check every :data:`GRAPH_PERIOD_S` then confirms what DDS
     matched: it counts each subscription's matched publishers, prints ``ready:`` on stdout when
-    every topic has one, and relaxes a subscription whose request a publisher cannot match
-    (:func:`compatible_qos`), with a warning. A topic's channel is made at its first message and
-    carries the publishers' offered QoS. The file is flushed every ``flush_period_s`` and
-    finished by :meth:`close`.
+    every topic has one and every latched topic's message has arrived, and relaxes a
+    subscription whose request a publisher cannot match (:func:`compatible_qos`), with a
+    warning. A topic's channel is made at its first message and carries the publishers'
+    offered QoS. The file is flushed every ``flush_period_s`` and finished by :meth:`close`.
     """
 
     def __init__(self, **kwargs: Any) -> None:
@@ -334,6 +341,8 @@ class Recorder(Node):
             raise
         for topic in self._topics.values():
             self._recording.add_schema(topic.type_name, topic.definition)
+        # The latched topics last: their message proves the others matched (_check_graph).
+        for topic in sorted(self._topics.values(), key=lambda t: t.latched):
             self._subscribe(topic, topic.qos)
         self._ready = ReadyLine(self)
         self._flush_timer = self.create_timer(flush_period, self._recording.flush)
@@ -384,6 +393,13 @@ class Recorder(Node):
     def _check_graph(self) -> None:
         """Confirm what DDS matched: readiness, offered types and QoS.
 
+        A subscription's matched count is this side of the match only: a publisher that has
+        not yet matched the subscription does not send to it (seen 1.7 s after it). The latched
+        subscriptions are made last, and DDS announces a participant's readers in order on a
+        reliable channel; so when a latched topic's message has arrived, its publisher matched
+        that reader, and its process matched every reader announced before it. ``ready:``
+        waits for that message on each latched topic (none configured: for the counts only).
+
         The publishers' types and QoS (a graph query of about 0.1 ms per topic) are read only
         when the number of publishers in the graph or of matched ones changed.
         """
@@ -396,8 +412,11 @@ class Recorder(Node):
                 if matched != topic.matched:
                     self.get_logger().info(f'{topic.name}: {matched} matched publisher(s)')
                 topic.matched = matched
+                if not matched:
+                    topic.heard = False
         missing = [t.name for t in self._topics.values() if not t.matched]
-        self._ready.update(missing, len(self._topics), f'recording to {self.path}')
+        awaiting = [t.name for t in self._topics.values() if t.latched and not t.heard]
+        self._ready.update(missing, len(self._topics), f'recording to {self.path}', awaiting)
 
     def _confirm_offers(self, topic: _Topic) -> None:
         """Warn of publishers of another type; relax a request that an offer cannot match."""
@@ -466,6 +485,7 @@ class Recorder(Node):
         def record(data: bytes, info: Any) -> None:
             if not channel:
                 channel.append(self._channel(topic))
+            topic.heard = True
             received = info['received_timestamp'] or time.time_ns()
             write(
                 channel[0],

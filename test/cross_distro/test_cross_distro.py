@@ -122,7 +122,7 @@ def test_jazzy_node_recorded_by_kilted_recorder(
         tmp_path / 'recorder.log',
     )
     started.append(recorder)
-    # ready: once every topic the recorder records has a matched publisher (docs/recorder.md)
+    # ready: every topic the recorder records matched, the latched phase in (docs/recorder.md)
     assert recorder.wait_for(
         lambda log: any(line.startswith('ready:') for line in log.splitlines()), 30.0
     ), recorder.log()

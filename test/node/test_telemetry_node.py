@@ -250,7 +250,8 @@ def recording(venv_bin, tmp_path_factory) -> Drops:
         topics.qos_profile(topics.DIAGNOSTICS.qos),
     )
     try:
-        # the recorder says ready: once every topic it records has a matched publisher
+        # the recorder says ready: once every topic it records has a matched publisher and the
+        # latched phase arrived (docs/recorder.md)
         assert graph.spin_until(
             lambda: any(line.startswith('ready:') for line in log.read_text().splitlines()),
             20.0,

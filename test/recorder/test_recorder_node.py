@@ -513,6 +513,38 @@ def test_ready_waits_for_every_topic_and_comes_again_after_a_late_publisher(
     assert rec.wait(timeout=10) == 0, procs.log(rec)
 
 
+def test_ready_waits_for_the_latched_message_once_every_topic_matched(procs, tmp_path, venv_bin):
+    """A matched count is the recorder's side only; the latched message shows the other side.
+
+    The publisher holds its latched phase back until the go: every topic is matched on both
+    sides (its MATCHED, the recorder's wait in the log), yet no `ready:` until 'p0' arrives.
+    """
+    rec = procs.spawn(
+        'recorder',
+        recorder_cmd(
+            venv_bin,
+            tmp_path / 'logs',
+            'topics:=[velocity, phase]',
+            'types:=[std_msgs/msg/Float64, std_msgs/msg/String]',
+        ),
+    )
+    pub = procs.spawn(
+        'publisher',
+        publisher_cmd(
+            '--count', '1', '--topics', 'velocity,phase', '--latched-on-go', '--go-on-stdin'
+        ),
+    )
+    procs.wait_for(pub, 'MATCHED', timeout=30)
+    procs.wait_for(rec, f'waiting for the latched message of {NS}/phase', timeout=30)
+    assert procs.ready_count(rec) == 0  # and none can come: 'p0' is sent at the go
+    procs.go(pub)
+    procs.wait_ready(rec)
+    assert procs.finish(rec, pub) == 0, procs.log(rec)
+    with AnyReader([only_file(tmp_path / 'logs')]) as reader:
+        got = {c.topic: reader.deserialize(raw, c.msgtype).data for c, _, raw in reader.messages()}
+    assert got == {f'{NS}/velocity': 0.0, f'{NS}/phase': 'p0'}
+
+
 def drop_ended(messages: list[tuple[str, bytes]]) -> bool:
     phases = [cdr for topic, cdr in messages if topic == f'{NS}/phase']
     return any(b'gliding' in a and b'idle' in b for a, b in zip(phases, phases[1:], strict=False))
