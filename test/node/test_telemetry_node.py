@@ -13,6 +13,7 @@ connection each, and the file holds every message (counts checked).
 """
 
 from collections import defaultdict
+import dataclasses
 import functools
 import json
 import math
@@ -21,6 +22,7 @@ from pathlib import Path
 import signal
 import subprocess
 import time
+from typing import Callable
 
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
@@ -308,6 +310,31 @@ def path_angle_of(q) -> float:
     return -math.asin(max(-1.0, min(1.0, up)))
 
 
+#: A stamp holds a tick's simulated time to the nanosecond (epoch + round(t * 1e9), the node's
+#: DropSession.stamp_ns): the time read back is within half a nanosecond of the node's.
+STAMP_HALF_RESOLUTION_S = 0.5e-9
+
+
+def at_time(state: DropSample, time_s: float) -> DropSample:
+    """The same state at another simulated time (its stage with it)."""
+    stage = DropConstants.from_inputs(INPUTS).stage_at(time_s)
+    return dataclasses.replace(state, time_s=time_s, stage=stage)
+
+
+def the_stamp_allows(measured: float, truth: Callable[[DropSample], float], state, rel: float):
+    """Whether ``measured`` is ``truth`` of the state at a time its stamp allows, to ``rel``.
+
+    ``truth`` is taken at both ends of the stamp's half nanosecond; early in the opening the
+    riser force changes by up to 1e-7 of itself in that time, a hundred times ``rel``.
+    """
+    ends = [
+        truth(at_time(state, max(state.time_s + d, 0.0)))
+        for d in (-STAMP_HALF_RESOLUTION_S, STAMP_HALF_RESOLUTION_S)
+    ]
+    slack = rel * max(abs(e) for e in ends)
+    return min(ends) - slack <= measured <= max(ends) + slack
+
+
 def states_of(drop: dict[str, list]) -> list[DropSample]:
     """The model state of each tick, read from odometry and the float topics."""
     c = DropConstants.from_inputs(INPUTS)
@@ -343,11 +370,11 @@ def test_imu_is_the_aerodynamic_force_over_the_mass(recording):
     checked_inflation = 0
     m_w = INPUTS.load_mass_kg
     for state, imu, riser in zip(states_of(drop), drop['imu'], drop['riser_force'], strict=True):
-        drag, lift = drag_lift_over_mass(state)
         a = imu.linear_acceleration
-        assert math.sqrt(a.x**2 + a.y**2 + a.z**2) == pytest.approx(
-            math.hypot(drag, lift), rel=1e-9
-        )
+        magnitude = math.sqrt(a.x**2 + a.y**2 + a.z**2)
+        assert the_stamp_allows(
+            magnitude, lambda s: math.hypot(*drag_lift_over_mass(s)), state, rel=1e-9
+        ), state
         assert imu.header.frame_id == riser.header.frame_id == 'parafoil'
         force = riser.wrench.force
         assert (force.x, force.y, force.z) == pytest.approx((m_w * a.x, 0.0, m_w * a.z))
@@ -425,7 +452,10 @@ def test_noise_on_the_sensors_only_with_matching_covariances(recording):
         pressure.append(baro.fluid_pressure - truth.static_pressure_pa)
         vertical.append(fix.altitude - state.altitude_m)
         # truth topics carry none
-        assert riser.wrench.force.x == pytest.approx(truth.riser_force_x_n, rel=1e-9)
+        riser_x = riser.wrench.force.x
+        assert the_stamp_allows(
+            riser_x, lambda s: telemetry.sample(s).riser_force_x_n, state, rel=1e-9
+        ), state
     # 3.5 s at 1 kHz; a loaded machine skips late ticks. 1000 samples or more put 10 % at
     # 4.5 standard errors of a sample standard deviation (1 / sqrt(2 n)).
     assert len(accel) > 1000
