@@ -5,6 +5,7 @@ signals while deploy waits, misspelled parameters, a signal during the node's st
 import signal
 import subprocess
 import time
+import warnings
 
 from hypothesis import given, HealthCheck, settings
 from hypothesis import strategies as st
@@ -90,11 +91,73 @@ def test_a_burst_is_answered_in_full_with_exactly_one_accepted(
 
 
 # ------------------------------------------------------------------- 2. concurrency
+#: Waves of 16 commands with at least :data:`REFUSED_AT_LEAST` refused (the race happened), of
+#: at most :data:`WAVES_AT_MOST`: a wave in which the middleware kept commands from the node
+#: (exit 3, or stuck in the middleware's start) is checked like the others and flown again.
+WAVES_WANTED, WAVES_AT_MOST, REFUSED_AT_LEAST = 2, 4, 8
+#: Each command's --timeout-s. A command finds the service within seconds or not at all: on
+#: Kilted, quiet machine, one or two of 16 never matched it in 60 s (exit 3) while the rest were
+#: answered within 0.2 s of the accepted one; 30 s is ample either way.
+COMMAND_TIMEOUT_S = 30.0
+#: A command still running three of its timeouts after the start is stuck (its stack is taken).
+STUCK_AFTER_S = 3 * COMMAND_TIMEOUT_S
+
+
+def stuck_before_any_request(stack: str) -> bool:
+    """Whether a command's stack (the fault handler's: a block per thread, innermost frame
+    first) shows the thread running ``run`` inside rclpy with ``DeployClient.__init__`` its
+    innermost frame of ours: the client's node being made, before it sent anything (``run``
+    calls the services after). Fast DDS 3.2 (Kilted) has deadlocked there with 16
+    participants starting at once (docs/node.md)."""
+    blocks, frames = [], []
+    for line in stack.splitlines():
+        if line.startswith(('Thread 0x', 'Current thread 0x')):
+            frames = []
+            blocks.append(frames)
+        elif line.strip().startswith('File "') and blocks:
+            frames.append(line.strip())
+    for frames in blocks:
+        ours = [f for f in frames if '/parafoil_sim/' in f]
+        if any('/parafoil_sim/node/deploy_client.py' in f and f.endswith(' in run') for f in ours):
+            return (
+                '/rclpy/' in frames[0]
+                and '/parafoil_sim/node/deploy_client.py' in ours[0]
+                and ours[0].endswith(' in __init__')
+            )
+    return False
+
+
+def test_a_stack_in_the_clients_start_is_told_from_one_in_a_call():
+    start = (  # what a stuck command printed in a Kilted run of the suite (paths shortened)
+        'Fatal Python error: Aborted\n\n'
+        'Current thread 0x00007f899145a4c0 (most recent call first):\n'
+        '  File "/v/site-packages/rclpy/node.py", line 1665 in create_publisher\n'
+        '  File "/v/site-packages/rclpy/node.py", line 247 in __init__\n'
+        '  File "/v/site-packages/parafoil_sim/node/deploy_client.py", line 234 in __init__\n'
+        '  File "/v/site-packages/parafoil_sim/node/deploy_client.py", line 500 in run\n'
+        '  File "/v/site-packages/parafoil_sim/node/deploy_client.py", line 545 in main\n'
+    )
+    other_thread = (
+        'Thread 0x00007f8990000000 (most recent call first):\n'
+        '  File "/v/site-packages/rclpy/executors.py", line 10 in spin_once\n\n'
+    )
+    in_a_call = start.replace('line 234 in __init__', 'line 300 in deploy')
+    ours_innermost = start.replace('rclpy/node.py", line 1665', 'parafoil_sim/x.py", line 1')
+    assert stuck_before_any_request(start)
+    assert stuck_before_any_request(
+        start.replace('Current thread', other_thread + 'Current thread')
+    )
+    assert not stuck_before_any_request(in_a_call)
+    assert not stuck_before_any_request(ours_innermost)
+    assert not stuck_before_any_request('pid 1: no stack within 10 s of SIGABRT')
+
+
 def test_concurrent_deploy_commands_leave_exactly_the_accepted_values(graph, venv_bin):
     """16 deploy commands at once: one accepted, and the node holds its values (on main a
     refused command's value was left behind: 202, 216, 205 in three runs)."""
     graph.set_parameters(NODE, **LONG_DROP)
-    for _ in range(2):
+    raced, stuck_stacks = 0, []
+    for _ in range(WAVES_AT_MOST):
         masses = [200.0 + i for i in range(1, 17)]
         commands = [
             start_deploy(
@@ -106,38 +169,48 @@ def test_concurrent_deploy_commands_leave_exactly_the_accepted_values(graph, ven
                 '--deploy-speed-mps',
                 f'{30.0 + i:g}',
                 '--timeout-s',
-                # A command finds the service within seconds or not at all: on Kilted, quiet
-                # machine, one or two of 16 never matched it in 60 s (exit 3) while the rest
-                # were answered within 0.2 s of the accepted one; 30 s is ample either way.
-                '30',
+                f'{COMMAND_TIMEOUT_S:g}',
             )
             for i, mass in enumerate(masses)
         ]
         try:
             finished = graph.spin_until(
-                lambda cs=commands: all(c.poll() is not None for c in cs), 180.0
+                lambda cs=commands: all(c.poll() is not None for c in cs), STUCK_AFTER_S
             )
-            if not finished:
-                running = [c for c in commands if c.poll() is None]
-                stacks = '\n'.join(c.stacks() for c in running)
-                pytest.fail(f'{len(running)} deploy commands did not return:\n{stacks}')
-            outputs = [c.communicate(timeout=5.0) for c in commands]
-            statuses = [c.returncode for c in commands]
+            stuck = [] if finished else [c for c in commands if c.poll() is None]
+            stacks = [c.stacks() for c in stuck]
+            if not all(map(stuck_before_any_request, stacks)):
+                pytest.fail(f'{len(stuck)} deploy commands did not return:\n' + '\n'.join(stacks))
+            stuck_stacks += stacks  # they sent nothing: like exit 3, they changed nothing
+            reached = [(i, c) for i, c in enumerate(commands) if c not in stuck]
+            outputs = [c.communicate(timeout=5.0) for _, c in reached]
+            statuses = [c.returncode for _, c in reached]
             # Exit 3: a command that found no service within its 30 s (above; and load
             # averages past 30 on two cores); it changed nothing either way (one atomic call
             # or none).
             assert statuses.count(0) == 1, [err for _, err in outputs]
             assert set(statuses) <= {0, 1, 3}, [err for _, err in outputs]
-            assert statuses.count(1) >= 8, [err for _, err in outputs]
-            winner = statuses.index(0)
+            winner = reached[statuses.index(0)][0]
             refused = [err for status, (_, err) in zip(statuses, outputs, strict=True) if status]
             assert all('a drop is active' in e for e in refused if 'refused' in e)
             values = graph.get_parameters(NODE, 'load_mass_kg', 'deploy_speed_mps')
             assert values == {'load_mass_kg': masses[winner], 'deploy_speed_mps': 30.0 + winner}
+            raced += statuses.count(1) >= REFUSED_AT_LEAST
         finally:
             for command in commands:
                 command.kill()
             abort(graph)
+        if raced == WAVES_WANTED:
+            break
+    assert raced == WAVES_WANTED, (
+        f'{raced} of {WAVES_AT_MOST} waves had {REFUSED_AT_LEAST} commands refused'
+    )
+    if stuck_stacks:
+        warnings.warn(
+            f'{len(stuck_stacks)} deploy command(s) stuck in the middleware while making their '
+            'node, before any request (killed):\n' + '\n'.join(stuck_stacks),
+            stacklevel=1,
+        )
 
 
 # ------------------------------------------------------------ 3. one line and exit 2
