@@ -378,6 +378,10 @@ def test_sigterm_leaves_a_finished_indexed_file(procs, tmp_path, venv_bin):
 
 
 VELOCITY_ONLY = ('topics:=[velocity]', 'types:=[std_msgs/msg/Float64]')
+VELOCITY_AND_PHASE = (
+    'topics:=[velocity, phase]',
+    'types:=[std_msgs/msg/Float64, std_msgs/msg/String]',
+)
 
 
 def test_sigkill_then_recover_keeps_every_message_of_a_complete_chunk(procs, tmp_path, venv_bin):
@@ -430,8 +434,7 @@ def test_latched_phase_is_recorded_when_the_recorder_starts_late(procs, tmp_path
         recorder_cmd(
             venv_bin,
             tmp_path / 'logs',
-            'topics:=[velocity, phase]',
-            'types:=[std_msgs/msg/Float64, std_msgs/msg/String]',
+            *VELOCITY_AND_PHASE,
             'transient_local_topics:=[phase]',
         ),
     )
@@ -491,8 +494,7 @@ def test_ready_waits_for_every_topic_and_comes_again_after_a_late_publisher(
         recorder_cmd(
             venv_bin,
             tmp_path / 'logs',
-            'topics:=[velocity, phase]',
-            'types:=[std_msgs/msg/Float64, std_msgs/msg/String]',
+            *VELOCITY_AND_PHASE,
         ),
     )
     first = procs.spawn('publisher', publisher_cmd('--count', '0', '--topics', 'velocity'))
@@ -524,8 +526,7 @@ def test_ready_waits_for_the_latched_message_once_every_topic_matched(procs, tmp
         recorder_cmd(
             venv_bin,
             tmp_path / 'logs',
-            'topics:=[velocity, phase]',
-            'types:=[std_msgs/msg/Float64, std_msgs/msg/String]',
+            *VELOCITY_AND_PHASE,
         ),
     )
     pub = procs.spawn(
