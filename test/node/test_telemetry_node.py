@@ -24,21 +24,19 @@ import subprocess
 import time
 from typing import Callable
 
-from mcap.exceptions import McapError
 from mcap.reader import make_reader
-from mcap.records import Channel, Message, Schema
-from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 from node_helpers import Graph, NodeProcess, PHASE_QOS, stamp_ns
 import numpy as np
 from paths import REPO
 import pytest
+from rclpy.serialization import deserialize_message
+from recording_helpers import on_disk
 from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import NavSatFix
 from sensor_oracles import CLAIMED_FIX_ERROR_M, drag_lift_over_mass, enu_m
 from std_msgs.msg import String
 from suite_groups import ROS_GRAPH
-import zstandard
 
 from parafoil_sim import topics
 from parafoil_sim.model.atmosphere import G0_MPS2, pressure_pa
@@ -80,6 +78,16 @@ DROP_B = {
 
 def relative(topic: topics.Topic) -> str:
     return topic.name if topic.name.startswith('/') else f'{NS}/{topic.name}'
+
+
+#: The message class of each recorded topic, by its name in the file.
+MESSAGE_CLASSES = {relative(t): t.message_class() for t in topics.recorded()}
+
+
+@functools.cache
+def drop_constants() -> DropConstants:
+    """The constants of every drop here (computed once, at first use)."""
+    return DropConstants.from_inputs(INPUTS)
 
 
 @functools.cache
@@ -150,30 +158,10 @@ class Drops:
 
 
 def flushed_messages(path: Path) -> dict[str, list]:
-    """The messages of ``path`` decoded by topic, read while the recorder writes it.
-
-    The recorder flushes its chunks every 0.5 s; a file still being written ends in a partial
-    record (no footer yet, maybe half a chunk): what comes before it is what was flushed.
-    """
-    schemas: dict[int, Schema] = {}
-    decoders: dict[int, object] = {}
+    """The messages of ``path`` by topic, read while the recorder writes it (:func:`on_disk`)."""
     by_topic: dict[str, list] = defaultdict(list)
-    factory = DecoderFactory()
-    with open(path, 'rb') as f:
-        try:
-            for record in StreamReader(f).records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    decoders[record.id] = (
-                        record.topic,
-                        factory.decoder_for(record.message_encoding, schemas[record.schema_id]),
-                    )
-                elif isinstance(record, Message):
-                    topic, decode = decoders[record.channel_id]
-                    by_topic[topic].append(decode(record.data))
-        except (McapError, EOFError, ValueError, zstandard.ZstdError):
-            pass  # the partial record at the end
+    for topic, cdr in on_disk(path):
+        by_topic[topic].append(deserialize_message(cdr, MESSAGE_CLASSES[topic]))
     return by_topic
 
 
@@ -317,8 +305,7 @@ STAMP_HALF_RESOLUTION_S = 0.5e-9
 
 def at_time(state: DropSample, time_s: float) -> DropSample:
     """The same state at another simulated time (its stage with it)."""
-    stage = DropConstants.from_inputs(INPUTS).stage_at(time_s)
-    return dataclasses.replace(state, time_s=time_s, stage=stage)
+    return dataclasses.replace(state, time_s=time_s, stage=drop_constants().stage_at(time_s))
 
 
 def the_stamp_allows(measured: float, truth: Callable[[DropSample], float], state, rel: float):
@@ -337,7 +324,7 @@ def the_stamp_allows(measured: float, truth: Callable[[DropSample], float], stat
 
 def states_of(drop: dict[str, list]) -> list[DropSample]:
     """The model state of each tick, read from odometry and the float topics."""
-    c = DropConstants.from_inputs(INPUTS)
+    c = drop_constants()
     epoch = stamp_ns(drop['odometry'][0].header.stamp)
     result = []
     for odom, v, theta, force in zip(
@@ -423,7 +410,7 @@ def test_noise_on_the_sensors_only_with_matching_covariances(recording):
     drop = recording.drop(1)
     settings = TelemetrySettings.from_values(DROP_B)
     telemetry = Telemetry(INPUTS, settings)
-    c = DropConstants.from_inputs(INPUTS)
+    c = drop_constants()
     odometry = by_stamp(drop['odometry'])
     epoch = min(odometry)
     imus, risers = by_stamp(drop['imu']), by_stamp(drop['riser_force'])

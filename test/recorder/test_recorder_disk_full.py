@@ -22,13 +22,12 @@ from mcap_structure import check as check_structure
 from paths import TEST_DIR
 import pytest
 from rclpy.serialization import serialize_message
-from recording_helpers import add_typed_channel
+from recording_helpers import add_typed_channel, on_disk
 from std_msgs.msg import Float64
 from suite_groups import ROS_GRAPH
 from test_recorder_node import (
     float64,
     NS,
-    on_disk,
     only_file,
     Processes,
     publisher_cmd,

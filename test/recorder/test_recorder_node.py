@@ -8,7 +8,6 @@ and what was recorded; timings are in bench/bench_recorder.py.
 """
 
 from dataclasses import dataclass
-from io import BytesIO
 import json
 import os
 from pathlib import Path
@@ -19,15 +18,13 @@ import sys
 import time
 
 from ament_index_python.packages import get_package_share_directory
-from mcap.exceptions import McapError
 from mcap.reader import make_reader
-from mcap.records import Channel, Message
-from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 from mcap_structure import check as check_structure
 from node_helpers import SUITE_TWIN_WATCH_S
 from paths import TEST_DIR
 import pytest
+from recording_helpers import on_disk
 from rosbags.highlevel import AnyReader
 from suite_groups import ROS_GRAPH
 import yaml
@@ -126,21 +123,6 @@ def procs(tmp_path):
     p = Processes(tmp_path)
     yield p
     p.close()
-
-
-def on_disk(path: Path) -> list[tuple[str, bytes]]:
-    """(topic, CDR bytes) of every message in the complete chunks of a file being written."""
-    channels, messages = {}, []
-    reader = StreamReader(BytesIO(path.read_bytes()), skip_magic=False)
-    try:
-        for record in reader.records:
-            if isinstance(record, Channel):
-                channels[record.id] = record.topic
-            elif isinstance(record, Message):
-                messages.append((channels[record.channel_id], record.data))
-    except (McapError, EOFError, ValueError, struct.error):
-        pass  # the end of what reached the disk so far
-    return messages
 
 
 def wait_on_disk(path: Path, enough, timeout: float) -> list[tuple[str, bytes]]:
